@@ -1,0 +1,142 @@
+use super::{Autopilot, Measurement};
+use crate::nonlin::{sigma, sigma_prime};
+
+/// The memory-less robust backstepping law of Proposition 2:
+/// Δc = −κ(y) (Eq 54), y = (1 + Θ̃² + Q²)²·(Δ + arcsin σ(kp Θ̃ + kd Q)) (Eq 55),
+/// with v*(z) = −arcsin σ(kp Θ̃ + kd Q) (Eq 34), σ of Eq 35 and β*(z) = 1/(1 + ‖z‖²)² (Eq 47).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BacksteppingLaw {
+    pub kp: f64,
+    pub kd: f64,
+    /// κ1..κ10 of Eq 54 (index 0 holds κ1).
+    pub kappa: [f64; 10],
+    /// Δ̄, rad (enters σ).
+    pub delta_max: f64,
+}
+
+impl BacksteppingLaw {
+    /// Eq 34: v*(z) = −arcsin(σ(kp Θ̃ + kd Q)).
+    pub fn v_star(&self, theta_err: f64, q: f64) -> f64 {
+        -sigma(self.kp * theta_err + self.kd * q, self.delta_max).asin()
+    }
+    /// Eq 47 with β*(z) = 1/(1 + ‖z‖²)²: y = (Δ − v*(z))/β*(z) — the same as Eq 55.
+    pub fn y(&self, theta_err: f64, q: f64, delta: f64) -> f64 {
+        let b = 1.0 + theta_err * theta_err + q * q;
+        b * b * (delta - self.v_star(theta_err, q))
+    }
+    /// Eq 54: κ(y) = Σ κi |y|^i sgn(y), evaluated by Horner's rule on |y|.
+    pub fn kappa_of(&self, y: f64) -> f64 {
+        let a = y.abs();
+        let mut acc = 0.0;
+        for k in self.kappa.iter().rev() {
+            acc = acc * a + k;
+        }
+        (acc * a).copysign(y)
+    }
+    /// dκ/dy = Σ i κi |y|^(i−1).
+    pub fn kappa_prime(&self, y: f64) -> f64 {
+        let a = y.abs();
+        let mut acc = 0.0;
+        for (i, k) in self.kappa.iter().enumerate().rev() {
+            acc = acc * a + (i as f64 + 1.0) * k;
+        }
+        acc
+    }
+    /// Δc = −κ(y).
+    pub fn delta_c(&self, theta_err: f64, q: f64, delta: f64) -> f64 {
+        -self.kappa_of(self.y(theta_err, q, delta))
+    }
+    /// ∂y/∂(Θ̃, Q, Δ).
+    pub fn y_gradient(&self, theta_err: f64, q: f64, delta: f64) -> [f64; 3] {
+        let n2 = 1.0 + theta_err * theta_err + q * q;
+        let b = n2 * n2;
+        let r = self.kp * theta_err + self.kd * q;
+        let s = sigma(r, self.delta_max);
+        let v = s.asin(); // = −v*
+        let dv = sigma_prime(r, self.delta_max) / (1.0 - s * s).sqrt();
+        let e = delta + v;
+        [4.0 * theta_err * n2 * e + b * dv * self.kp, 4.0 * q * n2 * e + b * dv * self.kd, b]
+    }
+}
+
+/// The backstepping autopilot (Eq 55 uses Θ − Θc as Θ̃).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Backstepping {
+    pub law: BacksteppingLaw,
+}
+
+impl Autopilot for Backstepping {
+    fn name(&self) -> &'static str {
+        "backstepping"
+    }
+    fn command(&self, m: &Measurement, _xs: &[f64]) -> f64 {
+        self.law.delta_c(m.theta - m.theta_c, m.q, m.delta)
+    }
+    fn command_gradient(&self, m: &Measurement) -> Option<[f64; 3]> {
+        let e = m.theta - m.theta_c;
+        let y = self.law.y(e, m.q, m.delta);
+        let k = -self.law.kappa_prime(y);
+        let g = self.law.y_gradient(e, m.q, m.delta);
+        Some([k * g[0], k * g[1], k * g[2]])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn law() -> BacksteppingLaw {
+        let mut kappa = [0.0; 10];
+        for (i, k) in kappa.iter_mut().enumerate() {
+            *k = (i as f64 + 1.0) * 0.5;
+        }
+        BacksteppingLaw { kp: 0.43, kd: 0.99, kappa, delta_max: 10f64.to_radians() }
+    }
+
+    #[test]
+    fn kappa_is_odd_and_matches_the_sum() {
+        let l = law();
+        for &y in &[0.0f64, 0.3, 1.7, -2.2] {
+            let direct: f64 = (1..=10).map(|i| l.kappa[i - 1] * y.abs().powi(i as i32)).sum::<f64>() * y.signum();
+            assert!((l.kappa_of(y) - direct).abs() < 1e-12 * (1.0 + direct.abs()));
+            assert_eq!(l.kappa_of(-y), -l.kappa_of(y));
+        }
+    }
+
+    #[test]
+    fn gradients_match_finite_differences() {
+        let l = law();
+        let (e, q, d) = (0.7, -0.05, 0.02);
+        let g = l.y_gradient(e, q, d);
+        let h = 1e-7;
+        let fd = [
+            (l.y(e + h, q, d) - l.y(e - h, q, d)) / (2.0 * h),
+            (l.y(e, q + h, d) - l.y(e, q - h, d)) / (2.0 * h),
+            (l.y(e, q, d + h) - l.y(e, q, d - h)) / (2.0 * h),
+        ];
+        for i in 0..3 {
+            assert!((g[i] - fd[i]).abs() < 1e-6 * (1.0 + g[i].abs()), "{i}: {} vs {}", g[i], fd[i]);
+        }
+        let y = 0.8;
+        assert!((l.kappa_prime(y) - (l.kappa_of(y + h) - l.kappa_of(y - h)) / (2.0 * h)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn eq55_equals_eq47() {
+        let l = law();
+        let (e, q, d): (f64, f64, f64) = (1.2, 0.08, -0.03);
+        let eq55 = (1.0 + e * e + q * q).powi(2) * (d + sigma(0.43 * e + 0.99 * q, l.delta_max).asin());
+        assert!((l.y(e, q, d) - eq55).abs() < 1e-14);
+    }
+
+    #[test]
+    fn v_star_never_exceeds_the_deflection_limit() {
+        let l = law();
+        for i in -50..=50 {
+            for j in -50..=50 {
+                let v = l.v_star(i as f64 * 0.2, j as f64 * 0.2);
+                assert!(v.abs() < l.delta_max);
+            }
+        }
+    }
+}
