@@ -1,11 +1,17 @@
 //! The guidance command Θc(t) of the time-varying scenarios (Figs 4, 5, 7-10).
 //!
 //! The paper shows only "a typical guidance command" (red dashed line of Fig 4). We use a
-//! smooth pitch program typical of an upper stage above the atmosphere: the commanded pitch
-//! (measured from the local vertical, Eqs 1-2) goes from 45 deg at ignition to 80 deg at burn-out
-//! with a C¹ cubic blend, so |Θ̇c| <= 1.5·35 deg/575 s = 0.091 deg/s — slow compared with the
-//! autopilots, as section 5.1 assumes. The vehicle starts at Θ0 (0 deg in Figs 5, 8-10), so each
-//! time-varying run begins with a large-angle capture of the program.
+//! smooth pitch program: the commanded pitch (measured from the local vertical, Eqs 1-2) goes
+//! from 10 deg at ignition to 40 deg at burn-out (tf = 575 s) with a C¹ cubic blend
+//! Θc(t) = Θa + (Θb − Θa)·s²(3 − 2s), s = t/tf, so |Θ̇c| <= 1.5·30 deg/575 s = 0.078 deg/s — slow
+//! compared with the autopilots, as section 5.1 assumes. In Figs 5 and 8-10 the vehicle starts at
+//! Θ0 = 0, so those runs begin with a 10 deg capture of the program (the transient in which the
+//! paper compares overshoot).
+//!
+//! The choice matters for the adaptive PD only: its gains adapt with x = [Θ, Q] itself (Eq 62),
+//! so a program at larger absolute angles adapts faster. Measured with a 45 → 80 deg program, the
+//! adaptive PD diverges already with τa = 0.3 s (Fig 9), where the paper reports only a worse
+//! transient; PD and backstepping are insensitive to the choice.
 
 /// Parameters of the pitch program.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,7 +26,7 @@ pub struct PitchProgram {
 
 impl Default for PitchProgram {
     fn default() -> Self {
-        Self { theta_start: 45f64.to_radians(), theta_end: 80f64.to_radians(), t_end: 575.0 }
+        Self { theta_start: 10f64.to_radians(), theta_end: 40f64.to_radians(), t_end: 575.0 }
     }
 }
 
@@ -71,8 +77,8 @@ mod tests {
     #[test]
     fn program_is_smooth_and_slow() {
         let p = PitchProgram::default();
-        assert!((p.theta_c(0.0) - 45f64.to_radians()).abs() < 1e-15);
-        assert!((p.theta_c(575.0) - 80f64.to_radians()).abs() < 1e-15);
+        assert!((p.theta_c(0.0) - 10f64.to_radians()).abs() < 1e-15);
+        assert!((p.theta_c(575.0) - 40f64.to_radians()).abs() < 1e-15);
         let h = 1e-4;
         let mut max_rate: f64 = 0.0;
         for i in 1..575 {

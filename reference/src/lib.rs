@@ -20,7 +20,11 @@
 pub mod autopilot;
 pub mod design;
 pub mod guidance;
-// TEMP pub mod integrate;
+pub mod integrate;
 pub mod nonlin;
 pub mod params;
 pub mod plant;
+pub mod rng;
+pub mod case_study;
+pub mod scenario;
+pub mod sim;

@@ -1,1 +1,167 @@
-fn main() {}
+//! `lvfmu`: gain design, simulation and the paper's case study.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use lv_reference::case_study::{execute, EngineOptions, Gains};
+use lv_reference::design::backstepping::Variant;
+use lv_reference::scenario::{self, AutopilotKind};
+
+mod case_study;
+mod design_cmd;
+mod plot;
+
+#[derive(Parser)]
+#[command(name = "lvfmu", version, about = "Launch-vehicle pitch autopilots after the paper: gain design, simulation, case study.")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Compute the PD gains (Eq 59) and the backstepping κ1..κ10 (section 4.3, Appendices A-D).
+    Design {
+        /// Print JSON: {"pd": {...}, "backstepping": {"kappa": [...], ...}}.
+        #[arg(long)]
+        json: bool,
+        /// Reading of the printed formulas: as-printed, paper (default), corrected.
+        #[arg(long, default_value = "paper")]
+        variant: String,
+        /// Sample N points of the state/parameter boxes and check the proof's inequalities
+        /// (A.1), (A.9), (B.1), (40), (42), (43), (52), (25) for every variant.
+        #[arg(long, value_name = "N")]
+        verify: Option<usize>,
+        /// Seed of the --verify sampler.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Simulate one run of a scenario and write a CSV (fmpy's layout, first column `time`).
+    Simulate {
+        /// Scenario: fig3 … fig10.
+        #[arg(long)]
+        scenario: String,
+        /// Autopilot: pd, backstepping, adaptive-pd (default: the scenario's own).
+        #[arg(long)]
+        autopilot: Option<String>,
+        /// Engine: reference (the reference crate's own integrators).
+        #[arg(long, default_value = "reference")]
+        engine: String,
+        /// Output interval, s.
+        #[arg(long, default_value_t = 0.05)]
+        step: f64,
+        /// Which sample of the scenario's set to run (0-based).
+        #[arg(long, default_value_t = 0)]
+        sample: usize,
+        /// Size of the sample set the sample is drawn from.
+        #[arg(long, default_value_t = 20)]
+        samples: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// κ variant for backstepping.
+        #[arg(long, default_value = "paper")]
+        variant: String,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run every scenario of section 5 (Figs 2-10): CSVs, PNG figures, report.md, report.json.
+    CaseStudy {
+        /// Engine: reference.
+        #[arg(long, default_value = "reference")]
+        engine: String,
+        #[arg(long, default_value = "out/case-study")]
+        out: PathBuf,
+        /// Samples per random set (I1-I4 and Fig 2).
+        #[arg(long, default_value_t = 20)]
+        samples: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// κ variant for backstepping.
+        #[arg(long, default_value = "paper")]
+        variant: String,
+        /// Output interval of the recorded trajectories, s.
+        #[arg(long, default_value_t = 0.05)]
+        step: f64,
+    },
+}
+
+fn parse_variant(s: &str) -> Result<Variant, String> {
+    Variant::parse(s).ok_or_else(|| format!("unknown --variant `{s}`: expected as-printed, paper or corrected"))
+}
+
+fn check_engine(engine: &str) -> Result<(), String> {
+    match engine {
+        "reference" => Ok(()),
+        "fmu" => Err("--engine fmu: the FMU co-simulation master is not built yet; use --engine reference".into()),
+        other => Err(format!("unknown --engine `{other}`: expected reference")),
+    }
+}
+
+fn run() -> Result<(), String> {
+    match Cli::parse().cmd {
+        Cmd::Design { json, variant, verify, seed } => {
+            let v = parse_variant(&variant)?;
+            design_cmd::design(json, v, verify, seed)
+        }
+        Cmd::Simulate { scenario, autopilot, engine, step, sample, samples, seed, variant, out } => {
+            check_engine(&engine)?;
+            if !(step.is_finite() && step > 0.0) {
+                return Err(format!("--step {step}: expected a step > 0 s"));
+            }
+            let v = parse_variant(&variant)?;
+            let runs = scenario::runs(&scenario, samples, seed)
+                .ok_or_else(|| format!("unknown --scenario `{scenario}`: expected fig3 … fig10"))?;
+            if runs.is_empty() {
+                return Err(format!("scenario `{scenario}` has no closed-loop run (fig2 is the step response of Eq 58; see `lvfmu case-study`)"));
+            }
+            let mut run = runs
+                .get(sample)
+                .cloned()
+                .ok_or_else(|| format!("--sample {sample}: scenario `{scenario}` has {} runs (0..{})", runs.len(), runs.len() - 1))?;
+            if let Some(a) = autopilot {
+                run.autopilot = AutopilotKind::parse(&a)
+                    .ok_or_else(|| format!("unknown --autopilot `{a}`: expected pd, backstepping or adaptive-pd"))?;
+            }
+            if run.autopilot == AutopilotKind::Backstepping && run.plant.tau_a <= 0.0 {
+                return Err(format!("backstepping needs an actuator with tau_a > 0 (scenario `{scenario}` has tau_a = 0)"));
+            }
+            let gains = Gains::case_study(v);
+            let opts = EngineOptions { dt_out: step, ..EngineOptions::default() };
+            let (traj, summary) = execute(&run, &gains, &opts);
+            std::fs::write(&out, traj.to_csv()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+            eprintln!(
+                "{}: {} ({}), converged = {}, tracking error {:.3e} deg, max |delta| {:.3} deg, {} steps",
+                run.id,
+                run.autopilot.name(),
+                out.display(),
+                summary.converged,
+                summary.tracking_error.to_degrees(),
+                summary.max_abs_delta.to_degrees(),
+                traj.stats.accepted
+            );
+            if let Some(e) = traj.error {
+                return Err(format!("integration stopped early: {e} (partial CSV written)"));
+            }
+            Ok(())
+        }
+        Cmd::CaseStudy { engine, out, samples, seed, variant, step } => {
+            check_engine(&engine)?;
+            let v = parse_variant(&variant)?;
+            if samples == 0 {
+                return Err("--samples 0: expected at least 1".into());
+            }
+            case_study::run(&out, samples, seed, v, step)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -10,7 +10,7 @@ mod pd;
 
 pub use adaptive_pd::{AdaptivePd, AdaptivePdDesign};
 pub use backstepping::{Backstepping, BacksteppingLaw};
-pub use pd::Pd;
+pub use pd::{lyapunov_eq10, Pd};
 
 /// What the autopilot measures at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

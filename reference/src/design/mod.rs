@@ -3,7 +3,7 @@
 
 pub mod backstepping;
 pub mod pd;
-// TEMP pub mod verify;
+pub mod verify;
 
 pub use backstepping::{synthesize, KappaDesign, Variant};
 pub use pd::{design_pd, step_metrics, PdDesign, PdSpecs, StepMetrics};

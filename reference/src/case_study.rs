@@ -1,0 +1,115 @@
+//! The case study's gains (computed, never typed in) and the execution of one scenario run with
+//! the reference engine.
+
+use crate::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, Pd};
+use crate::design::backstepping::{synthesize, KappaDesign, KappaInputs, Variant};
+use crate::design::pd::{design_pd, PdDesign, PdSpecs};
+use crate::integrate::{Dopri5, Integrator, Radau5, Tolerances};
+use crate::params::{Interval, UncertaintyBox};
+use crate::scenario::{AutopilotKind, Run};
+use crate::sim::{simulate, summarize, ClosedLoop, RunSummary, Trajectory};
+
+/// Rounds to two decimals, as section 5 does with G̲, Ḡ, kp and kd before using them.
+pub fn round2(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}
+
+/// Every gain of the case study, derived from the data of section 5.
+#[derive(Debug, Clone)]
+pub struct Gains {
+    /// Eq 59 on the exact G̲ (unrounded).
+    pub pd_exact: PdDesign,
+    /// The gains flown: Eq 59 rounded to two decimals (kp = 0.43, kd = 0.99), as section 5.1.
+    pub pd: Pd,
+    /// The κ synthesis from the flown kp, kd and the printed (rounded) G range.
+    pub kappa: KappaDesign,
+    pub adaptive: AdaptivePdDesign,
+}
+
+impl Gains {
+    pub fn case_study(variant: Variant) -> Self {
+        let bx = UncertaintyBox::case_study();
+        let g = bx.g_exact();
+        let pd_exact = design_pd(&PdSpecs::case_study(), g);
+        let pd = Pd { kp: round2(pd_exact.kp), kd: round2(pd_exact.kd) };
+        let inputs = KappaInputs {
+            kp: pd.kp,
+            kd: pd.kd,
+            g: Interval::new(round2(g.lo), round2(g.hi)),
+            tau_a: bx.tau_a,
+            delta_max: crate::params::VehicleData::case_study().delta_max,
+        };
+        let kappa = synthesize(&inputs, variant);
+        Self { pd_exact, pd, kappa, adaptive: AdaptivePdDesign::case_study() }
+    }
+
+    pub fn backstepping_law(&self) -> BacksteppingLaw {
+        BacksteppingLaw {
+            kp: self.pd.kp,
+            kd: self.pd.kd,
+            kappa: self.kappa.kappa,
+            delta_max: self.kappa.inputs.delta_max,
+        }
+    }
+
+    /// The autopilot object for a kind.
+    pub fn autopilot(&self, kind: AutopilotKind) -> Box<dyn Autopilot> {
+        match kind {
+            AutopilotKind::Pd => Box::new(self.pd),
+            AutopilotKind::Backstepping => Box::new(Backstepping { law: self.backstepping_law() }),
+            AutopilotKind::AdaptivePd => Box::new(AdaptivePd::new(self.adaptive)),
+        }
+    }
+}
+
+/// Which integrator the reference engine uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Solver {
+    /// Radau IIA for backstepping (its κ make the loop extremely stiff), Dormand–Prince otherwise.
+    Auto,
+    Dopri5,
+    Radau5,
+}
+
+/// Reference-engine settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineOptions {
+    pub solver: Solver,
+    pub tol: Tolerances,
+    /// Output interval, s.
+    pub dt_out: f64,
+}
+
+impl Default for EngineOptions {
+    fn default() -> Self {
+        Self { solver: Solver::Auto, tol: Tolerances { rtol: 1e-9, atol: 1e-12, ..Tolerances::default() }, dt_out: 0.05 }
+    }
+}
+
+/// Runs one scenario run with the reference engine.
+pub fn execute(run: &Run, gains: &Gains, opts: &EngineOptions) -> (Trajectory, RunSummary) {
+    let ap = gains.autopilot(run.autopilot);
+    let lp = ClosedLoop { plant: run.plant, autopilot: ap.as_ref(), command: run.command };
+    let stiff = match opts.solver {
+        Solver::Auto => run.autopilot == AutopilotKind::Backstepping,
+        Solver::Radau5 => true,
+        Solver::Dopri5 => false,
+    };
+    let mut integ: Box<dyn Integrator> =
+        if stiff { Box::new(Radau5::new(opts.tol)) } else { Box::new(Dopri5::new(opts.tol)) };
+    let traj = simulate(&lp, &run.x0, run.t_end, opts.dt_out, integ.as_mut());
+    let summary = summarize(&traj, &run.command, run.t_end, &run.convergence);
+    (traj, summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gains_are_the_printed_ones() {
+        let g = Gains::case_study(Variant::Paper);
+        assert_eq!((g.pd.kp, g.pd.kd), (0.43, 0.99));
+        assert_eq!(g.kappa.inputs.g, crate::params::G_PRINTED);
+    }
+}

@@ -1,0 +1,260 @@
+//! Closed-loop simulation of plant (Eqs 1-6, 56) + autopilot + guidance command, and the
+//! convergence criterion used everywhere in the case study.
+
+use nalgebra::DMatrix;
+
+use crate::autopilot::{Autopilot, Measurement};
+use crate::guidance::Command;
+use crate::integrate::{Integrator, OdeSystem, SolveError, Stats};
+use crate::nonlin::sat;
+use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
+
+/// Plant + autopilot + command as one ODE: state `[U, W, Q, Θ, Δ, autopilot states…]`.
+pub struct ClosedLoop<'a> {
+    pub plant: Plant,
+    pub autopilot: &'a dyn Autopilot,
+    pub command: Command,
+}
+
+impl ClosedLoop<'_> {
+    /// The autopilot's view of the state at time t.
+    pub fn measurement(&self, t: f64, x: &[f64]) -> Measurement {
+        Measurement { t, theta: x[ITHETA], q: x[IQ], delta: x[IDELTA], theta_c: self.command.theta_c(t) }
+    }
+    /// Δc at (t, x).
+    pub fn delta_c(&self, t: f64, x: &[f64]) -> f64 {
+        self.autopilot.command(&self.measurement(t, x), &x[N_PLANT..])
+    }
+}
+
+impl OdeSystem for ClosedLoop<'_> {
+    fn dim(&self) -> usize {
+        N_PLANT + self.autopilot.n_states()
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let m = self.measurement(t, x);
+        let dc = self.autopilot.command(&m, &x[N_PLANT..]);
+        self.plant.derivatives(t, x, dc, &mut dx[..N_PLANT]);
+        self.autopilot.state_derivatives(&m, &x[N_PLANT..], &mut dx[N_PLANT..]);
+    }
+    /// Analytic Jacobian for memory-less autopilots that expose ∂Δc/∂(Θ, Q, Δ).
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        if self.autopilot.n_states() > 0 {
+            return false;
+        }
+        let m = self.measurement(t, x);
+        let Some(k) = self.autopilot.command_gradient(&m) else { return false };
+        let dc = self.autopilot.command(&m, &[]);
+        let p = &self.plant;
+        let v = &p.vehicle;
+        jac.fill(0.0);
+        let (u, w, q, theta) = (x[IU], x[IW], x[IQ], x[ITHETA]);
+        let d = p.delta(x, dc);
+        let dm = v.delta_max;
+        let ds = sat(d, dm);
+        let slope = if d.abs() < dm { 1.0 } else { 0.0 };
+        // ∂(applied deflection)/∂x for x ∈ {Q, Θ, Δ}.
+        let mut dd = [0.0; N_PLANT];
+        if p.tau_a > 0.0 {
+            dd[IDELTA] = slope;
+        } else {
+            dd[ITHETA] = slope * k[0];
+            dd[IQ] = slope * k[1];
+        }
+        let a = p.thrust / v.mass(t);
+        let (st, ct) = theta.sin_cos();
+        let (sd, cd) = ds.sin_cos();
+        let gq = p.g_of_t(t);
+        jac[(IU, IW)] = -q;
+        jac[(IU, IQ)] = -w;
+        jac[(IU, ITHETA)] = v.g * st;
+        jac[(IW, IU)] = q;
+        jac[(IW, IQ)] = u;
+        jac[(IW, ITHETA)] = -v.g * ct;
+        jac[(ITHETA, IQ)] = 1.0;
+        for j in 0..N_PLANT {
+            jac[(IU, j)] += -a * sd * dd[j];
+            jac[(IW, j)] += a * cd * dd[j];
+            jac[(IQ, j)] += gq * cd * dd[j];
+        }
+        if p.tau_a > 0.0 {
+            jac[(IDELTA, ITHETA)] = k[0] / p.tau_a;
+            jac[(IDELTA, IQ)] = k[1] / p.tau_a;
+            jac[(IDELTA, IDELTA)] = (k[2] - 1.0) / p.tau_a;
+        }
+        true
+    }
+}
+
+/// Names of the recorded columns, in order.
+pub const COLUMNS: [&str; 11] =
+    ["time", "theta", "q", "delta", "delta_sat", "delta_c", "theta_c", "u", "w", "G", "mass"];
+
+/// One recorded run: rows of [`COLUMNS`] (angles in rad).
+#[derive(Debug, Clone, Default)]
+pub struct Trajectory {
+    pub rows: Vec<[f64; 11]>,
+    pub stats: Stats,
+    /// Set when the integration stopped early (the rows then end where it stopped).
+    pub error: Option<SolveError>,
+}
+
+impl Trajectory {
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let Some(i) = COLUMNS.iter().position(|c| *c == name) else { return Vec::new() };
+        self.rows.iter().map(|r| r[i]).collect()
+    }
+    pub fn time(&self) -> Vec<f64> {
+        self.column("time")
+    }
+    /// Writes the trajectory as CSV (fmpy's layout: header row, first column `time`).
+    pub fn to_csv(&self) -> String {
+        let mut s = COLUMNS.join(",");
+        s.push('\n');
+        for r in &self.rows {
+            let line: Vec<String> = r.iter().map(|v| format!("{v:.12e}")).collect();
+            s.push_str(&line.join(","));
+            s.push('\n');
+        }
+        s
+    }
+}
+
+/// Initial condition of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InitialState {
+    pub plant: PlantState,
+}
+
+/// Simulates the closed loop from `t = 0` to `t_end`, recording every `dt_out`.
+pub fn simulate(
+    lp: &ClosedLoop<'_>,
+    x0: &PlantState,
+    t_end: f64,
+    dt_out: f64,
+    integrator: &mut dyn Integrator,
+) -> Trajectory {
+    let n = lp.dim();
+    let mut x = vec![0.0; n];
+    x[..N_PLANT].copy_from_slice(&x0.to_array());
+    if lp.plant.tau_a <= 0.0 {
+        x[IDELTA] = 0.0;
+    }
+    let m0 = lp.measurement(0.0, &x);
+    lp.autopilot.init_states(&m0, &mut x[N_PLANT..]);
+    let mut traj = Trajectory::default();
+    let mut t = 0.0;
+    traj.rows.push(record(lp, t, &x));
+    let steps = (t_end / dt_out).round().max(1.0) as usize;
+    for k in 1..=steps {
+        let t_next = if k == steps { t_end } else { k as f64 * dt_out };
+        if let Err(e) = integrator.advance(lp, &mut t, &mut x, t_next) {
+            traj.error = Some(e);
+            break;
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            traj.error = Some(SolveError::NonFinite { t });
+            break;
+        }
+        traj.rows.push(record(lp, t, &x));
+    }
+    traj.stats = integrator.stats();
+    traj
+}
+
+fn record(lp: &ClosedLoop<'_>, t: f64, x: &[f64]) -> [f64; 11] {
+    let dc = lp.delta_c(t, x);
+    let d = lp.plant.delta(x, dc);
+    let v = &lp.plant.vehicle;
+    [
+        t,
+        x[ITHETA],
+        x[IQ],
+        d,
+        sat(d, v.delta_max),
+        dc,
+        lp.command.theta_c(t),
+        x[IU],
+        x[IW],
+        lp.plant.g_of_t(t),
+        v.mass(t),
+    ]
+}
+
+/// The convergence criterion used everywhere: a run *converges* when, over the final
+/// `window` seconds, |Θ − Θc| ≤ `theta_tol` and |Q − Θ̇c| ≤ `q_tol` at every recorded point, and the
+/// integration reached the end with finite values.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Convergence {
+    /// Length of the final window, s.
+    pub window: f64,
+    /// Bound on |Θ − Θc| in the window, rad.
+    pub theta_tol: f64,
+    /// Bound on |Q − Θ̇c| in the window, rad/s.
+    pub q_tol: f64,
+}
+
+impl Convergence {
+    /// Constant-command runs (Figs 3 and 6, 60 s): the last 10 s within 1e-3 rad and 1e-3 rad/s.
+    pub const fn regulation() -> Self {
+        Self { window: 10.0, theta_tol: 1e-3, q_tol: 1e-3 }
+    }
+    /// Pitch-program runs (575 s): the last 57.5 s (10 %) within 0.5 deg and 0.05 deg/s. The
+    /// PD law of Eq 8 damps Q rather than Q − Θ̇c, so it lags a ramp by (kd/kp)·Θ̇c: 0.21 deg at
+    /// the program's peak rate of 0.091 deg/s — the bound leaves room for that lag.
+    pub fn tracking() -> Self {
+        Self { window: 57.5, theta_tol: 0.5f64.to_radians(), q_tol: 0.05f64.to_radians() }
+    }
+}
+
+/// What a run measured against the criterion.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RunSummary {
+    pub converged: bool,
+    /// Reached t_end with finite values.
+    pub completed: bool,
+    /// max |Θ − Θc| over the final window, rad (∞ if incomplete).
+    pub tracking_error: f64,
+    /// max |Q − Θ̇c| over the final window, rad/s.
+    pub rate_error: f64,
+    /// |Θ − Θc| at the end, rad.
+    pub final_error: f64,
+    /// max |Δ| over the run, rad.
+    pub max_abs_delta: f64,
+    /// max |Θ − Θc| over the whole run, rad.
+    pub max_error: f64,
+}
+
+/// Applies [`Convergence`] to a trajectory.
+pub fn summarize(traj: &Trajectory, command: &Command, t_end: f64, crit: &Convergence) -> RunSummary {
+    let completed = traj.error.is_none()
+        && traj.rows.last().is_some_and(|r| (r[0] - t_end).abs() < 1e-9)
+        && traj.rows.iter().all(|r| r.iter().all(|v| v.is_finite()));
+    let mut tracking: f64 = 0.0;
+    let mut rate: f64 = 0.0;
+    let mut max_delta: f64 = 0.0;
+    let mut max_err: f64 = 0.0;
+    for r in &traj.rows {
+        let e = (r[1] - r[6]).abs();
+        max_delta = max_delta.max(r[3].abs());
+        max_err = max_err.max(e);
+        if r[0] >= t_end - crit.window - 1e-9 {
+            tracking = tracking.max(e);
+            rate = rate.max((r[2] - command.theta_c_dot(r[0])).abs());
+        }
+    }
+    let final_error = traj.rows.last().map_or(f64::INFINITY, |r| (r[1] - r[6]).abs());
+    if !completed {
+        tracking = f64::INFINITY;
+        rate = f64::INFINITY;
+    }
+    RunSummary {
+        converged: completed && tracking <= crit.theta_tol && rate <= crit.q_tol,
+        completed,
+        tracking_error: tracking,
+        rate_error: rate,
+        final_error,
+        max_abs_delta: max_delta,
+        max_error: max_err,
+    }
+}

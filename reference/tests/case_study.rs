@@ -1,0 +1,125 @@
+//! The "must show" list of the reference crate: gains, Lyapunov checks, and the figures of the
+//! case study run with the reference engine.
+
+use lv_reference::autopilot::{lyapunov_eq10, Backstepping};
+use lv_reference::case_study::{execute, EngineOptions, Gains};
+use lv_reference::design::backstepping::{Variant, KAPPA_PRINTED};
+use lv_reference::guidance::Command;
+use lv_reference::integrate::{Dopri5, Radau5, Tolerances};
+use lv_reference::plant::{Plant, PlantState};
+use lv_reference::scenario::{self, AutopilotKind};
+use lv_reference::sim::{simulate, summarize, ClosedLoop, Convergence};
+
+const SEED: u64 = 1;
+
+#[test]
+fn paper_variant_reproduces_the_printed_kappa_within_1_percent() {
+    let g = Gains::case_study(Variant::Paper);
+    for (i, (k, p)) in g.kappa.kappa.iter().zip(KAPPA_PRINTED).enumerate() {
+        let r = k / p;
+        assert!((r - 1.0).abs() < 0.01, "κ{} = {k:e}, paper {p:e}, ratio {r}", i + 1);
+    }
+}
+
+#[test]
+fn pd_lyapunov_function_never_increases() {
+    // Theorem 1 / Eq 11 along the Fig 3 trajectories (constant G, ideal actuator).
+    let gains = Gains::case_study(Variant::Paper);
+    let pd = gains.pd;
+    for run in scenario::runs("fig3", 20, SEED).unwrap() {
+        let g = run.plant.g_of_t(0.0);
+        let lp = ClosedLoop { plant: run.plant, autopilot: &pd, command: run.command };
+        let mut integ = Dopri5::new(Tolerances { rtol: 1e-11, atol: 1e-13, ..Tolerances::default() });
+        let traj = simulate(&lp, &run.x0, 40.0, 0.01, &mut integ);
+        assert!(traj.error.is_none());
+        let dm = run.plant.vehicle.delta_max;
+        let v: Vec<f64> = traj.rows.iter().map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[1], r[2])).collect();
+        for w in v.windows(2) {
+            assert!(w[1] <= w[0] + 1e-10 * (1.0 + w[0]), "{}: V rose from {} to {}", run.id, w[0], w[1]);
+        }
+        assert!(v.last().unwrap() < &(1e-6 * v[0]), "{}: V did not decay: {} -> {}", run.id, v[0], v.last().unwrap());
+    }
+}
+
+#[test]
+fn figs_3_and_4_every_pd_sample_converges() {
+    let gains = Gains::case_study(Variant::Paper);
+    for fig in ["fig3", "fig4"] {
+        for run in scenario::runs(fig, 20, SEED).unwrap() {
+            let (_, s) = execute(&run, &gains, &EngineOptions::default());
+            assert!(s.converged, "{}: {s:?}", run.id);
+        }
+    }
+}
+
+#[test]
+fn figs_6_and_7_backstepping_converges_inside_the_deflection_limit_and_y_vanishes() {
+    let gains = Gains::case_study(Variant::Paper);
+    let law = gains.backstepping_law();
+    for fig in ["fig6", "fig7"] {
+        for run in scenario::runs(fig, 20, SEED).unwrap() {
+            let (traj, s) = execute(&run, &gains, &EngineOptions::default());
+            assert!(s.converged, "{}: {s:?} {:?}", run.id, traj.error);
+            assert!(s.max_abs_delta < 10f64.to_radians(), "{}: max |Δ| = {} deg", run.id, s.max_abs_delta.to_degrees());
+            // y of Eq 55 goes to 0: tiny over the last 10 % of the run.
+            let n = traj.rows.len();
+            for r in &traj.rows[n - n / 10..] {
+                let y = law.y(r[1] - r[6], r[2], r[3]);
+                assert!(y.abs() < 1e-9, "{}: y = {y:e} at t = {}", run.id, r[0]);
+            }
+        }
+    }
+}
+
+#[test]
+fn fig5_pd_with_slow_actuator_diverges_and_matches_the_linear_boundary() {
+    let gains = Gains::case_study(Variant::Paper);
+    let run = &scenario::runs("fig5", 1, SEED).unwrap()[0];
+    let (_, s) = execute(run, &gains, &EngineOptions::default());
+    assert!(!s.converged, "Fig 5 should not converge: {s:?}");
+    // Linear PD + lag: τa s³ + s² + G kd s + G kp is Hurwitz iff τa < kd/kp (Routh), for all G.
+    let boundary = gains.pd.kd / gains.pd.kp;
+    assert!(boundary < 2.5 && boundary > 2.25);
+    let pd = gains.pd;
+    for &g in &[1.13, 2.5, 4.05] {
+        for (tau, stable) in [(boundary * 0.95, true), (boundary * 1.05, false)] {
+            let lp = ClosedLoop { plant: Plant::constant_g(g, tau), autopilot: &pd, command: Command::Constant(0.0) };
+            let x0 = PlantState { theta: 0.01, ..Default::default() };
+            let mut integ = Dopri5::new(Tolerances::default());
+            let t_end = 600.0;
+            let traj = simulate(&lp, &x0, t_end, 0.1, &mut integ);
+            let s = summarize(&traj, &lp.command, t_end, &Convergence::regulation());
+            assert_eq!(s.converged, stable, "G = {g}, τa = {tau}: {s:?}");
+        }
+    }
+}
+
+#[test]
+fn figs_8_to_10_compare_as_measured() {
+    let gains = Gains::case_study(Variant::Paper);
+    let conv = |fig: &str, kind: AutopilotKind| {
+        let run = scenario::runs(fig, 1, SEED).unwrap().into_iter().find(|r| r.autopilot == kind).unwrap();
+        execute(&run, &gains, &EngineOptions::default()).1.converged
+    };
+    // Fig 8 (τa = 0): both track.
+    assert!(conv("fig8", AutopilotKind::Pd) && conv("fig8", AutopilotKind::AdaptivePd));
+    // Fig 9 (τa = 0.3 s): PD tracks.
+    assert!(conv("fig9", AutopilotKind::Pd));
+    // Fig 10 (τa = 2.5 s): backstepping tracks, adaptive PD does not.
+    assert!(conv("fig10", AutopilotKind::Backstepping));
+    assert!(!conv("fig10", AutopilotKind::AdaptivePd));
+}
+
+#[test]
+fn stiff_corner_reaches_1e_9_rad_with_the_synthesized_kappa() {
+    // Θ̃0 = 180 deg, Q0 = 0.1 rad/s, G = 1.13, τa = 2.75 s, paper's κ: |Θ̃(60 s)| < 1e-9 rad.
+    let gains = Gains::case_study(Variant::Paper);
+    let bs = Backstepping { law: gains.backstepping_law() };
+    let lp = ClosedLoop { plant: Plant::constant_g(1.13, 2.75), autopilot: &bs, command: Command::Constant(0.0) };
+    let x0 = PlantState { theta: std::f64::consts::PI, q: 0.1, ..Default::default() };
+    let mut integ = Radau5::new(Tolerances { rtol: 1e-6, atol: 1e-12, ..Tolerances::default() });
+    let traj = simulate(&lp, &x0, 60.0, 60.0, &mut integ);
+    assert!(traj.error.is_none(), "{:?}", traj.error);
+    let end = traj.rows.last().unwrap();
+    assert!(end[1].abs() < 1e-9, "|Θ̃(60)| = {:e}", end[1]);
+}

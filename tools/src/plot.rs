@@ -1,0 +1,106 @@
+//! PNG figures (plotters, bitmap backend): stacked panels sharing the time axis.
+
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One curve.
+pub struct Series {
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
+    pub dashed: bool,
+    pub label: Option<String>,
+}
+
+/// One panel: a y label and its curves.
+pub struct Panel {
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+/// A qualitative palette for sample curves.
+pub fn palette(i: usize) -> RGBColor {
+    const P: [RGBColor; 10] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+        RGBColor(31, 31, 31),
+    ];
+    P[i % P.len()]
+}
+
+/// Red, for the guidance command (dashed, as in the paper).
+pub const COMMAND: RGBColor = RGBColor(214, 39, 40);
+
+fn bounds(panel: &Panel, x_max: f64) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for s in &panel.series {
+        for &(x, y) in &s.points {
+            if x <= x_max && y.is_finite() {
+                lo = lo.min(y);
+                hi = hi.max(y);
+            }
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+/// Draws `panels` stacked vertically into a PNG at `path`.
+pub fn draw(path: &Path, title: &str, x_label: &str, x_max: f64, panels: &[Panel]) -> Result<(), String> {
+    let height = 300 * panels.len() as u32 + 60;
+    let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((panels.len(), 1));
+    for (area, panel) in areas.iter().zip(panels) {
+        let (y0, y1) = bounds(panel, x_max);
+        let mut chart = ChartBuilder::on(area)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..x_max, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(panel.y_label.as_str())
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let mut labelled = false;
+        for s in &panel.series {
+            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|(x, y)| *x <= x_max && y.is_finite()).collect();
+            let style = ShapeStyle::from(&s.color).stroke_width(if s.dashed { 2 } else { 1 });
+            let drawn = if s.dashed {
+                chart.draw_series(DashedLineSeries::new(pts, 8, 6, style)).map_err(|e| e.to_string())?
+            } else {
+                chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?
+            };
+            if let Some(l) = &s.label {
+                let c = s.color;
+                drawn.label(l.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+                labelled = true;
+            }
+        }
+        if labelled {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
