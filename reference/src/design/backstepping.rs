@@ -25,10 +25,12 @@ use crate::params::Interval;
 pub enum Variant {
     /// Every formula exactly as printed (with the bar reading above).
     AsPrinted,
-    /// The reading that reproduces the paper's κ1..κ10: as printed except for the two
-    /// departures documented in [`departures`].
+    /// The reading closest to the paper's printed κ1..κ10 that we found: as printed except for
+    /// the departures documented in [`departures`] (κ within 0.4-7.3 %; see the README: the
+    /// exact Appendix B departure was not identified).
     Paper,
-    /// `Paper` with the discriminants of χz0 corrected so that q1, q2 ≥ 0 really holds.
+    /// Every formula as printed except the discriminants of χz0, corrected so that q1, q2 ≥ 0
+    /// really holds (and with it Eq 43): the mathematically valid chain of the paper.
     Corrected,
 }
 
@@ -58,35 +60,37 @@ pub struct Departure {
 
 /// The departures from the printed text, by variant.
 pub fn departures() -> Vec<Departure> {
+    let discriminant = |variant| Departure {
+        variant,
+        equation: "Section 4.3, χz0 (the roots of q1 and q2)",
+        printed: "max{α*2 + √((α*2)² + 4α*3), α*2 + 2 + √((α*2 − 2)² + 4α*1)}",
+        used: "max{α*2 + √((α*2)² + 4(α*3)²), α*2 + 2 + √((α*2 − 2)² + 4(α*1)²)}",
+        why: "the discriminants of q1 and q2 are 4G²α̂0²(α*3)² − 4α*0χ(α*0χ − Gα̂0α*2) and \
+              G²α̂0²(α*1)² − (α*0χ − Gα̂0α*2)(α*0χ − 2Gα̂0); the printed roots drop the squares \
+              of α*3 and α*1, and `lvfmu design --verify` then finds Eq 43 violated",
+    };
     vec![
         Departure {
             variant: Variant::Paper,
-            equation: "Appendix A, Eq A.7 (α°1 of the lower bound α°(r) = α°0 r²/(1 + α°1 r))",
-            printed: "α°1 = α̲°0/α̲°1 with α̲°0 = a b²/16, α̲°1 = a b sin Δ̄/(2π)",
-            used: "α°1 = α̲°0/(b·α̲°1) = π/(8 sin Δ̄)",
-            why: "reproduces the paper's κ; the printed value is the one the proof derives (A.6)",
+            equation: "Appendix A, after Eq A.6 (α̲°1, hence α°1 of Eq A.7)",
+            printed: "α̲°1 = a b sin Δ̄/(2π), so α°1 = α̲°0/α̲°1 = b π/(8 sin Δ̄)",
+            used: "α̲°1 = a b² sin Δ̄/(2π), so α°1 = π/(8 sin Δ̄)",
+            why: "pinned by the printed κ: γz2/γz1² = αz1 = α°1 exactly, and the printed κ9/κ10 and \
+                  κ1 give α°1 = 2.2607 (π/(8 sin 10°) = 2.2615); it is the bound a·ε(br/2) ≥ a b² ε(r/2), \
+                  still valid since b ≤ 1",
         },
         Departure {
             variant: Variant::Paper,
-            equation: "Appendix B (see B_DEPARTURE)",
-            printed: B_DEPARTURE_PRINTED,
-            used: B_DEPARTURE_USED,
-            why: "reproduces the paper's κ",
+            equation: "Appendix B, c* (second term of the min)",
+            printed: "c* = ½ min{G̲² kd sin²Δ̄, G̲ kp sin²Δ̄/(π² kd)}",
+            used: "c* = ½ min{G̲² kd sin²Δ̄, Ḡ kp sin²Δ̄/(π² kd)}",
+            why: "the closest natural reading found (κ within 0.4-7.3 %); the exact departure that \
+                  gives the paper's κ within 0.4 % was not identified",
         },
-        Departure {
-            variant: Variant::Corrected,
-            equation: "Section 4.3, χz0",
-            printed: "max{α*2 + √((α*2)² + 4α*3), α*2 + 2 + √((α*2 − 2)² + 4α*1)}",
-            used: "max{α*2 + √((α*2)² + 4(α*3)²), α*2 + 2 + √((α*2 − 2)² + 4(α*1)²)}",
-            why: "the discriminants of q1 and q2 are 4G²α̂0²(α*3)² − 4α*0χ(α*0χ − Gα̂0α*2) and \
-                  G²α̂0²(α*1)² − (α*0χ − Gα̂0α*2)(α*0χ − 2Gα̂0); the printed roots drop the squares \
-                  of α*3 and α*1, so q1 or q2 can go negative and Eq 43 can fail",
-        },
+        discriminant(Variant::Paper),
+        discriminant(Variant::Corrected),
     ]
 }
-
-const B_DEPARTURE_PRINTED: &str = "TBD";
-const B_DEPARTURE_USED: &str = "TBD";
 
 /// What the synthesis starts from.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -236,9 +240,9 @@ pub fn appendix_a(inp: &KappaInputs, variant: Variant) -> AppendixA {
     let r_star = 4.0 * s / (PI * b);
     let alpha0 = alpha0_pw / 2.0;
     let alpha1 = match variant {
-        Variant::AsPrinted => alpha0_pw / alpha1_pw,
-        // Departure 1 (see `departures`).
-        Variant::Paper | Variant::Corrected => alpha0_pw / (b * alpha1_pw),
+        Variant::AsPrinted | Variant::Corrected => alpha0_pw / alpha1_pw,
+        // Departure (see `departures`): α̲°1 = a b² sin Δ̄/(2π).
+        Variant::Paper => alpha0_pw / (b * alpha1_pw),
     };
     let alpha0_up = (g_hi * kp * (kp + 0.5 * kd)).max(0.5 * g_hi * kd * (kp + kd) + kp);
     AppendixA { a, b, alpha0_pw, alpha1_pw, r_star, alpha0, alpha1, alpha0_up }
@@ -252,7 +256,12 @@ pub fn appendix_b(inp: &KappaInputs, variant: Variant) -> AppendixB {
     let g = inp.g.lo;
     let pi2 = PI * PI;
     // (B.9) and the positivity of the Q² coefficient of (B.11).
-    let c_star = 0.5 * (g * g * kd * s2).min(g * kp * s2 / (pi2 * kd));
+    let g2 = match variant {
+        Variant::AsPrinted | Variant::Corrected => g,
+        // Departure (see `departures`): Ḡ in the second term.
+        Variant::Paper => inp.g.hi,
+    };
+    let c_star = 0.5 * (g * g * kd * s2).min(g2 * kp * s2 / (pi2 * kd));
     let tau_star = tau_inv_sigma2(c_star / (g * g * kd), dm);
     // ρ°1 from the last line of (B.12).
     let lin = c_star.sqrt() * pi2 * kd / s2 * tau_star;
@@ -263,7 +272,6 @@ pub fn appendix_b(inp: &KappaInputs, variant: Variant) -> AppendixB {
     let c_bar = c_star / 2.0;
     // (B.16): tan x ≤ x/cos²(x̄) with x̄ = π√c̄/(2 G̲ √kd sin Δ̄).
     let cos2 = (PI * c_bar.sqrt() / (2.0 * g * kd.sqrt() * s)).cos().powi(2);
-    let _ = variant;
     let rho = (kd / kp + 1.0) * rho1 + 1.0 / (g * (kd * kd * kd).sqrt() * cos2);
     AppendixB { c_star, c_bar, tau_star, rho1, rho, alpha0: 1.0 / (rho * rho), alpha1: 1.0 / (rho * rho * c_bar) }
 }
@@ -282,8 +290,8 @@ pub fn section_4_3(inp: &KappaInputs, a: &AppendixA, b: &AppendixB, c: &Appendix
     let s2 = b.alpha1;
     let s3 = a.alpha1 * b.alpha1;
     let (d3, d1) = match variant {
-        Variant::AsPrinted | Variant::Paper => (4.0 * s3, 4.0 * s1),
-        Variant::Corrected => (4.0 * s3 * s3, 4.0 * s1 * s1),
+        Variant::AsPrinted => (4.0 * s3, 4.0 * s1),
+        Variant::Paper | Variant::Corrected => (4.0 * s3 * s3, 4.0 * s1 * s1),
     };
     let m = (s2 + (s2 * s2 + d3).sqrt()).max(s2 + 2.0 + ((s2 - 2.0).powi(2) + d1).sqrt());
     let chi_z0 = inp.g.hi * c.alpha_hat0 / (2.0 * s0) * m;

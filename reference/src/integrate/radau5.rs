@@ -7,13 +7,14 @@
 //!   z_i = h Σ_j a_ij f(t0 + c_j h, x0 + z_j),   x1 = x0 + z_3
 //! ```
 //!
-//! solved by Newton's method on the full 3n×3n real system (n is small here). Two Newton modes:
+//! solved by Newton's method on the full 3n×3n real system (n is small here), in two modes:
 //!
-//! * simplified: the matrix I − h (A ⊗ J(x0)) is factored once per step;
-//! * exact: the matrix [δ_ij I − h a_ij J(Y_j)] is rebuilt from the stage Jacobians in every
-//!   iteration. Used when the simplified iteration contracts poorly or diverges.
+//! * simplified: the matrix I − h (A ⊗ J(x0)) is factored once per step (Hairer & Wanner's
+//!   convergence-rate test decides convergence, or failure early);
+//! * exact, the fallback when the simplified iteration contracts poorly or diverges: the matrix
+//!   [δ_jk I − h a_jk J(Y_k)] is rebuilt from the stage Jacobians in every iteration.
 //!
-//! Error estimate (embedded method of order 3 that uses f(x0)):
+//! Error estimate (embedded method of order 3 that also uses f(x0)):
 //!
 //! ```text
 //!   err = (I − h γ0 J)⁻¹ [γ0 h f(x0) + Σ e_i z_i],   e = γ0 (−13 − 7√6, −13 + 7√6, −1)/3
@@ -25,10 +26,31 @@
 //!
 //! As in Hairer & Wanner's code the user tolerances are mapped to the ones the order-3 estimate
 //! is compared with: rtol' = 0.1 rtol^(2/3), atol' = rtol'·atol/rtol.
+//!
+//! ## Stiff, strongly nonlinear right-hand sides
+//!
+//! The backstepping gains κ(y) = Σ κ_i |y|^i sign y (κ_10 ~ 1e98) make the Newton iteration hard
+//! in a way that smaller steps do not cure: a state off the slow manifold by |y| ≈ 1e-6 relaxes
+//! on a time scale of 1e-70 s, far below what floating point resolves at t > 0, so the implicit
+//! step *must* jump across. On κ ≈ κ_p y^p Newton converges only linearly, at the rate
+//! 1 − 1/p, as on a root of multiplicity p. The exact mode therefore
+//!
+//! * takes its first step in full (it moves the slow components; through the curvature of y
+//!   that can make the fast residual jump — the next iterations fix it),
+//! * accelerates componentwise where consecutive Newton steps shrink at a steady rate ρ_i
+//!   (secant on the Newton step field, i.e. the multiplicity correction 1/(1 − ρ_i)), keeping
+//!   the accelerated point only if its residual is smaller,
+//! * judges convergence only from two consecutive plain steps (the rate after a jump says
+//!   nothing), and verifies the result with the simplified matrix at x0 (a spuriously
+//!   "converged" point off the manifold has a huge residual there).
+//!
+//! The starting guess is the extrapolated collocation polynomial of the last step or zero,
+//! whichever gives the smaller first simplified Newton step; never accepted without a measured
+//! contraction rate (at least two iterations).
 
-use super::dopri5::{initial_step, scaled_rms};
+use super::dopri5::initial_step;
 use super::{err_norm, fd_jacobian, Integrator, OdeSystem, SolveError, Stats, Tolerances};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dyn, LU};
 
 const SQ6: f64 = 2.449_489_742_783_178;
 const C: [f64; 3] = [(4.0 - SQ6) / 10.0, (4.0 + SQ6) / 10.0, 1.0];
@@ -48,29 +70,61 @@ const GROW_MAX: f64 = 8.0;
 const SHRINK_MAX: f64 = 5.0;
 /// Iterations allowed in the simplified and exact Newton modes.
 const NIT_SIMPLIFIED: usize = 7;
-const NIT_EXACT: usize = 12;
+const NIT_EXACT: usize = 16;
 /// Keep the Jacobian for the next step when Newton contracted at least this fast.
 const THETA_REUSE: f64 = 1e-3;
-/// Contraction rate above which the simplified iteration is judged poor and the exact one tried.
-const THETA_POOR: f64 = 0.3;
+/// Componentwise acceleration when consecutive Newton steps shrink at a rate in this range.
+const RHO_MIN: f64 = 0.2;
+const RHO_MAX: f64 = 0.995;
+const ACCEL_MAX: f64 = 200.0;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum NewtonMode {
-    Simplified,
-    Exact,
+type Lu = LU<f64, Dyn, Dyn>;
+
+/// A⁻¹ (rows: stages), to f64 precision.
+const AINV: [[f64; 3]; 3] = [
+    [3.224_744_871_391_588_5, 1.167_840_084_690_405_6, -0.253_197_264_742_181],
+    [-3.567_840_084_690_405, 0.775_255_128_608_411_1, 1.053_197_264_742_181],
+    [5.531_972_647_421_811, -7.531_972_647_421_809, 5.0],
+];
+
+/// p > 1 with (1 − 1/p)^p = ρ, for 0 < ρ < 1/e: the power of a residual that behaves like
+/// κ(y) ~ y^p along the Newton ray (one Newton step takes y to (1 − 1/p) y), i.e. the step
+/// multiple that reaches the root.
+fn power_from_ratio(rho: f64) -> f64 {
+    let lr = rho.ln();
+    // Start: large-p expansion ln ρ ≈ −1 − 1/(2p), or p ≈ 1 + ρ for small ρ.
+    let mut p = if lr < -1.05 { (1.0 / (2.0 * (-1.0 - lr))).max(1.0 + rho) } else { 10.0 };
+    p = p.max(1.0 + 1e-9);
+    for _ in 0..30 {
+        let g = p * (1.0 - 1.0 / p).ln() - lr;
+        let dg = (1.0 - 1.0 / p).ln() + 1.0 / (p - 1.0);
+        let pn = p - g / dg;
+        let pn = if pn <= 1.0 { 0.5 * (p + 1.0) } else { pn };
+        if (pn - p).abs() <= 1e-10 * p {
+            p = pn;
+            break;
+        }
+        p = pn;
+    }
+    p.clamp(1.0, ACCEL_MAX)
+}
+
+fn dbg_on() -> bool {
+    static F: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *F.get_or_init(|| std::env::var("RDBG").is_ok())
 }
 
 /// Result of one Newton solve of the stage equations.
 enum Newton {
-    Converged { iters: usize, theta: f64 },
-    /// `fac` is the suggested step reduction factor (< 1); `poor` says that the iteration ran
-    /// (contracted too slowly or diverged) rather than met a non-finite value or a singular matrix.
-    Failed { fac: f64, theta: f64 },
+    /// `exact`: the exact mode was needed.
+    Converged { iters: usize, theta: f64, exact: bool },
+    /// `fac`: suggested step reduction factor (< 1).
+    Failed { fac: f64 },
 }
 
 /// Implicit Radau IIA (3 stages, order 5) with step-size control. Keeps its step size, Jacobian
 /// and the last collocation polynomial (for the Newton starting guess) between
-/// [`Integrator::advance`] calls, as long as the state it is called with is the one it returned.
+/// [`Integrator::advance`] calls, as long as it is called with the state it returned.
 #[derive(Debug, Clone)]
 pub struct Radau5 {
     pub tol: Tolerances,
@@ -78,32 +132,166 @@ pub struct Radau5 {
     /// Proposed next step size magnitude (0 = choose automatically).
     h: f64,
     n: usize,
-    // Where the integrator left off: (t, x) and f there, valid if `cont_valid`.
+    /// Where the integrator left off: (t, x), f there, and the last step's stage increments
+    /// and signed step (for extrapolation), valid if `cont_valid`.
     cont_valid: bool,
     last_t: f64,
     last_x: Vec<f64>,
     last_f: Vec<f64>,
-    /// Stage increments z (3n) and signed step of the last accepted step (extrapolation).
     last_z: Vec<f64>,
     last_hd: f64,
-    /// Jacobian at the start point of the current step, or an older one (`jac_fresh` false).
+    /// Jacobian at the start of the current step (`jac_fresh`) or at an earlier point.
     jac: DMatrix<f64>,
     jac_valid: bool,
     jac_fresh: bool,
     faccon: f64,
+    /// Step size bound from Newton's difficulty (see `advance`).
+    h_newton: f64,
     // Gustafsson's predictive controller memory.
     h_acc: f64,
     err_acc: f64,
-    // Work buffers.
+    w: Work,
+}
+
+/// Work buffers (3n-long unless noted).
+#[derive(Debug, Clone)]
+struct Work {
     z: Vec<f64>,
-    dz: DVector<f64>,
     fz: Vec<f64>,
+    r: Vec<f64>,
+    dz: DVector<f64>,
+    dz_old: Vec<f64>,
+    z_start: Vec<f64>,
+    zt: Vec<f64>,
+    ft: Vec<f64>,
+    rt: Vec<f64>,
+    za: Vec<f64>,
+    fa: Vec<f64>,
+    ra: Vec<f64>,
+    /// n-long.
     ys: Vec<f64>,
-    stage_jac: [DMatrix<f64>; 3],
     f0: Vec<f64>,
+    x0: Vec<f64>,
     x1: Vec<f64>,
-    ev: DVector<f64>,
     tmp: Vec<f64>,
+    ev: DVector<f64>,
+    stage_jac: [DMatrix<f64>; 3],
+}
+
+impl Work {
+    fn new(n: usize) -> Self {
+        let v3 = || vec![0.0; 3 * n];
+        Self {
+            z: v3(),
+            fz: v3(),
+            r: v3(),
+            dz: DVector::zeros(3 * n),
+            dz_old: v3(),
+            z_start: v3(),
+            zt: v3(),
+            ft: v3(),
+            rt: v3(),
+            za: v3(),
+            fa: v3(),
+            ra: v3(),
+            ys: vec![0.0; n],
+            f0: vec![0.0; n],
+            x0: vec![0.0; n],
+            x1: vec![0.0; n],
+            tmp: vec![0.0; n],
+            ev: DVector::zeros(n),
+            stage_jac: [DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, n)],
+        }
+    }
+}
+
+/// RMS norm of a 3n stage vector scaled by atol + rtol|x0| (overflow-safe).
+fn stage_norm(v: &[f64], x0: &[f64], tol: &Tolerances) -> f64 {
+    let n = x0.len();
+    let mut m = 0.0f64;
+    for (k, vk) in v.iter().enumerate() {
+        let r = (vk / (tol.atol + tol.rtol * x0[k % n].abs())).abs();
+        if r.is_nan() {
+            return f64::NAN;
+        }
+        m = m.max(r);
+    }
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    let s: f64 = v.iter().enumerate().map(|(k, vk)| (vk / (tol.atol + tol.rtol * x0[k % n].abs()) / m).powi(2)).sum();
+    m * (s / v.len().max(1) as f64).sqrt()
+}
+
+/// Residual r = −z + h (A ⊗ I) F of the stage equations.
+fn residual(n: usize, hd: f64, z: &[f64], fz: &[f64], r: &mut [f64]) {
+    for j in 0..3 {
+        for i in 0..n {
+            let s = A[j][0] * fz[i] + A[j][1] * fz[n + i] + A[j][2] * fz[2 * n + i];
+            r[j * n + i] = hd * s - z[j * n + i];
+        }
+    }
+}
+
+/// Evaluates f at the stages x0 + z_j into `fz`. False on a non-finite value.
+#[allow(clippy::too_many_arguments)]
+fn eval_stages(sys: &dyn OdeSystem, t0: f64, x0: &[f64], hd: f64, z: &[f64], fz: &mut [f64], ys: &mut [f64], stats: &mut Stats) -> bool {
+    let n = x0.len();
+    for j in 0..3 {
+        for i in 0..n {
+            ys[i] = x0[i] + z[j * n + i];
+        }
+        sys.rhs(t0 + C[j] * hd, ys, &mut fz[j * n..(j + 1) * n]);
+    }
+    stats.rhs_evals += 3;
+    fz.iter().all(|v| v.is_finite())
+}
+
+fn eval_jac(sys: &dyn OdeSystem, t: f64, x: &[f64], fx: &[f64], jac: &mut DMatrix<f64>, stats: &mut Stats) {
+    stats.jac_evals += 1;
+    if !sys.jacobian(t, x, jac) {
+        fd_jacobian(sys, t, x, fx, jac);
+        stats.rhs_evals += x.len();
+    }
+}
+
+/// Factors the Newton matrix in the stage-local form (A⁻¹/h ⊗ I) − diag(J_1, J_2, J_3), which is
+/// (A⁻¹ ⊗ I)/h times [δ_jk I − h a_jk J_k]: the same Newton step, but each stage's Jacobian stays
+/// in its own diagonal block, so stages whose stiff rows differ by many orders of magnitude do
+/// not cancel each other in the elimination. None if singular or non-finite.
+fn factor_stage_matrix(n: usize, hd: f64, jacs: [&DMatrix<f64>; 3], stats: &mut Stats) -> Option<Lu> {
+    let mut m = DMatrix::<f64>::zeros(3 * n, 3 * n);
+    for bj in 0..3 {
+        for bk in 0..3 {
+            let s = AINV[bj][bk] / hd;
+            for i in 0..n {
+                m[(bj * n + i, bk * n + i)] = s;
+            }
+        }
+        let jk = jacs[bj];
+        for c in 0..n {
+            for r in 0..n {
+                m[(bj * n + r, bj * n + c)] -= jk[(r, c)];
+            }
+        }
+    }
+    stats.lu_decomps += 1;
+    if m.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let lu = m.lu();
+    lu.is_invertible().then_some(lu)
+}
+
+/// Newton step: solves the stage matrix for the residual r = −z + h (A ⊗ I) F, i.e.
+/// dz = M⁻¹ (A⁻¹ ⊗ I) r / h. False if the solve fails or gives a non-finite value.
+fn newton_solve(lu: &Lu, n: usize, hd: f64, r: &[f64], dz: &mut DVector<f64>) -> bool {
+    for j in 0..3 {
+        for i in 0..n {
+            dz[j * n + i] = (AINV[j][0] * r[i] + AINV[j][1] * r[n + i] + AINV[j][2] * r[2 * n + i]) / hd;
+        }
+    }
+    lu.solve_mut(dz) && dz.iter().all(|v| v.is_finite())
 }
 
 impl Radau5 {
@@ -123,17 +311,10 @@ impl Radau5 {
             jac_valid: false,
             jac_fresh: false,
             faccon: 1.0,
+            h_newton: f64::INFINITY,
             h_acc: 0.0,
             err_acc: 1e-2,
-            z: Vec::new(),
-            dz: DVector::zeros(0),
-            fz: Vec::new(),
-            ys: Vec::new(),
-            stage_jac: [DMatrix::zeros(0, 0), DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)],
-            f0: Vec::new(),
-            x1: Vec::new(),
-            ev: DVector::zeros(0),
-            tmp: Vec::new(),
+            w: Work::new(0),
         }
     }
 
@@ -143,187 +324,40 @@ impl Radau5 {
     }
 
     fn ensure(&mut self, n: usize) {
-        if self.n != n {
+        if self.n != n || self.w.x0.len() != n {
             self.n = n;
             self.last_x = vec![0.0; n];
             self.last_f = vec![0.0; n];
             self.last_z = vec![0.0; 3 * n];
             self.jac = DMatrix::zeros(n, n);
-            self.z = vec![0.0; 3 * n];
-            self.dz = DVector::zeros(3 * n);
-            self.fz = vec![0.0; 3 * n];
-            self.ys = vec![0.0; n];
-            self.stage_jac = [DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, n)];
-            self.f0 = vec![0.0; n];
-            self.x1 = vec![0.0; n];
-            self.ev = DVector::zeros(n);
-            self.tmp = vec![0.0; n];
+            self.w = Work::new(n);
             self.cont_valid = false;
             self.jac_valid = false;
         }
     }
 
-    /// Tolerances the order-3 error estimate and the Newton test are compared with.
+    /// Tolerances that the order-3 error estimate and the Newton test are compared with.
     fn internal_tol(&self) -> Tolerances {
         let mut t = self.tol;
         let rtol = self.tol.rtol.max(1e-15);
         let r = 0.1 * rtol.powf(2.0 / 3.0);
-        t.atol = r * self.tol.atol / rtol;
+        t.atol = r * self.tol.atol.max(0.0) / rtol;
+        if !(t.atol > 0.0) {
+            t.atol = f64::MIN_POSITIVE;
+        }
         t.rtol = r;
         t
     }
 
-    fn eval_jac(sys: &dyn OdeSystem, t: f64, x: &[f64], fx: &[f64], jac: &mut DMatrix<f64>, stats: &mut Stats) {
-        stats.jac_evals += 1;
-        if !sys.jacobian(t, x, jac) {
-            fd_jacobian(sys, t, x, fx, jac);
-            stats.rhs_evals += x.len();
-        }
-    }
-
-    /// Evaluates f at the three stages x0 + z_j into `fz`. Returns false on a non-finite value.
-    fn eval_stages(&mut self, sys: &dyn OdeSystem, t0: f64, x0: &[f64], hd: f64) -> bool {
+    /// Extrapolates the last collocation polynomial to the stages of a step `hd` into `out`.
+    /// False if there is nothing to extrapolate from.
+    fn extrapolate(&self, hd: f64, out: &mut [f64]) -> bool {
         let n = self.n;
-        for j in 0..3 {
-            for i in 0..n {
-                self.ys[i] = x0[i] + self.z[j * n + i];
-            }
-            sys.rhs(t0 + C[j] * hd, &self.ys, &mut self.fz[j * n..(j + 1) * n]);
+        if !self.cont_valid || self.last_hd == 0.0 {
+            return false;
         }
-        self.stats.rhs_evals += 3;
-        self.fz.iter().all(|v| v.is_finite())
-    }
-
-    /// Builds and factors the Newton matrix [δ_jk I − h a_jk J_k].
-    fn newton_matrix(&mut self, hd: f64, mode: NewtonMode) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
-        let n = self.n;
-        let mut m = DMatrix::<f64>::identity(3 * n, 3 * n);
-        for bj in 0..3 {
-            for bk in 0..3 {
-                let jk = match mode {
-                    NewtonMode::Simplified => &self.jac,
-                    NewtonMode::Exact => &self.stage_jac[bk],
-                };
-                let s = hd * A[bj][bk];
-                for r in 0..n {
-                    for c in 0..n {
-                        m[(bj * n + r, bk * n + c)] -= s * jk[(r, c)];
-                    }
-                }
-            }
-        }
-        self.stats.lu_decomps += 1;
-        if m.iter().any(|v| !v.is_finite()) {
-            return None;
-        }
-        let lu = m.lu();
-        if lu.is_invertible() {
-            Some(lu)
-        } else {
-            None
-        }
-    }
-
-    /// Newton iteration on the stage equations, starting from `self.z`.
-    #[allow(clippy::too_many_arguments)]
-    fn newton(
-        &mut self,
-        sys: &dyn OdeSystem,
-        t0: f64,
-        x0: &[f64],
-        hd: f64,
-        mode: NewtonMode,
-        itol: &Tolerances,
-        fnewt: f64,
-    ) -> Newton {
-        let n = self.n;
-        let nit = match mode {
-            NewtonMode::Simplified => NIT_SIMPLIFIED,
-            NewtonMode::Exact => NIT_EXACT,
-        };
-        let mut lu = None;
-        if mode == NewtonMode::Simplified {
-            lu = self.newton_matrix(hd, mode);
-            if lu.is_none() {
-                return Newton::Failed { fac: 0.5, theta: f64::INFINITY };
-            }
-        }
-        self.faccon = self.faccon.max(f64::EPSILON).powf(0.8);
-        let mut theta = 0.0f64;
-        let mut thq_old = 0.0f64;
-        let mut dyn_old = 0.0f64;
-        for k in 0..nit {
-            if !self.eval_stages(sys, t0, x0, hd) {
-                return Newton::Failed { fac: 0.25, theta: f64::INFINITY };
-            }
-            if mode == NewtonMode::Exact {
-                for j in 0..3 {
-                    for i in 0..n {
-                        self.ys[i] = x0[i] + self.z[j * n + i];
-                    }
-                    let (fj, sj) = (&self.fz[j * n..(j + 1) * n], &mut self.stage_jac[j]);
-                    Self::eval_jac(sys, t0 + C[j] * hd, &self.ys, fj, sj, &mut self.stats);
-                }
-                lu = self.newton_matrix(hd, mode);
-            }
-            let Some(lu_ref) = lu.as_ref() else {
-                return Newton::Failed { fac: 0.5, theta: f64::INFINITY };
-            };
-            // Residual r = −z + h (A ⊗ I) F.
-            for j in 0..3 {
-                for i in 0..n {
-                    let mut s = 0.0;
-                    for l in 0..3 {
-                        s += A[j][l] * self.fz[l * n + i];
-                    }
-                    self.dz[j * n + i] = hd * s - self.z[j * n + i];
-                }
-            }
-            if !lu_ref.solve_mut(&mut self.dz) {
-                return Newton::Failed { fac: 0.5, theta: f64::INFINITY };
-            }
-            let dyno = newton_norm(self.dz.as_slice(), x0, itol);
-            if !dyno.is_finite() {
-                return Newton::Failed { fac: 0.25, theta: f64::INFINITY };
-            }
-            if k >= 1 {
-                let thq = dyno / dyn_old;
-                theta = if k == 1 { thq } else { (thq * thq_old).sqrt() };
-                thq_old = thq;
-                if theta < 0.99 {
-                    self.faccon = theta / (1.0 - theta);
-                    let remaining = (nit - 1 - k) as i32;
-                    let dyth = self.faccon * dyno * theta.powi(remaining) / fnewt;
-                    if dyth >= 1.0 {
-                        // Will not converge within the iteration limit.
-                        let qnewt = dyth.clamp(1e-4, 20.0);
-                        let fac = 0.8 * qnewt.powf(-1.0 / (4.0 + remaining as f64));
-                        return Newton::Failed { fac, theta };
-                    }
-                } else {
-                    return Newton::Failed { fac: 0.5, theta };
-                }
-            }
-            dyn_old = dyno.max(f64::EPSILON);
-            for (zi, di) in self.z.iter_mut().zip(self.dz.iter()) {
-                *zi += di;
-            }
-            if self.faccon * dyno <= fnewt {
-                return Newton::Converged { iters: k + 1, theta };
-            }
-        }
-        Newton::Failed { fac: 0.5, theta }
-    }
-
-    /// Starting guess for z: the last collocation polynomial extrapolated to the new stages, or 0.
-    fn start_guess(&mut self, hd: f64, use_extrapolation: bool) {
-        let n = self.n;
-        if !use_extrapolation || !self.cont_valid || self.last_hd == 0.0 {
-            self.z.iter_mut().for_each(|v| *v = 0.0);
-            return;
-        }
-        // Cubic through (0, 0), (c1, z1), (c2, z2), (1, z3) in s = (t − t_prev)/h_prev, evaluated at
-        // s = 1 + c_j r and shifted to the new origin (x1 = x_prev + z3).
+        // Cubic through (0, 0), (c1, z1), (c2, z2), (1, z3) in s = (t − t_prev)/h_prev, at
+        // s = 1 + c_j r, shifted to the new origin x_prev + z3.
         let r = hd / self.last_hd;
         let nodes = [0.0, C[0], C[1], C[2]];
         for j in 0..3 {
@@ -339,52 +373,257 @@ impl Radau5 {
                 *wk = p;
             }
             for i in 0..n {
-                let v = w[1] * self.last_z[i] + w[2] * self.last_z[n + i] + w[3] * self.last_z[2 * n + i];
-                self.z[j * n + i] = v - self.last_z[2 * n + i];
+                let z = &self.last_z;
+                out[j * n + i] = w[1] * z[i] + w[2] * z[n + i] + w[3] * z[2 * n + i] - z[2 * n + i];
             }
         }
-        if self.z.iter().any(|v| !v.is_finite()) {
-            self.z.iter_mut().for_each(|v| *v = 0.0);
-        }
+        out.iter().all(|v| v.is_finite())
     }
 
-    /// Embedded error estimate, filtered by (I − h γ0 J)⁻¹. `refine` re-evaluates f at x0 + err.
-    fn error_estimate(
-        &mut self,
-        sys: &dyn OdeSystem,
-        t0: f64,
-        x0: &[f64],
-        hd: f64,
-        lu_e: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
-        itol: &Tolerances,
-        refine: bool,
-    ) -> f64 {
+    /// Picks the starting guess (into w.z_start, with f and the residual there in w.fz / w.r):
+    /// the extrapolation, unless zero gives the smaller simplified Newton step.
+    #[allow(clippy::too_many_arguments)]
+    fn choose_guess(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, itol: &Tolerances, lu: &Lu, allow_extrapolation: bool) -> bool {
         let n = self.n;
-        let mut zsum = vec![0.0; n];
-        for (i, zs) in zsum.iter_mut().enumerate() {
-            *zs = GAMMA0 * (DD[0] * self.z[i] + DD[1] * self.z[n + i] + DD[2] * self.z[2 * n + i]);
+        let w = &mut self.w;
+        w.zt.iter_mut().for_each(|v| *v = 0.0);
+        let ok0 = eval_stages(sys, t0, &w.x0, hd, &w.zt, &mut w.ft, &mut w.ys, &mut self.stats);
+        let m0 = if ok0 {
+            residual(n, hd, &w.zt, &w.ft, &mut w.rt);
+            if newton_solve(lu, n, hd, &w.rt, &mut w.dz) {
+                stage_norm(w.dz.as_slice(), &w.x0, itol)
+            } else {
+                f64::INFINITY
+            }
+        } else {
+            f64::INFINITY
+        };
+        let mut use_ext = false;
+        let mut za = std::mem::take(&mut self.w.za);
+        if allow_extrapolation && self.extrapolate(hd, &mut za) {
+            let w = &mut self.w;
+            if eval_stages(sys, t0, &w.x0, hd, &za, &mut w.fa, &mut w.ys, &mut self.stats) {
+                residual(n, hd, &za, &w.fa, &mut w.ra);
+                if newton_solve(lu, n, hd, &w.ra, &mut w.dz) {
+                    let me = stage_norm(w.dz.as_slice(), &w.x0, itol);
+                    use_ext = me < m0 || !m0.is_finite();
+                }
+            }
         }
+        let w = &mut self.w;
+        w.za = za;
+        if use_ext {
+            w.z_start.copy_from_slice(&w.za);
+            w.fz.copy_from_slice(&w.fa);
+            w.r.copy_from_slice(&w.ra);
+        } else {
+            w.z_start.copy_from_slice(&w.zt);
+            w.fz.copy_from_slice(&w.ft);
+            w.r.copy_from_slice(&w.rt);
+        }
+        use_ext || ok0
+    }
+
+    /// Simplified Newton from w.z_start (w.fz, w.r evaluated there), with the factored
+    /// I − h A ⊗ J(x0); Hairer & Wanner's rate-based test, but never converged before the rate is
+    /// measured.
+    fn newton_simplified(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, itol: &Tolerances, fnewt: f64, lu: &Lu) -> Newton {
+        let n = self.n;
+        let nit = NIT_SIMPLIFIED;
+        let w = &mut self.w;
+        w.z.copy_from_slice(&w.z_start);
+        self.faccon = self.faccon.max(f64::EPSILON).powf(0.8);
+        let mut theta = 0.0f64;
+        let mut thq_old = 0.0f64;
+        let mut dyn_old = 0.0f64;
+        for k in 0..nit {
+            if k > 0 {
+                if !eval_stages(sys, t0, &w.x0, hd, &w.z, &mut w.fz, &mut w.ys, &mut self.stats) {
+                    return Newton::Failed { fac: 0.25 };
+                }
+                residual(n, hd, &w.z, &w.fz, &mut w.r);
+            }
+            if !newton_solve(lu, n, hd, &w.r, &mut w.dz) {
+                return Newton::Failed { fac: 0.5 };
+            }
+            let dyno = stage_norm(w.dz.as_slice(), &w.x0, itol);
+            if !dyno.is_finite() {
+                return Newton::Failed { fac: 0.25 };
+            }
+            if k >= 1 {
+                let thq = dyno / dyn_old;
+                theta = if k == 1 { thq } else { (thq * thq_old).sqrt() };
+                thq_old = thq;
+                if theta < 0.99 {
+                    self.faccon = theta / (1.0 - theta);
+                    let remaining = (nit - 1 - k) as i32;
+                    let dyth = self.faccon * dyno * theta.powi(remaining) / fnewt;
+                    if dyth >= 1.0 {
+                        // Will not converge within the iteration limit.
+                        let qnewt = dyth.clamp(1e-4, 20.0);
+                        return Newton::Failed { fac: 0.8 * qnewt.powf(-1.0 / (4.0 + remaining as f64)) };
+                    }
+                } else {
+                    return Newton::Failed { fac: 0.5 };
+                }
+            }
+            dyn_old = dyno.max(f64::EPSILON);
+            for (zi, di) in w.z.iter_mut().zip(w.dz.iter()) {
+                *zi += di;
+            }
+            if k >= 2 && self.faccon * dyno <= fnewt {
+                return Newton::Converged { iters: k + 1, theta, exact: false };
+            }
+        }
+        Newton::Failed { fac: 0.5 }
+    }
+
+    /// Exact Newton from w.z_start (w.fz, w.r evaluated there); see the module docs.
+    fn newton_exact(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, itol: &Tolerances, fnewt: f64) -> Newton {
+        let n = self.n;
+        let w = &mut self.w;
+        w.z.copy_from_slice(&w.z_start);
+        let mut merit = stage_norm(&w.r, &w.x0, itol);
+        let mut dyn_old = 0.0f64;
+        // Whether the previous step was a plain Newton step, and not the first one.
+        let mut prev_plain = false;
+        // Largest residual ratio of the last plain step over the significant components.
+        let mut rho_max = 1.0f64;
+        let mut iters = 0;
+        let mut theta = 1.0;
+        loop {
+            if iters >= NIT_EXACT {
+                return Newton::Failed { fac: 0.5 };
+            }
+            iters += 1;
+            for j in 0..3 {
+                for i in 0..n {
+                    w.ys[i] = w.x0[i] + w.z[j * n + i];
+                }
+                eval_jac(sys, t0 + C[j] * hd, &w.ys, &w.fz[j * n..(j + 1) * n], &mut w.stage_jac[j], &mut self.stats);
+            }
+            let Some(lu) = factor_stage_matrix(n, hd, [&w.stage_jac[0], &w.stage_jac[1], &w.stage_jac[2]], &mut self.stats) else {
+                return Newton::Failed { fac: 0.5 };
+            };
+            if !newton_solve(&lu, n, hd, &w.r, &mut w.dz) {
+                return Newton::Failed { fac: 0.5 };
+            }
+            let dyno = stage_norm(w.dz.as_slice(), &w.x0, itol);
+            if !dyno.is_finite() {
+                return Newton::Failed { fac: 0.25 };
+            }
+            if dbg_on() { eprintln!("  exact it={iters} merit={merit:.3e} dyno={dyno:.3e} prev_plain={prev_plain} rho_max={rho_max:.2e} fd=[{:.2e},{:.2e},{:.2e}] z=[{:.3e},{:.3e},{:.3e} | {:.3e},{:.3e},{:.3e} | {:.3e},{:.3e},{:.3e}]", w.fz[2], w.fz[5], w.fz[8], w.z[0],w.z[1],w.z[2],w.z[3],w.z[4],w.z[5],w.z[6],w.z[7],w.z[8]); }
+            let mut state_ok = dyno <= 1e-3 * fnewt;
+            if prev_plain {
+                theta = dyno / dyn_old;
+                state_ok |= theta < 1.0 && theta / (1.0 - theta) * dyno <= fnewt;
+            }
+            // Converged in the state; also require the residual to be small or to have been
+            // shrinking superlinearly (otherwise a stiff component is still off its manifold).
+            if state_ok && (merit <= 1.0 || rho_max < 0.05) {
+                for (zi, di) in w.z.iter_mut().zip(w.dz.iter()) {
+                    *zi += di;
+                }
+                break;
+            }
+            // Plain step.
+            for k in 0..3 * n {
+                w.zt[k] = w.z[k] + w.dz[k];
+            }
+            let ok_plain = eval_stages(sys, t0, &w.x0, hd, &w.zt, &mut w.ft, &mut w.ys, &mut self.stats);
+            let m_plain = if ok_plain {
+                residual(n, hd, &w.zt, &w.ft, &mut w.rt);
+                stage_norm(&w.rt, &w.x0, itol)
+            } else {
+                f64::INFINITY
+            };
+            // Per-component power-law acceleration from the residual ratio of the plain step.
+            let mut m_acc = f64::INFINITY;
+            let mut rho_new = 0.0f64;
+            if ok_plain {
+                let mut any = false;
+                for j in 0..3 {
+                    for i in 0..n {
+                        let k = j * n + i;
+                        // Stage-local residuals (A⁻¹ ⊗ I) r before and after the plain step.
+                        let (mut g0, mut g1) = (0.0, 0.0);
+                        for l in 0..3 {
+                            g0 += AINV[j][l] * w.r[l * n + i];
+                            g1 += AINV[j][l] * w.rt[l * n + i];
+                        }
+                        let sc = itol.atol + itol.rtol * w.x0[i].abs();
+                        let mut s = 1.0;
+                        if (g0 / sc).abs() > 1.0 {
+                            let rho = g1 / g0;
+                            rho_new = rho_new.max(rho.abs());
+                            if rho > 1e-3 && rho < 0.36 {
+                                s = power_from_ratio(rho);
+                                any = true;
+                            } else if (0.36..0.6).contains(&rho) {
+                                // Mixed powers (the effective power falls along the ray).
+                                s = 2.5;
+                                any = true;
+                            }
+                        }
+                        w.za[k] = w.z[k] + s * w.dz[k];
+                    }
+                }
+                if any && eval_stages(sys, t0, &w.x0, hd, &w.za, &mut w.fa, &mut w.ys, &mut self.stats) {
+                    residual(n, hd, &w.za, &w.fa, &mut w.ra);
+                    m_acc = stage_norm(&w.ra, &w.x0, itol);
+                }
+            }
+            dyn_old = dyno.max(f64::EPSILON);
+            if m_acc < m_plain {
+                std::mem::swap(&mut w.z, &mut w.za);
+                std::mem::swap(&mut w.fz, &mut w.fa);
+                std::mem::swap(&mut w.r, &mut w.ra);
+                merit = m_acc;
+                prev_plain = false;
+                rho_max = 1.0;
+            } else if ok_plain && m_plain.is_finite() {
+                std::mem::swap(&mut w.z, &mut w.zt);
+                std::mem::swap(&mut w.fz, &mut w.ft);
+                std::mem::swap(&mut w.r, &mut w.rt);
+                merit = m_plain;
+                prev_plain = iters > 1;
+                rho_max = rho_new;
+            } else {
+                return Newton::Failed { fac: 0.25 };
+            }
+        }
+        self.faccon = (theta / (1.0 - theta)).clamp(f64::EPSILON, 1.0);
+        Newton::Converged { iters, theta, exact: true }
+    }
+
+    /// Embedded error estimate, filtered by (I − h γ0 J)⁻¹ (`lu_e`); `refine` re-evaluates f at
+    /// x0 + err when the first estimate fails.
+    fn error_estimate(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, lu_e: &Lu, itol: &Tolerances, refine: bool) -> f64 {
+        let n = self.n;
+        let w = &mut self.w;
         for i in 0..n {
-            self.ev[i] = GAMMA0 * hd * self.f0[i] + zsum[i];
+            w.tmp[i] = GAMMA0 * (DD[0] * w.z[i] + DD[1] * w.z[n + i] + DD[2] * w.z[2 * n + i]);
+            w.ev[i] = GAMMA0 * hd * w.f0[i] + w.tmp[i];
         }
-        if !lu_e.solve_mut(&mut self.ev) {
+        if !lu_e.solve_mut(&mut w.ev) {
             return f64::INFINITY;
         }
-        let mut err = err_norm(self.ev.as_slice(), x0, &self.x1, itol);
+        let mut err = err_norm(w.ev.as_slice(), &w.x0, &w.x1, itol);
         if refine && !(err < 1.0) && err.is_finite() {
             for i in 0..n {
-                self.ys[i] = x0[i] + self.ev[i];
+                w.ys[i] = w.x0[i] + w.ev[i];
             }
-            sys.rhs(t0, &self.ys, &mut self.tmp);
+            let mut fr = vec![0.0; n];
+            sys.rhs(t0, &w.ys, &mut fr);
             self.stats.rhs_evals += 1;
-            if self.tmp.iter().all(|v| v.is_finite()) {
+            if fr.iter().all(|v| v.is_finite()) {
                 for i in 0..n {
-                    self.ev[i] = GAMMA0 * hd * self.tmp[i] + zsum[i];
+                    w.ev[i] = GAMMA0 * hd * fr[i] + w.tmp[i];
                 }
-                if !lu_e.solve_mut(&mut self.ev) {
+                if !lu_e.solve_mut(&mut w.ev) {
                     return f64::INFINITY;
                 }
-                err = err_norm(self.ev.as_slice(), x0, &self.x1, itol);
+                err = err_norm(w.ev.as_slice(), &w.x0, &w.x1, itol);
             }
         }
         if err.is_nan() {
@@ -393,24 +632,42 @@ impl Radau5 {
             err
         }
     }
-}
 
-/// RMS norm of a 3n stage vector with the scale of x0 (overflow-safe).
-fn newton_norm(v: &[f64], x0: &[f64], tol: &Tolerances) -> f64 {
-    let n = x0.len();
-    let mut m = 0.0f64;
-    for (k, vk) in v.iter().enumerate() {
-        let r = (vk / (tol.atol + tol.rtol * x0[k % n].abs())).abs();
-        if r.is_nan() {
-            return f64::NAN;
+    /// Solves the stage equations for a step `hd` from (t0, w.x0): simplified Newton, then (J
+    /// refreshed if stale) again, then exact Newton.
+    fn solve_stages(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, itol: &Tolerances, fnewt: f64, extrapolate: bool) -> Newton {
+        let n = self.n;
+        let mut refreshed = false;
+        loop {
+            let lu_s = factor_stage_matrix(n, hd, [&self.jac, &self.jac, &self.jac], &mut self.stats);
+            let Some(lu) = lu_s.as_ref() else {
+                return Newton::Failed { fac: 0.5 };
+            };
+            if !self.choose_guess(sys, t0, hd, itol, lu, extrapolate) {
+                return Newton::Failed { fac: 0.25 };
+            }
+            let res = self.newton_simplified(sys, t0, hd, itol, fnewt, lu);
+            if dbg_on() { eprintln!("  guess z_start={:?} f={:?}", self.w.z_start, self.w.fz); }
+            if dbg_on() { eprintln!("  simplified: {}", match res { Newton::Converged{iters,..} => format!("conv {iters}"), Newton::Failed{fac} => format!("fail {fac}") }); }
+            if let c @ Newton::Converged { .. } = res {
+                return c;
+            }
+            if !self.jac_fresh && !refreshed {
+                let w = &mut self.w;
+                eval_jac(sys, t0, &w.x0, &w.f0, &mut self.jac, &mut self.stats);
+                self.jac_fresh = true;
+                refreshed = true;
+                continue;
+            }
+            // Exact Newton from the same guess (w.fz, w.r were overwritten by the simplified run).
+            let w = &mut self.w;
+            if !eval_stages(sys, t0, &w.x0, hd, &w.z_start, &mut w.fz, &mut w.ys, &mut self.stats) {
+                return Newton::Failed { fac: 0.25 };
+            }
+            residual(n, hd, &w.z_start, &w.fz, &mut w.r);
+            return self.newton_exact(sys, t0, hd, itol, fnewt);
         }
-        m = m.max(r);
     }
-    if m == 0.0 || !m.is_finite() {
-        return m;
-    }
-    let s: f64 = v.iter().enumerate().map(|(k, vk)| (vk / (tol.atol + tol.rtol * x0[k % n].abs()) / m).powi(2)).sum();
-    m * (s / v.len().max(1) as f64).sqrt()
 }
 
 impl Integrator for Radau5 {
@@ -429,15 +686,15 @@ impl Integrator for Radau5 {
         // Continue from where we left off only if called with the state we returned.
         let same = self.cont_valid && self.last_t == *t && self.last_x.as_slice() == &x[..] && self.last_hd * dir > 0.0;
         if same {
-            self.f0.copy_from_slice(&self.last_f);
+            self.w.f0.copy_from_slice(&self.last_f);
         } else {
             self.cont_valid = false;
             self.jac_valid = false;
             self.h_acc = 0.0;
-            sys.rhs(*t, x, &mut self.f0);
+            sys.rhs(*t, x, &mut self.w.f0);
             self.stats.rhs_evals += 1;
         }
-        if self.f0.iter().any(|v| !v.is_finite()) || x.iter().any(|v| !v.is_finite()) {
+        if self.w.f0.iter().any(|v| !v.is_finite()) || x.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NonFinite { t: *t });
         }
 
@@ -448,17 +705,14 @@ impl Integrator for Radau5 {
             h = if self.tol.h_init > 0.0 {
                 self.tol.h_init
             } else {
-                let f0 = self.f0.clone();
-                initial_step(sys, *t, x, &f0, dir, span.abs(), 5, &itol, &mut self.stats)
+                initial_step(sys, *t, x, &self.w.f0, dir, span.abs(), 5, &itol, &mut self.stats)
             };
         }
         h = h.min(h_max);
 
         let mut steps = 0usize;
         let mut last_rejected = false;
-        let mut newton_fail_streak = 0usize;
-        let mut x0_buf = vec![0.0; n];
-        let x0 = &mut x0_buf[..];
+        let mut newton_failed = false;
         loop {
             let remaining = (t_end - *t) * dir;
             if remaining <= 0.0 {
@@ -466,76 +720,68 @@ impl Integrator for Radau5 {
             }
             if steps >= self.tol.max_steps {
                 self.h = h;
+                self.cont_valid = false;
                 return Err(SolveError::TooManySteps { t: *t, steps });
             }
             steps += 1;
             let h_min = 10.0 * f64::EPSILON * t.abs();
             if !(h > h_min) {
-                self.h = h;
+                self.h = 0.0;
                 self.cont_valid = false;
-                return Err(if newton_fail_streak > 0 {
-                    SolveError::NewtonFailed { t: *t, h }
-                } else {
-                    SolveError::StepTooSmall { t: *t, h }
-                });
+                return Err(if newton_failed { SolveError::NewtonFailed { t: *t, h } } else { SolveError::StepTooSmall { t: *t, h } });
             }
             let last = h * 1.01 >= remaining;
             let hs = if last { remaining } else { h };
             let hd = dir * hs;
             let t0 = *t;
-            x0.copy_from_slice(x);
+            self.w.x0.copy_from_slice(x);
 
             if !self.jac_valid {
-                Self::eval_jac(sys, t0, x0, &self.f0, &mut self.jac, &mut self.stats);
+                let w = &mut self.w;
+                eval_jac(sys, t0, &w.x0, &w.f0, &mut self.jac, &mut self.stats);
                 self.jac_valid = true;
                 self.jac_fresh = true;
             }
 
-            // Newton: simplified first; on poor contraction refresh J, then go exact.
-            self.start_guess(hd, !first);
-            let mut outcome = self.newton(sys, t0, x0, hd, NewtonMode::Simplified, &itol, fnewt);
-            if let Newton::Failed { .. } = outcome {
-                if !self.jac_fresh {
-                    Self::eval_jac(sys, t0, x0, &self.f0, &mut self.jac, &mut self.stats);
-                    self.jac_fresh = true;
-                    self.start_guess(hd, !first);
-                    outcome = self.newton(sys, t0, x0, hd, NewtonMode::Simplified, &itol, fnewt);
+            let (iters, theta) = match self.solve_stages(sys, t0, hd, &itol, fnewt, !first) {
+                Newton::Converged { iters, theta, exact } => {
+                    // Newton-limited step: after the exact mode was needed, do not grow past
+                    // where it was cheap; relax the bound while the simplified mode copes.
+                    self.h_newton = if exact {
+                        hs * if iters <= 4 { 1.0 } else { 0.7 }
+                    } else {
+                        self.h_newton * 1.5
+                    };
+                    (iters, theta)
                 }
-            }
-            if let Newton::Failed { theta, .. } = outcome {
-                if theta > THETA_POOR {
-                    self.start_guess(hd, !first);
-                    outcome = self.newton(sys, t0, x0, hd, NewtonMode::Exact, &itol, fnewt);
-                }
-            }
-            let (iters, theta) = match outcome {
-                Newton::Converged { iters, theta } => (iters, theta),
-                Newton::Failed { fac, theta } => {
-                    if std::env::var("RDBG").is_ok() { eprintln!("t={t0:.3e} h={hs:.3e} NEWTON FAIL fac={fac:.2e} th={theta:.2e}"); }
+                Newton::Failed { fac } => {
+                    if dbg_on() { eprintln!("t={t0:.4e} h={hs:.3e} NEWTON FAIL fac={fac:.2e}"); }
                     self.stats.rejected += 1;
-                    newton_fail_streak += 1;
+                    newton_failed = true;
                     last_rejected = true;
                     h = hs * fac.clamp(0.05, 0.5);
+                    self.h_newton = h;
                     continue;
                 }
             };
-            newton_fail_streak = 0;
+            newton_failed = false;
 
+            let w = &mut self.w;
             for i in 0..n {
-                self.x1[i] = x0[i] + self.z[2 * n + i];
+                w.x1[i] = w.x0[i] + w.z[2 * n + i];
             }
             // Error estimate with the filter (I − h γ0 J)⁻¹.
             let mut e = DMatrix::<f64>::identity(n, n);
-            for r in 0..n {
-                for c in 0..n {
+            for c in 0..n {
+                for r in 0..n {
                     e[(r, c)] -= hd * GAMMA0 * self.jac[(r, c)];
                 }
             }
             self.stats.lu_decomps += 1;
             let lu_e = e.lu();
-            let err = self.error_estimate(sys, t0, x0, hd, &lu_e, &itol, first || last_rejected);
+            let err = if lu_e.is_invertible() { self.error_estimate(sys, t0, hd, &lu_e, &itol, first || last_rejected) } else { f64::INFINITY };
 
-            if std::env::var("RDBG").is_ok() { eprintln!("t={t0:.3e} h={hs:.3e} err={err:.3e} it={iters} th={theta:.2e} x1={:?} y0={:?}", self.x1, x0); }
+            if dbg_on() { eprintln!("t={t0:.4e} h={hs:.3e} err={err:.3e} it={iters} th={theta:.2e} x0={:?} x1={:?} ev={:?} z={:?}", self.w.x0, self.w.x1, self.w.ev.as_slice(), self.w.z); }
             let fac = SAFE.min(SAFE * (1.0 + 2.0 * NIT_SIMPLIFIED as f64) / (iters as f64 + 2.0 * NIT_SIMPLIFIED as f64));
             let mut quot = (err.powf(0.25) / fac).clamp(1.0 / GROW_MAX, SHRINK_MAX);
             if !quot.is_finite() {
@@ -544,14 +790,16 @@ impl Integrator for Radau5 {
             if err < 1.0 {
                 // Accept.
                 let t_new = if last { t_end } else { t0 + hd };
-                sys.rhs(t_new, &self.x1, &mut self.last_f);
+                let w = &mut self.w;
+                sys.rhs(t_new, &w.x1, &mut self.last_f);
                 self.stats.rhs_evals += 1;
-                if self.x1.iter().any(|v| !v.is_finite()) || self.last_f.iter().any(|v| !v.is_finite()) {
+                if w.x1.iter().any(|v| !v.is_finite()) || self.last_f.iter().any(|v| !v.is_finite()) {
                     self.cont_valid = false;
-                    self.h = h;
+                    self.h = 0.0;
                     return Err(SolveError::NonFinite { t: t0 });
                 }
                 self.stats.accepted += 1;
+                if dbg_on() { eprintln!("   accepted f(x1)={:?}", self.last_f); }
                 // Gustafsson's predictive controller.
                 if self.h_acc > 0.0 {
                     let facgus = ((self.h_acc / hs) * (err * err / self.err_acc).powf(0.25) / SAFE).clamp(1.0 / GROW_MAX, SHRINK_MAX);
@@ -569,17 +817,17 @@ impl Integrator for Radau5 {
                     // The step was shortened to hit t_end: keep the longer proposal.
                     h_new = h_new.max(h);
                 }
-                h = h_new.min(h_max);
-                x.copy_from_slice(&self.x1);
+                h = h_new.min(h_max).min(self.h_newton);
+                x.copy_from_slice(&w.x1);
                 *t = t_new;
-                self.f0.copy_from_slice(&self.last_f);
-                self.last_z.copy_from_slice(&self.z);
+                w.f0.copy_from_slice(&self.last_f);
+                self.last_z.copy_from_slice(&w.z);
                 self.last_hd = hd;
                 self.cont_valid = true;
                 first = false;
                 last_rejected = false;
                 // Reuse the Jacobian on the next step only if Newton converged very fast.
-                if theta <= THETA_REUSE && iters > 0 {
+                if theta <= THETA_REUSE {
                     self.jac_fresh = false;
                 } else {
                     self.jac_valid = false;
@@ -588,14 +836,12 @@ impl Integrator for Radau5 {
                 self.stats.rejected += 1;
                 h = if first { hs * 0.1 } else { hs / quot };
                 last_rejected = true;
-                // The Jacobian at x0 is still fresh for the retry.
             }
         }
         self.h = h;
-        self.last_t = *t;
+        self.last_t = t_end;
         self.last_x.copy_from_slice(x);
         *t = t_end;
-        self.last_t = t_end;
         Ok(())
     }
 
@@ -608,6 +854,7 @@ impl Integrator for Radau5 {
         self.cont_valid = false;
         self.jac_valid = false;
         self.faccon = 1.0;
+        self.h_newton = f64::INFINITY;
         self.h_acc = 0.0;
         self.err_acc = 1e-2;
     }

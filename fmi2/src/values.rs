@@ -1,0 +1,190 @@
+//! The variable values owned by the glue, and the value-reference map built from the table.
+
+use lv_model_description::{ModelInfo, VarDef, VarType};
+use std::sync::Arc;
+
+/// Where the value of one variable lives.
+#[derive(Debug, Clone, Copy)]
+pub struct Slot {
+    pub vr: u32,
+    pub ty: VarType,
+    /// Index into [`Values::reals`], [`Values::integers`] or [`Values::booleans`].
+    pub index: usize,
+    pub var: &'static VarDef,
+}
+
+/// vr → slot map of a table (sorted by vr, binary-searched).
+#[derive(Debug)]
+pub struct VarIndex {
+    pub info: &'static ModelInfo,
+    slots: Vec<Slot>,
+    pub n_reals: usize,
+    pub n_integers: usize,
+    pub n_booleans: usize,
+}
+
+impl VarIndex {
+    pub fn new(info: &'static ModelInfo) -> Self {
+        let (mut nr, mut ni, mut nb) = (0, 0, 0);
+        let mut slots = Vec::with_capacity(info.variables.len());
+        for v in info.variables {
+            let counter = match v.ty {
+                VarType::Real => &mut nr,
+                VarType::Integer => &mut ni,
+                VarType::Boolean => &mut nb,
+            };
+            slots.push(Slot { vr: v.vr, ty: v.ty, index: *counter, var: v });
+            *counter += 1;
+        }
+        slots.sort_by_key(|s| s.vr);
+        VarIndex { info, slots, n_reals: nr, n_integers: ni, n_booleans: nb }
+    }
+
+    pub fn slot(&self, vr: u32) -> Option<&Slot> {
+        self.slots.binary_search_by_key(&vr, |s| s.vr).ok().and_then(|i| self.slots.get(i))
+    }
+
+    pub fn slots(&self) -> &[Slot] {
+        &self.slots
+    }
+}
+
+/// The values of all variables, one vector per base type, indexed by the position of the
+/// variable among the variables of that type in the table (see [`Values::index_of`]). Models
+/// usually go through the vr-based accessors ([`Values::real`], [`Values::set_real`], ...),
+/// which return `Err(message)` on an unknown vr or a type mismatch so `?` propagates it.
+#[derive(Debug, Clone)]
+pub struct Values {
+    pub reals: Vec<f64>,
+    pub integers: Vec<i32>,
+    pub booleans: Vec<bool>,
+    index: Arc<VarIndex>,
+}
+
+impl Values {
+    /// All variables at their start values (0 / false where the table gives none).
+    pub fn start(info: &'static ModelInfo) -> Self {
+        Self::start_with(Arc::new(VarIndex::new(info)))
+    }
+
+    pub(crate) fn start_with(index: Arc<VarIndex>) -> Self {
+        let mut v = Values {
+            reals: vec![0.0; index.n_reals],
+            integers: vec![0; index.n_integers],
+            booleans: vec![false; index.n_booleans],
+            index,
+        };
+        v.reset_to_start();
+        v
+    }
+
+    pub(crate) fn reset_to_start(&mut self) {
+        let index = Arc::clone(&self.index);
+        for s in index.slots() {
+            let x = s.var.start.unwrap_or(0.0);
+            match s.ty {
+                VarType::Real => {
+                    if let Some(r) = self.reals.get_mut(s.index) {
+                        *r = x;
+                    }
+                }
+                VarType::Integer => {
+                    if let Some(r) = self.integers.get_mut(s.index) {
+                        *r = x as i32;
+                    }
+                }
+                VarType::Boolean => {
+                    if let Some(r) = self.booleans.get_mut(s.index) {
+                        *r = x != 0.0;
+                    }
+                }
+            }
+        }
+    }
+
+    pub fn info(&self) -> &'static ModelInfo {
+        self.index.info
+    }
+
+    pub fn var_index(&self) -> &VarIndex {
+        &self.index
+    }
+
+    pub(crate) fn var_index_arc(&self) -> Arc<VarIndex> {
+        Arc::clone(&self.index)
+    }
+
+    /// Type and per-type index of the variable `vr`.
+    pub fn index_of(&self, vr: u32) -> Option<(VarType, usize)> {
+        self.index.slot(vr).map(|s| (s.ty, s.index))
+    }
+
+    fn slot_of(&self, vr: u32, ty: VarType) -> Result<Slot, String> {
+        match self.index.slot(vr) {
+            None => Err(format!("unknown value reference {vr}")),
+            Some(s) if s.ty != ty => Err(format!(
+                "value reference {vr} (\"{}\") is {}, not {}",
+                s.var.name,
+                s.ty.as_str(),
+                ty.as_str()
+            )),
+            Some(s) => Ok(*s),
+        }
+    }
+
+    fn missing(vr: u32) -> String {
+        format!("internal error: no storage for value reference {vr}")
+    }
+
+    pub fn real(&self, vr: u32) -> Result<f64, String> {
+        let s = self.slot_of(vr, VarType::Real)?;
+        self.reals.get(s.index).copied().ok_or_else(|| Self::missing(vr))
+    }
+
+    pub fn set_real(&mut self, vr: u32, x: f64) -> Result<(), String> {
+        let s = self.slot_of(vr, VarType::Real)?;
+        let r = self.reals.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
+        *r = x;
+        Ok(())
+    }
+
+    pub fn integer(&self, vr: u32) -> Result<i32, String> {
+        let s = self.slot_of(vr, VarType::Integer)?;
+        self.integers.get(s.index).copied().ok_or_else(|| Self::missing(vr))
+    }
+
+    pub fn set_integer(&mut self, vr: u32, x: i32) -> Result<(), String> {
+        let s = self.slot_of(vr, VarType::Integer)?;
+        let r = self.integers.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
+        *r = x;
+        Ok(())
+    }
+
+    pub fn boolean(&self, vr: u32) -> Result<bool, String> {
+        let s = self.slot_of(vr, VarType::Boolean)?;
+        self.booleans.get(s.index).copied().ok_or_else(|| Self::missing(vr))
+    }
+
+    pub fn set_boolean(&mut self, vr: u32, x: bool) -> Result<(), String> {
+        let s = self.slot_of(vr, VarType::Boolean)?;
+        let r = self.booleans.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
+        *r = x;
+        Ok(())
+    }
+
+    /// The value of any variable as f64 (Integer as its value, Boolean as 0/1).
+    pub fn get_f64(&self, vr: u32) -> Result<f64, String> {
+        let s = self.index.slot(vr).ok_or_else(|| format!("unknown value reference {vr}"))?;
+        let x = match s.ty {
+            VarType::Real => self.reals.get(s.index).copied(),
+            VarType::Integer => self.integers.get(s.index).map(|&i| f64::from(i)),
+            VarType::Boolean => self.booleans.get(s.index).map(|&b| if b { 1.0 } else { 0.0 }),
+        };
+        x.ok_or_else(|| Self::missing(vr))
+    }
+
+    /// Whether two value sets have the same shape (same table).
+    pub(crate) fn same_shape(&self, reals: usize, integers: usize, booleans: usize) -> bool {
+        self.reals.len() == reals && self.integers.len() == integers && self.booleans.len() == booleans
+    }
+}
