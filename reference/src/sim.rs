@@ -258,3 +258,93 @@ pub fn summarize(traj: &Trajectory, command: &Command, t_end: f64, crit: &Conver
         max_error: max_err,
     }
 }
+
+/// The plant alone with Δc held constant: what a plant FMU integrates inside one `doStep`.
+pub struct HeldPlant {
+    pub plant: Plant,
+    pub delta_c: f64,
+}
+
+impl OdeSystem for HeldPlant {
+    fn dim(&self) -> usize {
+        N_PLANT
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.plant.derivatives(t, x, self.delta_c, dx);
+    }
+}
+
+/// An autopilot's own states with its measurement held: what an autopilot FMU integrates inside
+/// one `doStep` (the adaptive PD's Ka, La, xm).
+pub struct HeldAutopilot<'a> {
+    pub autopilot: &'a dyn Autopilot,
+    pub measurement: Measurement,
+}
+
+impl OdeSystem for HeldAutopilot<'_> {
+    fn dim(&self) -> usize {
+        self.autopilot.n_states()
+    }
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        self.autopilot.state_derivatives(&self.measurement, x, dx);
+    }
+}
+
+/// The sampled loop of a co-simulation with communication step `h`: at each t_k the autopilot
+/// reads Θ, Q, Δ, Θc(t_k) and its Δc is held over [t_k, t_k + h) while the plant integrates;
+/// the autopilot's own states integrate over the step with that measurement held. Recorded at
+/// every communication point.
+pub fn simulate_sampled(
+    lp: &ClosedLoop<'_>,
+    x0: &PlantState,
+    t_end: f64,
+    h: f64,
+    plant_integrator: &mut dyn Integrator,
+    autopilot_integrator: &mut dyn Integrator,
+) -> Trajectory {
+    let mut x = vec![0.0; lp.dim()];
+    x[..N_PLANT].copy_from_slice(&x0.to_array());
+    if lp.plant.tau_a <= 0.0 {
+        x[IDELTA] = 0.0;
+    }
+    let m0 = lp.measurement(0.0, &x);
+    lp.autopilot.init_states(&m0, &mut x[N_PLANT..]);
+    let mut traj = Trajectory::default();
+    let steps = (t_end / h).round().max(1.0) as usize;
+    let mut t = 0.0;
+    for k in 0..steps {
+        let m = lp.measurement(t, &x);
+        let dc = lp.autopilot.command(&m, &x[N_PLANT..]);
+        let d = lp.plant.delta(&x, dc);
+        let v = &lp.plant.vehicle;
+        traj.rows.push([t, x[ITHETA], x[IQ], d, sat(d, v.delta_max), dc, m.theta_c, x[IU], x[IW], lp.plant.g_of_t(t), v.mass(t)]);
+        let t_next = if k + 1 == steps { t_end } else { (k + 1) as f64 * h };
+        let held = HeldPlant { plant: lp.plant, delta_c: dc };
+        let mut tp = t;
+        if let Err(e) = plant_integrator.advance(&held, &mut tp, &mut x[..N_PLANT], t_next) {
+            traj.error = Some(e);
+            break;
+        }
+        if lp.autopilot.n_states() > 0 {
+            let ha = HeldAutopilot { autopilot: lp.autopilot, measurement: m };
+            let mut ta = t;
+            if let Err(e) = autopilot_integrator.advance(&ha, &mut ta, &mut x[N_PLANT..], t_next) {
+                traj.error = Some(e);
+                break;
+            }
+        }
+        if lp.plant.tau_a <= 0.0 {
+            x[IDELTA] = 0.0;
+        }
+        t = t_next;
+        if x.iter().any(|v| !v.is_finite()) {
+            traj.error = Some(SolveError::NonFinite { t });
+            break;
+        }
+    }
+    if traj.error.is_none() {
+        traj.rows.push(record(lp, t, &x));
+    }
+    traj.stats = plant_integrator.stats();
+    traj
+}

@@ -23,7 +23,8 @@ fn appendix_a_departure_is_pinned_by_the_printed_kappa() {
     let implied = gamma2 / (gamma1 * gamma1);
     let paper = g.kappa.appendix_a.alpha1;
     let printed = Gains::case_study(Variant::AsPrinted).kappa.appendix_a.alpha1;
-    assert!((implied / paper - 1.0).abs() < 5e-3, "implied α°1 {implied}, paper reading {paper}");
+    // κ1 and κ10 are printed with 3 digits (±0.25 %, ±0.5 %): α°1 = γz2/γz1² is known to ±0.7 %.
+    assert!((implied / paper - 1.0).abs() < 1e-2, "implied α°1 {implied}, paper reading {paper}");
     assert!((implied / printed - 1.0).abs() > 0.5, "the printed α°1 {printed} would fit too");
 }
 

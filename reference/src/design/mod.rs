@@ -3,6 +3,7 @@
 
 pub mod backstepping;
 pub mod pd;
+pub mod sampled;
 pub mod verify;
 
 pub use backstepping::{synthesize, KappaDesign, Variant};

@@ -1,0 +1,313 @@
+//! FMU state snapshots (`fmi2FMUstate`) and their serialized byte format.
+//!
+//! Format, version 1 (all numbers little-endian):
+//!
+//! | bytes | content |
+//! |---|---|
+//! | 5 | magic `LVFMU` |
+//! | 2 | format version (u16) = 1 |
+//! | 2 | token length n (u16, ≤ 64) |
+//! | n | the FMU's instantiation token (a state of another FMU is refused) |
+//! | 1 | machine state |
+//! | 1 | flags: bit 0 stop time defined, bit 1 tolerance defined, bit 2 initial values stale |
+//! | 5 × 8 | time, start time, stop time, tolerance, last successful time (f64) |
+//! | 4 × 4 | counts: reals, integers, booleans, model-state values (u32) |
+//! | … | reals (f64), integers (i32), booleans (u8 0/1), model state (f64) |
+//! | 8 | FNV-1a 64 checksum of everything before it |
+//!
+//! Decoding checks the checksum, magic, version, token, counts against the table (and the
+//! model-state count against the bytes actually present) *before* allocating anything, so a
+//! corrupt length field cannot cause a huge allocation.
+
+use crate::instance::{Instance, MachineState};
+use crate::Model;
+use lv_model_description::Fnv1a;
+
+pub(crate) const STATE_MAGIC: u64 = 0x4c56_464d_5553_5441; // "LVFMUSTA"
+pub const FORMAT_MAGIC: &[u8; 5] = b"LVFMU";
+pub const FORMAT_VERSION: u16 = 1;
+const MAX_TOKEN_LEN: usize = 64;
+/// Upper bound for any count field (far above any real table).
+const MAX_COUNT: usize = 1 << 24;
+
+/// The data of one FMU state. Boxed behind an `fmi2FMUstate`.
+#[repr(C)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    pub(crate) magic: u64,
+    pub token: String,
+    pub state: MachineState,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub last_successful_time: f64,
+    pub dirty: bool,
+    pub reals: Vec<f64>,
+    pub integers: Vec<i32>,
+    pub booleans: Vec<bool>,
+    pub model_state: Vec<f64>,
+}
+
+impl Snapshot {
+    pub(crate) fn capture<M: Model>(inst: &Instance<M>) -> Snapshot {
+        Snapshot {
+            magic: STATE_MAGIC,
+            token: inst.token.clone(),
+            state: inst.state,
+            time: inst.time,
+            start_time: inst.start_time,
+            stop_time: inst.stop_time,
+            tolerance: inst.tolerance,
+            last_successful_time: inst.last_successful_time,
+            dirty: inst.dirty,
+            reals: inst.values.reals.clone(),
+            integers: inst.values.integers.clone(),
+            booleans: inst.values.booleans.clone(),
+            model_state: inst.model.state(),
+        }
+    }
+
+    pub(crate) fn is_valid(&self) -> bool {
+        self.magic == STATE_MAGIC
+    }
+
+    /// Restores `inst` from the snapshot. On `Err` nothing was changed unless the model's
+    /// `set_state` failed (then the caller puts the instance into the error state).
+    pub(crate) fn restore<M: Model>(&self, inst: &mut Instance<M>) -> Result<(), (bool, String)> {
+        if self.token != inst.token {
+            return Err((
+                false,
+                format!("the FMU state belongs to another FMU (token {}, this FMU is {})", self.token, inst.token),
+            ));
+        }
+        if !inst.values.same_shape(self.reals.len(), self.integers.len(), self.booleans.len()) {
+            return Err((false, "the FMU state does not match this FMU's variables".to_string()));
+        }
+        inst.model.set_state(&self.model_state).map_err(|e| (true, format!("the model refused the state: {e}")))?;
+        inst.values.reals.clone_from(&self.reals);
+        inst.values.integers.clone_from(&self.integers);
+        inst.values.booleans.clone_from(&self.booleans);
+        inst.state = self.state;
+        inst.time = self.time;
+        inst.start_time = self.start_time;
+        inst.stop_time = self.stop_time;
+        inst.tolerance = self.tolerance;
+        inst.last_successful_time = self.last_successful_time;
+        inst.dirty = self.dirty;
+        Ok(())
+    }
+
+    fn header_len(&self) -> usize {
+        5 + 2 + 2 + self.token.len() + 1 + 1 + 5 * 8 + 4 * 4
+    }
+
+    /// Exact length of [`Snapshot::serialize`]'s output.
+    pub fn serialized_len(&self) -> usize {
+        self.header_len()
+            + 8 * self.reals.len()
+            + 4 * self.integers.len()
+            + self.booleans.len()
+            + 8 * self.model_state.len()
+            + 8
+    }
+
+    pub fn serialize(&self) -> Result<Vec<u8>, String> {
+        let token = self.token.as_bytes();
+        if token.len() > MAX_TOKEN_LEN {
+            return Err("token too long".to_string());
+        }
+        let count = |n: usize, what: &str| -> Result<[u8; 4], String> {
+            if n > MAX_COUNT {
+                return Err(format!("too many {what} ({n}) to serialize"));
+            }
+            u32::try_from(n).map(u32::to_le_bytes).map_err(|_| format!("too many {what}"))
+        };
+        let mut b = Vec::with_capacity(self.serialized_len());
+        b.extend_from_slice(FORMAT_MAGIC);
+        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        b.extend_from_slice(&(token.len() as u16).to_le_bytes());
+        b.extend_from_slice(token);
+        b.push(self.state.to_u8());
+        let flags = u8::from(self.stop_time.is_some())
+            | (u8::from(self.tolerance.is_some()) << 1)
+            | (u8::from(self.dirty) << 2);
+        b.push(flags);
+        for x in [
+            self.time,
+            self.start_time,
+            self.stop_time.unwrap_or(0.0),
+            self.tolerance.unwrap_or(0.0),
+            self.last_successful_time,
+        ] {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        b.extend_from_slice(&count(self.reals.len(), "reals")?);
+        b.extend_from_slice(&count(self.integers.len(), "integers")?);
+        b.extend_from_slice(&count(self.booleans.len(), "booleans")?);
+        b.extend_from_slice(&count(self.model_state.len(), "model state values")?);
+        for x in &self.reals {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        for x in &self.integers {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        for x in &self.booleans {
+            b.push(u8::from(*x));
+        }
+        for x in &self.model_state {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        let mut h = Fnv1a::new();
+        h.write(&b);
+        b.extend_from_slice(&h.finish().to_le_bytes());
+        Ok(b)
+    }
+
+    /// Decodes and validates bytes from [`Snapshot::serialize`] for an FMU with `token` and
+    /// `(reals, integers, booleans)` variables.
+    pub fn deserialize(bytes: &[u8], token: &str, shape: (usize, usize, usize)) -> Result<Snapshot, String> {
+        let min = 5 + 2 + 2 + 1 + 1 + 5 * 8 + 4 * 4 + 8;
+        if bytes.len() < min {
+            return Err(format!("{} bytes is too short for a serialized FMU state (at least {min})", bytes.len()));
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        let mut h = Fnv1a::new();
+        h.write(body);
+        let stored = u64::from_le_bytes(sum.try_into().map_err(|_| "internal: checksum slice".to_string())?);
+        if h.finish() != stored {
+            return Err("checksum mismatch: the serialized FMU state is corrupted or truncated".to_string());
+        }
+        let mut r = Reader { b: body, pos: 0 };
+        if r.take(5)? != FORMAT_MAGIC {
+            return Err("not a serialized FMU state of an lvfmu FMU (bad magic bytes)".to_string());
+        }
+        let version = r.u16()?;
+        if version != FORMAT_VERSION {
+            return Err(format!("unsupported serialized FMU state format version {version} (this FMU reads {FORMAT_VERSION})"));
+        }
+        let tlen = usize::from(r.u16()?);
+        if tlen > MAX_TOKEN_LEN {
+            return Err(format!("token length {tlen} out of range"));
+        }
+        let t = r.take(tlen)?;
+        if t != token.as_bytes() {
+            return Err(format!(
+                "the serialized FMU state belongs to another FMU (token {}, this FMU is {token})",
+                String::from_utf8_lossy(t)
+            ));
+        }
+        let st = r.u8()?;
+        let state = MachineState::from_u8(st).ok_or_else(|| format!("invalid machine state {st}"))?;
+        if matches!(state, MachineState::Fatal | MachineState::StepInProgress) {
+            return Err(format!("a state saved in state {} cannot be restored", state.name()));
+        }
+        let flags = r.u8()?;
+        if flags & !0b111 != 0 {
+            return Err(format!("invalid flags {flags:#x}"));
+        }
+        let time = r.f64()?;
+        let start_time = r.f64()?;
+        let stop = r.f64()?;
+        let tol = r.f64()?;
+        let last_successful_time = r.f64()?;
+        let nr = r.count()?;
+        let ni = r.count()?;
+        let nb = r.count()?;
+        let ns = r.count()?;
+        if (nr, ni, nb) != shape {
+            return Err(format!(
+                "the serialized FMU state has {nr} reals, {ni} integers, {nb} booleans; this FMU has {}, {}, {}",
+                shape.0, shape.1, shape.2
+            ));
+        }
+        // Exact remaining length, checked before any allocation.
+        let need = nr
+            .checked_mul(8)
+            .and_then(|a| a.checked_add(ni.checked_mul(4)?))
+            .and_then(|a| a.checked_add(nb))
+            .and_then(|a| a.checked_add(ns.checked_mul(8)?))
+            .ok_or_else(|| "length fields overflow".to_string())?;
+        if need != r.remaining() {
+            return Err(format!(
+                "length fields announce {need} payload bytes but {} are present",
+                r.remaining()
+            ));
+        }
+        let mut reals = Vec::with_capacity(nr);
+        for _ in 0..nr {
+            reals.push(r.f64()?);
+        }
+        let mut integers = Vec::with_capacity(ni);
+        for _ in 0..ni {
+            integers.push(r.i32()?);
+        }
+        let mut booleans = Vec::with_capacity(nb);
+        for _ in 0..nb {
+            booleans.push(match r.u8()? {
+                0 => false,
+                1 => true,
+                x => return Err(format!("invalid boolean byte {x}")),
+            });
+        }
+        let mut model_state = Vec::with_capacity(ns);
+        for _ in 0..ns {
+            model_state.push(r.f64()?);
+        }
+        Ok(Snapshot {
+            magic: STATE_MAGIC,
+            token: token.to_string(),
+            state,
+            time,
+            start_time,
+            stop_time: (flags & 1 != 0).then_some(stop),
+            tolerance: (flags & 2 != 0).then_some(tol),
+            last_successful_time,
+            dirty: flags & 4 != 0,
+            reals,
+            integers,
+            booleans,
+            model_state,
+        })
+    }
+}
+
+struct Reader<'a> {
+    b: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let end = self.pos.checked_add(n).ok_or_else(|| "length overflow".to_string())?;
+        let s = self.b.get(self.pos..end).ok_or_else(|| "unexpected end of the serialized FMU state".to_string())?;
+        self.pos = end;
+        Ok(s)
+    }
+    fn remaining(&self) -> usize {
+        self.b.len().saturating_sub(self.pos)
+    }
+    fn arr<const N: usize>(&mut self) -> Result<[u8; N], String> {
+        self.take(N)?.try_into().map_err(|_| "internal: slice length".to_string())
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        let [b] = self.arr::<1>()?;
+        Ok(b)
+    }
+    fn u16(&mut self) -> Result<u16, String> {
+        Ok(u16::from_le_bytes(self.arr()?))
+    }
+    fn i32(&mut self) -> Result<i32, String> {
+        Ok(i32::from_le_bytes(self.arr()?))
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(self.arr()?))
+    }
+    fn count(&mut self) -> Result<usize, String> {
+        let n = u32::from_le_bytes(self.arr()?) as usize;
+        if n > MAX_COUNT {
+            return Err(format!("count {n} out of range"));
+        }
+        Ok(n)
+    }
+}
