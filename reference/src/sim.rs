@@ -200,8 +200,8 @@ impl Convergence {
         Self { window: 10.0, theta_tol: 1e-3, q_tol: 1e-3 }
     }
     /// Pitch-program runs (575 s): the last 57.5 s (10 %) within 0.5 deg and 0.05 deg/s. The
-    /// PD law of Eq 8 damps Q rather than Q − Θ̇c, so it lags a ramp by (kd/kp)·Θ̇c: 0.21 deg at
-    /// the program's peak rate of 0.091 deg/s — the bound leaves room for that lag.
+    /// PD law of Eq 8 damps Q rather than Q − Θ̇c, so it lags a ramp by (kd/kp)·Θ̇c: 0.18 deg at
+    /// the program's peak rate of 0.078 deg/s — the bound leaves room for that lag.
     pub fn tracking() -> Self {
         Self { window: 57.5, theta_tol: 0.5f64.to_radians(), q_tol: 0.05f64.to_radians() }
     }

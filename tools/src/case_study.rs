@@ -216,7 +216,7 @@ pub fn run(out: &Path, samples: usize, seed: u64, variant: Variant, step: f64) -
         "Gains: kp = {}, kd = {} (Eq 59, rounded as in the paper); κ variant `{}`: κ1 = {:.3e} … κ10 = {:.3e}. \
          Samples per set: {samples}, seed {seed}. Convergence criterion: over the final window \
          (last 10 s of the 60 s constant-command runs; last 57.5 s of the 575 s pitch-program runs) \
-         |Θ − Θc| and |Q − Θ̇c| stay below 1e-3 rad / 1e-3 rad/s (constant command) or 0.5 deg / 0.05 deg/s (pitch program; PD lags a ramp by (kd/kp)·Θ̇c ≤ 0.21 deg).\n\n",
+         |Θ − Θc| and |Q − Θ̇c| stay below 1e-3 rad / 1e-3 rad/s (constant command) or 0.5 deg / 0.05 deg/s (pitch program; PD lags a ramp by (kd/kp)·Θ̇c ≤ 0.18 deg).\n\n",
         gains.pd.kp, gains.pd.kd, variant.name(), gains.kappa.kappa[0], gains.kappa.kappa[9]
     ));
     md.push_str("| figure | paper's claim | measured | verdict |\n|---|---|---|---|\n");

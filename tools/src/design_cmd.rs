@@ -4,6 +4,7 @@ use serde_json::{json, Value};
 
 use lv_reference::case_study::Gains;
 use lv_reference::design::backstepping::{departures, Variant, KAPPA_PRINTED};
+use lv_reference::design::sampled::design_sampled;
 use lv_reference::design::verify::{verify, Obligation};
 use lv_reference::params::{UncertaintyBox, G_PRINTED};
 
@@ -49,6 +50,10 @@ pub fn design_json(variant: Variant) -> Value {
             "appendix_d": g.kappa.appendix_d,
             "departures": departures(),
             "all_variants": others,
+        },
+        "backstepping_sampled": {
+            "h_10ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.01, 0.8),
+            "h_1ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, 0.8),
         },
         "adaptive_pd": {
             "zeta_m": g.adaptive.zeta_m,
