@@ -908,6 +908,7 @@ pub unsafe fn do_step<M: Model>(
                     inst.time = end;
                     inst.last_successful_time = end;
                     inst.last_step_status = OK;
+                    inst.dirty = false;
                     inst.sync_time();
                     OK
                 }

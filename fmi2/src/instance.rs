@@ -452,6 +452,17 @@ impl<M: Model> Instance<M> {
     /// In initialization mode, computes the initial unknowns on copies of the model and values
     /// (so getters see consistent values) when something was set since the last computation.
     pub(crate) fn refresh_initial_values(&mut self, function: &str) -> Result<(), fmi2Status> {
+        if self.state == MachineState::StepComplete && self.dirty {
+            // Direct feedthrough: inputs were set since the outputs were last computed.
+            let t = self.time;
+            return match self.model.update_outputs(&mut self.values, t) {
+                Ok(()) => {
+                    self.dirty = false;
+                    Ok(())
+                }
+                Err(e) => Err(self.error(&format!("{function}: cannot compute the outputs: {e}"))),
+            };
+        }
         if self.state != MachineState::InitializationMode || !self.dirty {
             return Ok(());
         }

@@ -1,1 +1,134 @@
+//! FMI 2.0 Co-Simulation glue: an FMU crate is "a [`Model`] + one variable table".
+//!
+//! - [`types`]: hand-written `#[repr(C)]` FMI 2.0 types (no bindgen).
+//! - [`Model`]: the physics-free trait an FMU implements. The glue owns the variable values
+//!   ([`Values`], one vector per base type, addressed by value reference through the table).
+//! - [`export_fmi2!`]: defines all 44 `fmi2*` C functions for a model (ME functions included:
+//!   they log why and return fmi2Error). Each delegates to the generic function of the same
+//!   name in [`glue`], so the logic is written and tested once.
+//!
+//! ```
+//! use lv_fmi2::{export_fmi2, Model, Values};
+//! use lv_model_description::{Causality, ModelInfo, VarDef, Variability};
+//!
+//! static VARS: [VarDef; 3] = [
+//!     VarDef { name: "u", vr: 0, causality: Causality::Input, start: Some(0.0), ..VarDef::DEFAULT },
+//!     VarDef { name: "y", vr: 1, causality: Causality::Output, ..VarDef::DEFAULT },
+//!     VarDef { name: "k", vr: 2, causality: Causality::Parameter, variability: Variability::Fixed,
+//!              start: Some(1.0), min: Some(0.0), ..VarDef::DEFAULT },
+//! ];
+//! static INFO: ModelInfo = ModelInfo { model_name: "integrator", model_identifier: "integrator",
+//!     variables: &VARS, outputs_depend_on: &[(1, &[])], ..ModelInfo::DEFAULT };
+//!
+//! #[derive(Clone)]
+//! struct Integrator { y: f64 }
+//! impl Model for Integrator {
+//!     fn info() -> &'static ModelInfo { &INFO }
+//!     fn new(_: &Values) -> Self { Integrator { y: 0.0 } }
+//!     fn initialize(&mut self, v: &mut Values, _t0: f64, _tf: Option<f64>) -> Result<(), String> {
+//!         self.y = 0.0;
+//!         v.set_real(1, self.y)
+//!     }
+//!     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), String> {
+//!         self.y += h * v.real(2)? * v.real(0)?;
+//!         v.set_real(1, self.y)
+//!     }
+//!     fn state(&self) -> Vec<f64> { vec![self.y] }
+//!     fn set_state(&mut self, s: &[f64]) -> Result<(), String> {
+//!         self.y = *s.first().ok_or("empty state")?;
+//!         Ok(())
+//!     }
+//! }
+//! export_fmi2!(Integrator);   // in the cdylib crate of the FMU
+//! # fn main() {}
+//! ```
+//!
+//! # Behaviour
+//! - **States** (standard 4.2.4): instantiated → initializationMode → stepComplete ⇄ (DoStep)
+//!   → terminated, plus error and fatal. Every function checks its allowed-state mask
+//!   ([`instance::masks`]); a wrong-state call returns fmi2Error and logs the function, the
+//!   current state and the allowed ones.
+//! - **Errors of a model callback** (`initialize`, `do_step`, `set_state`): fmi2Error, logged,
+//!   and the instance goes to state *error* (only getters, FMU-state functions, Reset and
+//!   FreeInstance are accepted then). **Refused arguments** (NULL pointer, unknown vr, wrong
+//!   type, value not settable in this state, non-finite, outside [min, max], refused by
+//!   [`Model::check_set`], DoStep time mismatch or h ≤ 0): fmi2Error and a log line, nothing is
+//!   changed, the state stays as it was (the call can be corrected and repeated).
+//! - **Panics** never cross the C boundary: each function body runs in `catch_unwind`; a panic
+//!   puts the instance in state *fatal*, is logged, and fmi2Fatal (NULL from Instantiate) is
+//!   returned. Panic messages are captured, not printed: nothing is written to stdout/stderr.
+//! - **Logging** ([`instance::Instance::log`]): the logger is always called as
+//!   `logger(env, name, status, category, "%s", message)`. Errors/fatal errors are always
+//!   reported (category `logStatusError`); warnings when `logStatusWarning` or `logAll` is on;
+//!   the call trace (`logAll`) only when `logAll` is on. `fmi2Instantiate`'s `loggingOn` turns
+//!   all categories on/off; `fmi2SetDebugLogging` with 0 categories sets all, else the listed
+//!   ones; an unknown category is an fmi2Error naming it.
+//! - **FMU state**: get/set/free are real (a boxed [`fmu_state::Snapshot`] of the values, the
+//!   model's [`Model::state`], the times and the machine state); serialization is a versioned,
+//!   checksummed little-endian format tied to the FMU's token ([`fmu_state`]).
+//! - **Unsupported** (logged, fmi2Error): all Model Exchange functions (and Instantiate with
+//!   fmi2ModelExchange → NULL), fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives,
+//!   fmi2GetRealOutputDerivatives, fmi2CancelStep (steps are synchronous: never in progress),
+//!   String variables. fmi2GetStatus(fmi2DoStepStatus), fmi2GetRealStatus(
+//!   fmi2LastSuccessfulTime) and fmi2GetBooleanStatus(fmi2Terminated) (always false) work; the
+//!   other status kinds return fmi2Discard.
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
+pub mod fmu_state;
+pub mod glue;
+pub mod instance;
+mod macros;
+pub mod types;
+pub mod values;
+
+pub use instance::{Instance, MachineState};
+pub use lv_model_description;
+pub use lv_model_description::ModelInfo;
+pub use values::Values;
+
+/// A physics-free model behind the FMI glue. The glue owns the variable values and the FMI
+/// state machine; the model owns its internal state (e.g. integrator states).
+///
+/// Parameters may be set between `new` and `initialize`, so `initialize` and `do_step` must
+/// read parameters and inputs from `values` (not rely on what `new` saw).
+pub trait Model: Sized + Clone + Send + 'static {
+    /// The variable table (a `static`).
+    fn info() -> &'static ModelInfo;
+
+    /// A new model; `values` holds every variable at its start value. Also used by fmi2Reset.
+    fn new(values: &Values) -> Self;
+
+    /// At fmi2ExitInitializationMode (and, on copies, when initial unknowns are read during
+    /// initialization mode): check parameters and inputs together (`Err` naming the variable
+    /// and the allowed range), set the internal state, and write the initial outputs and
+    /// calculated parameters into `values`.
+    fn initialize(&mut self, values: &mut Values, start_time: f64, stop_time: Option<f64>) -> Result<(), String>;
+
+    /// One communication step from `t` to `t + h`: read inputs and tunable parameters from
+    /// `values`, advance, write outputs. `Err` puts the FMU into the error state.
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), String>;
+
+    /// Recomputes the outputs that depend directly on inputs (direct feedthrough) after inputs
+    /// were set at a communication point (state stepComplete), before a getter reads them.
+    /// `t` is the current communication point. Default: nothing to do (outputs depend on
+    /// states only and were written by `do_step`).
+    fn update_outputs(&mut self, values: &mut Values, t: f64) -> Result<(), String> {
+        let _ = (values, t);
+        Ok(())
+    }
+
+    /// Validates one value before fmi2SetXXX stores it (the glue has already checked type,
+    /// settability, finiteness and the table's [min, max]); `values` are the current values.
+    /// `Err(message)` should name the variable and the allowed range.
+    fn check_set(&self, vr: u32, value: f64, values: &Values) -> Result<(), String> {
+        let _ = (vr, value, values);
+        Ok(())
+    }
+
+    /// Internal state, for fmi2GetFMUstate and serialization (plain numbers).
+    fn state(&self) -> Vec<f64>;
+
+    /// Restores a state from [`Model::state`]; `Err` if the slice has the wrong length or
+    /// invalid values.
+    fn set_state(&mut self, s: &[f64]) -> Result<(), String>;
+}

@@ -1,6 +1,6 @@
 //! Hand-written FMI 2.0 platform types and callback structs (`fmi2TypesPlatform.h`,
 //! `fmi2FunctionTypes.h`), `#[repr(C)]` / `#[repr(transparent)]` so they match the C ABI.
-#![allow(non_camel_case_types, non_upper_case_globals)]
+#![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
 
 use std::ffi::{c_char, c_int, c_void};
 

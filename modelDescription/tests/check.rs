@@ -145,7 +145,8 @@ fn token_is_guid_shaped_deterministic_and_sensitive() {
     let mut seen = std::collections::HashSet::new();
     seen.insert(t.clone());
     // Each of these small interface changes must give a new token.
-    let changes: Vec<Box<dyn Fn(&mut VarDef)>> = vec![
+    type Change = Box<dyn Fn(&mut VarDef)>;
+    let changes: Vec<Change> = vec![
         Box::new(|v| v.name = "delta_cmd"),
         Box::new(|v| v.vr = 100),
         Box::new(|v| v.max = Some(0.6)),
