@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The one test command (README "Run the tests"): installs what the tests need on a fresh
-# machine, then runs every test of the workspace.
+# machine, then runs every test: Rust unit/integration tests, the CLI end to end, the FMU
+# packaging and validation, and the Python (fmpy) tests in a venv with pinned packages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root=$(pwd)
 
 # System packages: fontconfig/freetype headers for plotters' text rendering, and a font.
 need=()
@@ -18,12 +20,31 @@ if [ ${#need[@]} -gt 0 ]; then
   fi
 fi
 
+# Python venv with the pinned test dependencies.
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
+export PATH="$root/.venv/bin:$PATH"
+
+echo "== cargo build + test"
 cargo build --workspace --release
 cargo test --workspace --release
-# The CLI end to end on a small case study (the full one is `lvfmu case-study`).
+
+echo "== lvfmu end to end"
 out=$(mktemp -d)
 ./target/release/lvfmu design --json > "$out/design.json"
 ./target/release/lvfmu design --verify 2000 > "$out/verify.txt"
 ./target/release/lvfmu simulate --scenario fig4 --autopilot pd --out "$out/fig4.csv"
-head -c 300 "$out/fig4.csv" >/dev/null
-echo "CLI smoke run ok ($out)"
+./target/release/lvfmu case-study --engine reference --samples 3 --out "$out/case-study" 2> "$out/case-study.log"
+test -s "$out/case-study/report.json" && test -s "$out/case-study/figures/fig7.png"
+echo "CLI end to end ok ($out)"
+
+echo "== FMUs: build, validate"
+./target/release/lvfmu build --out target/fmu
+./target/release/lvfmu validate target/fmu/*.fmu
+
+echo "== Python: modelDescription and glue checks, fmpy tests"
+python modelDescription/tests/validate_xml.py
+python fmi2/tests/fmpy_e2e.py
+LVFMU_FMU_DIR="$root/target/fmu" python -m pytest -q tests/python

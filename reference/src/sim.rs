@@ -348,3 +348,52 @@ pub fn simulate_sampled(
     traj.stats = plant_integrator.stats();
     traj
 }
+
+/// The pitch loop alone, Eqs 13-15 (or Eq 9 with τa = 0) closed by a memory-less autopilot:
+/// state `[Θ̃, Q, Δ]` with Θc constant. This is the system of Figs 3 and 6 and of the stiff
+/// corner case; U and W (Eqs 1-2) do not feed back into it.
+pub struct PitchLoop<'a> {
+    pub plant: Plant,
+    pub autopilot: &'a dyn Autopilot,
+}
+
+impl PitchLoop<'_> {
+    fn measurement(t: f64, x: &[f64]) -> Measurement {
+        Measurement { t, theta: x[0], q: x[1], delta: x[2], theta_c: 0.0 }
+    }
+}
+
+impl OdeSystem for PitchLoop<'_> {
+    fn dim(&self) -> usize {
+        3
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let m = Self::measurement(t, x);
+        let dc = self.autopilot.command(&m, &[]);
+        let d = if self.plant.tau_a > 0.0 { x[2] } else { dc };
+        dx[0] = x[1];
+        dx[1] = self.plant.g_of_t(t) * sat(d, self.plant.vehicle.delta_max).sin();
+        dx[2] = if self.plant.tau_a > 0.0 { (dc - x[2]) / self.plant.tau_a } else { 0.0 };
+    }
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        let m = Self::measurement(t, x);
+        let Some(k) = self.autopilot.command_gradient(&m) else { return false };
+        let dc = self.autopilot.command(&m, &[]);
+        let tau = self.plant.tau_a;
+        let d = if tau > 0.0 { x[2] } else { dc };
+        let dm = self.plant.vehicle.delta_max;
+        let slope = if d.abs() < dm { self.plant.g_of_t(t) * d.cos() } else { 0.0 };
+        jac.fill(0.0);
+        jac[(0, 1)] = 1.0;
+        if tau > 0.0 {
+            jac[(1, 2)] = slope;
+            jac[(2, 0)] = k[0] / tau;
+            jac[(2, 1)] = k[1] / tau;
+            jac[(2, 2)] = (k[2] - 1.0) / tau;
+        } else {
+            jac[(1, 0)] = slope * k[0];
+            jac[(1, 1)] = slope * k[1];
+        }
+        true
+    }
+}

@@ -5,10 +5,10 @@ use lv_reference::autopilot::{lyapunov_eq10, Backstepping};
 use lv_reference::case_study::{execute, EngineOptions, Gains};
 use lv_reference::design::backstepping::{Variant, KAPPA_PRINTED};
 use lv_reference::guidance::Command;
-use lv_reference::integrate::{Dopri5, Radau5, Tolerances};
+use lv_reference::integrate::{Dopri5, Integrator, Radau5, Tolerances};
 use lv_reference::plant::{Plant, PlantState};
 use lv_reference::scenario::{self, AutopilotKind};
-use lv_reference::sim::{simulate, summarize, ClosedLoop, Convergence};
+use lv_reference::sim::{simulate, summarize, ClosedLoop, Convergence, PitchLoop};
 
 const SEED: u64 = 1;
 
@@ -148,11 +148,16 @@ fn stiff_corner_reaches_1e_9_rad_with_the_synthesized_kappa() {
     // Θ̃0 = 180 deg, Q0 = 0.1 rad/s, G = 1.13, τa = 2.75 s, paper's κ: |Θ̃(60 s)| < 1e-9 rad.
     let gains = Gains::case_study(Variant::Paper);
     let bs = Backstepping { law: gains.backstepping_law() };
+    // Full plant (Eqs 1-6) through the case-study path, and the pitch loop alone (Eqs 13-15).
     let lp = ClosedLoop { plant: Plant::constant_g(1.13, 2.75), autopilot: &bs, command: Command::Constant(0.0) };
     let x0 = PlantState { theta: std::f64::consts::PI, q: 0.1, ..Default::default() };
-    let mut integ = Radau5::new(Tolerances { rtol: 1e-6, atol: 1e-12, ..Tolerances::default() });
-    let traj = simulate(&lp, &x0, 60.0, 60.0, &mut integ);
+    let tol = Tolerances { rtol: 1e-6, atol: 1e-12, ..Tolerances::default() };
+    let traj = simulate(&lp, &x0, 60.0, 60.0, &mut Radau5::new(tol));
     assert!(traj.error.is_none(), "{:?}", traj.error);
     let end = traj.rows.last().unwrap();
     assert!(end[1].abs() < 1e-9, "|Θ̃(60)| = {:e}", end[1]);
+    let pl = PitchLoop { plant: Plant::constant_g(1.13, 2.75), autopilot: &bs };
+    let (mut t, mut x) = (0.0, [std::f64::consts::PI, 0.1, 0.0]);
+    Radau5::new(tol).advance(&pl, &mut t, &mut x, 60.0).unwrap();
+    assert!(x[0].abs() < 1e-9 && x.iter().all(|v| v.is_finite()), "pitch loop: {x:?}");
 }

@@ -1,6 +1,10 @@
 //! Adaptive explicit Runge–Kutta of Dormand and Prince, order 5 with an embedded order-4 error
 //! estimate, first-same-as-last, and a PI step-size controller.
 
+// Index loops over stages and components read like the formulas; `!(x > 0.0)` is meant to
+// catch NaN too.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord, clippy::too_many_arguments)]
+
 use super::{err_norm, Integrator, OdeSystem, SolveError, Stats, Tolerances};
 
 // Butcher tableau of Dormand & Prince (1980), DOPRI5(4) 7M.

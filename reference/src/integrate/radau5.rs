@@ -29,28 +29,40 @@
 //!
 //! ## Stiff, strongly nonlinear right-hand sides
 //!
-//! The backstepping gains κ(y) = Σ κ_i |y|^i sign y (κ_10 ~ 1e98) make the Newton iteration hard
-//! in a way that smaller steps do not cure: a state off the slow manifold by |y| ≈ 1e-6 relaxes
-//! on a time scale of 1e-70 s, far below what floating point resolves at t > 0, so the implicit
-//! step *must* jump across. On κ ≈ κ_p y^p Newton converges only linearly, at the rate
-//! 1 − 1/p, as on a root of multiplicity p. The exact mode therefore
+//! The robust-backstepping gain κ(y) = Σ κ_i |y|^i sign y (κ_10 ~ 1e98) makes the Newton
+//! iteration hard in a way that smaller steps do not cure: a state off the slow manifold by
+//! |y| ≈ 1e-6 relaxes on a time scale of ~1e-70 s, far below what floating point resolves at
+//! t > 0, so the implicit step *must* jump across, and Newton must converge from far away. On
+//! κ ≈ κ_p y^p Newton converges only linearly, at the rate 1 − 1/p (as on a root of multiplicity
+//! p), and the Newton basin of the simplified iteration is tiny (|Δy| ≲ 1e-10). Hence:
 //!
-//! * takes its first step in full (it moves the slow components; through the curvature of y
-//!   that can make the fast residual jump — the next iterations fix it),
-//! * accelerates componentwise where consecutive Newton steps shrink at a steady rate ρ_i
-//!   (secant on the Newton step field, i.e. the multiplicity correction 1/(1 − ρ_i)), keeping
-//!   the accelerated point only if its residual is smaller,
-//! * judges convergence only from two consecutive plain steps (the rate after a jump says
-//!   nothing), and verifies the result with the simplified matrix at x0 (a spuriously
-//!   "converged" point off the manifold has a huge residual there).
-//!
-//! The starting guess is the extrapolated collocation polynomial of the last step or zero,
-//! whichever gives the smaller first simplified Newton step; never accepted without a measured
-//! contraction rate (at least two iterations).
+//! * Newton matrices are factored in the stage-local form (A⁻¹/h ⊗ I) − diag(J_1, J_2, J_3) (same
+//!   steps as with I − h (A ⊗ I) diag(J_k), but stages whose stiff rows differ by tens of orders
+//!   of magnitude do not cancel each other in the elimination);
+//! * the starting guess is the extrapolated collocation polynomial of the last step, or zero
+//!   when that gives the smaller first simplified Newton step;
+//! * the simplified iteration never accepts before its rate has been measured twice (a large
+//!   first step followed by a small one is no evidence of convergence here);
+//! * the exact mode takes its first step in full (it moves the slow components; through the
+//!   curvature of y that can make the fast residual jump — later iterations fix it), then, per
+//!   component, reads the residual ratio ρ of each plain step: ρ = (1 − 1/p)^p says "power p",
+//!   and the step scaled by p (which would reach the root of y^p) is tried as well; the trial
+//!   with the smaller residual is kept;
+//! * the exact mode converges when the Newton steps are small (rate measured between two plain
+//!   steps) *and* the residual is small or has shrunk superlinearly (or stopped shrinking, at
+//!   the rounding floor): a point that is converged in the state but still on the slow branch of
+//!   Newton on a power would start the next step off the manifold;
+//! * a step size bound tracks Newton's difficulty: it shrinks after costly exact solves or
+//!   Newton failures, grows again while the simplified iteration copes. After a Newton failure
+//!   the step is cut (×0.5, or ×0.25 on non-finite values) and retried.
+
+// Index loops over stages and components read like the formulas; `!(x > 0.0)` is meant to
+// catch NaN too.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord, clippy::too_many_arguments)]
 
 use super::dopri5::initial_step;
 use super::{err_norm, fd_jacobian, Integrator, OdeSystem, SolveError, Stats, Tolerances};
-use nalgebra::{DMatrix, DVector, Dyn, LU};
+use nalgebra::DMatrix;
 
 const SQ6: f64 = 2.449_489_742_783_178;
 const C: [f64; 3] = [(4.0 - SQ6) / 10.0, (4.0 + SQ6) / 10.0, 1.0];
@@ -73,12 +85,78 @@ const NIT_SIMPLIFIED: usize = 7;
 const NIT_EXACT: usize = 16;
 /// Keep the Jacobian for the next step when Newton contracted at least this fast.
 const THETA_REUSE: f64 = 1e-3;
-/// Componentwise acceleration when consecutive Newton steps shrink at a rate in this range.
-const RHO_MIN: f64 = 0.2;
-const RHO_MAX: f64 = 0.995;
 const ACCEL_MAX: f64 = 200.0;
+/// Step bound after an exact Newton solve that took this many iterations or more: shrink by
+/// `NEWTON_SHRINK`; after a simplified solve the bound grows by `NEWTON_RELAX`.
+const NEWTON_COSTLY: usize = 5;
+const NEWTON_SHRINK: f64 = 0.5;
+const NEWTON_RELAX: f64 = 1.5;
 
-type Lu = LU<f64, Dyn, Dyn>;
+/// LU factorization with partial pivoting of a small dense matrix (row-major), for the 3n×3n
+/// Newton matrices and the n×n error filter (n ≤ 10 here, where a plain loop beats a general
+/// library routine).
+#[derive(Debug, Clone)]
+struct Lu {
+    n: usize,
+    a: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl Lu {
+    /// Factors the row-major n×n matrix `a`; None if a pivot is zero or a value non-finite.
+    fn new(n: usize, mut a: Vec<f64>) -> Option<Self> {
+        let mut piv = vec![0; n];
+        for k in 0..n {
+            let mut p = k;
+            let mut best = a[k * n + k].abs();
+            for i in k + 1..n {
+                let v = a[i * n + k].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            if !(best > 0.0) || !best.is_finite() {
+                return None;
+            }
+            piv[k] = p;
+            let (upper, lower) = a.split_at_mut((k + 1) * n);
+            let row_k = &mut upper[k * n..];
+            if p != k {
+                row_k.swap_with_slice(&mut lower[(p - k - 1) * n..(p - k) * n]);
+            }
+            let inv = 1.0 / row_k[k];
+            let tail_k = &row_k[k + 1..];
+            for row_i in lower.chunks_exact_mut(n) {
+                let l = row_i[k] * inv;
+                row_i[k] = l;
+                if l != 0.0 {
+                    for (x, &y) in row_i[k + 1..].iter_mut().zip(tail_k) {
+                        *x -= l * y;
+                    }
+                }
+            }
+        }
+        Some(Self { n, a, piv })
+    }
+
+    /// Solves in place; false if the result is not finite.
+    fn solve(&self, b: &mut [f64]) -> bool {
+        let n = self.n;
+        for k in 0..n {
+            b.swap(k, self.piv[k]);
+        }
+        for (i, row) in self.a.chunks_exact(n).enumerate() {
+            let s: f64 = row[..i].iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+            b[i] -= s;
+        }
+        for (i, row) in self.a.chunks_exact(n).enumerate().rev() {
+            let s: f64 = row[i + 1..].iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
+            b[i] = (b[i] - s) / row[i];
+        }
+        b.iter().all(|v| v.is_finite())
+    }
+}
 
 /// A⁻¹ (rows: stages), to f64 precision.
 const AINV: [[f64; 3]; 3] = [
@@ -96,22 +174,18 @@ fn power_from_ratio(rho: f64) -> f64 {
     let mut p = if lr < -1.05 { (1.0 / (2.0 * (-1.0 - lr))).max(1.0 + rho) } else { 10.0 };
     p = p.max(1.0 + 1e-9);
     for _ in 0..30 {
-        let g = p * (1.0 - 1.0 / p).ln() - lr;
-        let dg = (1.0 - 1.0 / p).ln() + 1.0 / (p - 1.0);
+        let l1 = (-1.0 / p).ln_1p();
+        let g = p * l1 - lr;
+        let dg = l1 + 1.0 / (p - 1.0);
         let pn = p - g / dg;
         let pn = if pn <= 1.0 { 0.5 * (p + 1.0) } else { pn };
-        if (pn - p).abs() <= 1e-10 * p {
+        if (pn - p).abs() <= 1e-6 * p {
             p = pn;
             break;
         }
         p = pn;
     }
     p.clamp(1.0, ACCEL_MAX)
-}
-
-fn dbg_on() -> bool {
-    static F: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *F.get_or_init(|| std::env::var("RDBG").is_ok())
 }
 
 /// Result of one Newton solve of the stage equations.
@@ -159,8 +233,7 @@ struct Work {
     z: Vec<f64>,
     fz: Vec<f64>,
     r: Vec<f64>,
-    dz: DVector<f64>,
-    dz_old: Vec<f64>,
+    dz: Vec<f64>,
     z_start: Vec<f64>,
     zt: Vec<f64>,
     ft: Vec<f64>,
@@ -172,9 +245,11 @@ struct Work {
     ys: Vec<f64>,
     f0: Vec<f64>,
     x0: Vec<f64>,
+    /// 1/(atol' + rtol'|x0|).
+    inv_sc: Vec<f64>,
     x1: Vec<f64>,
     tmp: Vec<f64>,
-    ev: DVector<f64>,
+    ev: Vec<f64>,
     stage_jac: [DMatrix<f64>; 3],
 }
 
@@ -185,8 +260,7 @@ impl Work {
             z: v3(),
             fz: v3(),
             r: v3(),
-            dz: DVector::zeros(3 * n),
-            dz_old: v3(),
+            dz: v3(),
             z_start: v3(),
             zt: v3(),
             ft: v3(),
@@ -197,30 +271,41 @@ impl Work {
             ys: vec![0.0; n],
             f0: vec![0.0; n],
             x0: vec![0.0; n],
+            inv_sc: vec![0.0; n],
             x1: vec![0.0; n],
             tmp: vec![0.0; n],
-            ev: DVector::zeros(n),
+            ev: vec![0.0; n],
             stage_jac: [DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, n)],
         }
     }
 }
 
-/// RMS norm of a 3n stage vector scaled by atol + rtol|x0| (overflow-safe).
-fn stage_norm(v: &[f64], x0: &[f64], tol: &Tolerances) -> f64 {
-    let n = x0.len();
+/// RMS norm of a 3n stage vector, component k scaled by `inv_sc[k % n]` = 1/(atol + rtol|x0|);
+/// rescaled on overflow.
+fn stage_norm(v: &[f64], inv_sc: &[f64]) -> f64 {
+    let n = inv_sc.len();
+    let len = v.len().max(1) as f64;
+    let mut s = 0.0;
+    for (k, vk) in v.iter().enumerate() {
+        let r = vk * inv_sc[k % n];
+        s += r * r;
+    }
+    if s.is_finite() {
+        return (s / len).sqrt();
+    }
     let mut m = 0.0f64;
     for (k, vk) in v.iter().enumerate() {
-        let r = (vk / (tol.atol + tol.rtol * x0[k % n].abs())).abs();
+        let r = (vk * inv_sc[k % n]).abs();
         if r.is_nan() {
             return f64::NAN;
         }
         m = m.max(r);
     }
-    if m == 0.0 || !m.is_finite() {
+    if !m.is_finite() {
         return m;
     }
-    let s: f64 = v.iter().enumerate().map(|(k, vk)| (vk / (tol.atol + tol.rtol * x0[k % n].abs()) / m).powi(2)).sum();
-    m * (s / v.len().max(1) as f64).sqrt()
+    let s: f64 = v.iter().enumerate().map(|(k, vk)| (vk * inv_sc[k % n] / m).powi(2)).sum();
+    m * (s / len).sqrt()
 }
 
 /// Residual r = −z + h (A ⊗ I) F of the stage equations.
@@ -260,38 +345,35 @@ fn eval_jac(sys: &dyn OdeSystem, t: f64, x: &[f64], fx: &[f64], jac: &mut DMatri
 /// in its own diagonal block, so stages whose stiff rows differ by many orders of magnitude do
 /// not cancel each other in the elimination. None if singular or non-finite.
 fn factor_stage_matrix(n: usize, hd: f64, jacs: [&DMatrix<f64>; 3], stats: &mut Stats) -> Option<Lu> {
-    let mut m = DMatrix::<f64>::zeros(3 * n, 3 * n);
+    let m = 3 * n;
+    let mut a = vec![0.0; m * m];
     for bj in 0..3 {
         for bk in 0..3 {
             let s = AINV[bj][bk] / hd;
             for i in 0..n {
-                m[(bj * n + i, bk * n + i)] = s;
+                a[(bj * n + i) * m + bk * n + i] = s;
             }
         }
         let jk = jacs[bj];
-        for c in 0..n {
-            for r in 0..n {
-                m[(bj * n + r, bj * n + c)] -= jk[(r, c)];
+        for r in 0..n {
+            for c in 0..n {
+                a[(bj * n + r) * m + bj * n + c] -= jk[(r, c)];
             }
         }
     }
     stats.lu_decomps += 1;
-    if m.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    let lu = m.lu();
-    lu.is_invertible().then_some(lu)
+    Lu::new(m, a)
 }
 
 /// Newton step: solves the stage matrix for the residual r = −z + h (A ⊗ I) F, i.e.
 /// dz = M⁻¹ (A⁻¹ ⊗ I) r / h. False if the solve fails or gives a non-finite value.
-fn newton_solve(lu: &Lu, n: usize, hd: f64, r: &[f64], dz: &mut DVector<f64>) -> bool {
+fn newton_solve(lu: &Lu, n: usize, hd: f64, r: &[f64], dz: &mut [f64]) -> bool {
     for j in 0..3 {
         for i in 0..n {
             dz[j * n + i] = (AINV[j][0] * r[i] + AINV[j][1] * r[n + i] + AINV[j][2] * r[2 * n + i]) / hd;
         }
     }
-    lu.solve_mut(dz) && dz.iter().all(|v| v.is_finite())
+    lu.solve(dz)
 }
 
 impl Radau5 {
@@ -383,35 +465,39 @@ impl Radau5 {
     /// Picks the starting guess (into w.z_start, with f and the residual there in w.fz / w.r):
     /// the extrapolation, unless zero gives the smaller simplified Newton step.
     #[allow(clippy::too_many_arguments)]
-    fn choose_guess(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, itol: &Tolerances, lu: &Lu, allow_extrapolation: bool) -> bool {
+    fn choose_guess(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, lu: &Lu, allow_extrapolation: bool) -> bool {
         let n = self.n;
-        let w = &mut self.w;
-        w.zt.iter_mut().for_each(|v| *v = 0.0);
-        let ok0 = eval_stages(sys, t0, &w.x0, hd, &w.zt, &mut w.ft, &mut w.ys, &mut self.stats);
-        let m0 = if ok0 {
-            residual(n, hd, &w.zt, &w.ft, &mut w.rt);
-            if newton_solve(lu, n, hd, &w.rt, &mut w.dz) {
-                stage_norm(w.dz.as_slice(), &w.x0, itol)
-            } else {
-                f64::INFINITY
-            }
-        } else {
-            f64::INFINITY
-        };
-        let mut use_ext = false;
+        // Extrapolation first; a first Newton correction within the tolerance settles it.
+        let mut m_ext = f64::INFINITY;
         let mut za = std::mem::take(&mut self.w.za);
         if allow_extrapolation && self.extrapolate(hd, &mut za) {
             let w = &mut self.w;
             if eval_stages(sys, t0, &w.x0, hd, &za, &mut w.fa, &mut w.ys, &mut self.stats) {
                 residual(n, hd, &za, &w.fa, &mut w.ra);
                 if newton_solve(lu, n, hd, &w.ra, &mut w.dz) {
-                    let me = stage_norm(w.dz.as_slice(), &w.x0, itol);
-                    use_ext = me < m0 || !m0.is_finite();
+                    m_ext = stage_norm(&w.dz, &w.inv_sc);
                 }
             }
         }
         let w = &mut self.w;
         w.za = za;
+        let mut use_ext = m_ext <= 1.0;
+        let mut ok0 = false;
+        if !use_ext {
+            w.zt.iter_mut().for_each(|v| *v = 0.0);
+            ok0 = eval_stages(sys, t0, &w.x0, hd, &w.zt, &mut w.ft, &mut w.ys, &mut self.stats);
+            let m0 = if ok0 {
+                residual(n, hd, &w.zt, &w.ft, &mut w.rt);
+                if newton_solve(lu, n, hd, &w.rt, &mut w.dz) {
+                    stage_norm(&w.dz, &w.inv_sc)
+                } else {
+                    f64::INFINITY
+                }
+            } else {
+                f64::INFINITY
+            };
+            use_ext = m_ext < m0 || (!m0.is_finite() && m_ext.is_finite());
+        }
         if use_ext {
             w.z_start.copy_from_slice(&w.za);
             w.fz.copy_from_slice(&w.fa);
@@ -427,7 +513,7 @@ impl Radau5 {
     /// Simplified Newton from w.z_start (w.fz, w.r evaluated there), with the factored
     /// I − h A ⊗ J(x0); Hairer & Wanner's rate-based test, but never converged before the rate is
     /// measured.
-    fn newton_simplified(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, itol: &Tolerances, fnewt: f64, lu: &Lu) -> Newton {
+    fn newton_simplified(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, fnewt: f64, lu: &Lu) -> Newton {
         let n = self.n;
         let nit = NIT_SIMPLIFIED;
         let w = &mut self.w;
@@ -446,7 +532,7 @@ impl Radau5 {
             if !newton_solve(lu, n, hd, &w.r, &mut w.dz) {
                 return Newton::Failed { fac: 0.5 };
             }
-            let dyno = stage_norm(w.dz.as_slice(), &w.x0, itol);
+            let dyno = stage_norm(&w.dz, &w.inv_sc);
             if !dyno.is_finite() {
                 return Newton::Failed { fac: 0.25 };
             }
@@ -479,11 +565,11 @@ impl Radau5 {
     }
 
     /// Exact Newton from w.z_start (w.fz, w.r evaluated there); see the module docs.
-    fn newton_exact(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, itol: &Tolerances, fnewt: f64) -> Newton {
+    fn newton_exact(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, fnewt: f64) -> Newton {
         let n = self.n;
         let w = &mut self.w;
         w.z.copy_from_slice(&w.z_start);
-        let mut merit = stage_norm(&w.r, &w.x0, itol);
+        let mut merit = stage_norm(&w.r, &w.inv_sc);
         let mut dyn_old = 0.0f64;
         // Whether the previous step was a plain Newton step, and not the first one.
         let mut prev_plain = false;
@@ -508,19 +594,21 @@ impl Radau5 {
             if !newton_solve(&lu, n, hd, &w.r, &mut w.dz) {
                 return Newton::Failed { fac: 0.5 };
             }
-            let dyno = stage_norm(w.dz.as_slice(), &w.x0, itol);
+            let dyno = stage_norm(&w.dz, &w.inv_sc);
             if !dyno.is_finite() {
                 return Newton::Failed { fac: 0.25 };
             }
-            if dbg_on() { eprintln!("  exact it={iters} merit={merit:.3e} dyno={dyno:.3e} prev_plain={prev_plain} rho_max={rho_max:.2e} fd=[{:.2e},{:.2e},{:.2e}] z=[{:.3e},{:.3e},{:.3e} | {:.3e},{:.3e},{:.3e} | {:.3e},{:.3e},{:.3e}]", w.fz[2], w.fz[5], w.fz[8], w.z[0],w.z[1],w.z[2],w.z[3],w.z[4],w.z[5],w.z[6],w.z[7],w.z[8]); }
             let mut state_ok = dyno <= 1e-3 * fnewt;
             if prev_plain {
                 theta = dyno / dyn_old;
                 state_ok |= theta < 1.0 && theta / (1.0 - theta) * dyno <= fnewt;
             }
-            // Converged in the state; also require the residual to be small or to have been
-            // shrinking superlinearly (otherwise a stiff component is still off its manifold).
-            if state_ok && (merit <= 1.0 || rho_max < 0.05) {
+            // Converged in the state; also require the residual to be small, or to have been
+            // shrinking superlinearly, or to have stopped shrinking (rounding floor; large
+            // steps): a residual that shrinks at a rate in between means that a stiff
+            // component is still off its manifold, on the slow branch of Newton on a power.
+            let residual_ok = merit <= 1.0 || prev_plain && !(0.05..=0.7).contains(&rho_max);
+            if state_ok && residual_ok {
                 for (zi, di) in w.z.iter_mut().zip(w.dz.iter()) {
                     *zi += di;
                 }
@@ -533,7 +621,7 @@ impl Radau5 {
             let ok_plain = eval_stages(sys, t0, &w.x0, hd, &w.zt, &mut w.ft, &mut w.ys, &mut self.stats);
             let m_plain = if ok_plain {
                 residual(n, hd, &w.zt, &w.ft, &mut w.rt);
-                stage_norm(&w.rt, &w.x0, itol)
+                stage_norm(&w.rt, &w.inv_sc)
             } else {
                 f64::INFINITY
             };
@@ -551,9 +639,8 @@ impl Radau5 {
                             g0 += AINV[j][l] * w.r[l * n + i];
                             g1 += AINV[j][l] * w.rt[l * n + i];
                         }
-                        let sc = itol.atol + itol.rtol * w.x0[i].abs();
                         let mut s = 1.0;
-                        if (g0 / sc).abs() > 1.0 {
+                        if (g0 * w.inv_sc[i]).abs() > 1.0 {
                             let rho = g1 / g0;
                             rho_new = rho_new.max(rho.abs());
                             if rho > 1e-3 && rho < 0.36 {
@@ -570,7 +657,7 @@ impl Radau5 {
                 }
                 if any && eval_stages(sys, t0, &w.x0, hd, &w.za, &mut w.fa, &mut w.ys, &mut self.stats) {
                     residual(n, hd, &w.za, &w.fa, &mut w.ra);
-                    m_acc = stage_norm(&w.ra, &w.x0, itol);
+                    m_acc = stage_norm(&w.ra, &w.inv_sc);
                 }
             }
             dyn_old = dyno.max(f64::EPSILON);
@@ -605,10 +692,10 @@ impl Radau5 {
             w.tmp[i] = GAMMA0 * (DD[0] * w.z[i] + DD[1] * w.z[n + i] + DD[2] * w.z[2 * n + i]);
             w.ev[i] = GAMMA0 * hd * w.f0[i] + w.tmp[i];
         }
-        if !lu_e.solve_mut(&mut w.ev) {
+        if !lu_e.solve(&mut w.ev) {
             return f64::INFINITY;
         }
-        let mut err = err_norm(w.ev.as_slice(), &w.x0, &w.x1, itol);
+        let mut err = err_norm(&w.ev, &w.x0, &w.x1, itol);
         if refine && !(err < 1.0) && err.is_finite() {
             for i in 0..n {
                 w.ys[i] = w.x0[i] + w.ev[i];
@@ -620,10 +707,10 @@ impl Radau5 {
                 for i in 0..n {
                     w.ev[i] = GAMMA0 * hd * fr[i] + w.tmp[i];
                 }
-                if !lu_e.solve_mut(&mut w.ev) {
+                if !lu_e.solve(&mut w.ev) {
                     return f64::INFINITY;
                 }
-                err = err_norm(w.ev.as_slice(), &w.x0, &w.x1, itol);
+                err = err_norm(&w.ev, &w.x0, &w.x1, itol);
             }
         }
         if err.is_nan() {
@@ -635,7 +722,7 @@ impl Radau5 {
 
     /// Solves the stage equations for a step `hd` from (t0, w.x0): simplified Newton, then (J
     /// refreshed if stale) again, then exact Newton.
-    fn solve_stages(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, itol: &Tolerances, fnewt: f64, extrapolate: bool) -> Newton {
+    fn solve_stages(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, fnewt: f64, extrapolate: bool) -> Newton {
         let n = self.n;
         let mut refreshed = false;
         loop {
@@ -643,12 +730,10 @@ impl Radau5 {
             let Some(lu) = lu_s.as_ref() else {
                 return Newton::Failed { fac: 0.5 };
             };
-            if !self.choose_guess(sys, t0, hd, itol, lu, extrapolate) {
+            if !self.choose_guess(sys, t0, hd, lu, extrapolate) {
                 return Newton::Failed { fac: 0.25 };
             }
-            let res = self.newton_simplified(sys, t0, hd, itol, fnewt, lu);
-            if dbg_on() { eprintln!("  guess z_start={:?} f={:?}", self.w.z_start, self.w.fz); }
-            if dbg_on() { eprintln!("  simplified: {}", match res { Newton::Converged{iters,..} => format!("conv {iters}"), Newton::Failed{fac} => format!("fail {fac}") }); }
+            let res = self.newton_simplified(sys, t0, hd, fnewt, lu);
             if let c @ Newton::Converged { .. } = res {
                 return c;
             }
@@ -665,7 +750,7 @@ impl Radau5 {
                 return Newton::Failed { fac: 0.25 };
             }
             residual(n, hd, &w.z_start, &w.fz, &mut w.r);
-            return self.newton_exact(sys, t0, hd, itol, fnewt);
+            return self.newton_exact(sys, t0, hd, fnewt);
         }
     }
 }
@@ -735,6 +820,9 @@ impl Integrator for Radau5 {
             let hd = dir * hs;
             let t0 = *t;
             self.w.x0.copy_from_slice(x);
+            for (s, xi) in self.w.inv_sc.iter_mut().zip(x.iter()) {
+                *s = 1.0 / (itol.atol + itol.rtol * xi.abs());
+            }
 
             if !self.jac_valid {
                 let w = &mut self.w;
@@ -743,19 +831,19 @@ impl Integrator for Radau5 {
                 self.jac_fresh = true;
             }
 
-            let (iters, theta) = match self.solve_stages(sys, t0, hd, &itol, fnewt, !first) {
+            let (iters, theta) = match self.solve_stages(sys, t0, hd, fnewt, !first) {
                 Newton::Converged { iters, theta, exact } => {
                     // Newton-limited step: after the exact mode was needed, do not grow past
-                    // where it was cheap; relax the bound while the simplified mode copes.
+                    // where it was cheap, shrink where it was expensive; relax the bound while
+                    // the simplified mode copes.
                     self.h_newton = if exact {
-                        hs * if iters <= 4 { 1.0 } else { 0.7 }
+                        hs * if iters < NEWTON_COSTLY { 1.0 } else { NEWTON_SHRINK }
                     } else {
-                        self.h_newton * 1.5
+                        self.h_newton.max(hs) * NEWTON_RELAX
                     };
                     (iters, theta)
                 }
                 Newton::Failed { fac } => {
-                    if dbg_on() { eprintln!("t={t0:.4e} h={hs:.3e} NEWTON FAIL fac={fac:.2e}"); }
                     self.stats.rejected += 1;
                     newton_failed = true;
                     last_rejected = true;
@@ -771,17 +859,18 @@ impl Integrator for Radau5 {
                 w.x1[i] = w.x0[i] + w.z[2 * n + i];
             }
             // Error estimate with the filter (I − h γ0 J)⁻¹.
-            let mut e = DMatrix::<f64>::identity(n, n);
-            for c in 0..n {
-                for r in 0..n {
-                    e[(r, c)] -= hd * GAMMA0 * self.jac[(r, c)];
+            let mut e = vec![0.0; n * n];
+            for r in 0..n {
+                for c in 0..n {
+                    e[r * n + c] = if r == c { 1.0 } else { 0.0 } - hd * GAMMA0 * self.jac[(r, c)];
                 }
             }
             self.stats.lu_decomps += 1;
-            let lu_e = e.lu();
-            let err = if lu_e.is_invertible() { self.error_estimate(sys, t0, hd, &lu_e, &itol, first || last_rejected) } else { f64::INFINITY };
+            let err = match Lu::new(n, e) {
+                Some(lu_e) => self.error_estimate(sys, t0, hd, &lu_e, &itol, first || last_rejected),
+                None => f64::INFINITY,
+            };
 
-            if dbg_on() { eprintln!("t={t0:.4e} h={hs:.3e} err={err:.3e} it={iters} th={theta:.2e} x0={:?} x1={:?} ev={:?} z={:?}", self.w.x0, self.w.x1, self.w.ev.as_slice(), self.w.z); }
             let fac = SAFE.min(SAFE * (1.0 + 2.0 * NIT_SIMPLIFIED as f64) / (iters as f64 + 2.0 * NIT_SIMPLIFIED as f64));
             let mut quot = (err.powf(0.25) / fac).clamp(1.0 / GROW_MAX, SHRINK_MAX);
             if !quot.is_finite() {
@@ -799,7 +888,6 @@ impl Integrator for Radau5 {
                     return Err(SolveError::NonFinite { t: t0 });
                 }
                 self.stats.accepted += 1;
-                if dbg_on() { eprintln!("   accepted f(x1)={:?}", self.last_f); }
                 // Gustafsson's predictive controller.
                 if self.h_acc > 0.0 {
                     let facgus = ((self.h_acc / hs) * (err * err / self.err_acc).powf(0.25) / SAFE).clamp(1.0 / GROW_MAX, SHRINK_MAX);

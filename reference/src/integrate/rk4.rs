@@ -1,5 +1,9 @@
 //! Classic fixed-step fourth-order Runge–Kutta.
 
+// Index loops over stages and components read like the formulas; `!(x > 0.0)` is meant to
+// catch NaN too.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord, clippy::too_many_arguments)]
+
 use super::{Integrator, OdeSystem, SolveError, Stats};
 
 /// Fixed-step classic RK4. `advance` takes steps of `h` and shortens the last one so that it ends
@@ -14,25 +18,26 @@ pub struct Rk4 {
     k3: Vec<f64>,
     k4: Vec<f64>,
     xs: Vec<f64>,
+    x_new: Vec<f64>,
 }
 
 impl Rk4 {
     /// An RK4 integrator with step `h`.
     pub fn new(h: f64) -> Self {
-        Self { h, stats: Stats::default(), k1: Vec::new(), k2: Vec::new(), k3: Vec::new(), k4: Vec::new(), xs: Vec::new() }
+        Self { h, stats: Stats::default(), k1: Vec::new(), k2: Vec::new(), k3: Vec::new(), k4: Vec::new(), xs: Vec::new(), x_new: Vec::new() }
     }
 
     fn ensure(&mut self, n: usize) {
         if self.k1.len() != n {
-            for v in [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.k4, &mut self.xs] {
+            for v in [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.k4, &mut self.xs, &mut self.x_new] {
                 v.clear();
                 v.resize(n, 0.0);
             }
         }
     }
 
-    /// One RK4 step of size `h` from (t, x), in place.
-    fn step(&mut self, sys: &dyn OdeSystem, t: f64, x: &mut [f64], h: f64) {
+    /// One RK4 step of size `h` from (t, x) into `self.x_new`.
+    fn step(&mut self, sys: &dyn OdeSystem, t: f64, x: &[f64], h: f64) {
         let n = x.len();
         sys.rhs(t, x, &mut self.k1);
         for i in 0..n {
@@ -48,7 +53,7 @@ impl Rk4 {
         }
         sys.rhs(t + h, &self.xs, &mut self.k4);
         for i in 0..n {
-            x[i] += h / 6.0 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+            self.x_new[i] = x[i] + h / 6.0 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
         }
         self.stats.rhs_evals += 4;
     }
@@ -81,9 +86,11 @@ impl Integrator for Rk4 {
                 continue;
             }
             self.step(sys, tk, x, h);
-            if x.iter().any(|v| !v.is_finite()) {
+            if self.x_new.iter().any(|v| !v.is_finite()) {
+                // x and t stay at the last finite state.
                 return Err(SolveError::NonFinite { t: tk });
             }
+            x.copy_from_slice(&self.x_new);
             self.stats.accepted += 1;
             *t = t_next;
         }
