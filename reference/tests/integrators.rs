@@ -274,9 +274,10 @@ fn dopri5_keeps_its_step_between_calls() {
     dp.advance(&sys, &mut t, &mut x, 2.0).unwrap();
     let after = dp.stats();
     assert!(h1 > 0.01, "step after 1 s: {h1}");
-    // No new initial-step heuristic and no new first evaluation (FSAL carried over).
+    // No new initial-step heuristic; the first stage is evaluated afresh (one evaluation), since
+    // `advance` may be handed another system (a new held input) than last time.
     let steps = (after.accepted + after.rejected) - (before.accepted + before.rejected);
-    assert_eq!(after.rhs_evals - before.rhs_evals, 6 * steps);
+    assert_eq!(after.rhs_evals - before.rhs_evals, 6 * steps + 1);
     assert!(max_err(&x, &sys.exact(2.0)) < 1e-7);
 }
 
@@ -503,4 +504,28 @@ fn reset_forgets_the_step() {
     run(&mut dp, &sys, &[1.0, 0.0], 0.0, 1.0);
     dp.reset();
     assert_eq!(dp.step_size(), 0.0);
+}
+
+/// A system whose right-hand side is a held input: ẋ = u.
+struct Held {
+    u: f64,
+}
+
+impl OdeSystem for Held {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&self, _t: f64, _x: &[f64], dx: &mut [f64]) {
+        dx[0] = self.u;
+    }
+}
+
+#[test]
+fn dopri5_does_not_reuse_a_derivative_of_another_system() {
+    // A sampled loop hands `advance` a new held input each step: the first stage must see it.
+    let mut dp = Dopri5::new(Tolerances::default());
+    let (mut t, mut x) = (0.0, vec![0.0]);
+    dp.advance(&Held { u: 1.0 }, &mut t, &mut x, 1.0).unwrap();
+    dp.advance(&Held { u: -3.0 }, &mut t, &mut x, 2.0).unwrap();
+    assert!((x[0] - (1.0 - 3.0)).abs() < 1e-12, "x(2) = {}", x[0]);
 }

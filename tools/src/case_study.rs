@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use lv_reference::autopilot::BacksteppingLaw;
+use lv_reference::autopilot::{lyapunov_eq10, BacksteppingLaw};
 use lv_reference::case_study::{execute, EngineOptions, Gains};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::design::pd::{step_metrics, step_response};
@@ -198,6 +198,28 @@ fn fmt_bool(ok: bool) -> &'static str {
     }
 }
 
+/// κ of every variant against the printed ones, and the proof obligations.
+fn design_section() -> String {
+    use lv_reference::design::backstepping::{departures, KAPPA_PRINTED};
+    use lv_reference::design::verify::verify;
+    let mut s = String::from("## Gains\n\n| variant | κ1 … κ10 / printed | proof obligations violated (20 000 samples) |\n|---|---|---|\n");
+    for v in Variant::ALL {
+        let g = Gains::case_study(v);
+        let ratios: Vec<String> = g.kappa.kappa.iter().zip(KAPPA_PRINTED).map(|(k, p)| format!("{:.3}", k / p)).collect();
+        let obs = verify(&g.kappa, 20_000, 1);
+        let bad: Vec<String> = obs.iter().filter(|o| o.violations > 0)
+            .map(|o| format!("{} ({} times, worst margin {:.1e})", o.equation, o.violations, o.worst_margin)).collect();
+        s.push_str(&format!("| `{}` | {} | {} |\n", v.name(), ratios.join(" "), if bad.is_empty() { "none".to_string() } else { bad.join(", ") }));
+    }
+    s.push_str("\nDepartures from the printed text:\n\n");
+    for d in departures() {
+        s.push_str(&format!("- `{}`, {}: printed `{}` → used `{}` ({})\n", d.variant.name(), d.equation, d.printed, d.used, d.why));
+    }
+    s.push_str("\nThe issue's target (paper κ within 1 %) is **not met** beyond κ2: the Appendix B departure that \
+reproduces the printed κ within 0.4 % was not identified (see README).\n");
+    s
+}
+
 /// The case study.
 pub fn run(out: &Path, samples: usize, seed: u64, variant: Variant, step: f64) -> Result<(), String> {
     let t_all = Instant::now();
@@ -219,7 +241,8 @@ pub fn run(out: &Path, samples: usize, seed: u64, variant: Variant, step: f64) -
          |Θ − Θc| and |Q − Θ̇c| stay below 1e-3 rad / 1e-3 rad/s (constant command) or 0.5 deg / 0.05 deg/s (pitch program; PD lags a ramp by (kd/kp)·Θ̇c ≤ 0.18 deg).\n\n",
         gains.pd.kp, gains.pd.kd, variant.name(), gains.kappa.kappa[0], gains.kappa.kappa[9]
     ));
-    md.push_str("| figure | paper's claim | measured | verdict |\n|---|---|---|---|\n");
+    md.push_str(&design_section());
+    md.push_str("\n## Figures\n\n| figure | paper's claim | measured | verdict |\n|---|---|---|---|\n");
 
     // Fig 2: step responses of Eq 58.
     let gs = scenario::fig2_samples(samples, seed);
@@ -256,6 +279,7 @@ pub fn run(out: &Path, samples: usize, seed: u64, variant: Variant, step: f64) -
 
     // Figs 3-10.
     let mut total_runs = 0usize;
+    let mut lyap_note = String::new();
     for fig in ["fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10"] {
         let runs = scenario::runs(fig, samples, seed).ok_or_else(|| format!("no scenario {fig}"))?;
         total_runs += runs.len();
@@ -269,17 +293,40 @@ pub fn run(out: &Path, samples: usize, seed: u64, variant: Variant, step: f64) -
                 let title = if fig == "fig3" { "Fig 3: PD, constant G, no actuator (set I1)" } else { "Fig 6: backstepping, constant G, actuator (set I3)" };
                 draw_set(&png, title, &done, false, scenario::T_REGULATION)?;
                 let mut v = set_json(&done);
+                if fig == "fig3" {
+                    // Theorem 1 along the runs: V of Eq 10 never increases between output points.
+                    let pd = gains.pd;
+                    let mut rises = 0usize;
+                    let mut worst: f64 = 0.0;
+                    for d in &done {
+                        let g = d.run.plant.g_of_t(0.0);
+                        let dm = d.run.plant.vehicle.delta_max;
+                        let vs: Vec<f64> = d.traj.rows.iter().map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[1] - r[6], r[2])).collect();
+                        for w in vs.windows(2) {
+                            let rise = (w[1] - w[0]) / (1.0 + w[0]);
+                            worst = worst.max(rise);
+                            if rise > 1e-9 {
+                                rises += 1;
+                            }
+                        }
+                    }
+                    v["lyapunov_eq10_increases"] = json!(rises);
+                    v["lyapunov_eq10_worst_relative_rise"] = json!(worst);
+                    lyap_note = format!("; V of Eq 10 increased at {rises} of the recorded steps (worst relative rise {worst:.1e})");
+                }
                 if fig == "fig6" {
                     let ymax = done.iter().map(|d| {
                         let ys = y_history(&law, &d.traj);
                         ys.last().copied().unwrap_or(f64::NAN).abs()
                     }).fold(0.0f64, f64::max);
                     v["final_abs_y_max"] = json!(ymax);
+                    let vmax = done.iter().flat_map(|d| d.traj.rows.iter().map(|r| law.v_star(r[1] - r[6], r[2]).abs())).fold(0.0f64, f64::max);
+                    v["max_abs_v_star_deg"] = json!(vmax.to_degrees());
                     let maxd = v["max_abs_delta_deg"].as_f64().unwrap_or(f64::NAN);
                     md.push_str(&format!("| Fig 6 | all 20 samples of I3 converge; Δ never reaches ±10 deg | {conv}/{n} converge; max |Δ| = {maxd:.3} deg; max |y(60 s)| = {ymax:.2e} | convergence {}; deflection bound {} |\n",
                         fmt_bool(conv == n), fmt_bool(maxd < 10.0)));
                 } else {
-                    md.push_str(&format!("| Fig 3 | all 20 samples of I1 converge (Theorem 1) | {conv}/{n} converge | {} |\n", fmt_bool(conv == n)));
+                    md.push_str(&format!("| Fig 3 | all 20 samples of I1 converge (Theorem 1) | {conv}/{n} converge{lyap_note} | {} |\n", fmt_bool(conv == n)));
                 }
                 report.insert(fig.into(), v);
             }

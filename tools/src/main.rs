@@ -10,7 +10,9 @@ use lv_reference::scenario::{self, AutopilotKind};
 
 mod case_study;
 mod design_cmd;
+mod fmu_build;
 mod plot;
+mod validate;
 
 #[derive(Parser)]
 #[command(name = "lvfmu", version, about = "Launch-vehicle pitch autopilots after the paper: gain design, simulation, case study.")]
@@ -84,6 +86,28 @@ enum Cmd {
         #[arg(long, default_value_t = 0.05)]
         step: f64,
     },
+    /// Build and package every FMU as <DIR>/<modelIdentifier>.fmu.
+    ///
+    /// Runs `cargo build --release --features export` for the four FMU crates (into
+    /// target/fmu-build), then zips modelDescription.xml (from the crate's variable table),
+    /// binaries/linux64/<id>.so and documentation/index.html.
+    Build {
+        /// Output directory (default: <workspace>/target/fmu).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// Check packaged FMUs; exits non-zero on any error.
+    ///
+    /// Checks: zip layout; modelDescription.xml (fmiVersion 2.0, guid, modelIdentifier matching
+    /// the binary; for this workspace's FMUs, that it is exactly what the variable table gives,
+    /// and lv_model_description::check); the binary's exported dynamic symbols (exactly the 44
+    /// FMI 2.0 functions); fmi-rs's parse and validate(). Prints rustc-style diagnostics and a
+    /// summary line per FMU.
+    Validate {
+        /// The .fmu files.
+        #[arg(required = true, value_name = "FMU")]
+        fmus: Vec<PathBuf>,
+    },
 }
 
 fn parse_variant(s: &str) -> Result<Variant, String> {
@@ -153,6 +177,8 @@ fn run() -> Result<(), String> {
             }
             case_study::run(&out, samples, seed, v, step)
         }
+        Cmd::Build { out } => fmu_build::build(out).map(|_| ()),
+        Cmd::Validate { fmus } => validate::run(&fmus),
     }
 }
 

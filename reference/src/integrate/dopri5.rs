@@ -58,13 +58,9 @@ pub struct Dopri5 {
     /// Proposed next step size (0 = choose automatically).
     h: f64,
     err_old: f64,
-    /// FSAL: derivative at the current point, valid for (fsal_t, fsal_x).
-    fsal_valid: bool,
-    fsal_t: f64,
     k: [Vec<f64>; 7],
     x1: Vec<f64>,
     xs: Vec<f64>,
-    fsal_x: Vec<f64>,
     err: Vec<f64>,
 }
 
@@ -75,12 +71,9 @@ impl Dopri5 {
             stats: Stats::default(),
             h: 0.0,
             err_old: 1e-4,
-            fsal_valid: false,
-            fsal_t: 0.0,
             k: Default::default(),
             x1: Vec::new(),
             xs: Vec::new(),
-            fsal_x: Vec::new(),
             err: Vec::new(),
         }
     }
@@ -92,11 +85,10 @@ impl Dopri5 {
 
     fn ensure(&mut self, n: usize) {
         if self.x1.len() != n {
-            for v in self.k.iter_mut().chain([&mut self.x1, &mut self.xs, &mut self.fsal_x, &mut self.err]) {
+            for v in self.k.iter_mut().chain([&mut self.x1, &mut self.xs, &mut self.err]) {
                 v.clear();
                 v.resize(n, 0.0);
             }
-            self.fsal_valid = false;
         }
     }
 }
@@ -176,9 +168,11 @@ impl Integrator for Dopri5 {
         let tol = self.tol;
         let h_max = if tol.h_max > 0.0 { tol.h_max } else { span.abs() };
 
-        // FSAL derivative at the current point.
-        let fsal_ok = self.fsal_valid && self.fsal_t == *t && self.fsal_x.as_slice() == &x[..];
-        if !fsal_ok {
+        // The derivative at the starting point is always evaluated afresh: `advance` may be
+        // called with another system than last time (a new held input in a sampled loop), and a
+        // derivative cached from the previous call would then be silently wrong. Within one
+        // call, FSAL reuses the last stage.
+        {
             let (k0, _) = self.k.split_at_mut(1);
             sys.rhs(*t, x, &mut k0[0]);
             self.stats.rhs_evals += 1;
@@ -273,7 +267,6 @@ impl Integrator for Dopri5 {
                 }
                 h = h_new.min(h_max);
                 if x.iter().any(|v| !v.is_finite()) || self.k[0].iter().any(|v| !v.is_finite()) {
-                    self.fsal_valid = false;
                     self.h = h;
                     return Err(SolveError::NonFinite { t: *t });
                 }
@@ -285,9 +278,6 @@ impl Integrator for Dopri5 {
             }
         }
         self.h = h;
-        self.fsal_valid = true;
-        self.fsal_t = *t;
-        self.fsal_x.copy_from_slice(x);
         *t = t_end;
         Ok(())
     }
@@ -299,6 +289,5 @@ impl Integrator for Dopri5 {
     fn reset(&mut self) {
         self.h = 0.0;
         self.err_old = 1e-4;
-        self.fsal_valid = false;
     }
 }

@@ -1,0 +1,357 @@
+//! # lv_adaptive_pd — the adaptive PD (MRAC) autopilot as an FMI 2.0 Co-Simulation FMU
+//!
+//! The reference law ([`lv_reference::autopilot::AdaptivePd`]: Eqs 60-62 and the reference
+//! model) plus one variable table ([`model_info`]). `delta_c` = −Ka·x + La·θc (Eq 61) is a direct
+//! feedthrough of θ, q, θc. The internal states Ka = [Ka_theta, Ka_q], La and the reference model
+//! xm = [theta_m, q_m] are integrated inside `fmi2DoStep` with the inputs held
+//! ([`lv_reference::sim::HeldAutopilot`]) by Dormand–Prince 5(4) (rtol 1e-12, atol 1e-14); the
+//! integrator is created anew at every step with the previous step's proposed step size as its
+//! first step, and that step size is part of the FMU state, so save → restore → continue
+//! reproduces the uninterrupted run bit for bit.
+//!
+//! The reference model starts at the first measured x = [θ, q]: the inputs at
+//! fmi2ExitInitializationMode, or, if the master sets the inputs only after initialization, the
+//! inputs present at the start time before the first step.
+//!
+//! Build the FMU binary with `--features export`.
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+#[path = "../../../fmu-plant/src/html.rs"]
+mod html;
+
+use lv_fmi2::{Model, Values};
+use lv_model_description::{units, BaseUnit, Causality, ModelInfo, UnitDef, VarDef, Variability};
+use lv_reference::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Measurement};
+use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
+use lv_reference::sim::HeldAutopilot;
+use nalgebra::Matrix2;
+use std::sync::OnceLock;
+
+/// Value references.
+pub mod vr {
+    pub const TIME: u32 = 0;
+    pub const THETA: u32 = 1;
+    pub const Q: u32 = 2;
+    pub const THETA_C: u32 = 3;
+    pub const DELTA_C: u32 = 10;
+    pub const KA_THETA: u32 = 11;
+    pub const KA_Q: u32 = 12;
+    pub const LA: u32 = 13;
+    pub const THETA_M: u32 = 14;
+    pub const Q_M: u32 = 15;
+    pub const ZETA_M: u32 = 20;
+    pub const OMEGA_M: u32 = 21;
+    pub const GAMMA_K: u32 = 22;
+    pub const GAMMA_L: u32 = 23;
+    pub const G0: u32 = 24;
+    pub const KA_THETA_0: u32 = 30;
+    pub const KA_Q_0: u32 = 31;
+    pub const LA_0: u32 = 32;
+}
+
+/// Integrator tolerances used inside `fmi2DoStep`.
+pub const RTOL: f64 = 1e-12;
+pub const ATOL: f64 = 1e-14;
+
+const PER_S2: UnitDef = UnitDef {
+    name: "1/s2",
+    base: BaseUnit { s: -2, ..BaseUnit::NONE },
+    factor: 1.0,
+    offset: 0.0,
+    display_units: &[],
+};
+static UNITS: [UnitDef; 4] = [units::RAD, units::RAD_PER_S, units::S, PER_S2];
+
+/// Section 5.3's design (computed once).
+pub fn design() -> &'static AdaptivePdDesign {
+    static D: OnceLock<AdaptivePdDesign> = OnceLock::new();
+    D.get_or_init(AdaptivePdDesign::case_study)
+}
+
+fn leak(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
+
+fn input(name: &'static str, vr: u32, unit: &'static str, display: &'static str, d: &'static str) -> VarDef {
+    VarDef {
+        name,
+        vr,
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        start: Some(0.0),
+        unit: Some(unit),
+        display_unit: Some(display),
+        description: d,
+        ..VarDef::DEFAULT
+    }
+}
+
+fn output(name: &'static str, vr: u32, unit: Option<&'static str>, display: Option<&'static str>, d: &'static str) -> VarDef {
+    VarDef {
+        name,
+        vr,
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        unit,
+        display_unit: display,
+        description: d,
+        ..VarDef::DEFAULT
+    }
+}
+
+fn param(name: &'static str, vr: u32, start: f64, unit: Option<&'static str>, d: String) -> VarDef {
+    VarDef {
+        name,
+        vr,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        start: Some(start),
+        min: Some(0.0),
+        unit,
+        description: leak(d),
+        ..VarDef::DEFAULT
+    }
+}
+
+fn calculated(name: &'static str, vr: u32, unit: Option<&'static str>, d: &'static str) -> VarDef {
+    VarDef {
+        name,
+        vr,
+        causality: Causality::CalculatedParameter,
+        variability: Variability::Fixed,
+        unit,
+        description: d,
+        ..VarDef::DEFAULT
+    }
+}
+
+fn variables() -> Vec<VarDef> {
+    let d = design();
+    let gk = d.gamma_k[(0, 0)];
+    vec![
+        VarDef { name: "time", vr: vr::TIME, causality: Causality::Independent, unit: Some("s"), description: "Simulation time", ..VarDef::DEFAULT },
+        input("theta", vr::THETA, "rad", "deg", "Measured pitch angle Θ (x1 of Eq 60)"),
+        input("q", vr::Q, "rad/s", "deg/s", "Measured pitch rate Q (x2 of Eq 60)"),
+        input("theta_c", vr::THETA_C, "rad", "deg", "Commanded pitch angle Θc"),
+        output("delta_c", vr::DELTA_C, Some("rad"), Some("deg"), "Commanded deflection Δc = −Ka·x + La·Θc (Eq 61), x = [Θ, Q]; direct feedthrough of theta, q, theta_c"),
+        output("Ka_theta", vr::KA_THETA, None, None, "Adaptive gain Ka,1 (state of Eq 62)"),
+        output("Ka_q", vr::KA_Q, Some("s"), None, "Adaptive gain Ka,2 (state of Eq 62)"),
+        output("La", vr::LA, None, None, "Adaptive feedforward gain La (state of Eq 62)"),
+        output("theta_m", vr::THETA_M, Some("rad"), Some("deg"), "Reference-model pitch angle xm,1 (ẋm = Am xm + Bm Θc); starts at the first measured Θ"),
+        output("q_m", vr::Q_M, Some("rad/s"), Some("deg/s"), "Reference-model pitch rate xm,2; starts at the first measured Q"),
+        param("zeta_m", vr::ZETA_M, d.zeta_m, None, format!("Damping ratio ζm of the reference model, > 0; section 5.3: {}", d.zeta_m)),
+        VarDef {
+            display_unit: Some("deg/s"),
+            ..param("omega_m", vr::OMEGA_M, d.omega_m, Some("rad/s"), format!("Natural frequency ωm of the reference model, > 0; section 5.3: {} rad/s", d.omega_m))
+        },
+        param("gamma_k", vr::GAMMA_K, gk, None, format!("Adaptation gain: ΓK = gamma_k·I (Eq 62), > 0; section 5.3: {gk}")),
+        param("gamma_l", vr::GAMMA_L, d.gamma_l, None, format!("Adaptation gain ΓL (Eq 62), > 0; section 5.3: {}", d.gamma_l)),
+        param("g0", vr::G0, d.g0, Some("1/s2"), format!("G0 used for the initial gains Ka(0) = [ωm²/G0, 2ζmωm/G0], La(0) = ωm²/G0, > 0; section 5.3: lci·Tc0/Ii = {}", d.g0)),
+        calculated("Ka_theta_0", vr::KA_THETA_0, None, "Ka,1(0) = ωm²/g0 (computed at initialization)"),
+        calculated("Ka_q_0", vr::KA_Q_0, Some("s"), "Ka,2(0) = 2ζmωm/g0 (computed at initialization)"),
+        calculated("La_0", vr::LA_0, None, "La(0) = ωm²/g0 (computed at initialization)"),
+    ]
+}
+
+static DEPS: [(u32, &[u32]); 6] = [
+    (vr::DELTA_C, &[vr::THETA, vr::Q, vr::THETA_C]),
+    (vr::KA_THETA, &[]),
+    (vr::KA_Q, &[]),
+    (vr::LA, &[]),
+    (vr::THETA_M, &[]),
+    (vr::Q_M, &[]),
+];
+
+/// The variable table of the adaptive PD FMU (built once; defaults from
+/// [`AdaptivePdDesign::case_study`]).
+pub fn model_info() -> &'static ModelInfo {
+    static INFO: OnceLock<ModelInfo> = OnceLock::new();
+    INFO.get_or_init(|| ModelInfo {
+        model_name: "lv_adaptive_pd",
+        model_identifier: "lv_adaptive_pd",
+        description: "Adaptive PD (MRAC) pitch autopilot: Δc = −Ka x + La Θc (Eqs 60-62) with a second-order reference model",
+        author: "lvfmu",
+        variables: Box::leak(variables().into_boxed_slice()),
+        outputs_depend_on: &DEPS,
+        units: &UNITS,
+        ..ModelInfo::DEFAULT
+    })
+}
+
+/// The documentation page (`documentation/index.html` of the FMU).
+pub fn documentation_html() -> String {
+    let intro = "<p>The adaptive PD autopilot the paper compares with (section 5.3): a model-reference adaptive \
+        controller whose gains Ka, La adapt so that x = [Θ, Q] follows a second-order reference model. Δc \
+        is a direct feedthrough of Θ, Q, Θc; the five internal states (Ka,1, Ka,2, La, xm,1, xm,2) are \
+        integrated inside each communication step with the inputs held (Dormand–Prince 5(4), rtol 1e-12, \
+        atol 1e-14) and are exposed as outputs. They are part of the FMU state (get/set/serialize), with \
+        the integrator's step size, so a restored state continues bit for bit.</p>\
+        <p>The reference model starts at the first measured x: the inputs at fmi2ExitInitializationMode, or \
+        those present at the start time before the first fmi2DoStep if the master sets them later. \
+        The Lyapunov weight is Q = I (section 5.3).</p>\
+        <p>Refused (fmi2Error, naming the variable): zeta_m, omega_m, gamma_k, gamma_l, g0 ≤ 0; non-finite \
+        values; a state that becomes non-finite (the step fails).</p>";
+    let eqs = "<div class=\"eq\">(60) x = [Θ, Q]ᵀ,  ẋ = Ap x + Bp Δ,  Bp = [0, G]ᵀ</div>\
+        <div class=\"eq\">(61) Δc = −Ka(t) x + La(t) Θc</div>\
+        <div class=\"eq\">reference model: ẋm = Am xm + Bm Θc,  Am = [[0, 1], [−ωm², −2ζmωm]],  Bm = [0, ωm²]ᵀ</div>\
+        <div class=\"eq\">(62) K̇a = (eᵀ P Bm) xᵀ ΓK,  L̇a = −ΓL Θc Bmᵀ P e,  e = x − xm,  P Am + Amᵀ P = −I</div>\
+        <div class=\"eq\">Ka(0) = [ωm²/G0, 2ζmωm/G0],  La(0) = ωm²/G0 (the loop equals the reference model at t = 0 when G = G0)</div>";
+    html::page(model_info(), intro, eqs)
+}
+
+fn check_one(vr: u32, x: f64) -> Result<(), String> {
+    let name = model_info().var(vr).map_or("?", |v| v.name);
+    if !x.is_finite() {
+        return Err(format!("parameter `{name}` = {x} is not allowed: expected a finite number"));
+    }
+    match vr {
+        vr::ZETA_M | vr::OMEGA_M | vr::GAMMA_K | vr::GAMMA_L | vr::G0 if x <= 0.0 => {
+            Err(format!("parameter `{name}` = {x} is not allowed: expected {name} > 0"))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The design given by the current parameters, after checking them.
+fn design_from(v: &Values) -> Result<AdaptivePdDesign, String> {
+    for p in [vr::ZETA_M, vr::OMEGA_M, vr::GAMMA_K, vr::GAMMA_L, vr::G0] {
+        check_one(p, v.real(p)?)?;
+    }
+    Ok(AdaptivePdDesign {
+        zeta_m: v.real(vr::ZETA_M)?,
+        omega_m: v.real(vr::OMEGA_M)?,
+        q_lyap: Matrix2::identity(),
+        gamma_k: Matrix2::identity() * v.real(vr::GAMMA_K)?,
+        gamma_l: v.real(vr::GAMMA_L)?,
+        g0: v.real(vr::G0)?,
+    })
+}
+
+fn measurement(v: &Values, t: f64) -> Result<Measurement, String> {
+    Ok(Measurement { t, theta: v.real(vr::THETA)?, q: v.real(vr::Q)?, delta: 0.0, theta_c: v.real(vr::THETA_C)? })
+}
+
+/// The adaptive PD FMU's model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdaptivePdFmu {
+    /// [Ka1, Ka2, La, xm1, xm2].
+    xs: [f64; 5],
+    /// Step size Dormand–Prince will try first in the next `do_step` (0 = choose).
+    h_next: f64,
+    /// A step was taken (until then the reference model follows the inputs, see the crate doc).
+    stepped: bool,
+}
+
+const STATE_NAMES: [&str; 5] = ["Ka_theta", "Ka_q", "La", "theta_m", "q_m"];
+
+impl AdaptivePdFmu {
+    /// The internal states [Ka1, Ka2, La, xm1, xm2].
+    pub fn states(&self) -> [f64; 5] {
+        self.xs
+    }
+
+    fn write_outputs(&self, v: &mut Values, ap: &AdaptivePd, m: &Measurement) -> Result<(), String> {
+        let dc = ap.command(m, &self.xs);
+        if !dc.is_finite() {
+            return Err(format!("delta_c = {dc} is not finite (Ka = [{}, {}], La = {})", self.xs[0], self.xs[1], self.xs[2]));
+        }
+        v.set_real(vr::DELTA_C, dc)?;
+        for (k, (vr, x)) in [vr::KA_THETA, vr::KA_Q, vr::LA, vr::THETA_M, vr::Q_M].iter().zip(self.xs).enumerate() {
+            if !x.is_finite() {
+                return Err(format!("state `{}` is not finite", STATE_NAMES.get(k).unwrap_or(&"?")));
+            }
+            v.set_real(*vr, x)?;
+        }
+        Ok(())
+    }
+}
+
+impl Model for AdaptivePdFmu {
+    fn info() -> &'static ModelInfo {
+        model_info()
+    }
+
+    fn new(_values: &Values) -> Self {
+        AdaptivePdFmu { xs: [0.0; 5], h_next: 0.0, stepped: false }
+    }
+
+    fn initialize(&mut self, v: &mut Values, start_time: f64, _stop: Option<f64>) -> Result<(), String> {
+        let d = design_from(v)?;
+        let ap = AdaptivePd::new(d);
+        let m = measurement(v, start_time)?;
+        let mut xs = [0.0; 5];
+        ap.init_states(&m, &mut xs);
+        self.xs = xs;
+        self.h_next = 0.0;
+        self.stepped = false;
+        let (ka, la) = d.initial_gains();
+        v.set_real(vr::KA_THETA_0, ka[0])?;
+        v.set_real(vr::KA_Q_0, ka[1])?;
+        v.set_real(vr::LA_0, la)?;
+        self.write_outputs(v, &ap, &m)
+    }
+
+    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), String> {
+        let ap = AdaptivePd::new(design_from(v)?);
+        let m = measurement(v, t)?;
+        if !self.stepped {
+            // The reference model starts at the first measured x (see the crate doc).
+            self.xs[3] = m.theta;
+            self.xs[4] = m.q;
+        }
+        let held = HeldAutopilot { autopilot: &ap, measurement: m };
+        let tol = Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: 10_000_000 };
+        let mut integ = Dopri5::new(tol);
+        let mut xs = self.xs;
+        let mut tt = t;
+        integ
+            .advance(&held, &mut tt, &mut xs, t + h)
+            .map_err(|e| format!("integration of the adaptive states failed: {e}"))?;
+        if let Some(k) = xs.iter().position(|x| !x.is_finite()) {
+            return Err(format!("state `{}` became non-finite at t = {} s", STATE_NAMES.get(k).unwrap_or(&"?"), t + h));
+        }
+        self.xs = xs;
+        self.h_next = integ.step_size();
+        self.stepped = true;
+        // Outputs at t + h with the inputs still held (the master sets new ones next).
+        self.write_outputs(v, &ap, &m)
+    }
+
+    fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), String> {
+        let ap = AdaptivePd::new(design_from(v)?);
+        let m = measurement(v, t)?;
+        if !self.stepped {
+            self.xs[3] = m.theta;
+            self.xs[4] = m.q;
+        }
+        self.write_outputs(v, &ap, &m)
+    }
+
+    fn check_set(&self, vr: u32, value: f64, _values: &Values) -> Result<(), String> {
+        check_one(vr, value)
+    }
+
+    fn state(&self) -> Vec<f64> {
+        let mut s = self.xs.to_vec();
+        s.push(self.h_next);
+        s.push(if self.stepped { 1.0 } else { 0.0 });
+        s
+    }
+
+    fn set_state(&mut self, s: &[f64]) -> Result<(), String> {
+        match s {
+            [k1, k2, l, m1, m2, h, st] if s.iter().all(|x| x.is_finite()) && *h >= 0.0 && (*st == 0.0 || *st == 1.0) => {
+                self.xs = [*k1, *k2, *l, *m1, *m2];
+                self.h_next = *h;
+                self.stepped = *st == 1.0;
+                Ok(())
+            }
+            _ => Err(format!(
+                "expected 7 finite numbers (Ka_theta, Ka_q, La, theta_m, q_m, next step size >= 0, stepped 0/1), got {s:?}"
+            )),
+        }
+    }
+}
+
+#[cfg(feature = "export")]
+lv_fmi2::export_fmi2!(AdaptivePdFmu);

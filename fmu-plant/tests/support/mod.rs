@@ -1,0 +1,251 @@
+//! Test support shared by the four FMU crates (the autopilot crates include this file with
+//! `#[path]`): a generic harness that drives lv-fmi2's public glue functions for any `Model`
+//! with a recording logger, the XML validation through fmpy, and the reference integrator
+//! scheme the FMUs use inside a step.
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use lv_fmi2::glue as g;
+use lv_fmi2::lv_model_description::{check, to_xml, token, ModelInfo};
+use lv_fmi2::types::*;
+use lv_fmi2::Model;
+use lv_reference::integrate::{Dopri5, Integrator, OdeSystem, SolveError, Stats, Tolerances};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::marker::PhantomData;
+use std::sync::Mutex;
+
+pub use lv_fmi2::types::fmi2Status::{fmi2Error as ERROR, fmi2OK as OK};
+
+#[derive(Debug, Clone)]
+pub struct Entry {
+    pub status: c_int,
+    pub category: String,
+    pub message: String,
+}
+
+#[derive(Default)]
+pub struct Log(pub Mutex<Vec<Entry>>);
+
+unsafe fn s(p: *const c_char) -> String {
+    if p.is_null() {
+        "<NULL>".to_string()
+    } else {
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+/// Receives `logger(env, name, status, category, "%s", message)`: a fixed-arity function used
+/// through the variadic pointer type (the first arguments travel in the same registers on the
+/// x86-64 System V and AAPCS64 ABIs), as in lv-fmi2's own tests.
+unsafe extern "C" fn recording_logger(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    format: *const c_char,
+    arg: *const c_char,
+) {
+    let log = unsafe { &*(env as *const Log) };
+    let format = unsafe { s(format) };
+    let message = if format == "%s" { unsafe { s(arg) } } else { format };
+    log.0.lock().unwrap().push(Entry { status, category: unsafe { s(category) }, message });
+}
+
+fn logger() -> fmi2CallbackLogger {
+    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, *const c_char);
+    unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(recording_logger as Fixed) }
+}
+
+/// One instance of model `M` behind the generic glue.
+pub struct Fmu<M: Model> {
+    pub c: fmi2Component,
+    pub log: Box<Log>,
+    _m: PhantomData<M>,
+}
+
+impl<M: Model> Fmu<M> {
+    pub fn new() -> Self {
+        let log = Box::<Log>::default();
+        let cb = fmi2CallbackFunctions {
+            logger: Some(logger()),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &*log as *const Log as *mut c_void,
+        };
+        let guid = CString::new(token(M::info())).unwrap();
+        let c = unsafe {
+            g::instantiate::<M>(c"test".as_ptr(), fmi2Type::fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb, fmi2False, fmi2False)
+        };
+        assert!(!c.is_null(), "instantiate failed: {:?}", log.0.lock().unwrap());
+        Fmu { c, log, _m: PhantomData }
+    }
+
+    pub fn vr(name: &str) -> u32 {
+        M::info().var_by_name(name).unwrap_or_else(|| panic!("no variable {name}")).vr
+    }
+
+    pub fn last_error(&self) -> String {
+        self.log.0.lock().unwrap().iter().rev().find(|e| e.status >= 3).map(|e| e.message.clone()).unwrap_or_default()
+    }
+
+    pub fn assert_error(&self, needles: &[&str]) {
+        let m = self.last_error();
+        for n in needles {
+            assert!(m.contains(n), "last error {m:?} does not contain {n:?}");
+        }
+    }
+
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        unsafe { g::setup_experiment::<M>(self.c, fmi2False, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0)) }
+    }
+    pub fn enter_init(&self) -> fmi2Status {
+        unsafe { g::enter_initialization_mode::<M>(self.c) }
+    }
+    pub fn exit_init(&self) -> fmi2Status {
+        unsafe { g::exit_initialization_mode::<M>(self.c) }
+    }
+    /// setup + enter + exit, asserting OK.
+    pub fn init(&self, start: f64, stop: Option<f64>) {
+        assert_eq!(self.setup(start, stop), OK, "{}", self.last_error());
+        assert_eq!(self.enter_init(), OK, "{}", self.last_error());
+        assert_eq!(self.exit_init(), OK, "{}", self.last_error());
+    }
+    pub fn step(&self, t: f64, h: f64) -> fmi2Status {
+        unsafe { g::do_step::<M>(self.c, t, h, fmi2False) }
+    }
+    pub fn set(&self, name: &str, x: f64) -> fmi2Status {
+        let vr = Self::vr(name);
+        unsafe { g::set_real::<M>(self.c, &vr, 1, &x) }
+    }
+    pub fn set_ok(&self, name: &str, x: f64) {
+        assert_eq!(self.set(name, x), OK, "set {name} = {x}: {}", self.last_error());
+    }
+    pub fn set_int(&self, name: &str, x: i32) -> fmi2Status {
+        let vr = Self::vr(name);
+        unsafe { g::set_integer::<M>(self.c, &vr, 1, &x) }
+    }
+    pub fn get(&self, name: &str) -> (fmi2Status, f64) {
+        let vr = Self::vr(name);
+        let mut x = f64::NAN;
+        let s = unsafe { g::get_real::<M>(self.c, &vr, 1, &mut x) };
+        (s, x)
+    }
+    pub fn real(&self, name: &str) -> f64 {
+        let (s, x) = self.get(name);
+        assert_eq!(s, OK, "get {name}: {}", self.last_error());
+        x
+    }
+    pub fn int(&self, name: &str) -> i32 {
+        let vr = Self::vr(name);
+        let mut x = -7;
+        assert_eq!(unsafe { g::get_integer::<M>(self.c, &vr, 1, &mut x) }, OK, "{}", self.last_error());
+        x
+    }
+    /// All Real variables, in table order (bits compared by the bit-for-bit tests).
+    pub fn all_reals(&self) -> Vec<u64> {
+        M::info()
+            .variables
+            .iter()
+            .filter(|v| v.ty == lv_fmi2::lv_model_description::VarType::Real)
+            .map(|v| self.real(v.name).to_bits())
+            .collect()
+    }
+    pub fn get_state(&self) -> fmi2FMUstate {
+        let mut st: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(unsafe { g::get_fmu_state::<M>(self.c, &mut st) }, OK, "{}", self.last_error());
+        st
+    }
+    pub fn set_state(&self, st: fmi2FMUstate) -> fmi2Status {
+        unsafe { g::set_fmu_state::<M>(self.c, st) }
+    }
+    pub fn free_state(&self, mut st: fmi2FMUstate) {
+        assert_eq!(unsafe { g::free_fmu_state::<M>(self.c, &mut st) }, OK);
+    }
+    pub fn serialize(&self, st: fmi2FMUstate) -> Vec<u8> {
+        let mut n = 0usize;
+        assert_eq!(unsafe { g::serialized_fmu_state_size::<M>(self.c, st, &mut n) }, OK);
+        let mut buf = vec![0u8; n];
+        assert_eq!(unsafe { g::serialize_fmu_state::<M>(self.c, st, buf.as_mut_ptr() as *mut fmi2Byte, n) }, OK);
+        buf
+    }
+    pub fn deserialize(&self, bytes: &[u8]) -> fmi2FMUstate {
+        let mut st: fmi2FMUstate = std::ptr::null_mut();
+        let r = unsafe { g::de_serialize_fmu_state::<M>(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut st) };
+        assert_eq!(r, OK, "{}", self.last_error());
+        st
+    }
+}
+
+impl<M: Model> Drop for Fmu<M> {
+    fn drop(&mut self) {
+        unsafe { g::free_instance::<M>(self.c) };
+    }
+}
+
+/// `check(info)` is empty and the XML passes `modelDescription/tests/validate_xml.py` (fmpy);
+/// prints SKIPPED (and passes) only when python3 or fmpy is not available.
+pub fn check_and_validate_xml(info: &ModelInfo) {
+    let problems = check(info);
+    assert!(problems.is_empty(), "{problems:#?}");
+    let xml = to_xml(info, "2024-01-01T00:00:00Z");
+    assert!(xml.contains(&token(info)));
+    let dir = std::env::temp_dir().join(format!("lv-fmu-xml-{}-{}", info.model_identifier, std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("modelDescription.xml");
+    std::fs::write(&file, &xml).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription/tests/validate_xml.py");
+    let script = if std::path::Path::new(script).exists() {
+        script.to_string()
+    } else {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../modelDescription/tests/validate_xml.py").to_string()
+    };
+    match std::process::Command::new("python3").arg(&script).arg(&file).output() {
+        Err(e) => println!("SKIPPED: python3 not available ({e}); the XML was not validated by fmpy"),
+        Ok(out) => {
+            let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+            match out.status.code() {
+                Some(0) => println!("{text}"),
+                Some(2) if text.contains("SKIPPED") => println!("{text}"),
+                _ => panic!("validate_xml.py failed for {}:\n{text}", file.display()),
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The integrator scheme of the FMUs' `do_step`, as an [`Integrator`] for
+/// `lv_reference::sim::simulate_sampled`: a new Dormand–Prince per `advance` (so no derivative
+/// is reused across a change of the held input) whose first step is the step size proposed at
+/// the end of the previous call.
+pub struct FreshDopri5 {
+    pub rtol: f64,
+    pub atol: f64,
+    h_next: f64,
+    stats: Stats,
+}
+
+impl FreshDopri5 {
+    pub fn new(rtol: f64, atol: f64) -> Self {
+        FreshDopri5 { rtol, atol, h_next: 0.0, stats: Stats::default() }
+    }
+}
+
+impl Integrator for FreshDopri5 {
+    fn advance(&mut self, sys: &dyn OdeSystem, t: &mut f64, x: &mut [f64], t_end: f64) -> Result<(), SolveError> {
+        let tol = Tolerances { rtol: self.rtol, atol: self.atol, h_max: 0.0, h_init: self.h_next, max_steps: 10_000_000 };
+        let mut d = Dopri5::new(tol);
+        let r = d.advance(sys, t, x, t_end);
+        self.h_next = d.step_size();
+        let s = d.stats();
+        self.stats.accepted += s.accepted;
+        self.stats.rejected += s.rejected;
+        self.stats.rhs_evals += s.rhs_evals;
+        r
+    }
+    fn stats(&self) -> Stats {
+        self.stats
+    }
+    fn reset(&mut self) {
+        self.h_next = 0.0;
+    }
+}

@@ -1,0 +1,494 @@
+//! `lvfmu validate FMU…`: our own checks of a packaged FMU, then fmi-rs's.
+//!
+//! | check              | what                                                                 |
+//! |--------------------|----------------------------------------------------------------------|
+//! | `zip`              | the file opens as a zip archive, entry names are safe relative paths |
+//! | `layout`           | `modelDescription.xml`, `binaries/linux64/<id>.so`, `documentation/index.html` |
+//! | `xml`              | `modelDescription.xml` is UTF-8 and well-formed, root `fmiModelDescription` |
+//! | `fmi-version`      | `fmiVersion="2.0"`                                                   |
+//! | `guid`             | a non-empty `guid`                                                   |
+//! | `model-identifier` | a `<CoSimulation modelIdentifier>`, matching the binary (and the file name) |
+//! | `table`            | one of ours: the XML is what `to_xml(model_info(), same date)` writes |
+//! | `documentation`    | one of ours: `documentation/index.html` is `documentation_html()`    |
+//! | `symbols`          | the binary is a 64-bit ELF shared object whose exported (defined, global) dynamic symbols are exactly the 44 FMI 2.0 functions |
+//! | `model-check`      | one of ours: `lv_model_description::check` on the table              |
+//! | `fmi-rs`           | fmi-rs parses the modelDescription and its `validate()` finds nothing |
+
+use crate::fmu_build::{binary_entry, known, DOCUMENTATION, MODEL_DESCRIPTION};
+use std::collections::BTreeSet;
+use std::fmt;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// All 44 functions of the FMI 2.0 C API (common, Model Exchange, Co-Simulation), in the
+/// order of the standard's header `fmi2Functions.h`.
+pub const FMI2_FUNCTIONS: [&str; 44] = [
+    // common
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    // Model Exchange
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+    // Co-Simulation
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    Error,
+    Warning,
+}
+
+/// One finding: its level, the check that found it (see the module doc) and a message.
+#[derive(Debug, Clone)]
+pub struct Diag {
+    pub level: Level,
+    pub check: &'static str,
+    pub message: String,
+}
+
+/// Everything found in one FMU.
+#[derive(Debug)]
+pub struct Report {
+    pub path: PathBuf,
+    /// The modelIdentifier, when the XML gave one.
+    pub id: Option<String>,
+    pub diags: Vec<Diag>,
+}
+
+impl Report {
+    fn push(&mut self, level: Level, check: &'static str, message: impl Into<String>) {
+        self.diags.push(Diag { level, check, message: message.into() });
+    }
+    fn error(&mut self, check: &'static str, message: impl Into<String>) {
+        self.push(Level::Error, check, message);
+    }
+    fn warning(&mut self, check: &'static str, message: impl Into<String>) {
+        self.push(Level::Warning, check, message);
+    }
+    pub fn errors(&self) -> usize {
+        self.diags.iter().filter(|d| d.level == Level::Error).count()
+    }
+    pub fn warnings(&self) -> usize {
+        self.diags.iter().filter(|d| d.level == Level::Warning).count()
+    }
+}
+
+fn plural(n: usize, word: &str) -> String {
+    format!("{n} {word}{}", if n == 1 { "" } else { "s" })
+}
+
+impl fmt::Display for Report {
+    /// rustc-style: `error[check]: message` / `  --> file`, then the summary line.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for d in &self.diags {
+            let level = match d.level {
+                Level::Error => "error",
+                Level::Warning => "warning",
+            };
+            writeln!(f, "{level}[{}]: {}", d.check, d.message)?;
+            writeln!(f, "  --> {}", self.path.display())?;
+        }
+        write!(
+            f,
+            "{}: {}, {}",
+            self.path.display(),
+            plural(self.errors(), "error"),
+            plural(self.warnings(), "warning")
+        )
+    }
+}
+
+/// What the root element and the interface elements of a modelDescription.xml say.
+#[derive(Debug, Default)]
+pub struct XmlHead {
+    pub root: String,
+    pub fmi_version: Option<String>,
+    pub guid: Option<String>,
+    pub generation_date: Option<String>,
+    pub cs_identifier: Option<String>,
+    pub me_identifier: Option<String>,
+}
+
+/// Reads the whole document (so it is checked to be well-formed) with quick-xml, keeping the
+/// root's attributes and the `modelIdentifier` of `<CoSimulation>` / `<ModelExchange>`.
+pub fn read_head(xml: &str) -> Result<XmlHead, String> {
+    use quick_xml::events::Event;
+    let mut r = quick_xml::Reader::from_str(xml);
+    r.config_mut().check_end_names = true;
+    let mut head = XmlHead::default();
+    let mut depth = 0usize;
+    loop {
+        let pos = r.buffer_position();
+        let ev = r.read_event().map_err(|e| format!("not well-formed XML near byte {pos}: {e}"))?;
+        let (e, empty) = match &ev {
+            Event::Start(e) => (e, false),
+            Event::Empty(e) => (e, true),
+            Event::End(_) => {
+                depth = depth.saturating_sub(1);
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        let name = e.name().0.to_string();
+        let mut attrs = Vec::new();
+        for a in e.attributes() {
+            let a = a.map_err(|err| format!("bad attribute in <{name}>: {err}"))?;
+            let key = a.key.0.to_string();
+            let value = a
+                .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                .map_err(|err| format!("bad value of {key} in <{name}>: {err}"))?
+                .into_owned();
+            attrs.push((key, value));
+        }
+        let get = |k: &str| attrs.iter().find(|(a, _)| a == k).map(|(_, v)| v.clone());
+        if depth == 0 {
+            if !head.root.is_empty() {
+                return Err(format!("a second root element <{name}>"));
+            }
+            head.root = name.clone();
+            head.fmi_version = get("fmiVersion");
+            head.guid = get("guid");
+            head.generation_date = get("generationDateAndTime");
+        } else if depth == 1 && name == "CoSimulation" {
+            head.cs_identifier = get("modelIdentifier");
+        } else if depth == 1 && name == "ModelExchange" {
+            head.me_identifier = get("modelIdentifier");
+        }
+        if !empty {
+            depth += 1;
+        }
+    }
+    if head.root.is_empty() {
+        return Err("no root element".to_string());
+    }
+    if depth != 0 {
+        return Err("the document ends inside an element".to_string());
+    }
+    Ok(head)
+}
+
+/// Names of the exported functions/data of a shared object: the defined, global (or weak),
+/// non-hidden entries of the ELF dynamic symbol table. `Err` if the bytes are not a 64-bit
+/// x86-64/aarch64 ELF shared object.
+pub fn exported_symbols(so: &[u8]) -> Result<BTreeSet<String>, String> {
+    use object::{Object, ObjectKind, ObjectSymbol, SymbolKind, SymbolScope};
+    let file = object::File::parse(so).map_err(|e| format!("not an object file: {e}"))?;
+    if file.format() != object::BinaryFormat::Elf || !file.is_64() {
+        return Err(format!("expected a 64-bit ELF shared object, got {:?} (64-bit: {})", file.format(), file.is_64()));
+    }
+    if file.kind() != ObjectKind::Dynamic {
+        return Err(format!("expected an ELF shared object (ET_DYN), got {:?}", file.kind()));
+    }
+    let mut names = BTreeSet::new();
+    for s in file.dynamic_symbols() {
+        if s.is_undefined() || !s.is_global() || s.scope() != SymbolScope::Dynamic {
+            continue;
+        }
+        if matches!(s.kind(), SymbolKind::Section | SymbolKind::File) {
+            continue;
+        }
+        let name = s.name().map_err(|e| format!("unreadable dynamic symbol name: {e}"))?;
+        names.insert(name.to_string());
+    }
+    Ok(names)
+}
+
+/// Missing and extra names of `exported` against [`FMI2_FUNCTIONS`].
+pub fn symbol_diff(exported: &BTreeSet<String>) -> (Vec<&'static str>, Vec<String>) {
+    let missing = FMI2_FUNCTIONS.iter().copied().filter(|f| !exported.contains(*f)).collect();
+    let extra = exported.iter().filter(|s| !FMI2_FUNCTIONS.contains(&s.as_str())).cloned().collect();
+    (missing, extra)
+}
+
+/// First line where two texts differ, for a readable `table` diagnostic.
+fn first_difference(got: &str, want: &str) -> String {
+    let (g, w): (Vec<&str>, Vec<&str>) = (got.lines().collect(), want.lines().collect());
+    for i in 0..g.len().max(w.len()) {
+        let a = g.get(i).copied();
+        let b = w.get(i).copied();
+        if a != b {
+            let (a, b) = (a.unwrap_or("<end of file>"), b.unwrap_or("<end of file>"));
+            // Column of the first differing character, and a window around it in each line.
+            let col = a.chars().zip(b.chars()).take_while(|(x, y)| x == y).count();
+            let window = |s: &str| -> String {
+                let start = col.saturating_sub(30);
+                let w: String = s.chars().skip(start).take(70).collect();
+                let pre = if start > 0 { "…" } else { "" };
+                let post = if s.chars().count() > start + 70 { "…" } else { "" };
+                format!("{pre}{}{post}", w.trim_start())
+            };
+            return format!(
+                "line {}, column {}: packaged `{}`, table gives `{}`",
+                i + 1,
+                col + 1,
+                window(a),
+                window(b)
+            );
+        }
+    }
+    "the texts differ in line endings only".to_string()
+}
+
+fn read_entry(z: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Result<Vec<u8>, String> {
+    let mut f = z.by_name(name).map_err(|e| format!("cannot open entry {name}: {e}"))?;
+    let mut bytes = Vec::new();
+    f.read_to_end(&mut bytes).map_err(|e| format!("cannot read entry {name}: {e}"))?;
+    Ok(bytes)
+}
+
+/// Every check of the module doc on one `.fmu`.
+pub fn validate_fmu(path: &Path) -> Report {
+    let mut rep = Report { path: path.to_path_buf(), id: None, diags: Vec::new() };
+
+    // zip
+    let file = match std::fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) => {
+            rep.error("zip", format!("cannot open the file: {e}"));
+            return rep;
+        }
+    };
+    let mut z = match zip::ZipArchive::new(file) {
+        Ok(z) => z,
+        Err(e) => {
+            rep.error("zip", format!("not a zip archive: {e}"));
+            return rep;
+        }
+    };
+    let mut names = BTreeSet::new();
+    for i in 0..z.len() {
+        match z.by_index(i) {
+            Ok(f) => {
+                let name = f.name().map(|n| n.into_owned()).unwrap_or_else(|_| String::from_utf8_lossy(f.name_raw()).into_owned());
+                if f.enclosed_name().is_none() {
+                    rep.error("zip", format!("entry `{name}` is not a safe relative path"));
+                }
+                names.insert(name);
+            }
+            Err(e) => rep.error("zip", format!("entry #{i} is unreadable: {e}")),
+        }
+    }
+
+    // layout: the model description first (it names the binary).
+    if !names.contains(MODEL_DESCRIPTION) {
+        rep.error("layout", format!("missing entry `{MODEL_DESCRIPTION}`"));
+        return rep;
+    }
+    let xml = match read_entry(&mut z, MODEL_DESCRIPTION).and_then(|b| {
+        String::from_utf8(b).map_err(|e| format!("{MODEL_DESCRIPTION} is not UTF-8: {e}"))
+    }) {
+        Ok(x) => x,
+        Err(e) => {
+            rep.error("xml", e);
+            return rep;
+        }
+    };
+
+    // xml, fmi-version, guid, model-identifier
+    let head = match read_head(&xml) {
+        Ok(h) => h,
+        Err(e) => {
+            rep.error("xml", format!("{MODEL_DESCRIPTION}: {e}"));
+            return rep;
+        }
+    };
+    if head.root != "fmiModelDescription" {
+        rep.error("xml", format!("root element is <{}>, expected <fmiModelDescription>", head.root));
+    }
+    match head.fmi_version.as_deref() {
+        Some("2.0") => {}
+        Some(v) => rep.error("fmi-version", format!("fmiVersion=\"{v}\", expected \"2.0\"")),
+        None => rep.error("fmi-version", "no fmiVersion attribute"),
+    }
+    match head.guid.as_deref() {
+        Some(g) if !g.trim().is_empty() => {}
+        Some(_) => rep.error("guid", "the guid attribute is empty"),
+        None => rep.error("guid", "no guid attribute"),
+    }
+    let id = match (&head.cs_identifier, &head.me_identifier) {
+        (Some(id), _) => Some(id.clone()),
+        (None, Some(id)) => {
+            rep.error("model-identifier", "no <CoSimulation> element (Model Exchange only)");
+            Some(id.clone())
+        }
+        (None, None) => {
+            rep.error("model-identifier", "neither <CoSimulation> nor <ModelExchange> has a modelIdentifier");
+            None
+        }
+    };
+    if let (Some(cs), Some(me)) = (&head.cs_identifier, &head.me_identifier) {
+        if cs != me {
+            rep.warning("model-identifier", format!("CoSimulation modelIdentifier \"{cs}\" differs from ModelExchange \"{me}\""));
+        }
+    }
+    rep.id = id.clone();
+
+    let ours = id.as_deref().and_then(known);
+    if let Some(id) = id.as_deref() {
+        if path.file_stem().and_then(|s| s.to_str()) != Some(id) {
+            rep.warning("model-identifier", format!("the file is not named after its modelIdentifier (`{id}.fmu`)"));
+        }
+        let bin = binary_entry(id);
+        let so_names: Vec<&String> =
+            names.iter().filter(|n| n.starts_with("binaries/linux64/") && n.ends_with(".so")).collect();
+        for other in so_names.iter().filter(|n| ***n != bin) {
+            rep.warning("layout", format!("entry `{other}` is not the binary of modelIdentifier \"{id}\""));
+        }
+        if !names.contains(&bin) {
+            rep.error("model-identifier", format!("modelIdentifier \"{id}\" but no entry `{bin}`"));
+        } else {
+            // symbols
+            match read_entry(&mut z, &bin).and_then(|so| exported_symbols(&so)) {
+                Err(e) => rep.error("symbols", format!("{bin}: {e}")),
+                Ok(exported) => {
+                    let (missing, extra) = symbol_diff(&exported);
+                    if !missing.is_empty() {
+                        rep.error(
+                            "symbols",
+                            format!("{bin}: {} of the 44 FMI 2.0 functions not exported: {}", missing.len(), missing.join(", ")),
+                        );
+                    }
+                    if !extra.is_empty() {
+                        rep.error("symbols", format!("{bin}: {} exported symbols are not FMI 2.0 functions: {}", extra.len(), extra.join(", ")));
+                    }
+                }
+            }
+        }
+    }
+    if !names.contains(DOCUMENTATION) {
+        let msg = format!("missing entry `{DOCUMENTATION}`");
+        if ours.is_some() {
+            rep.error("layout", msg);
+        } else {
+            rep.warning("layout", msg);
+        }
+    }
+
+    // table, documentation, model-check: only for the FMUs of this workspace.
+    if let Some(k) = ours {
+        let info = (k.model_info)();
+        let date = head.generation_date.clone().unwrap_or_default();
+        let want = lv_model_description::to_xml(info, &date);
+        if xml != want {
+            rep.error(
+                "table",
+                format!(
+                    "{MODEL_DESCRIPTION} is not what {}'s table gives (the FMU was packaged from another build): {}",
+                    k.package,
+                    first_difference(&xml, &want)
+                ),
+            );
+        }
+        if names.contains(DOCUMENTATION) {
+            match read_entry(&mut z, DOCUMENTATION) {
+                Ok(doc) if doc == (k.documentation_html)().as_bytes() => {}
+                Ok(_) => rep.warning("documentation", format!("{DOCUMENTATION} differs from {}::documentation_html()", k.id)),
+                Err(e) => rep.error("documentation", e),
+            }
+        }
+        for p in lv_model_description::check(info) {
+            rep.error("model-check", format!("{}: {p}", k.id));
+        }
+    }
+
+    // fmi-rs
+    match fmi_rs::model_description::fmi2::ModelDescription::from_string(&xml) {
+        Err(e) => rep.error("fmi-rs", format!("fmi-rs cannot parse {MODEL_DESCRIPTION}: {e}")),
+        Ok(md) => {
+            for p in md.validate() {
+                rep.error("fmi-rs", format!("validate(): {}", p.message));
+            }
+            if md.coSimulation.is_none() {
+                rep.error("fmi-rs", "fmi-rs sees no <CoSimulation> interface");
+            }
+        }
+    }
+    rep
+}
+
+/// `lvfmu validate FMU…`: prints each report; `Err` when any FMU has an error.
+pub fn run(fmus: &[PathBuf]) -> Result<(), String> {
+    if fmus.is_empty() {
+        return Err("no FMU given (usage: lvfmu validate FILE.fmu…)".to_string());
+    }
+    let mut failed = Vec::new();
+    for f in fmus {
+        let rep = validate_fmu(f);
+        println!("{rep}");
+        if rep.errors() > 0 {
+            failed.push(f.display().to_string());
+        }
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("validation failed for {}", failed.join(", ")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forty_four_distinct_names() {
+        let set: BTreeSet<&str> = FMI2_FUNCTIONS.iter().copied().collect();
+        assert_eq!(set.len(), 44);
+        assert!(FMI2_FUNCTIONS.iter().all(|f| f.starts_with("fmi2")));
+    }
+
+    #[test]
+    fn head_of_a_document() {
+        let h = read_head(
+            r#"<?xml version="1.0"?><fmiModelDescription fmiVersion="2.0" guid="{x}" generationDateAndTime="2024-01-01T00:00:00Z"><CoSimulation modelIdentifier="m"/><ModelVariables><ScalarVariable name="a"/></ModelVariables></fmiModelDescription>"#,
+        );
+        let h = h.unwrap_or_default();
+        assert_eq!(h.root, "fmiModelDescription");
+        assert_eq!(h.fmi_version.as_deref(), Some("2.0"));
+        assert_eq!(h.guid.as_deref(), Some("{x}"));
+        assert_eq!(h.cs_identifier.as_deref(), Some("m"));
+        assert!(read_head("<a><b></a>").is_err());
+        assert!(read_head("").is_err());
+    }
+}
