@@ -3,13 +3,14 @@ import math
 
 import fmpy
 import numpy as np
+from fmpy.validation import validate_fmu
 import pytest
 from conftest import FMU_IDS
 
 
 @pytest.mark.parametrize("fmu_id", FMU_IDS)
 def test_fmpy_validate_reports_no_problem(fmu_paths, fmu_id):
-    problems = fmpy.validate_fmu(str(fmu_paths[fmu_id]))
+    problems = validate_fmu(str(fmu_paths[fmu_id]))
     assert problems == [], problems
 
 

@@ -75,8 +75,8 @@ pub fn departures() -> Vec<Departure> {
             equation: "Appendix A, after Eq A.6 (α̲°1, hence α°1 of Eq A.7)",
             printed: "α̲°1 = a b sin Δ̄/(2π), so α°1 = α̲°0/α̲°1 = b π/(8 sin Δ̄)",
             used: "α̲°1 = a b² sin Δ̄/(2π), so α°1 = π/(8 sin Δ̄)",
-            why: "pinned by the printed κ: γz2/γz1² = αz1 = α°1 exactly, and the printed κ9/κ10 and \
-                  κ1 give α°1 = 2.2607 (π/(8 sin 10°) = 2.2615); it is the bound a·ε(br/2) ≥ a b² ε(r/2), \
+            why: "pinned by the printed κ: γz2/γz1² = αz1 = α°1 exactly, and a fit of all ten printed \
+                  κ gives α°1 = 2.2607 (π/(8 sin 10°) = 2.2615); it is the bound a·ε(br/2) ≥ a b² ε(r/2), \
                   still valid since b ≤ 1",
         },
         Departure {
