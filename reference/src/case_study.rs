@@ -4,10 +4,11 @@
 use crate::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, Pd};
 use crate::design::backstepping::{synthesize, KappaDesign, KappaInputs, Variant};
 use crate::design::pd::{design_pd, PdDesign, PdSpecs};
+use crate::design::sampled::{design_sampled, SampledDesign};
 use crate::integrate::{Dopri5, Integrator, Radau5, Tolerances};
 use crate::params::{Interval, UncertaintyBox};
 use crate::scenario::{AutopilotKind, Run};
-use crate::sim::{simulate, summarize, ClosedLoop, RunSummary, Trajectory};
+use crate::sim::{simulate, simulate_sampled_every, summarize, ClosedLoop, RunSummary, Trajectory};
 
 /// Rounds to two decimals, as section 5 does with G̲, Ḡ, kp and kd before using them.
 pub fn round2(x: f64) -> f64 {
@@ -23,8 +24,24 @@ pub struct Gains {
     pub pd: Pd,
     /// The κ synthesis from the flown kp, kd and the printed (rounded) G range.
     pub kappa: KappaDesign,
+    /// The backstepping gain set for a sampled loop (communication step 10 ms, margin 0.8).
+    pub sampled: SampledDesign,
     pub adaptive: AdaptivePdDesign,
 }
+
+/// Which κ the backstepping law uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainSet {
+    /// The synthesized κ of section 4.3 (continuous time only).
+    Paper,
+    /// κ1 of [`design_sampled`], for a loop sampled at ≤ 10 ms.
+    Sampled,
+}
+
+/// Communication step the default sampled gain set is designed for, s.
+pub const SAMPLED_DESIGN_STEP: f64 = 0.01;
+/// Safety factor of the default sampled gain set.
+pub const SAMPLED_DESIGN_MARGIN: f64 = 0.8;
 
 impl Gains {
     pub fn case_study(variant: Variant) -> Self {
@@ -40,23 +57,38 @@ impl Gains {
             delta_max: crate::params::VehicleData::case_study().delta_max,
         };
         let kappa = synthesize(&inputs, variant);
-        Self { pd_exact, pd, kappa, adaptive: AdaptivePdDesign::case_study() }
+        let sampled = design_sampled(pd.kp, pd.kd, inputs.g, inputs.tau_a, SAMPLED_DESIGN_STEP, SAMPLED_DESIGN_MARGIN);
+        Self { pd_exact, pd, kappa, sampled, adaptive: AdaptivePdDesign::case_study() }
     }
 
+    /// The backstepping law with the paper's (synthesized) κ.
     pub fn backstepping_law(&self) -> BacksteppingLaw {
+        self.backstepping_law_with(GainSet::Paper)
+    }
+
+    /// The backstepping law with the chosen gain set.
+    pub fn backstepping_law_with(&self, set: GainSet) -> BacksteppingLaw {
         BacksteppingLaw {
             kp: self.pd.kp,
             kd: self.pd.kd,
-            kappa: self.kappa.kappa,
+            kappa: match set {
+                GainSet::Paper => self.kappa.kappa,
+                GainSet::Sampled => self.sampled.kappa,
+            },
             delta_max: self.kappa.inputs.delta_max,
         }
     }
 
-    /// The autopilot object for a kind.
+    /// The autopilot object for a kind (backstepping with the paper's κ).
     pub fn autopilot(&self, kind: AutopilotKind) -> Box<dyn Autopilot> {
+        self.autopilot_with(kind, GainSet::Paper)
+    }
+
+    /// The autopilot object for a kind and a backstepping gain set.
+    pub fn autopilot_with(&self, kind: AutopilotKind, set: GainSet) -> Box<dyn Autopilot> {
         match kind {
             AutopilotKind::Pd => Box::new(self.pd),
-            AutopilotKind::Backstepping => Box::new(Backstepping { law: self.backstepping_law() }),
+            AutopilotKind::Backstepping => Box::new(Backstepping { law: self.backstepping_law_with(set) }),
             AutopilotKind::AdaptivePd => Box::new(AdaptivePd::new(self.adaptive)),
         }
     }
@@ -78,18 +110,37 @@ pub struct EngineOptions {
     pub tol: Tolerances,
     /// Output interval, s.
     pub dt_out: f64,
+    /// `Some(h)`: the sampled loop of a co-simulation with communication step h (Δc held over
+    /// each step, plant and autopilot states integrated with Dormand–Prince at rtol 1e-12), as
+    /// the FMUs do; `None`: the continuous loop.
+    pub sampled: Option<f64>,
+    /// Backstepping gain set.
+    pub gain_set: GainSet,
 }
 
 impl Default for EngineOptions {
     fn default() -> Self {
-        Self { solver: Solver::Auto, tol: Tolerances { rtol: 1e-9, atol: 1e-12, ..Tolerances::default() }, dt_out: 0.05 }
+        Self {
+            solver: Solver::Auto,
+            tol: Tolerances { rtol: 1e-9, atol: 1e-12, ..Tolerances::default() },
+            dt_out: 0.05,
+            sampled: None,
+            gain_set: GainSet::Paper,
+        }
     }
 }
 
 /// Runs one scenario run with the reference engine.
 pub fn execute(run: &Run, gains: &Gains, opts: &EngineOptions) -> (Trajectory, RunSummary) {
-    let ap = gains.autopilot(run.autopilot);
+    let ap = gains.autopilot_with(run.autopilot, opts.gain_set);
     let lp = ClosedLoop { plant: run.plant, autopilot: ap.as_ref(), command: run.command };
+    if let Some(h) = opts.sampled {
+        let tight = Tolerances { rtol: 1e-12, atol: 1e-14, ..Tolerances::default() };
+        let every = (opts.dt_out / h).round().max(1.0) as usize;
+        let traj = simulate_sampled_every(&lp, &run.x0, run.t_end, h, every, &mut Dopri5::new(tight), &mut Dopri5::new(tight));
+        let summary = summarize(&traj, &run.command, run.t_end, &run.convergence);
+        return (traj, summary);
+    }
     let stiff = match opts.solver {
         Solver::Auto => run.autopilot == AutopilotKind::Backstepping,
         Solver::Radau5 => true,

@@ -302,6 +302,20 @@ pub fn simulate_sampled(
     plant_integrator: &mut dyn Integrator,
     autopilot_integrator: &mut dyn Integrator,
 ) -> Trajectory {
+    simulate_sampled_every(lp, x0, t_end, h, 1, plant_integrator, autopilot_integrator)
+}
+
+/// [`simulate_sampled`] recording only every `every`-th communication point (and the last).
+pub fn simulate_sampled_every(
+    lp: &ClosedLoop<'_>,
+    x0: &PlantState,
+    t_end: f64,
+    h: f64,
+    every: usize,
+    plant_integrator: &mut dyn Integrator,
+    autopilot_integrator: &mut dyn Integrator,
+) -> Trajectory {
+    let every = every.max(1);
     let mut x = vec![0.0; lp.dim()];
     x[..N_PLANT].copy_from_slice(&x0.to_array());
     if lp.plant.tau_a <= 0.0 {
@@ -317,7 +331,9 @@ pub fn simulate_sampled(
         let dc = lp.autopilot.command(&m, &x[N_PLANT..]);
         let d = lp.plant.delta(&x, dc);
         let v = &lp.plant.vehicle;
-        traj.rows.push([t, x[ITHETA], x[IQ], d, sat(d, v.delta_max), dc, m.theta_c, x[IU], x[IW], lp.plant.g_of_t(t), v.mass(t)]);
+        if k % every == 0 {
+            traj.rows.push([t, x[ITHETA], x[IQ], d, sat(d, v.delta_max), dc, m.theta_c, x[IU], x[IW], lp.plant.g_of_t(t), v.mass(t)]);
+        }
         let t_next = if k + 1 == steps { t_end } else { (k + 1) as f64 * h };
         let held = HeldPlant { plant: lp.plant, delta_c: dc };
         let mut tp = t;

@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use lv_reference::case_study::{execute, EngineOptions, Gains};
+use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::scenario::{self, AutopilotKind};
 
@@ -50,7 +50,8 @@ enum Cmd {
         /// Engine: reference (the reference crate's own integrators).
         #[arg(long, default_value = "reference")]
         engine: String,
-        /// Output interval, s.
+        /// Communication step of the sampled loop (--sampled), or the output interval of the
+        /// continuous reference loop, s.
         #[arg(long, default_value_t = 0.05)]
         step: f64,
         /// Which sample of the scenario's set to run (0-based).
@@ -64,6 +65,18 @@ enum Cmd {
         /// κ variant for backstepping.
         #[arg(long, default_value = "paper")]
         variant: String,
+        /// Reference engine: simulate the sampled loop of a co-simulation with communication
+        /// step --step (Δc held over each step), as the FMUs are run.
+        #[arg(long)]
+        sampled: bool,
+        /// Backstepping gain set: paper (default for the continuous loop) or sampled (default
+        /// with --sampled; the FMU's default).
+        #[arg(long)]
+        gain_set: Option<String>,
+        /// Interval of the recorded rows, s (default: --step).
+        #[arg(long)]
+        output_step: Option<f64>,
+        /// Output CSV file.
         #[arg(long)]
         out: PathBuf,
     },
@@ -128,7 +141,7 @@ fn run() -> Result<(), String> {
             let v = parse_variant(&variant)?;
             design_cmd::design(json, v, verify, seed)
         }
-        Cmd::Simulate { scenario, autopilot, engine, step, sample, samples, seed, variant, out } => {
+        Cmd::Simulate { scenario, autopilot, engine, step, sample, samples, seed, variant, sampled, gain_set, output_step, out } => {
             check_engine(&engine)?;
             if !(step.is_finite() && step > 0.0) {
                 return Err(format!("--step {step}: expected a step > 0 s"));
@@ -151,7 +164,18 @@ fn run() -> Result<(), String> {
                 return Err(format!("backstepping needs an actuator with tau_a > 0 (scenario `{scenario}` has tau_a = 0)"));
             }
             let gains = Gains::case_study(v);
-            let opts = EngineOptions { dt_out: step, ..EngineOptions::default() };
+            let gain_set = match gain_set.as_deref() {
+                None if sampled => GainSet::Sampled,
+                None => GainSet::Paper,
+                Some("paper") => GainSet::Paper,
+                Some("sampled") => GainSet::Sampled,
+                Some(o) => return Err(format!("unknown --gain-set `{o}`: expected paper or sampled")),
+            };
+            let dt_out = output_step.unwrap_or(step);
+            if !(dt_out.is_finite() && dt_out > 0.0) {
+                return Err(format!("--output-step {dt_out}: expected an interval > 0 s"));
+            }
+            let opts = EngineOptions { dt_out, sampled: sampled.then_some(step), gain_set, ..EngineOptions::default() };
             let (traj, summary) = execute(&run, &gains, &opts);
             std::fs::write(&out, traj.to_csv()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
             eprintln!(
