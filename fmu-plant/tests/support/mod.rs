@@ -2,7 +2,7 @@
 //! `#[path]`): a generic harness that drives lv-fmi2's public glue functions for any `Model`
 //! with a recording logger, the XML validation through fmpy, and the reference integrator
 //! scheme the FMUs use inside a step.
-#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(dead_code, unused_imports, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmi2::glue as g;
 use lv_fmi2::lv_model_description::{check, to_xml, token, ModelInfo};

@@ -1,0 +1,77 @@
+//! Per-FMU `fmi2DoStep` cost (a benchmark: prints figures, asserts nothing). Each FMU runs in a
+//! Gauss-Seidel closed loop with the plant through lv-fmi2's glue functions in-process (the same
+//! code the exported C symbols call), h = 10 ms over the 575 s pitch program; the time of every
+//! doStep call is accumulated per FMU. `cargo bench -p lv-plant-fmu --bench dostep`.
+
+#[path = "../tests/support/mod.rs"]
+mod support;
+
+use std::time::{Duration, Instant};
+
+use lv_adaptive_pd::AdaptivePdFmu;
+use lv_backstepping::BacksteppingFmu;
+use lv_fmi2::Model;
+use lv_pd::PdFmu;
+use lv_plant::PlantFmu;
+use lv_reference::guidance::PitchProgram;
+use support::Fmu;
+
+struct Cost {
+    plant: Duration,
+    autopilot: Duration,
+    exchange: Duration,
+    steps: usize,
+}
+
+fn closed_loop<A: Model>(tau_a: f64, has_delta: bool) -> Cost {
+    let plant = Fmu::<PlantFmu>::new();
+    let ap = Fmu::<A>::new();
+    let t_end = 575.0;
+    plant.set_ok("tau_a", tau_a);
+    plant.init(0.0, Some(t_end));
+    ap.init(0.0, Some(t_end));
+    let prog = PitchProgram::default();
+    let h = 0.01;
+    let n = (t_end / h).round() as usize;
+    let mut cost = Cost { plant: Duration::ZERO, autopilot: Duration::ZERO, exchange: Duration::ZERO, steps: n };
+    for k in 0..n {
+        let t = k as f64 * h;
+        let t0 = Instant::now();
+        ap.set_ok("theta", plant.real("theta"));
+        ap.set_ok("q", plant.real("q"));
+        if has_delta {
+            ap.set_ok("delta", plant.real("delta"));
+        }
+        ap.set_ok("theta_c", prog.theta_c(t));
+        plant.set_ok("delta_c", ap.real("delta_c"));
+        let t1 = Instant::now();
+        plant.step(t, h);
+        let t2 = Instant::now();
+        ap.step(t, h);
+        let t3 = Instant::now();
+        cost.exchange += t1 - t0;
+        cost.plant += t2 - t1;
+        cost.autopilot += t3 - t2;
+    }
+    cost
+}
+
+fn report(name: &str, c: &Cost) {
+    let per = |d: Duration| d.as_secs_f64() * 1e6 / c.steps as f64;
+    println!(
+        "{name:<36} {:>7} steps: plant doStep {:6.2} us, autopilot doStep {:6.2} us, get/set exchange {:5.2} us per step; \
+         575 s at h = 10 ms in {:.3} s",
+        c.steps,
+        per(c.plant),
+        per(c.autopilot),
+        per(c.exchange),
+        (c.plant + c.autopilot + c.exchange).as_secs_f64()
+    );
+}
+
+fn main() {
+    report("plant (tau_a 0) + lv_pd", &closed_loop::<PdFmu>(0.0, false));
+    report("plant (tau_a 0.3) + lv_pd", &closed_loop::<PdFmu>(0.3, false));
+    report("plant (tau_a 2.5) + lv_backstepping", &closed_loop::<BacksteppingFmu>(2.5, true));
+    report("plant (tau_a 0) + lv_adaptive_pd", &closed_loop::<AdaptivePdFmu>(0.0, false));
+}
