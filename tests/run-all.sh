@@ -43,6 +43,14 @@ echo "CLI end to end ok ($out)"
 echo "== FMUs: build, validate"
 ./target/release/lvfmu build --out target/fmu
 ./target/release/lvfmu validate target/fmu/*.fmu
+# The binaries export the 44 FMI 2.0 functions and nothing else of ours (nm -D, as a user checks).
+for so in target/fmu-build/release/liblv_{plant,pd,backstepping,adaptive_pd}.so; do
+  syms=$(nm -D --defined-only "$so" | awk '{print $3}' | sort)
+  n_fmi=$(grep -c '^fmi2' <<<"$syms" || true)
+  n_all=$(wc -l <<<"$syms")
+  echo "$so: $n_fmi fmi2* symbols, $n_all defined dynamic symbols"
+  [ "$n_fmi" = 44 ] && [ "$n_all" = 44 ] || { echo "unexpected dynamic symbols in $so" >&2; exit 1; }
+done
 
 echo "== Python: modelDescription and glue checks, fmpy tests"
 python modelDescription/tests/validate_xml.py

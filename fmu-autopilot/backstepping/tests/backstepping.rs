@@ -194,3 +194,68 @@ fn closed_loop_with_the_plant_matches_simulate_sampled() {
     assert!(max_delta < 10f64.to_radians());
     println!("backstepping (sampled set) + plant vs simulate_sampled: max difference {worst:e}");
 }
+
+/// Plant + backstepping FMUs (through the glue, as a master would call them) with the default
+/// sampled gain set, Gauss-Seidel at communication step `h`, on one scenario run; returns
+/// (|θ − θc| at the end, max over the last 10 % of |θ − θc|, max |Δ|).
+fn co_simulate(run: &lv_reference::scenario::Run, t_end: f64, h: f64) -> (f64, f64, f64) {
+    let plant = Fmu::<PlantFmu>::new();
+    let bs = F::new();
+    let p = &run.plant;
+    let v = &p.vehicle;
+    for (n, x) in [
+        ("lc0", v.lc0),
+        ("lc_rate", v.lc_rate),
+        ("I0", v.i0),
+        ("I_rate", v.i_rate),
+        ("m0", v.m0),
+        ("m_rate", v.m_rate),
+        ("thrust", p.thrust),
+        ("tau_a", p.tau_a),
+        ("theta0", run.x0.theta),
+        ("q0", run.x0.q),
+    ] {
+        plant.set_ok(n, x);
+    }
+    plant.init(0.0, Some(t_end));
+    bs.init(0.0, Some(t_end));
+    let steps = (t_end / h).round() as usize;
+    let (mut tail, mut max_delta) = (0.0f64, 0.0f64);
+    let mut t = 0.0;
+    for k in 0..=steps {
+        let (theta, q, delta) = (plant.real("theta"), plant.real("q"), plant.real("delta"));
+        let err = (theta - run.command.theta_c(t)).abs();
+        max_delta = max_delta.max(delta.abs());
+        if t >= 0.9 * t_end {
+            tail = tail.max(err);
+        }
+        if k == steps {
+            return (err, tail, max_delta);
+        }
+        bs.set_ok("theta", theta);
+        bs.set_ok("q", q);
+        bs.set_ok("delta", delta);
+        bs.set_ok("theta_c", run.command.theta_c(t));
+        plant.set_ok("delta_c", bs.real("delta_c"));
+        assert_eq!(plant.step(t, h), OK, "{}", plant.last_error());
+        assert_eq!(bs.step(t, h), OK, "{}", bs.last_error());
+        t = (k + 1) as f64 * h;
+    }
+    unreachable!()
+}
+
+#[test]
+fn sampled_gain_set_through_the_fmus_converges_on_every_sample_of_i3_and_i4() {
+    // The requirement: h = 10 ms and 1 ms, every sample of I3 (constant G, Θc = 0; 120 s,
+    // the sampled set being slower than the paper's κ) and I4 (Eq 56, pitch program, 575 s),
+    // τa ∈ [2.25, 2.75] s; the deflection stays inside ±10 deg.
+    for &h in &[0.01, 0.001] {
+        for (fig, t_end, tol) in [("fig6", 120.0, 1e-3), ("fig7", 575.0, 0.5f64.to_radians())] {
+            for run in lv_reference::scenario::runs(fig, 20, 1).unwrap() {
+                let (end, tail, max_delta) = co_simulate(&run, t_end, h);
+                assert!(tail < tol, "h = {h}, {}: max |θ − θc| over the last 10 % = {tail:e} (end {end:e})", run.id);
+                assert!(max_delta < 10f64.to_radians(), "h = {h}, {}: max |Δ| = {} deg", run.id, max_delta.to_degrees());
+            }
+        }
+    }
+}
