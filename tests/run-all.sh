@@ -6,9 +6,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
-# System packages: fontconfig/freetype headers for plotters' text rendering, and a font.
+# System packages: fontconfig/freetype headers for plotters' text rendering, a font, and
+# libtbb12 for the ecospy co-simulation master.
 need=()
-for p in libfontconfig1-dev libfreetype-dev fonts-dejavu-core; do
+for p in libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12; do
   dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
 done
 if [ ${#need[@]} -gt 0 ]; then
@@ -25,6 +26,7 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
+.venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
 export PATH="$root/.venv/bin:$PATH"
 
 echo "== cargo build + test"

@@ -1,0 +1,311 @@
+"""The closed loop (lv_plant + lv_pd, lv_plant + lv_backstepping) under two more FMI 2.0 masters,
+libcosim (libcosimpy 0.0.6, FMI Library inside) and Ecos (ecospy 0.7.2, fmi4c inside), each
+compared with the same loop run step by step through fmpy's FMU2Slave.
+
+Loop: plant theta -> autopilot theta, plant q -> autopilot q, plant delta -> backstepping delta,
+autopilot delta_c -> plant delta_c; theta_c is not connected, it is the autopilot's input held at
+the value set before initialization (0.5 rad, a step command: neither master has a
+Python-driven input signal); theta0 = 0, thrust 1.15e4 N, communication step h = 10 ms.
+
+Coupling scheme of both masters (read from their C++ sources, confirmed bit for bit below):
+**Jacobi**. At every communication point t_k, every FMU gets the inputs transferred at the end
+of the previous step, all FMUs run doStep(t_k, h) (in parallel), and only then are all outputs
+read and copied to the connected inputs.
+- libcosim `fixed_step_algorithm::do_step`: each simulator does set_variables / fmi2DoStep /
+  get_variables in a thread pool, then `calculate_and_transfer()` after all have finished.
+- Ecos `fixed_step_algorithm::step`: each instance does apply_sets / fmi2DoStep / apply_gets
+  (std::execution::par), then `simulation::step` runs `transferData()` on every connection.
+  (Ecos then sets the new inputs and re-reads the outputs once more, which refreshes the value
+  `get_real` reports for a direct-feedthrough output such as pd::delta_c, but the next step's
+  doStep overwrites that before anything is transferred: the plant still sees the value read
+  after the autopilot's doStep.)
+Because the autopilots' delta_c is a direct feedthrough of their inputs, and an autopilot's
+inputs during [t_k, t_k+1] are the plant outputs at t_k, the value read after its doStep is
+delta_c(plant outputs at t_k), and the plant applies it over [t_k+1, t_k+2]: the command is one
+communication step late. Initialization is the same in both: in initialization mode the FMUs
+exchange values N = 2 times (set inputs, get outputs, transfer), then exitInitializationMode,
+get outputs, transfer; so the plant's first two steps both use delta_c(theta0, q0, delta0).
+
+`_fmpy_loop(..., "jacobi", clock)` below replays exactly that sequence of FMI calls, and with
+the master's own clock, i.e. the same double arguments of fmi2DoStep: libcosim keeps time as
+int64 nanoseconds and hands over t_k = (k*10^7 ns)/1e9 with step size t_k+1 - t_k (so h varies in
+the last bit); Ecos hands over a running double sum t_k+1 = t_k + h. Same FMU binaries, same
+calls, same arguments: the same arithmetic, and the traces come out bit-identical (measured max
+|dtheta| = 0 for every case, both masters). TOL_AGREE = 1e-12 rad (2e-12 of the 0.5 rad step)
+only leaves room for last-bit effects: with the plain clock t_k = k*h instead of the master's,
+the difference is already 1e-16..1e-14 rad over 120 s, because time enters the plant through
+G(t) = lc(t)*Tc/I(t) and the step size through the integrator. A coupling-scheme mismatch is 9
+orders of magnitude larger: the Gauss-Seidel loop (no delay) differs from both masters by
+1.3e-3..2.1e-3 rad, and the test checks that it stays far outside TOL_AGREE.
+"""
+import math
+import shutil
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from libcosimpy.CosimEnums import CosimVariableType
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimObserver import CosimObserver
+from libcosimpy.CosimSlave import CosimLocalSlave
+
+try:
+    import ecospy
+except OSError as e:  # libecosc.so links libtbb.so.12
+    raise ImportError(f"ecospy cannot load its C library ({e}); install it with: apt-get install libtbb12") from e
+
+H = 0.01  # communication step, s
+THETA_C = 0.5  # rad
+TOL_CONVERGED = 1e-3  # |theta(T) - theta_c|, rad
+TOL_AGREE = 1e-12  # max |theta_master - theta_fmpy| over the run, rad (module docstring)
+
+
+def _clock_libcosim(n):
+    """(t_k, h_k), k = 0..n-1, as libcosim passes them: int64 ns converted to s, h = difference."""
+    ns = int(round(H * 1e9))
+    t = [(k * ns) / 1e9 for k in range(n + 1)]
+    return [(t[k], t[k + 1] - t[k]) for k in range(n)]
+
+
+def _clock_ecos(n):
+    """(t_k, h_k) as Ecos passes them: a running double sum of h."""
+    out, t = [], 0.0
+    for _ in range(n):
+        out.append((t, H))
+        t += H
+    return out
+
+
+def _clock_plain(n):
+    return [(k * H, H) for k in range(n)]
+
+
+CLOCKS = {"libcosim": _clock_libcosim, "ecos": _clock_ecos, "plain": _clock_plain}
+
+# name -> (autopilot FMU id, plant tau_a, stop time, autopilot inputs fed by the plant, extra start values)
+CASES = {
+    # τa = 0: ideal actuator; 0.3 s: within the PD's stability bound τa < kd/kp = 2.3 s
+    "pd-tau0": ("lv_pd", 0.0, 60.0, ["theta", "q"], {}),
+    "pd-tau0.3": ("lv_pd", 0.3, 60.0, ["theta", "q"], {}),
+    # the sampled gain set (gain_set = 0) is slow: 120 s
+    "backstepping-tau2.5": ("lv_backstepping", 2.5, 120.0, ["theta", "q", "delta"], {"gain_set": 0}),
+}
+
+
+def _plant_start(tau_a):
+    return {"tau_a": tau_a, "theta0": 0.0, "thrust": 1.15e4}
+
+
+def _connections(case):
+    """(source instance, source variable, sink instance, sink variable)."""
+    _, _, _, fed, _ = CASES[case]
+    return [("plant", v, "ap", v) for v in fed] + [("ap", "delta_c", "plant", "delta_c")]
+
+
+def _start_values(case):
+    ap_id, tau_a, _, _, extra = CASES[case]
+    return {"plant": _plant_start(tau_a), "ap": {"theta_c": THETA_C, **extra}}
+
+
+def _steps(case):
+    return int(round(CASES[case][2] / H))
+
+
+# ---------------------------------------------------------------- fmpy reference
+
+def _fmpy_loop(fmu_paths, case, scheme, clock="plain"):
+    """The loop through fmpy's FMU2Slave; returns theta at t_k = k*h, k = 1..N. `clock` names
+    the (t_k, h_k) sequence handed to fmi2DoStep (CLOCKS).
+
+    scheme "jacobi": the masters' sequence (module docstring). "gauss-seidel": at t_k the
+    autopilot gets the plant outputs at t_k and its delta_c is applied by the plant over
+    [t_k, t_k+1] (no delay); only used to show that TOL_AGREE tells the schemes apart."""
+    ap_id = CASES[case][0]
+    ids = {"plant": "lv_plant", "ap": ap_id}
+    conns = _connections(case)
+    start = _start_values(case)
+    fmus, vrs, types, dirs = {}, {}, {}, []
+    for inst, fmu_id in ids.items():
+        md = read_model_description(str(fmu_paths[fmu_id]))
+        vrs[inst] = {v.name: v.valueReference for v in md.modelVariables}
+        types[inst] = {v.name: v.type for v in md.modelVariables}
+        dirs.append(extract(str(fmu_paths[fmu_id])))
+        f = FMU2Slave(guid=md.guid, unzipDirectory=dirs[-1],
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=inst)
+        f.instantiate()
+        f.setupExperiment(startTime=0.0)
+        for name, value in start[inst].items():
+            if types[inst][name] == "Integer":
+                f.setInteger([vrs[inst][name]], [int(value)])
+            else:
+                f.setReal([vrs[inst][name]], [float(value)])
+        fmus[inst] = f
+
+    def get(inst, name):
+        return fmus[inst].getReal([vrs[inst][name]])[0]
+
+    def put(inst, name, value):
+        fmus[inst].setReal([vrs[inst][name]], [value])
+
+    n = _steps(case)
+    times = CLOCKS[clock](n)
+    theta = np.empty(n)
+    try:
+        if scheme == "jacobi":
+            inputs = {(si, sv): None for (_, _, si, sv) in conns}
+
+            def set_inputs():
+                for (si, sv), value in inputs.items():
+                    if value is not None:
+                        put(si, sv, value)
+
+            def get_and_transfer():
+                outs = {(so, sv): get(so, sv) for (so, sv, _, _) in conns}
+                for so, sv, si, svi in conns:
+                    inputs[(si, svi)] = outs[(so, sv)]
+
+            for f in fmus.values():
+                f.enterInitializationMode()
+            for _ in range(len(fmus)):
+                set_inputs()
+                get_and_transfer()
+            for f in fmus.values():
+                f.exitInitializationMode()
+            get_and_transfer()
+            for k in range(n):
+                set_inputs()
+                t, h = times[k]
+                for f in fmus.values():
+                    f.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                get_and_transfer()
+                theta[k] = get("plant", "theta")
+        elif scheme == "gauss-seidel":
+            for f in fmus.values():
+                f.enterInitializationMode()
+            for f in fmus.values():
+                f.exitInitializationMode()
+            for k in range(n):
+                for so, sv, si, svi in conns:
+                    if so == "plant":
+                        put(si, svi, get(so, sv))
+                put("plant", "delta_c", get("ap", "delta_c"))
+                t, h = times[k]
+                for f in fmus.values():
+                    f.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                theta[k] = get("plant", "theta")
+        else:
+            raise ValueError(scheme)
+        for f in fmus.values():
+            f.terminate()
+    finally:
+        for f in fmus.values():
+            f.freeInstance()
+        for d in dirs:
+            shutil.rmtree(d, ignore_errors=True)
+    return theta
+
+
+_reference_cache = {}
+
+
+def _reference(fmu_paths, case, scheme, clock):
+    key = (case, scheme, clock)
+    if key not in _reference_cache:
+        _reference_cache[key] = _fmpy_loop(fmu_paths, case, scheme, clock)
+    return _reference_cache[key]
+
+
+# ---------------------------------------------------------------- the masters
+
+def _libcosim_loop(fmu_paths, case):
+    """libcosim's fixed-step algorithm (h as int64 ns); theta at t_k, k = 1..N, from a
+    buffered time-series observer."""
+    # FMI Library logs "Start attribute is required ..." for the independent variable `time`
+    # (an FMIL parser bug: modelon-community/fmi-library#21, fixed by PR #129; the FMI 2.0 spec
+    # forbids a start there); only fatal messages are printed.
+    log_output_level(CosimLogLevel.FATAL)
+    ap_id = CASES[case][0]
+    ex = CosimExecution.from_step_size(int(round(H * 1e9)))
+    idx = {"plant": ex.add_local_slave(CosimLocalSlave(str(fmu_paths["lv_plant"]), "plant")),
+           "ap": ex.add_local_slave(CosimLocalSlave(str(fmu_paths[ap_id]), "ap"))}
+    assert min(idx.values()) >= 0, "libcosim could not load the FMUs"
+    vars_ = {inst: {v.name.decode(): v for v in ex.slave_variables(i)} for inst, i in idx.items()}
+    for inst, values in _start_values(case).items():
+        for name, value in values.items():
+            v = vars_[inst][name]
+            if CosimVariableType(v.type) == CosimVariableType.INTEGER:
+                ok = ex.integer_initial_value(idx[inst], v.reference, int(value))
+            else:
+                ok = ex.real_initial_value(idx[inst], v.reference, float(value))
+            assert ok, (inst, name)
+    for so, sv, si, svi in _connections(case):
+        rc = ex.connect_real_variables(idx[so], vars_[so][sv].reference, idx[si], vars_[si][svi].reference)
+        assert rc == 0, (so, sv, si, svi)
+    obs = CosimObserver.create_time_series(buffer_size=_steps(case) + 10)
+    assert ex.add_observer(obs)
+    theta_vr = vars_["plant"]["theta"].reference
+    assert obs.start_time_series(idx["plant"], theta_vr, CosimVariableType.REAL)
+    n = _steps(case)
+    assert ex.simulate_until(int(round(CASES[case][2] * 1e9))), ex.status()
+    # from step 1: libcosimpy trims the sample arrays at step number 0
+    tp, steps, theta = obs.time_series_real_samples(idx["plant"], theta_vr, from_step=1, sample_count=n)
+    assert list(steps) == list(range(1, n + 1))
+    assert tp[-1] == n * int(round(H * 1e9))
+    return np.array(theta)
+
+
+def _ecos_loop(fmu_paths, case):
+    """Ecos's fixed_step_algorithm, stepped one communication step at a time from Python;
+    theta at t_k, k = 1..N."""
+    ecospy.EcosLib.set_log_level("warn")
+    ap_id = CASES[case][0]
+    n = _steps(case)
+    theta = np.empty(n)
+    with ecospy.EcosSimulationStructure() as ss:
+        ss.add_model("plant", str(fmu_paths["lv_plant"]))
+        ss.add_model("ap", str(fmu_paths[ap_id]))
+        for so, sv, si, svi in _connections(case):
+            ss.make_real_connection(f"{so}::{sv}", f"{si}::{svi}")
+        params = {f"{inst}::{name}": value for inst, values in _start_values(case).items()
+                  for name, value in values.items()}
+        assert ss.add_parameter_set("initial", params)
+        with ecospy.EcosSimulation(structure=ss, step_size=H) as sim:
+            assert sim.init(parameter_set="initial"), ecospy.EcosLib.get_last_error()
+            for inst, values in _start_values(case).items():  # the parameter set did apply
+                for name, value in values.items():
+                    got = sim.get_integer(f"{inst}::{name}") if isinstance(value, int) else sim.get_real(f"{inst}::{name}")
+                    assert got == value, (inst, name, got, value)
+            for k in range(n):
+                sim.step()
+                theta[k] = sim.get_real("plant::theta")
+            assert math.isclose(sim.get_time(), n * H, rel_tol=1e-12), sim.get_time()
+            sim.terminate()
+    return theta
+
+
+MASTERS = {"libcosim": _libcosim_loop, "ecos": _ecos_loop}
+
+
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("master", MASTERS)
+def test_master_closed_loop_converges_and_agrees_with_fmpy(fmu_paths, master, case):
+    theta = MASTERS[master](fmu_paths, case)
+    assert theta.shape == (_steps(case),) and np.all(np.isfinite(theta)), master
+    err_end = abs(theta[-1] - THETA_C)
+    assert err_end < TOL_CONVERGED, f"{master} {case}: |theta(T) - theta_c| = {err_end:.3e} rad"
+
+    ref = _reference(fmu_paths, case, "jacobi", master)
+    d = float(np.max(np.abs(theta - ref)))
+    d_plain = float(np.max(np.abs(theta - _reference(fmu_paths, case, "jacobi", "plain"))))
+    print(f"{master} {case}: theta(T) = {theta[-1]:.15f}, max|dtheta| vs fmpy Jacobi = {d:.3e} rad "
+          f"({d_plain:.3e} rad with the plain clock t_k = k*h)")
+    assert d < TOL_AGREE, f"{master} {case}: max|theta - theta_fmpy_jacobi| = {d:.3e} rad > {TOL_AGREE:g}"
+
+    # the tolerance separates the coupling schemes: Gauss-Seidel (no delay) is far off
+    gs = _reference(fmu_paths, case, "gauss-seidel", "plain")
+    d_gs = float(np.max(np.abs(theta - gs)))
+    print(f"{master} {case}: max|dtheta| vs fmpy Gauss-Seidel = {d_gs:.3e} rad")
+    assert d_gs > 1e3 * TOL_AGREE, f"{master} {case}: Gauss-Seidel within {d_gs:.3e} rad, the check is blind"
