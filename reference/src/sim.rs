@@ -336,6 +336,9 @@ pub fn simulate_sampled_every(
         }
         let t_next = if k + 1 == steps { t_end } else { (k + 1) as f64 * h };
         let held = HeldPlant { plant: lp.plant, delta_c: dc };
+        // Each communication step is a new segment (a new held input), as in the FMUs' doStep.
+        plant_integrator.restart();
+        autopilot_integrator.restart();
         let mut tp = t;
         if let Err(e) = plant_integrator.advance(&held, &mut tp, &mut x[..N_PLANT], t_next) {
             traj.error = Some(e);

@@ -16,3 +16,15 @@ def fmu_paths():
     if missing:
         pytest.fail("FMUs not built (run `lvfmu build`): " + ", ".join(missing))
     return paths
+
+
+# Measured figures (agreement, timing) that tests record for the terminal summary; printed
+# whether or not pytest captures output (-s not needed).
+REPORT: list[str] = []
+
+
+def pytest_terminal_summary(terminalreporter):
+    if REPORT:
+        terminalreporter.section("lvfmu measurements")
+        for line in REPORT:
+            terminalreporter.write_line(line)

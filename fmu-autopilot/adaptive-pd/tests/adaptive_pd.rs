@@ -151,8 +151,8 @@ fn closed_loop_with_the_plant_matches_simulate_sampled() {
         ap.init(0.0, Some(t_end));
         let law = AdaptivePd::new(AdaptivePdDesign::case_study());
         let lp = ClosedLoop { plant: Plant::time_varying(1.15e4, tau), autopilot: &law, command };
-        let mut pi = FreshDopri5::new(lv_plant::RTOL, lv_plant::ATOL);
-        let mut ai = FreshDopri5::new(lv_adaptive_pd::RTOL, lv_adaptive_pd::ATOL);
+        let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
+        let mut ai = fresh_dopri5(lv_adaptive_pd::RTOL, lv_adaptive_pd::ATOL);
         let reference = simulate_sampled(&lp, &PlantState::default(), t_end, h, &mut pi, &mut ai);
         assert!(reference.error.is_none());
         let steps = (t_end / h).round() as usize;

@@ -161,8 +161,8 @@ fn closed_loop_with_the_plant_matches_simulate_sampled() {
     let ap = Backstepping { law };
     let lp = lv_reference::sim::ClosedLoop { plant: Plant::time_varying(1.15e4, tau), autopilot: &ap, command };
     let x0 = PlantState { theta: theta0, q: q0, ..Default::default() };
-    let mut pi = FreshDopri5::new(lv_plant::RTOL, lv_plant::ATOL);
-    let mut ai = FreshDopri5::new(lv_plant::RTOL, lv_plant::ATOL);
+    let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
+    let mut ai = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
     let reference = simulate_sampled(&lp, &x0, t_end, h, &mut pi, &mut ai);
     assert!(reference.error.is_none());
     let steps = (t_end / h).round() as usize;

@@ -149,8 +149,8 @@ fn closed_loop_with_the_plant_matches_simulate_sampled() {
         let pd: Pd = g.pd;
         let lp = ClosedLoop { plant: Plant::time_varying(1.15e4, tau), autopilot: &pd, command };
         let x0 = PlantState { theta: theta0, ..Default::default() };
-        let mut pi = FreshDopri5::new(lv_plant::RTOL, lv_plant::ATOL);
-        let mut ai = FreshDopri5::new(lv_plant::RTOL, lv_plant::ATOL);
+        let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
+        let mut ai = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
         let reference = simulate_sampled(&lp, &x0, t_end, h, &mut pi, &mut ai);
         assert!(reference.error.is_none());
         let d = max_diff(&fmu, &reference);

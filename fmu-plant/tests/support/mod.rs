@@ -213,39 +213,9 @@ pub fn check_and_validate_xml(info: &ModelInfo) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The integrator scheme of the FMUs' `do_step`, as an [`Integrator`] for
-/// `lv_reference::sim::simulate_sampled`: a new Dormand–Prince per `advance` (so no derivative
-/// is reused across a change of the held input) whose first step is the step size proposed at
-/// the end of the previous call.
-pub struct FreshDopri5 {
-    pub rtol: f64,
-    pub atol: f64,
-    h_next: f64,
-    stats: Stats,
-}
-
-impl FreshDopri5 {
-    pub fn new(rtol: f64, atol: f64) -> Self {
-        FreshDopri5 { rtol, atol, h_next: 0.0, stats: Stats::default() }
-    }
-}
-
-impl Integrator for FreshDopri5 {
-    fn advance(&mut self, sys: &dyn OdeSystem, t: &mut f64, x: &mut [f64], t_end: f64) -> Result<(), SolveError> {
-        let tol = Tolerances { rtol: self.rtol, atol: self.atol, h_max: 0.0, h_init: self.h_next, max_steps: 10_000_000 };
-        let mut d = Dopri5::new(tol);
-        let r = d.advance(sys, t, x, t_end);
-        self.h_next = d.step_size();
-        let s = d.stats();
-        self.stats.accepted += s.accepted;
-        self.stats.rejected += s.rejected;
-        self.stats.rhs_evals += s.rhs_evals;
-        r
-    }
-    fn stats(&self) -> Stats {
-        self.stats
-    }
-    fn reset(&mut self) {
-        self.h_next = 0.0;
-    }
+/// The FMUs' integrator scheme: Dormand–Prince at the FMU's tolerances; `simulate_sampled`
+/// restarts it at every communication step, as each `doStep` starts a fresh one seeded with the
+/// last proposed step size.
+pub fn fresh_dopri5(rtol: f64, atol: f64) -> Dopri5 {
+    Dopri5::new(Tolerances { rtol, atol, h_max: 0.0, h_init: 0.0, max_steps: 10_000_000 })
 }

@@ -286,6 +286,10 @@ impl Integrator for Dopri5 {
         self.stats
     }
 
+    fn restart(&mut self) {
+        self.err_old = 1e-4;
+    }
+
     fn reset(&mut self) {
         self.h = 0.0;
         self.err_old = 1e-4;

@@ -93,6 +93,11 @@ pub trait Integrator {
     fn stats(&self) -> Stats;
     /// Forgets the step-size history (e.g. after a discontinuity).
     fn reset(&mut self);
+    /// Starts a new segment with a possibly different system (a new held input): keeps the
+    /// proposed step size, forgets everything else (controller memory, cached Jacobians). This
+    /// is exactly what a fresh integrator seeded with the last proposed step size does — what
+    /// the FMUs do in each `doStep` — so a reference loop calling `restart` reproduces them.
+    fn restart(&mut self);
 }
 
 /// Finite-difference Jacobian (forward differences, scaled increments).

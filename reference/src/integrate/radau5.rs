@@ -937,6 +937,12 @@ impl Integrator for Radau5 {
         self.stats
     }
 
+    fn restart(&mut self) {
+        let h = self.h;
+        self.reset();
+        self.h = h;
+    }
+
     fn reset(&mut self) {
         self.h = 0.0;
         self.cont_valid = false;

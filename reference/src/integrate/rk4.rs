@@ -103,4 +103,5 @@ impl Integrator for Rk4 {
     }
 
     fn reset(&mut self) {}
+    fn restart(&mut self) {}
 }

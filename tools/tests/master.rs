@@ -1,0 +1,212 @@
+//! The co-simulation master (`tools/src/master.rs`) on the packaged FMUs: closed loops against
+//! the reference engine's sampled loop, variable communication steps, FMU errors carrying the
+//! FMU's log, and `lvfmu case-study` end to end.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+#[allow(dead_code)]
+#[path = "../src/master.rs"]
+mod master;
+
+use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
+use lv_reference::design::backstepping::Variant;
+use lv_reference::scenario::{self, Run};
+use lv_reference::sim::{summarize, Trajectory};
+use master::{MasterOptions, StepPolicy};
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+use std::sync::OnceLock;
+
+/// `lvfmu build --out <tmp>/lvfmu-fmus-master`, once per test process.
+fn fmu_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-master");
+        let out = Process::new(env!("CARGO_BIN_EXE_lvfmu")).arg("build").arg("--out").arg(&dir).output().unwrap();
+        assert!(out.status.success(), "lvfmu build failed:\n{}", String::from_utf8_lossy(&out.stderr));
+        dir
+    })
+}
+
+fn max_dtheta_deg(a: &Trajectory, b: &Trajectory) -> f64 {
+    assert_eq!(a.rows.len(), b.rows.len());
+    a.rows
+        .iter()
+        .zip(&b.rows)
+        .map(|(x, y)| {
+            assert!((x[0] - y[0]).abs() < 1e-9, "time grids differ: {} vs {}", x[0], y[0]);
+            (x[1] - y[1]).abs()
+        })
+        .fold(0.0, f64::max)
+        .to_degrees()
+}
+
+fn fixed(h: f64, out: f64) -> MasterOptions {
+    MasterOptions { steps: StepPolicy::Fixed(h), output_step: out, gain_set: GainSet::Sampled }
+}
+
+fn run_of(fig: &str, i: usize) -> Run {
+    scenario::runs(fig, 20, 1).unwrap().remove(i)
+}
+
+#[test]
+fn connections_are_by_name() {
+    let (p, a) = master::fmu_paths(fmu_dir(), scenario::AutopilotKind::Backstepping).unwrap();
+    let run = run_of("fig7", 0);
+    let gains = Gains::case_study(Variant::Paper);
+    let m = master::Master::new(&p, &a, &run, &gains, &fixed(0.01, 0.01)).unwrap();
+    let names: Vec<String> = m.connections.iter().map(|c| format!("{:?}->{}", c.from, c.to)).collect();
+    assert_eq!(names, ["Plant(\"theta\")->theta", "Plant(\"q\")->q", "Plant(\"delta\")->delta", "Guidance->theta_c"]);
+    assert_eq!(m.feedback, ("delta_c".to_string(), "delta_c".to_string()));
+    let (p, a) = master::fmu_paths(fmu_dir(), scenario::AutopilotKind::Pd).unwrap();
+    let m = master::Master::new(&p, &a, &run_of("fig4", 0), &gains, &fixed(0.01, 0.01)).unwrap();
+    assert!(!m.connections.iter().any(|c| c.to == "delta"), "PD has no input delta");
+}
+
+#[test]
+fn pd_fig4_closed_loop_matches_the_reference_sampled_loop() {
+    let run = run_of("fig4", 0);
+    let gains = Gains::case_study(Variant::Paper);
+    let h = 0.01;
+    let t0 = std::time::Instant::now();
+    let r = master::simulate(fmu_dir(), &run, &gains, &fixed(h, h)).unwrap();
+    let wall = t0.elapsed();
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!(r.steps, 57_500);
+    let opts = EngineOptions { dt_out: h, sampled: Some(h), gain_set: GainSet::Sampled, ..EngineOptions::default() };
+    let (reference, _) = execute(&run, &gains, &opts);
+    let d = max_dtheta_deg(&r.traj, &reference);
+    let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+    eprintln!(
+        "master pd fig4 s00, h = {h} s, 575 s: max |dTheta| FMU vs reference sampled = {d:.3e} deg; converged {}; {:.2?} ({:.2?} in FMU calls)",
+        s.converged, wall, r.fmu_time
+    );
+    assert!(s.converged, "{s:?}");
+    assert!(d <= 1e-6, "max |dTheta| = {d} deg");
+}
+
+#[test]
+fn adaptive_pd_fig8_matches_the_reference_sampled_loop() {
+    let run = run_of("fig8", 1);
+    let gains = Gains::case_study(Variant::Paper);
+    let h = 0.01;
+    let r = master::simulate(fmu_dir(), &run, &gains, &fixed(h, 0.05)).unwrap();
+    assert!(r.error.is_none(), "{:?}", r.error);
+    let opts = EngineOptions { dt_out: 0.05, sampled: Some(h), gain_set: GainSet::Sampled, ..EngineOptions::default() };
+    let (reference, _) = execute(&run, &gains, &opts);
+    let d = max_dtheta_deg(&r.traj, &reference);
+    eprintln!("master adaptive PD fig8, h = {h} s: max |dTheta| = {d:.3e} deg");
+    assert!(d <= 1e-4, "max |dTheta| = {d} deg");
+}
+
+#[test]
+fn variable_communication_steps_work_and_converge() {
+    let gains = Gains::case_study(Variant::Paper);
+    // PD, pitch program: 1 ms during the capture, then 10 ms, then 25 ms.
+    let run = run_of("fig4", 0);
+    let sched = StepPolicy::parse_schedule("0:0.001,5:0.01,60:0.025").unwrap();
+    let opts = MasterOptions { steps: sched, output_step: 0.05, gain_set: GainSet::Sampled };
+    let v = master::simulate(fmu_dir(), &run, &gains, &opts).unwrap();
+    assert!(v.error.is_none(), "{:?}", v.error);
+    assert_eq!(v.steps, 5000 + 5500 + 20_600);
+    // Every output point is a communication point, and recorded.
+    assert_eq!(v.traj.rows.len(), 11_501);
+    for (j, r) in v.traj.rows.iter().enumerate() {
+        assert!((r[0] - j as f64 * 0.05).abs() < 1e-9, "row {j} at t = {}", r[0]);
+    }
+    let s = summarize(&v.traj, &run.command, run.t_end, &run.convergence);
+    assert!(s.converged, "{s:?}");
+    // Same loop with a fixed 1 ms step: the variable-step run converges towards it.
+    let f = master::simulate(fmu_dir(), &run, &gains, &fixed(0.001, 0.05)).unwrap();
+    let d = max_dtheta_deg(&v.traj, &f.traj);
+    eprintln!("variable steps (1/10/25 ms), pd fig4 s00: {} steps, max |dTheta| vs fixed 1 ms = {d:.3e} deg", v.steps);
+    assert!(d < 0.5, "max |dTheta| = {d} deg");
+
+    // Backstepping (sampled gain set), constant G: 1 ms then 5 ms then 10 ms.
+    let run = run_of("fig6", 0);
+    let sched = StepPolicy::parse_schedule("0:0.001,2:0.005,10:0.01").unwrap();
+    let opts = MasterOptions { steps: sched, output_step: 0.05, gain_set: GainSet::Sampled };
+    let v = master::simulate(fmu_dir(), &run, &gains, &opts).unwrap();
+    assert!(v.error.is_none(), "{:?}", v.error);
+    let s = summarize(&v.traj, &run.command, run.t_end, &run.convergence);
+    eprintln!("variable steps, backstepping fig6 s00: {} steps, converged {}, tracking error {:.2e} deg", v.steps, s.converged, s.tracking_error.to_degrees());
+    assert!(s.converged, "{s:?}");
+}
+
+#[test]
+fn a_refused_parameter_carries_the_fmu_message() {
+    let mut run = run_of("fig4", 0);
+    run.plant.tau_a = -1.0;
+    let gains = Gains::case_study(Variant::Paper);
+    let e = master::simulate(fmu_dir(), &run, &gains, &fixed(0.01, 0.01)).err().expect("tau_a = -1 must be refused");
+    eprintln!("{e}");
+    assert!(e.contains("lv_plant") && e.contains("tau_a") && e.contains("FMU log"), "{e}");
+}
+
+#[test]
+fn missing_fmus_say_run_lvfmu_build() {
+    let e = master::fmu_paths(Path::new("/nonexistent"), scenario::AutopilotKind::Pd).unwrap_err();
+    assert!(e.contains("lvfmu build"), "{e}");
+}
+
+#[test]
+fn lvfmu_simulate_engine_fmu_writes_an_fmpy_csv() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("master-sim.csv");
+    let o = Process::new(env!("CARGO_BIN_EXE_lvfmu"))
+        .args(["simulate", "--engine", "fmu", "--scenario", "fig7", "--step", "0.01", "--output-step", "0.5", "--fmu-dir"])
+        .arg(fmu_dir())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(lv_reference::sim::COLUMNS.join(",").as_str()));
+    assert_eq!(lines.count(), 1151);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("converged = true"));
+}
+
+#[test]
+fn case_study_end_to_end() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("master-case-study");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = Process::new(env!("CARGO_BIN_EXE_lvfmu"))
+        .args(["case-study", "--samples", "2", "--no-build", "--fmu-dir"])
+        .arg(fmu_dir())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("[1/") && stderr.contains("inside FMU calls"), "no progress/timing on stderr:\n{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    for fig in scenario::FIGURES {
+        assert!(v.get(fig).is_some(), "report.json lacks {fig}");
+        assert!(out.join("figures").join(format!("{fig}.png")).is_file(), "{fig}.png");
+    }
+    for fig in ["fig3", "fig4", "fig5", "fig6", "fig7"] {
+        assert!(v[fig]["samples"].is_u64() && v[fig]["converged"].is_u64(), "{fig}: {}", v[fig]);
+        assert!(v[fig]["max_abs_dtheta_deg"].is_number(), "{fig}");
+        assert!(v["reference"][fig]["converged"].is_u64(), "reference {fig}");
+    }
+    for fig in ["fig6", "fig7"] {
+        assert!(v[fig]["max_abs_delta_deg"].is_number(), "{fig}");
+        assert!(v["reference_continuous"][fig]["max_abs_delta_deg"].is_number(), "{fig}");
+    }
+    for fig in ["fig8", "fig9"] {
+        assert!(v[fig]["pd"].is_object() && v[fig]["adaptive_pd"].is_object(), "{fig}");
+    }
+    assert!(v["fig10"]["adaptive_pd"].is_object() && v["fig10"]["backstepping"].is_object());
+    assert_eq!(v["fig3"]["samples"], 2);
+    assert_eq!(v["meta"]["engine"], "fmu");
+    assert!(v["meta"]["fmu_calls_s"].is_number() && v["meta"]["wall_s"].is_number());
+    // PD on fig3/fig4: FMU and reference sampled loop agree to round-off.
+    for fig in ["fig3", "fig4"] {
+        let d = v[fig]["max_abs_dtheta_deg"].as_f64().unwrap();
+        assert!(d < 1e-6, "{fig}: max |dTheta| = {d}");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("FMU co-simulation") && md.contains("Where they disagree"), "{md}");
+    assert!(out.join("csv").join("fig4-s00.csv").is_file() && out.join("csv").join("reference").join("fig4-s00.csv").is_file());
+}
