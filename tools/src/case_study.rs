@@ -848,9 +848,10 @@ pub fn run_fmu(o: &FmuOptions) -> Result<(), String> {
     }
     md.push_str("\n## Where they disagree, and why\n\n");
     md.push_str(
-        "FMU vs reference: the same sampled loop; the plant FMU starts a fresh Dormand–Prince (rtol 1e-12) in every doStep, \
-         while `simulate_sampled` carries one integrator across steps (reusing its FSAL derivative across the change of Δc), \
-         so the two differ at the integrator's tolerance, not in the model.\n\n",
+        "FMU vs reference: the same sampled loop computed by the same code — the FMUs run lv-reference's model and \
+         Dormand–Prince (rtol 1e-12), and the reference restarts its integrator at every communication step as each \
+         doStep starts a fresh one — so max |ΔΘ| is the measure of any difference in coupling, timing or parameters \
+         (0 means bit for bit). What differs below is the gain set or where a run was stopped.\n\n",
     );
     if notes.is_empty() {
         md.push_str("- No figure disagrees.\n");

@@ -472,7 +472,7 @@ impl Master {
 
     fn run_inner(&mut self, t_end: f64, opts: &MasterOptions, traj: &mut Trajectory, steps: &mut usize) -> Result<(), String> {
         let dt_out = opts.output_step;
-        let eps = 1e-9 * opts.steps.min_step().min(dt_out);
+        let eps = 1e-6 * opts.steps.min_step().min(dt_out);
         let n_out = ((t_end / dt_out) - 1e-9).ceil().max(1.0) as usize; // output points 1..n_out (the last = t_end)
         let out_time = |j: usize| if j >= n_out { t_end } else { j as f64 * dt_out };
         let mut t = 0.0;
@@ -487,7 +487,11 @@ impl Master {
                 StepPolicy::Fixed(h) => (k_fixed + 1) as f64 * h,
                 StepPolicy::Schedule(_) => t + h_want,
             };
-            if t_next > target - eps {
+            // Land on an output point that falls inside the step (or within eps of its end).
+            // With a fixed step, an output point that coincides with t_k = k·h keeps k·h, so
+            // that the communication times are exactly those of the reference's sampled loop.
+            let coincides = (t_next - target).abs() <= eps;
+            if t_next > target - eps && !(coincides && matches!(opts.steps, StepPolicy::Fixed(_))) {
                 t_next = target;
             }
             let h = t_next - t;
@@ -500,7 +504,7 @@ impl Master {
                 StepPolicy::Schedule(_) => 0,
             };
             let dc = self.couple(t)?;
-            if t == target {
+            if (t - target).abs() <= eps {
                 traj.rows.push(self.row(t, dc)?);
                 j += 1;
             }

@@ -81,7 +81,9 @@ fn pd_fig4_closed_loop_matches_the_reference_sampled_loop() {
         s.converged, wall, r.fmu_time
     );
     assert!(s.converged, "{s:?}");
-    assert!(d <= 1e-6, "max |dTheta| = {d} deg");
+    // Same code, same communication times: bit for bit (a tolerance of 1e-12 deg leaves room only
+    // for last-bit effects of a future refactoring).
+    assert!(d <= 1e-12, "max |dTheta| = {d} deg");
 }
 
 #[test]
@@ -95,7 +97,7 @@ fn adaptive_pd_fig8_matches_the_reference_sampled_loop() {
     let (reference, _) = execute(&run, &gains, &opts);
     let d = max_dtheta_deg(&r.traj, &reference);
     eprintln!("master adaptive PD fig8, h = {h} s: max |dTheta| = {d:.3e} deg");
-    assert!(d <= 1e-4, "max |dTheta| = {d} deg");
+    assert!(d <= 1e-12, "max |dTheta| = {d} deg");
 }
 
 #[test]
@@ -204,7 +206,7 @@ fn case_study_end_to_end() {
     // PD on fig3/fig4: FMU and reference sampled loop agree to round-off.
     for fig in ["fig3", "fig4"] {
         let d = v[fig]["max_abs_dtheta_deg"].as_f64().unwrap();
-        assert!(d < 1e-6, "{fig}: max |dTheta| = {d}");
+        assert!(d < 1e-12, "{fig}: max |dTheta| = {d}");
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("FMU co-simulation") && md.contains("Where they disagree"), "{md}");
