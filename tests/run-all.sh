@@ -29,9 +29,10 @@ fi
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
 export PATH="$root/.venv/bin:$PATH"
 
-echo "== cargo build + test"
+echo "== cargo build + test + clippy"
 cargo build --workspace --release
 cargo test --workspace --release
+cargo clippy --workspace --all-targets --release -- -D warnings
 
 echo "== lvfmu end to end"
 out=$(mktemp -d)

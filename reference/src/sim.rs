@@ -397,9 +397,8 @@ impl OdeSystem for PitchLoop<'_> {
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut DMatrix<f64>) -> bool {
         let m = Self::measurement(t, x);
         let Some(k) = self.autopilot.command_gradient(&m) else { return false };
-        let dc = self.autopilot.command(&m, &[]);
         let tau = self.plant.tau_a;
-        let d = if tau > 0.0 { x[2] } else { dc };
+        let d = if tau > 0.0 { x[2] } else { self.autopilot.command(&m, &[]) };
         let dm = self.plant.vehicle.delta_max;
         let slope = if d.abs() < dm { self.plant.g_of_t(t) * d.cos() } else { 0.0 };
         jac.fill(0.0);

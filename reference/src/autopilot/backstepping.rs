@@ -48,6 +48,10 @@ impl BacksteppingLaw {
     }
     /// ∂y/∂(Θ̃, Q, Δ).
     pub fn y_gradient(&self, theta_err: f64, q: f64, delta: f64) -> [f64; 3] {
+        self.y_and_gradient(theta_err, q, delta).1
+    }
+    /// y (Eq 55) and ∂y/∂(Θ̃, Q, Δ), sharing one evaluation of σ and arcsin.
+    pub fn y_and_gradient(&self, theta_err: f64, q: f64, delta: f64) -> (f64, [f64; 3]) {
         let n2 = 1.0 + theta_err * theta_err + q * q;
         let b = n2 * n2;
         let r = self.kp * theta_err + self.kd * q;
@@ -55,7 +59,7 @@ impl BacksteppingLaw {
         let v = s.asin(); // = −v*
         let dv = sigma_prime(r, self.delta_max) / (1.0 - s * s).sqrt();
         let e = delta + v;
-        [4.0 * theta_err * n2 * e + b * dv * self.kp, 4.0 * q * n2 * e + b * dv * self.kd, b]
+        (b * e, [4.0 * theta_err * n2 * e + b * dv * self.kp, 4.0 * q * n2 * e + b * dv * self.kd, b])
     }
 }
 
@@ -73,10 +77,8 @@ impl Autopilot for Backstepping {
         self.law.delta_c(m.theta - m.theta_c, m.q, m.delta)
     }
     fn command_gradient(&self, m: &Measurement) -> Option<[f64; 3]> {
-        let e = m.theta - m.theta_c;
-        let y = self.law.y(e, m.q, m.delta);
+        let (y, g) = self.law.y_and_gradient(m.theta - m.theta_c, m.q, m.delta);
         let k = -self.law.kappa_prime(y);
-        let g = self.law.y_gradient(e, m.q, m.delta);
         Some([k * g[0], k * g[1], k * g[2]])
     }
 }
