@@ -128,13 +128,13 @@ pub struct AppendixA {
     pub b: f64,
     /// α̲°0 = a b²/16 (piecewise bound, quadratic part).
     pub alpha0_pw: f64,
-    /// α̲°1 = a b sin Δ̄/(2π) (piecewise bound, linear part).
+    /// α̲°1 = a b sin Δ̄/(2π) (piecewise bound, linear part; a b² sin Δ̄/(2π) in `paper`).
     pub alpha1_pw: f64,
     /// r* = 4 sin Δ̄/(π b).
     pub r_star: f64,
     /// α°0 = α̲°0/2 (Eq A.7).
     pub alpha0: f64,
-    /// α°1 (Eq A.7; the `paper` variant departs here).
+    /// α°1 = α̲°0/α̲°1 (Eq A.7).
     pub alpha1: f64,
     /// ᾱ°0 = max{Ḡ kp(kp + kd/2), Ḡ kd(kp + kd)/2 + kp} (Eq A.9).
     pub alpha0_up: f64,
@@ -236,14 +236,14 @@ pub fn appendix_a(inp: &KappaInputs, variant: Variant) -> AppendixA {
     let a = g_lo.min(kp);
     let b = kp.min(1.0);
     let alpha0_pw = a * b * b / 16.0;
-    let alpha1_pw = a * b * s / (2.0 * PI);
+    let alpha1_pw = match variant {
+        Variant::AsPrinted | Variant::Corrected => a * b * s / (2.0 * PI),
+        // Departure (see `departures`): α̲°1 = a b² sin Δ̄/(2π).
+        Variant::Paper => a * b * b * s / (2.0 * PI),
+    };
     let r_star = 4.0 * s / (PI * b);
     let alpha0 = alpha0_pw / 2.0;
-    let alpha1 = match variant {
-        Variant::AsPrinted | Variant::Corrected => alpha0_pw / alpha1_pw,
-        // Departure (see `departures`): α̲°1 = a b² sin Δ̄/(2π).
-        Variant::Paper => alpha0_pw / (b * alpha1_pw),
-    };
+    let alpha1 = alpha0_pw / alpha1_pw;
     let alpha0_up = (g_hi * kp * (kp + 0.5 * kd)).max(0.5 * g_hi * kd * (kp + kd) + kp);
     AppendixA { a, b, alpha0_pw, alpha1_pw, r_star, alpha0, alpha1, alpha0_up }
 }
