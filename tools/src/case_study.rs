@@ -294,7 +294,10 @@ pub fn evaluate(fig: &str, done: &[Done], gains: &Gains, law: &BacksteppingLaw) 
                 }
                 v["lyapunov_eq10_increases"] = json!(rises);
                 v["lyapunov_eq10_worst_relative_rise"] = json!(worst);
-                let measured = format!("{conv}/{n} converge; V of Eq 10 increased at {rises} of the recorded steps (worst relative rise {worst:.1e})");
+                let mut measured = format!("{conv}/{n} converge; V of Eq 10 increased at {rises} of the recorded steps (worst relative rise {worst:.1e})");
+                if rises > 0 {
+                    measured.push_str(" — Eq 11 (V̇ ≤ 0) is for the continuous loop; with Δ held over each communication step V can rise slightly");
+                }
                 FigEval { value: v, claim, measured, ok: conv == n }
             } else {
                 let ymax = done
