@@ -9,7 +9,7 @@ root=$(pwd)
 # System packages: fontconfig/freetype headers for plotters' text rendering, a font, and
 # libtbb12 for the ecospy co-simulation master.
 need=()
-for p in libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12; do
+for p in libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12 valgrind; do
   dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
 done
 if [ ${#need[@]} -gt 0 ]; then
@@ -29,8 +29,10 @@ fi
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
 export PATH="$root/.venv/bin:$PATH"
 
-echo "== cargo build + test + clippy"
+echo "== cargo build, FMU packaging, cargo test, clippy"
 cargo build --workspace --release
+# The FMUs first: some Rust tests dlopen the packaged binaries (target/fmu-build).
+./target/release/lvfmu build --out target/fmu
 cargo test --workspace --release
 cargo clippy --workspace --all-targets --release -- -D warnings
 
@@ -43,8 +45,7 @@ out=$(mktemp -d)
 test -s "$out/case-study/report.json" && test -s "$out/case-study/figures/fig7.png"
 echo "CLI end to end ok ($out)"
 
-echo "== FMUs: build, validate"
-./target/release/lvfmu build --out target/fmu
+echo "== FMUs: validate"
 ./target/release/lvfmu validate target/fmu/*.fmu
 # The binaries export the 44 FMI 2.0 functions and nothing else of ours (nm -D, as a user checks).
 for so in target/fmu-build/release/liblv_{plant,pd,backstepping,adaptive_pd}.so; do
@@ -54,6 +55,9 @@ for so in target/fmu-build/release/liblv_{plant,pd,backstepping,adaptive_pd}.so;
   echo "$so: $n_fmi fmi2* symbols, $n_all defined dynamic symbols"
   [ "$n_fmi" = 44 ] && [ "$n_all" = 44 ] || { echo "unexpected dynamic symbols in $so" >&2; exit 1; }
 done
+
+echo "== valgrind: 1,000 instantiate/run/free cycles, 0 bytes definitely lost"
+bash tests/valgrind.sh
 
 echo "== Python: modelDescription and glue checks, fmpy tests"
 python modelDescription/tests/validate_xml.py

@@ -17,7 +17,11 @@
 //!
 //! Decoding checks the checksum, magic, version, token, counts against the table (and the
 //! model-state count against the bytes actually present) *before* allocating anything, so a
-//! corrupt length field cannot cause a huge allocation.
+//! corrupt length field cannot cause a huge allocation. It also refuses non-finite times and
+//! Real values, and `fmi2DeSerializeFMUstate` has the model check the model state (on a copy),
+//! so that a blob it accepts is one `fmi2SetFMUstate` accepts: a mutated blob whose checksum
+//! was recomputed and that passes every check is a valid state of the FMU (another time, input
+//! or plant state) and is usable (`fmu-plant/tests/state_blob_fuzz.rs`).
 
 use crate::instance::{Instance, MachineState};
 use crate::Model;
@@ -211,6 +215,19 @@ impl Snapshot {
         let stop = r.f64()?;
         let tol = r.f64()?;
         let last_successful_time = r.f64()?;
+        // Every time a real instance holds is finite (fmi2SetupExperiment and fmi2DoStep refuse
+        // the others); a non-finite one would defeat doStep's time check.
+        for (what, x, used) in [
+            ("time", time, true),
+            ("start time", start_time, true),
+            ("stop time", stop, flags & 1 != 0),
+            ("tolerance", tol, flags & 2 != 0),
+            ("last successful time", last_successful_time, true),
+        ] {
+            if used && !x.is_finite() {
+                return Err(format!("invalid {what} {x} in the serialized FMU state"));
+            }
+        }
         let nr = r.count()?;
         let ni = r.count()?;
         let nb = r.count()?;
@@ -236,7 +253,12 @@ impl Snapshot {
         }
         let mut reals = Vec::with_capacity(nr);
         for _ in 0..nr {
-            reals.push(r.f64()?);
+            // Setters refuse non-finite values and the models never write one.
+            let x = r.f64()?;
+            if !x.is_finite() {
+                return Err(format!("non-finite Real value {x} in the serialized FMU state"));
+            }
+            reals.push(x);
         }
         let mut integers = Vec::with_capacity(ni);
         for _ in 0..ni {

@@ -795,7 +795,14 @@ pub unsafe fn de_serialize_fmu_state<M: Model>(
             let v = &inst.values;
             let shape = (v.reals.len(), v.integers.len(), v.booleans.len());
             match Snapshot::deserialize(bytes, &inst.token, shape) {
-                Ok(snap) => store_snapshot(inst, f, fmu_state, snap),
+                Ok(snap) => {
+                    // Refuse here what fmi2SetFMUstate would refuse (putting the instance in
+                    // state error): the model checks the state on a copy.
+                    if let Err(e) = inst.model.clone().set_state(&snap.model_state) {
+                        return inst.error(&format!("{f}: the model refuses the serialized state: {e}"));
+                    }
+                    store_snapshot(inst, f, fmu_state, snap)
+                }
                 Err(e) => inst.error(&format!("{f}: {e}")),
             }
         })
@@ -897,6 +904,11 @@ pub unsafe fn do_step<M: Model>(
                 ));
             }
             let end = t + h;
+            if !end.is_finite() {
+                return inst.error(&format!(
+                    "{f}: currentCommunicationPoint + communicationStepSize = {t} + {h} overflows (the end time must be finite)"
+                ));
+            }
             if let Some(stop) = inst.stop_time {
                 if end > stop + 1e-9 * stop.abs().max(1.0) {
                     return inst.error(&format!("{f}: step to t = {end} goes beyond stopTime = {stop}"));

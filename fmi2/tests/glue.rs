@@ -566,19 +566,15 @@ fn corrupted_serialized_states_are_refused() {
     // garbage of plausible size
     let garbage: Vec<u8> = (0..good.len()).map(|i| (i * 37 % 251) as u8).collect();
     refused(&garbage, "checksum");
-    // the model refuses a wrong-length state -> error state
+    // the model refuses a wrong-length state: already at DeSerialize (checked on a copy of the
+    // model), so the instance is not put into the error state by a following SetFMUstate
     let mut b = good.clone();
     let ns = counts + 12;
     b[ns..ns + 4].copy_from_slice(&0u32.to_le_bytes());
     let n = b.len();
     b.drain(n - 16..n - 8); // drop the one model-state value
-    let b = reseal(b);
-    let mut o: fmi2FMUstate = std::ptr::null_mut();
-    assert_eq!(f.deserialize(&b, &mut o), fmi2OK, "{}", f.last_error());
-    assert_eq!(f.set_state(o), fmi2Error);
-    f.assert_error(&["fmi2SetFMUstate", "expected 1 state value, got 0"]);
-    assert_eq!(f.state(), S::Error);
-    assert_eq!(f.free_state(&mut o), fmi2OK);
+    refused(&reseal(b), "expected 1 state value, got 0");
+    assert_eq!(f.state(), S::StepComplete);
     // the good bytes still work
     let mut o: fmi2FMUstate = std::ptr::null_mut();
     assert_eq!(f.deserialize(&good, &mut o), fmi2OK);

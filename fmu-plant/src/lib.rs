@@ -65,6 +65,11 @@ pub const DELTA_C_LIMIT: f64 = 1e6;
 pub const RTOL: f64 = 1e-12;
 pub const ATOL: f64 = 1e-14;
 
+/// Bound on the integrator steps inside one fmi2DoStep (about 0.3 s of work): a step the
+/// integrator cannot finish within it fails quickly (fmi2Error, state error) instead of
+/// blocking the importer for seconds (a normal 10 ms step takes a handful).
+pub const MAX_STEPS_PER_DO_STEP: usize = 1_000_000;
+
 const KG_M2_PER_S: UnitDef = UnitDef {
     name: "kg.m2/s",
     base: BaseUnit { kg: 1, m: 2, s: -1, ..BaseUnit::NONE },
@@ -339,20 +344,25 @@ pub struct PlantFmu {
 
 impl PlantFmu {
     fn tolerances(&self) -> Tolerances {
-        Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: 10_000_000 }
+        Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: MAX_STEPS_PER_DO_STEP }
     }
 
     fn write_outputs(&self, v: &mut Values, p: &Plant, t: f64) -> Result<(), String> {
         let dc = v.real(vr::DELTA_C)?;
         let d = p.delta(&self.x, dc);
+        let (g, mass) = (p.g_of_t(t), p.vehicle.mass(t));
+        // G and the mass at t come from the parameters and t alone: never report non-finite.
+        if !(g.is_finite() && mass.is_finite() && d.is_finite()) {
+            return Err(format!("non-finite output at t = {t} s: G = {g}, mass = {mass}, delta = {d}"));
+        }
         v.set_real(vr::THETA, self.x[ITHETA])?;
         v.set_real(vr::Q, self.x[IQ])?;
         v.set_real(vr::DELTA, d)?;
         v.set_real(vr::U, self.x[IU])?;
         v.set_real(vr::W, self.x[IW])?;
         v.set_real(vr::DELTA_SAT, sat(d, p.vehicle.delta_max))?;
-        v.set_real(vr::G, p.g_of_t(t))?;
-        v.set_real(vr::MASS, p.vehicle.mass(t))
+        v.set_real(vr::G, g)?;
+        v.set_real(vr::MASS, mass)
     }
 
     /// The states `[U, W, Q, Θ, Δ]`.

@@ -53,6 +53,11 @@ pub mod vr {
 pub const RTOL: f64 = 1e-12;
 pub const ATOL: f64 = 1e-14;
 
+/// Bound on the integrator steps inside one fmi2DoStep (about 0.4 s of work): a step the
+/// integrator cannot finish within it fails quickly (fmi2Error, state error) instead of
+/// blocking the importer for seconds (a normal 10 ms step takes a handful).
+pub const MAX_STEPS_PER_DO_STEP: usize = 200_000;
+
 const PER_S2: UnitDef = UnitDef {
     name: "1/s2",
     base: BaseUnit { s: -2, ..BaseUnit::NONE },
@@ -285,6 +290,13 @@ impl Model for AdaptivePdFmu {
         self.h_next = 0.0;
         self.stepped = false;
         let (ka, la) = d.initial_gains();
+        // Check before writing anything: values written here stay readable if this fails.
+        if !(ka[0].is_finite() && ka[1].is_finite() && la.is_finite()) {
+            return Err(format!(
+                "parameters `omega_m` = {}, `zeta_m` = {}, `g0` = {} give non-finite initial gains Ka(0) = [{}, {}], La(0) = {}: expected omega_m^2/g0 finite",
+                d.omega_m, d.zeta_m, d.g0, ka[0], ka[1], la
+            ));
+        }
         v.set_real(vr::KA_THETA_0, ka[0])?;
         v.set_real(vr::KA_Q_0, ka[1])?;
         v.set_real(vr::LA_0, la)?;
@@ -300,7 +312,7 @@ impl Model for AdaptivePdFmu {
             self.xs[4] = m.q;
         }
         let held = HeldAutopilot { autopilot: &ap, measurement: m };
-        let tol = Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: 10_000_000 };
+        let tol = Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: MAX_STEPS_PER_DO_STEP };
         let mut integ = Dopri5::new(tol);
         let mut xs = self.xs;
         let mut tt = t;

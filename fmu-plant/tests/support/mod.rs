@@ -50,7 +50,7 @@ unsafe extern "C" fn recording_logger(
     log.0.lock().unwrap().push(Entry { status, category: unsafe { s(category) }, message });
 }
 
-fn logger() -> fmi2CallbackLogger {
+pub fn logger() -> fmi2CallbackLogger {
     type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, *const c_char);
     unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(recording_logger as Fixed) }
 }

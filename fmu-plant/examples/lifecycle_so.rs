@@ -1,0 +1,68 @@
+//! Valgrind driver (issue 5, item 5a): loads the four packaged FMU binaries once and runs
+//! N instantiate → setup → init → doSteps → get/serialize/deserialize/set/free FMU state →
+//! terminate → free cycles through their exported fmi2* symbols, spread over the four FMUs.
+//!
+//! ```sh
+//! bash tests/valgrind.sh            # builds, then runs this under valgrind memcheck
+//! cargo run --release -p lv-plant-fmu --example lifecycle_so -- 1000
+//! ```
+//!
+//! `LVFMU_SO_DIR` names the directory of `liblv_*.so` (default: built into target/fmu-build).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+#[path = "../tests/so/mod.rs"]
+mod so;
+
+use so::*;
+use std::sync::OnceLock;
+
+/// The loaded binaries stay mapped to the end (as hosts usually keep them), so the FMUs' own
+/// statics stay reachable; `LVFMU_DLCLOSE=1` unloads them instead (see the end of main).
+static LIBS: OnceLock<Vec<Lib>> = OnceLock::new();
+
+fn main() {
+    let cycles: usize = std::env::args().nth(1).map_or(1000, |s| s.parse().expect("cycles"));
+    let dir = so_dir();
+    let libs: Vec<Lib> = fmus().iter().map(|(id, info)| Lib::load(&dir, id, info)).collect();
+    if std::env::var_os("LVFMU_DLCLOSE").is_some() {
+        // dlclose each binary at the end: its OnceLock statics (variable table, designs,
+        // token; about 1 KiB per FMU, allocated once per load, never freed) then show as
+        // definitely lost, once per load, not per instance.
+        run(&libs, cycles);
+    } else {
+        run(LIBS.get_or_init(|| libs), cycles);
+    }
+}
+
+fn run(libs: &[Lib], cycles: usize) {
+    let t0 = std::time::Instant::now();
+    for k in 0..cycles {
+        let lib = &libs[k % 4];
+        let f = lib.instantiate("cycle");
+        f.init(0.0, Some(10.0));
+        if k % 4 == 0 {
+            f.set("delta_c", 0.01);
+        } else {
+            f.set("theta", 0.1);
+            f.set("q", 0.02);
+            f.set("theta_c", 0.3);
+        }
+        for j in 0..5 {
+            assert_eq!(f.step(j as f64 * 0.01, 0.01), OK);
+        }
+        let s = f.get_state();
+        let bytes = f.serialize(s);
+        assert_eq!(f.step(0.05, 0.01), OK);
+        let s2 = f.deserialize(&bytes);
+        assert_eq!(f.set_state(s2), OK);
+        assert_eq!(f.step(0.05, 0.01), OK);
+        // Overwrite an existing state (fmi2GetFMUstate into a non-NULL state reuses it).
+        let mut s3 = s;
+        assert_eq!(unsafe { (lib.get_state_fn())(f.c, &mut s3) }, OK);
+        f.free_state(s3);
+        f.free_state(s2);
+        assert_eq!(f.terminate(), OK);
+        drop(f);
+    }
+    println!("{cycles} cycles over {} FMUs in {:.2} s", libs.len(), t0.elapsed().as_secs_f64());
+}

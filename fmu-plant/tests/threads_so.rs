@@ -1,0 +1,38 @@
+//! Issue 5, item 5b: the packaged FMU binaries are thread-safe per instance. Each binary is
+//! loaded once (libloading, as a host does); 8 threads each run their own plant + autopilot
+//! closed loop (60 s at 10 ms, 6000 steps, through the exported fmi2* symbols); every thread's
+//! trajectory is bit-identical to a sequential run of the same loop.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod so;
+
+use so::*;
+
+#[test]
+fn eight_threads_bit_identical_to_sequential() {
+    let dir = so_dir();
+    let libs: Vec<Lib> = fmus().iter().map(|(id, info)| Lib::load(&dir, id, info)).collect();
+    let plant = &libs[0];
+    // Thread k: autopilot 1 + k % 3 (pd, backstepping, adaptive PD), command 0.1 + 0.05 k rad.
+    let job = |k: usize| closed_loop(plant, &libs[1 + k % 3], 0.1 + 0.05 * k as f64, 6000, 0.01);
+    let t0 = std::time::Instant::now();
+    let sequential: Vec<_> = (0..8).map(job).collect();
+    let t_seq = t0.elapsed();
+    let t0 = std::time::Instant::now();
+    let threaded: Vec<_> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..8).map(|k| s.spawn(move || job(k))).collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let t_par = t0.elapsed();
+    for (k, (a, b)) in sequential.iter().zip(&threaded).enumerate() {
+        assert_eq!(a.len(), 6000);
+        assert!(a == b, "thread {k}: trajectory differs from the sequential run");
+        let theta = f64::from_bits(a[5999][0]);
+        assert!(theta.is_finite(), "thread {k}: theta = {theta}");
+    }
+    println!(
+        "8 closed loops x 6000 steps: sequential {:.2} s, 8 threads {:.2} s, bit-identical",
+        t_seq.as_secs_f64(),
+        t_par.as_secs_f64()
+    );
+}
