@@ -21,7 +21,14 @@ use std::sync::OnceLock;
 static LIBS: OnceLock<Vec<Lib>> = OnceLock::new();
 
 fn main() {
-    let cycles: usize = std::env::args().nth(1).map_or(1000, |s| s.parse().expect("cycles"));
+    let cycles: usize = match std::env::args().nth(1).map(|s| s.parse::<usize>()) {
+        None => 1000,
+        Some(Ok(n)) => n,
+        Some(Err(e)) => {
+            eprintln!("lifecycle_so: the argument must be a number of cycles: {e}");
+            std::process::exit(2);
+        }
+    };
     let dir = so_dir();
     let libs: Vec<Lib> = fmus().iter().map(|(id, info)| Lib::load(&dir, id, info)).collect();
     if std::env::var_os("LVFMU_DLCLOSE").is_some() {
