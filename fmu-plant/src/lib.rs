@@ -13,7 +13,6 @@
 //! [`lv_fmi2::export_fmi2!`]); without it the crate is a plain library (for `model_info()`).
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod html;
 
 use lv_fmi2::{Model, Values};
 use lv_model_description::{
@@ -248,7 +247,7 @@ pub fn documentation_html() -> String {
         <div class=\"eq\">(5) sat Δ = Δ if |Δ| ≤ Δ̄, Δ̄ sgn Δ otherwise</div>\
         <div class=\"eq\">(6) Δ̇ = (Δc − Δ)/τa  (τa = 0: Δ = Δc)</div>\
         <div class=\"eq\">(56) lc = lc0 + lc_rate·t,  I = I0 + I_rate·t,  m = m0 + m_rate·t</div>";
-    html::page(model_info(), intro, eqs)
+    lv_model_description::documentation_page(model_info(), intro, eqs)
 }
 
 /// The plant parameters as the reference crate's [`Plant`] (not validated).

@@ -7,6 +7,7 @@
 //!   units, model structure), as readable messages naming the variable;
 //! - [`token`]: the instantiation token (`guid`), a hash of the whole table, so any change of
 //!   the interface changes it;
+//! - [`documentation_page`]: `documentation/index.html` from the same table.
 //! - [`to_xml`]: `modelDescription.xml` (FMI 2.0 Co-Simulation; Model Exchange too when
 //!   [`ModelInfo::model_exchange`] is set), valid against the FMI 2.0 XSD element order and
 //!   fmpy's semantic checks (see `tests/validate_xml.py`).
@@ -29,8 +30,10 @@
 //! assert!(to_xml(&INFO, "2024-01-01T00:00:00Z").contains(&token(&INFO)));
 //! ```
 
+mod html;
 mod xml;
 
+pub use html::documentation_page;
 pub use xml::to_xml;
 
 /// Base type of a scalar variable (strings and enumerations are not used by this project).

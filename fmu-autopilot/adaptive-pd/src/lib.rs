@@ -16,8 +16,6 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "../../../fmu-plant/src/html.rs"]
-mod html;
 
 use lv_fmi2::{Model, Values};
 use lv_model_description::{units, BaseUnit, Causality, ModelInfo, UnitDef, VarDef, Variability};
@@ -201,7 +199,7 @@ pub fn documentation_html() -> String {
         <div class=\"eq\">reference model: ẋm = Am xm + Bm Θc,  Am = [[0, 1], [−ωm², −2ζmωm]],  Bm = [0, ωm²]ᵀ</div>\
         <div class=\"eq\">(62) K̇a = (eᵀ P Bm) xᵀ ΓK,  L̇a = −ΓL Θc Bmᵀ P e,  e = x − xm,  P Am + Amᵀ P = −I</div>\
         <div class=\"eq\">Ka(0) = [ωm²/G0, 2ζmωm/G0],  La(0) = ωm²/G0 (the loop equals the reference model at t = 0 when G = G0)</div>";
-    html::page(model_info(), intro, eqs)
+    lv_model_description::documentation_page(model_info(), intro, eqs)
 }
 
 fn check_one(vr: u32, x: f64) -> Result<(), String> {

@@ -16,8 +16,6 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "../../../fmu-plant/src/html.rs"]
-mod html;
 
 use lv_fmi2::{Model, Values};
 use lv_model_description::{units, Causality, ModelInfo, VarDef, VarType, Variability};
@@ -227,7 +225,7 @@ pub fn documentation_html() -> String {
         <div class=\"eq\">(47) β*(z) = 1/(1 + ‖z‖²)²,  y = (Δ − v*(z))/β*(z)</div>\
         <div class=\"eq\">(55) y = (1 + Θ̃² + Q²)²·(Δ + arcsin σ(kp Θ̃ + kd Q))</div>\
         <div class=\"eq\">(54) Δc = −κ(y),  κ(y) = Σ<sub>i=1..10</sub> κi |y|<sup>i</sup> sgn y</div>";
-    html::page(model_info(), intro, eqs)
+    lv_model_description::documentation_page(model_info(), intro, eqs)
 }
 
 fn check_one(vr: u32, x: f64) -> Result<(), String> {

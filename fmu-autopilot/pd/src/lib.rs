@@ -9,8 +9,6 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "../../../fmu-plant/src/html.rs"]
-mod html;
 
 use lv_fmi2::{Model, Values};
 use lv_model_description::{units, Causality, ModelInfo, VarDef, Variability};
@@ -131,7 +129,7 @@ pub fn documentation_html() -> String {
     let eqs = "<div class=\"eq\">(8) Δc = kp (Θc − Θ) − kd Q</div>\
         <div class=\"eq\">(59) kp, kd from the specifications ζ ≥ ζmin, ω ≥ ωmin at the smallest G = G̲ of the \
         uncertainty box (section 5.1: kp = 0.43, kd = 0.99)</div>";
-    html::page(model_info(), intro, eqs)
+    lv_model_description::documentation_page(model_info(), intro, eqs)
 }
 
 fn check_gain(vr: u32, x: f64) -> Result<(), String> {

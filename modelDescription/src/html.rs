@@ -1,10 +1,10 @@
-//! The documentation page of an FMU, generated from its variable table (shared by the four FMU
-//! crates: the autopilot crates include this file with `#[path]`).
+//! The documentation page of an FMU (`documentation/index.html`), generated from its variable
+//! table, so that it can never disagree with the modelDescription.xml.
 
-use lv_model_description::{token, ModelInfo, VarDef};
+use crate::{token, ModelInfo, VarDef};
 
 /// Escapes text for HTML.
-pub fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for c in s.chars() {
         match c {
@@ -39,7 +39,7 @@ fn unit(v: &VarDef) -> String {
 /// type, causality, variability, unit, start, min, max, description) and the output
 /// dependencies — the table rows come from `info`, the same table the XML and the get/set
 /// dispatch come from.
-pub fn page(info: &ModelInfo, intro_html: &str, equations_html: &str) -> String {
+pub fn documentation_page(info: &ModelInfo, intro_html: &str, equations_html: &str) -> String {
     let mut s = String::with_capacity(16 * 1024);
     s.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     s.push_str(&format!("<title>{} — FMI 2.0 Co-Simulation FMU</title>\n", esc(info.model_name)));
