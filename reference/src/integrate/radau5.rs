@@ -94,18 +94,99 @@ const NEWTON_RELAX: f64 = 1.5;
 
 /// LU factorization with partial pivoting of a small dense matrix (row-major), for the 3n×3n
 /// Newton matrices and the n×n error filter (n ≤ 10 here, where a plain loop beats a general
-/// library routine).
-#[derive(Debug, Clone)]
+/// library routine). The storage is reused between factorizations (no allocation per
+/// factorization); the common sizes (3, 6, 9) run fully unrolled on stack copies.
+#[derive(Debug, Clone, Default)]
 struct Lu {
     n: usize,
     a: Vec<f64>,
     piv: Vec<usize>,
 }
 
+/// Partial-pivoting elimination of the M×M row-major matrix `a` in place (the size known at
+/// compile time, so bounds checks vanish); false if a pivot is zero or non-finite.
+fn factor_fixed<const M: usize>(a: &mut [f64], piv: &mut [usize]) -> bool {
+    let (a, piv) = (&mut a[..M * M], &mut piv[..M]);
+    for k in 0..M {
+        let mut p = k;
+        let mut best = a[k * M + k].abs();
+        for i in k + 1..M {
+            let v = a[i * M + k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best > 0.0) || !best.is_finite() {
+            return false;
+        }
+        piv[k] = p;
+        if p != k {
+            for c in 0..M {
+                a.swap(k * M + c, p * M + c);
+            }
+        }
+        let inv = 1.0 / a[k * M + k];
+        for i in k + 1..M {
+            let l = a[i * M + k] * inv;
+            a[i * M + k] = l;
+            if l != 0.0 {
+                for c in k + 1..M {
+                    a[i * M + c] -= l * a[k * M + c];
+                }
+            }
+        }
+    }
+    true
+}
+
+fn solve_fixed<const M: usize>(a: &[f64], piv: &[usize], b: &mut [f64]) {
+    let (a, piv, b) = (&a[..M * M], &piv[..M], &mut b[..M]);
+    for k in 0..M {
+        b.swap(k, piv[k]);
+    }
+    for i in 0..M {
+        let mut s = -0.0;
+        for j in 0..i {
+            s += a[i * M + j] * b[j];
+        }
+        b[i] -= s;
+    }
+    for i in (0..M).rev() {
+        let mut s = -0.0;
+        for j in i + 1..M {
+            s += a[i * M + j] * b[j];
+        }
+        b[i] = (b[i] - s) / a[i * M + i];
+    }
+}
+
 impl Lu {
-    /// Factors the row-major n×n matrix `a`; None if a pivot is zero or a value non-finite.
-    fn new(n: usize, mut a: Vec<f64>) -> Option<Self> {
-        let mut piv = vec![0; n];
+    /// Row-major n×n storage, zeroed, to be filled before [`Lu::factor`].
+    fn matrix_mut(&mut self, n: usize) -> &mut [f64] {
+        self.n = n;
+        self.a.clear();
+        self.a.resize(n * n, 0.0);
+        self.piv.resize(n, 0);
+        &mut self.a
+    }
+
+    /// Factors the matrix filled via [`Lu::matrix_mut`] in place; false if a pivot is zero or a
+    /// value non-finite (the factorization is then unusable).
+    fn factor(&mut self) -> bool {
+        let n = self.n;
+        if self.a.len() != n * n || self.piv.len() != n {
+            return false;
+        }
+        match n {
+            3 => factor_fixed::<3>(&mut self.a, &mut self.piv),
+            6 => factor_fixed::<6>(&mut self.a, &mut self.piv),
+            9 => factor_fixed::<9>(&mut self.a, &mut self.piv),
+            _ => Self::factor_general(n, &mut self.a, &mut self.piv),
+        }
+    }
+
+    fn factor_general(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
         for k in 0..n {
             let mut p = k;
             let mut best = a[k * n + k].abs();
@@ -117,7 +198,7 @@ impl Lu {
                 }
             }
             if !(best > 0.0) || !best.is_finite() {
-                return None;
+                return false;
             }
             piv[k] = p;
             let (upper, lower) = a.split_at_mut((k + 1) * n);
@@ -137,24 +218,34 @@ impl Lu {
                 }
             }
         }
-        Some(Self { n, a, piv })
+        true
     }
 
-    /// Solves in place; false if the result is not finite.
+    /// Solves in place; false if the result is not finite (or the sizes do not match).
     fn solve(&self, b: &mut [f64]) -> bool {
         let n = self.n;
-        for k in 0..n {
-            b.swap(k, self.piv[k]);
+        if b.len() < n || self.a.len() != n * n || self.piv.len() != n {
+            return false;
         }
-        for (i, row) in self.a.chunks_exact(n).enumerate() {
-            let s: f64 = row[..i].iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
-            b[i] -= s;
+        match n {
+            3 => solve_fixed::<3>(&self.a, &self.piv, b),
+            6 => solve_fixed::<6>(&self.a, &self.piv, b),
+            9 => solve_fixed::<9>(&self.a, &self.piv, b),
+            _ => {
+                for k in 0..n {
+                    b.swap(k, self.piv[k]);
+                }
+                for (i, row) in self.a.chunks_exact(n).enumerate() {
+                    let s: f64 = row[..i].iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+                    b[i] -= s;
+                }
+                for (i, row) in self.a.chunks_exact(n).enumerate().rev() {
+                    let s: f64 = row[i + 1..].iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
+                    b[i] = (b[i] - s) / row[i];
+                }
+            }
         }
-        for (i, row) in self.a.chunks_exact(n).enumerate().rev() {
-            let s: f64 = row[i + 1..].iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
-            b[i] = (b[i] - s) / row[i];
-        }
-        b.iter().all(|v| v.is_finite())
+        b[..n].iter().all(|v| v.is_finite())
     }
 }
 
@@ -251,6 +342,10 @@ struct Work {
     tmp: Vec<f64>,
     ev: Vec<f64>,
     stage_jac: [DMatrix<f64>; 3],
+    /// Factorizations: simplified Newton matrix, exact Newton matrix, error filter.
+    lu_s: Lu,
+    lu_x: Lu,
+    lu_e: Lu,
 }
 
 impl Work {
@@ -276,6 +371,9 @@ impl Work {
             tmp: vec![0.0; n],
             ev: vec![0.0; n],
             stage_jac: [DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, n)],
+            lu_s: Lu::default(),
+            lu_x: Lu::default(),
+            lu_e: Lu::default(),
         }
     }
 }
@@ -343,26 +441,30 @@ fn eval_jac(sys: &dyn OdeSystem, t: f64, x: &[f64], fx: &[f64], jac: &mut DMatri
 /// Factors the Newton matrix in the stage-local form (A⁻¹/h ⊗ I) − diag(J_1, J_2, J_3), which is
 /// (A⁻¹ ⊗ I)/h times [δ_jk I − h a_jk J_k]: the same Newton step, but each stage's Jacobian stays
 /// in its own diagonal block, so stages whose stiff rows differ by many orders of magnitude do
-/// not cancel each other in the elimination. None if singular or non-finite.
-fn factor_stage_matrix(n: usize, hd: f64, jacs: [&DMatrix<f64>; 3], stats: &mut Stats) -> Option<Lu> {
+/// not cancel each other in the elimination, into `lu`. False if singular or non-finite.
+fn factor_stage_matrix(n: usize, hd: f64, jacs: [&DMatrix<f64>; 3], stats: &mut Stats, lu: &mut Lu) -> bool {
     let m = 3 * n;
-    let mut a = vec![0.0; m * m];
+    let a = lu.matrix_mut(m);
     for bj in 0..3 {
-        for bk in 0..3 {
-            let s = AINV[bj][bk] / hd;
-            for i in 0..n {
-                a[(bj * n + i) * m + bk * n + i] = s;
-            }
-        }
         let jk = jacs[bj];
+        if jk.nrows() != n || jk.ncols() != n {
+            return false;
+        }
+        // Column-major storage of J_k.
+        let js = jk.as_slice();
         for r in 0..n {
-            for c in 0..n {
-                a[(bj * n + r) * m + bj * n + c] -= jk[(r, c)];
+            let row = &mut a[(bj * n + r) * m..(bj * n + r + 1) * m];
+            for bk in 0..3 {
+                row[bk * n + r] = AINV[bj][bk] / hd;
+            }
+            let blk = &mut row[bj * n..(bj + 1) * n];
+            for (c, x) in blk.iter_mut().enumerate() {
+                *x -= js[c * n + r];
             }
         }
     }
     stats.lu_decomps += 1;
-    Lu::new(m, a)
+    lu.factor()
 }
 
 /// Newton step: solves the stage matrix for the residual r = −z + h (A ⊗ I) F, i.e.
@@ -588,10 +690,10 @@ impl Radau5 {
                 }
                 eval_jac(sys, t0 + C[j] * hd, &w.ys, &w.fz[j * n..(j + 1) * n], &mut w.stage_jac[j], &mut self.stats);
             }
-            let Some(lu) = factor_stage_matrix(n, hd, [&w.stage_jac[0], &w.stage_jac[1], &w.stage_jac[2]], &mut self.stats) else {
+            if !factor_stage_matrix(n, hd, [&w.stage_jac[0], &w.stage_jac[1], &w.stage_jac[2]], &mut self.stats, &mut w.lu_x) {
                 return Newton::Failed { fac: 0.5 };
-            };
-            if !newton_solve(&lu, n, hd, &w.r, &mut w.dz) {
+            }
+            if !newton_solve(&w.lu_x, n, hd, &w.r, &mut w.dz) {
                 return Newton::Failed { fac: 0.5 };
             }
             let dyno = stage_norm(&w.dz, &w.inv_sc);
@@ -723,13 +825,21 @@ impl Radau5 {
     /// Solves the stage equations for a step `hd` from (t0, w.x0): simplified Newton, then (J
     /// refreshed if stale) again, then exact Newton.
     fn solve_stages(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, fnewt: f64, extrapolate: bool) -> Newton {
+        let mut lu = std::mem::take(&mut self.w.lu_s);
+        let res = self.solve_stages_with(sys, t0, hd, fnewt, extrapolate, &mut lu);
+        self.w.lu_s = lu;
+        res
+    }
+
+    /// [`Radau5::solve_stages`] with the storage `lu` for the simplified Newton matrix.
+    fn solve_stages_with(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, fnewt: f64, extrapolate: bool, lu: &mut Lu) -> Newton {
         let n = self.n;
         let mut refreshed = false;
         loop {
-            let lu_s = factor_stage_matrix(n, hd, [&self.jac, &self.jac, &self.jac], &mut self.stats);
-            let Some(lu) = lu_s.as_ref() else {
+            if !factor_stage_matrix(n, hd, [&self.jac, &self.jac, &self.jac], &mut self.stats, lu) {
                 return Newton::Failed { fac: 0.5 };
-            };
+            }
+            let lu: &Lu = lu;
             if !self.choose_guess(sys, t0, hd, lu, extrapolate) {
                 return Newton::Failed { fac: 0.25 };
             }
@@ -859,17 +969,16 @@ impl Integrator for Radau5 {
                 w.x1[i] = w.x0[i] + w.z[2 * n + i];
             }
             // Error estimate with the filter (I − h γ0 J)⁻¹.
-            let mut e = vec![0.0; n * n];
+            let mut lu_e = std::mem::take(&mut self.w.lu_e);
+            let e = lu_e.matrix_mut(n);
             for r in 0..n {
                 for c in 0..n {
                     e[r * n + c] = if r == c { 1.0 } else { 0.0 } - hd * GAMMA0 * self.jac[(r, c)];
                 }
             }
             self.stats.lu_decomps += 1;
-            let err = match Lu::new(n, e) {
-                Some(lu_e) => self.error_estimate(sys, t0, hd, &lu_e, &itol, first || last_rejected),
-                None => f64::INFINITY,
-            };
+            let err = if lu_e.factor() { self.error_estimate(sys, t0, hd, &lu_e, &itol, first || last_rejected) } else { f64::INFINITY };
+            self.w.lu_e = lu_e;
 
             let fac = SAFE.min(SAFE * (1.0 + 2.0 * NIT_SIMPLIFIED as f64) / (iters as f64 + 2.0 * NIT_SIMPLIFIED as f64));
             let mut quot = (err.powf(0.25) / fac).clamp(1.0 / GROW_MAX, SHRINK_MAX);
