@@ -99,9 +99,31 @@ static UNITS: [UnitDef; 12] = [
     PER_S2,
 ];
 
-fn leak(s: String) -> &'static str {
-    Box::leak(s.into_boxed_str())
+/// The values of this FMU's parameters that make it the given reference plant and initial
+/// state (for constant-G plants, the lc0, lc_rate, I0, I_rate, m_rate that
+/// `Plant::constant_g` set): what a master sets to co-simulate a scenario run.
+pub fn parameters_for(p: &lv_reference::plant::Plant, x0: &lv_reference::plant::PlantState) -> Vec<(&'static str, f64)> {
+    let v = &p.vehicle;
+    vec![
+        ("lc0", v.lc0),
+        ("lc_rate", v.lc_rate),
+        ("I0", v.i0),
+        ("I_rate", v.i_rate),
+        ("m0", v.m0),
+        ("m_rate", v.m_rate),
+        ("thrust", p.thrust),
+        ("delta_max", v.delta_max),
+        ("tau_a", p.tau_a),
+        ("g", v.g),
+        ("theta0", x0.theta),
+        ("q0", x0.q),
+        ("delta0", x0.delta),
+        ("u0", x0.u),
+        ("w0", x0.w),
+    ]
 }
+
+use lv_model_description::leak_str as leak;
 
 fn variables() -> Vec<VarDef> {
     let v = VehicleData::case_study();

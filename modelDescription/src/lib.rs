@@ -34,6 +34,12 @@ mod html;
 mod xml;
 
 pub use html::documentation_page;
+
+/// Gives a string built at run time the `'static` life a [`VarDef`] needs: for tables built
+/// once (in a `OnceLock`) from computed designs, so never freed while the binary is loaded.
+pub fn leak_str(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
 pub use xml::to_xml;
 
 /// Base type of a scalar variable (strings and enumerations are not used by this project).

@@ -343,29 +343,6 @@ pub struct Master {
     row_vr: [u32; 8],
 }
 
-/// The plant's parameters for a scenario run, read from its `Plant` and initial state (for
-/// constant-G runs these are the lc0, lc_rate, I0, I_rate, m_rate that `Plant::constant_g` set).
-pub fn plant_parameters(run: &Run) -> Vec<(&'static str, f64)> {
-    let p = &run.plant;
-    let v = &p.vehicle;
-    vec![
-        ("lc0", v.lc0),
-        ("lc_rate", v.lc_rate),
-        ("I0", v.i0),
-        ("I_rate", v.i_rate),
-        ("m0", v.m0),
-        ("m_rate", v.m_rate),
-        ("thrust", p.thrust),
-        ("delta_max", v.delta_max),
-        ("tau_a", p.tau_a),
-        ("g", v.g),
-        ("theta0", run.x0.theta),
-        ("q0", run.x0.q),
-        ("delta0", run.x0.delta),
-        ("u0", run.x0.u),
-        ("w0", run.x0.w),
-    ]
-}
 
 /// The autopilot's parameters (the case study's gains; the adaptive PD keeps its defaults,
 /// which are the case study's design).
@@ -421,7 +398,7 @@ impl Master {
         let t_end = run.t_end;
         plant.enter_init(t_end)?;
         autopilot.enter_init(t_end)?;
-        for (n, x) in plant_parameters(run) {
+        for (n, x) in lv_plant::parameters_for(&run.plant, &run.x0) {
             plant.set_param(n, x)?;
         }
         for (n, x) in autopilot_parameters(run, gains, opts.gain_set) {

@@ -303,25 +303,7 @@ impl Loop {
         let ap = Slave::new(kind.id(), "autopilot");
         plant.init(t_end);
         ap.init(t_end);
-        let p = &run.plant;
-        let v = &p.vehicle;
-        for (n, x) in [
-            ("lc0", v.lc0),
-            ("lc_rate", v.lc_rate),
-            ("I0", v.i0),
-            ("I_rate", v.i_rate),
-            ("m0", v.m0),
-            ("m_rate", v.m_rate),
-            ("thrust", p.thrust),
-            ("delta_max", v.delta_max),
-            ("tau_a", p.tau_a),
-            ("g", v.g),
-            ("theta0", run.x0.theta),
-            ("q0", run.x0.q),
-            ("delta0", run.x0.delta),
-            ("u0", run.x0.u),
-            ("w0", run.x0.w),
-        ] {
+        for (n, x) in lv_plant::parameters_for(&run.plant, &run.x0) {
             plant.set(n, x);
         }
         let gains = Gains::case_study(Variant::Paper);
@@ -333,7 +315,7 @@ impl Loop {
             Ap::Backstepping => {
                 ap.set("kp", gains.pd.kp);
                 ap.set("kd", gains.pd.kd);
-                ap.set("delta_max", v.delta_max);
+                ap.set("delta_max", run.plant.vehicle.delta_max);
                 ap.set_int("gain_set", 0);
             }
             Ap::AdaptivePd => {}

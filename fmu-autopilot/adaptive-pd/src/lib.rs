@@ -71,9 +71,7 @@ pub fn design() -> &'static AdaptivePdDesign {
     D.get_or_init(AdaptivePdDesign::case_study)
 }
 
-fn leak(s: String) -> &'static str {
-    Box::leak(s.into_boxed_str())
-}
+use lv_model_description::leak_str as leak;
 
 fn input(name: &'static str, vr: u32, unit: &'static str, display: &'static str, d: &'static str) -> VarDef {
     VarDef {

@@ -65,9 +65,7 @@ pub fn designs() -> &'static Designs {
     })
 }
 
-fn leak(s: String) -> &'static str {
-    Box::leak(s.into_boxed_str())
-}
+use lv_model_description::leak_str as leak;
 
 const KAPPA_NAMES: [&str; 10] =
     ["kappa_1", "kappa_2", "kappa_3", "kappa_4", "kappa_5", "kappa_6", "kappa_7", "kappa_8", "kappa_9", "kappa_10"];

@@ -201,20 +201,7 @@ fn closed_loop_with_the_plant_matches_simulate_sampled() {
 fn co_simulate(run: &lv_reference::scenario::Run, t_end: f64, h: f64) -> (f64, f64, f64) {
     let plant = Fmu::<PlantFmu>::new();
     let bs = F::new();
-    let p = &run.plant;
-    let v = &p.vehicle;
-    for (n, x) in [
-        ("lc0", v.lc0),
-        ("lc_rate", v.lc_rate),
-        ("I0", v.i0),
-        ("I_rate", v.i_rate),
-        ("m0", v.m0),
-        ("m_rate", v.m_rate),
-        ("thrust", p.thrust),
-        ("tau_a", p.tau_a),
-        ("theta0", run.x0.theta),
-        ("q0", run.x0.q),
-    ] {
+    for (n, x) in lv_plant::parameters_for(&run.plant, &run.x0) {
         plant.set_ok(n, x);
     }
     plant.init(0.0, Some(t_end));

@@ -34,9 +34,7 @@ pub fn gains() -> &'static Gains {
     G.get_or_init(|| Gains::case_study(Variant::Paper))
 }
 
-fn leak(s: String) -> &'static str {
-    Box::leak(s.into_boxed_str())
-}
+use lv_model_description::leak_str as leak;
 
 static UNITS: [lv_model_description::UnitDef; 3] = [units::RAD, units::RAD_PER_S, units::S];
 
