@@ -188,7 +188,9 @@ impl Snapshot {
         }
         let version = r.u16()?;
         if version != FORMAT_VERSION {
-            return Err(format!("unsupported serialized FMU state format version {version} (this FMU reads {FORMAT_VERSION})"));
+            return Err(format!(
+                "unsupported serialized FMU state format version {version} (this FMU reads {FORMAT_VERSION})"
+            ));
         }
         let tlen = usize::from(r.u16()?);
         if tlen > MAX_TOKEN_LEN {
@@ -246,10 +248,7 @@ impl Snapshot {
             .and_then(|a| a.checked_add(ns.checked_mul(8)?))
             .ok_or_else(|| "length fields overflow".to_string())?;
         if need != r.remaining() {
-            return Err(format!(
-                "length fields announce {need} payload bytes but {} are present",
-                r.remaining()
-            ));
+            return Err(format!("length fields announce {need} payload bytes but {} are present", r.remaining()));
         }
         let mut reals = Vec::with_capacity(nr);
         for _ in 0..nr {

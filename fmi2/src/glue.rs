@@ -179,10 +179,8 @@ pub unsafe fn set_debug_logging<M: Model>(
                     Some(k) => idx.push(k),
                     None => {
                         let names: Vec<&str> = known.iter().map(|k| k.name).collect();
-                        return inst.error(&format!(
-                            "{f}: unknown log category \"{name}\" (known: {})",
-                            names.join(", ")
-                        ));
+                        return inst
+                            .error(&format!("{f}: unknown log category \"{name}\" (known: {})", names.join(", ")));
                     }
                 }
             }
@@ -977,11 +975,7 @@ pub unsafe fn get_real_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, val
     }
 }
 
-pub unsafe fn get_integer_status<M: Model>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
+pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
     let f = "fmi2GetIntegerStatus";
     // SAFETY: FMI contract.
     unsafe {
@@ -995,11 +989,7 @@ pub unsafe fn get_integer_status<M: Model>(
     }
 }
 
-pub unsafe fn get_boolean_status<M: Model>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
+pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
     let f = "fmi2GetBooleanStatus";
     // SAFETY: FMI contract.
     unsafe {
@@ -1019,11 +1009,7 @@ pub unsafe fn get_boolean_status<M: Model>(
     }
 }
 
-pub unsafe fn get_string_status<M: Model>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2String,
-) -> fmi2Status {
+pub unsafe fn get_string_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
     let f = "fmi2GetStringStatus";
     // SAFETY: FMI contract.
     unsafe {

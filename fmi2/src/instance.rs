@@ -107,8 +107,7 @@ pub mod masks {
     pub const SET_OTHER: u32 = SET_REAL;
     pub const FMU_STATE: u32 = RESET;
     pub const GET_DIRECTIONAL_DERIVATIVE: u32 = GET;
-    pub const SET_REAL_INPUT_DERIVATIVES: u32 =
-        b(S::Instantiated) | b(S::InitializationMode) | b(S::StepComplete);
+    pub const SET_REAL_INPUT_DERIVATIVES: u32 = b(S::Instantiated) | b(S::InitializationMode) | b(S::StepComplete);
     pub const GET_REAL_OUTPUT_DERIVATIVES: u32 =
         b(S::StepComplete) | b(S::StepFailed) | b(S::StepCanceled) | b(S::Terminated) | b(S::Error);
     pub const DO_STEP: u32 = b(S::StepComplete);
@@ -152,9 +151,7 @@ pub fn settable(var: &VarDef, state: MachineState) -> Result<(), String> {
     let ini = var.effective_initial();
     let ok = match state {
         MachineState::Instantiated => matches!(ini, Some(Initial::Exact | Initial::Approx)),
-        MachineState::InitializationMode => {
-            var.causality == Causality::Input || matches!(ini, Some(Initial::Exact))
-        }
+        MachineState::InitializationMode => var.causality == Causality::Input || matches!(ini, Some(Initial::Exact)),
         MachineState::StepComplete => {
             var.causality == Causality::Input
                 || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
@@ -166,7 +163,9 @@ pub fn settable(var: &VarDef, state: MachineState) -> Result<(), String> {
     }
     let rule = match state {
         MachineState::Instantiated => "only variables with initial=exact or approx can be set before initialization",
-        MachineState::InitializationMode => "only inputs and variables with initial=exact can be set in initialization mode",
+        MachineState::InitializationMode => {
+            "only inputs and variables with initial=exact can be set in initialization mode"
+        }
         MachineState::StepComplete => "only inputs and tunable parameters can be set after initialization",
         _ => "no variable can be set in this state",
     };
@@ -433,7 +432,9 @@ impl<M: Model> Instance<M> {
     /// Reset and FreeInstance remain allowed).
     pub(crate) fn fail(&mut self, message: &str) -> fmi2Status {
         self.state = MachineState::Error;
-        self.error(&format!("{message} (the FMU is now in state error: call fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance)"))
+        self.error(&format!(
+            "{message} (the FMU is now in state error: call fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance)"
+        ))
     }
 
     /// Keeps the independent variable (if the table has one) equal to the current time.

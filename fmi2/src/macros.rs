@@ -66,7 +66,9 @@ macro_rules! export_fmi2 {
                 stopTimeDefined: fmi2Boolean,
                 stopTime: fmi2Real,
             ) -> fmi2Status {
-                unsafe { g::setup_experiment::<M>(c, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime) }
+                unsafe {
+                    g::setup_experiment::<M>(c, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime)
+                }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
@@ -205,7 +207,15 @@ macro_rules! export_fmi2 {
                 dvUnknown: *mut fmi2Real,
             ) -> fmi2Status {
                 unsafe {
-                    g::get_directional_derivative::<M>(c, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown)
+                    g::get_directional_derivative::<M>(
+                        c,
+                        vUnknown_ref,
+                        nUnknown,
+                        vKnown_ref,
+                        nKnown,
+                        dvKnown,
+                        dvUnknown,
+                    )
                 }
             }
 
@@ -316,7 +326,12 @@ macro_rules! export_fmi2 {
                 noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
             ) -> fmi2Status {
                 unsafe {
-                    g::do_step::<M>(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint)
+                    g::do_step::<M>(
+                        c,
+                        currentCommunicationPoint,
+                        communicationStepSize,
+                        noSetFMUStatePriorToCurrentPoint,
+                    )
                 }
             }
             #[no_mangle]

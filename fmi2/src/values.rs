@@ -122,12 +122,9 @@ impl Values {
     fn slot_of(&self, vr: u32, ty: VarType) -> Result<Slot, String> {
         match self.index.slot(vr) {
             None => Err(format!("unknown value reference {vr}")),
-            Some(s) if s.ty != ty => Err(format!(
-                "value reference {vr} (\"{}\") is {}, not {}",
-                s.var.name,
-                s.ty.as_str(),
-                ty.as_str()
-            )),
+            Some(s) if s.ty != ty => {
+                Err(format!("value reference {vr} (\"{}\") is {}, not {}", s.var.name, s.ty.as_str(), ty.as_str()))
+            }
             Some(s) => Ok(*s),
         }
     }

@@ -54,8 +54,14 @@ fn all_44_signatures_match_the_standard() {
         ("fmi2GetBoolean", (fmi2GetBoolean as unsafe extern "C" fn(C, Vr, usize, *mut fmi2Boolean) -> Status) as usize),
         ("fmi2GetString", (fmi2GetString as unsafe extern "C" fn(C, Vr, usize, *mut fmi2String) -> Status) as usize),
         ("fmi2SetReal", (fmi2SetReal as unsafe extern "C" fn(C, Vr, usize, *const fmi2Real) -> Status) as usize),
-        ("fmi2SetInteger", (fmi2SetInteger as unsafe extern "C" fn(C, Vr, usize, *const fmi2Integer) -> Status) as usize),
-        ("fmi2SetBoolean", (fmi2SetBoolean as unsafe extern "C" fn(C, Vr, usize, *const fmi2Boolean) -> Status) as usize),
+        (
+            "fmi2SetInteger",
+            (fmi2SetInteger as unsafe extern "C" fn(C, Vr, usize, *const fmi2Integer) -> Status) as usize,
+        ),
+        (
+            "fmi2SetBoolean",
+            (fmi2SetBoolean as unsafe extern "C" fn(C, Vr, usize, *const fmi2Boolean) -> Status) as usize,
+        ),
         ("fmi2SetString", (fmi2SetString as unsafe extern "C" fn(C, Vr, usize, *const fmi2String) -> Status) as usize),
         ("fmi2GetFMUstate", (fmi2GetFMUstate as unsafe extern "C" fn(C, *mut fmi2FMUstate) -> Status) as usize),
         ("fmi2SetFMUstate", (fmi2SetFMUstate as unsafe extern "C" fn(C, fmi2FMUstate) -> Status) as usize),
@@ -81,19 +87,26 @@ fn all_44_signatures_match_the_standard() {
         ),
         // Model Exchange
         ("fmi2EnterEventMode", (fmi2EnterEventMode as unsafe extern "C" fn(C) -> Status) as usize),
-        ("fmi2NewDiscreteStates", (fmi2NewDiscreteStates as unsafe extern "C" fn(C, *mut fmi2EventInfo) -> Status) as usize),
+        (
+            "fmi2NewDiscreteStates",
+            (fmi2NewDiscreteStates as unsafe extern "C" fn(C, *mut fmi2EventInfo) -> Status) as usize,
+        ),
         ("fmi2EnterContinuousTimeMode", (fmi2EnterContinuousTimeMode as unsafe extern "C" fn(C) -> Status) as usize),
         (
             "fmi2CompletedIntegratorStep",
             (fmi2CompletedIntegratorStep
-                as unsafe extern "C" fn(C, fmi2Boolean, *mut fmi2Boolean, *mut fmi2Boolean) -> Status) as usize,
+                as unsafe extern "C" fn(C, fmi2Boolean, *mut fmi2Boolean, *mut fmi2Boolean) -> Status)
+                as usize,
         ),
         ("fmi2SetTime", (fmi2SetTime as unsafe extern "C" fn(C, fmi2Real) -> Status) as usize),
         (
             "fmi2SetContinuousStates",
             (fmi2SetContinuousStates as unsafe extern "C" fn(C, *const fmi2Real, usize) -> Status) as usize,
         ),
-        ("fmi2GetDerivatives", (fmi2GetDerivatives as unsafe extern "C" fn(C, *mut fmi2Real, usize) -> Status) as usize),
+        (
+            "fmi2GetDerivatives",
+            (fmi2GetDerivatives as unsafe extern "C" fn(C, *mut fmi2Real, usize) -> Status) as usize,
+        ),
         (
             "fmi2GetEventIndicators",
             (fmi2GetEventIndicators as unsafe extern "C" fn(C, *mut fmi2Real, usize) -> Status) as usize,
@@ -110,19 +123,21 @@ fn all_44_signatures_match_the_standard() {
         (
             "fmi2SetRealInputDerivatives",
             (fmi2SetRealInputDerivatives
-                as unsafe extern "C" fn(C, Vr, usize, *const fmi2Integer, *const fmi2Real) -> Status) as usize,
+                as unsafe extern "C" fn(C, Vr, usize, *const fmi2Integer, *const fmi2Real) -> Status)
+                as usize,
         ),
         (
             "fmi2GetRealOutputDerivatives",
             (fmi2GetRealOutputDerivatives
-                as unsafe extern "C" fn(C, Vr, usize, *const fmi2Integer, *mut fmi2Real) -> Status) as usize,
+                as unsafe extern "C" fn(C, Vr, usize, *const fmi2Integer, *mut fmi2Real) -> Status)
+                as usize,
         ),
-        (
-            "fmi2DoStep",
-            (fmi2DoStep as unsafe extern "C" fn(C, fmi2Real, fmi2Real, fmi2Boolean) -> Status) as usize,
-        ),
+        ("fmi2DoStep", (fmi2DoStep as unsafe extern "C" fn(C, fmi2Real, fmi2Real, fmi2Boolean) -> Status) as usize),
         ("fmi2CancelStep", (fmi2CancelStep as unsafe extern "C" fn(C) -> Status) as usize),
-        ("fmi2GetStatus", (fmi2GetStatus as unsafe extern "C" fn(C, fmi2StatusKind, *mut fmi2Status) -> Status) as usize),
+        (
+            "fmi2GetStatus",
+            (fmi2GetStatus as unsafe extern "C" fn(C, fmi2StatusKind, *mut fmi2Status) -> Status) as usize,
+        ),
         (
             "fmi2GetRealStatus",
             (fmi2GetRealStatus as unsafe extern "C" fn(C, fmi2StatusKind, *mut fmi2Real) -> Status) as usize,
@@ -169,7 +184,8 @@ fn co_simulation_through_the_c_symbols() {
         let log = Log::default();
         let cb = callbacks(&log);
         let guid = CString::new(guid()).unwrap();
-        let c = fmi2Instantiate(c"abi".as_ptr(), fmi2Type::fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
+        let c =
+            fmi2Instantiate(c"abi".as_ptr(), fmi2Type::fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
         assert!(!c.is_null());
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 1.0), fmi2OK);
         assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);

@@ -12,7 +12,8 @@ use std::ffi::CString;
 
 #[test]
 fn instantiate_refusals_are_logged() {
-    let (c, log) = instantiate_with(Some("a"), fmi2Type::fmi2CoSimulation, Some("{00000000-0000-0000-0000-000000000000}"), false);
+    let (c, log) =
+        instantiate_with(Some("a"), fmi2Type::fmi2CoSimulation, Some("{00000000-0000-0000-0000-000000000000}"), false);
     assert!(c.is_null());
     let msgs = log.0.lock().unwrap().clone();
     assert_eq!(msgs.len(), 1);
@@ -45,13 +46,23 @@ fn instantiate_refusals_are_logged() {
     // NULL callbacks / NULL logger: nothing to log to, NULL returned.
     let guid_c = CString::new(guid()).unwrap();
     let c = unsafe {
-        g::instantiate::<M>(c"a".as_ptr(), fmi2Type::fmi2CoSimulation, guid_c.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0)
+        g::instantiate::<M>(
+            c"a".as_ptr(),
+            fmi2Type::fmi2CoSimulation,
+            guid_c.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0,
+        )
     };
     assert!(c.is_null());
     let log = Log::default();
     let mut cb = callbacks(&log);
     cb.logger = None;
-    let c = unsafe { g::instantiate::<M>(c"a".as_ptr(), fmi2Type::fmi2CoSimulation, guid_c.as_ptr(), std::ptr::null(), &cb, 0, 0) };
+    let c = unsafe {
+        g::instantiate::<M>(c"a".as_ptr(), fmi2Type::fmi2CoSimulation, guid_c.as_ptr(), std::ptr::null(), &cb, 0, 0)
+    };
     assert!(c.is_null());
 
     // The right guid works; the resource location is kept.
@@ -144,7 +155,10 @@ fn integrates_and_reports_status() {
     let mut sp: fmi2String = std::ptr::null();
     assert_eq!(unsafe { g::get_string_status::<M>(f.c, fmi2StatusKind::fmi2PendingStatus, &mut sp) }, fmi2Discard);
     assert_eq!(unsafe { g::get_real_status::<M>(f.c, fmi2StatusKind::fmi2DoStepStatus, &mut x) }, fmi2Discard);
-    assert_eq!(unsafe { g::get_real_status::<M>(f.c, fmi2StatusKind::fmi2LastSuccessfulTime, std::ptr::null_mut()) }, fmi2Error);
+    assert_eq!(
+        unsafe { g::get_real_status::<M>(f.c, fmi2StatusKind::fmi2LastSuccessfulTime, std::ptr::null_mut()) },
+        fmi2Error
+    );
 }
 
 #[test]
@@ -285,7 +299,13 @@ fn settability_ranges_and_finiteness() {
     let f = Fmu::new();
     // instantiated: outputs are never settable, parameters are.
     assert_eq!(f.set_real(&[VR_Y], &[1.0]), fmi2Error);
-    f.assert_error(&["fmi2SetReal", "\"y\"", "causality=output", "cannot be set in state instantiated", "computed by the FMU"]);
+    f.assert_error(&[
+        "fmi2SetReal",
+        "\"y\"",
+        "causality=output",
+        "cannot be set in state instantiated",
+        "computed by the FMU",
+    ]);
     assert_eq!(f.set_real(&[VR_GAIN2], &[1.0]), fmi2Error);
     f.assert_error(&["\"gain2\"", "calculatedParameter"]);
     assert_eq!(f.set_real(&[VR_TIME], &[1.0]), fmi2Error);
@@ -357,7 +377,11 @@ fn logger_gets_preformatted_messages_and_categories() {
     assert_eq!(unsafe { g::set_debug_logging::<M>(f.c, fmi2True, 1, all.as_ptr()) }, fmi2OK);
     assert_eq!(f.enter_init(), fmi2OK);
     let logs = f.logs();
-    assert!(logs.iter().any(|e| e.category == "logAll" && e.status == 0 && e.message.contains("fmi2EnterInitializationMode")), "{logs:?}");
+    assert!(
+        logs.iter()
+            .any(|e| e.category == "logAll" && e.status == 0 && e.message.contains("fmi2EnterInitializationMode")),
+        "{logs:?}"
+    );
     assert!(logs.iter().all(|e| e.format == "%s"));
 
     // 0 categories: all off
@@ -608,7 +632,18 @@ fn unsupported_functions_log_and_fail() {
             assert_eq!(g::model_exchange_unsupported::<M>(f.c, name), fmi2Error);
             f.assert_error(&[name, "Model Exchange is not supported", "integrator"]);
         }
-        assert_eq!(g::get_directional_derivative::<M>(f.c, std::ptr::null(), 0, std::ptr::null(), 0, std::ptr::null(), std::ptr::null_mut()), fmi2Error);
+        assert_eq!(
+            g::get_directional_derivative::<M>(
+                f.c,
+                std::ptr::null(),
+                0,
+                std::ptr::null(),
+                0,
+                std::ptr::null(),
+                std::ptr::null_mut()
+            ),
+            fmi2Error
+        );
         f.assert_error(&["fmi2GetDirectionalDerivative", "providesDirectionalDerivative"]);
         let vr = [VR_U];
         let order = [1];
@@ -617,7 +652,10 @@ fn unsupported_functions_log_and_fail() {
         f.assert_error(&["fmi2SetRealInputDerivatives", "canInterpolateInputs"]);
         let mut out = [0.0];
         let vr = [VR_Y];
-        assert_eq!(g::get_real_output_derivatives::<M>(f.c, vr.as_ptr(), 1, order.as_ptr(), out.as_mut_ptr()), fmi2Error);
+        assert_eq!(
+            g::get_real_output_derivatives::<M>(f.c, vr.as_ptr(), 1, order.as_ptr(), out.as_mut_ptr()),
+            fmi2Error
+        );
         f.assert_error(&["fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder"]);
     }
     assert_eq!(f.state(), S::StepComplete, "unsupported calls do not change the state");

@@ -13,11 +13,8 @@
 //! [`lv_fmi2::export_fmi2!`]); without it the crate is a plain library (for `model_info()`).
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-
 use lv_fmi2::{Model, Values};
-use lv_model_description::{
-    units, BaseUnit, Causality, DefaultExperiment, ModelInfo, UnitDef, VarDef, Variability,
-};
+use lv_model_description::{units, BaseUnit, Causality, DefaultExperiment, ModelInfo, UnitDef, VarDef, Variability};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
 use lv_reference::nonlin::sat;
 use lv_reference::params::VehicleData;
@@ -76,13 +73,8 @@ const KG_M2_PER_S: UnitDef = UnitDef {
     offset: 0.0,
     display_units: &[],
 };
-const PER_S2: UnitDef = UnitDef {
-    name: "1/s2",
-    base: BaseUnit { s: -2, ..BaseUnit::NONE },
-    factor: 1.0,
-    offset: 0.0,
-    display_units: &[],
-};
+const PER_S2: UnitDef =
+    UnitDef { name: "1/s2", base: BaseUnit { s: -2, ..BaseUnit::NONE }, factor: 1.0, offset: 0.0, display_units: &[] };
 
 static UNITS: [UnitDef; 12] = [
     units::RAD,
@@ -102,7 +94,10 @@ static UNITS: [UnitDef; 12] = [
 /// The values of this FMU's parameters that make it the given reference plant and initial
 /// state (for constant-G plants, the lc0, lc_rate, I0, I_rate, m_rate that
 /// `Plant::constant_g` set): what a master sets to co-simulate a scenario run.
-pub fn parameters_for(p: &lv_reference::plant::Plant, x0: &lv_reference::plant::PlantState) -> Vec<(&'static str, f64)> {
+pub fn parameters_for(
+    p: &lv_reference::plant::Plant,
+    x0: &lv_reference::plant::PlantState,
+) -> Vec<(&'static str, f64)> {
     let v = &p.vehicle;
     vec![
         ("lc0", v.lc0),
@@ -128,27 +123,31 @@ use lv_model_description::leak_str as leak;
 fn variables() -> Vec<VarDef> {
     let v = VehicleData::case_study();
     let tau = v.tau_nominal;
-    let out = |name: &'static str, vr: u32, unit: &'static str, display: Option<&'static str>, d: &'static str| VarDef {
-        name,
-        vr,
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        unit: Some(unit),
-        display_unit: display,
-        description: d,
-        ..VarDef::DEFAULT
-    };
-    let par = |name: &'static str, vr: u32, start: f64, unit: &'static str, display: Option<&'static str>, d: String| VarDef {
-        name,
-        vr,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        start: Some(start),
-        unit: Some(unit),
-        display_unit: display,
-        description: leak(d),
-        ..VarDef::DEFAULT
-    };
+    let out =
+        |name: &'static str, vr: u32, unit: &'static str, display: Option<&'static str>, d: &'static str| VarDef {
+            name,
+            vr,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            unit: Some(unit),
+            display_unit: display,
+            description: d,
+            ..VarDef::DEFAULT
+        };
+    let par =
+        |name: &'static str, vr: u32, start: f64, unit: &'static str, display: Option<&'static str>, d: String| {
+            VarDef {
+                name,
+                vr,
+                causality: Causality::Parameter,
+                variability: Variability::Fixed,
+                start: Some(start),
+                unit: Some(unit),
+                display_unit: display,
+                description: leak(d),
+                ..VarDef::DEFAULT
+            }
+        };
     vec![
         VarDef {
             name: "time",

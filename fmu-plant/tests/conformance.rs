@@ -42,16 +42,22 @@ fn lv_mask(f: &str) -> u32 {
         "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => masks::GET,
         "fmi2SetReal" => masks::SET_REAL,
         "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => masks::SET_OTHER,
-        "fmi2GetFMUstate" | "fmi2SetFMUstate" | "fmi2FreeFMUstate" | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => masks::FMU_STATE,
+        "fmi2GetFMUstate"
+        | "fmi2SetFMUstate"
+        | "fmi2FreeFMUstate"
+        | "fmi2SerializedFMUstateSize"
+        | "fmi2SerializeFMUstate"
+        | "fmi2DeSerializeFMUstate" => masks::FMU_STATE,
         "fmi2GetDirectionalDerivative" => masks::GET_DIRECTIONAL_DERIVATIVE,
         "fmi2SetRealInputDerivatives" => masks::SET_REAL_INPUT_DERIVATIVES,
         "fmi2GetRealOutputDerivatives" => masks::GET_REAL_OUTPUT_DERIVATIVES,
         "fmi2DoStep" => masks::DO_STEP,
         "fmi2CancelStep" => masks::CANCEL_STEP,
-        "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus" => {
-            masks::GET_STATUS
-        }
+        "fmi2GetStatus"
+        | "fmi2GetRealStatus"
+        | "fmi2GetIntegerStatus"
+        | "fmi2GetBooleanStatus"
+        | "fmi2GetStringStatus" => masks::GET_STATUS,
         _ => masks::MODEL_EXCHANGE,
     }
 }
@@ -83,7 +89,8 @@ fn call_valid(inst: &mut Inst, f: &str, t: f64) -> St {
     let reals = inst.vrs_of(VarType::Real);
     let ints = inst.vrs_of(VarType::Integer);
     let bools = inst.vrs_of(VarType::Boolean);
-    let input = api.info().variables.iter().find(|v| v.causality == lv_fmi2::lv_model_description::Causality::Input).unwrap();
+    let input =
+        api.info().variables.iter().find(|v| v.causality == lv_fmi2::lv_model_description::Causality::Input).unwrap();
     let mut rbuf = vec![0.0; reals.len()];
     let mut ibuf = vec![0; ints.len().max(1)];
     let mut bbuf = vec![0; bools.len().max(1)];
@@ -388,22 +395,47 @@ fn argument_refusals(api: &dyn Api) {
         let n = inst.n_log();
         refused(&inst, n, api.set_string(c, std::ptr::null(), 1, std::ptr::null()), &["fmi2SetString", "vr[]", "NULL"]);
         let n = inst.n_log();
-        refused(&inst, n, api.set_debug_logging(c, fmi2True, 1, std::ptr::null()), &["fmi2SetDebugLogging", "categories[]", "NULL"]);
+        refused(
+            &inst,
+            n,
+            api.set_debug_logging(c, fmi2True, 1, std::ptr::null()),
+            &["fmi2SetDebugLogging", "categories[]", "NULL"],
+        );
         let cats = [c"logNoSuchThing".as_ptr()];
         let n = inst.n_log();
-        refused(&inst, n, api.set_debug_logging(c, fmi2True, 1, cats.as_ptr()), &["unknown log category", "logNoSuchThing"]);
+        refused(
+            &inst,
+            n,
+            api.set_debug_logging(c, fmi2True, 1, cats.as_ptr()),
+            &["unknown log category", "logNoSuchThing"],
+        );
         // Unknown value references, alone and after a valid one in the same call (nothing stored).
         for bad in [9999u32, u32::MAX, reals.iter().max().unwrap() + 1] {
             let n = inst.n_log();
-            refused(&inst, n, api.get_real(c, &bad, 1, &mut x), &["fmi2GetReal", "unknown value reference", &bad.to_string()]);
+            refused(
+                &inst,
+                n,
+                api.get_real(c, &bad, 1, &mut x),
+                &["fmi2GetReal", "unknown value reference", &bad.to_string()],
+            );
             let n = inst.n_log();
-            refused(&inst, n, api.set_real(c, &bad, 1, &x), &["fmi2SetReal", "unknown value reference", &bad.to_string()]);
+            refused(
+                &inst,
+                n,
+                api.set_real(c, &bad, 1, &x),
+                &["fmi2SetReal", "unknown value reference", &bad.to_string()],
+            );
             let n = inst.n_log();
             refused(&inst, n, api.get_integer(c, &bad, 1, &mut i), &["unknown value reference", &bad.to_string()]);
             let n = inst.n_log();
             refused(&inst, n, api.set_boolean(c, &bad, 1, &i), &["unknown value reference", &bad.to_string()]);
         }
-        let input = api.info().variables.iter().find(|v| v.causality == lv_fmi2::lv_model_description::Causality::Input).unwrap();
+        let input = api
+            .info()
+            .variables
+            .iter()
+            .find(|v| v.causality == lv_fmi2::lv_model_description::Causality::Input)
+            .unwrap();
         let vrs = [input.vr, 9999];
         let vals = [0.125, 1.0];
         let n = inst.n_log();
@@ -430,16 +462,33 @@ fn argument_refusals(api: &dyn Api) {
         }
         for tt in [0.0, t + 0.01, t - 1e-6, -1.0, f64::NAN, 1e300] {
             let n = inst.n_log();
-            refused(&inst, n, api.do_step(c, tt, 0.01, 0), &["fmi2DoStep", "currentCommunicationPoint", "does not match"]);
+            refused(
+                &inst,
+                n,
+                api.do_step(c, tt, 0.01, 0),
+                &["fmi2DoStep", "currentCommunicationPoint", "does not match"],
+            );
         }
         assert_eq!(inst.all_reals().unwrap(), before, "a refused DoStep changed a value");
         // NULL out-pointers of the status and FMU-state functions.
         let calls: [(&dyn Fn() -> St, &str); 8] = [
             (&|| api.get_status(c, fmi2StatusKind::fmi2DoStepStatus, std::ptr::null_mut()), "fmi2GetStatus"),
-            (&|| api.get_real_status(c, fmi2StatusKind::fmi2LastSuccessfulTime, std::ptr::null_mut()), "fmi2GetRealStatus"),
-            (&|| api.get_integer_status(c, fmi2StatusKind::fmi2DoStepStatus, std::ptr::null_mut()), "fmi2GetIntegerStatus"),
-            (&|| api.get_boolean_status(c, fmi2StatusKind::fmi2Terminated, std::ptr::null_mut()), "fmi2GetBooleanStatus"),
-            (&|| api.get_string_status(c, fmi2StatusKind::fmi2DoStepStatus, std::ptr::null_mut()), "fmi2GetStringStatus"),
+            (
+                &|| api.get_real_status(c, fmi2StatusKind::fmi2LastSuccessfulTime, std::ptr::null_mut()),
+                "fmi2GetRealStatus",
+            ),
+            (
+                &|| api.get_integer_status(c, fmi2StatusKind::fmi2DoStepStatus, std::ptr::null_mut()),
+                "fmi2GetIntegerStatus",
+            ),
+            (
+                &|| api.get_boolean_status(c, fmi2StatusKind::fmi2Terminated, std::ptr::null_mut()),
+                "fmi2GetBooleanStatus",
+            ),
+            (
+                &|| api.get_string_status(c, fmi2StatusKind::fmi2DoStepStatus, std::ptr::null_mut()),
+                "fmi2GetStringStatus",
+            ),
             (&|| api.get_fmu_state(c, std::ptr::null_mut()), "fmi2GetFMUstate"),
             (&|| api.set_fmu_state(c, std::ptr::null_mut()), "fmi2SetFMUstate"),
             (&|| api.free_fmu_state(c, std::ptr::null_mut()), "fmi2FreeFMUstate"),
@@ -450,23 +499,48 @@ fn argument_refusals(api: &dyn Api) {
         }
         let mut not_a_state = [0u64; 16];
         let n = inst.n_log();
-        refused(&inst, n, api.set_fmu_state(c, not_a_state.as_mut_ptr() as fmi2FMUstate), &["fmi2SetFMUstate", "not an FMU state"]);
+        refused(
+            &inst,
+            n,
+            api.set_fmu_state(c, not_a_state.as_mut_ptr() as fmi2FMUstate),
+            &["fmi2SetFMUstate", "not an FMU state"],
+        );
         let st = inst.get_state();
         let b = inst.serialize(st);
         let mut small = vec![0u8; b.len() - 1];
         let n = inst.n_log();
-        refused(&inst, n, api.serialize_fmu_state(c, st, small.as_mut_ptr() as *mut fmi2Byte, small.len()), &["too small"]);
+        refused(
+            &inst,
+            n,
+            api.serialize_fmu_state(c, st, small.as_mut_ptr() as *mut fmi2Byte, small.len()),
+            &["too small"],
+        );
         let n = inst.n_log();
         refused(&inst, n, api.serialized_fmu_state_size(c, st, std::ptr::null_mut()), &["size is NULL"]);
         let mut out: fmi2FMUstate = std::ptr::null_mut();
         let n = inst.n_log();
-        refused(&inst, n, api.de_serialize_fmu_state(c, std::ptr::null(), 10, &mut out), &["serializedState[]", "NULL"]);
+        refused(
+            &inst,
+            n,
+            api.de_serialize_fmu_state(c, std::ptr::null(), 10, &mut out),
+            &["serializedState[]", "NULL"],
+        );
         let n = inst.n_log();
-        refused(&inst, n, api.de_serialize_fmu_state(c, b.as_ptr() as *const fmi2Byte, b.len() - 3, &mut out), &["fmi2DeSerializeFMUstate"]);
+        refused(
+            &inst,
+            n,
+            api.de_serialize_fmu_state(c, b.as_ptr() as *const fmi2Byte, b.len() - 3, &mut out),
+            &["fmi2DeSerializeFMUstate"],
+        );
         let mut flipped = b.clone();
         flipped[20] ^= 0x40;
         let n = inst.n_log();
-        refused(&inst, n, api.de_serialize_fmu_state(c, flipped.as_ptr() as *const fmi2Byte, b.len(), &mut out), &["checksum"]);
+        refused(
+            &inst,
+            n,
+            api.de_serialize_fmu_state(c, flipped.as_ptr() as *const fmi2Byte, b.len(), &mut out),
+            &["checksum"],
+        );
         inst.free_state(st);
         // Everything above was refused without changing the state: stepping continues.
         ok(&inst, api.do_step(c, t, 0.01, 0), "DoStep after the refusals");
@@ -477,13 +551,20 @@ fn argument_refusals(api: &dyn Api) {
         inst.free_state(st);
         let k = state_byte_offset(&b) + 2; // time, start, stop, tolerance, last successful time
         let first_real = k + 40 + 16;
-        for (at, x) in [(k, f64::NAN), (k + 32, f64::INFINITY), (first_real, f64::NAN), (first_real + 8, f64::NEG_INFINITY)] {
+        for (at, x) in
+            [(k, f64::NAN), (k + 32, f64::INFINITY), (first_real, f64::NAN), (first_real + 8, f64::NEG_INFINITY)]
+        {
             let mut bad = b.clone();
             bad[at..at + 8].copy_from_slice(&x.to_le_bytes());
             reseal(&mut bad);
             let mut out: fmi2FMUstate = std::ptr::null_mut();
             let n = inst.n_log();
-            refused(&inst, n, api.de_serialize_fmu_state(c, bad.as_ptr() as *const fmi2Byte, bad.len(), &mut out), &["fmi2DeSerializeFMUstate"]);
+            refused(
+                &inst,
+                n,
+                api.de_serialize_fmu_state(c, bad.as_ptr() as *const fmi2Byte, bad.len(), &mut out),
+                &["fmi2DeSerializeFMUstate"],
+            );
             let m = inst.last_error();
             assert!(m.contains("non-finite") || m.contains("invalid"), "{m}");
             assert!(out.is_null());
@@ -507,7 +588,17 @@ fn argument_refusals(api: &dyn Api) {
             let m = log.0.lock().unwrap().last().unwrap().message.clone();
             assert!(m.contains(needle), "{m}");
         }
-        assert!(api.instantiate(c"x".as_ptr(), fmi2Type::fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0).is_null());
+        assert!(api
+            .instantiate(
+                c"x".as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                std::ptr::null(),
+                0,
+                0
+            )
+            .is_null());
         // NULL and foreign pointers are refused, not dereferenced past the magic check.
         api.free_instance(std::ptr::null_mut());
         assert_eq!(api.do_step(std::ptr::null_mut(), 0.0, 0.01, 0), fmi2Error);
@@ -546,16 +637,33 @@ fn refused_sets_leave_the_state_unchanged() {
         (
             Box::new(Glue::<PdFmu>::default()),
             vec![],
-            vec![("theta", vec![f64::NAN, f64::INFINITY]), ("q", vec![f64::NEG_INFINITY]), ("theta_c", vec![f64::NAN]), ("kp", vec![0.0, -1.0, f64::NAN]), ("kd", vec![0.0, f64::INFINITY])],
+            vec![
+                ("theta", vec![f64::NAN, f64::INFINITY]),
+                ("q", vec![f64::NEG_INFINITY]),
+                ("theta_c", vec![f64::NAN]),
+                ("kp", vec![0.0, -1.0, f64::NAN]),
+                ("kd", vec![0.0, f64::INFINITY]),
+            ],
         ),
         (
             Box::new(Glue::<BacksteppingFmu>::default()),
             vec![("delta_max", vec![0.0, std::f64::consts::FRAC_PI_2, -1.0, f64::NAN])],
-            vec![("theta", vec![f64::NAN]), ("q", vec![f64::INFINITY]), ("delta", vec![f64::NEG_INFINITY]), ("theta_c", vec![f64::NAN])],
+            vec![
+                ("theta", vec![f64::NAN]),
+                ("q", vec![f64::INFINITY]),
+                ("delta", vec![f64::NEG_INFINITY]),
+                ("theta_c", vec![f64::NAN]),
+            ],
         ),
         (
             Box::new(Glue::<AdaptivePdFmu>::default()),
-            vec![("omega_m", vec![0.0, -1.0, f64::NAN]), ("zeta_m", vec![0.0]), ("gamma_k", vec![-1.0, f64::INFINITY]), ("g0", vec![0.0, f64::NAN]), ("gamma_l", vec![0.0])],
+            vec![
+                ("omega_m", vec![0.0, -1.0, f64::NAN]),
+                ("zeta_m", vec![0.0]),
+                ("gamma_k", vec![-1.0, f64::INFINITY]),
+                ("g0", vec![0.0, f64::NAN]),
+                ("gamma_l", vec![0.0]),
+            ],
             vec![("theta", vec![f64::NAN]), ("q", vec![f64::INFINITY]), ("theta_c", vec![f64::NEG_INFINITY])],
         ),
     ];
@@ -568,7 +676,10 @@ fn refused_sets_leave_the_state_unchanged() {
                 let r = a.set(name, x);
                 refused(&a, n, r, &[name]);
                 let m = a.last_error();
-                assert!(m.contains("not finite") || m.contains("range") || m.contains("expected"), "{m}: no allowed range");
+                assert!(
+                    m.contains("not finite") || m.contains("range") || m.contains("expected"),
+                    "{m}: no allowed range"
+                );
             }
         }
         a.init();
@@ -587,7 +698,12 @@ fn refused_sets_leave_the_state_unchanged() {
             assert_eq!(a.step(t, 0.05), fmi2OK, "{}", a.last_error());
             assert_eq!(b.step(t, 0.05), fmi2OK);
             t += 0.05;
-            assert_eq!(a.all_reals().unwrap(), b.all_reals().unwrap(), "{}: a refused set changed the run", api.label());
+            assert_eq!(
+                a.all_reals().unwrap(),
+                b.all_reals().unwrap(),
+                "{}: a refused set changed the run",
+                api.label()
+            );
         }
     }
 }
@@ -614,7 +730,10 @@ fn mass_inertia_lever_reaching_zero_and_absurd_inputs() {
     // m(start) ≤ 0 (start time after burnout), with and without a stop time.
     for stop in [None, Some(2000.0)] {
         let a = Inst::new(&api);
-        assert_eq!(unsafe { api.setup_experiment(a.c, 0, 0.0, 1300.0, i32::from(stop.is_some()), stop.unwrap_or(0.0)) }, fmi2OK);
+        assert_eq!(
+            unsafe { api.setup_experiment(a.c, 0, 0.0, 1300.0, i32::from(stop.is_some()), stop.unwrap_or(0.0)) },
+            fmi2OK
+        );
         assert_eq!(a.enter(), fmi2OK);
         let n = a.n_log();
         let r = a.exit();

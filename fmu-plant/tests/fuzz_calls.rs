@@ -197,8 +197,18 @@ impl<'a> Fuzz<'a> {
         // Half of the calls go to the functions that do work; the rest are uniform over 44.
         let f = if self.rng.chance(0.5) {
             self.rng.pick(&[
-                "fmi2DoStep", "fmi2DoStep", "fmi2DoStep", "fmi2SetReal", "fmi2SetReal", "fmi2GetReal", "fmi2GetReal",
-                "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate", "fmi2SetInteger",
+                "fmi2DoStep",
+                "fmi2DoStep",
+                "fmi2DoStep",
+                "fmi2SetReal",
+                "fmi2SetReal",
+                "fmi2GetReal",
+                "fmi2GetReal",
+                "fmi2GetFMUstate",
+                "fmi2SetFMUstate",
+                "fmi2SerializeFMUstate",
+                "fmi2DeSerializeFMUstate",
+                "fmi2SetInteger",
             ])
         } else {
             FUNCS[self.rng.below(44)]
@@ -226,7 +236,11 @@ impl<'a> Fuzz<'a> {
                     let cb = callbacks(&log);
                     let good = CString::new(token(api.info())).unwrap();
                     let guid = if self.rng.chance(0.8) { good.as_ptr() } else { c"{junk}".as_ptr() };
-                    let ty = if self.rng.chance(0.9) { fmi2Type::fmi2CoSimulation } else { fmi2Type(self.rng.below(4) as i32 - 1) };
+                    let ty = if self.rng.chance(0.9) {
+                        fmi2Type::fmi2CoSimulation
+                    } else {
+                        fmi2Type(self.rng.below(4) as i32 - 1)
+                    };
                     let name = if self.rng.chance(0.9) { c"second".as_ptr() } else { std::ptr::null() };
                     let o = api.instantiate(name, ty, guid, std::ptr::null(), &*cb, 0, 0);
                     if !o.is_null() {
@@ -253,7 +267,8 @@ impl<'a> Fuzz<'a> {
                     let start = if self.rng.chance(0.7) { 0.0 } else { value(&mut self.rng, 10.0) };
                     let stop = value(&mut self.rng, 575.0);
                     let tol = value(&mut self.rng, 1e-6);
-                    let r = api.setup_experiment(c, self.rng.below(2) as i32, tol, start, self.rng.below(2) as i32, stop);
+                    let r =
+                        api.setup_experiment(c, self.rng.below(2) as i32, tol, start, self.rng.below(2) as i32, stop);
                     if r == fmi2OK {
                         self.t = start;
                     }
@@ -345,7 +360,11 @@ impl<'a> Fuzz<'a> {
                     }
                 }
                 "fmi2SetFMUstate" => {
-                    let st = if self.states.is_empty() || self.rng.chance(0.05) { std::ptr::null_mut() } else { self.rng.pick(&self.states) };
+                    let st = if self.states.is_empty() || self.rng.chance(0.05) {
+                        std::ptr::null_mut()
+                    } else {
+                        self.rng.pick(&self.states)
+                    };
                     let r = api.set_fmu_state(c, st);
                     if r == fmi2OK {
                         self.stats.states_restored += 1;
@@ -433,7 +452,15 @@ impl<'a> Fuzz<'a> {
                     let u = self.vrs(VarType::Real);
                     let k = self.vrs(VarType::Real);
                     let dk = [1.0; 8];
-                    api.get_directional_derivative(c, u.as_ptr(), u.len(), k.as_ptr(), k.len(), dk.as_ptr(), rbuf.as_mut_ptr())
+                    api.get_directional_derivative(
+                        c,
+                        u.as_ptr(),
+                        u.len(),
+                        k.as_ptr(),
+                        k.len(),
+                        dk.as_ptr(),
+                        rbuf.as_mut_ptr(),
+                    )
                 }
                 "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" => {
                     let vrs = self.vrs(VarType::Real);
@@ -528,7 +555,10 @@ impl<'a> Fuzz<'a> {
                                 // The fuzzer passes c = NULL now and then: nothing to log to.
                                 continue;
                             }
-                            assert!(new.iter().any(|e| e.status == fmi2Error as i32), "{f}: fmi2Error without a log line");
+                            assert!(
+                                new.iter().any(|e| e.status == fmi2Error as i32),
+                                "{f}: fmi2Error without a log line"
+                            );
                         }
                     }
                 }
@@ -547,7 +577,8 @@ impl<'a> Fuzz<'a> {
 }
 
 fn run(api: &dyn Api, sequences: u64, seed: u64) -> Stats {
-    let mut fz = Fuzz { api, rng: Rng(seed), inst: None, states: vec![], blobs: vec![], t: 0.0, stats: Stats::default() };
+    let mut fz =
+        Fuzz { api, rng: Rng(seed), inst: None, states: vec![], blobs: vec![], t: 0.0, stats: Stats::default() };
     for _ in 0..sequences {
         fz.sequence();
     }

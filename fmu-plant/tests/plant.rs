@@ -141,7 +141,16 @@ fn accuracy_does_not_depend_on_the_master_step() {
 fn ideal_actuator_is_a_declared_feedthrough() {
     let deps = model_info().outputs_depend_on;
     let dc = F::vr("delta_c");
-    for (name, feed) in [("theta", false), ("q", false), ("delta", true), ("delta_sat", true), ("u", false), ("w", false), ("G", false), ("mass", false)] {
+    for (name, feed) in [
+        ("theta", false),
+        ("q", false),
+        ("delta", true),
+        ("delta_sat", true),
+        ("u", false),
+        ("w", false),
+        ("G", false),
+        ("mass", false),
+    ] {
         let d = deps.iter().find(|(o, _)| *o == F::vr(name)).unwrap().1;
         assert_eq!(d.contains(&dc), feed, "{name}");
         assert_eq!(d.len(), usize::from(feed), "{name}");

@@ -174,7 +174,17 @@ fn usable<M: Model>(blob: &[u8], seed: Option<&[u8]>, tally: &mut Tally, what: &
     let st = h.deserialize(blob);
     assert_eq!(h.set_state(st), OK, "{id} {what}: SetFMUstate of an accepted blob: {}", h.last_error());
     h.free_state(st);
-    assert!(reals_finite(&h), "{id} {what}: a restored Real is not finite: {:?}", M::info().variables.iter().filter(|v| v.ty == VarType::Real).map(|v| (v.name, h.get(v.name))).filter(|x| x.1.0 == OK && !x.1.1.is_finite()).collect::<Vec<_>>());
+    assert!(
+        reals_finite(&h),
+        "{id} {what}: a restored Real is not finite: {:?}",
+        M::info()
+            .variables
+            .iter()
+            .filter(|v| v.ty == VarType::Real)
+            .map(|v| (v.name, h.get(v.name)))
+            .filter(|x| x.1 .0 == OK && !x.1 .1.is_finite())
+            .collect::<Vec<_>>()
+    );
     let n = tlen(blob);
     let state = blob[9 + n];
     let time = f64::from_le_bytes(blob[11 + n..19 + n].try_into().unwrap());
@@ -213,7 +223,9 @@ fn cheap_to_step<M: Model>(blob: &[u8], seed: Option<&[u8]>) -> bool {
     let real_vars: Vec<_> = M::info().variables.iter().filter(|v| v.ty == VarType::Real).collect();
     for (i, v) in real_vars.iter().enumerate().take(nr) {
         let at = reals_at + 8 * i;
-        if blob[at..at + 8] != seed[at..at + 8] && matches!(v.causality, Causality::Parameter | Causality::CalculatedParameter) {
+        if blob[at..at + 8] != seed[at..at + 8]
+            && matches!(v.causality, Causality::Parameter | Causality::CalculatedParameter)
+        {
             return false;
         }
     }

@@ -136,10 +136,8 @@ pub enum InitialRule {
 }
 
 const A: InitialRule = InitialRule::Allowed { default: Initial::Exact, allowed: &[Initial::Exact] };
-const B: InitialRule = InitialRule::Allowed {
-    default: Initial::Calculated,
-    allowed: &[Initial::Approx, Initial::Calculated],
-};
+const B: InitialRule =
+    InitialRule::Allowed { default: Initial::Calculated, allowed: &[Initial::Approx, Initial::Calculated] };
 const C: InitialRule = InitialRule::Allowed {
     default: Initial::Calculated,
     allowed: &[Initial::Exact, Initial::Approx, Initial::Calculated],
@@ -295,34 +293,14 @@ pub mod units {
     };
     pub const KG: UnitDef =
         UnitDef { name: "kg", base: BaseUnit { kg: 1, ..B }, factor: 1.0, offset: 0.0, display_units: &[] };
-    pub const KG_PER_S: UnitDef = UnitDef {
-        name: "kg/s",
-        base: BaseUnit { kg: 1, s: -1, ..B },
-        factor: 1.0,
-        offset: 0.0,
-        display_units: &[],
-    };
-    pub const KG_M2: UnitDef = UnitDef {
-        name: "kg.m2",
-        base: BaseUnit { kg: 1, m: 2, ..B },
-        factor: 1.0,
-        offset: 0.0,
-        display_units: &[],
-    };
-    pub const N: UnitDef = UnitDef {
-        name: "N",
-        base: BaseUnit { kg: 1, m: 1, s: -2, ..B },
-        factor: 1.0,
-        offset: 0.0,
-        display_units: &[],
-    };
-    pub const M_PER_S2: UnitDef = UnitDef {
-        name: "m/s2",
-        base: BaseUnit { m: 1, s: -2, ..B },
-        factor: 1.0,
-        offset: 0.0,
-        display_units: &[],
-    };
+    pub const KG_PER_S: UnitDef =
+        UnitDef { name: "kg/s", base: BaseUnit { kg: 1, s: -1, ..B }, factor: 1.0, offset: 0.0, display_units: &[] };
+    pub const KG_M2: UnitDef =
+        UnitDef { name: "kg.m2", base: BaseUnit { kg: 1, m: 2, ..B }, factor: 1.0, offset: 0.0, display_units: &[] };
+    pub const N: UnitDef =
+        UnitDef { name: "N", base: BaseUnit { kg: 1, m: 1, s: -2, ..B }, factor: 1.0, offset: 0.0, display_units: &[] };
+    pub const M_PER_S2: UnitDef =
+        UnitDef { name: "m/s2", base: BaseUnit { m: 1, s: -2, ..B }, factor: 1.0, offset: 0.0, display_units: &[] };
     pub const S: UnitDef =
         UnitDef { name: "s", base: BaseUnit { s: 1, ..B }, factor: 1.0, offset: 0.0, display_units: &[] };
     pub const M: UnitDef =
@@ -618,10 +596,7 @@ pub fn check(info: &ModelInfo) -> Vec<String> {
         p.push("modelName is empty".to_string());
     }
     if !is_c_identifier(info.model_identifier) {
-        p.push(format!(
-            "modelIdentifier \"{}\" is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)",
-            info.model_identifier
-        ));
+        p.push(format!("modelIdentifier \"{}\" is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)", info.model_identifier));
     }
     if info.variables.is_empty() {
         p.push("the table has no variable (ModelVariables needs at least one)".to_string());
@@ -686,10 +661,7 @@ pub fn check(info: &ModelInfo) -> Vec<String> {
             p.push(format!("variable \"{n}\" is declared twice (vr {} and vr {})", o.vr, v.vr));
         }
         if let Some(o) = info.variables.iter().take(i).find(|o| o.vr == v.vr) {
-            p.push(format!(
-                "variable \"{n}\": value reference {} is already used by \"{}\"",
-                v.vr, o.name
-            ));
+            p.push(format!("variable \"{n}\": value reference {} is already used by \"{}\"", v.vr, o.name));
         }
 
         // causality × variability × initial
@@ -800,9 +772,7 @@ pub fn check(info: &ModelInfo) -> Vec<String> {
                 p.push(format!("variable \"{n}\": displayUnit \"{d}\" given without a unit"));
             }
             (Some(u), d) => match info.units.iter().find(|x| x.name == u) {
-                None => p.push(format!(
-                    "variable \"{n}\": unit \"{u}\" is not declared in the unit definitions"
-                )),
+                None => p.push(format!("variable \"{n}\": unit \"{u}\" is not declared in the unit definitions")),
                 Some(ud) => {
                     if let Some(d) = d {
                         if !ud.display_units.iter().any(|x| x.name == d) {

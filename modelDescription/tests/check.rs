@@ -17,10 +17,7 @@ fn with_var(i: usize, f: impl FnOnce(&mut VarDef)) -> Vec<String> {
 }
 
 fn assert_problem(p: &[String], needles: &[&str]) {
-    assert!(
-        p.iter().any(|m| needles.iter().all(|n| m.contains(n))),
-        "no problem containing {needles:?} in {p:#?}"
-    );
+    assert!(p.iter().any(|m| needles.iter().all(|n| m.contains(n))), "no problem containing {needles:?} in {p:#?}");
 }
 
 #[test]

@@ -19,10 +19,7 @@ struct Node {
 
 impl Node {
     fn child(&self, name: &str) -> &Node {
-        self.children
-            .iter()
-            .find(|c| c.name == name)
-            .unwrap_or_else(|| panic!("<{}> has no <{name}>", self.name))
+        self.children.iter().find(|c| c.name == name).unwrap_or_else(|| panic!("<{}> has no <{name}>", self.name))
     }
     fn children_named<'a>(&'a self, name: &'a str) -> impl Iterator<Item = &'a Node> + 'a {
         self.children.iter().filter(move |c| c.name == name)
@@ -109,14 +106,7 @@ fn root_attributes_and_element_order() {
     assert_eq!(root.attr("numberOfEventIndicators"), Some("0"));
     assert_eq!(
         root.names(),
-        [
-            "CoSimulation",
-            "UnitDefinitions",
-            "LogCategories",
-            "DefaultExperiment",
-            "ModelVariables",
-            "ModelStructure"
-        ]
+        ["CoSimulation", "UnitDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables", "ModelStructure"]
     );
     let cs = root.child("CoSimulation");
     assert_eq!(cs.attr("modelIdentifier"), Some("sample_plant"));

@@ -60,7 +60,10 @@ fn main() {
     );
     println!(
         "  median {:.2} ms, min {:.2} ms over {} runs; target 15 ms: ratio median/target {:.2}",
-        tm.median, tm.min, tm.reps, tm.median / 15.0
+        tm.median,
+        tm.min,
+        tm.reps,
+        tm.median / 15.0
     );
     println!("  result {res:?}, |theta_err(60 s)| = {:.3e} rad; {stats:?}", theta.abs());
 

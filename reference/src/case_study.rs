@@ -137,7 +137,8 @@ pub fn execute(run: &Run, gains: &Gains, opts: &EngineOptions) -> (Trajectory, R
     if let Some(h) = opts.sampled {
         let tight = Tolerances { rtol: 1e-12, atol: 1e-14, ..Tolerances::default() };
         let every = (opts.dt_out / h).round().max(1.0) as usize;
-        let traj = simulate_sampled_every(&lp, &run.x0, run.t_end, h, every, &mut Dopri5::new(tight), &mut Dopri5::new(tight));
+        let traj =
+            simulate_sampled_every(&lp, &run.x0, run.t_end, h, every, &mut Dopri5::new(tight), &mut Dopri5::new(tight));
         let summary = summarize(&traj, &run.command, run.t_end, &run.convergence);
         return (traj, summary);
     }

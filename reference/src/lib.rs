@@ -18,6 +18,7 @@
 //! This crate knows nothing of FMI.
 
 pub mod autopilot;
+pub mod case_study;
 pub mod design;
 pub mod guidance;
 pub mod integrate;
@@ -25,6 +26,5 @@ pub mod nonlin;
 pub mod params;
 pub mod plant;
 pub mod rng;
-pub mod case_study;
 pub mod scenario;
 pub mod sim;

@@ -135,12 +135,7 @@ impl VehicleData {
         check("m_rate", self.m_rate, true, "a finite number")?;
         check("m(tf)", self.mass(self.tf), self.mass(self.tf) > 0.0, "m(t) > 0 kg for all t in [0, tf]")?;
         check("thrust", self.thrust_nominal, self.thrust_nominal > 0.0, "thrust > 0 N")?;
-        check(
-            "delta_max",
-            self.delta_max,
-            self.delta_max > 0.0 && self.delta_max < pi2,
-            "0 < delta_max < pi/2 rad",
-        )?;
+        check("delta_max", self.delta_max, self.delta_max > 0.0 && self.delta_max < pi2, "0 < delta_max < pi/2 rad")?;
         check("tau_a", self.tau_nominal, self.tau_nominal >= 0.0, "tau_a >= 0 s")?;
         check("g", self.g, self.g >= 0.0, "g >= 0 m/s2")?;
         Ok(())
@@ -191,24 +186,22 @@ impl UncertaintyBox {
 
     /// Refuses a box in which the design is meaningless, naming the interval.
     pub fn validate(&self) -> Result<(), ParamError> {
-        for (name, iv) in [
-            ("lc", self.lc),
-            ("I", self.inertia),
-            ("m", self.mass),
-            ("Tc", self.thrust),
-            ("tau_a", self.tau_a),
-        ] {
-            check(name, iv.lo, iv.lo > 0.0 && iv.lo <= iv.hi && iv.hi.is_finite(), "0 < lower bound <= upper bound < inf")?;
+        for (name, iv) in
+            [("lc", self.lc), ("I", self.inertia), ("m", self.mass), ("Tc", self.thrust), ("tau_a", self.tau_a)]
+        {
+            check(
+                name,
+                iv.lo,
+                iv.lo > 0.0 && iv.lo <= iv.hi && iv.hi.is_finite(),
+                "0 < lower bound <= upper bound < inf",
+            )?;
         }
         Ok(())
     }
 
     /// The exact G range: G_min = lc_min·Tc_min/I_max, G_max = lc_max·Tc_max/I_min.
     pub fn g_exact(&self) -> Interval {
-        Interval::new(
-            self.lc.lo * self.thrust.lo / self.inertia.hi,
-            self.lc.hi * self.thrust.hi / self.inertia.lo,
-        )
+        Interval::new(self.lc.lo * self.thrust.lo / self.inertia.hi, self.lc.hi * self.thrust.hi / self.inertia.lo)
     }
 }
 

@@ -127,7 +127,8 @@ pub fn runs(figure: &str, samples: usize, seed: u64) -> Option<Vec<Run>> {
         // I2: [Θ0, Q0, Tc], PD without actuator, Eq 56, pitch program.
         "fig4" => (0..samples)
             .map(|i| {
-                let (th, q, tc) = (rng.in_interval(sets.theta0), rng.in_interval(sets.q0), rng.in_interval(sets.thrust));
+                let (th, q, tc) =
+                    (rng.in_interval(sets.theta0), rng.in_interval(sets.q0), rng.in_interval(sets.thrust));
                 Run {
                     id: format!("fig4-s{i:02}"),
                     autopilot: AutopilotKind::Pd,
@@ -176,8 +177,12 @@ pub fn runs(figure: &str, samples: usize, seed: u64) -> Option<Vec<Run>> {
                 }
             })
             .collect(),
-        "fig8" => vec![single("fig8-pd", AutopilotKind::Pd, 0.0), single("fig8-adaptive-pd", AutopilotKind::AdaptivePd, 0.0)],
-        "fig9" => vec![single("fig9-pd", AutopilotKind::Pd, 0.3), single("fig9-adaptive-pd", AutopilotKind::AdaptivePd, 0.3)],
+        "fig8" => {
+            vec![single("fig8-pd", AutopilotKind::Pd, 0.0), single("fig8-adaptive-pd", AutopilotKind::AdaptivePd, 0.0)]
+        }
+        "fig9" => {
+            vec![single("fig9-pd", AutopilotKind::Pd, 0.3), single("fig9-adaptive-pd", AutopilotKind::AdaptivePd, 0.3)]
+        }
         "fig10" => vec![
             single("fig10-adaptive-pd", AutopilotKind::AdaptivePd, 2.5),
             single("fig10-backstepping", AutopilotKind::Backstepping, 2.5),

@@ -332,7 +332,19 @@ pub fn simulate_sampled_every(
         let d = lp.plant.delta(&x, dc);
         let v = &lp.plant.vehicle;
         if k % every == 0 {
-            traj.rows.push([t, x[ITHETA], x[IQ], d, sat(d, v.delta_max), dc, m.theta_c, x[IU], x[IW], lp.plant.g_of_t(t), v.mass(t)]);
+            traj.rows.push([
+                t,
+                x[ITHETA],
+                x[IQ],
+                d,
+                sat(d, v.delta_max),
+                dc,
+                m.theta_c,
+                x[IU],
+                x[IW],
+                lp.plant.g_of_t(t),
+                v.mass(t),
+            ]);
         }
         let t_next = if k + 1 == steps { t_end } else { (k + 1) as f64 * h };
         let held = HeldPlant { plant: lp.plant, delta_c: dc };

@@ -333,7 +333,10 @@ fn radau5_robertson_conserves_mass_and_matches_a_tight_reference() {
     let mut tight = Radau5::new(Tolerances { rtol: 1e-11, atol: 1e-14, ..Tolerances::default() });
     let y_ref = run(&mut tight, &Robertson, &y0, 0.0, t1);
     // Known values (Hairer & Wanner's test set): y(40) = (0.7158, 9.185e-6, 0.2842).
-    assert!((y_ref[0] - 0.7158).abs() < 1e-4 && (y_ref[1] - 9.185e-6).abs() < 1e-8 && (y_ref[2] - 0.2842).abs() < 1e-4, "{y_ref:?}");
+    assert!(
+        (y_ref[0] - 0.7158).abs() < 1e-4 && (y_ref[1] - 9.185e-6).abs() < 1e-8 && (y_ref[2] - 0.2842).abs() < 1e-4,
+        "{y_ref:?}"
+    );
     let mut r5 = Radau5::new(Tolerances { rtol: 1e-6, atol: 1e-10, ..Tolerances::default() });
     let y = run(&mut r5, &Robertson, &y0, 0.0, t1);
     for i in 0..3 {
@@ -423,7 +426,14 @@ fn radau5_stiff_corner_first_step_is_finite() {
 // Output grids: many `advance` calls end where one does
 // ---------------------------------------------------------------------------------------------
 
-fn grid_vs_single(make: &dyn Fn() -> Box<dyn Integrator>, sys: &dyn OdeSystem, x0: &[f64], t1: f64, n_out: usize, rel: f64) {
+fn grid_vs_single(
+    make: &dyn Fn() -> Box<dyn Integrator>,
+    sys: &dyn OdeSystem,
+    x0: &[f64],
+    t1: f64,
+    n_out: usize,
+    rel: f64,
+) {
     let mut one = make();
     let x_one = run(one.as_mut(), sys, x0, 0.0, t1);
     let mut grid = make();
@@ -472,11 +482,19 @@ fn output_grid_gives_the_same_end_state() {
 #[test]
 fn errors_are_reported() {
     let tol = Tolerances::default();
-    for mut integ in [Box::new(Rk4::new(0.1)) as Box<dyn Integrator>, Box::new(Dopri5::new(tol)), Box::new(Radau5::new(tol))] {
+    for mut integ in
+        [Box::new(Rk4::new(0.1)) as Box<dyn Integrator>, Box::new(Dopri5::new(tol)), Box::new(Radau5::new(tol))]
+    {
         let mut t = 0.0;
         let mut x = vec![0.0];
         let e = integ.advance(&Blowup, &mut t, &mut x, 5.0).unwrap_err();
-        assert!(matches!(e, SolveError::NonFinite { .. } | SolveError::StepTooSmall { .. } | SolveError::NewtonFailed { .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                SolveError::NonFinite { .. } | SolveError::StepTooSmall { .. } | SolveError::NewtonFailed { .. }
+            ),
+            "{e}"
+        );
         assert!(t < 2.0 && x[0].is_finite(), "t = {t}, x = {x:?}");
     }
     let tol = Tolerances { max_steps: 10, ..Tolerances::default() };

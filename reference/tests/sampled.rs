@@ -32,7 +32,12 @@ fn sampled_gain_set_converges_on_i3_and_i4_at_10_and_1_ms() {
                 let crit = if fig == "fig6" { Convergence::regulation() } else { Convergence::tracking() };
                 let s = summarize(&traj, &run.command, t_end, &crit);
                 assert!(s.converged, "h = {h}, {}: {s:?}", run.id);
-                assert!(s.max_abs_delta < inp.delta_max, "h = {h}, {}: max |Δ| {} deg", run.id, s.max_abs_delta.to_degrees());
+                assert!(
+                    s.max_abs_delta < inp.delta_max,
+                    "h = {h}, {}: max |Δ| {} deg",
+                    run.id,
+                    s.max_abs_delta.to_degrees()
+                );
             }
         }
     }

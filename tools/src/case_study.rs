@@ -108,19 +108,30 @@ fn write_csvs(dir: &Path, done: &[Done]) -> Result<(), String> {
 }
 
 /// Θ (or Θ̃) and sat(Δ) panels for a set of runs.
-fn draw_set(path: &Path, title: &str, done: &[Done], beside: &[Done], tracking: bool, x_max: f64) -> Result<(), String> {
+fn draw_set(
+    path: &Path,
+    title: &str,
+    done: &[Done],
+    beside: &[Done],
+    tracking: bool,
+    x_max: f64,
+) -> Result<(), String> {
     let mut top = Vec::new();
     let mut bottom = Vec::new();
-    let all = done.iter().enumerate().map(|(i, d)| (i, d, false)).chain(beside.iter().enumerate().map(|(i, d)| (i, d, true)));
+    let all =
+        done.iter().enumerate().map(|(i, d)| (i, d, false)).chain(beside.iter().enumerate().map(|(i, d)| (i, d, true)));
     for (i, d, dashed) in all {
         let t = d.traj.time();
         let th = deg(&d.traj.column("theta"));
-        let y: Vec<f64> = if tracking {
-            th
-        } else {
-            th.iter().zip(deg(&d.traj.column("theta_c"))).map(|(a, b)| a - b).collect()
-        };
-        let label = (i == 0 && !beside.is_empty()).then(|| if dashed { "reference (dashed)".to_string() } else { "FMU (solid)".to_string() });
+        let y: Vec<f64> =
+            if tracking { th } else { th.iter().zip(deg(&d.traj.column("theta_c"))).map(|(a, b)| a - b).collect() };
+        let label = (i == 0 && !beside.is_empty()).then(|| {
+            if dashed {
+                "reference (dashed)".to_string()
+            } else {
+                "FMU (solid)".to_string()
+            }
+        });
         top.push(Series { points: pairs(&t, &y), color: plot::palette(i), dashed, label });
         bottom.push(Series {
             points: pairs(&t, &deg(&d.traj.column("delta_sat"))),
@@ -132,21 +143,30 @@ fn draw_set(path: &Path, title: &str, done: &[Done], beside: &[Done], tracking: 
     if tracking {
         if let Some(d) = done.first() {
             let t = d.traj.time();
-            top.push(Series { points: pairs(&t, &deg(&d.traj.column("theta_c"))), color: COMMAND, dashed: true, label: Some("theta_c".into()) });
+            top.push(Series {
+                points: pairs(&t, &deg(&d.traj.column("theta_c"))),
+                color: COMMAND,
+                dashed: true,
+                label: Some("theta_c".into()),
+            });
         }
     }
     let y1 = if tracking { "theta (deg)" } else { "theta - theta_c (deg)" };
-    plot::draw(path, title, "time (s)", x_max, &[
-        Panel { y_label: y1.into(), series: top },
-        Panel { y_label: "sat(delta) (deg)".into(), series: bottom },
-    ])
+    plot::draw(
+        path,
+        title,
+        "time (s)",
+        x_max,
+        &[Panel { y_label: y1.into(), series: top }, Panel { y_label: "sat(delta) (deg)".into(), series: bottom }],
+    )
 }
 
 /// Θ of two autopilots against Θc (Figs 8-10).
 fn draw_compare(path: &Path, title: &str, done: &[Done], beside: &[Done]) -> Result<(), String> {
     let mut top = Vec::new();
     let mut bottom = Vec::new();
-    let all = done.iter().enumerate().map(|(i, d)| (i, d, false)).chain(beside.iter().enumerate().map(|(i, d)| (i, d, true)));
+    let all =
+        done.iter().enumerate().map(|(i, d)| (i, d, false)).chain(beside.iter().enumerate().map(|(i, d)| (i, d, true)));
     for (i, d, dashed) in all {
         let t = d.traj.time();
         let name = match (beside.is_empty(), dashed) {
@@ -154,18 +174,39 @@ fn draw_compare(path: &Path, title: &str, done: &[Done], beside: &[Done]) -> Res
             (false, false) => format!("{} FMU", d.run.autopilot.name()),
             (false, true) => format!("{} reference", d.run.autopilot.name()),
         };
-        top.push(Series { points: pairs(&t, &deg(&d.traj.column("theta"))), color: plot::palette(i), dashed, label: Some(name.clone()) });
-        bottom.push(Series { points: pairs(&t, &deg(&d.traj.column("delta_sat"))), color: plot::palette(i), dashed, label: Some(name) });
+        top.push(Series {
+            points: pairs(&t, &deg(&d.traj.column("theta"))),
+            color: plot::palette(i),
+            dashed,
+            label: Some(name.clone()),
+        });
+        bottom.push(Series {
+            points: pairs(&t, &deg(&d.traj.column("delta_sat"))),
+            color: plot::palette(i),
+            dashed,
+            label: Some(name),
+        });
     }
     if let Some(d) = done.first() {
         let t = d.traj.time();
-        top.push(Series { points: pairs(&t, &deg(&d.traj.column("theta_c"))), color: COMMAND, dashed: true, label: Some("theta_c".into()) });
+        top.push(Series {
+            points: pairs(&t, &deg(&d.traj.column("theta_c"))),
+            color: COMMAND,
+            dashed: true,
+            label: Some("theta_c".into()),
+        });
     }
     let x_max = done.first().map_or(575.0, |d| d.run.t_end);
-    plot::draw(path, title, "time (s)", x_max, &[
-        Panel { y_label: "theta (deg)".into(), series: top },
-        Panel { y_label: "sat(delta) (deg)".into(), series: bottom },
-    ])
+    plot::draw(
+        path,
+        title,
+        "time (s)",
+        x_max,
+        &[
+            Panel { y_label: "theta (deg)".into(), series: top },
+            Panel { y_label: "sat(delta) (deg)".into(), series: bottom },
+        ],
+    )
 }
 
 fn run_json(d: &Done) -> Value {
@@ -215,24 +256,43 @@ fn fmt_bool(ok: bool) -> &'static str {
 fn design_section() -> String {
     use lv_reference::design::backstepping::{departures, KAPPA_PRINTED};
     use lv_reference::design::verify::verify;
-    let mut s = String::from("## Gains\n\n| variant | κ1 … κ10 / printed | proof obligations violated (20 000 samples) |\n|---|---|---|\n");
+    let mut s = String::from(
+        "## Gains\n\n| variant | κ1 … κ10 / printed | proof obligations violated (20 000 samples) |\n|---|---|---|\n",
+    );
     for v in Variant::ALL {
         let g = Gains::case_study(v);
-        let ratios: Vec<String> = g.kappa.kappa.iter().zip(KAPPA_PRINTED).map(|(k, p)| format!("{:.3}", k / p)).collect();
+        let ratios: Vec<String> =
+            g.kappa.kappa.iter().zip(KAPPA_PRINTED).map(|(k, p)| format!("{:.3}", k / p)).collect();
         let obs = verify(&g.kappa, 20_000, 1);
-        let bad: Vec<String> = obs.iter().filter(|o| o.violations > 0)
-            .map(|o| format!("{} ({} times, worst margin {:.1e})", o.equation, o.violations, o.worst_margin)).collect();
-        s.push_str(&format!("| `{}` | {} | {} |\n", v.name(), ratios.join(" "), if bad.is_empty() { "none".to_string() } else { bad.join(", ") }));
+        let bad: Vec<String> = obs
+            .iter()
+            .filter(|o| o.violations > 0)
+            .map(|o| format!("{} ({} times, worst margin {:.1e})", o.equation, o.violations, o.worst_margin))
+            .collect();
+        s.push_str(&format!(
+            "| `{}` | {} | {} |\n",
+            v.name(),
+            ratios.join(" "),
+            if bad.is_empty() { "none".to_string() } else { bad.join(", ") }
+        ));
     }
     s.push_str("\nDepartures from the printed text:\n\n");
     for d in departures() {
-        s.push_str(&format!("- `{}`, {}: printed `{}` → used `{}` ({})\n", d.variant.name(), d.equation, d.printed, d.used, d.why));
+        s.push_str(&format!(
+            "- `{}`, {}: printed `{}` → used `{}` ({})\n",
+            d.variant.name(),
+            d.equation,
+            d.printed,
+            d.used,
+            d.why
+        ));
     }
-    s.push_str("\nThe issue's target (paper κ within 1 %) is **not met** beyond κ2: the Appendix B departure that \
-reproduces the printed κ within 0.4 % was not identified (see README).\n");
+    s.push_str(
+        "\nThe issue's target (paper κ within 1 %) is **not met** beyond κ2: the Appendix B departure that \
+reproduces the printed κ within 0.4 % was not identified (see README).\n",
+    );
     s
 }
-
 
 fn intro(gains: &Gains, variant: Variant, samples: usize, seed: u64) -> String {
     format!(
@@ -283,7 +343,8 @@ pub fn evaluate(fig: &str, done: &[Done], gains: &Gains, law: &BacksteppingLaw) 
                 for d in done {
                     let g = d.run.plant.g_of_t(0.0);
                     let dm = d.run.plant.vehicle.delta_max;
-                    let vs: Vec<f64> = d.traj.rows.iter().map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[1] - r[6], r[2])).collect();
+                    let vs: Vec<f64> =
+                        d.traj.rows.iter().map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[1] - r[6], r[2])).collect();
                     for w in vs.windows(2) {
                         let rise = (w[1] - w[0]) / (1.0 + w[0]);
                         worst = worst.max(rise);
@@ -305,7 +366,10 @@ pub fn evaluate(fig: &str, done: &[Done], gains: &Gains, law: &BacksteppingLaw) 
                     .map(|d| y_history(law, &d.traj).last().copied().unwrap_or(f64::NAN).abs())
                     .fold(0.0f64, f64::max);
                 v["final_abs_y_max"] = json!(ymax);
-                let vmax = done.iter().flat_map(|d| d.traj.rows.iter().map(|r| law.v_star(r[1] - r[6], r[2]).abs())).fold(0.0f64, f64::max);
+                let vmax = done
+                    .iter()
+                    .flat_map(|d| d.traj.rows.iter().map(|r| law.v_star(r[1] - r[6], r[2]).abs()))
+                    .fold(0.0f64, f64::max);
                 v["max_abs_v_star_deg"] = json!(vmax.to_degrees());
                 let maxd = v["max_abs_delta_deg"].as_f64().unwrap_or(f64::NAN);
                 let measured = format!("{conv}/{n} converge; max |Δ| = {maxd:.3} deg; max |y(60 s)| = {ymax:.2e}");
@@ -317,7 +381,8 @@ pub fn evaluate(fig: &str, done: &[Done], gains: &Gains, law: &BacksteppingLaw) 
             let v = set_json(done);
             let maxd = v["max_abs_delta_deg"].as_f64().unwrap_or(f64::NAN);
             let track = v["tracking_error_deg"].as_f64().unwrap_or(f64::NAN);
-            let measured = format!("{conv}/{n} converge; worst final-window |Θ − Θc| = {track:.3} deg; max |Δ| = {maxd:.3} deg");
+            let measured =
+                format!("{conv}/{n} converge; worst final-window |Θ − Θc| = {track:.3} deg; max |Δ| = {maxd:.3} deg");
             let ok = conv == n && (fig == "fig4" || maxd < 10.0);
             FigEval { value: v, claim, measured, ok }
         }
@@ -364,7 +429,9 @@ pub fn evaluate(fig: &str, done: &[Done], gains: &Gains, law: &BacksteppingLaw) 
                     _ => false,
                 },
                 "fig9" => match (get(AutopilotKind::Pd), get(AutopilotKind::AdaptivePd)) {
-                    (Some(p), Some(a)) => p.1.converged && (a.2 > 2.0 * p.2.max(0.1) || a.3 > 1.5 * p.3 || !a.1.converged),
+                    (Some(p), Some(a)) => {
+                        p.1.converged && (a.2 > 2.0 * p.2.max(0.1) || a.3 > 1.5 * p.3 || !a.1.converged)
+                    }
                     _ => false,
                 },
                 _ => match (get(AutopilotKind::AdaptivePd), get(AutopilotKind::Backstepping)) {
@@ -382,10 +449,28 @@ fn draw_fig(fig_dir: &Path, fig: &str, done: &[Done], beside: &[Done], suffix: &
     let png = fig_dir.join(format!("{fig}.png"));
     let title = |t: &str| format!("{t}{suffix}");
     match fig {
-        "fig3" => draw_set(&png, &title("Fig 3: PD, constant G, no actuator (set I1)"), done, beside, false, scenario::T_REGULATION),
-        "fig6" => draw_set(&png, &title("Fig 6: backstepping, constant G, actuator (set I3)"), done, beside, false, scenario::T_REGULATION),
-        "fig4" => draw_set(&png, &title("Fig 4: PD, Eq 56 time variation, pitch program (set I2)"), done, beside, true, 575.0),
-        "fig7" => draw_set(&png, &title("Fig 7: backstepping, Eq 56, pitch program (set I4)"), done, beside, true, 575.0),
+        "fig3" => draw_set(
+            &png,
+            &title("Fig 3: PD, constant G, no actuator (set I1)"),
+            done,
+            beside,
+            false,
+            scenario::T_REGULATION,
+        ),
+        "fig6" => draw_set(
+            &png,
+            &title("Fig 6: backstepping, constant G, actuator (set I3)"),
+            done,
+            beside,
+            false,
+            scenario::T_REGULATION,
+        ),
+        "fig4" => {
+            draw_set(&png, &title("Fig 4: PD, Eq 56 time variation, pitch program (set I2)"), done, beside, true, 575.0)
+        }
+        "fig7" => {
+            draw_set(&png, &title("Fig 7: backstepping, Eq 56, pitch program (set I4)"), done, beside, true, 575.0)
+        }
         "fig5" => draw_set(&png, &title("Fig 5: PD with actuator tau_a = 2.5 s"), done, beside, true, 575.0),
         "fig8" => draw_compare(&png, &title("Fig 8: PD vs adaptive PD, tau_a = 0"), done, beside),
         "fig9" => draw_compare(&png, &title("Fig 9: PD vs adaptive PD, tau_a = 0.3 s"), done, beside),
@@ -412,7 +497,8 @@ fn fig2(fig_dir: &Path, gains: &Gains, samples: usize, seed: u64) -> Result<(Val
         "rise_time_s": {"min": tr.0, "max": tr.1},
         "specs_met": specs,
     });
-    let paper_fig2 = mp.1 <= 0.2 && ts.0 >= 5.9 - 0.05 && ts.1 <= 8.1 + 0.05 && tr.0 >= 3.65 - 0.005 && tr.1 <= 4.46 + 0.005;
+    let paper_fig2 =
+        mp.1 <= 0.2 && ts.0 >= 5.9 - 0.05 && ts.1 <= 8.1 + 0.05 && tr.0 >= 3.65 - 0.005 && tr.1 <= 4.46 + 0.005;
     let measured = format!("Mp {:.2}–{:.2} %, ts {:.2}–{:.2} s, tr {:.2}–{:.2} s", mp.0, mp.1, ts.0, ts.1, tr.0, tr.1);
     let verdict = format!("specs {}; paper's ranges {}", fmt_bool(specs), fmt_bool(paper_fig2));
     let claim = "Mp ≤ 0.2 %, 5.9 ≤ ts ≤ 8.1 s, 3.65 ≤ tr ≤ 4.46 s (specs Mp ≤ 2 %, ts ≤ 10 s, tr ≤ 5 s)";
@@ -426,10 +512,13 @@ fn fig2(fig_dir: &Path, gains: &Gains, samples: usize, seed: u64) -> Result<(Val
             .collect();
         series.push(Series { points: pts, color: plot::palette(i), dashed: false, label: None });
     }
-    plot::draw(&fig_dir.join("fig2.png"), "Fig 2: step response of Eq 58 for random G", "time (s)", 16.0, &[Panel {
-        y_label: "theta/theta_c".into(),
-        series,
-    }])?;
+    plot::draw(
+        &fig_dir.join("fig2.png"),
+        "Fig 2: step response of Eq 58 for random G",
+        "time (s)",
+        16.0,
+        &[Panel { y_label: "theta/theta_c".into(), series }],
+    )?;
     Ok((value, format!("| Fig 2 | {claim} | {measured} | {verdict} |"), paper_fig2))
 }
 
@@ -477,21 +566,30 @@ pub fn run(out: &Path, samples: usize, seed: u64, variant: Variant, step: f64) -
         write_csvs(&csv_dir, &done)?;
         draw_fig(&fig_dir, fig, &done, &[], "")?;
         let e = evaluate(fig, &done, &gains, &law);
-        md.push_str(&format!("| Fig {} | {} | {} | {} |\n", &fig[3..], cell(e.claim), cell(&e.measured), fmt_bool(e.ok)));
+        md.push_str(&format!(
+            "| Fig {} | {} | {} | {} |\n",
+            &fig[3..],
+            cell(e.claim),
+            cell(&e.measured),
+            fmt_bool(e.ok)
+        ));
         report.insert(fig.into(), e.value);
     }
     let wall = t_all.elapsed().as_secs_f64();
-    report.insert("meta".into(), json!({
-        "engine": "reference",
-        "variant": variant.name(),
-        "samples": samples,
-        "seed": seed,
-        "runs": total_runs,
-        "wall_s": wall,
-        "kp": gains.pd.kp,
-        "kd": gains.pd.kd,
-        "kappa": gains.kappa.kappa,
-    }));
+    report.insert(
+        "meta".into(),
+        json!({
+            "engine": "reference",
+            "variant": variant.name(),
+            "samples": samples,
+            "seed": seed,
+            "runs": total_runs,
+            "wall_s": wall,
+            "kp": gains.pd.kp,
+            "kd": gains.pd.kd,
+            "kappa": gains.kappa.kappa,
+        }),
+    );
     md.push_str(&format!("\n{total_runs} closed-loop runs in {wall:.1} s. CSVs in `csv/`, figures in `figures/`.\n"));
     for fig in scenario::FIGURES {
         md.push_str(&format!("\n![{fig}](figures/{fig}.png)\n"));
@@ -565,7 +663,15 @@ pub fn max_abs_dtheta_deg(a: &Trajectory, b: &Trajectory) -> f64 {
 
 /// First time at which |Θa − Θb| exceeds `tol_deg` (None if never).
 fn dtheta_onset(a: &Trajectory, b: &Trajectory, tol_deg: f64) -> Option<f64> {
-    a.rows.iter().find(|r| theta_at(b, r[0]).is_some_and(|y| { let d = (r[1] - y).abs().to_degrees(); d.is_nan() || d > tol_deg })).map(|r| r[0])
+    a.rows
+        .iter()
+        .find(|r| {
+            theta_at(b, r[0]).is_some_and(|y| {
+                let d = (r[1] - y).abs().to_degrees();
+                d.is_nan() || d > tol_deg
+            })
+        })
+        .map(|r| r[0])
 }
 
 /// One run co-simulated with the FMUs, beside the reference engine.
@@ -634,8 +740,17 @@ pub fn run_fmu(o: &FmuOptions) -> Result<(), String> {
     let gains = Gains::case_study(o.variant);
     let law = gains.backstepping_law();
     let h = o.step;
-    let mopts = crate::master::MasterOptions { steps: crate::master::StepPolicy::Fixed(h), output_step: o.output_step, gain_set: GainSet::Sampled };
-    let sampled = EngineOptions { dt_out: o.output_step, sampled: Some(h), gain_set: GainSet::Sampled, ..EngineOptions::default() };
+    let mopts = crate::master::MasterOptions {
+        steps: crate::master::StepPolicy::Fixed(h),
+        output_step: o.output_step,
+        gain_set: GainSet::Sampled,
+    };
+    let sampled = EngineOptions {
+        dt_out: o.output_step,
+        sampled: Some(h),
+        gain_set: GainSet::Sampled,
+        ..EngineOptions::default()
+    };
     let continuous = EngineOptions { dt_out: o.output_step, ..EngineOptions::default() };
     for id in ["lv_plant", "lv_pd", "lv_backstepping", "lv_adaptive_pd"] {
         let p = o.fmu_dir.join(format!("{id}.fmu"));
@@ -668,7 +783,14 @@ pub fn run_fmu(o: &FmuOptions) -> Result<(), String> {
             let run = &runs[i];
             let r = crate::master::simulate(&o.fmu_dir, run, &gains, &mopts)?;
             let summary = lv_reference::sim::summarize(&r.traj, &run.command, run.t_end, &run.convergence);
-            let fmu = Done { run: run.clone(), traj: r.traj, summary, seconds: r.wall.as_secs_f64(), fmu_s: r.fmu_time.as_secs_f64(), error: r.error };
+            let fmu = Done {
+                run: run.clone(),
+                traj: r.traj,
+                summary,
+                seconds: r.wall.as_secs_f64(),
+                fmu_s: r.fmu_time.as_secs_f64(),
+                error: r.error,
+            };
             let reference = reference_done(run, &gains, &sampled);
             let cont = with_continuous.then(|| reference_done(run, &gains, &continuous));
             let dtheta_deg = max_abs_dtheta_deg(&fmu.traj, &reference.traj);
@@ -706,7 +828,9 @@ pub fn run_fmu(o: &FmuOptions) -> Result<(), String> {
         let er = evaluate(fig, &ref_done, &gains, &law);
         annotate_dtheta(fig, &mut ef.value, &trios);
         let worst = trios.iter().map(|t| t.dtheta_deg).fold(0.0f64, f64::max);
-        let diverged = trios.iter().any(|t| !t.fmu.summary.completed || !t.reference.summary.completed || t.fmu.summary.max_error > 1.0);
+        let diverged = trios
+            .iter()
+            .any(|t| !t.fmu.summary.completed || !t.reference.summary.completed || t.fmu.summary.max_error > 1.0);
         worst_by_fig.push((fig, worst));
         // Agreement: same verdict and the same converged/not converged for every run.
         let agree = ef.ok == er.ok && trios.iter().all(|t| t.fmu.summary.converged == t.reference.summary.converged);
@@ -891,5 +1015,12 @@ fn ref_cont_runs(o: &FmuOptions) -> usize {
 }
 
 fn clone_done(d: &Done) -> Done {
-    Done { run: d.run.clone(), traj: d.traj.clone(), summary: d.summary, seconds: d.seconds, fmu_s: d.fmu_s, error: d.error.clone() }
+    Done {
+        run: d.run.clone(),
+        traj: d.traj.clone(),
+        summary: d.summary,
+        seconds: d.seconds,
+        fmu_s: d.fmu_s,
+        error: d.error.clone(),
+    }
 }

@@ -96,8 +96,15 @@ pub fn design(json_out: bool, variant: Variant, verify_n: Option<usize>, seed: u
         return Ok(());
     }
     let g = Gains::case_study(variant);
-    println!("PD (Eq 59): kp = {:.6} -> {}, kd = {:.6} -> {}  (G in [{:.5}, {:.5}], printed [1.13, 4.05])",
-        g.pd_exact.kp, g.pd.kp, g.pd_exact.kd, g.pd.kd, g.pd_exact.g_min, UncertaintyBox::case_study().g_exact().hi);
+    println!(
+        "PD (Eq 59): kp = {:.6} -> {}, kd = {:.6} -> {}  (G in [{:.5}, {:.5}], printed [1.13, 4.05])",
+        g.pd_exact.kp,
+        g.pd.kp,
+        g.pd_exact.kd,
+        g.pd.kd,
+        g.pd_exact.g_min,
+        UncertaintyBox::case_study().g_exact().hi
+    );
     println!("Backstepping κ (variant `{}`):", variant.name());
     for (i, (k, p)) in g.kappa.kappa.iter().zip(KAPPA_PRINTED).enumerate() {
         println!("  κ{:<2} = {:.4e}   paper {:.2e}   ratio {:.4}", i + 1, k, p, k / p);
@@ -111,7 +118,12 @@ pub fn design(json_out: bool, variant: Variant, verify_n: Option<usize>, seed: u
             let pt: Vec<String> = o.worst_point.iter().map(|(k, x)| format!("{k}={x:.4e}")).collect();
             println!(
                 "  {:<6} {:<45} {:>7} samples {:>7} violations  worst margin {:+.3e} at {}",
-                o.equation, o.statement, o.samples, o.violations, o.worst_margin, pt.join(" ")
+                o.equation,
+                o.statement,
+                o.samples,
+                o.violations,
+                o.worst_margin,
+                pt.join(" ")
             );
         }
     }

@@ -33,7 +33,12 @@ pub static KNOWN: &[KnownFmu] = &[
         model_info: lv_plant::model_info,
         documentation_html: lv_plant::documentation_html,
     },
-    KnownFmu { package: "lv-pd-fmu", id: "lv_pd", model_info: lv_pd::model_info, documentation_html: lv_pd::documentation_html },
+    KnownFmu {
+        package: "lv-pd-fmu",
+        id: "lv_pd",
+        model_info: lv_pd::model_info,
+        documentation_html: lv_pd::documentation_html,
+    },
     KnownFmu {
         package: "lv-backstepping-fmu",
         id: "lv_backstepping",

@@ -18,7 +18,11 @@ mod plot;
 mod validate;
 
 #[derive(Parser)]
-#[command(name = "lvfmu", version, about = "Launch-vehicle pitch autopilots after the paper: gain design, simulation, case study.")]
+#[command(
+    name = "lvfmu",
+    version,
+    about = "Launch-vehicle pitch autopilots after the paper: gain design, simulation, case study."
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -181,7 +185,22 @@ fn run() -> Result<(), String> {
             let v = parse_variant(&variant)?;
             design_cmd::design(json, v, verify, seed)
         }
-        Cmd::Simulate { scenario, autopilot, engine, step, step_schedule, fmu_dir, sample, samples, seed, variant, sampled, gain_set, output_step, out } => {
+        Cmd::Simulate {
+            scenario,
+            autopilot,
+            engine,
+            step,
+            step_schedule,
+            fmu_dir,
+            sample,
+            samples,
+            seed,
+            variant,
+            sampled,
+            gain_set,
+            output_step,
+            out,
+        } => {
             let engine = parse_engine(&engine)?;
             if !(step.is_finite() && step > 0.0) {
                 return Err(format!("--step {step}: expected a step > 0 s"));
@@ -192,16 +211,17 @@ fn run() -> Result<(), String> {
             if runs.is_empty() {
                 return Err(format!("scenario `{scenario}` has no closed-loop run (fig2 is the step response of Eq 58; see `lvfmu case-study`)"));
             }
-            let mut run = runs
-                .get(sample)
-                .cloned()
-                .ok_or_else(|| format!("--sample {sample}: scenario `{scenario}` has {} runs (0..{})", runs.len(), runs.len() - 1))?;
+            let mut run = runs.get(sample).cloned().ok_or_else(|| {
+                format!("--sample {sample}: scenario `{scenario}` has {} runs (0..{})", runs.len(), runs.len() - 1)
+            })?;
             if let Some(a) = autopilot {
                 run.autopilot = AutopilotKind::parse(&a)
                     .ok_or_else(|| format!("unknown --autopilot `{a}`: expected pd, backstepping or adaptive-pd"))?;
             }
             if run.autopilot == AutopilotKind::Backstepping && run.plant.tau_a <= 0.0 {
-                return Err(format!("backstepping needs an actuator with tau_a > 0 (scenario `{scenario}` has tau_a = 0)"));
+                return Err(format!(
+                    "backstepping needs an actuator with tau_a > 0 (scenario `{scenario}` has tau_a = 0)"
+                ));
             }
             let gains = Gains::case_study(v);
             let gain_set = match gain_set.as_deref() {
@@ -288,7 +308,16 @@ fn run() -> Result<(), String> {
                         written.first().and_then(|p| p.parent()).map(PathBuf::from).ok_or("lvfmu build wrote no FMU")?
                     };
                     let build_s = t0.elapsed().as_secs_f64();
-                    case_study::run_fmu(&case_study::FmuOptions { out, samples, seed, variant: v, step: h, output_step, fmu_dir: dir, build_s })
+                    case_study::run_fmu(&case_study::FmuOptions {
+                        out,
+                        samples,
+                        seed,
+                        variant: v,
+                        step: h,
+                        output_step,
+                        fmu_dir: dir,
+                        build_s,
+                    })
                 }
             }
         }

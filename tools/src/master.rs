@@ -52,7 +52,7 @@
 use fmi_rs::fmi2::builder::FMU2Builder;
 use fmi_rs::fmi2::log::Logger;
 use fmi_rs::fmi2::types::fmi2Status;
-use fmi_rs::fmi2::{FMU2, CS};
+use fmi_rs::fmi2::{CS, FMU2};
 use fmi_rs::model_description::fmi2::{Causality, VariableType};
 use lv_reference::case_study::{GainSet, Gains};
 use lv_reference::guidance::Command;
@@ -138,7 +138,9 @@ impl Slave {
         let vars = md
             .modelVariables
             .iter()
-            .map(|v| (v.name.clone(), (v.valueReference, matches!(v.variableType, VariableType::Real { .. }), v.causality)))
+            .map(|v| {
+                (v.name.clone(), (v.valueReference, matches!(v.variableType, VariableType::Real { .. }), v.causality))
+            })
             .collect();
         Ok(Slave {
             id: cs.modelIdentifier.clone(),
@@ -157,7 +159,10 @@ impl Slave {
     }
 
     pub fn vr(&self, name: &str) -> Result<u32, String> {
-        self.vars.get(name).map(|v| v.0).ok_or_else(|| format!("{}: no variable `{name}` in its modelDescription", self.id))
+        self.vars
+            .get(name)
+            .map(|v| v.0)
+            .ok_or_else(|| format!("{}: no variable `{name}` in its modelDescription", self.id))
     }
 
     fn check(&self, what: &dyn Fn() -> String, s: fmi2Status) -> Result<(), String> {
@@ -186,7 +191,8 @@ impl Slave {
 
     /// Sets a parameter by name, Real or Integer after the modelDescription.
     pub fn set_param(&mut self, name: &str, x: f64) -> Result<(), String> {
-        let (vr, real, _) = *self.vars.get(name).ok_or_else(|| format!("{}: no variable `{name}` in its modelDescription", self.id))?;
+        let (vr, real, _) =
+            *self.vars.get(name).ok_or_else(|| format!("{}: no variable `{name}` in its modelDescription", self.id))?;
         if real {
             let s = self.timed(|f| f.setReal(&[vr], &[x]));
             self.check(&|| format!("fmi2SetReal({name} = {x})"), s)
@@ -343,7 +349,6 @@ pub struct Master {
     row_vr: [u32; 8],
 }
 
-
 /// The autopilot's parameters (the case study's gains; the adaptive PD keeps its defaults,
 /// which are the case study's design).
 pub fn autopilot_parameters(run: &Run, gains: &Gains, gain_set: GainSet) -> Vec<(&'static str, f64)> {
@@ -361,13 +366,22 @@ pub fn autopilot_parameters(run: &Run, gains: &Gains, gain_set: GainSet) -> Vec<
 
 impl Master {
     /// Loads both FMUs, sets the run's parameters, initializes, and resolves the connections.
-    pub fn new(plant_fmu: &Path, autopilot_fmu: &Path, run: &Run, gains: &Gains, opts: &MasterOptions) -> Result<Master, String> {
+    pub fn new(
+        plant_fmu: &Path,
+        autopilot_fmu: &Path,
+        run: &Run,
+        gains: &Gains,
+        opts: &MasterOptions,
+    ) -> Result<Master, String> {
         let mut plant = Slave::load(plant_fmu, "plant")?;
         let mut autopilot = Slave::load(autopilot_fmu, "autopilot")?;
         if matches!(opts.steps, StepPolicy::Schedule(_)) {
             for s in [&plant, &autopilot] {
                 if !s.can_variable_step {
-                    return Err(format!("{}: canHandleVariableCommunicationStepSize is false; use a fixed --step", s.id));
+                    return Err(format!(
+                        "{}: canHandleVariableCommunicationStepSize is false; use a fixed --step",
+                        s.id
+                    ));
                 }
             }
         }
@@ -405,7 +419,18 @@ impl Master {
             autopilot.set_param(n, x)?;
         }
         plant.exit_init()?;
-        let mut m = Master { plant, autopilot, command: run.command, connections, feedback, plant_out, ap_in, conn_src, fb, row_vr };
+        let mut m = Master {
+            plant,
+            autopilot,
+            command: run.command,
+            connections,
+            feedback,
+            plant_out,
+            ap_in,
+            conn_src,
+            fb,
+            row_vr,
+        };
         m.feed_autopilot(0.0)?;
         m.autopilot.exit_init()?;
         Ok(m)
@@ -447,7 +472,13 @@ impl Master {
         CoSimResult { traj, error, steps, fmu_time: self.plant.calls + self.autopilot.calls, wall: t0.elapsed() }
     }
 
-    fn run_inner(&mut self, t_end: f64, opts: &MasterOptions, traj: &mut Trajectory, steps: &mut usize) -> Result<(), String> {
+    fn run_inner(
+        &mut self,
+        t_end: f64,
+        opts: &MasterOptions,
+        traj: &mut Trajectory,
+        steps: &mut usize,
+    ) -> Result<(), String> {
         let dt_out = opts.output_step;
         let eps = 1e-6 * opts.steps.min_step().min(dt_out);
         let n_out = ((t_end / dt_out) - 1e-9).ceil().max(1.0) as usize; // output points 1..n_out (the last = t_end)
@@ -506,7 +537,10 @@ mod tests {
 
     #[test]
     fn schedules_parse() {
-        assert_eq!(StepPolicy::parse_schedule("0:0.001,10:0.01").ok(), Some(StepPolicy::Schedule(vec![(0.0, 0.001), (10.0, 0.01)])));
+        assert_eq!(
+            StepPolicy::parse_schedule("0:0.001,10:0.01").ok(),
+            Some(StepPolicy::Schedule(vec![(0.0, 0.001), (10.0, 0.01)]))
+        );
         assert!(StepPolicy::parse_schedule("1:0.01").is_err());
         assert!(StepPolicy::parse_schedule("0:0.01,0:0.1").is_err());
         assert!(StepPolicy::parse_schedule("0:-1").is_err());

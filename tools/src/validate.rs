@@ -79,13 +79,7 @@ impl fmt::Display for Report {
             writeln!(f, "{level}[{}]: {}", d.check, d.message)?;
             writeln!(f, "  --> {}", self.path.display())?;
         }
-        write!(
-            f,
-            "{}: {}, {}",
-            self.path.display(),
-            plural(self.errors(), "error"),
-            plural(self.warnings(), "warning")
-        )
+        write!(f, "{}: {}, {}", self.path.display(), plural(self.errors(), "error"), plural(self.warnings(), "warning"))
     }
 }
 
@@ -251,7 +245,10 @@ pub fn validate_fmu(path: &Path) -> Report {
     for i in 0..z.len() {
         match z.by_index(i) {
             Ok(f) => {
-                let name = f.name().map(|n| n.into_owned()).unwrap_or_else(|_| String::from_utf8_lossy(f.name_raw()).into_owned());
+                let name = f
+                    .name()
+                    .map(|n| n.into_owned())
+                    .unwrap_or_else(|_| String::from_utf8_lossy(f.name_raw()).into_owned());
                 if f.enclosed_name().is_none() {
                     rep.error("zip", format!("entry `{name}` is not a safe relative path"));
                 }
@@ -266,9 +263,9 @@ pub fn validate_fmu(path: &Path) -> Report {
         rep.error("layout", format!("missing entry `{MODEL_DESCRIPTION}`"));
         return rep;
     }
-    let xml = match read_entry(&mut z, MODEL_DESCRIPTION).and_then(|b| {
-        String::from_utf8(b).map_err(|e| format!("{MODEL_DESCRIPTION} is not UTF-8: {e}"))
-    }) {
+    let xml = match read_entry(&mut z, MODEL_DESCRIPTION)
+        .and_then(|b| String::from_utf8(b).map_err(|e| format!("{MODEL_DESCRIPTION} is not UTF-8: {e}")))
+    {
         Ok(x) => x,
         Err(e) => {
             rep.error("xml", e);
@@ -310,7 +307,10 @@ pub fn validate_fmu(path: &Path) -> Report {
     };
     if let (Some(cs), Some(me)) = (&head.cs_identifier, &head.me_identifier) {
         if cs != me {
-            rep.warning("model-identifier", format!("CoSimulation modelIdentifier \"{cs}\" differs from ModelExchange \"{me}\""));
+            rep.warning(
+                "model-identifier",
+                format!("CoSimulation modelIdentifier \"{cs}\" differs from ModelExchange \"{me}\""),
+            );
         }
     }
     rep.id = id.clone();
@@ -337,11 +337,22 @@ pub fn validate_fmu(path: &Path) -> Report {
                     if !missing.is_empty() {
                         rep.error(
                             "symbols",
-                            format!("{bin}: {} of the 44 FMI 2.0 functions not exported: {}", missing.len(), missing.join(", ")),
+                            format!(
+                                "{bin}: {} of the 44 FMI 2.0 functions not exported: {}",
+                                missing.len(),
+                                missing.join(", ")
+                            ),
                         );
                     }
                     if !extra.is_empty() {
-                        rep.error("symbols", format!("{bin}: {} exported symbols are not FMI 2.0 functions: {}", extra.len(), extra.join(", ")));
+                        rep.error(
+                            "symbols",
+                            format!(
+                                "{bin}: {} exported symbols are not FMI 2.0 functions: {}",
+                                extra.len(),
+                                extra.join(", ")
+                            ),
+                        );
                     }
                 }
             }
@@ -374,7 +385,9 @@ pub fn validate_fmu(path: &Path) -> Report {
         if names.contains(DOCUMENTATION) {
             match read_entry(&mut z, DOCUMENTATION) {
                 Ok(doc) if doc == (k.documentation_html)().as_bytes() => {}
-                Ok(_) => rep.warning("documentation", format!("{DOCUMENTATION} differs from {}::documentation_html()", k.id)),
+                Ok(_) => {
+                    rep.warning("documentation", format!("{DOCUMENTATION} differs from {}::documentation_html()", k.id))
+                }
                 Err(e) => rep.error("documentation", e),
             }
         }

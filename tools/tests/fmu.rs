@@ -19,7 +19,7 @@ mod validate;
 use fmi_rs::fmi2::builder::FMU2Builder;
 use fmi_rs::fmi2::log::Logger;
 use fmi_rs::fmi2::types::{fmi2FMUstate, fmi2Status};
-use fmi_rs::fmi2::{FMU2, CS};
+use fmi_rs::fmi2::{CS, FMU2};
 use lv_reference::autopilot::Autopilot;
 use lv_reference::case_study::Gains;
 use lv_reference::design::backstepping::Variant;
@@ -68,9 +68,14 @@ fn build_writes_the_documented_layout() {
     for id in IDS {
         let f = std::fs::File::open(fmu_path(id)).unwrap();
         let mut z = zip::ZipArchive::new(f).unwrap();
-        let mut names: Vec<String> = (0..z.len()).map(|i| z.by_index(i).unwrap().name().unwrap().into_owned()).collect();
+        let mut names: Vec<String> =
+            (0..z.len()).map(|i| z.by_index(i).unwrap().name().unwrap().into_owned()).collect();
         names.sort();
-        let want = ["binaries/linux64/".to_string() + id + ".so", "documentation/index.html".into(), "modelDescription.xml".into()];
+        let want = [
+            "binaries/linux64/".to_string() + id + ".so",
+            "documentation/index.html".into(),
+            "modelDescription.xml".into(),
+        ];
         assert_eq!(names, want, "{id}");
         for i in 0..z.len() {
             let e = z.by_index(i).unwrap();
@@ -95,7 +100,8 @@ fn lvfmu_validate_fails_on_a_broken_fmu() {
     // plant's XML), but the binary is missing; and a non-zip file.
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-broken");
     std::fs::create_dir_all(&dir).unwrap();
-    let xml = lv_model_description::to_xml(lv_plant::model_info(), "2024-01-01T00:00:00Z").replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"");
+    let xml = lv_model_description::to_xml(lv_plant::model_info(), "2024-01-01T00:00:00Z")
+        .replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"");
     let so = {
         let mut z = zip::ZipArchive::new(std::fs::File::open(fmu_path("lv_pd")).unwrap()).unwrap();
         let mut f = z.by_name("binaries/linux64/lv_pd.so").unwrap();
@@ -141,7 +147,8 @@ fn exported_symbols_are_exactly_the_44_fmi2_functions() {
         assert_eq!(exported, want, "{id}: {:?}", validate::symbol_diff(&exported));
     }
     // The diff names what is wrong; a non-ELF binary is refused.
-    let mut some: std::collections::BTreeSet<String> = validate::FMI2_FUNCTIONS[1..].iter().map(|s| s.to_string()).collect();
+    let mut some: std::collections::BTreeSet<String> =
+        validate::FMI2_FUNCTIONS[1..].iter().map(|s| s.to_string()).collect();
     some.insert("rust_eh_personality".into());
     let (missing, extra) = validate::symbol_diff(&some);
     assert_eq!(missing, ["fmi2GetTypesPlatform"]);

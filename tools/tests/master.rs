@@ -130,7 +130,12 @@ fn variable_communication_steps_work_and_converge() {
     let v = master::simulate(fmu_dir(), &run, &gains, &opts).unwrap();
     assert!(v.error.is_none(), "{:?}", v.error);
     let s = summarize(&v.traj, &run.command, run.t_end, &run.convergence);
-    eprintln!("variable steps, backstepping fig6 s00: {} steps, converged {}, tracking error {:.2e} deg", v.steps, s.converged, s.tracking_error.to_degrees());
+    eprintln!(
+        "variable steps, backstepping fig6 s00: {} steps, converged {}, tracking error {:.2e} deg",
+        v.steps,
+        s.converged,
+        s.tracking_error.to_degrees()
+    );
     assert!(s.converged, "{s:?}");
 }
 
@@ -154,7 +159,18 @@ fn missing_fmus_say_run_lvfmu_build() {
 fn lvfmu_simulate_engine_fmu_writes_an_fmpy_csv() {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("master-sim.csv");
     let o = Process::new(env!("CARGO_BIN_EXE_lvfmu"))
-        .args(["simulate", "--engine", "fmu", "--scenario", "fig7", "--step", "0.01", "--output-step", "0.5", "--fmu-dir"])
+        .args([
+            "simulate",
+            "--engine",
+            "fmu",
+            "--scenario",
+            "fig7",
+            "--step",
+            "0.01",
+            "--output-step",
+            "0.5",
+            "--fmu-dir",
+        ])
         .arg(fmu_dir())
         .arg("--out")
         .arg(&out)
@@ -182,7 +198,8 @@ fn case_study_end_to_end() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     assert!(stderr.contains("[1/") && stderr.contains("inside FMU calls"), "no progress/timing on stderr:\n{stderr}");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     for fig in scenario::FIGURES {
         assert!(v.get(fig).is_some(), "report.json lacks {fig}");
         assert!(out.join("figures").join(format!("{fig}.png")).is_file(), "{fig}.png");
@@ -210,5 +227,8 @@ fn case_study_end_to_end() {
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("FMU co-simulation") && md.contains("Where they disagree"), "{md}");
-    assert!(out.join("csv").join("fig4-s00.csv").is_file() && out.join("csv").join("reference").join("fig4-s00.csv").is_file());
+    assert!(
+        out.join("csv").join("fig4-s00.csv").is_file()
+            && out.join("csv").join("reference").join("fig4-s00.csv").is_file()
+    );
 }

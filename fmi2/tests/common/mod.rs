@@ -249,7 +249,12 @@ pub fn guid() -> String {
 }
 
 /// Instantiates with the given arguments; returns the component (maybe NULL) and the log.
-pub fn instantiate_with(name: Option<&str>, ty: fmi2Type, guid: Option<&str>, logging_on: bool) -> (fmi2Component, Box<Log>) {
+pub fn instantiate_with(
+    name: Option<&str>,
+    ty: fmi2Type,
+    guid: Option<&str>,
+    logging_on: bool,
+) -> (fmi2Component, Box<Log>) {
     let log = Box::<Log>::default();
     let cb = callbacks(&log);
     let name = name.map(|n| CString::new(n).unwrap());

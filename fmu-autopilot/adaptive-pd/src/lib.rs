@@ -16,7 +16,6 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-
 use lv_fmi2::{Model, Values};
 use lv_model_description::{units, BaseUnit, Causality, ModelInfo, UnitDef, VarDef, Variability};
 use lv_reference::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Measurement};
@@ -56,13 +55,8 @@ pub const ATOL: f64 = 1e-14;
 /// blocking the importer for seconds (a normal 10 ms step takes a handful).
 pub const MAX_STEPS_PER_DO_STEP: usize = 200_000;
 
-const PER_S2: UnitDef = UnitDef {
-    name: "1/s2",
-    base: BaseUnit { s: -2, ..BaseUnit::NONE },
-    factor: 1.0,
-    offset: 0.0,
-    display_units: &[],
-};
+const PER_S2: UnitDef =
+    UnitDef { name: "1/s2", base: BaseUnit { s: -2, ..BaseUnit::NONE }, factor: 1.0, offset: 0.0, display_units: &[] };
 static UNITS: [UnitDef; 4] = [units::RAD, units::RAD_PER_S, units::S, PER_S2];
 
 /// Section 5.3's design (computed once).
@@ -87,7 +81,13 @@ fn input(name: &'static str, vr: u32, unit: &'static str, display: &'static str,
     }
 }
 
-fn output(name: &'static str, vr: u32, unit: Option<&'static str>, display: Option<&'static str>, d: &'static str) -> VarDef {
+fn output(
+    name: &'static str,
+    vr: u32,
+    unit: Option<&'static str>,
+    display: Option<&'static str>,
+    d: &'static str,
+) -> VarDef {
     VarDef {
         name,
         vr,
@@ -170,7 +170,8 @@ pub fn model_info() -> &'static ModelInfo {
     INFO.get_or_init(|| ModelInfo {
         model_name: "lv_adaptive_pd",
         model_identifier: "lv_adaptive_pd",
-        description: "Adaptive PD (MRAC) pitch autopilot: Δc = −Ka x + La Θc (Eqs 60-62) with a second-order reference model",
+        description:
+            "Adaptive PD (MRAC) pitch autopilot: Δc = −Ka x + La Θc (Eqs 60-62) with a second-order reference model",
         author: "lvfmu",
         variables: Box::leak(variables().into_boxed_slice()),
         outputs_depend_on: &DEPS,
@@ -254,7 +255,10 @@ impl AdaptivePdFmu {
     fn write_outputs(&self, v: &mut Values, ap: &AdaptivePd, m: &Measurement) -> Result<(), String> {
         let dc = ap.command(m, &self.xs);
         if !dc.is_finite() {
-            return Err(format!("delta_c = {dc} is not finite (Ka = [{}, {}], La = {})", self.xs[0], self.xs[1], self.xs[2]));
+            return Err(format!(
+                "delta_c = {dc} is not finite (Ka = [{}, {}], La = {})",
+                self.xs[0], self.xs[1], self.xs[2]
+            ));
         }
         v.set_real(vr::DELTA_C, dc)?;
         for (k, (vr, x)) in [vr::KA_THETA, vr::KA_Q, vr::LA, vr::THETA_M, vr::Q_M].iter().zip(self.xs).enumerate() {
@@ -308,7 +312,8 @@ impl Model for AdaptivePdFmu {
             self.xs[4] = m.q;
         }
         let held = HeldAutopilot { autopilot: &ap, measurement: m };
-        let tol = Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: MAX_STEPS_PER_DO_STEP };
+        let tol =
+            Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: MAX_STEPS_PER_DO_STEP };
         let mut integ = Dopri5::new(tol);
         let mut xs = self.xs;
         let mut tt = t;

@@ -16,7 +16,6 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-
 use lv_fmi2::{Model, Values};
 use lv_model_description::{units, Causality, ModelInfo, VarDef, VarType, Variability};
 use lv_reference::autopilot::BacksteppingLaw;
@@ -182,10 +181,8 @@ fn variables() -> Vec<VarDef> {
     v
 }
 
-static DEPS: [(u32, &[u32]); 2] = [
-    (vr::DELTA_C, &[vr::THETA, vr::Q, vr::DELTA, vr::THETA_C]),
-    (vr::Y, &[vr::THETA, vr::Q, vr::DELTA, vr::THETA_C]),
-];
+static DEPS: [(u32, &[u32]); 2] =
+    [(vr::DELTA_C, &[vr::THETA, vr::Q, vr::DELTA, vr::THETA_C]), (vr::Y, &[vr::THETA, vr::Q, vr::DELTA, vr::THETA_C])];
 
 /// The variable table of the backstepping FMU (built once; every gain computed).
 pub fn model_info() -> &'static ModelInfo {
@@ -193,7 +190,8 @@ pub fn model_info() -> &'static ModelInfo {
     INFO.get_or_init(|| ModelInfo {
         model_name: "lv_backstepping",
         model_identifier: "lv_backstepping",
-        description: "Robust backstepping pitch autopilot accounting for the actuator lag: Δc = −κ(y) (Eqs 34, 35, 47, 54, 55)",
+        description:
+            "Robust backstepping pitch autopilot accounting for the actuator lag: Δc = −κ(y) (Eqs 34, 35, 47, 54, 55)",
         author: "lvfmu",
         variables: Box::leak(variables().into_boxed_slice()),
         outputs_depend_on: &DEPS,

@@ -241,7 +241,12 @@ fn sampled_gain_set_through_the_fmus_converges_on_every_sample_of_i3_and_i4() {
             for run in lv_reference::scenario::runs(fig, 20, 1).unwrap() {
                 let (end, tail, max_delta) = co_simulate(&run, t_end, h);
                 assert!(tail < tol, "h = {h}, {}: max |θ − θc| over the last 10 % = {tail:e} (end {end:e})", run.id);
-                assert!(max_delta < 10f64.to_radians(), "h = {h}, {}: max |Δ| = {} deg", run.id, max_delta.to_degrees());
+                assert!(
+                    max_delta < 10f64.to_radians(),
+                    "h = {h}, {}: max |Δ| = {} deg",
+                    run.id,
+                    max_delta.to_degrees()
+                );
             }
         }
     }

@@ -9,7 +9,6 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-
 use lv_fmi2::{Model, Values};
 use lv_model_description::{units, Causality, ModelInfo, VarDef, Variability};
 use lv_reference::autopilot::{Autopilot, Measurement, Pd};
@@ -132,8 +131,12 @@ pub fn documentation_html() -> String {
 
 fn check_gain(vr: u32, x: f64) -> Result<(), String> {
     match vr {
-        vr::KP if !(x > 0.0 && x.is_finite()) => Err(format!("parameter `kp` = {x} is not allowed: expected kp > 0 (Theorem 1)")),
-        vr::KD if !(x > 0.0 && x.is_finite()) => Err(format!("parameter `kd` = {x} is not allowed: expected kd > 0 s (Theorem 1)")),
+        vr::KP if !(x > 0.0 && x.is_finite()) => {
+            Err(format!("parameter `kp` = {x} is not allowed: expected kp > 0 (Theorem 1)"))
+        }
+        vr::KD if !(x > 0.0 && x.is_finite()) => {
+            Err(format!("parameter `kd` = {x} is not allowed: expected kd > 0 s (Theorem 1)"))
+        }
         _ => Ok(()),
     }
 }
@@ -150,7 +153,10 @@ fn compute(v: &mut Values, t: f64) -> Result<(), String> {
     let m = Measurement { t, theta: v.real(vr::THETA)?, q: v.real(vr::Q)?, delta: 0.0, theta_c: v.real(vr::THETA_C)? };
     let dc = Pd { kp, kd }.command(&m, &[]);
     if !dc.is_finite() {
-        return Err(format!("delta_c = {dc} is not finite (theta = {}, q = {}, theta_c = {})", m.theta, m.q, m.theta_c));
+        return Err(format!(
+            "delta_c = {dc} is not finite (theta = {}, q = {}, theta_c = {})",
+            m.theta, m.q, m.theta_c
+        ));
     }
     v.set_real(vr::DELTA_C, dc)
 }

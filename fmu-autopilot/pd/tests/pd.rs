@@ -164,6 +164,9 @@ fn closed_loop_with_the_plant_matches_simulate_sampled() {
         let mut p2 = Dopri5::new(tol);
         let mut a2 = Dopri5::new(tol);
         let kept = simulate_sampled(&lp, &x0, t_end, h, &mut p2, &mut a2);
-        println!("tau_a = {tau}: FMU vs simulate_sampled(fresh Dopri5 per step) {d:e}; vs one Dopri5 kept across steps {:e}", max_diff(&fmu, &kept));
+        println!(
+            "tau_a = {tau}: FMU vs simulate_sampled(fresh Dopri5 per step) {d:e}; vs one Dopri5 kept across steps {:e}",
+            max_diff(&fmu, &kept)
+        );
     }
 }

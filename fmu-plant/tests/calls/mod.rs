@@ -32,30 +32,44 @@ pub const REACHABLE: [S; 7] =
 /// GetVersion and Instantiate have no instance); Model Exchange functions are in no CS state.
 pub fn standard_states(f: &str) -> Option<&'static [S]> {
     use S::*;
-    const FMU_STATE: &[S] = &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error];
+    const FMU_STATE: &[S] =
+        &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error];
     const GETTERS: &[S] = &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error];
     const SETTERS: &[S] = &[Instantiated, InitializationMode, StepComplete];
     Some(match f {
         "fmi2GetTypesPlatform" | "fmi2GetVersion" | "fmi2Instantiate" => return None,
-        "fmi2SetDebugLogging" => {
-            &[Instantiated, InitializationMode, StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated, Error]
-        }
+        "fmi2SetDebugLogging" => &[
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            StepInProgress,
+            StepFailed,
+            StepCanceled,
+            Terminated,
+            Error,
+        ],
         "fmi2FreeInstance" | "fmi2Reset" => FMU_STATE,
         "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => &[Instantiated],
         "fmi2ExitInitializationMode" => &[InitializationMode],
         "fmi2Terminate" => &[StepComplete, StepFailed],
         "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => GETTERS,
         "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => SETTERS,
-        "fmi2GetFMUstate" | "fmi2SetFMUstate" | "fmi2FreeFMUstate" | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => FMU_STATE,
+        "fmi2GetFMUstate"
+        | "fmi2SetFMUstate"
+        | "fmi2FreeFMUstate"
+        | "fmi2SerializedFMUstateSize"
+        | "fmi2SerializeFMUstate"
+        | "fmi2DeSerializeFMUstate" => FMU_STATE,
         "fmi2GetDirectionalDerivative" => GETTERS,
         "fmi2SetRealInputDerivatives" => SETTERS,
         "fmi2GetRealOutputDerivatives" => &[StepComplete, StepFailed, StepCanceled, Terminated, Error],
         "fmi2DoStep" => &[StepComplete],
         "fmi2CancelStep" => &[StepInProgress],
-        "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus" => {
-            &[StepComplete, StepInProgress, StepFailed, Terminated]
-        }
+        "fmi2GetStatus"
+        | "fmi2GetRealStatus"
+        | "fmi2GetIntegerStatus"
+        | "fmi2GetBooleanStatus"
+        | "fmi2GetStringStatus" => &[StepComplete, StepInProgress, StepFailed, Terminated],
         _ if FUNCS[ME_FUNCS].contains(&f) => &[],
         _ => panic!("unknown function {f}"),
     })
@@ -65,7 +79,13 @@ pub fn standard_states(f: &str) -> Option<&'static [S]> {
 /// return fmi2Error with a log line in every state.
 pub fn unsupported(f: &str) -> bool {
     FUNCS[ME_FUNCS].contains(&f)
-        || matches!(f, "fmi2GetDirectionalDerivative" | "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" | "fmi2CancelStep")
+        || matches!(
+            f,
+            "fmi2GetDirectionalDerivative"
+                | "fmi2SetRealInputDerivatives"
+                | "fmi2GetRealOutputDerivatives"
+                | "fmi2CancelStep"
+        )
 }
 
 /// The raw FMI 2.0 C API of one FMU.
@@ -75,7 +95,16 @@ pub trait Api {
     unsafe fn get_types_platform(&self) -> *const c_char;
     unsafe fn get_version(&self) -> *const c_char;
     unsafe fn set_debug_logging(&self, c: C, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> St;
-    unsafe fn instantiate(&self, name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, cb: *const fmi2CallbackFunctions, vis: fmi2Boolean, log: fmi2Boolean) -> C;
+    unsafe fn instantiate(
+        &self,
+        name: fmi2String,
+        ty: fmi2Type,
+        guid: fmi2String,
+        res: fmi2String,
+        cb: *const fmi2CallbackFunctions,
+        vis: fmi2Boolean,
+        log: fmi2Boolean,
+    ) -> C;
     unsafe fn free_instance(&self, c: C);
     unsafe fn setup_experiment(&self, c: C, td: fmi2Boolean, tol: f64, start: f64, sd: fmi2Boolean, stop: f64) -> St;
     unsafe fn enter_initialization_mode(&self, c: C) -> St;
@@ -96,11 +125,21 @@ pub trait Api {
     unsafe fn serialized_fmu_state_size(&self, c: C, s: fmi2FMUstate, n: *mut usize) -> St;
     unsafe fn serialize_fmu_state(&self, c: C, s: fmi2FMUstate, b: *mut fmi2Byte, n: usize) -> St;
     unsafe fn de_serialize_fmu_state(&self, c: C, b: *const fmi2Byte, n: usize, s: *mut fmi2FMUstate) -> St;
-    unsafe fn get_directional_derivative(&self, c: C, u: *const u32, nu: usize, k: *const u32, nk: usize, dk: *const f64, du: *mut f64) -> St;
+    unsafe fn get_directional_derivative(
+        &self,
+        c: C,
+        u: *const u32,
+        nu: usize,
+        k: *const u32,
+        nk: usize,
+        dk: *const f64,
+        du: *mut f64,
+    ) -> St;
     /// Model Exchange function `FUNCS[ME_FUNCS.start + k]`, with `buf`/`n` as its array argument
     /// (and `x` as its real or boolean scalar).
     unsafe fn model_exchange(&self, c: C, k: usize, buf: *mut f64, n: usize, x: f64) -> St;
-    unsafe fn set_real_input_derivatives(&self, c: C, vr: *const u32, n: usize, order: *const i32, v: *const f64) -> St;
+    unsafe fn set_real_input_derivatives(&self, c: C, vr: *const u32, n: usize, order: *const i32, v: *const f64)
+        -> St;
     unsafe fn get_real_output_derivatives(&self, c: C, vr: *const u32, n: usize, order: *const i32, v: *mut f64) -> St;
     unsafe fn do_step(&self, c: C, t: f64, h: f64, no_prior: fmi2Boolean) -> St;
     unsafe fn cancel_step(&self, c: C) -> St;
@@ -136,7 +175,16 @@ impl<M: Model> Api for Glue<M> {
     unsafe fn set_debug_logging(&self, c: C, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> St {
         unsafe { g::set_debug_logging::<M>(c, on, n, cats) }
     }
-    unsafe fn instantiate(&self, name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, cb: *const fmi2CallbackFunctions, vis: fmi2Boolean, log: fmi2Boolean) -> C {
+    unsafe fn instantiate(
+        &self,
+        name: fmi2String,
+        ty: fmi2Type,
+        guid: fmi2String,
+        res: fmi2String,
+        cb: *const fmi2CallbackFunctions,
+        vis: fmi2Boolean,
+        log: fmi2Boolean,
+    ) -> C {
         unsafe { g::instantiate::<M>(name, ty, guid, res, cb, vis, log) }
     }
     unsafe fn free_instance(&self, c: C) {
@@ -199,13 +247,29 @@ impl<M: Model> Api for Glue<M> {
     unsafe fn de_serialize_fmu_state(&self, c: C, b: *const fmi2Byte, n: usize, s: *mut fmi2FMUstate) -> St {
         unsafe { g::de_serialize_fmu_state::<M>(c, b, n, s) }
     }
-    unsafe fn get_directional_derivative(&self, c: C, u: *const u32, nu: usize, k: *const u32, nk: usize, dk: *const f64, du: *mut f64) -> St {
+    unsafe fn get_directional_derivative(
+        &self,
+        c: C,
+        u: *const u32,
+        nu: usize,
+        k: *const u32,
+        nk: usize,
+        dk: *const f64,
+        du: *mut f64,
+    ) -> St {
         unsafe { g::get_directional_derivative::<M>(c, u, nu, k, nk, dk, du) }
     }
     unsafe fn model_exchange(&self, c: C, k: usize, _buf: *mut f64, _n: usize, _x: f64) -> St {
         unsafe { g::model_exchange_unsupported::<M>(c, FUNCS[ME_FUNCS.start + k]) }
     }
-    unsafe fn set_real_input_derivatives(&self, c: C, vr: *const u32, n: usize, order: *const i32, v: *const f64) -> St {
+    unsafe fn set_real_input_derivatives(
+        &self,
+        c: C,
+        vr: *const u32,
+        n: usize,
+        order: *const i32,
+        v: *const f64,
+    ) -> St {
         unsafe { g::set_real_input_derivatives::<M>(c, vr, n, order, v) }
     }
     unsafe fn get_real_output_derivatives(&self, c: C, vr: *const u32, n: usize, order: *const i32, v: *mut f64) -> St {
@@ -329,7 +393,16 @@ impl Api for Lib {
     unsafe fn set_debug_logging(&self, c: C, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> St {
         unsafe { (self.f.set_debug_logging)(c, on, n, cats) }
     }
-    unsafe fn instantiate(&self, name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, cb: *const fmi2CallbackFunctions, vis: fmi2Boolean, log: fmi2Boolean) -> C {
+    unsafe fn instantiate(
+        &self,
+        name: fmi2String,
+        ty: fmi2Type,
+        guid: fmi2String,
+        res: fmi2String,
+        cb: *const fmi2CallbackFunctions,
+        vis: fmi2Boolean,
+        log: fmi2Boolean,
+    ) -> C {
         unsafe { (self.f.instantiate)(name, ty, guid, res, cb, vis, log) }
     }
     unsafe fn free_instance(&self, c: C) {
@@ -392,7 +465,16 @@ impl Api for Lib {
     unsafe fn de_serialize_fmu_state(&self, c: C, b: *const fmi2Byte, n: usize, s: *mut fmi2FMUstate) -> St {
         unsafe { (self.f.de_ser)(c, b, n, s) }
     }
-    unsafe fn get_directional_derivative(&self, c: C, u: *const u32, nu: usize, k: *const u32, nk: usize, dk: *const f64, du: *mut f64) -> St {
+    unsafe fn get_directional_derivative(
+        &self,
+        c: C,
+        u: *const u32,
+        nu: usize,
+        k: *const u32,
+        nk: usize,
+        dk: *const f64,
+        du: *mut f64,
+    ) -> St {
         unsafe { (self.f.dir_der)(c, u, nu, k, nk, dk, du) }
     }
     unsafe fn model_exchange(&self, c: C, k: usize, buf: *mut f64, n: usize, x: f64) -> St {
@@ -421,7 +503,14 @@ impl Api for Lib {
             }
         }
     }
-    unsafe fn set_real_input_derivatives(&self, c: C, vr: *const u32, n: usize, order: *const i32, v: *const f64) -> St {
+    unsafe fn set_real_input_derivatives(
+        &self,
+        c: C,
+        vr: *const u32,
+        n: usize,
+        order: *const i32,
+        v: *const f64,
+    ) -> St {
         unsafe { (self.f.set_rid)(c, vr, n, order, v) }
     }
     unsafe fn get_real_output_derivatives(&self, c: C, vr: *const u32, n: usize, order: *const i32, v: *mut f64) -> St {
@@ -488,7 +577,15 @@ impl<'a> Inst<'a> {
         let cb = callbacks(&log);
         let guid = CString::new(token(api.info())).unwrap();
         let c = unsafe {
-            api.instantiate(c"conf".as_ptr(), fmi2Type::fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &*cb, fmi2False, fmi2False)
+            api.instantiate(
+                c"conf".as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &*cb,
+                fmi2False,
+                fmi2False,
+            )
         };
         assert!(!c.is_null(), "{}: instantiate failed: {:?}", api.label(), log.0.lock().unwrap());
         Inst { api, c, log, cb }
@@ -563,12 +660,16 @@ impl<'a> Inst<'a> {
         let mut n = 0usize;
         assert_eq!(unsafe { self.api.serialized_fmu_state_size(self.c, st, &mut n) }, St::fmi2OK);
         let mut buf = vec![0u8; n];
-        assert_eq!(unsafe { self.api.serialize_fmu_state(self.c, st, buf.as_mut_ptr() as *mut fmi2Byte, n) }, St::fmi2OK);
+        assert_eq!(
+            unsafe { self.api.serialize_fmu_state(self.c, st, buf.as_mut_ptr() as *mut fmi2Byte, n) },
+            St::fmi2OK
+        );
         buf
     }
     pub fn deserialize(&self, bytes: &[u8]) -> (St, fmi2FMUstate) {
         let mut st: fmi2FMUstate = std::ptr::null_mut();
-        let r = unsafe { self.api.de_serialize_fmu_state(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut st) };
+        let r =
+            unsafe { self.api.de_serialize_fmu_state(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut st) };
         (r, st)
     }
 }

@@ -145,7 +145,15 @@ impl Lib {
         let name = CString::new(name).unwrap();
         // SAFETY: valid strings and callbacks (copied by the FMU).
         let c = unsafe {
-            (self.instantiate)(name.as_ptr(), fmi2Type::fmi2CoSimulation, self.guid.as_ptr(), std::ptr::null(), &cb, fmi2False, fmi2False)
+            (self.instantiate)(
+                name.as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                self.guid.as_ptr(),
+                std::ptr::null(),
+                &cb,
+                fmi2False,
+                fmi2False,
+            )
         };
         assert!(!c.is_null(), "{}: fmi2Instantiate returned NULL", self.info.model_identifier);
         Inst { lib: self, c }

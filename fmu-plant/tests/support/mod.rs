@@ -74,7 +74,15 @@ impl<M: Model> Fmu<M> {
         };
         let guid = CString::new(token(M::info())).unwrap();
         let c = unsafe {
-            g::instantiate::<M>(c"test".as_ptr(), fmi2Type::fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb, fmi2False, fmi2False)
+            g::instantiate::<M>(
+                c"test".as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &cb,
+                fmi2False,
+                fmi2False,
+            )
         };
         assert!(!c.is_null(), "instantiate failed: {:?}", log.0.lock().unwrap());
         Fmu { c, log, _m: PhantomData }
@@ -170,7 +178,8 @@ impl<M: Model> Fmu<M> {
     }
     pub fn deserialize(&self, bytes: &[u8]) -> fmi2FMUstate {
         let mut st: fmi2FMUstate = std::ptr::null_mut();
-        let r = unsafe { g::de_serialize_fmu_state::<M>(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut st) };
+        let r =
+            unsafe { g::de_serialize_fmu_state::<M>(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut st) };
         assert_eq!(r, OK, "{}", self.last_error());
         st
     }

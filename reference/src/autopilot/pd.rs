@@ -24,10 +24,7 @@ impl Autopilot for Pd {
 pub fn lyapunov_eq10(kp: f64, kd: f64, g: f64, delta_max: f64, theta_err: f64, q: f64) -> f64 {
     // ∫₀^a sin(sat s) ds is even in a; for |a| <= Δ̄ it is 1 − cos a, beyond it grows linearly.
     let a = (kp * theta_err + kd * q).abs();
-    let integral = if a <= delta_max {
-        1.0 - a.cos()
-    } else {
-        1.0 - delta_max.cos() + (a - delta_max) * delta_max.sin()
-    };
+    let integral =
+        if a <= delta_max { 1.0 - a.cos() } else { 1.0 - delta_max.cos() + (a - delta_max) * delta_max.sin() };
     kp * q * q + 2.0 * g * integral
 }

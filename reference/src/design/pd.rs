@@ -31,11 +31,7 @@ pub struct PdDesign {
 /// Eq 59: kp = ω̲n²/G̲, kd = 2ζ̲ω̲n/G̲. Since ωn = √(G kp) and ζ = G kd/(2ωn) = ζ̲√(G/G̲) grow with
 /// G, the bounds hold for every G ≥ G̲: the design uses the *lower* bound of G.
 pub fn design_pd(specs: &PdSpecs, g: Interval) -> PdDesign {
-    PdDesign {
-        kp: specs.omega_min.powi(2) / g.lo,
-        kd: 2.0 * specs.zeta_min * specs.omega_min / g.lo,
-        g_min: g.lo,
-    }
+    PdDesign { kp: specs.omega_min.powi(2) / g.lo, kd: 2.0 * specs.zeta_min * specs.omega_min / g.lo, g_min: g.lo }
 }
 
 /// Step-response metrics of Eq 58 (unit step).

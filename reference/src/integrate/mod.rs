@@ -75,7 +75,9 @@ impl fmt::Display for SolveError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SolveError::StepTooSmall { t, h } => write!(f, "step size {h:e} s too small at t = {t} s"),
-            SolveError::TooManySteps { t, steps } => write!(f, "{steps} steps taken without reaching the end; stopped at t = {t} s"),
+            SolveError::TooManySteps { t, steps } => {
+                write!(f, "{steps} steps taken without reaching the end; stopped at t = {t} s")
+            }
             SolveError::NonFinite { t } => write!(f, "state became non-finite at t = {t} s"),
             SolveError::NewtonFailed { t, h } => write!(f, "Newton iteration failed at t = {t} s (h = {h:e} s)"),
         }

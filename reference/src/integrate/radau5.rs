@@ -418,7 +418,16 @@ fn residual(n: usize, hd: f64, z: &[f64], fz: &[f64], r: &mut [f64]) {
 
 /// Evaluates f at the stages x0 + z_j into `fz`. False on a non-finite value.
 #[allow(clippy::too_many_arguments)]
-fn eval_stages(sys: &dyn OdeSystem, t0: f64, x0: &[f64], hd: f64, z: &[f64], fz: &mut [f64], ys: &mut [f64], stats: &mut Stats) -> bool {
+fn eval_stages(
+    sys: &dyn OdeSystem,
+    t0: f64,
+    x0: &[f64],
+    hd: f64,
+    z: &[f64],
+    fz: &mut [f64],
+    ys: &mut [f64],
+    stats: &mut Stats,
+) -> bool {
     let n = x0.len();
     for j in 0..3 {
         for i in 0..n {
@@ -690,7 +699,13 @@ impl Radau5 {
                 }
                 eval_jac(sys, t0 + C[j] * hd, &w.ys, &w.fz[j * n..(j + 1) * n], &mut w.stage_jac[j], &mut self.stats);
             }
-            if !factor_stage_matrix(n, hd, [&w.stage_jac[0], &w.stage_jac[1], &w.stage_jac[2]], &mut self.stats, &mut w.lu_x) {
+            if !factor_stage_matrix(
+                n,
+                hd,
+                [&w.stage_jac[0], &w.stage_jac[1], &w.stage_jac[2]],
+                &mut self.stats,
+                &mut w.lu_x,
+            ) {
                 return Newton::Failed { fac: 0.5 };
             }
             if !newton_solve(&w.lu_x, n, hd, &w.r, &mut w.dz) {
@@ -787,7 +802,15 @@ impl Radau5 {
 
     /// Embedded error estimate, filtered by (I − h γ0 J)⁻¹ (`lu_e`); `refine` re-evaluates f at
     /// x0 + err when the first estimate fails.
-    fn error_estimate(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, lu_e: &Lu, itol: &Tolerances, refine: bool) -> f64 {
+    fn error_estimate(
+        &mut self,
+        sys: &dyn OdeSystem,
+        t0: f64,
+        hd: f64,
+        lu_e: &Lu,
+        itol: &Tolerances,
+        refine: bool,
+    ) -> f64 {
         let n = self.n;
         let w = &mut self.w;
         for i in 0..n {
@@ -832,7 +855,15 @@ impl Radau5 {
     }
 
     /// [`Radau5::solve_stages`] with the storage `lu` for the simplified Newton matrix.
-    fn solve_stages_with(&mut self, sys: &dyn OdeSystem, t0: f64, hd: f64, fnewt: f64, extrapolate: bool, lu: &mut Lu) -> Newton {
+    fn solve_stages_with(
+        &mut self,
+        sys: &dyn OdeSystem,
+        t0: f64,
+        hd: f64,
+        fnewt: f64,
+        extrapolate: bool,
+        lu: &mut Lu,
+    ) -> Newton {
         let n = self.n;
         let mut refreshed = false;
         loop {
@@ -923,7 +954,11 @@ impl Integrator for Radau5 {
             if !(h > h_min) {
                 self.h = 0.0;
                 self.cont_valid = false;
-                return Err(if newton_failed { SolveError::NewtonFailed { t: *t, h } } else { SolveError::StepTooSmall { t: *t, h } });
+                return Err(if newton_failed {
+                    SolveError::NewtonFailed { t: *t, h }
+                } else {
+                    SolveError::StepTooSmall { t: *t, h }
+                });
             }
             let last = h * 1.01 >= remaining;
             let hs = if last { remaining } else { h };
@@ -977,10 +1012,15 @@ impl Integrator for Radau5 {
                 }
             }
             self.stats.lu_decomps += 1;
-            let err = if lu_e.factor() { self.error_estimate(sys, t0, hd, &lu_e, &itol, first || last_rejected) } else { f64::INFINITY };
+            let err = if lu_e.factor() {
+                self.error_estimate(sys, t0, hd, &lu_e, &itol, first || last_rejected)
+            } else {
+                f64::INFINITY
+            };
             self.w.lu_e = lu_e;
 
-            let fac = SAFE.min(SAFE * (1.0 + 2.0 * NIT_SIMPLIFIED as f64) / (iters as f64 + 2.0 * NIT_SIMPLIFIED as f64));
+            let fac =
+                SAFE.min(SAFE * (1.0 + 2.0 * NIT_SIMPLIFIED as f64) / (iters as f64 + 2.0 * NIT_SIMPLIFIED as f64));
             let mut quot = (err.powf(0.25) / fac).clamp(1.0 / GROW_MAX, SHRINK_MAX);
             if !quot.is_finite() {
                 quot = SHRINK_MAX;
@@ -999,7 +1039,8 @@ impl Integrator for Radau5 {
                 self.stats.accepted += 1;
                 // Gustafsson's predictive controller.
                 if self.h_acc > 0.0 {
-                    let facgus = ((self.h_acc / hs) * (err * err / self.err_acc).powf(0.25) / SAFE).clamp(1.0 / GROW_MAX, SHRINK_MAX);
+                    let facgus = ((self.h_acc / hs) * (err * err / self.err_acc).powf(0.25) / SAFE)
+                        .clamp(1.0 / GROW_MAX, SHRINK_MAX);
                     if facgus.is_finite() {
                         quot = quot.max(facgus);
                     }

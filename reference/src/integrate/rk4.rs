@@ -24,7 +24,16 @@ pub struct Rk4 {
 impl Rk4 {
     /// An RK4 integrator with step `h`.
     pub fn new(h: f64) -> Self {
-        Self { h, stats: Stats::default(), k1: Vec::new(), k2: Vec::new(), k3: Vec::new(), k4: Vec::new(), xs: Vec::new(), x_new: Vec::new() }
+        Self {
+            h,
+            stats: Stats::default(),
+            k1: Vec::new(),
+            k2: Vec::new(),
+            k3: Vec::new(),
+            k4: Vec::new(),
+            xs: Vec::new(),
+            x_new: Vec::new(),
+        }
     }
 
     fn ensure(&mut self, n: usize) {
