@@ -8,14 +8,7 @@ use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::scenario::{self, AutopilotKind};
 
-mod case_study;
-mod design_cmd;
-mod fmu_build;
-// Parts of its API (Slave::get, Master::connections) are used by tests/master.rs only.
-#[allow(dead_code)]
-mod master;
-mod plot;
-mod validate;
+use lvfmu::{case_study, design_cmd, fmu_build, master, validate};
 
 #[derive(Parser)]
 #[command(

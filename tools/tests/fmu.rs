@@ -9,12 +9,8 @@
 //! modelDescription.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[allow(dead_code)]
-#[path = "../src/fmu_build.rs"]
-mod fmu_build;
-#[allow(dead_code)]
-#[path = "../src/validate.rs"]
-mod validate;
+use lvfmu::fmu_build;
+use lvfmu::validate;
 
 use fmi_rs::fmi2::builder::FMU2Builder;
 use fmi_rs::fmi2::log::Logger;

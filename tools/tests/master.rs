@@ -3,9 +3,7 @@
 //! FMU's log, and `lvfmu case-study` end to end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[allow(dead_code)]
-#[path = "../src/master.rs"]
-mod master;
+use lvfmu::master;
 
 use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
 use lv_reference::design::backstepping::Variant;
