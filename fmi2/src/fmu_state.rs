@@ -34,6 +34,93 @@ const MAX_TOKEN_LEN: usize = 64;
 /// Upper bound for any count field (far above any real table).
 const MAX_COUNT: usize = 1 << 24;
 
+/// Why [`Snapshot::restore`] refused a state. The variants say what happened to the instance:
+/// see [`RestoreError::left_instance_unchanged`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RestoreError {
+    /// The state was taken from another FMU (another token). Nothing was changed.
+    #[error("the FMU state belongs to another FMU (token {state_token}, this FMU is {fmu_token})")]
+    ForeignFmu { state_token: String, fmu_token: String },
+    /// The state holds another number of Real/Integer/Boolean values than this FMU's table.
+    /// Nothing was changed.
+    #[error("the FMU state does not match this FMU's variables")]
+    ShapeMismatch,
+    /// The model's `set_state` refused the model state (its message). The model may be partly
+    /// changed: the caller puts the instance into state error.
+    #[error("the model refused the state: {0}")]
+    ModelRefused(String),
+}
+
+impl RestoreError {
+    /// Whether the instance is exactly as before the call (a refused argument, fmi2Error
+    /// without a state change) rather than possibly half-restored (state error).
+    pub fn left_instance_unchanged(&self) -> bool {
+        match self {
+            RestoreError::ForeignFmu { .. } | RestoreError::ShapeMismatch => true,
+            RestoreError::ModelRefused(_) => false,
+        }
+    }
+}
+
+/// Why [`Snapshot::serialize`] failed (only for tables far larger than any real one).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SerializeError {
+    #[error("token too long")]
+    TokenTooLong,
+    #[error("too many {what} ({count}) to serialize")]
+    TooMany { what: &'static str, count: usize },
+}
+
+/// Why [`Snapshot::deserialize`] refused bytes. Every variant means "not a usable state of this
+/// FMU"; the message names the field that is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DeserializeError {
+    #[error("{len} bytes is too short for a serialized FMU state (at least {min})")]
+    TooShort { len: usize, min: usize },
+    #[error("checksum mismatch: the serialized FMU state is corrupted or truncated")]
+    Checksum,
+    #[error("not a serialized FMU state of an lvfmu FMU (bad magic bytes)")]
+    BadMagic,
+    #[error("unsupported serialized FMU state format version {0} (this FMU reads {FORMAT_VERSION})")]
+    UnsupportedVersion(u16),
+    #[error("token length {0} out of range")]
+    TokenLength(usize),
+    #[error("the serialized FMU state belongs to another FMU (token {state_token}, this FMU is {fmu_token})")]
+    ForeignFmu { state_token: String, fmu_token: String },
+    #[error("invalid machine state {0}")]
+    InvalidMachineState(u8),
+    #[error("a state saved in state {} cannot be restored", .0.name())]
+    NotRestorable(MachineState),
+    #[error("invalid flags {0:#x}")]
+    InvalidFlags(u8),
+    /// A time field (`what`) that must be finite is not.
+    #[error("invalid {what} {value} in the serialized FMU state")]
+    NonFiniteTime { what: &'static str, value: f64 },
+    /// (reals, integers, booleans) in the bytes vs in this FMU's table.
+    #[error(
+        "the serialized FMU state has {} reals, {} integers, {} booleans; this FMU has {}, {}, {}",
+        .found.0, .found.1, .found.2, .expected.0, .expected.1, .expected.2
+    )]
+    ShapeMismatch { found: (usize, usize, usize), expected: (usize, usize, usize) },
+    #[error("length fields overflow")]
+    LengthFieldsOverflow,
+    #[error("length fields announce {announced} payload bytes but {present} are present")]
+    PayloadLength { announced: usize, present: usize },
+    #[error("non-finite Real value {0} in the serialized FMU state")]
+    NonFiniteReal(f64),
+    #[error("invalid boolean byte {0}")]
+    InvalidBoolean(u8),
+    #[error("count {0} out of range")]
+    CountOutOfRange(usize),
+    #[error("unexpected end of the serialized FMU state")]
+    UnexpectedEnd,
+    #[error("length overflow")]
+    LengthOverflow,
+    /// Cannot happen (a slice of checked length did not convert to an array).
+    #[error("internal: {0}")]
+    Internal(&'static str),
+}
+
 /// The data of one FMU state. Boxed behind an `fmi2FMUstate`.
 #[repr(C)]
 #[derive(Debug, Clone, PartialEq)]
@@ -77,18 +164,16 @@ impl Snapshot {
     }
 
     /// Restores `inst` from the snapshot. On `Err` nothing was changed unless the model's
-    /// `set_state` failed (then the caller puts the instance into the error state).
-    pub(crate) fn restore<M: Model>(&self, inst: &mut Instance<M>) -> Result<(), (bool, String)> {
+    /// `set_state` failed ([`RestoreError::ModelRefused`]: then the caller puts the instance
+    /// into the error state).
+    pub(crate) fn restore<M: Model>(&self, inst: &mut Instance<M>) -> Result<(), RestoreError> {
         if self.token != inst.token {
-            return Err((
-                false,
-                format!("the FMU state belongs to another FMU (token {}, this FMU is {})", self.token, inst.token),
-            ));
+            return Err(RestoreError::ForeignFmu { state_token: self.token.clone(), fmu_token: inst.token.clone() });
         }
         if !inst.values.same_shape(self.reals.len(), self.integers.len(), self.booleans.len()) {
-            return Err((false, "the FMU state does not match this FMU's variables".to_string()));
+            return Err(RestoreError::ShapeMismatch);
         }
-        inst.model.set_state(&self.model_state).map_err(|e| (true, format!("the model refused the state: {e}")))?;
+        inst.model.set_state(&self.model_state).map_err(|e| RestoreError::ModelRefused(e.to_string()))?;
         inst.values.reals.clone_from(&self.reals);
         inst.values.integers.clone_from(&self.integers);
         inst.values.booleans.clone_from(&self.booleans);
@@ -116,16 +201,17 @@ impl Snapshot {
             + 8
     }
 
-    pub fn serialize(&self) -> Result<Vec<u8>, String> {
+    pub fn serialize(&self) -> Result<Vec<u8>, SerializeError> {
         let token = self.token.as_bytes();
         if token.len() > MAX_TOKEN_LEN {
-            return Err("token too long".to_string());
+            return Err(SerializeError::TokenTooLong);
         }
-        let count = |n: usize, what: &str| -> Result<[u8; 4], String> {
+        let count = |n: usize, what: &'static str| -> Result<[u8; 4], SerializeError> {
+            let too_many = SerializeError::TooMany { what, count: n };
             if n > MAX_COUNT {
-                return Err(format!("too many {what} ({n}) to serialize"));
+                return Err(too_many);
             }
-            u32::try_from(n).map(u32::to_le_bytes).map_err(|_| format!("too many {what}"))
+            u32::try_from(n).map(u32::to_le_bytes).map_err(|_| too_many)
         };
         let mut b = Vec::with_capacity(self.serialized_len());
         b.extend_from_slice(FORMAT_MAGIC);
@@ -170,47 +256,46 @@ impl Snapshot {
 
     /// Decodes and validates bytes from [`Snapshot::serialize`] for an FMU with `token` and
     /// `(reals, integers, booleans)` variables.
-    pub fn deserialize(bytes: &[u8], token: &str, shape: (usize, usize, usize)) -> Result<Snapshot, String> {
+    pub fn deserialize(bytes: &[u8], token: &str, shape: (usize, usize, usize)) -> Result<Snapshot, DeserializeError> {
+        type E = DeserializeError;
         let min = 5 + 2 + 2 + 1 + 1 + 5 * 8 + 4 * 4 + 8;
         if bytes.len() < min {
-            return Err(format!("{} bytes is too short for a serialized FMU state (at least {min})", bytes.len()));
+            return Err(E::TooShort { len: bytes.len(), min });
         }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
         let mut h = Fnv1a::new();
         h.write(body);
-        let stored = u64::from_le_bytes(sum.try_into().map_err(|_| "internal: checksum slice".to_string())?);
+        let stored = u64::from_le_bytes(sum.try_into().map_err(|_| E::Internal("checksum slice"))?);
         if h.finish() != stored {
-            return Err("checksum mismatch: the serialized FMU state is corrupted or truncated".to_string());
+            return Err(E::Checksum);
         }
         let mut r = Reader { b: body, pos: 0 };
         if r.take(5)? != FORMAT_MAGIC {
-            return Err("not a serialized FMU state of an lvfmu FMU (bad magic bytes)".to_string());
+            return Err(E::BadMagic);
         }
         let version = r.u16()?;
         if version != FORMAT_VERSION {
-            return Err(format!(
-                "unsupported serialized FMU state format version {version} (this FMU reads {FORMAT_VERSION})"
-            ));
+            return Err(E::UnsupportedVersion(version));
         }
         let tlen = usize::from(r.u16()?);
         if tlen > MAX_TOKEN_LEN {
-            return Err(format!("token length {tlen} out of range"));
+            return Err(E::TokenLength(tlen));
         }
         let t = r.take(tlen)?;
         if t != token.as_bytes() {
-            return Err(format!(
-                "the serialized FMU state belongs to another FMU (token {}, this FMU is {token})",
-                String::from_utf8_lossy(t)
-            ));
+            return Err(E::ForeignFmu {
+                state_token: String::from_utf8_lossy(t).into_owned(),
+                fmu_token: token.to_string(),
+            });
         }
         let st = r.u8()?;
-        let state = MachineState::from_u8(st).ok_or_else(|| format!("invalid machine state {st}"))?;
+        let state = MachineState::from_u8(st).ok_or(E::InvalidMachineState(st))?;
         if matches!(state, MachineState::Fatal | MachineState::StepInProgress) {
-            return Err(format!("a state saved in state {} cannot be restored", state.name()));
+            return Err(E::NotRestorable(state));
         }
         let flags = r.u8()?;
         if flags & !0b111 != 0 {
-            return Err(format!("invalid flags {flags:#x}"));
+            return Err(E::InvalidFlags(flags));
         }
         let time = r.f64()?;
         let start_time = r.f64()?;
@@ -227,7 +312,7 @@ impl Snapshot {
             ("last successful time", last_successful_time, true),
         ] {
             if used && !x.is_finite() {
-                return Err(format!("invalid {what} {x} in the serialized FMU state"));
+                return Err(E::NonFiniteTime { what, value: x });
             }
         }
         let nr = r.count()?;
@@ -235,10 +320,7 @@ impl Snapshot {
         let nb = r.count()?;
         let ns = r.count()?;
         if (nr, ni, nb) != shape {
-            return Err(format!(
-                "the serialized FMU state has {nr} reals, {ni} integers, {nb} booleans; this FMU has {}, {}, {}",
-                shape.0, shape.1, shape.2
-            ));
+            return Err(E::ShapeMismatch { found: (nr, ni, nb), expected: shape });
         }
         // Exact remaining length, checked before any allocation.
         let need = nr
@@ -246,16 +328,16 @@ impl Snapshot {
             .and_then(|a| a.checked_add(ni.checked_mul(4)?))
             .and_then(|a| a.checked_add(nb))
             .and_then(|a| a.checked_add(ns.checked_mul(8)?))
-            .ok_or_else(|| "length fields overflow".to_string())?;
+            .ok_or(E::LengthFieldsOverflow)?;
         if need != r.remaining() {
-            return Err(format!("length fields announce {need} payload bytes but {} are present", r.remaining()));
+            return Err(E::PayloadLength { announced: need, present: r.remaining() });
         }
         let mut reals = Vec::with_capacity(nr);
         for _ in 0..nr {
             // Setters refuse non-finite values and the models never write one.
             let x = r.f64()?;
             if !x.is_finite() {
-                return Err(format!("non-finite Real value {x} in the serialized FMU state"));
+                return Err(E::NonFiniteReal(x));
             }
             reals.push(x);
         }
@@ -268,7 +350,7 @@ impl Snapshot {
             booleans.push(match r.u8()? {
                 0 => false,
                 1 => true,
-                x => return Err(format!("invalid boolean byte {x}")),
+                x => return Err(E::InvalidBoolean(x)),
             });
         }
         let mut model_state = Vec::with_capacity(ns);
@@ -299,35 +381,35 @@ struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        let end = self.pos.checked_add(n).ok_or_else(|| "length overflow".to_string())?;
-        let s = self.b.get(self.pos..end).ok_or_else(|| "unexpected end of the serialized FMU state".to_string())?;
+    fn take(&mut self, n: usize) -> Result<&'a [u8], DeserializeError> {
+        let end = self.pos.checked_add(n).ok_or(DeserializeError::LengthOverflow)?;
+        let s = self.b.get(self.pos..end).ok_or(DeserializeError::UnexpectedEnd)?;
         self.pos = end;
         Ok(s)
     }
     fn remaining(&self) -> usize {
         self.b.len().saturating_sub(self.pos)
     }
-    fn arr<const N: usize>(&mut self) -> Result<[u8; N], String> {
-        self.take(N)?.try_into().map_err(|_| "internal: slice length".to_string())
+    fn arr<const N: usize>(&mut self) -> Result<[u8; N], DeserializeError> {
+        self.take(N)?.try_into().map_err(|_| DeserializeError::Internal("slice length"))
     }
-    fn u8(&mut self) -> Result<u8, String> {
+    fn u8(&mut self) -> Result<u8, DeserializeError> {
         let [b] = self.arr::<1>()?;
         Ok(b)
     }
-    fn u16(&mut self) -> Result<u16, String> {
+    fn u16(&mut self) -> Result<u16, DeserializeError> {
         Ok(u16::from_le_bytes(self.arr()?))
     }
-    fn i32(&mut self) -> Result<i32, String> {
+    fn i32(&mut self) -> Result<i32, DeserializeError> {
         Ok(i32::from_le_bytes(self.arr()?))
     }
-    fn f64(&mut self) -> Result<f64, String> {
+    fn f64(&mut self) -> Result<f64, DeserializeError> {
         Ok(f64::from_le_bytes(self.arr()?))
     }
-    fn count(&mut self) -> Result<usize, String> {
+    fn count(&mut self) -> Result<usize, DeserializeError> {
         let n = u32::from_le_bytes(self.arr()?) as usize;
         if n > MAX_COUNT {
-            return Err(format!("count {n} out of range"));
+            return Err(DeserializeError::CountOutOfRange(n));
         }
         Ok(n)
     }

@@ -184,6 +184,17 @@ pub fn settable(var: &VarDef, state: MachineState) -> Result<(), String> {
 // Panic containment
 // ---------------------------------------------------------------------------------------------
 
+// With `panic = "abort"` a panic ends the importer's whole process before `catch_unwind` (in
+// `guard`) can turn it into fmi2Fatal: the containment below would compile but silently do
+// nothing. `export_fmi2!` repeats this check in each FMU crate (whose profile decides).
+#[cfg(panic = "abort")]
+compile_error!(
+    "lv-fmi2 must be built with panic = \"unwind\": the FMI functions catch panics with \
+     catch_unwind and turn them into fmi2Fatal, which does nothing under panic = \"abort\" (a \
+     panic would kill the simulation tool). Remove `panic = \"abort\"` from the profile / \
+     `-C panic=abort` from RUSTFLAGS."
+);
+
 thread_local! {
     static IN_FMI_CALL: Cell<bool> = const { Cell::new(false) };
     static PANIC_MESSAGE: RefCell<Option<String>> = const { RefCell::new(None) };
@@ -258,8 +269,12 @@ pub(crate) fn call_logger(
     if let Some(logger) = callbacks.logger {
         let cat = c_string(category);
         let msg = c_string(message);
-        // SAFETY: the importer guarantees the logger is callable with these arguments; all
-        // strings are NUL-terminated and outlive the call.
+        // SAFETY: `logger` is the importer's non-NULL `fmi2CallbackLogger` (checked by the
+        // `if let`), which the FMI contract requires to be callable with this signature for the
+        // instance's lifetime, with the importer's own `componentEnvironment` as first argument.
+        // The name, category, format and message are NUL-terminated C strings that live until
+        // after the call, and the format "%s" consumes exactly the one variadic argument passed
+        // (`msg`), so the message itself is never interpreted as a format.
         unsafe {
             logger(
                 callbacks.componentEnvironment,
@@ -328,16 +343,20 @@ impl<M: Model> Instance<M> {
     }
 
     /// The instance behind `c`, if `c` is non-NULL, aligned and starts with the magic number.
+    /// The magic check refuses some wrong pointers (another struct, a freed instance whose memory
+    /// was not reused) on a best-effort basis only: it does not replace the contract.
     ///
     /// # Safety
-    /// `c` must be NULL or point to readable memory of at least 8 bytes (e.g. a live instance).
+    /// `c` must be NULL or a live instance of `M` (from [`Instance::into_ptr`], not yet freed),
+    /// not borrowed elsewhere while `'a` lasts (FMI: no concurrent calls on one instance).
     pub(crate) unsafe fn from_ptr<'a>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
         let p = c as *mut Instance<M>;
         if p.is_null() || !p.is_aligned() {
             return None;
         }
-        // SAFETY: non-null, aligned; the caller guarantees it is readable. The magic is the
-        // first field of the repr(C) struct.
+        // SAFETY: non-NULL and aligned checked above; by the contract `p` is a live, unborrowed
+        // `Instance<M>`, so reading its first field (`magic`, first in the `repr(C)` struct) and
+        // borrowing it mutably for `'a` are valid.
         unsafe {
             if std::ptr::read(p as *const u64) != INSTANCE_MAGIC {
                 return None;
@@ -356,7 +375,9 @@ impl<M: Model> Instance<M> {
     /// `c` must come from `into_ptr` for this `M` and not have been freed.
     pub(crate) unsafe fn free(c: fmi2Component) {
         let p = c as *mut Instance<M>;
-        // SAFETY: per the contract, p is a live Box<Instance<M>>.
+        // SAFETY: by the contract `p` is the live `Box<Instance<M>>` leaked by `into_ptr`, freed
+        // here exactly once. Clearing the magic first makes a later `from_ptr` on the stale
+        // pointer likely to refuse it (best effort).
         unsafe {
             (*p).magic = 0;
             drop(Box::from_raw(p));
@@ -498,7 +519,8 @@ impl<M: Model> Instance<M> {
 /// panic is logged, fmi2Fatal is returned.
 ///
 /// # Safety
-/// `c` must be NULL or a live instance of `M` created by this library.
+/// `c` must be NULL or a live instance of `M` created by this library, not used by another call
+/// at the same time (the contract of [`Instance::from_ptr`]).
 pub(crate) unsafe fn with_instance<M: Model>(
     c: fmi2Component,
     function: &'static str,
@@ -506,7 +528,7 @@ pub(crate) unsafe fn with_instance<M: Model>(
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
     let r = guard(|| {
-        // SAFETY: forwarded contract of this function.
+        // SAFETY: this function's contract is `from_ptr`'s; the borrow ends with this closure.
         let Some(inst) = (unsafe { Instance::<M>::from_ptr(c) }) else {
             return fmi2Status::fmi2Error;
         };
@@ -517,7 +539,8 @@ pub(crate) unsafe fn with_instance<M: Model>(
     });
     match r {
         Ok(s) => s,
-        // SAFETY: same contract.
+        // SAFETY: the same `c` under the same contract; the borrow taken in the closure above
+        // ended when the panic unwound out of it.
         Err(panic) => unsafe { on_panic::<M>(c, function, &panic) },
     }
 }
@@ -528,7 +551,8 @@ pub(crate) unsafe fn with_instance<M: Model>(
 /// As [`with_instance`].
 pub(crate) unsafe fn on_panic<M: Model>(c: fmi2Component, function: &str, panic: &str) -> fmi2Status {
     let _ = guard(|| {
-        // SAFETY: forwarded contract.
+        // SAFETY: this function's contract is `from_ptr`'s (no other borrow of the instance is
+        // alive: the panicking one was dropped by unwinding).
         if let Some(inst) = unsafe { Instance::<M>::from_ptr(c) } {
             inst.state = MachineState::Fatal;
             inst.log(

@@ -73,6 +73,7 @@
 //!   fmi2LastSuccessfulTime) and fmi2GetBooleanStatus(fmi2Terminated) (always false) work; the
 //!   other status kinds return fmi2Discard.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#![deny(clippy::undocumented_unsafe_blocks, clippy::missing_safety_doc)]
 
 pub mod fmu_state;
 pub mod glue;
