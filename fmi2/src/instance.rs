@@ -127,26 +127,64 @@ pub fn mask_states(mask: u32) -> String {
     }
 }
 
+/// Why fmi2SetXXX may not set a variable ([`settable`]). The message names the variable, its
+/// causality/variability/initial and the rule of the standard.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum NotSettable {
+    /// variability = constant: never settable.
+    #[error("{} is a constant and can never be set", describe(.0))]
+    Constant(&'static VarDef),
+    /// causality = independent (time): never settable.
+    #[error("{} is the independent variable and can never be set", describe(.0))]
+    Independent(&'static VarDef),
+    /// Not settable in this state (FMI 2.0 section 4.2.4).
+    #[error("{} cannot be set in state {}: {}{}", describe(.var), .state.name(), state_rule(*.state), computed_hint(.var))]
+    InState { var: &'static VarDef, state: MachineState },
+}
+
+fn describe(var: &VarDef) -> String {
+    format!(
+        "\"{}\" (vr {}, causality={}, variability={}{})",
+        var.name,
+        var.vr,
+        var.causality.as_str(),
+        var.variability.as_str(),
+        var.effective_initial().map(|i| format!(", initial={}", i.as_str())).unwrap_or_default()
+    )
+}
+
+fn state_rule(state: MachineState) -> &'static str {
+    match state {
+        MachineState::Instantiated => "only variables with initial=exact or approx can be set before initialization",
+        MachineState::InitializationMode => {
+            "only inputs and variables with initial=exact can be set in initialization mode"
+        }
+        MachineState::StepComplete => "only inputs and tunable parameters can be set after initialization",
+        _ => "no variable can be set in this state",
+    }
+}
+
+fn computed_hint(var: &VarDef) -> &'static str {
+    match var.causality {
+        Causality::Output | Causality::CalculatedParameter | Causality::Local
+            if !matches!(var.effective_initial(), Some(Initial::Exact | Initial::Approx)) =>
+        {
+            " (its value is computed by the FMU)"
+        }
+        _ => "",
+    }
+}
+
 /// Whether `var` may be set in `state` (FMI 2.0 section 4.2.4, conditions on fmi2SetXXX):
 /// instantiated: variability ≠ constant and initial exact/approx (inputs count as exact);
 /// initializationMode: variability ≠ constant and initial exact, or input;
 /// stepComplete: inputs and tunable parameters. `Err` explains why not.
-pub fn settable(var: &VarDef, state: MachineState) -> Result<(), String> {
-    let what = || {
-        format!(
-            "\"{}\" (vr {}, causality={}, variability={}{})",
-            var.name,
-            var.vr,
-            var.causality.as_str(),
-            var.variability.as_str(),
-            var.effective_initial().map(|i| format!(", initial={}", i.as_str())).unwrap_or_default()
-        )
-    };
+pub fn settable(var: &'static VarDef, state: MachineState) -> Result<(), NotSettable> {
     if var.variability == Variability::Constant {
-        return Err(format!("{} is a constant and can never be set", what()));
+        return Err(NotSettable::Constant(var));
     }
     if var.causality == Causality::Independent {
-        return Err(format!("{} is the independent variable and can never be set", what()));
+        return Err(NotSettable::Independent(var));
     }
     let ini = var.effective_initial();
     let ok = match state {
@@ -159,25 +197,10 @@ pub fn settable(var: &VarDef, state: MachineState) -> Result<(), String> {
         _ => false,
     };
     if ok {
-        return Ok(());
+        Ok(())
+    } else {
+        Err(NotSettable::InState { var, state })
     }
-    let rule = match state {
-        MachineState::Instantiated => "only variables with initial=exact or approx can be set before initialization",
-        MachineState::InitializationMode => {
-            "only inputs and variables with initial=exact can be set in initialization mode"
-        }
-        MachineState::StepComplete => "only inputs and tunable parameters can be set after initialization",
-        _ => "no variable can be set in this state",
-    };
-    let why = match var.causality {
-        Causality::Output | Causality::CalculatedParameter | Causality::Local
-            if !matches!(ini, Some(Initial::Exact | Initial::Approx)) =>
-        {
-            " (its value is computed by the FMU)"
-        }
-        _ => "",
-    };
-    Err(format!("{} cannot be set in state {}: {rule}{why}", what(), state.name()))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -563,4 +586,43 @@ pub(crate) unsafe fn on_panic<M: Model>(c: fmi2Component, function: &str, panic:
         }
     });
     fmi2Status::fmi2Fatal
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    static Y: VarDef = VarDef { name: "y", vr: 1, causality: Causality::Output, ..VarDef::DEFAULT };
+    static K: VarDef = VarDef {
+        name: "k",
+        vr: 2,
+        causality: Causality::Parameter,
+        variability: Variability::Constant,
+        start: Some(1.0),
+        ..VarDef::DEFAULT
+    };
+    static T: VarDef = VarDef { name: "time", vr: 0, causality: Causality::Independent, ..VarDef::DEFAULT };
+
+    #[test]
+    fn not_settable_says_which_variable_and_which_rule() {
+        let e = settable(&Y, MachineState::StepComplete).unwrap_err();
+        assert_eq!(e, NotSettable::InState { var: &Y, state: MachineState::StepComplete });
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{} cannot be set in state stepComplete: only inputs and tunable parameters can be set after \
+                 initialization (its value is computed by the FMU)",
+                describe(&Y)
+            )
+        );
+        assert!(describe(&Y).starts_with("\"y\" (vr 1, causality=output, variability="), "{}", describe(&Y));
+        let e = settable(&K, MachineState::Instantiated).unwrap_err();
+        assert_eq!(e.to_string(), format!("{} is a constant and can never be set", describe(&K)));
+        let e = settable(&T, MachineState::Instantiated).unwrap_err();
+        assert_eq!(e.to_string(), format!("{} is the independent variable and can never be set", describe(&T)));
+        assert_eq!(
+            settable(&Y, MachineState::Terminated).unwrap_err().to_string().split(": ").nth(1),
+            Some("no variable can be set in this state (its value is computed by the FMU)")
+        );
+    }
 }
