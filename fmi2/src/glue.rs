@@ -21,10 +21,10 @@
 //! references are reported as fmi2Error. What cannot be detected (a dangling or too short
 //! buffer) is the caller's obligation above.
 //!
-//! The unsafe operations that rely on the contract are few, private and each commented:
-//! `on_instance!` (the component), `in_slice` / `out_slice` / `out_ref` / `inout_ref` (arrays
-//! and out-pointers), `opt_str` (strings), `snapshot` and the `Box::from_raw` of `free_fmu_state` (FMU
-//! states).
+//! The unsafe operations that rely on the contract are few, private and each commented: the
+//! component in `on_instance!`, arrays and out-pointers in `in_slice` / `out_slice` / `out_ref` /
+//! `inout_ref`, strings in `opt_str`, FMU states in `snapshot` and in `free_fmu_state`. The
+//! public functions only pass their arguments to these, each at one commented call.
 
 use crate::fmu_state::Snapshot;
 use crate::instance::{call_logger, guard, masks, with_instance, Instance, MachineState, CAT_ALL};
@@ -71,8 +71,8 @@ unsafe fn in_slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
     // SAFETY: non-null, aligned and `n * size_of::<T>() <= isize::MAX` were checked just above;
     // the remaining requirement of `from_raw_parts` (valid, initialized, unaliased by writes for
-    // `'a`) is this function's contract. All `T` used here (integers, floats, raw pointers) are
-    // valid for every bit pattern.
+    // `'a`) is this function's contract. All `T` used here (integers, floats, raw pointers, the
+    // callback struct of `Option<fn>`s and a raw pointer) are valid for every bit pattern.
     Some(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
