@@ -38,6 +38,17 @@ pub enum GainSet {
     Sampled,
 }
 
+impl GainSet {
+    pub const ALL: [GainSet; 2] = [GainSet::Paper, GainSet::Sampled];
+    /// `paper` or `sampled`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            GainSet::Paper => "paper",
+            GainSet::Sampled => "sampled",
+        }
+    }
+}
+
 /// Communication step the default sampled gain set is designed for, s.
 pub const SAMPLED_DESIGN_STEP: f64 = 0.01;
 /// Safety factor of the default sampled gain set.

@@ -5,7 +5,6 @@
 //! [G_min, G_max] with G_min = lc_min·Tc_min/I_max and G_max = lc_max·Tc_max/I_min (section 5.1).
 
 use serde::Serialize;
-use std::fmt;
 
 /// A closed interval `[lo, hi]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -31,20 +30,13 @@ impl Interval {
 }
 
 /// A parameter that was refused: which one, its value and what is allowed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{name}` = {value} is not allowed: expected {allowed}")]
 pub struct ParamError {
     pub name: &'static str,
     pub value: f64,
     pub allowed: String,
 }
-
-impl fmt::Display for ParamError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "parameter `{}` = {} is not allowed: expected {}", self.name, self.value, self.allowed)
-    }
-}
-
-impl std::error::Error for ParamError {}
 
 pub(crate) fn check(name: &'static str, value: f64, ok: bool, allowed: &str) -> Result<(), ParamError> {
     if value.is_finite() && ok {

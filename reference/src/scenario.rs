@@ -17,6 +17,7 @@ pub enum AutopilotKind {
 }
 
 impl AutopilotKind {
+    pub const ALL: [AutopilotKind; 3] = [AutopilotKind::Pd, AutopilotKind::Backstepping, AutopilotKind::AdaptivePd];
     pub fn name(&self) -> &'static str {
         match self {
             AutopilotKind::Pd => "pd",
@@ -25,7 +26,7 @@ impl AutopilotKind {
         }
     }
     pub fn parse(s: &str) -> Option<Self> {
-        [AutopilotKind::Pd, AutopilotKind::Backstepping, AutopilotKind::AdaptivePd].into_iter().find(|k| k.name() == s)
+        Self::ALL.into_iter().find(|k| k.name() == s)
     }
     /// The key used in report.json (`adaptive_pd` with an underscore).
     pub fn json_key(&self) -> &'static str {
@@ -55,8 +56,102 @@ pub struct Run {
 /// Length of the constant-G runs of Figs 3 and 6, s.
 pub const T_REGULATION: f64 = 60.0;
 
-/// The case-study figures.
-pub const FIGURES: [&str; 9] = ["fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10"];
+/// A figure of the case study (section 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Figure {
+    /// Step responses of Eq 58 for random G (no closed-loop run).
+    Fig2,
+    /// PD, constant G, no actuator, set I1.
+    Fig3,
+    /// PD, Eq 56, pitch program, set I2.
+    Fig4,
+    /// PD with a τa = 2.5 s actuator.
+    Fig5,
+    /// Backstepping, constant G, actuator, set I3.
+    Fig6,
+    /// Backstepping, Eq 56, pitch program, set I4.
+    Fig7,
+    /// PD vs adaptive PD, τa = 0.
+    Fig8,
+    /// PD vs adaptive PD, τa = 0.3 s.
+    Fig9,
+    /// Adaptive PD vs backstepping, τa = 2.5 s.
+    Fig10,
+}
+
+impl Figure {
+    /// Every figure, in the paper's order.
+    pub const ALL: [Figure; 9] = [
+        Figure::Fig2,
+        Figure::Fig3,
+        Figure::Fig4,
+        Figure::Fig5,
+        Figure::Fig6,
+        Figure::Fig7,
+        Figure::Fig8,
+        Figure::Fig9,
+        Figure::Fig10,
+    ];
+    /// The figures with closed-loop runs (all but Fig 2).
+    pub const CLOSED_LOOP: [Figure; 8] = [
+        Figure::Fig3,
+        Figure::Fig4,
+        Figure::Fig5,
+        Figure::Fig6,
+        Figure::Fig7,
+        Figure::Fig8,
+        Figure::Fig9,
+        Figure::Fig10,
+    ];
+    /// The figure's number in the paper: 2 … 10.
+    pub const fn number(self) -> u8 {
+        self as u8 + 2
+    }
+    /// `fig2` … `fig10`: the name used in run ids, file names and report.json.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Figure::Fig2 => "fig2",
+            Figure::Fig3 => "fig3",
+            Figure::Fig4 => "fig4",
+            Figure::Fig5 => "fig5",
+            Figure::Fig6 => "fig6",
+            Figure::Fig7 => "fig7",
+            Figure::Fig8 => "fig8",
+            Figure::Fig9 => "fig9",
+            Figure::Fig10 => "fig10",
+        }
+    }
+    /// The figure of a name (`fig6`), None for an unknown one.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.name() == s)
+    }
+    /// Figs 8-10: one run per autopilot, compared with each other (the others are sample sets).
+    pub const fn is_comparison(self) -> bool {
+        matches!(self, Figure::Fig8 | Figure::Fig9 | Figure::Fig10)
+    }
+    /// The runs of this figure; see [`runs`].
+    pub fn runs(self, samples: usize, seed: u64) -> Vec<Run> {
+        figure_runs(self, samples, seed)
+    }
+}
+
+impl std::fmt::Display for Figure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The case-study figures' names (those of [`Figure::ALL`]), for code that works with strings.
+pub const FIGURES: [&str; 9] = {
+    let mut names = [""; 9];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = Figure::ALL[i].name();
+        i += 1;
+    }
+    names
+};
 
 /// The sample sets of section 5.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,13 +181,18 @@ impl SampleSets {
     }
 }
 
-/// Builds the runs of one figure. `fig2` has no closed-loop runs (see [`fig2_samples`]).
-/// Samples are drawn per figure from a generator seeded with `seed` and the figure's name, so
-/// each figure's set is reproducible on its own.
+/// Builds the runs of the figure named `figure` (`fig2` … `fig10`; None for another name).
+/// `fig2` has no closed-loop runs (see [`fig2_samples`]). Samples are drawn per figure from a
+/// generator seeded with `seed` and the figure's name, so each figure's set is reproducible on
+/// its own.
 pub fn runs(figure: &str, samples: usize, seed: u64) -> Option<Vec<Run>> {
+    Figure::parse(figure).map(|f| f.runs(samples, seed))
+}
+
+fn figure_runs(figure: Figure, samples: usize, seed: u64) -> Vec<Run> {
     let sets = SampleSets::case_study();
     let v = VehicleData::case_study();
-    let mut rng = Sampler::new(seed ^ fxhash(figure));
+    let mut rng = Sampler::new(seed ^ fxhash(figure.name()));
     let program = Command::Program(PitchProgram { t_end: v.tf, ..PitchProgram::default() });
     let tf = v.tf;
     let nominal = v.thrust_nominal;
@@ -106,10 +206,10 @@ pub fn runs(figure: &str, samples: usize, seed: u64) -> Option<Vec<Run>> {
         convergence: Convergence::tracking(),
         sample: vec![("tau_a", tau)],
     };
-    let runs = match figure {
-        "fig2" => Vec::new(),
+    match figure {
+        Figure::Fig2 => Vec::new(),
         // I1: [Θ̃0, Q0, G], PD without actuator, constant G, Θc = 0 (Eq 9).
-        "fig3" => (0..samples)
+        Figure::Fig3 => (0..samples)
             .map(|i| {
                 let (th, q, g) = (rng.in_interval(sets.theta0), rng.in_interval(sets.q0), rng.in_interval(sets.g));
                 Run {
@@ -125,7 +225,7 @@ pub fn runs(figure: &str, samples: usize, seed: u64) -> Option<Vec<Run>> {
             })
             .collect(),
         // I2: [Θ0, Q0, Tc], PD without actuator, Eq 56, pitch program.
-        "fig4" => (0..samples)
+        Figure::Fig4 => (0..samples)
             .map(|i| {
                 let (th, q, tc) =
                     (rng.in_interval(sets.theta0), rng.in_interval(sets.q0), rng.in_interval(sets.thrust));
@@ -142,9 +242,9 @@ pub fn runs(figure: &str, samples: usize, seed: u64) -> Option<Vec<Run>> {
             })
             .collect(),
         // PD with a τa = 2.5 s actuator, Θ0 = Q0 = 0, Tc = Tc0.
-        "fig5" => vec![single("fig5-pd", AutopilotKind::Pd, 2.5)],
+        Figure::Fig5 => vec![single("fig5-pd", AutopilotKind::Pd, 2.5)],
         // I3: [Θ̃0, Q0, G, τa], backstepping, constant G, Θc = 0 (Eqs 13-15).
-        "fig6" => (0..samples)
+        Figure::Fig6 => (0..samples)
             .map(|i| {
                 let (th, q) = (rng.in_interval(sets.theta0), rng.in_interval(sets.q0));
                 let (g, tau) = (rng.in_interval(sets.g), rng.in_interval(sets.tau_a));
@@ -161,7 +261,7 @@ pub fn runs(figure: &str, samples: usize, seed: u64) -> Option<Vec<Run>> {
             })
             .collect(),
         // I4: [Θ0, Q0, Tc, τa], backstepping, Eq 56, pitch program.
-        "fig7" => (0..samples)
+        Figure::Fig7 => (0..samples)
             .map(|i| {
                 let (th, q) = (rng.in_interval(sets.theta0), rng.in_interval(sets.q0));
                 let (tc, tau) = (rng.in_interval(sets.thrust), rng.in_interval(sets.tau_a));
@@ -177,25 +277,23 @@ pub fn runs(figure: &str, samples: usize, seed: u64) -> Option<Vec<Run>> {
                 }
             })
             .collect(),
-        "fig8" => {
+        Figure::Fig8 => {
             vec![single("fig8-pd", AutopilotKind::Pd, 0.0), single("fig8-adaptive-pd", AutopilotKind::AdaptivePd, 0.0)]
         }
-        "fig9" => {
+        Figure::Fig9 => {
             vec![single("fig9-pd", AutopilotKind::Pd, 0.3), single("fig9-adaptive-pd", AutopilotKind::AdaptivePd, 0.3)]
         }
-        "fig10" => vec![
+        Figure::Fig10 => vec![
             single("fig10-adaptive-pd", AutopilotKind::AdaptivePd, 2.5),
             single("fig10-backstepping", AutopilotKind::Backstepping, 2.5),
         ],
-        _ => return None,
-    };
-    Some(runs)
+    }
 }
 
 /// Fig 2: `samples` values of G drawn uniformly in [G̲, Ḡ] for the step responses of Eq 58.
 pub fn fig2_samples(samples: usize, seed: u64) -> Vec<f64> {
     let sets = SampleSets::case_study();
-    let mut rng = Sampler::new(seed ^ fxhash("fig2"));
+    let mut rng = Sampler::new(seed ^ fxhash(Figure::Fig2.name()));
     (0..samples).map(|_| rng.in_interval(sets.g)).collect()
 }
 
@@ -221,6 +319,10 @@ mod tests {
         }
         assert_eq!(runs("fig10", 20, 1).unwrap().len(), 2);
         assert!(runs("fig11", 20, 1).is_none());
+        for f in Figure::ALL {
+            assert_eq!(Figure::parse(f.name()), Some(f));
+            assert_eq!(f.name(), format!("fig{}", f.number()));
+        }
         assert_ne!(runs("fig3", 3, 1).unwrap()[0].x0, runs("fig3", 3, 2).unwrap()[0].x0);
     }
 }

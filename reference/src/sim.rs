@@ -86,26 +86,137 @@ impl OdeSystem for ClosedLoop<'_> {
     }
 }
 
-/// Names of the recorded columns, in order.
-pub const COLUMNS: [&str; 11] =
-    ["time", "theta", "q", "delta", "delta_sat", "delta_c", "theta_c", "u", "w", "G", "mass"];
+/// A recorded column of a [`Trajectory`] (angles in rad): `r[Column::Theta]` on a [`Row`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Column {
+    /// t, s.
+    Time,
+    /// Θ, rad.
+    Theta,
+    /// Q, rad/s.
+    Q,
+    /// Δ, the deflection before saturation, rad.
+    Delta,
+    /// sat(Δ) (Eq 5), rad.
+    DeltaSat,
+    /// Δc, the autopilot's command, rad.
+    DeltaC,
+    /// Θc, the guidance command, rad.
+    ThetaC,
+    /// U, m/s.
+    U,
+    /// W, m/s.
+    W,
+    /// G(t) of Eq 7, s⁻².
+    G,
+    /// m(t) of Eq 56, kg.
+    Mass,
+}
+
+/// Number of recorded columns.
+pub const N_COLUMNS: usize = 11;
+
+impl Column {
+    /// Every column, in the order of a [`Row`] and of the CSV.
+    pub const ALL: [Column; N_COLUMNS] = [
+        Column::Time,
+        Column::Theta,
+        Column::Q,
+        Column::Delta,
+        Column::DeltaSat,
+        Column::DeltaC,
+        Column::ThetaC,
+        Column::U,
+        Column::W,
+        Column::G,
+        Column::Mass,
+    ];
+    /// The CSV header name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Column::Time => "time",
+            Column::Theta => "theta",
+            Column::Q => "q",
+            Column::Delta => "delta",
+            Column::DeltaSat => "delta_sat",
+            Column::DeltaC => "delta_c",
+            Column::ThetaC => "theta_c",
+            Column::U => "u",
+            Column::W => "w",
+            Column::G => "G",
+            Column::Mass => "mass",
+        }
+    }
+    /// Position in a [`Row`].
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+    /// The column of a CSV header name (None for an unknown name).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+}
+
+/// Names of the recorded columns, in order (the CSV header).
+pub const COLUMNS: [&str; N_COLUMNS] = {
+    let mut names = [""; N_COLUMNS];
+    let mut i = 0;
+    while i < N_COLUMNS {
+        names[i] = Column::ALL[i].name();
+        i += 1;
+    }
+    names
+};
+
+/// One recorded point: the values of [`Column::ALL`], in order. Index it with a [`Column`].
+pub type Row = [f64; N_COLUMNS];
+
+impl std::ops::Index<Column> for Row {
+    type Output = f64;
+    fn index(&self, c: Column) -> &f64 {
+        &self[c.index()]
+    }
+}
+
+/// The values of one recorded point, by name; [`Record::row`] puts them in [`Column`] order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Record {
+    pub time: f64,
+    pub theta: f64,
+    pub q: f64,
+    pub delta: f64,
+    pub delta_sat: f64,
+    pub delta_c: f64,
+    pub theta_c: f64,
+    pub u: f64,
+    pub w: f64,
+    pub g: f64,
+    pub mass: f64,
+}
+
+impl Record {
+    pub const fn row(&self) -> Row {
+        let Record { time, theta, q, delta, delta_sat, delta_c, theta_c, u, w, g, mass } = *self;
+        [time, theta, q, delta, delta_sat, delta_c, theta_c, u, w, g, mass]
+    }
+}
 
 /// One recorded run: rows of [`COLUMNS`] (angles in rad).
 #[derive(Debug, Clone, Default)]
 pub struct Trajectory {
-    pub rows: Vec<[f64; 11]>,
+    pub rows: Vec<Row>,
     pub stats: Stats,
     /// Set when the integration stopped early (the rows then end where it stopped).
     pub error: Option<SolveError>,
 }
 
 impl Trajectory {
-    pub fn column(&self, name: &str) -> Vec<f64> {
-        let Some(i) = COLUMNS.iter().position(|c| *c == name) else { return Vec::new() };
-        self.rows.iter().map(|r| r[i]).collect()
+    /// The values of one column, one per row.
+    pub fn column(&self, c: Column) -> Vec<f64> {
+        self.rows.iter().map(|r| r[c]).collect()
     }
     pub fn time(&self) -> Vec<f64> {
-        self.column("time")
+        self.column(Column::Time)
     }
     /// Writes the trajectory as CSV (fmpy's layout: header row, first column `time`).
     pub fn to_csv(&self) -> String {
@@ -162,23 +273,28 @@ pub fn simulate(
     traj
 }
 
-fn record(lp: &ClosedLoop<'_>, t: f64, x: &[f64]) -> [f64; 11] {
-    let dc = lp.delta_c(t, x);
+fn record(lp: &ClosedLoop<'_>, t: f64, x: &[f64]) -> Row {
+    record_with(lp, t, x, lp.delta_c(t, x), lp.command.theta_c(t))
+}
+
+/// The row at (t, x) for a known Δc and Θc.
+fn record_with(lp: &ClosedLoop<'_>, t: f64, x: &[f64], dc: f64, theta_c: f64) -> Row {
     let d = lp.plant.delta(x, dc);
     let v = &lp.plant.vehicle;
-    [
-        t,
-        x[ITHETA],
-        x[IQ],
-        d,
-        sat(d, v.delta_max),
-        dc,
-        lp.command.theta_c(t),
-        x[IU],
-        x[IW],
-        lp.plant.g_of_t(t),
-        v.mass(t),
-    ]
+    Record {
+        time: t,
+        theta: x[ITHETA],
+        q: x[IQ],
+        delta: d,
+        delta_sat: sat(d, v.delta_max),
+        delta_c: dc,
+        theta_c,
+        u: x[IU],
+        w: x[IW],
+        g: lp.plant.g_of_t(t),
+        mass: v.mass(t),
+    }
+    .row()
 }
 
 /// The convergence criterion used everywhere: a run *converges* when, over the final
@@ -227,23 +343,24 @@ pub struct RunSummary {
 
 /// Applies [`Convergence`] to a trajectory.
 pub fn summarize(traj: &Trajectory, command: &Command, t_end: f64, crit: &Convergence) -> RunSummary {
+    use Column::{Delta, Q, Theta, ThetaC, Time};
     let completed = traj.error.is_none()
-        && traj.rows.last().is_some_and(|r| (r[0] - t_end).abs() < 1e-9)
+        && traj.rows.last().is_some_and(|r| (r[Time] - t_end).abs() < 1e-9)
         && traj.rows.iter().all(|r| r.iter().all(|v| v.is_finite()));
     let mut tracking: f64 = 0.0;
     let mut rate: f64 = 0.0;
     let mut max_delta: f64 = 0.0;
     let mut max_err: f64 = 0.0;
     for r in &traj.rows {
-        let e = (r[1] - r[6]).abs();
-        max_delta = max_delta.max(r[3].abs());
+        let e = (r[Theta] - r[ThetaC]).abs();
+        max_delta = max_delta.max(r[Delta].abs());
         max_err = max_err.max(e);
-        if r[0] >= t_end - crit.window - 1e-9 {
+        if r[Time] >= t_end - crit.window - 1e-9 {
             tracking = tracking.max(e);
-            rate = rate.max((r[2] - command.theta_c_dot(r[0])).abs());
+            rate = rate.max((r[Q] - command.theta_c_dot(r[Time])).abs());
         }
     }
-    let final_error = traj.rows.last().map_or(f64::INFINITY, |r| (r[1] - r[6]).abs());
+    let final_error = traj.rows.last().map_or(f64::INFINITY, |r| (r[Theta] - r[ThetaC]).abs());
     if !completed {
         tracking = f64::INFINITY;
         rate = f64::INFINITY;
@@ -329,22 +446,8 @@ pub fn simulate_sampled_every(
     for k in 0..steps {
         let m = lp.measurement(t, &x);
         let dc = lp.autopilot.command(&m, &x[N_PLANT..]);
-        let d = lp.plant.delta(&x, dc);
-        let v = &lp.plant.vehicle;
         if k % every == 0 {
-            traj.rows.push([
-                t,
-                x[ITHETA],
-                x[IQ],
-                d,
-                sat(d, v.delta_max),
-                dc,
-                m.theta_c,
-                x[IU],
-                x[IW],
-                lp.plant.g_of_t(t),
-                v.mass(t),
-            ]);
+            traj.rows.push(record_with(lp, t, &x, dc, m.theta_c));
         }
         let t_next = if k + 1 == steps { t_end } else { (k + 1) as f64 * h };
         let held = HeldPlant { plant: lp.plant, delta_c: dc };

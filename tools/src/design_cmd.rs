@@ -2,7 +2,8 @@
 
 use serde_json::{json, Value};
 
-use lv_reference::case_study::Gains;
+use lv_reference::case_study::{Gains, SAMPLED_DESIGN_MARGIN};
+use lv_reference::design::pd::PdSpecs;
 use lv_reference::design::backstepping::{departures, Variant, KAPPA_PRINTED};
 use lv_reference::design::sampled::design_sampled;
 use lv_reference::design::verify::{verify, Obligation};
@@ -16,6 +17,7 @@ fn ratios(k: &[f64; 10]) -> Vec<f64> {
 pub fn design_json(variant: Variant) -> Value {
     let g = Gains::case_study(variant);
     let gx = UncertaintyBox::case_study().g_exact();
+    let specs = PdSpecs::case_study();
     let others: Vec<Value> = Variant::ALL
         .iter()
         .map(|v| {
@@ -29,8 +31,8 @@ pub fn design_json(variant: Variant) -> Value {
             "kd": g.pd.kd,
             "kp_exact": g.pd_exact.kp,
             "kd_exact": g.pd_exact.kd,
-            "zeta_min": 0.8,
-            "omega_min": 0.7,
+            "zeta_min": specs.zeta_min,
+            "omega_min": specs.omega_min,
             "g_min": gx.lo,
             "g_max": gx.hi,
             "g_min_printed": G_PRINTED.lo,
@@ -52,8 +54,8 @@ pub fn design_json(variant: Variant) -> Value {
             "all_variants": others,
         },
         "backstepping_sampled": {
-            "h_10ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.01, 0.8),
-            "h_1ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, 0.8),
+            "h_10ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.01, SAMPLED_DESIGN_MARGIN),
+            "h_1ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, SAMPLED_DESIGN_MARGIN),
         },
         "adaptive_pd": {
             "zeta_m": g.adaptive.zeta_m,
@@ -79,7 +81,8 @@ fn obligations_json(obs: &[Obligation]) -> Value {
     )
 }
 
-pub fn design(json_out: bool, variant: Variant, verify_n: Option<usize>, seed: u64) -> Result<(), String> {
+/// `lvfmu design [--json] [--verify N]`: prints the gains (and the proof obligations).
+pub fn design(json_out: bool, variant: Variant, verify_n: Option<usize>, seed: u64) -> anyhow::Result<()> {
     let mut doc = design_json(variant);
     let mut verified = Vec::new();
     if let Some(n) = verify_n {
@@ -92,18 +95,20 @@ pub fn design(json_out: bool, variant: Variant, verify_n: Option<usize>, seed: u
         doc["verify"] = Value::Object(m);
     }
     if json_out {
-        println!("{}", serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?);
+        println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
     let g = Gains::case_study(variant);
     println!(
-        "PD (Eq 59): kp = {:.6} -> {}, kd = {:.6} -> {}  (G in [{:.5}, {:.5}], printed [1.13, 4.05])",
+        "PD (Eq 59): kp = {:.6} -> {}, kd = {:.6} -> {}  (G in [{:.5}, {:.5}], printed [{}, {}])",
         g.pd_exact.kp,
         g.pd.kp,
         g.pd_exact.kd,
         g.pd.kd,
         g.pd_exact.g_min,
-        UncertaintyBox::case_study().g_exact().hi
+        UncertaintyBox::case_study().g_exact().hi,
+        G_PRINTED.lo,
+        G_PRINTED.hi
     );
     println!("Backstepping κ (variant `{}`):", variant.name());
     for (i, (k, p)) in g.kappa.kappa.iter().zip(KAPPA_PRINTED).enumerate() {

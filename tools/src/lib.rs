@@ -2,9 +2,11 @@
 //! the co-simulation master, the case study and its figures. `src/main.rs` is the command line
 //! over these modules; the integration tests in `tests/` use them directly.
 
+pub mod args;
 pub mod case_study;
 pub mod design_cmd;
 pub mod fmu_build;
 pub mod master;
 pub mod plot;
+pub mod simulate_cmd;
 pub mod validate;

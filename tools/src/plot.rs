@@ -1,5 +1,6 @@
 //! PNG figures (plotters, bitmap backend): stacked panels sharing the time axis.
 
+use anyhow::Context;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -56,11 +57,12 @@ fn bounds(panel: &Panel, x_max: f64) -> (f64, f64) {
 }
 
 /// Draws `panels` stacked vertically into a PNG at `path`.
-pub fn draw(path: &Path, title: &str, x_label: &str, x_max: f64, panels: &[Panel]) -> Result<(), String> {
+pub fn draw(path: &Path, title: &str, x_label: &str, x_max: f64, panels: &[Panel]) -> anyhow::Result<()> {
+    let ctx = || format!("cannot draw {}", path.display());
     let height = 300 * panels.len() as u32 + 60;
     let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| e.to_string())?;
+    root.fill(&WHITE).with_context(ctx)?;
+    let root = root.titled(title, ("sans-serif", 22)).with_context(ctx)?;
     let areas = root.split_evenly((panels.len(), 1));
     for (area, panel) in areas.iter().zip(panels) {
         let (y0, y1) = bounds(panel, x_max);
@@ -69,22 +71,22 @@ pub fn draw(path: &Path, title: &str, x_label: &str, x_max: f64, panels: &[Panel
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(0.0..x_max, y0..y1)
-            .map_err(|e| e.to_string())?;
+            .with_context(ctx)?;
         chart
             .configure_mesh()
             .x_desc(x_label)
             .y_desc(panel.y_label.as_str())
             .light_line_style(WHITE.mix(0.0))
             .draw()
-            .map_err(|e| e.to_string())?;
+            .with_context(ctx)?;
         let mut labelled = false;
         for s in &panel.series {
             let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|(x, y)| *x <= x_max && y.is_finite()).collect();
             let style = ShapeStyle::from(&s.color).stroke_width(if s.dashed { 2 } else { 1 });
             let drawn = if s.dashed {
-                chart.draw_series(DashedLineSeries::new(pts, 8, 6, style)).map_err(|e| e.to_string())?
+                chart.draw_series(DashedLineSeries::new(pts, 8, 6, style)).with_context(ctx)?
             } else {
-                chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?
+                chart.draw_series(LineSeries::new(pts, style)).with_context(ctx)?
             };
             if let Some(l) = &s.label {
                 let c = s.color;
@@ -98,9 +100,9 @@ pub fn draw(path: &Path, title: &str, x_label: &str, x_max: f64, panels: &[Panel
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .draw()
-                .map_err(|e| e.to_string())?;
+                .with_context(ctx)?;
         }
     }
-    root.present().map_err(|e| e.to_string())?;
+    root.present().with_context(ctx)?;
     Ok(())
 }

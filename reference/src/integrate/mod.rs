@@ -6,7 +6,6 @@
 //! later, Model Exchange FMUs.
 
 use nalgebra::DMatrix;
-use std::fmt;
 
 mod dopri5;
 mod radau5;
@@ -59,32 +58,21 @@ pub struct Stats {
 }
 
 /// Why an integration stopped.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
     /// The step size fell below what floating point can resolve at time `t`.
+    #[error("step size {h:e} s too small at t = {t} s")]
     StepTooSmall { t: f64, h: f64 },
     /// `max_steps` steps were taken without reaching the end time.
+    #[error("{steps} steps taken without reaching the end; stopped at t = {t} s")]
     TooManySteps { t: f64, steps: usize },
     /// The state or its derivative became NaN or infinite at time `t`.
+    #[error("state became non-finite at t = {t} s")]
     NonFinite { t: f64 },
     /// Newton iteration of the implicit method failed repeatedly at `t`.
+    #[error("Newton iteration failed at t = {t} s (h = {h:e} s)")]
     NewtonFailed { t: f64, h: f64 },
 }
-
-impl fmt::Display for SolveError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SolveError::StepTooSmall { t, h } => write!(f, "step size {h:e} s too small at t = {t} s"),
-            SolveError::TooManySteps { t, steps } => {
-                write!(f, "{steps} steps taken without reaching the end; stopped at t = {t} s")
-            }
-            SolveError::NonFinite { t } => write!(f, "state became non-finite at t = {t} s"),
-            SolveError::NewtonFailed { t, h } => write!(f, "Newton iteration failed at t = {t} s (h = {h:e} s)"),
-        }
-    }
-}
-
-impl std::error::Error for SolveError {}
 
 /// An integrator that carries its own state between calls (last step size, counters), so that a
 /// simulation can be advanced interval by interval — an output grid, or a co-simulation step.

@@ -1,0 +1,160 @@
+//! Command-line values: clap [`ValueEnum`]s over the reference crate's enums (their spellings are
+//! the enums' own `name()`s, so the CLI and the reports cannot drift apart), and the arguments of
+//! `simulate` and `case-study`.
+
+use clap::builder::PossibleValue;
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+use lv_reference::case_study::GainSet;
+use lv_reference::design::backstepping::Variant;
+use lv_reference::scenario::{AutopilotKind, Figure};
+
+/// A newtype over a reference enum with `ALL` and `name()`, as a clap value.
+macro_rules! value_enum {
+    ($(#[$doc:meta])* $arg:ident($inner:ty), $all:expr) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub struct $arg(pub $inner);
+
+        impl $arg {
+            const VARIANTS: [Self; $all.len()] = {
+                let mut v = [Self($all[0]); $all.len()];
+                let mut i = 0;
+                while i < v.len() {
+                    v[i] = Self($all[i]);
+                    i += 1;
+                }
+                v
+            };
+        }
+
+        impl ValueEnum for $arg {
+            fn value_variants<'a>() -> &'a [Self] {
+                &Self::VARIANTS
+            }
+            fn to_possible_value(&self) -> Option<PossibleValue> {
+                Some(PossibleValue::new(self.0.name()))
+            }
+        }
+    };
+}
+
+value_enum!(
+    /// `--variant`: as-printed, paper, corrected.
+    VariantArg(Variant),
+    Variant::ALL
+);
+value_enum!(
+    /// `--autopilot`: pd, backstepping, adaptive-pd.
+    AutopilotArg(AutopilotKind),
+    AutopilotKind::ALL
+);
+value_enum!(
+    /// `--gain-set`: paper, sampled.
+    GainSetArg(GainSet),
+    GainSet::ALL
+);
+value_enum!(
+    /// `--scenario`: fig2 … fig10.
+    FigureArg(Figure),
+    Figure::ALL
+);
+
+/// `--engine`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Engine {
+    /// Co-simulation of the packaged FMUs (Gauss-Seidel master).
+    Fmu,
+    /// The reference crate's own integrators.
+    Reference,
+}
+
+/// `lvfmu simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Scenario: fig3 … fig10.
+    #[arg(long)]
+    pub scenario: FigureArg,
+    /// Autopilot (default: the scenario's own).
+    #[arg(long)]
+    pub autopilot: Option<AutopilotArg>,
+    /// Engine: fmu (co-simulation of the packaged FMUs, Gauss-Seidel) or reference (the
+    /// reference crate's own integrators).
+    #[arg(long, default_value = "reference")]
+    pub engine: Engine,
+    /// Communication step (engine fmu, or the reference's --sampled loop), or the output
+    /// interval of the continuous reference loop, s.
+    #[arg(long, default_value_t = 0.05)]
+    pub step: f64,
+    /// Engine fmu: variable communication steps `t0:h0,t1:h1,...` (from t_i on, step h_i;
+    /// t0 = 0), instead of the fixed --step.
+    #[arg(long, value_name = "SCHEDULE")]
+    pub step_schedule: Option<String>,
+    /// Engine fmu: directory holding lv_plant.fmu and the autopilots' .fmu (`lvfmu build`).
+    #[arg(long, value_name = "DIR")]
+    pub fmu_dir: Option<PathBuf>,
+    /// Which sample of the scenario's set to run (0-based).
+    #[arg(long, default_value_t = 0)]
+    pub sample: usize,
+    /// Size of the sample set the sample is drawn from.
+    #[arg(long, default_value_t = 20)]
+    pub samples: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// κ variant for backstepping.
+    #[arg(long, default_value = "paper")]
+    pub variant: VariantArg,
+    /// Reference engine: simulate the sampled loop of a co-simulation with communication
+    /// step --step (Δc held over each step), as the FMUs are run.
+    #[arg(long)]
+    pub sampled: bool,
+    /// Backstepping gain set: paper (default for the continuous loop) or sampled (default
+    /// with --sampled and with --engine fmu, where it is the FMU's gain_set 0).
+    #[arg(long)]
+    pub gain_set: Option<GainSetArg>,
+    /// Interval of the recorded rows, s (default: --step).
+    #[arg(long)]
+    pub output_step: Option<f64>,
+    /// Output CSV file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `lvfmu case-study`.
+#[derive(Debug, Args)]
+pub struct CaseStudyArgs {
+    /// Engine: fmu or reference.
+    #[arg(long, default_value = "fmu")]
+    pub engine: Engine,
+    #[arg(long, default_value = "out/case-study")]
+    pub out: PathBuf,
+    /// Samples per random set (I1-I4 and Fig 2).
+    #[arg(long, default_value_t = 20)]
+    pub samples: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// κ variant for backstepping.
+    #[arg(long, default_value = "paper")]
+    pub variant: VariantArg,
+    /// Engine fmu: communication step, s (engine reference: output interval, default 0.05).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Interval of the recorded trajectories, s (default: 0.05).
+    #[arg(long, default_value_t = 0.05)]
+    pub output_step: f64,
+    /// Engine fmu: use the FMUs already in --fmu-dir instead of running `lvfmu build`.
+    #[arg(long)]
+    pub no_build: bool,
+    /// Engine fmu: directory of the .fmu files (default: <workspace>/target/fmu).
+    #[arg(long, value_name = "DIR")]
+    pub fmu_dir: Option<PathBuf>,
+}
+
+/// `--fmu-dir`, or <workspace>/target/fmu.
+pub fn fmu_dir_or_default(dir: Option<PathBuf>) -> anyhow::Result<PathBuf> {
+    match dir {
+        Some(d) => Ok(d),
+        None => Ok(crate::fmu_build::workspace_root().map_err(anyhow::Error::msg)?.join("target").join("fmu")),
+    }
+}

@@ -1,0 +1,164 @@
+//! The case study's PNG figures.
+
+use anyhow::Result;
+use std::path::Path;
+
+use lv_reference::case_study::Gains;
+use lv_reference::design::pd::step_response;
+use lv_reference::scenario::{self, Figure};
+use lv_reference::sim::{Column, Trajectory};
+
+use super::Done;
+use crate::plot::{self, Panel, Series, COMMAND};
+
+/// Length of the pitch-program runs drawn, s.
+const T_PROGRAM: f64 = 575.0;
+
+/// A column in degrees.
+fn deg(traj: &Trajectory, c: Column) -> Vec<f64> {
+    traj.rows.iter().map(|r| r[c].to_degrees()).collect()
+}
+
+fn pairs(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    t.iter().copied().zip(y.iter().copied()).collect()
+}
+
+/// `done` solid, then `beside` dashed, each with its index in its own list (the colour).
+fn solid_then_dashed<'a>(done: &'a [Done], beside: &'a [Done]) -> impl Iterator<Item = (usize, &'a Done, bool)> {
+    done.iter().enumerate().map(|(i, d)| (i, d, false)).chain(beside.iter().enumerate().map(|(i, d)| (i, d, true)))
+}
+
+/// Θc of the first run, red dashed.
+fn command_series(done: &[Done]) -> Option<Series> {
+    done.first().map(|d| Series {
+        points: pairs(&d.traj.time(), &deg(&d.traj, Column::ThetaC)),
+        color: COMMAND,
+        dashed: true,
+        label: Some("theta_c".into()),
+    })
+}
+
+/// How a sample set is drawn: Θ against Θc (`tracking`) or Θ − Θc.
+struct SetPlot<'a> {
+    title: &'a str,
+    tracking: bool,
+    x_max: f64,
+}
+
+/// Θ (or Θ − Θc) and sat(Δ) panels for a set of runs.
+fn draw_set(path: &Path, p: &SetPlot<'_>, done: &[Done], beside: &[Done]) -> Result<()> {
+    let mut top = Vec::new();
+    let mut bottom = Vec::new();
+    for (i, d, dashed) in solid_then_dashed(done, beside) {
+        let t = d.traj.time();
+        let th = deg(&d.traj, Column::Theta);
+        let y: Vec<f64> = if p.tracking {
+            th
+        } else {
+            th.iter().zip(deg(&d.traj, Column::ThetaC)).map(|(a, b)| a - b).collect()
+        };
+        let label = (i == 0 && !beside.is_empty())
+            .then(|| if dashed { "reference (dashed)".to_string() } else { "FMU (solid)".to_string() });
+        top.push(Series { points: pairs(&t, &y), color: plot::palette(i), dashed, label });
+        bottom.push(Series {
+            points: pairs(&t, &deg(&d.traj, Column::DeltaSat)),
+            color: plot::palette(i),
+            dashed,
+            label: None,
+        });
+    }
+    if p.tracking {
+        top.extend(command_series(done));
+    }
+    let y1 = if p.tracking { "theta (deg)" } else { "theta - theta_c (deg)" };
+    plot::draw(
+        path,
+        p.title,
+        "time (s)",
+        p.x_max,
+        &[Panel { y_label: y1.into(), series: top }, Panel { y_label: "sat(delta) (deg)".into(), series: bottom }],
+    )
+}
+
+/// Θ of two autopilots against Θc (Figs 8-10).
+fn draw_compare(path: &Path, title: &str, done: &[Done], beside: &[Done]) -> Result<()> {
+    let mut top = Vec::new();
+    let mut bottom = Vec::new();
+    for (i, d, dashed) in solid_then_dashed(done, beside) {
+        let t = d.traj.time();
+        let name = match (beside.is_empty(), dashed) {
+            (true, _) => d.run.autopilot.name().to_string(),
+            (false, false) => format!("{} FMU", d.run.autopilot.name()),
+            (false, true) => format!("{} reference", d.run.autopilot.name()),
+        };
+        top.push(Series {
+            points: pairs(&t, &deg(&d.traj, Column::Theta)),
+            color: plot::palette(i),
+            dashed,
+            label: Some(name.clone()),
+        });
+        bottom.push(Series {
+            points: pairs(&t, &deg(&d.traj, Column::DeltaSat)),
+            color: plot::palette(i),
+            dashed,
+            label: Some(name),
+        });
+    }
+    top.extend(command_series(done));
+    let x_max = done.first().map_or(T_PROGRAM, |d| d.run.t_end);
+    plot::draw(
+        path,
+        title,
+        "time (s)",
+        x_max,
+        &[
+            Panel { y_label: "theta (deg)".into(), series: top },
+            Panel { y_label: "sat(delta) (deg)".into(), series: bottom },
+        ],
+    )
+}
+
+/// Draws a closed-loop figure: `done` solid, `beside` (same colours) dashed; `suffix` ends the title.
+pub fn draw(fig_dir: &Path, fig: Figure, done: &[Done], beside: &[Done], suffix: &str) -> Result<()> {
+    let png = fig_dir.join(format!("{fig}.png"));
+    let set = |title: &str, tracking: bool, x_max: f64| {
+        let title = format!("{title}{suffix}");
+        draw_set(&png, &SetPlot { title: &title, tracking, x_max }, done, beside)
+    };
+    let compare = |title: &str| draw_compare(&png, &format!("{title}{suffix}"), done, beside);
+    match fig {
+        Figure::Fig2 => Ok(()),
+        Figure::Fig3 => set("Fig 3: PD, constant G, no actuator (set I1)", false, scenario::T_REGULATION),
+        Figure::Fig4 => set("Fig 4: PD, Eq 56 time variation, pitch program (set I2)", true, T_PROGRAM),
+        Figure::Fig5 => set("Fig 5: PD with actuator tau_a = 2.5 s", true, T_PROGRAM),
+        Figure::Fig6 => set("Fig 6: backstepping, constant G, actuator (set I3)", false, scenario::T_REGULATION),
+        Figure::Fig7 => set("Fig 7: backstepping, Eq 56, pitch program (set I4)", true, T_PROGRAM),
+        Figure::Fig8 => compare("Fig 8: PD vs adaptive PD, tau_a = 0"),
+        Figure::Fig9 => compare("Fig 9: PD vs adaptive PD, tau_a = 0.3 s"),
+        Figure::Fig10 => compare("Fig 10: adaptive PD vs backstepping, tau_a = 2.5 s"),
+    }
+}
+
+/// Fig 2: the step responses of Eq 58 for the sampled G.
+pub fn draw_fig2(fig_dir: &Path, gains: &Gains, gs: &[f64]) -> Result<()> {
+    let series = gs
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let points = (0..=1600)
+                .map(|k| {
+                    let t = k as f64 * 0.01;
+                    (t, step_response(*g, gains.pd.kp, gains.pd.kd, t))
+                })
+                .collect();
+            Series { points, color: plot::palette(i), dashed: false, label: None }
+        })
+        .collect();
+    plot::draw(
+        &fig_dir.join("fig2.png"),
+        "Fig 2: step response of Eq 58 for random G",
+        "time (s)",
+        16.0,
+        &[Panel { y_label: "theta/theta_c".into(), series }],
+    )
+}

@@ -1,0 +1,86 @@
+//! `lvfmu simulate`: one run of a scenario, with the FMUs or the reference engine, as a CSV.
+
+use anyhow::{bail, ensure, Context};
+
+use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
+use lv_reference::scenario::AutopilotKind;
+use lv_reference::sim::summarize;
+
+use crate::args::{fmu_dir_or_default, Engine, SimulateArgs};
+use crate::master;
+
+pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
+    let step = a.step;
+    ensure!(step.is_finite() && step > 0.0, "--step {step}: expected a step > 0 s");
+    let scenario = a.scenario.0;
+    let runs = scenario.runs(a.samples, a.seed);
+    ensure!(
+        !runs.is_empty(),
+        "scenario `{scenario}` has no closed-loop run (fig2 is the step response of Eq 58; see `lvfmu case-study`)"
+    );
+    let Some(mut run) = runs.get(a.sample).cloned() else {
+        bail!("--sample {}: scenario `{scenario}` has {} runs (0..{})", a.sample, runs.len(), runs.len() - 1);
+    };
+    if let Some(ap) = a.autopilot {
+        run.autopilot = ap.0;
+    }
+    ensure!(
+        run.autopilot != AutopilotKind::Backstepping || run.plant.tau_a > 0.0,
+        "backstepping needs an actuator with tau_a > 0 (scenario `{scenario}` has tau_a = 0)"
+    );
+    let gains = Gains::case_study(a.variant.0);
+    let gain_set = match a.gain_set {
+        Some(g) => g.0,
+        None if a.sampled || a.engine == Engine::Fmu => GainSet::Sampled,
+        None => GainSet::Paper,
+    };
+    let dt_out = a.output_step.unwrap_or(step);
+    ensure!(dt_out.is_finite() && dt_out > 0.0, "--output-step {dt_out}: expected an interval > 0 s");
+    let out = &a.out;
+    if a.engine == Engine::Fmu {
+        let steps = match &a.step_schedule {
+            Some(s) => master::StepPolicy::parse_schedule(s).map_err(anyhow::Error::msg)?,
+            None => master::StepPolicy::Fixed(step),
+        };
+        let opts = master::MasterOptions { steps, output_step: dt_out, gain_set };
+        let dir = fmu_dir_or_default(a.fmu_dir)?;
+        let r = master::simulate(&dir, &run, &gains, &opts).map_err(anyhow::Error::msg)?;
+        std::fs::write(out, r.traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
+        let summary = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+        eprintln!(
+            "{}: {} via FMUs ({}), converged = {}, tracking error {:.3e} deg, max |delta| {:.3} deg, {} communication \
+             steps, {:.2} s ({:.2} s in FMU calls)",
+            run.id,
+            run.autopilot.name(),
+            out.display(),
+            summary.converged,
+            summary.tracking_error.to_degrees(),
+            summary.max_abs_delta.to_degrees(),
+            r.steps,
+            r.wall.as_secs_f64(),
+            r.fmu_time.as_secs_f64()
+        );
+        if let Some(e) = r.error {
+            bail!("co-simulation stopped early: {e} (partial CSV written)");
+        }
+        return Ok(());
+    }
+    ensure!(a.step_schedule.is_none(), "--step-schedule needs --engine fmu");
+    let opts = EngineOptions { dt_out, sampled: a.sampled.then_some(step), gain_set, ..EngineOptions::default() };
+    let (traj, summary) = execute(&run, &gains, &opts);
+    std::fs::write(out, traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
+    eprintln!(
+        "{}: {} ({}), converged = {}, tracking error {:.3e} deg, max |delta| {:.3} deg, {} steps",
+        run.id,
+        run.autopilot.name(),
+        out.display(),
+        summary.converged,
+        summary.tracking_error.to_degrees(),
+        summary.max_abs_delta.to_degrees(),
+        traj.stats.accepted
+    );
+    if let Some(e) = traj.error {
+        bail!("integration stopped early: {e} (partial CSV written)");
+    }
+    Ok(())
+}
