@@ -44,7 +44,7 @@ fn time_runs<R>(reps: usize, mut f: impl FnMut() -> R) -> (Timing, R) {
 fn main() {
     let gains = Gains::case_study(Variant::Paper);
     let bs = Backstepping { law: gains.backstepping_law() };
-    // Eqs 13-15: the pitch loop alone (U, W do not feed back).
+    // Eq 13-Eq 15: the pitch loop alone (U, W do not feed back).
     let lp = PitchLoop { plant: Plant::constant_g(1.13, 2.75), autopilot: &bs };
     let tol = Tolerances { rtol: 1e-6, atol: 1e-10, ..Tolerances::default() };
     let (tm, (res, theta, stats)) = time_runs(50, || {

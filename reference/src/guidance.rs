@@ -1,7 +1,7 @@
 //! The guidance command Θc(t) of the time-varying scenarios (Figs 4, 5, 7-10).
 //!
 //! The paper shows only "a typical guidance command" (red dashed line of Fig 4). We use a
-//! smooth pitch program: the commanded pitch (measured from the local vertical, Eqs 1-2) goes
+//! smooth pitch program: the commanded pitch (measured from the local vertical, Eq 1, Eq 2) goes
 //! from 10 deg at ignition to 40 deg at burn-out (tf = 575 s) with a C¹ cubic blend
 //! Θc(t) = Θa + (Θb − Θa)·s²(3 − 2s), s = t/tf, so |Θ̇c| <= 1.5·30 deg/575 s = 0.078 deg/s — slow
 //! compared with the autopilots, as section 5.1 assumes. In Figs 5 and 8-10 the vehicle starts at

@@ -6,8 +6,8 @@
 //!
 //! * [`params`] — vehicle data and uncertainty boxes of section 5 (Eq 56).
 //! * [`nonlin`] — saturation (Eq 5), σ (Eq 35), Φ, τ.
-//! * [`plant`] — Eqs 1-4 and 6 with Eq 56.
-//! * [`autopilot`] — PD (Eq 8), robust backstepping (Eqs 34, 47, 54, 55), adaptive PD (Eqs 60-62).
+//! * [`plant`] — Eq 1-Eq 4 and Eq 6 with Eq 56.
+//! * [`autopilot`] — PD (Eq 8), robust backstepping (Eq 34, Eq 47, Eq 54, Eq 55), adaptive PD (Eq 60-Eq 62).
 //! * [`design`] — Eq 59 and Eq 58 metrics; the κ synthesis of section 4.3 and Appendices A-D;
 //!   numerical checks of the proof's inequalities.
 //! * [`integrate`] — RK4, Dormand–Prince 5(4), Radau IIA (stiff).

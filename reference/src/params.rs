@@ -46,7 +46,7 @@ pub(crate) fn check(name: &'static str, value: f64, ok: bool, allowed: &str) -> 
     }
 }
 
-/// Standard gravity used for Eqs 1-2 (the paper does not print g; it does not enter Eqs 3-4).
+/// Standard gravity used for Eq 1, Eq 2 (the paper does not print g; it does not enter Eq 3, Eq 4).
 pub const G0_STANDARD: f64 = 9.80665;
 
 /// Vehicle data of section 5 (time histories of Eq 56, thrust, deflection limit, actuator).

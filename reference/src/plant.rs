@@ -1,4 +1,4 @@
-//! The plant: pitch-plane rigid-body dynamics (Eqs 1-4) with the deflection saturation (Eq 5),
+//! The plant: pitch-plane rigid-body dynamics (Eq 1-Eq 4) with the deflection saturation (Eq 5),
 //! the electro-hydraulic actuator lag (Eq 6) and the linear-in-time lc, I, m of Eq 56.
 //!
 //! State layout (see [`PlantState`]): `[U, W, Q, Θ, Δ]`. With τa = 0 the actuator is ideal
@@ -39,7 +39,7 @@ impl PlantState {
     }
 }
 
-/// The plant of Eqs 1-6 and 56 for one vehicle: vehicle data, the (constant, uncertain) thrust
+/// The plant of Eq 1-Eq 6 and Eq 56 for one vehicle: vehicle data, the (constant, uncertain) thrust
 /// actually flown, and the actuator time constant actually flown.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plant {
@@ -56,7 +56,7 @@ impl Plant {
         Self { vehicle: VehicleData::case_study(), thrust, tau_a }
     }
 
-    /// Constant-parameter mode (Figs 3 and 6: Eqs 9 and 13-15 with constant G): lc = 1 m,
+    /// Constant-parameter mode (Figs 3 and 6: Eq 9 and Eq 13-Eq 15 with constant G): lc = 1 m,
     /// Tc = Tc0, I = lc·Tc/G and m = mi held constant, so that lc·Tc/I = `g_value`.
     pub fn constant_g(g_value: f64, tau_a: f64) -> Self {
         let mut v = VehicleData::case_study();
@@ -90,7 +90,7 @@ impl Plant {
         }
     }
 
-    /// Eqs 1-4 and 6: writes ẋ for state `x` and commanded deflection `delta_c`.
+    /// Eq 1-Eq 4 and Eq 6: writes ẋ for state `x` and commanded deflection `delta_c`.
     pub fn derivatives(&self, t: f64, x: &[f64], delta_c: f64, dx: &mut [f64]) {
         let v = &self.vehicle;
         let (u, w, q, theta) = (x[IU], x[IW], x[IQ], x[ITHETA]);

@@ -243,7 +243,7 @@ fn figure_runs(figure: Figure, samples: usize, seed: u64) -> Vec<Run> {
             .collect(),
         // PD with a τa = 2.5 s actuator, Θ0 = Q0 = 0, Tc = Tc0.
         Figure::Fig5 => vec![single("fig5-pd", AutopilotKind::Pd, 2.5)],
-        // I3: [Θ̃0, Q0, G, τa], backstepping, constant G, Θc = 0 (Eqs 13-15).
+        // I3: [Θ̃0, Q0, G, τa], backstepping, constant G, Θc = 0 (Eq 13-Eq 15).
         Figure::Fig6 => (0..samples)
             .map(|i| {
                 let (th, q) = (rng.in_interval(sets.theta0), rng.in_interval(sets.q0));

@@ -1,4 +1,4 @@
-//! Closed-loop simulation of plant (Eqs 1-6, 56) + autopilot + guidance command, and the
+//! Closed-loop simulation of plant (Eq 1-Eq 6, Eq 56) + autopilot + guidance command, and the
 //! convergence criterion used everywhere in the case study.
 
 use nalgebra::DMatrix;
@@ -343,7 +343,7 @@ pub struct RunSummary {
 
 /// Applies [`Convergence`] to a trajectory.
 pub fn summarize(traj: &Trajectory, command: &Command, t_end: f64, crit: &Convergence) -> RunSummary {
-    use Column::{Delta, Q, Theta, ThetaC, Time};
+    use Column::{Delta, Theta, ThetaC, Time, Q};
     let completed = traj.error.is_none()
         && traj.rows.last().is_some_and(|r| (r[Time] - t_end).abs() < 1e-9)
         && traj.rows.iter().all(|r| r.iter().all(|v| v.is_finite()));
@@ -483,9 +483,9 @@ pub fn simulate_sampled_every(
     traj
 }
 
-/// The pitch loop alone, Eqs 13-15 (or Eq 9 with τa = 0) closed by a memory-less autopilot:
+/// The pitch loop alone, Eq 13-Eq 15 (or Eq 9 with τa = 0) closed by a memory-less autopilot:
 /// state `[Θ̃, Q, Δ]` with Θc constant. This is the system of Figs 3 and 6 and of the stiff
-/// corner case; U and W (Eqs 1-2) do not feed back into it.
+/// corner case; U and W (Eq 1, Eq 2) do not feed back into it.
 pub struct PitchLoop<'a> {
     pub plant: Plant,
     pub autopilot: &'a dyn Autopilot,

@@ -8,7 +8,7 @@ use lv_reference::guidance::Command;
 use lv_reference::integrate::{Dopri5, Integrator, Radau5, Tolerances};
 use lv_reference::plant::{Plant, PlantState};
 use lv_reference::scenario::{self, AutopilotKind};
-use lv_reference::sim::{simulate, summarize, ClosedLoop, Convergence, PitchLoop};
+use lv_reference::sim::{simulate, summarize, ClosedLoop, Column as C, Convergence, PitchLoop};
 
 const SEED: u64 = 1;
 
@@ -47,7 +47,7 @@ fn printed_discriminant_violates_eq43_and_the_corrected_one_does_not() {
     use lv_reference::design::verify::verify;
     let find = |v: Variant| {
         let obs = verify(&Gains::case_study(v).kappa, 20_000, 5);
-        obs.into_iter().find(|o| o.equation == "(43)").unwrap()
+        obs.into_iter().find(|o| o.equation == "Eq 43").unwrap()
     };
     assert!(find(Variant::AsPrinted).violations > 0);
     assert_eq!(find(Variant::Corrected).violations, 0);
@@ -66,7 +66,7 @@ fn pd_lyapunov_function_never_increases() {
         let traj = simulate(&lp, &run.x0, 40.0, 0.01, &mut integ);
         assert!(traj.error.is_none());
         let dm = run.plant.vehicle.delta_max;
-        let v: Vec<f64> = traj.rows.iter().map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[1], r[2])).collect();
+        let v: Vec<f64> = traj.rows.iter().map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[C::Theta], r[C::Q])).collect();
         for w in v.windows(2) {
             assert!(w[1] <= w[0] + 1e-10 * (1.0 + w[0]), "{}: V rose from {} to {}", run.id, w[0], w[1]);
         }
@@ -97,8 +97,8 @@ fn figs_6_and_7_backstepping_converges_inside_the_deflection_limit_and_y_vanishe
             // y of Eq 55 goes to 0: tiny over the last 10 % of the run.
             let n = traj.rows.len();
             for r in &traj.rows[n - n / 10..] {
-                let y = law.y(r[1] - r[6], r[2], r[3]);
-                assert!(y.abs() < 1e-9, "{}: y = {y:e} at t = {}", run.id, r[0]);
+                let y = law.y(r[C::Theta] - r[C::ThetaC], r[C::Q], r[C::Delta]);
+                assert!(y.abs() < 1e-9, "{}: y = {y:e} at t = {}", run.id, r[C::Time]);
             }
         }
     }
@@ -148,14 +148,14 @@ fn stiff_corner_reaches_1e_9_rad_with_the_synthesized_kappa() {
     // Θ̃0 = 180 deg, Q0 = 0.1 rad/s, G = 1.13, τa = 2.75 s, paper's κ: |Θ̃(60 s)| < 1e-9 rad.
     let gains = Gains::case_study(Variant::Paper);
     let bs = Backstepping { law: gains.backstepping_law() };
-    // Full plant (Eqs 1-6) through the case-study path, and the pitch loop alone (Eqs 13-15).
+    // Full plant (Eq 1-Eq 6) through the case-study path, and the pitch loop alone (Eq 13-Eq 15).
     let lp = ClosedLoop { plant: Plant::constant_g(1.13, 2.75), autopilot: &bs, command: Command::Constant(0.0) };
     let x0 = PlantState { theta: std::f64::consts::PI, q: 0.1, ..Default::default() };
     let tol = Tolerances { rtol: 1e-6, atol: 1e-12, ..Tolerances::default() };
     let traj = simulate(&lp, &x0, 60.0, 60.0, &mut Radau5::new(tol));
     assert!(traj.error.is_none(), "{:?}", traj.error);
     let end = traj.rows.last().unwrap();
-    assert!(end[1].abs() < 1e-9, "|Θ̃(60)| = {:e}", end[1]);
+    assert!(end[C::Theta].abs() < 1e-9, "|Θ̃(60)| = {:e}", end[C::Theta]);
     let pl = PitchLoop { plant: Plant::constant_g(1.13, 2.75), autopilot: &bs };
     let (mut t, mut x) = (0.0, [std::f64::consts::PI, 0.1, 0.0]);
     Radau5::new(tol).advance(&pl, &mut t, &mut x, 60.0).unwrap();

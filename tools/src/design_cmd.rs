@@ -3,8 +3,8 @@
 use serde_json::{json, Value};
 
 use lv_reference::case_study::{Gains, SAMPLED_DESIGN_MARGIN};
-use lv_reference::design::pd::PdSpecs;
 use lv_reference::design::backstepping::{departures, Variant, KAPPA_PRINTED};
+use lv_reference::design::pd::PdSpecs;
 use lv_reference::design::sampled::design_sampled;
 use lv_reference::design::verify::{verify, Obligation};
 use lv_reference::params::{UncertaintyBox, G_PRINTED};

@@ -1,8 +1,24 @@
 //! PNG figures (plotters, bitmap backend): stacked panels sharing the time axis.
+//!
+//! Text is drawn with DejaVu Sans from the `dejavu` crate (plotters' `ab_glyph` feature), so
+//! drawing needs no system font packages (fontconfig, freetype, fonts-dejavu).
 
 use anyhow::Context;
 use plotters::prelude::*;
 use std::path::Path;
+use std::sync::OnceLock;
+
+/// The font family every text of the figures uses.
+const FONT: &str = "sans-serif";
+
+/// Registers DejaVu Sans as [`FONT`] (once per process).
+fn register_font() -> anyhow::Result<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED
+        .get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok());
+    anyhow::ensure!(ok, "the embedded DejaVu Sans font could not be loaded");
+    Ok(())
+}
 
 /// One curve.
 pub struct Series {
@@ -58,11 +74,12 @@ fn bounds(panel: &Panel, x_max: f64) -> (f64, f64) {
 
 /// Draws `panels` stacked vertically into a PNG at `path`.
 pub fn draw(path: &Path, title: &str, x_label: &str, x_max: f64, panels: &[Panel]) -> anyhow::Result<()> {
+    register_font()?;
     let ctx = || format!("cannot draw {}", path.display());
     let height = 300 * panels.len() as u32 + 60;
     let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
     root.fill(&WHITE).with_context(ctx)?;
-    let root = root.titled(title, ("sans-serif", 22)).with_context(ctx)?;
+    let root = root.titled(title, (FONT, 22)).with_context(ctx)?;
     let areas = root.split_evenly((panels.len(), 1));
     for (area, panel) in areas.iter().zip(panels) {
         let (y0, y1) = bounds(panel, x_max);

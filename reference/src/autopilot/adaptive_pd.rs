@@ -48,7 +48,7 @@ impl AdaptivePdDesign {
         let p11 = -q12 + b * p12 + a * p22;
         Matrix2::new(p11, p12, p12, p22)
     }
-    /// Ka(0) = [ωm²/G0, 2ζm ωm/G0], La(0) = ωm²/G0: the loop of Eqs 60-61 at t = 0 equals the
+    /// Ka(0) = [ωm²/G0, 2ζm ωm/G0], La(0) = ωm²/G0: the loop of Eq 60, Eq 61 at t = 0 equals the
     /// reference model.
     pub fn initial_gains(&self) -> ([f64; 2], f64) {
         let w2 = self.omega_m.powi(2);

@@ -1,5 +1,5 @@
-//! The three autopilots of the paper: PD (Eq 8), robust backstepping (Eqs 34, 35, 47, 54, 55) and
-//! the adaptive PD / MRAC comparison controller (Eqs 60-62).
+//! The three autopilots of the paper: PD (Eq 8), robust backstepping (Eq 34, Eq 35, Eq 47, Eq 54, Eq 55) and
+//! the adaptive PD / MRAC comparison controller (Eq 60-Eq 62).
 //!
 //! An autopilot sees the measurements Θ, Q, Δ and the command Θc, may carry states of its own
 //! (the MRAC gains and reference model), and returns the commanded deflection Δc.

@@ -193,7 +193,7 @@ pub struct Section43 {
     pub gamma_z2: f64,
 }
 
-/// Appendix D: |q̃| ≤ η0(|y|) + η1(‖z‖) (Eqs 52-53) and b̃0 of Eq 51.
+/// Appendix D: |q̃| ≤ η0(|y|) + η1(‖z‖) (Eq 52, Eq 53) and b̃0 of Eq 51.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AppendixD {
     /// k = max{kp, kd}.
@@ -255,7 +255,7 @@ pub fn appendix_b(inp: &KappaInputs, variant: Variant) -> AppendixB {
     let s2 = s * s;
     let g = inp.g.lo;
     let pi2 = PI * PI;
-    // (B.9) and the positivity of the Q² coefficient of (B.11).
+    // Eq B.9 and the positivity of the Q² coefficient of Eq B.11.
     let g2 = match variant {
         Variant::AsPrinted | Variant::Corrected => g,
         // Departure (see `departures`): Ḡ in the second term.
@@ -263,14 +263,14 @@ pub fn appendix_b(inp: &KappaInputs, variant: Variant) -> AppendixB {
     };
     let c_star = 0.5 * (g * g * kd * s2).min(g2 * kp * s2 / (pi2 * kd));
     let tau_star = tau_inv_sigma2(c_star / (g * g * kd), dm);
-    // ρ°1 from the last line of (B.12).
+    // ρ°1 from the last line of Eq B.12.
     let lin = c_star.sqrt() * pi2 * kd / s2 * tau_star;
     let quad = (c_star * (pi2 * kd / s2 * tau_star).powi(2)
         + 4.0 * g * kp * kd * (1.0 + (PI / (2.0 * s) * tau_star).powi(2)))
     .sqrt();
     let rho1 = (lin + quad) / (2.0 * g * kp * kd);
     let c_bar = c_star / 2.0;
-    // (B.16): tan x ≤ x/cos²(x̄) with x̄ = π√c̄/(2 G̲ √kd sin Δ̄).
+    // Eq B.16: tan x ≤ x/cos²(x̄) with x̄ = π√c̄/(2 G̲ √kd sin Δ̄).
     let cos2 = (PI * c_bar.sqrt() / (2.0 * g * kd.sqrt() * s)).cos().powi(2);
     let rho = (kd / kp + 1.0) * rho1 + 1.0 / (g * (kd * kd * kd).sqrt() * cos2);
     AppendixB { c_star, c_bar, tau_star, rho1, rho, alpha0: 1.0 / (rho * rho), alpha1: 1.0 / (rho * rho * c_bar) }

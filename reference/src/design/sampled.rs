@@ -6,7 +6,7 @@
 //!   m = e^(−h/τa) − (1 − e^(−h/τa))·κ'(y)/β*(z),        1/β*(z) = (1 + ‖z‖²)² (Eq 47),
 //! and |m| < 1 needs κ'(y)/β* ≲ 2τa/h ≈ 450 at h = 10 ms — against κ1 = 2e11.
 //!
-//! Method (documented in the README): keep the law Δc = −κ(y) of Eqs 54-55 and its y, take a
+//! Method (documented in the README): keep the law Δc = −κ(y) of Eq 54, Eq 55 and its y, take a
 //! linear κ(y) = κ1·y (κ2..κ10 = 0, still odd and class K∞), and choose κ1 so that the held
 //! inner loop is *monotone* (0 ≤ m < 1) over the whole box:
 //!   κ1 = margin · e^(−h/τ̲a)/(1 − e^(−h/τ̲a)) / B̄,     B̄ = (1 + Θ̃max² + Qmax²)²,
@@ -50,7 +50,7 @@ pub struct SampledDesign {
     pub gain_margin_z0: f64,
 }
 
-/// Linearisation at z = 0 of plant (Eqs 13-15) + law (Eqs 54-55, κ = κ1 y): states [Θ̃, Q, Δ].
+/// Linearisation at z = 0 of plant (Eq 13-Eq 15) + law (Eq 54, Eq 55, κ = κ1 y): states [Θ̃, Q, Δ].
 fn continuous_matrix(g: f64, tau: f64, kp: f64, kd: f64, k1: f64) -> Matrix3<f64> {
     // y ≈ Δ + kp Θ̃ + kd Q near 0 (σ'(0) = 1, arcsin' (0) = 1, β* = 1).
     Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, g, -k1 * kp / tau, -k1 * kd / tau, -(1.0 + k1) / tau)

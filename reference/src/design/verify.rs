@@ -1,10 +1,10 @@
 //! Numerical check of the inequalities the backstepping proof relies on, which the paper does
-//! not do: (A.1), (A.9), (B.1), (40), (42), (43), (52) and (25), each sampled at N points of the
+//! not do: Eq A.1, Eq A.9, Eq B.1, Eq 40, Eq 42, Eq 43, Eq 52 and Eq 25, each sampled at N points of the
 //! state and parameter boxes, reporting the violations and the worst point.
 //!
 //! Sampling: z = r·(cos φ, sin φ) with r log-uniform in [1e-3, 1e3] and φ uniform; G uniform in
 //! [G̲, Ḡ]; τa uniform in [τ̲a, τ̄a]; y signed, |y| log-uniform in [1e-12, 1e3] (y enters κ with
-//! κ10 ~ 1e98, so only small |y| are representable; (25) is checked on |y| ≤ 1e3).
+//! κ10 ~ 1e98, so only small |y| are representable; Eq 25 is checked on |y| ≤ 1e3).
 
 use serde::Serialize;
 
@@ -16,7 +16,7 @@ use crate::rng::Sampler;
 /// One checked inequality.
 #[derive(Debug, Clone, Serialize)]
 pub struct Obligation {
-    /// Equation label, e.g. "(A.1)".
+    /// Equation label, e.g. "Eq A.1".
     pub equation: &'static str,
     /// What is checked, as `lhs <= rhs`.
     pub statement: &'static str,
@@ -59,14 +59,14 @@ pub fn verify(design: &KappaDesign, n: usize, seed: u64) -> Vec<Obligation> {
     let law = BacksteppingLaw { kp, kd, kappa: design.kappa, delta_max: dm };
     let mut rng = Sampler::new(seed);
 
-    let mut a1 = Obligation::new("(A.1)", "α°(‖z‖) <= V°(z,G)");
-    let mut a9 = Obligation::new("(A.9)", "V°(z,G) <= ᾱ°0 ‖z‖²");
-    let mut b1 = Obligation::new("(B.1)", "α°_B(‖z‖) <= W0(z,G)");
-    let mut e40 = Obligation::new("(40)", "∂V°/∂z·fz(z,v*(z),G) <= −α°_B(‖z‖)");
-    let mut e42 = Obligation::new("(42)", "|∂Vz/∂Q(z,G)| <= α̂0 ‖z‖³");
-    let mut e43 = Obligation::new("(43)", "Ḡ α̂(‖z‖) β*(z) χz⁻¹(‖z‖) <= α*(‖z‖)/2");
-    let mut e52 = Obligation::new("(52)", "|q̃(z,y,G,τa)| <= η0(|y|) + η1(‖z‖)");
-    let mut e25 = Obligation::new("(25)", "(2/b̃0)(η0(y) + η1(γz(y))) <= κ(y)");
+    let mut a1 = Obligation::new("Eq A.1", "α°(‖z‖) <= V°(z,G)");
+    let mut a9 = Obligation::new("Eq A.9", "V°(z,G) <= ᾱ°0 ‖z‖²");
+    let mut b1 = Obligation::new("Eq B.1", "α°_B(‖z‖) <= W0(z,G)");
+    let mut e40 = Obligation::new("Eq 40", "∂V°/∂z·fz(z,v*(z),G) <= −α°_B(‖z‖)");
+    let mut e42 = Obligation::new("Eq 42", "|∂Vz/∂Q(z,G)| <= α̂0 ‖z‖³");
+    let mut e43 = Obligation::new("Eq 43", "Ḡ α̂(‖z‖) β*(z) χz⁻¹(‖z‖) <= α*(‖z‖)/2");
+    let mut e52 = Obligation::new("Eq 52", "|q̃(z,y,G,τa)| <= η0(|y|) + η1(‖z‖)");
+    let mut e25 = Obligation::new("Eq 25", "(2/b̃0)(η0(y) + η1(γz(y))) <= κ(y)");
 
     let log_uniform = |rng: &mut Sampler, lo: f64, hi: f64| (lo.ln() + rng.uniform() * (hi.ln() - lo.ln())).exp();
     for _ in 0..n {
@@ -88,7 +88,7 @@ pub fn verify(design: &KappaDesign, n: usize, seed: u64) -> Vec<Obligation> {
         a1.record(a.alpha0 * norm * norm / (1.0 + a.alpha1 * norm), v0, &pt);
         a9.record(v0, a.alpha0_up * norm * norm, &pt);
 
-        // Eq 39 / B.1: W0 in closed form; (40) from the vector field directly.
+        // Eq 39 / Eq B.1: W0 in closed form; Eq 40 from the vector field directly.
         let w0 = g * kp * q * (sigma(rb, dm) - sigma(ra, dm)) + g * g * kd * sigma(rb, dm).powi(2);
         let alpha_b = b.alpha0 * norm * norm / (1.0 + b.alpha1 * norm * norm);
         b1.record(alpha_b, w0, &pt);
@@ -96,16 +96,16 @@ pub fn verify(design: &KappaDesign, n: usize, seed: u64) -> Vec<Obligation> {
         let f = [q, g * sat(v_star, dm).sin()];
         e40.record(dv_dth * f[0] + dv_dq * f[1], -alpha_b, &pt);
 
-        // (42): Vz = V°²/2.
+        // Eq 42: Vz = V°²/2.
         e42.record((v0 * dv_dq).abs(), ahat0 * norm.powi(3), &pt);
 
-        // (43), a function of r only.
+        // Eq 43, a function of r only.
         let alpha_star = s43.alpha_star0 * norm.powi(4)
             / (1.0 + s43.alpha_star1 * norm + s43.alpha_star2 * norm * norm + s43.alpha_star3 * norm.powi(3));
         let beta = 1.0 / (1.0 + norm * norm).powi(2);
         e43.record(inp.g.hi * ahat0 * norm.powi(3) * beta * norm / s43.chi_z0, alpha_star / 2.0, &pt);
 
-        // (52): q̃ of Eq 49 evaluated directly.
+        // Eq 52: q̃ of Eq 49 evaluated directly.
         let delta = v_star + beta * y;
         let ft = [q, g * sat(delta, dm).sin()];
         let rr = kp * th + kd * q;
@@ -117,7 +117,7 @@ pub fn verify(design: &KappaDesign, n: usize, seed: u64) -> Vec<Obligation> {
         let q_tilde = -(v_star / tau + dvf + dbf * y) / beta - y / tau;
         e52.record(q_tilde.abs(), design.eta0(y.abs()) + design.eta1(norm), &pt);
 
-        // (25) with the exact iss gain γz = αz⁻¹ ∘ ᾱz ∘ χz (the formula after Eq 44).
+        // Eq 25 with the exact iss gain γz = αz⁻¹ ∘ ᾱz ∘ χz (the formula after Eq 44).
         let gz = gamma_exact(design, y.abs());
         let lhs = 2.0 / design.appendix_d.b0 * (design.eta0(y.abs()) + design.eta1(gz));
         e25.record(lhs, law.kappa_of(y.abs()), &pt);
@@ -142,17 +142,17 @@ mod tests {
         let d = synthesize(&KappaInputs::case_study_printed(), Variant::Paper);
         let obs = verify(&d, 20_000, 3);
         for o in &obs {
-            if ["(A.1)", "(A.9)", "(42)", "(52)"].contains(&o.equation) {
+            if ["Eq A.1", "Eq A.9", "Eq 42", "Eq 52"].contains(&o.equation) {
                 assert_eq!(o.violations, 0, "{o:?}");
             }
         }
-        // The checker is able to fail: a design with κ scaled down violates (25).
+        // The checker is able to fail: a design with κ scaled down violates Eq 25.
         let mut weak = d.clone();
         for k in weak.kappa.iter_mut() {
             *k *= 0.5;
         }
         let obs = verify(&weak, 2_000, 3);
-        let e25 = obs.iter().find(|o| o.equation == "(25)").unwrap();
+        let e25 = obs.iter().find(|o| o.equation == "Eq 25").unwrap();
         assert!(e25.violations > 0 && e25.worst_margin < 0.0);
     }
 }

@@ -91,8 +91,12 @@ fn lyapunov(done: &[Done], gains: &Gains, conv: usize, n: usize) -> (SetReport, 
     for d in done {
         let g = d.run.plant.g_of_t(0.0);
         let dm = d.run.plant.vehicle.delta_max;
-        let vs: Vec<f64> =
-            d.traj.rows.iter().map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[C::Theta] - r[C::ThetaC], r[C::Q])).collect();
+        let vs: Vec<f64> = d
+            .traj
+            .rows
+            .iter()
+            .map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[C::Theta] - r[C::ThetaC], r[C::Q]))
+            .collect();
         for w in vs.windows(2) {
             let rise = (w[1] - w[0]) / (1.0 + w[0]);
             worst = worst.max(rise);
@@ -117,10 +121,7 @@ fn lyapunov(done: &[Done], gains: &Gains, conv: usize, n: usize) -> (SetReport, 
 /// Fig 6: y of Eq 55 at the end of the runs and v* of Eq 34 along them.
 fn backstepping_regulation(done: &[Done], law: &BacksteppingLaw, conv: usize, n: usize) -> (SetReport, String) {
     let mut v = SetReport::of(done);
-    let ymax = done
-        .iter()
-        .map(|d| d.traj.rows.last().map_or(f64::NAN, |r| y_of(law, r)).abs())
-        .fold(0.0f64, f64::max);
+    let ymax = done.iter().map(|d| d.traj.rows.last().map_or(f64::NAN, |r| y_of(law, r)).abs()).fold(0.0f64, f64::max);
     v.final_abs_y_max = Some(ymax);
     let vmax = done
         .iter()

@@ -52,13 +52,15 @@ fn draw_set(path: &Path, p: &SetPlot<'_>, done: &[Done], beside: &[Done]) -> Res
     for (i, d, dashed) in solid_then_dashed(done, beside) {
         let t = d.traj.time();
         let th = deg(&d.traj, Column::Theta);
-        let y: Vec<f64> = if p.tracking {
-            th
-        } else {
-            th.iter().zip(deg(&d.traj, Column::ThetaC)).map(|(a, b)| a - b).collect()
-        };
-        let label = (i == 0 && !beside.is_empty())
-            .then(|| if dashed { "reference (dashed)".to_string() } else { "FMU (solid)".to_string() });
+        let y: Vec<f64> =
+            if p.tracking { th } else { th.iter().zip(deg(&d.traj, Column::ThetaC)).map(|(a, b)| a - b).collect() };
+        let label = (i == 0 && !beside.is_empty()).then(|| {
+            if dashed {
+                "reference (dashed)".to_string()
+            } else {
+                "FMU (solid)".to_string()
+            }
+        });
         top.push(Series { points: pairs(&t, &y), color: plot::palette(i), dashed, label });
         bottom.push(Series {
             points: pairs(&t, &deg(&d.traj, Column::DeltaSat)),

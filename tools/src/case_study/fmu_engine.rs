@@ -143,7 +143,8 @@ pub fn run_fmu(o: &FmuOptions) -> anyhow::Result<()> {
     let md = markdown_report(&setup, &fig2, &c, wall)?;
     let meta = meta(&setup, &c, wall);
     let Collected { figures, reference, continuous, .. } = c;
-    let reference = ReferenceSection { figures: reference, engine: "reference-sampled", step: o.step, gain_set: "sampled" };
+    let reference =
+        ReferenceSection { figures: reference, engine: "reference-sampled", step: o.step, gain_set: "sampled" };
     let doc = FmuReport { fig2: fig2.report, figures, reference, reference_continuous: continuous, meta };
     report::write(&o.out, &doc, &md)?;
     eprintln!(
@@ -183,8 +184,10 @@ fn simulate_one(s: &Setup<'_>, fig: Figure, run: &Run) -> anyhow::Result<Trio> {
     let dtheta_deg = max_abs_dtheta_deg(&fmu.traj, &reference.traj);
     let onset_s = dtheta_onset(&fmu.traj, &reference.traj, 1e-6);
     let k = s.started.fetch_add(1, Ordering::SeqCst) + 1;
-    let stopped =
-        fmu.error.as_ref().map_or(String::new(), |e| format!(" [stopped: {}]", e.chars().take(160).collect::<String>()));
+    let stopped = fmu
+        .error
+        .as_ref()
+        .map_or(String::new(), |e| format!(" [stopped: {}]", e.chars().take(160).collect::<String>()));
     eprintln!(
         "[{k}/{}] {} {}: FMU {} (tracking error {:.2e} deg, {} steps, {:.2} s, {:.2} s in FMU calls){stopped}; \
          reference {}; max |dTheta| {dtheta_deg:.2e} deg",
@@ -335,7 +338,11 @@ fn disagreements(fig: Figure, trios: &[Trio], ef: &FigEval, er: &FigEval, agree:
                 .to_string(),
             _ => format!(
                 "the reference engine's continuous loop says: {}",
-                if er.ok { "the claim holds there" } else { "the claim fails there too, so it is not the co-simulation" }
+                if er.ok {
+                    "the claim holds there"
+                } else {
+                    "the claim fails there too, so it is not the co-simulation"
+                }
             ),
         });
     }
@@ -436,4 +443,3 @@ fn markdown_report(s: &Setup<'_>, fig2: &eval::Fig2, c: &Collected, wall: f64) -
     markdown::figure_links(&mut md)?;
     Ok(md)
 }
-
