@@ -530,3 +530,40 @@ impl OdeSystem for PitchLoop<'_> {
         true
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_are_named_in_row_order() {
+        assert_eq!(COLUMNS, ["time", "theta", "q", "delta", "delta_sat", "delta_c", "theta_c", "u", "w", "G", "mass"]);
+        for (i, c) in Column::ALL.into_iter().enumerate() {
+            assert_eq!(c.index(), i);
+            assert_eq!(Column::from_name(c.name()), Some(c));
+        }
+        assert_eq!(Column::from_name("thetta"), None);
+        let r = Record {
+            time: 1.0,
+            theta: 2.0,
+            q: 3.0,
+            delta: 4.0,
+            delta_sat: 5.0,
+            delta_c: 6.0,
+            theta_c: 7.0,
+            u: 8.0,
+            w: 9.0,
+            g: 10.0,
+            mass: 11.0,
+        }
+        .row();
+        let traj = Trajectory { rows: vec![r, r], ..Trajectory::default() };
+        assert_eq!(r[Column::ThetaC], 7.0);
+        assert_eq!(r[Column::Mass], 11.0);
+        assert_eq!(traj.column(Column::DeltaSat), vec![5.0, 5.0]);
+        assert_eq!(traj.time(), vec![1.0, 1.0]);
+        assert!(traj
+            .to_csv()
+            .starts_with("time,theta,q,delta,delta_sat,delta_c,theta_c,u,w,G,mass\n1.000000000000e0,"));
+    }
+}

@@ -158,3 +158,35 @@ pub fn fmu_dir_or_default(dir: Option<PathBuf>) -> anyhow::Result<PathBuf> {
         None => Ok(crate::fmu_build::workspace_root().map_err(anyhow::Error::msg)?.join("target").join("fmu")),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse<T: ValueEnum>(s: &str) -> T {
+        match T::from_str(s, false) {
+            Ok(v) => v,
+            Err(e) => panic!("`{s}` refused: {e}"),
+        }
+    }
+
+    /// The spellings the command line has always accepted.
+    #[test]
+    fn command_line_spellings() {
+        assert_eq!(parse::<VariantArg>("as-printed").0, Variant::AsPrinted);
+        assert_eq!(parse::<VariantArg>("paper").0, Variant::Paper);
+        assert_eq!(parse::<VariantArg>("corrected").0, Variant::Corrected);
+        assert_eq!(parse::<AutopilotArg>("pd").0, AutopilotKind::Pd);
+        assert_eq!(parse::<AutopilotArg>("backstepping").0, AutopilotKind::Backstepping);
+        assert_eq!(parse::<AutopilotArg>("adaptive-pd").0, AutopilotKind::AdaptivePd);
+        assert_eq!(parse::<GainSetArg>("paper").0, GainSet::Paper);
+        assert_eq!(parse::<GainSetArg>("sampled").0, GainSet::Sampled);
+        assert_eq!(parse::<Engine>("fmu"), Engine::Fmu);
+        assert_eq!(parse::<Engine>("reference"), Engine::Reference);
+        for (n, f) in (2..=10).zip(Figure::ALL) {
+            assert_eq!(parse::<FigureArg>(&format!("fig{n}")).0, f);
+        }
+        assert!(VariantArg::from_str("printed", false).is_err());
+        assert!(FigureArg::from_str("fig11", false).is_err());
+    }
+}

@@ -242,3 +242,55 @@ pub fn write(out: &Path, report: &impl Serialize, md: &str) -> anyhow::Result<()
         .with_context(|| format!("cannot write {}", json_path.display()))?;
     std::fs::write(out.join("report.md"), md).context("cannot write report.md")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set() -> SetReport {
+        SetReport::of(&[])
+    }
+
+    /// Unset figure-specific numbers are left out; the onset of a run that never departs is null;
+    /// a comparison figure's cells sit beside its `engine`.
+    #[test]
+    fn serializes_like_the_report_json_of_before() -> anyhow::Result<()> {
+        let plain = serde_json::to_value(FigureReport { body: FigureBody::Set(set()), engine: None })?;
+        assert_eq!(
+            plain,
+            serde_json::json!({"samples": 0, "converged": 0, "tracking_error_deg": 0.0, "max_abs_delta_deg": 0.0, "runs": []})
+        );
+        let mut s = set();
+        s.overshoot_deg = Some(f64::INFINITY);
+        let cells = BTreeMap::from([("pd", s)]);
+        let v = serde_json::to_value(FigureReport {
+            body: FigureBody::ByAutopilot(cells),
+            engine: Some("reference-continuous (paper κ)"),
+        })?;
+        assert_eq!(v["engine"], "reference-continuous (paper κ)");
+        assert!(v["pd"]["overshoot_deg"].is_null(), "non-finite numbers are written as null: {v}");
+        let run = RunReport {
+            id: "fig9-pd".into(),
+            autopilot: "pd",
+            sample: BTreeMap::from([("tau_a", 0.3)]),
+            converged: true,
+            completed: true,
+            tracking_error_deg: 0.0,
+            rate_error_deg_s: 0.0,
+            final_error_deg: 0.0,
+            max_abs_delta_deg: 0.0,
+            max_error_deg: 0.0,
+            overshoot_deg: 0.0,
+            settle_0p5deg_s: 0.0,
+            steps: 1,
+            wall_s: 0.0,
+            error: None,
+            max_abs_dtheta_deg: Some(0.0),
+            dtheta_onset_s: Some(None),
+        };
+        let v = serde_json::to_value(&run)?;
+        assert!(v["error"].is_null() && v["dtheta_above_1e-6_deg_from_s"].is_null());
+        assert_eq!(v.as_object().map(|m| m.len()), Some(17));
+        Ok(())
+    }
+}

@@ -26,3 +26,17 @@ pub fn reference_done(run: &Run, gains: &Gains, opts: &EngineOptions) -> Done {
     let error = traj.error.as_ref().map(|e| e.to_string());
     Done { run: run.clone(), traj, summary, seconds: t0.elapsed().as_secs_f64(), fmu_s: 0.0, error }
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn par_map_keeps_the_order() -> anyhow::Result<()> {
+        let items: Vec<u64> = (0..100).collect();
+        let out = super::par_map(&items, |&i| {
+            std::thread::sleep(std::time::Duration::from_micros((100 - i) * 10));
+            i * i
+        })?;
+        assert_eq!(out, items.iter().map(|i| i * i).collect::<Vec<_>>());
+        Ok(())
+    }
+}
