@@ -5,9 +5,15 @@ use nalgebra::DMatrix;
 
 use crate::autopilot::{Autopilot, Measurement};
 use crate::guidance::Command;
-use crate::integrate::{Integrator, OdeSystem, SolveError, Stats};
+use crate::integrate::{Integrator, OdeSystem, SolveError};
 use crate::nonlin::sat;
 use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
+
+mod convergence;
+mod trajectory;
+
+pub use convergence::{summarize, Convergence, RunSummary};
+pub use trajectory::{Column, Record, Row, Trajectory, COLUMNS, N_COLUMNS};
 
 /// Plant + autopilot + command as one ODE: state `[U, W, Q, Θ, Δ, autopilot states…]`.
 pub struct ClosedLoop<'a> {
@@ -86,151 +92,6 @@ impl OdeSystem for ClosedLoop<'_> {
     }
 }
 
-/// A recorded column of a [`Trajectory`] (angles in rad): `r[Column::Theta]` on a [`Row`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Column {
-    /// t, s.
-    Time,
-    /// Θ, rad.
-    Theta,
-    /// Q, rad/s.
-    Q,
-    /// Δ, the deflection before saturation, rad.
-    Delta,
-    /// sat(Δ) (Eq 5), rad.
-    DeltaSat,
-    /// Δc, the autopilot's command, rad.
-    DeltaC,
-    /// Θc, the guidance command, rad.
-    ThetaC,
-    /// U, m/s.
-    U,
-    /// W, m/s.
-    W,
-    /// G(t) of Eq 7, s⁻².
-    G,
-    /// m(t) of Eq 56, kg.
-    Mass,
-}
-
-/// Number of recorded columns.
-pub const N_COLUMNS: usize = 11;
-
-impl Column {
-    /// Every column, in the order of a [`Row`] and of the CSV.
-    pub const ALL: [Column; N_COLUMNS] = [
-        Column::Time,
-        Column::Theta,
-        Column::Q,
-        Column::Delta,
-        Column::DeltaSat,
-        Column::DeltaC,
-        Column::ThetaC,
-        Column::U,
-        Column::W,
-        Column::G,
-        Column::Mass,
-    ];
-    /// The CSV header name.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Column::Time => "time",
-            Column::Theta => "theta",
-            Column::Q => "q",
-            Column::Delta => "delta",
-            Column::DeltaSat => "delta_sat",
-            Column::DeltaC => "delta_c",
-            Column::ThetaC => "theta_c",
-            Column::U => "u",
-            Column::W => "w",
-            Column::G => "G",
-            Column::Mass => "mass",
-        }
-    }
-    /// Position in a [`Row`].
-    pub const fn index(self) -> usize {
-        self as usize
-    }
-    /// The column of a CSV header name (None for an unknown name).
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|c| c.name() == name)
-    }
-}
-
-/// Names of the recorded columns, in order (the CSV header).
-pub const COLUMNS: [&str; N_COLUMNS] = {
-    let mut names = [""; N_COLUMNS];
-    let mut i = 0;
-    while i < N_COLUMNS {
-        names[i] = Column::ALL[i].name();
-        i += 1;
-    }
-    names
-};
-
-/// One recorded point: the values of [`Column::ALL`], in order. Index it with a [`Column`].
-pub type Row = [f64; N_COLUMNS];
-
-impl std::ops::Index<Column> for Row {
-    type Output = f64;
-    fn index(&self, c: Column) -> &f64 {
-        &self[c.index()]
-    }
-}
-
-/// The values of one recorded point, by name; [`Record::row`] puts them in [`Column`] order.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Record {
-    pub time: f64,
-    pub theta: f64,
-    pub q: f64,
-    pub delta: f64,
-    pub delta_sat: f64,
-    pub delta_c: f64,
-    pub theta_c: f64,
-    pub u: f64,
-    pub w: f64,
-    pub g: f64,
-    pub mass: f64,
-}
-
-impl Record {
-    pub const fn row(&self) -> Row {
-        let Record { time, theta, q, delta, delta_sat, delta_c, theta_c, u, w, g, mass } = *self;
-        [time, theta, q, delta, delta_sat, delta_c, theta_c, u, w, g, mass]
-    }
-}
-
-/// One recorded run: rows of [`COLUMNS`] (angles in rad).
-#[derive(Debug, Clone, Default)]
-pub struct Trajectory {
-    pub rows: Vec<Row>,
-    pub stats: Stats,
-    /// Set when the integration stopped early (the rows then end where it stopped).
-    pub error: Option<SolveError>,
-}
-
-impl Trajectory {
-    /// The values of one column, one per row.
-    pub fn column(&self, c: Column) -> Vec<f64> {
-        self.rows.iter().map(|r| r[c]).collect()
-    }
-    pub fn time(&self) -> Vec<f64> {
-        self.column(Column::Time)
-    }
-    /// Writes the trajectory as CSV (fmpy's layout: header row, first column `time`).
-    pub fn to_csv(&self) -> String {
-        let mut s = COLUMNS.join(",");
-        s.push('\n');
-        for r in &self.rows {
-            let line: Vec<String> = r.iter().map(|v| format!("{v:.12e}")).collect();
-            s.push_str(&line.join(","));
-            s.push('\n');
-        }
-        s
-    }
-}
-
 /// Initial condition of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct InitialState {
@@ -295,85 +156,6 @@ fn record_with(lp: &ClosedLoop<'_>, t: f64, x: &[f64], dc: f64, theta_c: f64) ->
         mass: v.mass(t),
     }
     .row()
-}
-
-/// The convergence criterion used everywhere: a run *converges* when, over the final
-/// `window` seconds, |Θ − Θc| ≤ `theta_tol` and |Q − Θ̇c| ≤ `q_tol` at every recorded point, and the
-/// integration reached the end with finite values.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Convergence {
-    /// Length of the final window, s.
-    pub window: f64,
-    /// Bound on |Θ − Θc| in the window, rad.
-    pub theta_tol: f64,
-    /// Bound on |Q − Θ̇c| in the window, rad/s.
-    pub q_tol: f64,
-}
-
-impl Convergence {
-    /// Constant-command runs (Figs 3 and 6, 60 s): the last 10 s within 1e-3 rad and 1e-3 rad/s.
-    pub const fn regulation() -> Self {
-        Self { window: 10.0, theta_tol: 1e-3, q_tol: 1e-3 }
-    }
-    /// Pitch-program runs (575 s): the last 57.5 s (10 %) within 0.5 deg and 0.05 deg/s. The
-    /// PD law of Eq 8 damps Q rather than Q − Θ̇c, so it lags a ramp by (kd/kp)·Θ̇c: 0.18 deg at
-    /// the program's peak rate of 0.078 deg/s — the bound leaves room for that lag.
-    pub fn tracking() -> Self {
-        Self { window: 57.5, theta_tol: 0.5f64.to_radians(), q_tol: 0.05f64.to_radians() }
-    }
-}
-
-/// What a run measured against the criterion.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct RunSummary {
-    pub converged: bool,
-    /// Reached t_end with finite values.
-    pub completed: bool,
-    /// max |Θ − Θc| over the final window, rad (∞ if incomplete).
-    pub tracking_error: f64,
-    /// max |Q − Θ̇c| over the final window, rad/s.
-    pub rate_error: f64,
-    /// |Θ − Θc| at the end, rad.
-    pub final_error: f64,
-    /// max |Δ| over the run, rad.
-    pub max_abs_delta: f64,
-    /// max |Θ − Θc| over the whole run, rad.
-    pub max_error: f64,
-}
-
-/// Applies [`Convergence`] to a trajectory.
-pub fn summarize(traj: &Trajectory, command: &Command, t_end: f64, crit: &Convergence) -> RunSummary {
-    use Column::{Delta, Theta, ThetaC, Time, Q};
-    let completed = traj.error.is_none()
-        && traj.rows.last().is_some_and(|r| (r[Time] - t_end).abs() < 1e-9)
-        && traj.rows.iter().all(|r| r.iter().all(|v| v.is_finite()));
-    let mut tracking: f64 = 0.0;
-    let mut rate: f64 = 0.0;
-    let mut max_delta: f64 = 0.0;
-    let mut max_err: f64 = 0.0;
-    for r in &traj.rows {
-        let e = (r[Theta] - r[ThetaC]).abs();
-        max_delta = max_delta.max(r[Delta].abs());
-        max_err = max_err.max(e);
-        if r[Time] >= t_end - crit.window - 1e-9 {
-            tracking = tracking.max(e);
-            rate = rate.max((r[Q] - command.theta_c_dot(r[Time])).abs());
-        }
-    }
-    let final_error = traj.rows.last().map_or(f64::INFINITY, |r| (r[Theta] - r[ThetaC]).abs());
-    if !completed {
-        tracking = f64::INFINITY;
-        rate = f64::INFINITY;
-    }
-    RunSummary {
-        converged: completed && tracking <= crit.theta_tol && rate <= crit.q_tol,
-        completed,
-        tracking_error: tracking,
-        rate_error: rate,
-        final_error,
-        max_abs_delta: max_delta,
-        max_error: max_err,
-    }
 }
 
 /// The plant alone with Δc held constant: what a plant FMU integrates inside one `doStep`.
@@ -528,42 +310,5 @@ impl OdeSystem for PitchLoop<'_> {
             jac[(1, 1)] = slope * k[1];
         }
         true
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn columns_are_named_in_row_order() {
-        assert_eq!(COLUMNS, ["time", "theta", "q", "delta", "delta_sat", "delta_c", "theta_c", "u", "w", "G", "mass"]);
-        for (i, c) in Column::ALL.into_iter().enumerate() {
-            assert_eq!(c.index(), i);
-            assert_eq!(Column::from_name(c.name()), Some(c));
-        }
-        assert_eq!(Column::from_name("thetta"), None);
-        let r = Record {
-            time: 1.0,
-            theta: 2.0,
-            q: 3.0,
-            delta: 4.0,
-            delta_sat: 5.0,
-            delta_c: 6.0,
-            theta_c: 7.0,
-            u: 8.0,
-            w: 9.0,
-            g: 10.0,
-            mass: 11.0,
-        }
-        .row();
-        let traj = Trajectory { rows: vec![r, r], ..Trajectory::default() };
-        assert_eq!(r[Column::ThetaC], 7.0);
-        assert_eq!(r[Column::Mass], 11.0);
-        assert_eq!(traj.column(Column::DeltaSat), vec![5.0, 5.0]);
-        assert_eq!(traj.time(), vec![1.0, 1.0]);
-        assert!(traj
-            .to_csv()
-            .starts_with("time,theta,q,delta,delta_sat,delta_c,theta_c,u,w,G,mass\n1.000000000000e0,"));
     }
 }
