@@ -151,7 +151,7 @@ pub struct CaseStudyArgs {
     pub fmu_dir: Option<PathBuf>,
 }
 
-/// `--fmu-dir`, or <workspace>/target/fmu.
+/// `--fmu-dir`, or `<workspace>/target/fmu`.
 pub fn fmu_dir_or_default(dir: Option<PathBuf>) -> anyhow::Result<PathBuf> {
     match dir {
         Some(d) => Ok(d),

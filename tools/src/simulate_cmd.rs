@@ -3,12 +3,13 @@
 use anyhow::{bail, ensure, Context};
 
 use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
-use lv_reference::scenario::AutopilotKind;
+use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::summarize;
 
 use crate::args::{fmu_dir_or_default, Engine, SimulateArgs};
 use crate::master;
 
+/// `lvfmu simulate`.
 pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     let step = a.step;
     ensure!(step.is_finite() && step > 0.0, "--step {step}: expected a step > 0 s");
@@ -36,36 +37,11 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     };
     let dt_out = a.output_step.unwrap_or(step);
     ensure!(dt_out.is_finite() && dt_out > 0.0, "--output-step {dt_out}: expected an interval > 0 s");
-    let out = &a.out;
     if a.engine == Engine::Fmu {
-        let steps = match &a.step_schedule {
-            Some(s) => master::StepPolicy::parse_schedule(s).map_err(anyhow::Error::msg)?,
-            None => master::StepPolicy::Fixed(step),
-        };
-        let opts = master::MasterOptions { steps, output_step: dt_out, gain_set };
-        let dir = fmu_dir_or_default(a.fmu_dir)?;
-        let r = master::simulate(&dir, &run, &gains, &opts).map_err(anyhow::Error::msg)?;
-        std::fs::write(out, r.traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
-        let summary = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
-        eprintln!(
-            "{}: {} via FMUs ({}), converged = {}, tracking error {:.3e} deg, max |delta| {:.3} deg, {} communication \
-             steps, {:.2} s ({:.2} s in FMU calls)",
-            run.id,
-            run.autopilot.name(),
-            out.display(),
-            summary.converged,
-            summary.tracking_error.to_degrees(),
-            summary.max_abs_delta.to_degrees(),
-            r.steps,
-            r.wall.as_secs_f64(),
-            r.fmu_time.as_secs_f64()
-        );
-        if let Some(e) = r.error {
-            bail!("co-simulation stopped early: {e} (partial CSV written)");
-        }
-        return Ok(());
+        return simulate_fmu(&a, &run, &gains, gain_set, dt_out);
     }
     ensure!(a.step_schedule.is_none(), "--step-schedule needs --engine fmu");
+    let out = &a.out;
     let opts = EngineOptions { dt_out, sampled: a.sampled.then_some(step), gain_set, ..EngineOptions::default() };
     let (traj, summary) = execute(&run, &gains, &opts);
     std::fs::write(out, traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
@@ -81,6 +57,37 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     );
     if let Some(e) = traj.error {
         bail!("integration stopped early: {e} (partial CSV written)");
+    }
+    Ok(())
+}
+
+/// `--engine fmu`: the run co-simulated by the master.
+fn simulate_fmu(a: &SimulateArgs, run: &Run, gains: &Gains, gain_set: GainSet, dt_out: f64) -> anyhow::Result<()> {
+    let steps = match &a.step_schedule {
+        Some(s) => master::StepPolicy::parse_schedule(s).map_err(anyhow::Error::msg)?,
+        None => master::StepPolicy::Fixed(a.step),
+    };
+    let opts = master::MasterOptions { steps, output_step: dt_out, gain_set };
+    let dir = fmu_dir_or_default(a.fmu_dir.clone())?;
+    let r = master::simulate(&dir, run, gains, &opts).map_err(anyhow::Error::msg)?;
+    let out = &a.out;
+    std::fs::write(out, r.traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
+    let summary = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+    eprintln!(
+        "{}: {} via FMUs ({}), converged = {}, tracking error {:.3e} deg, max |delta| {:.3} deg, {} communication \
+         steps, {:.2} s ({:.2} s in FMU calls)",
+        run.id,
+        run.autopilot.name(),
+        out.display(),
+        summary.converged,
+        summary.tracking_error.to_degrees(),
+        summary.max_abs_delta.to_degrees(),
+        r.steps,
+        r.wall.as_secs_f64(),
+        r.fmu_time.as_secs_f64()
+    );
+    if let Some(e) = r.error {
+        bail!("co-simulation stopped early: {e} (partial CSV written)");
     }
     Ok(())
 }

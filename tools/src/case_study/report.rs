@@ -1,4 +1,4 @@
-//! report.json as serde structs. [`write`] serializes through `serde_json::Value`, whose map
+//! report.json as serde structs. [`write()`] serializes through `serde_json::Value`, whose map
 //! sorts the keys, so the file lists every object's keys alphabetically.
 
 use anyhow::Context;
