@@ -5,7 +5,6 @@
 //! [G_min, G_max] with G_min = lc_min·Tc_min/I_max and G_max = lc_max·Tc_max/I_min (section 5.1).
 
 use serde::Serialize;
-use std::fmt;
 
 /// A closed interval `[lo, hi]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -31,20 +30,13 @@ impl Interval {
 }
 
 /// A parameter that was refused: which one, its value and what is allowed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{name}` = {value} is not allowed: expected {allowed}")]
 pub struct ParamError {
     pub name: &'static str,
     pub value: f64,
     pub allowed: String,
 }
-
-impl fmt::Display for ParamError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "parameter `{}` = {} is not allowed: expected {}", self.name, self.value, self.allowed)
-    }
-}
-
-impl std::error::Error for ParamError {}
 
 pub(crate) fn check(name: &'static str, value: f64, ok: bool, allowed: &str) -> Result<(), ParamError> {
     if value.is_finite() && ok {
@@ -54,7 +46,7 @@ pub(crate) fn check(name: &'static str, value: f64, ok: bool, allowed: &str) -> 
     }
 }
 
-/// Standard gravity used for Eqs 1-2 (the paper does not print g; it does not enter Eqs 3-4).
+/// Standard gravity used for Eq 1, Eq 2 (the paper does not print g; it does not enter Eq 3, Eq 4).
 pub const G0_STANDARD: f64 = 9.80665;
 
 /// Vehicle data of section 5 (time histories of Eq 56, thrust, deflection limit, actuator).

@@ -1,13 +1,19 @@
-//! Closed-loop simulation of plant (Eqs 1-6, 56) + autopilot + guidance command, and the
+//! Closed-loop simulation of plant (Eq 1-Eq 6, Eq 56) + autopilot + guidance command, and the
 //! convergence criterion used everywhere in the case study.
 
 use nalgebra::DMatrix;
 
 use crate::autopilot::{Autopilot, Measurement};
 use crate::guidance::Command;
-use crate::integrate::{Integrator, OdeSystem, SolveError, Stats};
+use crate::integrate::{Integrator, OdeSystem, SolveError};
 use crate::nonlin::sat;
 use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
+
+mod convergence;
+mod trajectory;
+
+pub use convergence::{summarize, Convergence, RunSummary};
+pub use trajectory::{Column, Record, Row, Trajectory, COLUMNS, N_COLUMNS};
 
 /// Plant + autopilot + command as one ODE: state `[U, W, Q, Θ, Δ, autopilot states…]`.
 pub struct ClosedLoop<'a> {
@@ -86,40 +92,6 @@ impl OdeSystem for ClosedLoop<'_> {
     }
 }
 
-/// Names of the recorded columns, in order.
-pub const COLUMNS: [&str; 11] =
-    ["time", "theta", "q", "delta", "delta_sat", "delta_c", "theta_c", "u", "w", "G", "mass"];
-
-/// One recorded run: rows of [`COLUMNS`] (angles in rad).
-#[derive(Debug, Clone, Default)]
-pub struct Trajectory {
-    pub rows: Vec<[f64; 11]>,
-    pub stats: Stats,
-    /// Set when the integration stopped early (the rows then end where it stopped).
-    pub error: Option<SolveError>,
-}
-
-impl Trajectory {
-    pub fn column(&self, name: &str) -> Vec<f64> {
-        let Some(i) = COLUMNS.iter().position(|c| *c == name) else { return Vec::new() };
-        self.rows.iter().map(|r| r[i]).collect()
-    }
-    pub fn time(&self) -> Vec<f64> {
-        self.column("time")
-    }
-    /// Writes the trajectory as CSV (fmpy's layout: header row, first column `time`).
-    pub fn to_csv(&self) -> String {
-        let mut s = COLUMNS.join(",");
-        s.push('\n');
-        for r in &self.rows {
-            let line: Vec<String> = r.iter().map(|v| format!("{v:.12e}")).collect();
-            s.push_str(&line.join(","));
-            s.push('\n');
-        }
-        s
-    }
-}
-
 /// Initial condition of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct InitialState {
@@ -162,101 +134,28 @@ pub fn simulate(
     traj
 }
 
-fn record(lp: &ClosedLoop<'_>, t: f64, x: &[f64]) -> [f64; 11] {
-    let dc = lp.delta_c(t, x);
+fn record(lp: &ClosedLoop<'_>, t: f64, x: &[f64]) -> Row {
+    record_with(lp, t, x, lp.delta_c(t, x), lp.command.theta_c(t))
+}
+
+/// The row at (t, x) for a known Δc and Θc.
+fn record_with(lp: &ClosedLoop<'_>, t: f64, x: &[f64], dc: f64, theta_c: f64) -> Row {
     let d = lp.plant.delta(x, dc);
     let v = &lp.plant.vehicle;
-    [
-        t,
-        x[ITHETA],
-        x[IQ],
-        d,
-        sat(d, v.delta_max),
-        dc,
-        lp.command.theta_c(t),
-        x[IU],
-        x[IW],
-        lp.plant.g_of_t(t),
-        v.mass(t),
-    ]
-}
-
-/// The convergence criterion used everywhere: a run *converges* when, over the final
-/// `window` seconds, |Θ − Θc| ≤ `theta_tol` and |Q − Θ̇c| ≤ `q_tol` at every recorded point, and the
-/// integration reached the end with finite values.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Convergence {
-    /// Length of the final window, s.
-    pub window: f64,
-    /// Bound on |Θ − Θc| in the window, rad.
-    pub theta_tol: f64,
-    /// Bound on |Q − Θ̇c| in the window, rad/s.
-    pub q_tol: f64,
-}
-
-impl Convergence {
-    /// Constant-command runs (Figs 3 and 6, 60 s): the last 10 s within 1e-3 rad and 1e-3 rad/s.
-    pub const fn regulation() -> Self {
-        Self { window: 10.0, theta_tol: 1e-3, q_tol: 1e-3 }
+    Record {
+        time: t,
+        theta: x[ITHETA],
+        q: x[IQ],
+        delta: d,
+        delta_sat: sat(d, v.delta_max),
+        delta_c: dc,
+        theta_c,
+        u: x[IU],
+        w: x[IW],
+        g: lp.plant.g_of_t(t),
+        mass: v.mass(t),
     }
-    /// Pitch-program runs (575 s): the last 57.5 s (10 %) within 0.5 deg and 0.05 deg/s. The
-    /// PD law of Eq 8 damps Q rather than Q − Θ̇c, so it lags a ramp by (kd/kp)·Θ̇c: 0.18 deg at
-    /// the program's peak rate of 0.078 deg/s — the bound leaves room for that lag.
-    pub fn tracking() -> Self {
-        Self { window: 57.5, theta_tol: 0.5f64.to_radians(), q_tol: 0.05f64.to_radians() }
-    }
-}
-
-/// What a run measured against the criterion.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct RunSummary {
-    pub converged: bool,
-    /// Reached t_end with finite values.
-    pub completed: bool,
-    /// max |Θ − Θc| over the final window, rad (∞ if incomplete).
-    pub tracking_error: f64,
-    /// max |Q − Θ̇c| over the final window, rad/s.
-    pub rate_error: f64,
-    /// |Θ − Θc| at the end, rad.
-    pub final_error: f64,
-    /// max |Δ| over the run, rad.
-    pub max_abs_delta: f64,
-    /// max |Θ − Θc| over the whole run, rad.
-    pub max_error: f64,
-}
-
-/// Applies [`Convergence`] to a trajectory.
-pub fn summarize(traj: &Trajectory, command: &Command, t_end: f64, crit: &Convergence) -> RunSummary {
-    let completed = traj.error.is_none()
-        && traj.rows.last().is_some_and(|r| (r[0] - t_end).abs() < 1e-9)
-        && traj.rows.iter().all(|r| r.iter().all(|v| v.is_finite()));
-    let mut tracking: f64 = 0.0;
-    let mut rate: f64 = 0.0;
-    let mut max_delta: f64 = 0.0;
-    let mut max_err: f64 = 0.0;
-    for r in &traj.rows {
-        let e = (r[1] - r[6]).abs();
-        max_delta = max_delta.max(r[3].abs());
-        max_err = max_err.max(e);
-        if r[0] >= t_end - crit.window - 1e-9 {
-            tracking = tracking.max(e);
-            rate = rate.max((r[2] - command.theta_c_dot(r[0])).abs());
-        }
-    }
-    let final_error = traj.rows.last().map_or(f64::INFINITY, |r| (r[1] - r[6]).abs());
-    if !completed {
-        tracking = f64::INFINITY;
-        rate = f64::INFINITY;
-    }
-    RunSummary {
-        converged: completed && tracking <= crit.theta_tol && rate <= crit.q_tol,
-        completed,
-        tracking_error: tracking,
-        rate_error: rate,
-        final_error,
-        max_abs_delta: max_delta,
-        max_error: max_err,
-    }
+    .row()
 }
 
 /// The plant alone with Δc held constant: what a plant FMU integrates inside one `doStep`.
@@ -329,22 +228,8 @@ pub fn simulate_sampled_every(
     for k in 0..steps {
         let m = lp.measurement(t, &x);
         let dc = lp.autopilot.command(&m, &x[N_PLANT..]);
-        let d = lp.plant.delta(&x, dc);
-        let v = &lp.plant.vehicle;
         if k % every == 0 {
-            traj.rows.push([
-                t,
-                x[ITHETA],
-                x[IQ],
-                d,
-                sat(d, v.delta_max),
-                dc,
-                m.theta_c,
-                x[IU],
-                x[IW],
-                lp.plant.g_of_t(t),
-                v.mass(t),
-            ]);
+            traj.rows.push(record_with(lp, t, &x, dc, m.theta_c));
         }
         let t_next = if k + 1 == steps { t_end } else { (k + 1) as f64 * h };
         let held = HeldPlant { plant: lp.plant, delta_c: dc };
@@ -380,9 +265,9 @@ pub fn simulate_sampled_every(
     traj
 }
 
-/// The pitch loop alone, Eqs 13-15 (or Eq 9 with τa = 0) closed by a memory-less autopilot:
+/// The pitch loop alone, Eq 13-Eq 15 (or Eq 9 with τa = 0) closed by a memory-less autopilot:
 /// state `[Θ̃, Q, Δ]` with Θc constant. This is the system of Figs 3 and 6 and of the stiff
-/// corner case; U and W (Eqs 1-2) do not feed back into it.
+/// corner case; U and W (Eq 1, Eq 2) do not feed back into it.
 pub struct PitchLoop<'a> {
     pub plant: Plant,
     pub autopilot: &'a dyn Autopilot,
