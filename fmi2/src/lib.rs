@@ -8,14 +8,13 @@
 //!   name in [`glue`], so the logic is written and tested once.
 //!
 //! ```
-//! use lv_fmi2::{export_fmi2, Model, Values};
-//! use lv_model_description::{Causality, ModelInfo, VarDef, Variability};
+//! use lv_fmi2::{export_fmi2, Model, ModelError, Values};
+//! use lv_model_description::{ModelInfo, VarDef};
 //!
 //! static VARS: [VarDef; 3] = [
-//!     VarDef { name: "u", vr: 0, causality: Causality::Input, start: Some(0.0), ..VarDef::DEFAULT },
-//!     VarDef { name: "y", vr: 1, causality: Causality::Output, ..VarDef::DEFAULT },
-//!     VarDef { name: "k", vr: 2, causality: Causality::Parameter, variability: Variability::Fixed,
-//!              start: Some(1.0), min: Some(0.0), ..VarDef::DEFAULT },
+//!     VarDef::input("u", 0, 0.0, ""),
+//!     VarDef::output("y", 1, ""),
+//!     VarDef::fixed("k", 2, 1.0, "").min(0.0),
 //! ];
 //! static INFO: ModelInfo = ModelInfo { model_name: "integrator", model_identifier: "integrator",
 //!     variables: &VARS, outputs_depend_on: &[(1, &[])], ..ModelInfo::DEFAULT };
@@ -25,16 +24,16 @@
 //! impl Model for Integrator {
 //!     fn info() -> &'static ModelInfo { &INFO }
 //!     fn new(_: &Values) -> Self { Integrator { y: 0.0 } }
-//!     fn initialize(&mut self, v: &mut Values, _t0: f64, _tf: Option<f64>) -> Result<(), String> {
+//!     fn initialize(&mut self, v: &mut Values, _t0: f64, _tf: Option<f64>) -> Result<(), ModelError> {
 //!         self.y = 0.0;
-//!         v.set_real(1, self.y)
+//!         Ok(v.set_real(1, self.y)?)
 //!     }
-//!     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), String> {
+//!     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
 //!         self.y += h * v.real(2)? * v.real(0)?;
-//!         v.set_real(1, self.y)
+//!         Ok(v.set_real(1, self.y)?)
 //!     }
 //!     fn state(&self) -> Vec<f64> { vec![self.y] }
-//!     fn set_state(&mut self, s: &[f64]) -> Result<(), String> {
+//!     fn set_state(&mut self, s: &[f64]) -> Result<(), ModelError> {
 //!         self.y = *s.first().ok_or("empty state")?;
 //!         Ok(())
 //!     }
@@ -42,6 +41,9 @@
 //! export_fmi2!(Integrator);   // in the cdylib crate of the FMU
 //! # fn main() {}
 //! ```
+//!
+//! FMU crates declare their variables with [`variables!`] (value-reference constants, the
+//! table and typed reads/writes from one entry per variable).
 //!
 //! # Behaviour
 //! - **States** (standard 4.2.4): instantiated → initializationMode → stepComplete ⇄ (DoStep)
@@ -74,17 +76,23 @@
 //!   other status kinds return fmi2Discard.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
+pub mod error;
 pub mod fmu_state;
 pub mod glue;
 pub mod instance;
 mod macros;
 pub mod types;
 pub mod values;
+pub mod variables;
 
+pub use error::{ModelError, ValueError};
 pub use instance::{Instance, MachineState};
 pub use lv_model_description;
 pub use lv_model_description::ModelInfo;
-pub use values::Values;
+pub use values::{Scalar, Values};
+
+#[doc(hidden)]
+pub use pastey;
 
 /// All 44 functions of the FMI 2.0 C API (common, Model Exchange, Co-Simulation), in the
 /// order of the standard's header `fmi2Functions.h`.
@@ -154,33 +162,46 @@ pub trait Model: Sized + Clone + Send + 'static {
     /// initialization mode): check parameters and inputs together (`Err` naming the variable
     /// and the allowed range), set the internal state, and write the initial outputs and
     /// calculated parameters into `values`.
-    fn initialize(&mut self, values: &mut Values, start_time: f64, stop_time: Option<f64>) -> Result<(), String>;
+    fn initialize(&mut self, values: &mut Values, start_time: f64, stop_time: Option<f64>) -> Result<(), ModelError>;
 
     /// One communication step from `t` to `t + h`: read inputs and tunable parameters from
     /// `values`, advance, write outputs. `Err` puts the FMU into the error state.
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), String>;
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError>;
 
     /// Recomputes the outputs that depend directly on inputs (direct feedthrough) after inputs
     /// were set at a communication point (state stepComplete), before a getter reads them.
     /// `t` is the current communication point. Default: nothing to do (outputs depend on
     /// states only and were written by `do_step`).
-    fn update_outputs(&mut self, values: &mut Values, t: f64) -> Result<(), String> {
+    fn update_outputs(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
         let _ = (values, t);
         Ok(())
     }
 
     /// Validates one value before fmi2SetXXX stores it (the glue has already checked type,
     /// settability, finiteness and the table's [min, max]); `values` are the current values.
-    /// `Err(message)` should name the variable and the allowed range.
-    fn check_set(&self, vr: u32, value: f64, values: &Values) -> Result<(), String> {
-        let _ = (vr, value, values);
-        Ok(())
+    /// The error should name the variable and the allowed range. Default: the variable's
+    /// [`Rule`](lv_model_description::Rule) from the table ([`ModelError::check`]).
+    fn check_set(&self, vr: u32, value: f64, values: &Values) -> Result<(), ModelError> {
+        ModelError::check(values.var(vr)?, value)
     }
 
-    /// Internal state, for fmi2GetFMUstate and serialization (plain numbers).
-    fn state(&self) -> Vec<f64>;
+    /// Internal state, for fmi2GetFMUstate and serialization (plain numbers). Default: none
+    /// (a model without internal state).
+    fn state(&self) -> Vec<f64> {
+        Vec::new()
+    }
 
     /// Restores a state from [`Model::state`]; `Err` if the slice has the wrong length or
-    /// invalid values.
-    fn set_state(&mut self, s: &[f64]) -> Result<(), String>;
+    /// invalid values. Default (no internal state): accepts only an empty slice.
+    fn set_state(&mut self, s: &[f64]) -> Result<(), ModelError> {
+        if s.is_empty() {
+            Ok(())
+        } else {
+            Err(ModelError::Message(format!(
+                "{} has no internal state, got {} values",
+                Self::info().model_name,
+                s.len()
+            )))
+        }
+    }
 }

@@ -1,5 +1,6 @@
 //! The variable values owned by the glue, and the value-reference map built from the table.
 
+use crate::error::{ModelError, ValueError};
 use lv_model_description::{ModelInfo, VarDef, VarType};
 use std::sync::Arc;
 
@@ -52,7 +53,9 @@ impl VarIndex {
 /// The values of all variables, one vector per base type, indexed by the position of the
 /// variable among the variables of that type in the table (see [`Values::index_of`]). Models
 /// usually go through the vr-based accessors ([`Values::real`], [`Values::set_real`], ...),
-/// which return `Err(message)` on an unknown vr or a type mismatch so `?` propagates it.
+/// which return a [`ValueError`] on an unknown vr or a type mismatch so `?` propagates it, or
+/// through the typed reads/writes ([`Values::read`], [`Values::read_checked`], [`Values::write`])
+/// that `lv_fmi2::variables!` generates calls to.
 #[derive(Debug, Clone)]
 pub struct Values {
     pub reals: Vec<f64>,
@@ -119,50 +122,48 @@ impl Values {
         self.index.slot(vr).map(|s| (s.ty, s.index))
     }
 
-    fn slot_of(&self, vr: u32, ty: VarType) -> Result<Slot, String> {
+    fn slot_of(&self, vr: u32, ty: VarType) -> Result<Slot, ValueError> {
         match self.index.slot(vr) {
-            None => Err(format!("unknown value reference {vr}")),
-            Some(s) if s.ty != ty => {
-                Err(format!("value reference {vr} (\"{}\") is {}, not {}", s.var.name, s.ty.as_str(), ty.as_str()))
-            }
+            None => Err(ValueError::UnknownVr(vr)),
+            Some(s) if s.ty != ty => Err(ValueError::WrongType { vr, name: s.var.name, is: s.ty, wanted: ty }),
             Some(s) => Ok(*s),
         }
     }
 
-    fn missing(vr: u32) -> String {
-        format!("internal error: no storage for value reference {vr}")
+    fn missing(vr: u32) -> ValueError {
+        ValueError::NoStorage(vr)
     }
 
-    pub fn real(&self, vr: u32) -> Result<f64, String> {
+    pub fn real(&self, vr: u32) -> Result<f64, ValueError> {
         let s = self.slot_of(vr, VarType::Real)?;
         self.reals.get(s.index).copied().ok_or_else(|| Self::missing(vr))
     }
 
-    pub fn set_real(&mut self, vr: u32, x: f64) -> Result<(), String> {
+    pub fn set_real(&mut self, vr: u32, x: f64) -> Result<(), ValueError> {
         let s = self.slot_of(vr, VarType::Real)?;
         let r = self.reals.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
         *r = x;
         Ok(())
     }
 
-    pub fn integer(&self, vr: u32) -> Result<i32, String> {
+    pub fn integer(&self, vr: u32) -> Result<i32, ValueError> {
         let s = self.slot_of(vr, VarType::Integer)?;
         self.integers.get(s.index).copied().ok_or_else(|| Self::missing(vr))
     }
 
-    pub fn set_integer(&mut self, vr: u32, x: i32) -> Result<(), String> {
+    pub fn set_integer(&mut self, vr: u32, x: i32) -> Result<(), ValueError> {
         let s = self.slot_of(vr, VarType::Integer)?;
         let r = self.integers.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
         *r = x;
         Ok(())
     }
 
-    pub fn boolean(&self, vr: u32) -> Result<bool, String> {
+    pub fn boolean(&self, vr: u32) -> Result<bool, ValueError> {
         let s = self.slot_of(vr, VarType::Boolean)?;
         self.booleans.get(s.index).copied().ok_or_else(|| Self::missing(vr))
     }
 
-    pub fn set_boolean(&mut self, vr: u32, x: bool) -> Result<(), String> {
+    pub fn set_boolean(&mut self, vr: u32, x: bool) -> Result<(), ValueError> {
         let s = self.slot_of(vr, VarType::Boolean)?;
         let r = self.booleans.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
         *r = x;
@@ -170,8 +171,8 @@ impl Values {
     }
 
     /// The value of any variable as f64 (Integer as its value, Boolean as 0/1).
-    pub fn get_f64(&self, vr: u32) -> Result<f64, String> {
-        let s = self.index.slot(vr).ok_or_else(|| format!("unknown value reference {vr}"))?;
+    pub fn get_f64(&self, vr: u32) -> Result<f64, ValueError> {
+        let s = self.index.slot(vr).ok_or(ValueError::UnknownVr(vr))?;
         let x = match s.ty {
             VarType::Real => self.reals.get(s.index).copied(),
             VarType::Integer => self.integers.get(s.index).map(|&i| f64::from(i)),
@@ -180,8 +181,84 @@ impl Values {
         x.ok_or_else(|| Self::missing(vr))
     }
 
+    /// The table entry of the variable `vr`.
+    pub fn var(&self, vr: u32) -> Result<&'static VarDef, ValueError> {
+        self.index.slot(vr).map(|s| s.var).ok_or(ValueError::UnknownVr(vr))
+    }
+
+    /// The value of `vr` as a `T` (f64 for Real, i32 for Integer, bool for Boolean).
+    pub fn read<T: Scalar>(&self, vr: u32) -> Result<T, ValueError> {
+        T::get(self, vr)
+    }
+
+    /// The value of `vr` as a `T`, checked against the variable's table entry (finite, and
+    /// its [`Rule`](lv_model_description::Rule)): the error names the variable and says what
+    /// is allowed.
+    pub fn read_checked<T: Scalar>(&self, vr: u32) -> Result<T, ModelError> {
+        let x = T::get(self, vr)?;
+        ModelError::check(self.var(vr)?, x.to_f64())?;
+        Ok(x)
+    }
+
+    /// Stores `x` as the value of `vr`.
+    pub fn write<T: Scalar>(&mut self, vr: u32, x: T) -> Result<(), ValueError> {
+        T::set(self, vr, x)
+    }
+
     /// Whether two value sets have the same shape (same table).
     pub(crate) fn same_shape(&self, reals: usize, integers: usize, booleans: usize) -> bool {
         self.reals.len() == reals && self.integers.len() == integers && self.booleans.len() == booleans
+    }
+}
+
+/// A Rust type that stores an FMI 2.0 base type: f64 ↔ Real, i32 ↔ Integer, bool ↔ Boolean.
+pub trait Scalar: Copy {
+    const TYPE: VarType;
+    fn get(values: &Values, vr: u32) -> Result<Self, ValueError>;
+    fn set(values: &mut Values, vr: u32, x: Self) -> Result<(), ValueError>;
+    /// The value as f64 (Boolean as 0/1), as the table's start/min/max and rules see it.
+    fn to_f64(self) -> f64;
+}
+
+impl Scalar for f64 {
+    const TYPE: VarType = VarType::Real;
+    fn get(values: &Values, vr: u32) -> Result<Self, ValueError> {
+        values.real(vr)
+    }
+    fn set(values: &mut Values, vr: u32, x: Self) -> Result<(), ValueError> {
+        values.set_real(vr, x)
+    }
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Scalar for i32 {
+    const TYPE: VarType = VarType::Integer;
+    fn get(values: &Values, vr: u32) -> Result<Self, ValueError> {
+        values.integer(vr)
+    }
+    fn set(values: &mut Values, vr: u32, x: Self) -> Result<(), ValueError> {
+        values.set_integer(vr, x)
+    }
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+impl Scalar for bool {
+    const TYPE: VarType = VarType::Boolean;
+    fn get(values: &Values, vr: u32) -> Result<Self, ValueError> {
+        values.boolean(vr)
+    }
+    fn set(values: &mut Values, vr: u32, x: Self) -> Result<(), ValueError> {
+        values.set_boolean(vr, x)
+    }
+    fn to_f64(self) -> f64 {
+        if self {
+            1.0
+        } else {
+            0.0
+        }
     }
 }

@@ -1,0 +1,262 @@
+//! Declare each variable once: [`variables!`](crate::variables) and the constructors it calls.
+//!
+//! One entry per variable gives its name (the Rust identifier *is* the FMI name), value
+//! reference, Rust type (f64 → Real, i32 → Integer, bool → Boolean), kind (the constructor:
+//! causality and variability), start value, description, and, through builder methods of
+//! [`VarDef`], its unit, display unit, range and [`Rule`](lv_model_description::Rule). From
+//! the entries the macro generates:
+//! - `pub mod vr`: one `u32` constant per variable, the upper-cased name (`theta` → `vr::THETA`;
+//!   write `g [G_ACC]` to choose another constant name), and `pub mod names` with the names;
+//! - the table function (`fn variables() -> &'static [VarDef]`, built once in a `OnceLock`, so
+//!   start values and descriptions may be computed at run time; the block after `fn name()`
+//!   runs first and may define what the entries use);
+//! - for each section but `independent`, a struct with one field per variable: `read(&values)`
+//!   for inputs and parameters (each value checked against its table entry, so an error names
+//!   the variable and says what is allowed), `write(&self, &mut values)` for outputs and
+//!   calculated parameters.
+//!
+//! Sections come in this order, each optional: `independent`, `inputs`, `outputs`,
+//! `parameters`, `calculated`; the table keeps the order of the entries. The constructor of an
+//! entry must belong to its section (a compile error otherwise): `independent(description)`,
+//! `input(start, description)`, `output(description)`, `tunable(start, description)` or
+//! `fixed(start, description)`, `calculated(description)`. A description is a `&'static str`
+//! or a `String` (then leaked: tables are built once).
+//!
+//! ```
+//! lv_fmi2::variables! {
+//!     /// The table of the demo FMU.
+//!     pub fn variables() {
+//!         let k0 = 2.0; // e.g. from a computed design
+//!     }
+//!     independent {
+//!         time: f64 = 0 => independent("Simulation time").unit("s"),
+//!     }
+//!     inputs Inputs {
+//!         u: f64 = 1 => input(0.0, "Input u").unit("rad").display("deg"),
+//!     }
+//!     outputs Outputs {
+//!         y: f64 = 2 => output("y = k·u").unit("rad"),
+//!     }
+//!     parameters Params {
+//!         k: f64 = 3 => tunable(k0, format!("Gain, > 0; default {k0}")).check(|x| x > 0.0, "{name} > 0"),
+//!         n [STEPS]: i32 = 4 => fixed(1.0, "Sub-steps").range(1.0, 100.0),
+//!     }
+//! }
+//! use lv_fmi2::lv_model_description::units;
+//! use lv_fmi2::{ModelInfo, Values};
+//! static INFO: std::sync::OnceLock<ModelInfo> = std::sync::OnceLock::new();
+//! let info = INFO.get_or_init(|| ModelInfo {
+//!     model_name: "demo", model_identifier: "demo", variables: variables(),
+//!     units: &[units::RAD, units::S], outputs_depend_on: &[(vr::Y, &[vr::U])], ..ModelInfo::DEFAULT
+//! });
+//! assert!(lv_fmi2::lv_model_description::check(info).is_empty());
+//! assert_eq!((vr::K, vr::STEPS, names::K), (3, 4, "k"));
+//! let mut v = Values::start(info);
+//! let p = Params::read(&v).unwrap();
+//! assert_eq!((p.k, p.n), (2.0, 1));
+//! Outputs { y: p.k * Inputs::read(&v).unwrap().u }.write(&mut v).unwrap();
+//! v.set_real(vr::K, -1.0).unwrap();
+//! let e = Params::read(&v).unwrap_err().to_string();
+//! assert_eq!(e, "parameter `k` = -1 is not allowed: expected k > 0");
+//! ```
+
+use lv_model_description::{leak_str, VarDef};
+
+/// A description: `&'static str`, or a `String` built at run time (leaked: tables are built
+/// once).
+pub trait Text {
+    fn into_static(self) -> &'static str;
+}
+
+impl Text for &'static str {
+    fn into_static(self) -> &'static str {
+        self
+    }
+}
+
+impl Text for String {
+    fn into_static(self) -> &'static str {
+        leak_str(self)
+    }
+}
+
+/// Constructors allowed in the `independent` section.
+pub mod independent {
+    use super::{Text, VarDef};
+    pub fn independent(name: &'static str, vr: u32, description: impl Text) -> VarDef {
+        VarDef::independent(name, vr, description.into_static())
+    }
+}
+
+/// Constructors allowed in the `inputs` section.
+pub mod inputs {
+    use super::{Text, VarDef};
+    pub fn input(name: &'static str, vr: u32, start: f64, description: impl Text) -> VarDef {
+        VarDef::input(name, vr, start, description.into_static())
+    }
+}
+
+/// Constructors allowed in the `outputs` section.
+pub mod outputs {
+    use super::{Text, VarDef};
+    pub fn output(name: &'static str, vr: u32, description: impl Text) -> VarDef {
+        VarDef::output(name, vr, description.into_static())
+    }
+}
+
+/// Constructors allowed in the `parameters` section.
+pub mod parameters {
+    use super::{Text, VarDef};
+    pub fn tunable(name: &'static str, vr: u32, start: f64, description: impl Text) -> VarDef {
+        VarDef::tunable(name, vr, start, description.into_static())
+    }
+    pub fn fixed(name: &'static str, vr: u32, start: f64, description: impl Text) -> VarDef {
+        VarDef::fixed(name, vr, start, description.into_static())
+    }
+}
+
+/// Constructors allowed in the `calculated` section.
+pub mod calculated {
+    use super::{Text, VarDef};
+    pub fn calculated(name: &'static str, vr: u32, description: impl Text) -> VarDef {
+        VarDef::calculated(name, vr, description.into_static())
+    }
+}
+
+/// Declares the variables of an FMU once; see the [module documentation](crate::variables).
+#[macro_export]
+macro_rules! variables {
+    (
+        $(#[$tmeta:meta])*
+        $tvis:vis fn $table:ident() { $($prelude:tt)* }
+        $( independent { $($ind:tt)* } )?
+        $( inputs $Inputs:ident { $($inp:tt)* } )?
+        $( outputs $Outputs:ident { $($out:tt)* } )?
+        $( parameters $Params:ident { $($par:tt)* } )?
+        $( calculated $Calc:ident { $($cal:tt)* } )?
+    ) => {
+        /// Value references (generated by `lv_fmi2::variables!` from the variable table).
+        pub mod vr {
+            $( $crate::__lv_variables!(@consts vr; $($ind)*); )?
+            $( $crate::__lv_variables!(@consts vr; $($inp)*); )?
+            $( $crate::__lv_variables!(@consts vr; $($out)*); )?
+            $( $crate::__lv_variables!(@consts vr; $($par)*); )?
+            $( $crate::__lv_variables!(@consts vr; $($cal)*); )?
+        }
+
+        /// Variable names, by the constant names of [`vr`] (generated by `lv_fmi2::variables!`).
+        pub mod names {
+            $( $crate::__lv_variables!(@consts names; $($ind)*); )?
+            $( $crate::__lv_variables!(@consts names; $($inp)*); )?
+            $( $crate::__lv_variables!(@consts names; $($out)*); )?
+            $( $crate::__lv_variables!(@consts names; $($par)*); )?
+            $( $crate::__lv_variables!(@consts names; $($cal)*); )?
+        }
+
+        $(#[$tmeta])*
+        $tvis fn $table() -> &'static [$crate::lv_model_description::VarDef] {
+            static TABLE: ::std::sync::OnceLock<&'static [$crate::lv_model_description::VarDef]> =
+                ::std::sync::OnceLock::new();
+            TABLE.get_or_init(|| {
+                $($prelude)*
+                let mut table = ::std::vec::Vec::new();
+                $( table.extend($crate::__lv_variables!(@defs independent; $($ind)*)); )?
+                $( table.extend($crate::__lv_variables!(@defs inputs; $($inp)*)); )?
+                $( table.extend($crate::__lv_variables!(@defs outputs; $($out)*)); )?
+                $( table.extend($crate::__lv_variables!(@defs parameters; $($par)*)); )?
+                $( table.extend($crate::__lv_variables!(@defs calculated; $($cal)*)); )?
+                ::std::boxed::Box::leak(table.into_boxed_slice())
+            })
+        }
+
+        $( $crate::__lv_variables!(@read $Inputs, "The inputs"; $($inp)*); )?
+        $( $crate::__lv_variables!(@write $Outputs, "The outputs"; $($out)*); )?
+        $( $crate::__lv_variables!(@read $Params, "The parameters"; $($par)*); )?
+        $( $crate::__lv_variables!(@write $Calc, "The calculated parameters"; $($cal)*); )?
+    };
+}
+
+/// The parts of [`variables!`](crate::variables) (not public API).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __lv_variables {
+    // One constant per entry, in `mod vr` (u32) or `mod names` (&str).
+    (@consts $what:ident; $(
+        $(#[$m:meta])* $field:ident $([$k:ident])? : $rty:ty = $vr:literal
+        => $kind:ident ( $($arg:expr),* $(,)? ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
+    ),* $(,)?) => {
+        $( $crate::__lv_variables!(@const $what; $(#[$m])* $field $([$k])? = $vr); )*
+    };
+    (@const vr; $(#[$m:meta])* $field:ident [$k:ident] = $vr:literal) => {
+        $(#[$m])*
+        pub const $k: u32 = $vr;
+    };
+    (@const vr; $(#[$m:meta])* $field:ident = $vr:literal) => {
+        $crate::pastey::paste! {
+            $(#[$m])*
+            pub const [<$field:upper>]: u32 = $vr;
+        }
+    };
+    (@const names; $(#[$m:meta])* $field:ident [$k:ident] = $vr:literal) => {
+        pub const $k: &str = stringify!($field);
+    };
+    (@const names; $(#[$m:meta])* $field:ident = $vr:literal) => {
+        $crate::pastey::paste! {
+            pub const [<$field:upper>]: &str = stringify!($field);
+        }
+    };
+
+    // The table entries of a section, as an array.
+    (@defs $section:ident; $(
+        $(#[$m:meta])* $field:ident $([$k:ident])? : $rty:ty = $vr:literal
+        => $kind:ident ( $($arg:expr),* $(,)? ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
+    ),* $(,)?) => {
+        [$(
+            $crate::variables::$section::$kind(stringify!($field), $vr, $($arg),*)
+                .of_type(<$rty as $crate::Scalar>::TYPE)
+                $(.$meth($($marg),*))*
+        ),*]
+    };
+
+    // A struct of the values a model reads (inputs, parameters).
+    (@read $Name:ident, $what:literal; $(
+        $(#[$m:meta])* $field:ident $([$k:ident])? : $rty:ty = $vr:literal
+        => $kind:ident ( $($arg:expr),* $(,)? ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
+    ),* $(,)?) => {
+        #[doc = concat!($what, " of the model, one field per variable (generated by `lv_fmi2::variables!`).")]
+        #[allow(non_snake_case)]
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $Name {
+            $( $(#[$m])* pub $field: $rty, )*
+        }
+
+        impl $Name {
+            /// Reads every field from `values` in declaration order, each checked against its
+            /// table entry (finite, and its rule): the first refused value is the error.
+            pub fn read(values: &$crate::Values) -> ::std::result::Result<Self, $crate::ModelError> {
+                ::std::result::Result::Ok($Name { $( $field: values.read_checked::<$rty>($vr)?, )* })
+            }
+        }
+    };
+
+    // A struct of the values a model writes (outputs, calculated parameters).
+    (@write $Name:ident, $what:literal; $(
+        $(#[$m:meta])* $field:ident $([$k:ident])? : $rty:ty = $vr:literal
+        => $kind:ident ( $($arg:expr),* $(,)? ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
+    ),* $(,)?) => {
+        #[doc = concat!($what, " of the model, one field per variable (generated by `lv_fmi2::variables!`).")]
+        #[allow(non_snake_case)]
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $Name {
+            $( $(#[$m])* pub $field: $rty, )*
+        }
+
+        impl $Name {
+            /// Writes every field into `values`, in declaration order.
+            pub fn write(&self, values: &mut $crate::Values) -> ::std::result::Result<(), $crate::ModelError> {
+                $( values.write::<$rty>($vr, self.$field)?; )*
+                ::std::result::Result::Ok(())
+            }
+        }
+    };
+}
