@@ -16,35 +16,13 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Model, Values};
-use lv_model_description::{units, BaseUnit, Causality, ModelInfo, UnitDef, VarDef, Variability};
+use lv_fmi2::{Model, ModelError, Values};
+use lv_model_description::{units, ModelInfo, UnitDef};
 use lv_reference::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Measurement};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
 use lv_reference::sim::HeldAutopilot;
 use nalgebra::Matrix2;
 use std::sync::OnceLock;
-
-/// Value references.
-pub mod vr {
-    pub const TIME: u32 = 0;
-    pub const THETA: u32 = 1;
-    pub const Q: u32 = 2;
-    pub const THETA_C: u32 = 3;
-    pub const DELTA_C: u32 = 10;
-    pub const KA_THETA: u32 = 11;
-    pub const KA_Q: u32 = 12;
-    pub const LA: u32 = 13;
-    pub const THETA_M: u32 = 14;
-    pub const Q_M: u32 = 15;
-    pub const ZETA_M: u32 = 20;
-    pub const OMEGA_M: u32 = 21;
-    pub const GAMMA_K: u32 = 22;
-    pub const GAMMA_L: u32 = 23;
-    pub const G0: u32 = 24;
-    pub const KA_THETA_0: u32 = 30;
-    pub const KA_Q_0: u32 = 31;
-    pub const LA_0: u32 = 32;
-}
 
 /// Integrator tolerances used inside `fmi2DoStep`.
 pub const RTOL: f64 = 1e-12;
@@ -55,9 +33,7 @@ pub const ATOL: f64 = 1e-14;
 /// blocking the importer for seconds (a normal 10 ms step takes a handful).
 pub const MAX_STEPS_PER_DO_STEP: usize = 200_000;
 
-const PER_S2: UnitDef =
-    UnitDef { name: "1/s2", base: BaseUnit { s: -2, ..BaseUnit::NONE }, factor: 1.0, offset: 0.0, display_units: &[] };
-static UNITS: [UnitDef; 4] = [units::RAD, units::RAD_PER_S, units::S, PER_S2];
+static UNITS: [UnitDef; 4] = [units::RAD, units::RAD_PER_S, units::S, units::PER_S2];
 
 /// Section 5.3's design (computed once).
 pub fn design() -> &'static AdaptivePdDesign {
@@ -65,93 +41,79 @@ pub fn design() -> &'static AdaptivePdDesign {
     D.get_or_init(AdaptivePdDesign::case_study)
 }
 
-use lv_model_description::leak_str as leak;
-
-fn input(name: &'static str, vr: u32, unit: &'static str, display: &'static str, d: &'static str) -> VarDef {
-    VarDef {
-        name,
-        vr,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        start: Some(0.0),
-        unit: Some(unit),
-        display_unit: Some(display),
-        description: d,
-        ..VarDef::DEFAULT
+lv_fmi2::variables! {
+    /// The adaptive PD autopilot's variables (defaults from [`AdaptivePdDesign::case_study`]).
+    fn variables() {
+        let d = design();
+        let gk = d.gamma_k[(0, 0)];
     }
-}
-
-fn output(
-    name: &'static str,
-    vr: u32,
-    unit: Option<&'static str>,
-    display: Option<&'static str>,
-    d: &'static str,
-) -> VarDef {
-    VarDef {
-        name,
-        vr,
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        unit,
-        display_unit: display,
-        description: d,
-        ..VarDef::DEFAULT
+    independent {
+        time: f64 = 0 => independent("Simulation time").unit("s"),
     }
-}
-
-fn param(name: &'static str, vr: u32, start: f64, unit: Option<&'static str>, d: String) -> VarDef {
-    VarDef {
-        name,
-        vr,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        start: Some(start),
-        min: Some(0.0),
-        unit,
-        description: leak(d),
-        ..VarDef::DEFAULT
+    inputs Inputs {
+        theta: f64 = 1 => input(0.0, "Measured pitch angle Θ (x1 of Eq 60)").unit("rad").display("deg"),
+        q: f64 = 2 => input(0.0, "Measured pitch rate Q (x2 of Eq 60)").unit("rad/s").display("deg/s"),
+        theta_c: f64 = 3 => input(0.0, "Commanded pitch angle Θc").unit("rad").display("deg"),
     }
-}
-
-fn calculated(name: &'static str, vr: u32, unit: Option<&'static str>, d: &'static str) -> VarDef {
-    VarDef {
-        name,
-        vr,
-        causality: Causality::CalculatedParameter,
-        variability: Variability::Fixed,
-        unit,
-        description: d,
-        ..VarDef::DEFAULT
+    outputs Outputs {
+        delta_c: f64 = 10 => output(
+            "Commanded deflection Δc = −Ka·x + La·Θc (Eq 61), x = [Θ, Q]; direct feedthrough of theta, q, theta_c",
+        )
+        .unit("rad")
+        .display("deg"),
+        Ka_theta: f64 = 11 => output("Adaptive gain Ka,1 (state of Eq 62)"),
+        Ka_q: f64 = 12 => output("Adaptive gain Ka,2 (state of Eq 62)").unit("s"),
+        La: f64 = 13 => output("Adaptive feedforward gain La (state of Eq 62)"),
+        theta_m: f64 = 14 => output(
+            "Reference-model pitch angle xm,1 (ẋm = Am xm + Bm Θc); starts at the first measured Θ",
+        )
+        .unit("rad")
+        .display("deg"),
+        q_m: f64 = 15 => output("Reference-model pitch rate xm,2; starts at the first measured Q")
+            .unit("rad/s")
+            .display("deg/s"),
     }
-}
-
-fn variables() -> Vec<VarDef> {
-    let d = design();
-    let gk = d.gamma_k[(0, 0)];
-    vec![
-        VarDef { name: "time", vr: vr::TIME, causality: Causality::Independent, unit: Some("s"), description: "Simulation time", ..VarDef::DEFAULT },
-        input("theta", vr::THETA, "rad", "deg", "Measured pitch angle Θ (x1 of Eq 60)"),
-        input("q", vr::Q, "rad/s", "deg/s", "Measured pitch rate Q (x2 of Eq 60)"),
-        input("theta_c", vr::THETA_C, "rad", "deg", "Commanded pitch angle Θc"),
-        output("delta_c", vr::DELTA_C, Some("rad"), Some("deg"), "Commanded deflection Δc = −Ka·x + La·Θc (Eq 61), x = [Θ, Q]; direct feedthrough of theta, q, theta_c"),
-        output("Ka_theta", vr::KA_THETA, None, None, "Adaptive gain Ka,1 (state of Eq 62)"),
-        output("Ka_q", vr::KA_Q, Some("s"), None, "Adaptive gain Ka,2 (state of Eq 62)"),
-        output("La", vr::LA, None, None, "Adaptive feedforward gain La (state of Eq 62)"),
-        output("theta_m", vr::THETA_M, Some("rad"), Some("deg"), "Reference-model pitch angle xm,1 (ẋm = Am xm + Bm Θc); starts at the first measured Θ"),
-        output("q_m", vr::Q_M, Some("rad/s"), Some("deg/s"), "Reference-model pitch rate xm,2; starts at the first measured Q"),
-        param("zeta_m", vr::ZETA_M, d.zeta_m, None, format!("Damping ratio ζm of the reference model, > 0; section 5.3: {}", d.zeta_m)),
-        VarDef {
-            display_unit: Some("deg/s"),
-            ..param("omega_m", vr::OMEGA_M, d.omega_m, Some("rad/s"), format!("Natural frequency ωm of the reference model, > 0; section 5.3: {} rad/s", d.omega_m))
-        },
-        param("gamma_k", vr::GAMMA_K, gk, None, format!("Adaptation gain: ΓK = gamma_k·I (Eq 62), > 0; section 5.3: {gk}")),
-        param("gamma_l", vr::GAMMA_L, d.gamma_l, None, format!("Adaptation gain ΓL (Eq 62), > 0; section 5.3: {}", d.gamma_l)),
-        param("g0", vr::G0, d.g0, Some("1/s2"), format!("G0 used for the initial gains Ka(0) = [ωm²/G0, 2ζmωm/G0], La(0) = ωm²/G0, > 0; section 5.3: lci·Tc0/Ii = {}", d.g0)),
-        calculated("Ka_theta_0", vr::KA_THETA_0, None, "Ka,1(0) = ωm²/g0 (computed at initialization)"),
-        calculated("Ka_q_0", vr::KA_Q_0, Some("s"), "Ka,2(0) = 2ζmωm/g0 (computed at initialization)"),
-        calculated("La_0", vr::LA_0, None, "La(0) = ωm²/g0 (computed at initialization)"),
-    ]
+    parameters Params {
+        zeta_m: f64 = 20 => fixed(
+            d.zeta_m,
+            format!("Damping ratio ζm of the reference model, > 0; section 5.3: {}", d.zeta_m),
+        )
+        .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0"),
+        omega_m: f64 = 21 => fixed(
+            d.omega_m,
+            format!("Natural frequency ωm of the reference model, > 0; section 5.3: {} rad/s", d.omega_m),
+        )
+        .min(0.0)
+        .unit("rad/s")
+        .display("deg/s")
+        .check(|x| x > 0.0, "{name} > 0"),
+        gamma_k: f64 = 22 => fixed(gk, format!("Adaptation gain: ΓK = gamma_k·I (Eq 62), > 0; section 5.3: {gk}"))
+            .min(0.0)
+            .check(|x| x > 0.0, "{name} > 0"),
+        gamma_l: f64 = 23 => fixed(
+            d.gamma_l,
+            format!("Adaptation gain ΓL (Eq 62), > 0; section 5.3: {}", d.gamma_l),
+        )
+        .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0"),
+        g0: f64 = 24 => fixed(
+            d.g0,
+            format!(
+                "G0 used for the initial gains Ka(0) = [ωm²/G0, 2ζmωm/G0], La(0) = ωm²/G0, > 0; \
+                 section 5.3: lci·Tc0/Ii = {}",
+                d.g0
+            ),
+        )
+        .min(0.0)
+        .unit("1/s2")
+        .check(|x| x > 0.0, "{name} > 0"),
+    }
+    calculated Calculated {
+        Ka_theta_0: f64 = 30 => calculated("Ka,1(0) = ωm²/g0 (computed at initialization)"),
+        Ka_q_0: f64 = 31 => calculated("Ka,2(0) = 2ζmωm/g0 (computed at initialization)").unit("s"),
+        La_0: f64 = 32 => calculated("La(0) = ωm²/g0 (computed at initialization)"),
+    }
 }
 
 static DEPS: [(u32, &[u32]); 6] = [
@@ -173,7 +135,7 @@ pub fn model_info() -> &'static ModelInfo {
         description:
             "Adaptive PD (MRAC) pitch autopilot: Δc = −Ka x + La Θc (Eqs 60-62) with a second-order reference model",
         author: "lvfmu",
-        variables: Box::leak(variables().into_boxed_slice()),
+        variables: variables(),
         outputs_depend_on: &DEPS,
         units: &UNITS,
         ..ModelInfo::DEFAULT
@@ -197,40 +159,27 @@ pub fn documentation_html() -> String {
         <div class=\"eq\">(61) Δc = −Ka(t) x + La(t) Θc</div>\
         <div class=\"eq\">reference model: ẋm = Am xm + Bm Θc,  Am = [[0, 1], [−ωm², −2ζmωm]],  Bm = [0, ωm²]ᵀ</div>\
         <div class=\"eq\">(62) K̇a = (eᵀ P Bm) xᵀ ΓK,  L̇a = −ΓL Θc Bmᵀ P e,  e = x − xm,  P Am + Amᵀ P = −I</div>\
-        <div class=\"eq\">Ka(0) = [ωm²/G0, 2ζmωm/G0],  La(0) = ωm²/G0 (the loop equals the reference model at t = 0 when G = G0)</div>";
+        <div class=\"eq\">Ka(0) = [ωm²/G0, 2ζmωm/G0],  La(0) = ωm²/G0 (the loop equals the reference \
+        model at t = 0 when G = G0)</div>";
     lv_model_description::documentation_page(model_info(), intro, eqs)
 }
 
-fn check_one(vr: u32, x: f64) -> Result<(), String> {
-    let name = model_info().var(vr).map_or("?", |v| v.name);
-    if !x.is_finite() {
-        return Err(format!("parameter `{name}` = {x} is not allowed: expected a finite number"));
-    }
-    match vr {
-        vr::ZETA_M | vr::OMEGA_M | vr::GAMMA_K | vr::GAMMA_L | vr::G0 if x <= 0.0 => {
-            Err(format!("parameter `{name}` = {x} is not allowed: expected {name} > 0"))
-        }
-        _ => Ok(()),
-    }
-}
-
 /// The design given by the current parameters, after checking them.
-fn design_from(v: &Values) -> Result<AdaptivePdDesign, String> {
-    for p in [vr::ZETA_M, vr::OMEGA_M, vr::GAMMA_K, vr::GAMMA_L, vr::G0] {
-        check_one(p, v.real(p)?)?;
-    }
+fn design_from(v: &Values) -> Result<AdaptivePdDesign, ModelError> {
+    let p = Params::read(v)?;
     Ok(AdaptivePdDesign {
-        zeta_m: v.real(vr::ZETA_M)?,
-        omega_m: v.real(vr::OMEGA_M)?,
+        zeta_m: p.zeta_m,
+        omega_m: p.omega_m,
         q_lyap: Matrix2::identity(),
-        gamma_k: Matrix2::identity() * v.real(vr::GAMMA_K)?,
-        gamma_l: v.real(vr::GAMMA_L)?,
-        g0: v.real(vr::G0)?,
+        gamma_k: Matrix2::identity() * p.gamma_k,
+        gamma_l: p.gamma_l,
+        g0: p.g0,
     })
 }
 
-fn measurement(v: &Values, t: f64) -> Result<Measurement, String> {
-    Ok(Measurement { t, theta: v.real(vr::THETA)?, q: v.real(vr::Q)?, delta: 0.0, theta_c: v.real(vr::THETA_C)? })
+fn measurement(v: &Values, t: f64) -> Result<Measurement, ModelError> {
+    let Inputs { theta, q, theta_c } = Inputs::read(v)?;
+    Ok(Measurement { t, theta, q, delta: 0.0, theta_c })
 }
 
 /// The adaptive PD FMU's model.
@@ -244,7 +193,8 @@ pub struct AdaptivePdFmu {
     stepped: bool,
 }
 
-const STATE_NAMES: [&str; 5] = ["Ka_theta", "Ka_q", "La", "theta_m", "q_m"];
+/// The names of the internal states [Ka1, Ka2, La, xm1, xm2] (exposed as outputs).
+const STATE_NAMES: [&str; 5] = [names::KA_THETA, names::KA_Q, names::LA, names::THETA_M, names::Q_M];
 
 impl AdaptivePdFmu {
     /// The internal states [Ka1, Ka2, La, xm1, xm2].
@@ -252,22 +202,20 @@ impl AdaptivePdFmu {
         self.xs
     }
 
-    fn write_outputs(&self, v: &mut Values, ap: &AdaptivePd, m: &Measurement) -> Result<(), String> {
+    fn write_outputs(&self, v: &mut Values, ap: &AdaptivePd, m: &Measurement) -> Result<(), ModelError> {
         let dc = ap.command(m, &self.xs);
         if !dc.is_finite() {
             return Err(format!(
                 "delta_c = {dc} is not finite (Ka = [{}, {}], La = {})",
                 self.xs[0], self.xs[1], self.xs[2]
-            ));
+            )
+            .into());
         }
-        v.set_real(vr::DELTA_C, dc)?;
-        for (k, (vr, x)) in [vr::KA_THETA, vr::KA_Q, vr::LA, vr::THETA_M, vr::Q_M].iter().zip(self.xs).enumerate() {
-            if !x.is_finite() {
-                return Err(format!("state `{}` is not finite", STATE_NAMES.get(k).unwrap_or(&"?")));
-            }
-            v.set_real(*vr, x)?;
+        if let Some(k) = self.xs.iter().position(|x| !x.is_finite()) {
+            return Err(format!("state `{}` is not finite", STATE_NAMES.get(k).unwrap_or(&"?")).into());
         }
-        Ok(())
+        let x = &self.xs;
+        Outputs { delta_c: dc, Ka_theta: x[0], Ka_q: x[1], La: x[2], theta_m: x[3], q_m: x[4] }.write(v)
     }
 }
 
@@ -280,7 +228,7 @@ impl Model for AdaptivePdFmu {
         AdaptivePdFmu { xs: [0.0; 5], h_next: 0.0, stepped: false }
     }
 
-    fn initialize(&mut self, v: &mut Values, start_time: f64, _stop: Option<f64>) -> Result<(), String> {
+    fn initialize(&mut self, v: &mut Values, start_time: f64, _stop: Option<f64>) -> Result<(), ModelError> {
         let d = design_from(v)?;
         let ap = AdaptivePd::new(d);
         let m = measurement(v, start_time)?;
@@ -293,17 +241,25 @@ impl Model for AdaptivePdFmu {
         // Check before writing anything: values written here stay readable if this fails.
         if !(ka[0].is_finite() && ka[1].is_finite() && la.is_finite()) {
             return Err(format!(
-                "parameters `omega_m` = {}, `zeta_m` = {}, `g0` = {} give non-finite initial gains Ka(0) = [{}, {}], La(0) = {}: expected omega_m^2/g0 finite",
-                d.omega_m, d.zeta_m, d.g0, ka[0], ka[1], la
-            ));
+                "parameters `{}` = {}, `{}` = {}, `{}` = {} give non-finite initial gains Ka(0) = [{}, {}], \
+                 La(0) = {}: expected omega_m^2/g0 finite",
+                names::OMEGA_M,
+                d.omega_m,
+                names::ZETA_M,
+                d.zeta_m,
+                names::G0,
+                d.g0,
+                ka[0],
+                ka[1],
+                la
+            )
+            .into());
         }
-        v.set_real(vr::KA_THETA_0, ka[0])?;
-        v.set_real(vr::KA_Q_0, ka[1])?;
-        v.set_real(vr::LA_0, la)?;
+        Calculated { Ka_theta_0: ka[0], Ka_q_0: ka[1], La_0: la }.write(v)?;
         self.write_outputs(v, &ap, &m)
     }
 
-    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
         let ap = AdaptivePd::new(design_from(v)?);
         let m = measurement(v, t)?;
         if !self.stepped {
@@ -321,7 +277,8 @@ impl Model for AdaptivePdFmu {
             .advance(&held, &mut tt, &mut xs, t + h)
             .map_err(|e| format!("integration of the adaptive states failed: {e}"))?;
         if let Some(k) = xs.iter().position(|x| !x.is_finite()) {
-            return Err(format!("state `{}` became non-finite at t = {} s", STATE_NAMES.get(k).unwrap_or(&"?"), t + h));
+            let name = STATE_NAMES.get(k).unwrap_or(&"?");
+            return Err(format!("state `{name}` became non-finite at t = {} s", t + h).into());
         }
         self.xs = xs;
         self.h_next = integ.step_size();
@@ -330,7 +287,7 @@ impl Model for AdaptivePdFmu {
         self.write_outputs(v, &ap, &m)
     }
 
-    fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), String> {
+    fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), ModelError> {
         let ap = AdaptivePd::new(design_from(v)?);
         let m = measurement(v, t)?;
         if !self.stepped {
@@ -340,10 +297,6 @@ impl Model for AdaptivePdFmu {
         self.write_outputs(v, &ap, &m)
     }
 
-    fn check_set(&self, vr: u32, value: f64, _values: &Values) -> Result<(), String> {
-        check_one(vr, value)
-    }
-
     fn state(&self) -> Vec<f64> {
         let mut s = self.xs.to_vec();
         s.push(self.h_next);
@@ -351,17 +304,20 @@ impl Model for AdaptivePdFmu {
         s
     }
 
-    fn set_state(&mut self, s: &[f64]) -> Result<(), String> {
+    fn set_state(&mut self, s: &[f64]) -> Result<(), ModelError> {
+        let finite = s.iter().all(|x| x.is_finite());
         match s {
-            [k1, k2, l, m1, m2, h, st] if s.iter().all(|x| x.is_finite()) && *h >= 0.0 && (*st == 0.0 || *st == 1.0) => {
+            [k1, k2, l, m1, m2, h, st] if finite && *h >= 0.0 && (*st == 0.0 || *st == 1.0) => {
                 self.xs = [*k1, *k2, *l, *m1, *m2];
                 self.h_next = *h;
                 self.stepped = *st == 1.0;
                 Ok(())
             }
             _ => Err(format!(
-                "expected 7 finite numbers (Ka_theta, Ka_q, La, theta_m, q_m, next step size >= 0, stepped 0/1), got {s:?}"
-            )),
+                "expected 7 finite numbers (Ka_theta, Ka_q, La, theta_m, q_m, next step size >= 0, stepped 0/1), \
+                 got {s:?}"
+            )
+            .into()),
         }
     }
 }

@@ -9,23 +9,12 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Model, Values};
-use lv_model_description::{units, Causality, ModelInfo, VarDef, Variability};
+use lv_fmi2::{Model, ModelError, Values};
+use lv_model_description::{units, ModelInfo};
 use lv_reference::autopilot::{Autopilot, Measurement, Pd};
 use lv_reference::case_study::Gains;
 use lv_reference::design::Variant;
 use std::sync::OnceLock;
-
-/// Value references.
-pub mod vr {
-    pub const TIME: u32 = 0;
-    pub const THETA: u32 = 1;
-    pub const Q: u32 = 2;
-    pub const THETA_C: u32 = 3;
-    pub const DELTA_C: u32 = 10;
-    pub const KP: u32 = 20;
-    pub const KD: u32 = 21;
-}
 
 /// The case study's gains (computed once).
 pub fn gains() -> &'static Gains {
@@ -33,70 +22,52 @@ pub fn gains() -> &'static Gains {
     G.get_or_init(|| Gains::case_study(Variant::Paper))
 }
 
-use lv_model_description::leak_str as leak;
-
 static UNITS: [lv_model_description::UnitDef; 3] = [units::RAD, units::RAD_PER_S, units::S];
 
-fn input(name: &'static str, vr: u32, unit: &'static str, display: &'static str, d: &'static str) -> VarDef {
-    VarDef {
-        name,
-        vr,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        start: Some(0.0),
-        unit: Some(unit),
-        display_unit: Some(display),
-        description: d,
-        ..VarDef::DEFAULT
+lv_fmi2::variables! {
+    /// The PD autopilot's variables (kp, kd computed by [`Gains::case_study`]).
+    fn variables() {
+        let g = gains();
+        let e = &g.pd_exact;
     }
-}
-
-fn variables() -> Vec<VarDef> {
-    let g = gains();
-    let e = &g.pd_exact;
-    vec![
-        VarDef { name: "time", vr: vr::TIME, causality: Causality::Independent, unit: Some("s"), description: "Simulation time", ..VarDef::DEFAULT },
-        input("theta", vr::THETA, "rad", "deg", "Measured pitch angle Θ"),
-        input("q", vr::Q, "rad/s", "deg/s", "Measured pitch rate Q"),
-        input("theta_c", vr::THETA_C, "rad", "deg", "Commanded pitch angle Θc"),
-        VarDef {
-            name: "delta_c",
-            vr: vr::DELTA_C,
-            causality: Causality::Output,
-            variability: Variability::Continuous,
-            unit: Some("rad"),
-            display_unit: Some("deg"),
-            description: "Commanded deflection Δc = kp(Θc − Θ) − kd·Q (Eq 8); direct feedthrough of theta, q, theta_c",
-            ..VarDef::DEFAULT
-        },
-        VarDef {
-            name: "kp",
-            vr: vr::KP,
-            causality: Causality::Parameter,
-            variability: Variability::Tunable,
-            start: Some(g.pd.kp),
-            min: Some(0.0),
-            description: leak(format!(
-                "Proportional gain kp > 0 (Theorem 1); default: Eq 59 with G̲ = {:.5} gives {:.5}, rounded to two decimals as in section 5.1",
+    independent {
+        time: f64 = 0 => independent("Simulation time").unit("s"),
+    }
+    inputs Inputs {
+        theta: f64 = 1 => input(0.0, "Measured pitch angle Θ").unit("rad").display("deg"),
+        q: f64 = 2 => input(0.0, "Measured pitch rate Q").unit("rad/s").display("deg/s"),
+        theta_c: f64 = 3 => input(0.0, "Commanded pitch angle Θc").unit("rad").display("deg"),
+    }
+    outputs Outputs {
+        delta_c: f64 = 10 => output(
+            "Commanded deflection Δc = kp(Θc − Θ) − kd·Q (Eq 8); direct feedthrough of theta, q, theta_c",
+        )
+        .unit("rad")
+        .display("deg"),
+    }
+    parameters Params {
+        kp: f64 = 20 => tunable(
+            g.pd.kp,
+            format!(
+                "Proportional gain kp > 0 (Theorem 1); default: Eq 59 with G̲ = {:.5} gives {:.5}, \
+                 rounded to two decimals as in section 5.1",
                 e.g_min, e.kp
-            )),
-            ..VarDef::DEFAULT
-        },
-        VarDef {
-            name: "kd",
-            vr: vr::KD,
-            causality: Causality::Parameter,
-            variability: Variability::Tunable,
-            start: Some(g.pd.kd),
-            min: Some(0.0),
-            unit: Some("s"),
-            description: leak(format!(
-                "Derivative gain kd > 0 (Theorem 1); default: Eq 59 gives {:.5}, rounded to two decimals as in section 5.1",
+            ),
+        )
+        .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0 (Theorem 1)"),
+        kd: f64 = 21 => tunable(
+            g.pd.kd,
+            format!(
+                "Derivative gain kd > 0 (Theorem 1); default: Eq 59 gives {:.5}, rounded to two decimals as in \
+                 section 5.1",
                 e.kd
-            )),
-            ..VarDef::DEFAULT
-        },
-    ]
+            ),
+        )
+        .min(0.0)
+        .unit("s")
+        .check(|x| x > 0.0, "{name} > 0 s (Theorem 1)"),
+    }
 }
 
 static DEPS: [(u32, &[u32]); 1] = [(vr::DELTA_C, &[vr::THETA, vr::Q, vr::THETA_C])];
@@ -109,7 +80,7 @@ pub fn model_info() -> &'static ModelInfo {
         model_identifier: "lv_pd",
         description: "PD pitch autopilot of the paper: Δc = kp(Θc − Θ) − kd·Q (Eq 8), gains from Eq 59",
         author: "lvfmu",
-        variables: Box::leak(variables().into_boxed_slice()),
+        variables: variables(),
         outputs_depend_on: &DEPS,
         units: &UNITS,
         ..ModelInfo::DEFAULT
@@ -129,36 +100,23 @@ pub fn documentation_html() -> String {
     lv_model_description::documentation_page(model_info(), intro, eqs)
 }
 
-fn check_gain(vr: u32, x: f64) -> Result<(), String> {
-    match vr {
-        vr::KP if !(x > 0.0 && x.is_finite()) => {
-            Err(format!("parameter `kp` = {x} is not allowed: expected kp > 0 (Theorem 1)"))
-        }
-        vr::KD if !(x > 0.0 && x.is_finite()) => {
-            Err(format!("parameter `kd` = {x} is not allowed: expected kd > 0 s (Theorem 1)"))
-        }
-        _ => Ok(()),
-    }
-}
-
 /// The PD FMU's model (no internal state).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PdFmu;
 
-fn compute(v: &mut Values, t: f64) -> Result<(), String> {
-    let kp = v.real(vr::KP)?;
-    let kd = v.real(vr::KD)?;
-    check_gain(vr::KP, kp)?;
-    check_gain(vr::KD, kd)?;
-    let m = Measurement { t, theta: v.real(vr::THETA)?, q: v.real(vr::Q)?, delta: 0.0, theta_c: v.real(vr::THETA_C)? };
+fn compute(v: &mut Values, t: f64) -> Result<(), ModelError> {
+    let Params { kp, kd } = Params::read(v)?;
+    let i = Inputs::read(v)?;
+    let m = Measurement { t, theta: i.theta, q: i.q, delta: 0.0, theta_c: i.theta_c };
     let dc = Pd { kp, kd }.command(&m, &[]);
     if !dc.is_finite() {
         return Err(format!(
             "delta_c = {dc} is not finite (theta = {}, q = {}, theta_c = {})",
             m.theta, m.q, m.theta_c
-        ));
+        )
+        .into());
     }
-    v.set_real(vr::DELTA_C, dc)
+    Outputs { delta_c: dc }.write(v)
 }
 
 impl Model for PdFmu {
@@ -168,27 +126,14 @@ impl Model for PdFmu {
     fn new(_values: &Values) -> Self {
         PdFmu
     }
-    fn initialize(&mut self, v: &mut Values, start_time: f64, _stop: Option<f64>) -> Result<(), String> {
+    fn initialize(&mut self, v: &mut Values, start_time: f64, _stop: Option<f64>) -> Result<(), ModelError> {
         compute(v, start_time)
     }
-    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
         compute(v, t + h)
     }
-    fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), String> {
+    fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), ModelError> {
         compute(v, t)
-    }
-    fn check_set(&self, vr: u32, value: f64, _values: &Values) -> Result<(), String> {
-        check_gain(vr, value)
-    }
-    fn state(&self) -> Vec<f64> {
-        Vec::new()
-    }
-    fn set_state(&mut self, s: &[f64]) -> Result<(), String> {
-        if s.is_empty() {
-            Ok(())
-        } else {
-            Err(format!("the PD autopilot has no state, got {} values", s.len()))
-        }
     }
 }
 
