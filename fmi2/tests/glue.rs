@@ -669,8 +669,8 @@ fn values_api() {
     assert_eq!(v.booleans, vec![false, false]);
     assert_eq!(v.real(VR_K), Ok(1.0));
     assert_eq!(v.integer(VR_N), Ok(1));
-    assert!(v.real(VR_N).unwrap_err().contains("Integer, not Real"));
-    assert!(v.real(42).unwrap_err().contains("unknown value reference 42"));
+    assert!(v.real(VR_N).unwrap_err().to_string().contains("Integer, not Real"));
+    assert!(v.real(42).unwrap_err().to_string().contains("unknown value reference 42"));
     assert_eq!(v.get_f64(VR_N), Ok(1.0));
     assert_eq!(v.index_of(VR_SAT), Some((lv_fmi2::lv_model_description::VarType::Boolean, 0)));
 }

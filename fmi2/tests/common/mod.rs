@@ -5,7 +5,7 @@
 use lv_fmi2::glue as g;
 use lv_fmi2::lv_model_description::{token, Causality, ModelInfo, VarDef, VarType, Variability};
 use lv_fmi2::types::*;
-use lv_fmi2::{Model, Values};
+use lv_fmi2::{Model, ModelError, Values};
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::Mutex;
 
@@ -123,22 +123,22 @@ impl Model for Integrator {
     fn new(values: &Values) -> Self {
         Integrator { y: values.real(VR_Y0).unwrap_or(0.0) }
     }
-    fn initialize(&mut self, v: &mut Values, _start: f64, _stop: Option<f64>) -> Result<(), String> {
+    fn initialize(&mut self, v: &mut Values, _start: f64, _stop: Option<f64>) -> Result<(), ModelError> {
         let k = v.real(VR_K)?;
         if k > 1000.0 {
-            return Err(format!("\"k\" = {k} must be in [0, 1000]"));
+            return Err(format!("\"k\" = {k} must be in [0, 1000]").into());
         }
         self.y = v.real(VR_Y0)?;
         v.set_real(VR_Y, self.y)?;
         v.set_real(VR_GAIN2, 2.0 * k)?;
-        v.set_boolean(VR_SAT, self.y.abs() > 100.0)
+        Ok(v.set_boolean(VR_SAT, self.y.abs() > 100.0)?)
     }
-    fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
         if v.boolean(VR_PANIC)? {
             panic!("deliberate panic in do_step");
         }
         if v.real(VR_FAIL)? > 0.0 {
-            return Err("\"fail\" > 0: step refused on purpose".to_string());
+            return Err("\"fail\" > 0: step refused on purpose".into());
         }
         let n = v.integer(VR_N)?;
         let dt = h / f64::from(n);
@@ -146,24 +146,24 @@ impl Model for Integrator {
             self.y += dt * v.real(VR_K)? * v.real(VR_U)?;
         }
         v.set_real(VR_Y, self.y)?;
-        v.set_boolean(VR_SAT, self.y.abs() > 100.0)
+        Ok(v.set_boolean(VR_SAT, self.y.abs() > 100.0)?)
     }
-    fn check_set(&self, vr: u32, value: f64, _v: &Values) -> Result<(), String> {
+    fn check_set(&self, vr: u32, value: f64, _v: &Values) -> Result<(), ModelError> {
         if vr == VR_K && value > 1000.0 {
-            return Err(format!("\"k\" must be in [0, 1000], got {value}"));
+            return Err(format!("\"k\" must be in [0, 1000], got {value}").into());
         }
         Ok(())
     }
     fn state(&self) -> Vec<f64> {
         vec![self.y]
     }
-    fn set_state(&mut self, s: &[f64]) -> Result<(), String> {
+    fn set_state(&mut self, s: &[f64]) -> Result<(), ModelError> {
         match s {
             [y] => {
                 self.y = *y;
                 Ok(())
             }
-            _ => Err(format!("expected 1 state value, got {}", s.len())),
+            _ => Err(format!("expected 1 state value, got {}", s.len()).into()),
         }
     }
 }
