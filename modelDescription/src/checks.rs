@@ -116,7 +116,8 @@ pub fn check(info: &ModelInfo) -> Vec<String> {
                     if !allowed.contains(&ini) {
                         let names: Vec<&str> = allowed.iter().map(|a| a.as_str()).collect();
                         p.push(format!(
-                            "variable \"{n}\": initial=\"{}\" is not allowed for causality=\"{}\", variability=\"{}\" (allowed: {})",
+                            "variable \"{n}\": initial=\"{}\" is not allowed for causality=\"{}\", \
+                             variability=\"{}\" (allowed: {})",
                             ini.as_str(),
                             v.causality.as_str(),
                             v.variability.as_str(),
@@ -253,7 +254,8 @@ pub fn check(info: &ModelInfo) -> Vec<String> {
                         Some(dv) => {
                             if dv.causality != Causality::Input {
                                 p.push(format!(
-                                    "outputs_depend_on: output \"{}\" depends on \"{}\", which is not an input (causality=\"{}\")",
+                                    "outputs_depend_on: output \"{}\" depends on \"{}\", which is not an input \
+                                     (causality=\"{}\")",
                                     ov.name,
                                     dv.name,
                                     dv.causality.as_str()

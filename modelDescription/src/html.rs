@@ -51,7 +51,8 @@ pub fn documentation_page(info: &ModelInfo, intro_html: &str, equations_html: &s
     s.push_str("</head>\n<body>\n");
     s.push_str(&format!("<h1>{}</h1>\n", esc(info.model_name)));
     s.push_str(&format!(
-        "<p>FMI 2.0 Co-Simulation, modelIdentifier <code>{}</code>, version {}, instantiation token <code>{}</code>.</p>\n",
+        "<p>FMI 2.0 Co-Simulation, modelIdentifier <code>{}</code>, version {}, \
+         instantiation token <code>{}</code>.</p>\n",
         esc(info.model_identifier),
         esc(info.version),
         esc(&token(info))
@@ -60,10 +61,14 @@ pub fn documentation_page(info: &ModelInfo, intro_html: &str, equations_html: &s
     s.push_str(intro_html);
     s.push_str("\n<h2>Equations</h2>\n");
     s.push_str(equations_html);
-    s.push_str("\n<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n");
+    s.push_str(
+        "\n<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th>\
+         <th>variability</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n",
+    );
     for v in info.variables {
         s.push_str(&format!(
-            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td></tr>\n",
             esc(v.name),
             v.vr,
             v.ty.as_str(),

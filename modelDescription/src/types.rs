@@ -192,8 +192,6 @@ impl VarDef {
     }
 }
 
-/// Exponents of the SI base units (and rad) of a unit: `value_SI = factor*value + offset`.
-
 /// A `<Category>` of `<LogCategories>`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LogCategory {
