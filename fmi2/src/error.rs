@@ -63,3 +63,38 @@ impl From<&str> for ModelError {
         ModelError::Message(s.to_string())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refusals_name_the_variable_and_its_kind() {
+        let u = VarDef::input("u", 0, 0.0, "").check(|x| x.abs() <= 1.0, "|{name}| <= 1");
+        let k = VarDef::fixed("k", 1, 1.0, "").check(|x| x > 0.0, "{name} > 0");
+        assert_eq!(ModelError::check(&u, 0.5), Ok(()));
+        assert_eq!(
+            ModelError::check(&u, 2.0).unwrap_err().to_string(),
+            "input `u` = 2 is not allowed: expected |u| <= 1"
+        );
+        assert_eq!(
+            ModelError::check(&k, 0.0).unwrap_err().to_string(),
+            "parameter `k` = 0 is not allowed: expected k > 0"
+        );
+        let e = ModelError::check(&k, f64::NAN).unwrap_err().to_string();
+        assert_eq!(e, "parameter `k` = NaN is not allowed: expected a finite number");
+        // Without a rule only finiteness is checked.
+        let w = VarDef::fixed("w", 2, 1.0, "");
+        assert_eq!(ModelError::check(&w, -1e300), Ok(()));
+        assert!(ModelError::check(&w, f64::INFINITY).is_err());
+    }
+
+    #[test]
+    fn value_errors_read_as_before() {
+        let e =
+            ModelError::from(ValueError::WrongType { vr: 3, name: "n", is: VarType::Integer, wanted: VarType::Real });
+        assert_eq!(e.to_string(), "value reference 3 (\"n\") is Integer, not Real");
+        assert_eq!(ModelError::from(ValueError::UnknownVr(9)).to_string(), "unknown value reference 9");
+        assert_eq!(ModelError::from("plain").to_string(), "plain");
+    }
+}

@@ -205,3 +205,46 @@ pub trait Model: Sized + Clone + Send + 'static {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lv_model_description::VarDef;
+
+    static VARS: [VarDef; 2] =
+        [VarDef::input("u", 0, 0.0, ""), VarDef::tunable("k", 1, 1.0, "").check(|x| x > 0.0, "{name} > 0")];
+    static INFO: ModelInfo =
+        ModelInfo { model_name: "stateless", model_identifier: "stateless", variables: &VARS, ..ModelInfo::DEFAULT };
+
+    #[derive(Clone)]
+    struct Stateless;
+    impl Model for Stateless {
+        fn info() -> &'static ModelInfo {
+            &INFO
+        }
+        fn new(_: &Values) -> Self {
+            Stateless
+        }
+        fn initialize(&mut self, _: &mut Values, _: f64, _: Option<f64>) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn do_step(&mut self, _: &mut Values, _: f64, _: f64) -> Result<(), ModelError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn defaults_for_a_stateless_model() {
+        let v = Values::start(&INFO);
+        let mut m = Stateless::new(&v);
+        assert!(m.state().is_empty());
+        assert_eq!(m.set_state(&[]), Ok(()));
+        let e = m.set_state(&[1.0, 2.0]).map_err(|e| e.to_string());
+        assert_eq!(e, Err("stateless has no internal state, got 2 values".to_string()));
+        // check_set applies the table's rule.
+        assert_eq!(m.check_set(1, 2.0, &v), Ok(()));
+        let e = m.check_set(1, 0.0, &v).map_err(|e| e.to_string());
+        assert_eq!(e, Err("parameter `k` = 0 is not allowed: expected k > 0".to_string()));
+        assert_eq!(m.check_set(0, -5.0, &v), Ok(()));
+    }
+}

@@ -60,6 +60,18 @@
 //! assert_eq!(e, "parameter `k` = -1 is not allowed: expected k > 0");
 //! ```
 
+//!
+//! A constructor outside its section does not compile (here an output among the inputs):
+//!
+//! ```compile_fail
+//! lv_fmi2::variables! {
+//!     fn variables() {}
+//!     inputs Inputs {
+//!         y: f64 = 1 => output("y"),
+//!     }
+//! }
+//! ```
+
 use lv_model_description::{leak_str, VarDef};
 
 /// A description: `&'static str`, or a `String` built at run time (leaked: tables are built

@@ -430,3 +430,37 @@ impl Model for PlantFmu {
 
 #[cfg(feature = "export")]
 lv_fmi2::export_fmi2!(PlantFmu);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_are_unchanged() {
+        let out = [vr::THETA, vr::Q, vr::DELTA, vr::U, vr::W, vr::DELTA_SAT, vr::G, vr::MASS];
+        assert_eq!((vr::TIME, vr::DELTA_C, out), (0, 1, [10, 11, 12, 13, 14, 15, 16, 17]));
+        let p = [vr::LC0, vr::LC_RATE, vr::I0, vr::I_RATE, vr::M0, vr::M_RATE, vr::THRUST, vr::DELTA_MAX];
+        assert_eq!(p, [20, 21, 22, 23, 24, 25, 26, 27]);
+        let p = [vr::TAU_A, vr::G_ACC, vr::THETA0, vr::Q0, vr::DELTA0, vr::U0, vr::W0];
+        assert_eq!(p, [28, 29, 30, 31, 32, 33, 34]);
+        assert_eq!((names::G, names::G_ACC, names::I_RATE), ("G", "g", "I_rate"));
+    }
+
+    #[test]
+    fn refusals_come_from_the_table() {
+        let v = Values::start(model_info());
+        let m = PlantFmu::new(&v);
+        let refuse = |vr, x| m.check_set(vr, x, &v).map_err(|e| e.to_string()).err();
+        assert_eq!(refuse(vr::LC0, 1.0), None);
+        assert_eq!(refuse(vr::LC0, 0.0).as_deref(), Some("parameter `lc0` = 0 is not allowed: expected lc0 > 0 m"));
+        let e = refuse(vr::DELTA_MAX, FRAC_PI_2).unwrap_or_default();
+        assert!(e.ends_with("expected 0 < delta_max < pi/2 rad (both ends excluded)"), "{e}");
+        let e = refuse(vr::TAU_A, -1.0).unwrap_or_default();
+        assert_eq!(e, "parameter `tau_a` = -1 is not allowed: expected tau_a >= 0 s (0 = ideal actuator)");
+        let e = refuse(vr::DELTA_C, 2e6).unwrap_or_default();
+        assert!(e.starts_with("input `delta_c` = 2000000 is not allowed: expected |delta_c| <= 1e6 rad"), "{e}");
+        assert_eq!(refuse(vr::LC_RATE, -1e3), None);
+        // The start values pass their own rules.
+        assert!(Params::read(&v).is_ok() && Inputs::read(&v).is_ok());
+    }
+}

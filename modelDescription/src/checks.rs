@@ -301,3 +301,20 @@ pub fn check(info: &ModelInfo) -> Vec<String> {
     }
     p
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::VarDef;
+
+    #[test]
+    fn a_start_value_refused_by_its_own_rule_is_reported() {
+        static VARS: [VarDef; 2] = [
+            VarDef::fixed("k", 0, 0.0, "").check(|x| x > 0.0, "{name} > 0"),
+            VarDef::fixed("j", 1, 1.0, "").check(|x| x > 0.0, "{name} > 0"),
+        ];
+        static INFO: ModelInfo =
+            ModelInfo { model_name: "m", model_identifier: "m", variables: &VARS, ..ModelInfo::DEFAULT };
+        assert_eq!(check(&INFO), vec!["variable \"k\": start = 0 is refused by its own rule (expected k > 0)"]);
+    }
+}

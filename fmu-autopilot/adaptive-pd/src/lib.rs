@@ -324,3 +324,22 @@ impl Model for AdaptivePdFmu {
 
 #[cfg(feature = "export")]
 lv_fmi2::export_fmi2!(AdaptivePdFmu);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_and_refusals() {
+        let io = [vr::TIME, vr::THETA, vr::Q, vr::THETA_C, vr::DELTA_C, vr::KA_THETA, vr::KA_Q, vr::LA, vr::THETA_M];
+        assert_eq!(io, [0, 1, 2, 3, 10, 11, 12, 13, 14]);
+        let p = [vr::Q_M, vr::ZETA_M, vr::OMEGA_M, vr::GAMMA_K, vr::GAMMA_L, vr::G0, vr::KA_THETA_0, vr::KA_Q_0];
+        assert_eq!((p, vr::LA_0), ([15, 20, 21, 22, 23, 24, 30, 31], 32));
+        assert_eq!(STATE_NAMES, ["Ka_theta", "Ka_q", "La", "theta_m", "q_m"]);
+        let v = Values::start(model_info());
+        let m = AdaptivePdFmu::new(&v);
+        let e = m.check_set(vr::G0, -2.0, &v).map_err(|e| e.to_string());
+        assert_eq!(e, Err("parameter `g0` = -2 is not allowed: expected g0 > 0".to_string()));
+        assert_eq!(design_from(&v).map(|d| d.g0), Ok(design().g0));
+    }
+}

@@ -262,3 +262,26 @@ impl Model for BacksteppingFmu {
 
 #[cfg(feature = "export")]
 lv_fmi2::export_fmi2!(BacksteppingFmu);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_and_refusals() {
+        let inputs = [vr::TIME, vr::THETA, vr::Q, vr::DELTA, vr::THETA_C, vr::DELTA_C, vr::Y];
+        assert_eq!(inputs, [0, 1, 2, 3, 4, 10, 11]);
+        let p = [vr::KP, vr::KD, vr::DELTA_MAX, vr::GAIN_SET, vr::KAPPA_SAMPLED_1, vr::KAPPA_1, vr::KAPPA_10];
+        assert_eq!(p, [20, 21, 22, 23, 24, 31, 40]);
+        let v = Values::start(model_info());
+        let refuse = |vr, x| BacksteppingFmu.check_set(vr, x, &v).map_err(|e| e.to_string()).err();
+        let e = refuse(vr::GAIN_SET, 0.5).unwrap_or_default();
+        assert_eq!(e, "parameter `gain_set` = 0.5 is not allowed: expected 0 (sampled set) or 1 (paper kappa)");
+        let e = refuse(vr::KAPPA_1 + 2, -1.0).unwrap_or_default();
+        assert_eq!(e, "parameter `kappa_3` = -1 is not allowed: expected kappa_3 >= 0");
+        assert_eq!(refuse(vr::KAPPA_SAMPLED_1, 0.0).as_deref().map(|e| e.ends_with("kappa_sampled_1 > 0")), Some(true));
+        assert_eq!(refuse(vr::GAIN_SET, 1.0), None);
+        let p = Params::read(&v).map_err(|e| e.to_string());
+        assert_eq!(p.map(|p| (p.gain_set, p.kappa_10)), Ok((0, designs().gains.kappa.kappa[9])));
+    }
+}

@@ -139,3 +139,21 @@ impl Model for PdFmu {
 
 #[cfg(feature = "export")]
 lv_fmi2::export_fmi2!(PdFmu);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_and_refusals() {
+        assert_eq!([vr::TIME, vr::THETA, vr::Q, vr::THETA_C, vr::DELTA_C, vr::KP, vr::KD], [0, 1, 2, 3, 10, 20, 21]);
+        let v = Values::start(model_info());
+        let e = PdFmu.check_set(vr::KD, 0.0, &v).map_err(|e| e.to_string());
+        assert_eq!(e, Err("parameter `kd` = 0 is not allowed: expected kd > 0 s (Theorem 1)".to_string()));
+        assert_eq!(PdFmu.check_set(vr::KP, 0.5, &v), Ok(()));
+        let p = Params::read(&v).map_err(|e| e.to_string());
+        assert_eq!(p, Ok(Params { kp: gains().pd.kp, kd: gains().pd.kd }));
+        let mut m = PdFmu;
+        assert!(m.state().is_empty() && m.set_state(&[1.0]).is_err());
+    }
+}
