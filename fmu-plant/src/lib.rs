@@ -240,8 +240,8 @@ pub fn documentation_html() -> String {
         integrated with Dormand–Prince 5(4) (rtol 1e-12, atol 1e-14; the step size is carried from one \
         communication step to the next and is part of the FMU state): the error per 10 ms step is below \
         1e-9 rad whatever step size the master picks.</p>\
-        <p>Refused (fmi2Error, message naming the variable and the allowed range): tau_a &lt; 0; delta_max \
-        outside (0, π/2); thrust ≤ 0; lc0, I0, m0 ≤ 0; non-finite values; |delta_c| &gt; 1e6 rad; lc(t), \
+        <p>Refused (fmi2Error, message naming the variable and the allowed range): a value outside its \
+        <i>accepted</i> column in the variable table below or its [min, max]; non-finite values; lc(t), \
         I(t) or m(t) ≤ 0 at any time of [startTime, stopTime] when a stop time is given (checked at \
         fmi2ExitInitializationMode), else at the end of the step that would reach it (the step fails).</p>";
     let eqs = "<p>With a = Tc/m(t) and sat Δ = clamp(Δ, −Δ̄, Δ̄):</p>\

@@ -36,7 +36,8 @@ fn unit(v: &VarDef) -> String {
 
 /// A self-contained HTML page: title, `intro_html` (what the FMU is), `equations_html` (its
 /// equations, with the paper's equation numbers), the variable table (name, value reference,
-/// type, causality, variability, unit, start, min, max, description) and the output
+/// type, causality, variability, unit, start, min, max, the values the model accepts (its
+/// [`Rule`](crate::Rule), if any), description) and the output
 /// dependencies — the table rows come from `info`, the same table the XML and the get/set
 /// dispatch come from.
 pub fn documentation_page(info: &ModelInfo, intro_html: &str, equations_html: &str) -> String {
@@ -63,12 +64,13 @@ pub fn documentation_page(info: &ModelInfo, intro_html: &str, equations_html: &s
     s.push_str(equations_html);
     s.push_str(
         "\n<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th>\
-         <th>variability</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n",
+         <th>variability</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>accepted</th><th>description</th>\
+         </tr>\n",
     );
     for v in info.variables {
         s.push_str(&format!(
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
-             <td>{}</td><td>{}</td><td>{}</td></tr>\n",
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             esc(v.name),
             v.vr,
             v.ty.as_str(),
@@ -78,6 +80,7 @@ pub fn documentation_page(info: &ModelInfo, intro_html: &str, equations_html: &s
             num(v.start),
             num(v.min),
             num(v.max),
+            v.rule.map_or(String::new(), |r| esc(&r.expected.replace("{name}", v.name))),
             esc(v.description)
         ));
     }

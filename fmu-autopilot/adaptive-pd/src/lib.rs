@@ -153,8 +153,8 @@ pub fn documentation_html() -> String {
         <p>The reference model starts at the first measured x: the inputs at fmi2ExitInitializationMode, or \
         those present at the start time before the first fmi2DoStep if the master sets them later. \
         The Lyapunov weight is Q = I (section 5.3).</p>\
-        <p>Refused (fmi2Error, naming the variable): zeta_m, omega_m, gamma_k, gamma_l, g0 ≤ 0; non-finite \
-        values; a state that becomes non-finite (the step fails).</p>";
+        <p>Refused (fmi2Error, naming the variable): a value outside its <i>accepted</i> column in the \
+        variable table below; non-finite values; a state that becomes non-finite (the step fails).</p>";
     let eqs = "<div class=\"eq\">(60) x = [Θ, Q]ᵀ,  ẋ = Ap x + Bp Δ,  Bp = [0, G]ᵀ</div>\
         <div class=\"eq\">(61) Δc = −Ka(t) x + La(t) Θc</div>\
         <div class=\"eq\">reference model: ẋm = Am xm + Bm Θc,  Am = [[0, 1], [−ωm², −2ζmωm]],  Bm = [0, ωm²]ᵀ</div>\

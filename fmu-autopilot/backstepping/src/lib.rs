@@ -180,9 +180,8 @@ pub fn documentation_html() -> String {
         (a stiff solver on the coupled system): under a sample-and-hold master they blow up, and κ(y) \
         reaches about 1e96 at |y| = 1 and overflows to infinity beyond |y| ≈ 1e21 — a non-finite Δc is refused \
         (fmi2Error with the value of y) rather than passed on.</p>\
-        <p>Refused (fmi2Error, naming the variable): kp ≤ 0, kd ≤ 0, kappa_sampled_1 ≤ 0, a negative κi, all \
-        κi = 0 with gain_set = 1, delta_max outside (0, π/2), gain_set outside {0, 1}, non-finite values, a \
-        non-finite Δc.</p>";
+        <p>Refused (fmi2Error, naming the variable): a value outside its <i>accepted</i> column in the \
+        variable table below, all κi = 0 with gain_set = 1, non-finite values, a non-finite Δc.</p>";
     let eqs = "<div class=\"eq\">(35) σ(r) = (2 sin Δ̄/π)·arctan(π r/(2 sin Δ̄))</div>\
         <div class=\"eq\">(34) v*(z) = −arcsin σ(kp Θ̃ + kd Q),  z = (Θ̃, Q),  Θ̃ = Θ − Θc</div>\
         <div class=\"eq\">(47) β*(z) = 1/(1 + ‖z‖²)²,  y = (Δ − v*(z))/β*(z)</div>\

@@ -92,8 +92,8 @@ pub fn documentation_html() -> String {
     let intro = "<p>The PD autopilot of the paper (section 3): it reads the measured pitch angle Θ and rate Q \
         and the command Θc and returns the commanded engine deflection Δc. It has no state: Δc is a \
         direct feedthrough of the inputs and is recomputed whenever an input is set. Refused \
-        (fmi2Error, naming the variable): kp ≤ 0 or kd ≤ 0 (Theorem 1 needs both positive), non-finite \
-        values.</p>";
+        (fmi2Error, naming the variable): a value outside its <i>accepted</i> column in the variable table \
+        below (Theorem 1 needs kp, kd > 0), non-finite values.</p>";
     let eqs = "<div class=\"eq\">(8) Δc = kp (Θc − Θ) − kd Q</div>\
         <div class=\"eq\">(59) kp, kd from the specifications ζ ≥ ζmin, ω ≥ ωmin at the smallest G = G̲ of the \
         uncertainty box (section 5.1: kp = 0.43, kd = 0.99)</div>";
