@@ -220,16 +220,10 @@ mod tests {
         fn new(_: &Values) -> Self {
             NullModel
         }
-        fn initialize(&mut self, _: &mut Values, _: f64, _: Option<f64>) -> Result<(), String> {
+        fn initialize(&mut self, _: &mut Values, _: f64, _: Option<f64>) -> Result<(), crate::ModelError> {
             Ok(())
         }
-        fn do_step(&mut self, _: &mut Values, _: f64, _: f64) -> Result<(), String> {
-            Ok(())
-        }
-        fn state(&self) -> Vec<f64> {
-            Vec::new()
-        }
-        fn set_state(&mut self, _: &[f64]) -> Result<(), String> {
+        fn do_step(&mut self, _: &mut Values, _: f64, _: f64) -> Result<(), crate::ModelError> {
             Ok(())
         }
     }
