@@ -1,15 +1,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 //! The plant FMU through lv-fmi2's generic glue functions.
 
-mod support;
-
 use lv_fmi2::Model;
+use lv_fmu_tests::glue::*;
 use lv_plant::{documentation_html, model_info, PlantFmu};
 use lv_reference::integrate::{Integrator, Rk4};
 use lv_reference::params::VehicleData;
 use lv_reference::plant::{Plant, PlantState, N_PLANT};
 use lv_reference::sim::HeldPlant;
-use support::*;
 
 type F = Fmu<PlantFmu>;
 

@@ -752,7 +752,7 @@ pub fn run_fmu(o: &FmuOptions) -> Result<(), String> {
         ..EngineOptions::default()
     };
     let continuous = EngineOptions { dt_out: o.output_step, ..EngineOptions::default() };
-    for id in ["lv_plant", "lv_pd", "lv_backstepping", "lv_adaptive_pd"] {
+    for id in lv_fmus::FMUS.iter().map(|f| f.id) {
         let p = o.fmu_dir.join(format!("{id}.fmu"));
         if !p.is_file() {
             return Err(format!("{} not found: run `lvfmu build` first, or drop --no-build", p.display()));
@@ -781,7 +781,7 @@ pub fn run_fmu(o: &FmuOptions) -> Result<(), String> {
         let n = runs.len();
         let results: Vec<Result<Trio, String>> = par_map(n, |i| {
             let run = &runs[i];
-            let r = crate::master::simulate(&o.fmu_dir, run, &gains, &mopts)?;
+            let r = crate::master::simulate(&o.fmu_dir, run, &gains, &mopts).map_err(|e| format!("{e:#}"))?;
             let summary = lv_reference::sim::summarize(&r.traj, &run.command, run.t_end, &run.convergence);
             let fmu = Done {
                 run: run.clone(),

@@ -10,52 +10,22 @@
 //! The XML and the documentation come from the FMU crates linked into `lvfmu` as plain rlibs
 //! (without `export`), so the table that wrote the XML is the table compiled into the binary.
 
-use lv_model_description::{to_xml, ModelInfo};
+use anyhow::{bail, Context, Result};
+use lv_model_description::to_xml;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// One FMU of the workspace: its package, its model identifier (= lib name = binary name) and
-/// the two functions of its crate that give the packaged texts.
-pub struct KnownFmu {
-    pub package: &'static str,
-    pub id: &'static str,
-    pub model_info: fn() -> &'static ModelInfo,
-    pub documentation_html: fn() -> String,
-}
-
-/// Every FMU `lvfmu build` packages, in build order.
-pub static KNOWN: &[KnownFmu] = &[
-    KnownFmu {
-        package: "lv-plant-fmu",
-        id: "lv_plant",
-        model_info: lv_plant::model_info,
-        documentation_html: lv_plant::documentation_html,
-    },
-    KnownFmu {
-        package: "lv-pd-fmu",
-        id: "lv_pd",
-        model_info: lv_pd::model_info,
-        documentation_html: lv_pd::documentation_html,
-    },
-    KnownFmu {
-        package: "lv-backstepping-fmu",
-        id: "lv_backstepping",
-        model_info: lv_backstepping::model_info,
-        documentation_html: lv_backstepping::documentation_html,
-    },
-    KnownFmu {
-        package: "lv-adaptive-pd-fmu",
-        id: "lv_adaptive_pd",
-        model_info: lv_adaptive_pd::model_info,
-        documentation_html: lv_adaptive_pd::documentation_html,
-    },
-];
+/// One FMU of the workspace (the registry's entry: package, model identifier = lib name =
+/// binary name, role, and the functions of its crate that give the packaged texts).
+pub use lv_fmus::Fmu as KnownFmu;
+/// Every FMU `lvfmu build` packages, in build order: the registry.
+pub use lv_fmus::FMUS as KNOWN;
 
 /// The FMU of the workspace with this model identifier.
 pub fn known(id: &str) -> Option<&'static KnownFmu> {
-    KNOWN.iter().find(|k| k.id == id)
+    lv_fmus::by_id(id)
 }
 
 /// Where a binary of an FMU lives in the archive (FMI 2.0, 64-bit Linux).
@@ -73,16 +43,16 @@ fn is_workspace_root(dir: &Path) -> bool {
 /// The workspace root: the parent of this crate's manifest directory at compile time when it
 /// is still there, else the first directory above the current one whose Cargo.toml has a
 /// `[workspace]` section.
-pub fn workspace_root() -> Result<PathBuf, String> {
+pub fn workspace_root() -> Result<PathBuf> {
     let compiled = Path::new(env!("CARGO_MANIFEST_DIR"));
     if let Some(p) = compiled.parent() {
         if is_workspace_root(p) {
             return Ok(p.to_path_buf());
         }
     }
-    let cwd = std::env::current_dir().map_err(|e| format!("cannot read the current directory: {e}"))?;
+    let cwd = std::env::current_dir().context("cannot read the current directory")?;
     cwd.ancestors().find(|d| is_workspace_root(d)).map(Path::to_path_buf).ok_or_else(|| {
-        format!(
+        anyhow::anyhow!(
             "no Cargo workspace found: neither {} nor any directory above {} has a Cargo.toml with [workspace]",
             compiled.display(),
             cwd.display()
@@ -115,7 +85,7 @@ pub fn now_utc() -> String {
 
 /// Runs `cargo build --release --features <pkg>/export -p <pkg>… --target-dir <target>`,
 /// cargo's output streamed through. Returns the directory holding the built `lib<id>.so`.
-fn cargo_build(root: &Path, fmus: &[&KnownFmu]) -> Result<PathBuf, String> {
+fn cargo_build(root: &Path, fmus: &[&KnownFmu]) -> Result<PathBuf> {
     let target = root.join("target").join("fmu-build");
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(&cargo);
@@ -128,21 +98,21 @@ fn cargo_build(root: &Path, fmus: &[&KnownFmu]) -> Result<PathBuf, String> {
     let shown = format!("{cmd:?}");
     eprintln!("running {shown}");
     // stdout/stderr inherited: cargo's progress and diagnostics go straight to the user.
-    let status = cmd.status().map_err(|e| format!("cannot run {}: {e}", Path::new(&cargo).display()))?;
+    let status = cmd.status().with_context(|| format!("cannot run {}", Path::new(&cargo).display()))?;
     if !status.success() {
-        return Err(format!("{shown} failed ({status})"));
+        bail!("{shown} failed ({status})");
     }
     Ok(target.join("release"))
 }
 
 /// Writes one `.fmu` (zip, deflate) atomically: a temporary file (named after this process, so
 /// concurrent builds do not collide) renamed into place.
-pub fn write_fmu(path: &Path, xml: &str, id: &str, so: &[u8], doc: &str) -> Result<(), String> {
+pub fn write_fmu(path: &Path, xml: &str, id: &str, so: &[u8], doc: &str) -> Result<()> {
     use zip::write::SimpleFileOptions;
     let tmp = path.with_extension(format!("fmu.{}.part", std::process::id()));
-    let err = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", tmp.display());
-    let write = || -> Result<(), String> {
-        let file = fs::File::create(&tmp).map_err(|e| err(&e))?;
+    let err = || format!("cannot write {}", tmp.display());
+    let write = || -> Result<()> {
+        let file = fs::File::create(&tmp).with_context(err)?;
         let mut z = zip::ZipWriter::new(file);
         let deflate = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
         let entries: [(String, &[u8], u32); 3] = [
@@ -151,11 +121,11 @@ pub fn write_fmu(path: &Path, xml: &str, id: &str, so: &[u8], doc: &str) -> Resu
             (DOCUMENTATION.to_string(), doc.as_bytes(), 0o644),
         ];
         for (name, bytes, mode) in entries {
-            z.start_file(&name, deflate.unix_permissions(mode)).map_err(|e| err(&e))?;
-            z.write_all(bytes).map_err(|e| err(&e))?;
+            z.start_file(&name, deflate.unix_permissions(mode)).with_context(err)?;
+            z.write_all(bytes).with_context(err)?;
         }
-        z.finish().map_err(|e| err(&e))?;
-        fs::rename(&tmp, path).map_err(|e| format!("cannot rename {} to {}: {e}", tmp.display(), path.display()))
+        z.finish().with_context(err)?;
+        fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
     };
     let r = write();
     if r.is_err() {
@@ -165,24 +135,26 @@ pub fn write_fmu(path: &Path, xml: &str, id: &str, so: &[u8], doc: &str) -> Resu
 }
 
 /// `lvfmu build [--out DIR]`: every FMU of [`KNOWN`]. Returns the written paths.
-pub fn build(out: Option<PathBuf>) -> Result<Vec<PathBuf>, String> {
+pub fn build(out: Option<PathBuf>) -> Result<Vec<PathBuf>> {
     let root = workspace_root()?;
     let out = out.unwrap_or_else(|| root.join("target").join("fmu"));
     let fmus: Vec<&KnownFmu> = KNOWN.iter().collect();
     let release = cargo_build(&root, &fmus)?;
-    fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let date = now_utc();
     let mut written = Vec::new();
     for f in fmus {
         let info = (f.model_info)();
         if info.model_identifier != f.id {
-            return Err(format!(
+            bail!(
                 "{}: model_info().model_identifier is \"{}\", expected \"{}\" (the lib name)",
-                f.package, info.model_identifier, f.id
-            ));
+                f.package,
+                info.model_identifier,
+                f.id
+            );
         }
         let so_path = release.join(format!("lib{}.so", f.id));
-        let so = fs::read(&so_path).map_err(|e| format!("cannot read {}: {e}", so_path.display()))?;
+        let so = fs::read(&so_path).with_context(|| format!("cannot read {}", so_path.display()))?;
         let xml = to_xml(info, &date);
         let doc = (f.documentation_html)();
         let path = out.join(format!("{}.fmu", f.id));

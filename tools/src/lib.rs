@@ -5,6 +5,7 @@
 pub mod case_study;
 pub mod design_cmd;
 pub mod fmu_build;
+pub mod list;
 pub mod master;
 pub mod plot;
 pub mod validate;

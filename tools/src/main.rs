@@ -8,7 +8,7 @@ use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::scenario::{self, AutopilotKind};
 
-use lvfmu::{case_study, design_cmd, fmu_build, master, validate};
+use lvfmu::{case_study, design_cmd, fmu_build, list, master, validate};
 
 #[derive(Parser)]
 #[command(
@@ -144,6 +144,16 @@ enum Cmd {
         #[arg(required = true, value_name = "FMU")]
         fmus: Vec<PathBuf>,
     },
+    /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
+    ///
+    /// One tab-separated line per FMU (`id package role autopilot`, `-` for the plant), or with
+    /// --json an array of {"id", "package", "role", "autopilot"}; read by tests/*.sh and the
+    /// Python tests.
+    List {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn parse_variant(s: &str) -> Result<Variant, String> {
@@ -168,7 +178,7 @@ fn parse_engine(engine: &str) -> Result<Engine, String> {
 fn default_fmu_dir(dir: Option<PathBuf>) -> Result<PathBuf, String> {
     match dir {
         Some(d) => Ok(d),
-        None => Ok(fmu_build::workspace_root()?.join("target").join("fmu")),
+        None => Ok(fmu_build::workspace_root().map_err(|e| format!("{e:#}"))?.join("target").join("fmu")),
     }
 }
 
@@ -230,12 +240,12 @@ fn run() -> Result<(), String> {
             }
             if engine == Engine::Fmu {
                 let steps = match &step_schedule {
-                    Some(s) => master::StepPolicy::parse_schedule(s)?,
+                    Some(s) => master::StepPolicy::parse_schedule(s).map_err(|e| format!("{e:#}"))?,
                     None => master::StepPolicy::Fixed(step),
                 };
                 let opts = master::MasterOptions { steps, output_step: dt_out, gain_set };
                 let dir = default_fmu_dir(fmu_dir)?;
-                let r = master::simulate(&dir, &run, &gains, &opts)?;
+                let r = master::simulate(&dir, &run, &gains, &opts).map_err(|e| format!("{e:#}"))?;
                 std::fs::write(&out, r.traj.to_csv()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
                 let summary = lv_reference::sim::summarize(&r.traj, &run.command, run.t_end, &run.convergence);
                 eprintln!(
@@ -297,7 +307,7 @@ fn run() -> Result<(), String> {
                         default_fmu_dir(fmu_dir)?
                     } else {
                         eprintln!("case study: building the FMUs (lvfmu build)");
-                        let written = fmu_build::build(fmu_dir)?;
+                        let written = fmu_build::build(fmu_dir).map_err(|e| format!("{e:#}"))?;
                         written.first().and_then(|p| p.parent()).map(PathBuf::from).ok_or("lvfmu build wrote no FMU")?
                     };
                     let build_s = t0.elapsed().as_secs_f64();
@@ -314,8 +324,12 @@ fn run() -> Result<(), String> {
                 }
             }
         }
-        Cmd::Build { out } => fmu_build::build(out).map(|_| ()),
+        Cmd::Build { out } => fmu_build::build(out).map(|_| ()).map_err(|e| format!("{e:#}")),
         Cmd::Validate { fmus } => validate::run(&fmus),
+        Cmd::List { json } => {
+            list::print(json);
+            Ok(())
+        }
     }
 }
 

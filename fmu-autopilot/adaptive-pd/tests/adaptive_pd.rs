@@ -1,18 +1,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-//! The adaptive PD FMU through lv-fmi2's generic glue functions, alone and in a closed loop with
-//! the plant FMU.
-
-#[path = "../../../fmu-plant/tests/support/mod.rs"]
-mod support;
+//! The adaptive PD FMU through lv-fmi2's generic glue functions (its closed loop with the
+//! plant FMU is in lv-fmu-tests, `tests/closed_loop.rs`).
 
 use lv_adaptive_pd::{documentation_html, model_info, AdaptivePdFmu};
 use lv_fmi2::Model;
-use lv_plant::PlantFmu;
-use lv_reference::autopilot::{AdaptivePd, AdaptivePdDesign};
-use lv_reference::guidance::{Command, PitchProgram};
-use lv_reference::plant::{Plant, PlantState};
-use lv_reference::sim::{simulate_sampled, ClosedLoop};
-use support::*;
+use lv_fmu_tests::glue::*;
+use lv_reference::autopilot::AdaptivePdDesign;
 
 type F = Fmu<AdaptivePdFmu>;
 
@@ -137,45 +130,4 @@ fn state_save_restore_serialize_is_bit_for_bit() {
     assert!(m.set_state(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]).is_err());
     assert!(m.set_state(&s).is_ok());
     assert_eq!(m.states(), [s[0], s[1], s[2], s[3], s[4]]);
-}
-
-#[test]
-fn closed_loop_with_the_plant_matches_simulate_sampled() {
-    let command = Command::Program(PitchProgram::default());
-    for (tau, t_end) in [(0.0, 60.0), (0.3, 30.0)] {
-        let h = 0.01;
-        let plant = Fmu::<PlantFmu>::new();
-        let ap = F::new();
-        plant.set_ok("tau_a", tau);
-        plant.init(0.0, Some(t_end));
-        ap.init(0.0, Some(t_end));
-        let law = AdaptivePd::new(AdaptivePdDesign::case_study());
-        let lp = ClosedLoop { plant: Plant::time_varying(1.15e4, tau), autopilot: &law, command };
-        let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
-        let mut ai = fresh_dopri5(lv_adaptive_pd::RTOL, lv_adaptive_pd::ATOL);
-        let reference = simulate_sampled(&lp, &PlantState::default(), t_end, h, &mut pi, &mut ai);
-        assert!(reference.error.is_none());
-        let steps = (t_end / h).round() as usize;
-        assert_eq!(reference.rows.len(), steps + 1);
-        let mut worst: f64 = 0.0;
-        let mut t = 0.0;
-        for (k, row) in reference.rows.iter().enumerate() {
-            ap.set_ok("theta", plant.real("theta"));
-            ap.set_ok("q", plant.real("q"));
-            ap.set_ok("theta_c", command.theta_c(t));
-            let dc = ap.real("delta_c");
-            plant.set_ok("delta_c", dc);
-            for (i, x) in [plant.real("theta"), plant.real("q"), plant.real("delta"), dc].iter().enumerate() {
-                worst = worst.max((x - row[[1, 2, 3, 5][i]]).abs());
-            }
-            if k == steps {
-                break;
-            }
-            assert_eq!(plant.step(t, h), OK, "{}", plant.last_error());
-            assert_eq!(ap.step(t, h), OK, "{}", ap.last_error());
-            t = (k + 1) as f64 * h;
-        }
-        assert!(worst <= 1e-11, "tau_a = {tau}: max difference {worst:e}");
-        println!("adaptive PD + plant (tau_a = {tau}) vs simulate_sampled: max difference {worst:e}");
-    }
 }

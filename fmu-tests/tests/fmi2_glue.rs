@@ -1,13 +1,11 @@
 //! The generic glue driven through its public API with a physics-free test model.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
-use common::*;
 use lv_fmi2::glue as g;
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::types::*;
 use lv_fmi2::MachineState as S;
+use lv_fmu_tests::demo::*;
 use std::ffi::CString;
 
 #[test]

@@ -1,7 +1,6 @@
-//! The packaged FMU binaries (`target/fmu-build/release/liblv_*.so`, as `lvfmu build` makes
+//! The packaged FMU binaries (`target/fmu-build/release/lib<id>.so`, as `lvfmu build` makes
 //! them) loaded with libloading and driven through their exported `fmi2*` C symbols, as a host
 //! does. Shared by `tests/threads_so.rs` and `examples/lifecycle_so.rs` (the valgrind driver).
-#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmi2::lv_model_description::{token, ModelInfo};
 use lv_fmi2::types::*;
@@ -10,33 +9,22 @@ use std::path::{Path, PathBuf};
 
 pub const OK: fmi2Status = fmi2Status::fmi2OK;
 
-/// The four FMUs: identifier and variable table (from the rlibs: token and value references).
-pub fn fmus() -> [(&'static str, &'static ModelInfo); 4] {
-    [
-        ("lv_plant", lv_plant::model_info()),
-        ("lv_pd", lv_pd::model_info()),
-        ("lv_backstepping", lv_backstepping::model_info()),
-        ("lv_adaptive_pd", lv_adaptive_pd::model_info()),
-    ]
-}
-
 /// `<workspace>/target/fmu-build/release`, after `cargo build --release --features <pkg>/export
-/// -p <pkg>… --target-dir target/fmu-build` (what `lvfmu build` runs; a no-op when up to date).
-/// `LVFMU_SO_DIR` overrides (then nothing is built).
-pub fn so_dir() -> PathBuf {
+/// -p <pkg>… --target-dir target/fmu-build` for the given packages (what `lvfmu build` runs; a
+/// no-op when up to date). `LVFMU_SO_DIR` overrides (then nothing is built).
+pub fn so_dir(packages: &[&str]) -> PathBuf {
     if let Some(d) = std::env::var_os("LVFMU_SO_DIR") {
         return PathBuf::from(d);
     }
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf();
     let target = root.join("target").join("fmu-build");
-    let pkgs = ["lv-plant-fmu", "lv-pd-fmu", "lv-backstepping-fmu", "lv-adaptive-pd-fmu"];
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = std::process::Command::new(cargo);
     cmd.current_dir(&root).args(["build", "--release", "--quiet", "--target-dir"]).arg(&target);
-    for p in pkgs {
+    for p in packages {
         cmd.arg("-p").arg(p);
     }
-    cmd.arg("--features").arg(pkgs.map(|p| format!("{p}/export")).join(","));
+    cmd.arg("--features").arg(packages.iter().map(|p| format!("{p}/export")).collect::<Vec<_>>().join(","));
     let st = cmd.status().expect("cannot run cargo");
     assert!(st.success(), "{cmd:?} failed");
     target.join("release")

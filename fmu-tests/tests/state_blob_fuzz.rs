@@ -1,12 +1,13 @@
 //! State-blob fuzzing of `fmi2DeSerializeFMUstate` (issue 5, item 3), deterministic, over the
-//! four FMUs (through lv-fmi2's generic glue, as the exported symbols do).
+//! registered FMUs (through lv-fmi2's generic glue, as the exported symbols do).
 //!
-//! Default: 100 000 blobs (25 000 per FMU, seed 1) plus every truncation of every seed blob;
+//! Default: 100 000 blobs (shared equally by the FMUs: 25 000 each for four, seed 1) plus every
+//! truncation of every seed blob;
 //! about 1 s in release. **Long-run mode** (the "fuzz target" of the issue): set
 //! `LVFMU_FUZZ_BLOBS=N` (and optionally `LVFMU_FUZZ_SEED=S`), e.g.
 //!
 //! ```sh
-//! LVFMU_FUZZ_BLOBS=1000000 cargo test --release -p lv-plant-fmu --test state_blob_fuzz -- --nocapture
+//! LVFMU_FUZZ_BLOBS=1000000 cargo test --release -p lv-fmu-tests --test state_blob_fuzz -- --nocapture
 //! ```
 //!
 //! Why not cargo-fuzz: it needs a nightly toolchain (`-Z sanitizer`, libFuzzer linkage) and only
@@ -33,20 +34,16 @@
 //!   the restored time returns OK or Error, and after OK every Real is finite.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod support;
-
-use lv_adaptive_pd::AdaptivePdFmu;
-use lv_backstepping::BacksteppingFmu;
 use lv_fmi2::glue as g;
 use lv_fmi2::lv_model_description::{Fnv1a, VarType};
 use lv_fmi2::types::*;
 use lv_fmi2::Model;
-use lv_pd::PdFmu;
-use lv_plant::PlantFmu;
+use lv_fmu_tests::glue::*;
+use lv_fmu_tests::plausible_inputs;
+use lv_fmus::{for_each_fmu, FMUS};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 use std::time::Instant;
-use support::*;
 
 // ---------------------------------------------------------------------------------------------
 // Counting allocator: largest single request, live and peak live bytes.
@@ -402,35 +399,37 @@ fn env(name: &str, default: u64) -> u64 {
     std::env::var(name).ok().and_then(|s| s.replace('_', "").parse().ok()).unwrap_or(default)
 }
 
+/// The seed blobs of one FMU, its inputs set to plausible values.
+fn seeds_of<M: Model>(_: &lv_fmus::Fmu) -> Vec<Vec<u8>> {
+    seeds::<M>(&|f| {
+        for (name, x) in plausible_inputs(M::info()) {
+            f.set_ok(name, x);
+        }
+    })
+}
+
+/// The FMU's share of `n` blobs (the last one takes the remainder), with the seeds of the
+/// other FMUs as foreign blobs.
+fn fuzz_of<M: Model>(fmu: &lv_fmus::Fmu, all: &[Vec<Vec<u8>>], n: usize, rng: &mut Rng) -> Tally {
+    let k = FMUS.iter().position(|f| f.id == fmu.id).unwrap();
+    let others: Vec<Vec<u8>> =
+        all.iter().enumerate().filter(|(j, _)| *j != k).flat_map(|(_, v)| v.iter().cloned()).collect();
+    let q = n / FMUS.len();
+    let share = if k + 1 == FMUS.len() { n - (FMUS.len() - 1) * q } else { q };
+    fuzz::<M>(&all[k], &others, share, rng)
+}
+
 #[test]
 fn deserialize_refuses_corrupt_blobs_without_crash_or_huge_allocation() {
     let n = env("LVFMU_FUZZ_BLOBS", 100_000) as usize;
     let mut rng = Rng(env("LVFMU_FUZZ_SEED", 1));
-    let plant = seeds::<PlantFmu>(&|f| f.set_ok("delta_c", 0.01));
-    let ap_in = |f: &dyn Fn(&str, f64)| {
-        f("theta", 0.1);
-        f("q", 0.02);
-        f("theta_c", 0.3);
-    };
-    let pd = seeds::<PdFmu>(&|f| ap_in(&|n, x| f.set_ok(n, x)));
-    let bs = seeds::<BacksteppingFmu>(&|f| ap_in(&|n, x| f.set_ok(n, x)));
-    let apd = seeds::<AdaptivePdFmu>(&|f| ap_in(&|n, x| f.set_ok(n, x)));
-    let all = [plant.clone(), pd.clone(), bs.clone(), apd.clone()];
-    let others = |k: usize| -> Vec<Vec<u8>> {
-        all.iter().enumerate().filter(|(j, _)| *j != k).flat_map(|(_, v)| v.iter().cloned()).collect()
-    };
+    let all = for_each_fmu!(seeds_of);
 
     MAX_SINGLE.store(0, Relaxed);
     let live0 = LIVE.load(Relaxed);
     PEAK.store(live0, Relaxed);
     let t0 = Instant::now();
-    let q = n / 4;
-    let tallies = [
-        fuzz::<PlantFmu>(&plant, &others(0), q, &mut rng),
-        fuzz::<PdFmu>(&pd, &others(1), q, &mut rng),
-        fuzz::<BacksteppingFmu>(&bs, &others(2), q, &mut rng),
-        fuzz::<AdaptivePdFmu>(&apd, &others(3), n - 3 * q, &mut rng),
-    ];
+    let tallies = for_each_fmu!(fuzz_of, &all, n, &mut rng);
     let dt = t0.elapsed();
     let blobs: usize = tallies.iter().map(|t| t.blobs).sum();
     let accepted: usize = tallies.iter().map(|t| t.accepted_mutants).sum();

@@ -1,19 +1,18 @@
-//! Valgrind driver (issue 5, item 5a): loads the four packaged FMU binaries once and runs
-//! N instantiate → setup → init → doSteps → get/serialize/deserialize/set/free FMU state →
-//! terminate → free cycles through their exported fmi2* symbols, spread over the four FMUs.
+//! Valgrind driver (issue 5, item 5a): loads the packaged binaries of every registered FMU once
+//! and runs N instantiate → setup → init → doSteps → get/serialize/deserialize/set/free FMU
+//! state → terminate → free cycles through their exported fmi2* symbols, spread over the FMUs.
 //!
 //! ```sh
 //! bash tests/valgrind.sh            # builds, then runs this under valgrind memcheck
-//! cargo run --release -p lv-plant-fmu --example lifecycle_so -- 1000
+//! cargo run --release -p lv-fmu-tests --example lifecycle_so -- 1000
 //! ```
 //!
 //! `LVFMU_SO_DIR` names the directory of `liblv_*.so` (default: built into target/fmu-build).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "../tests/so/mod.rs"]
-mod so;
-
-use so::*;
+use lv_fmu_tests::plausible_inputs;
+use lv_fmu_tests::so::*;
+use lv_fmus::FMUS;
 use std::sync::OnceLock;
 
 /// The loaded binaries stay mapped to the end (as hosts usually keep them), so the FMUs' own
@@ -29,8 +28,8 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let dir = so_dir();
-    let libs: Vec<Lib> = fmus().iter().map(|(id, info)| Lib::load(&dir, id, info)).collect();
+    let dir = so_dir(&FMUS.iter().map(|f| f.package).collect::<Vec<_>>());
+    let libs: Vec<Lib> = FMUS.iter().map(|f| Lib::load(&dir, f.id, (f.model_info)())).collect();
     if std::env::var_os("LVFMU_DLCLOSE").is_some() {
         // dlclose each binary at the end: its OnceLock statics (variable table, designs,
         // token; about 1 KiB per FMU, allocated once per load, never freed) then show as
@@ -44,15 +43,11 @@ fn main() {
 fn run(libs: &[Lib], cycles: usize) {
     let t0 = std::time::Instant::now();
     for k in 0..cycles {
-        let lib = &libs[k % 4];
+        let lib = &libs[k % libs.len()];
         let f = lib.instantiate("cycle");
         f.init(0.0, Some(10.0));
-        if k % 4 == 0 {
-            f.set("delta_c", 0.01);
-        } else {
-            f.set("theta", 0.1);
-            f.set("q", 0.02);
-            f.set("theta_c", 0.3);
+        for (name, x) in plausible_inputs(lib.info) {
+            f.set(name, x);
         }
         for j in 0..5 {
             assert_eq!(f.step(j as f64 * 0.01, 0.01), OK);

@@ -1,59 +1,18 @@
-//! Test support shared by the four FMU crates (the autopilot crates include this file with
-//! `#[path]`): a generic harness that drives lv-fmi2's public glue functions for any `Model`
-//! with a recording logger, the XML validation through fmpy, and the reference integrator
-//! scheme the FMUs use inside a step.
-#![allow(dead_code, unused_imports, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! A generic harness that drives lv-fmi2's public glue functions for any `Model` with the
+//! recording logger, the XML validation through fmpy, and the reference integrator scheme the
+//! FMUs use inside a step.
 
 use lv_fmi2::glue as g;
 use lv_fmi2::lv_model_description::{check, to_xml, token, ModelInfo};
 use lv_fmi2::types::*;
 use lv_fmi2::Model;
-use lv_reference::integrate::{Dopri5, Integrator, OdeSystem, SolveError, Stats, Tolerances};
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use lv_reference::integrate::{Dopri5, Tolerances};
+use std::ffi::CString;
 use std::marker::PhantomData;
-use std::sync::Mutex;
+
+pub use crate::log::{callbacks, logger, Entry, Log};
 
 pub use lv_fmi2::types::fmi2Status::{fmi2Error as ERROR, fmi2OK as OK};
-
-#[derive(Debug, Clone)]
-pub struct Entry {
-    pub status: c_int,
-    pub category: String,
-    pub message: String,
-}
-
-#[derive(Default)]
-pub struct Log(pub Mutex<Vec<Entry>>);
-
-unsafe fn s(p: *const c_char) -> String {
-    if p.is_null() {
-        "<NULL>".to_string()
-    } else {
-        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-    }
-}
-
-/// Receives `logger(env, name, status, category, "%s", message)`: a fixed-arity function used
-/// through the variadic pointer type (the first arguments travel in the same registers on the
-/// x86-64 System V and AAPCS64 ABIs), as in lv-fmi2's own tests.
-unsafe extern "C" fn recording_logger(
-    env: *mut c_void,
-    _name: *const c_char,
-    status: c_int,
-    category: *const c_char,
-    format: *const c_char,
-    arg: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    let format = unsafe { s(format) };
-    let message = if format == "%s" { unsafe { s(arg) } } else { format };
-    log.0.lock().unwrap().push(Entry { status, category: unsafe { s(category) }, message });
-}
-
-pub fn logger() -> fmi2CallbackLogger {
-    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, *const c_char);
-    unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(recording_logger as Fixed) }
-}
 
 /// One instance of model `M` behind the generic glue.
 pub struct Fmu<M: Model> {
@@ -65,13 +24,7 @@ pub struct Fmu<M: Model> {
 impl<M: Model> Fmu<M> {
     pub fn new() -> Self {
         let log = Box::<Log>::default();
-        let cb = fmi2CallbackFunctions {
-            logger: Some(logger()),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*log as *const Log as *mut c_void,
-        };
+        let cb = callbacks(&log);
         let guid = CString::new(token(M::info())).unwrap();
         let c = unsafe {
             g::instantiate::<M>(
@@ -203,11 +156,6 @@ pub fn check_and_validate_xml(info: &ModelInfo) {
     let file = dir.join("modelDescription.xml");
     std::fs::write(&file, &xml).unwrap();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription/tests/validate_xml.py");
-    let script = if std::path::Path::new(script).exists() {
-        script.to_string()
-    } else {
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../modelDescription/tests/validate_xml.py").to_string()
-    };
     match std::process::Command::new("python3").arg(&script).arg(&file).output() {
         Err(e) => println!("SKIPPED: python3 not available ({e}); the XML was not validated by fmpy"),
         Ok(out) => {

@@ -3,14 +3,14 @@
 //! packaged FMU binary opened with dlopen ([`Lib`]). Shared by `conformance.rs` and
 //! `fuzz_calls.rs`, together with the FMI 2.0 Co-Simulation state table written from the
 //! standard (section 4.2.4) and an instance wrapper with a recording logger.
-#![allow(dead_code, clippy::missing_safety_doc, clippy::too_many_arguments)]
+#![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use crate::support::{logger, Entry, Log};
+use crate::log::{Entry, Log};
 use lv_fmi2::glue as g;
 use lv_fmi2::lv_model_description::{token, ModelInfo, VarType};
 use lv_fmi2::types::*;
 use lv_fmi2::{MachineState as S, Model};
-use std::ffi::{c_char, c_void, CString};
+use std::ffi::{c_char, CString};
 use std::marker::PhantomData;
 
 pub type C = fmi2Component;
@@ -561,14 +561,9 @@ pub struct Inst<'a> {
     pub cb: Box<fmi2CallbackFunctions>,
 }
 
+/// [`crate::log::callbacks`], boxed (its address stays put while the instance lives).
 pub fn callbacks(log: &Log) -> Box<fmi2CallbackFunctions> {
-    Box::new(fmi2CallbackFunctions {
-        logger: Some(logger()),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: log as *const Log as *mut c_void,
-    })
+    Box::new(crate::log::callbacks(log))
 }
 
 impl<'a> Inst<'a> {
@@ -739,7 +734,7 @@ pub fn enter_state(inst: &Inst, s: S) -> f64 {
         }
         S::Error => {
             let id = inst.api.info().model_identifier;
-            if id == "lv_plant" {
+            if inst.api.info().var_by_name("m_rate").is_some() {
                 // m(t) = 4700 - 10 t reaches 0 at t = 470 s: with no stop time the step fails.
                 assert_eq!(inst.set("m_rate", -10.0), ok);
                 inst.init();

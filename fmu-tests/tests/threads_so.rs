@@ -4,17 +4,20 @@
 //! trajectory is bit-identical to a sequential run of the same loop.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod so;
-
-use so::*;
+use lv_fmu_tests::so::*;
+use lv_fmus::{Role, FMUS};
 
 #[test]
 fn eight_threads_bit_identical_to_sequential() {
-    let dir = so_dir();
-    let libs: Vec<Lib> = fmus().iter().map(|(id, info)| Lib::load(&dir, id, info)).collect();
-    let plant = &libs[0];
-    // Thread k: autopilot 1 + k % 3 (pd, backstepping, adaptive PD), command 0.1 + 0.05 k rad.
-    let job = |k: usize| closed_loop(plant, &libs[1 + k % 3], 0.1 + 0.05 * k as f64, 6000, 0.01);
+    let dir = so_dir(&FMUS.iter().map(|f| f.package).collect::<Vec<_>>());
+    let load = |role: fn(Role) -> bool| -> Vec<Lib> {
+        FMUS.iter().filter(|f| role(f.role)).map(|f| Lib::load(&dir, f.id, (f.model_info)())).collect()
+    };
+    let plant = &load(|r| r == Role::Plant)[0];
+    let autopilots = load(|r| r != Role::Plant);
+    // Thread k: autopilot k % n in registry order (pd, backstepping, adaptive PD), command
+    // 0.1 + 0.05 k rad.
+    let job = |k: usize| closed_loop(plant, &autopilots[k % autopilots.len()], 0.1 + 0.05 * k as f64, 6000, 0.01);
     let t0 = std::time::Instant::now();
     let sequential: Vec<_> = (0..8).map(job).collect();
     let t_seq = t0.elapsed();

@@ -1,32 +1,27 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::manual_dangling_ptr, clippy::type_complexity)]
-//! FMI 2.0 Co-Simulation conformance of the four FMUs (issue 5, items 1 and 4): every one of
+//! FMI 2.0 Co-Simulation conformance of every registered FMU (issue 5, items 1 and 4): every one of
 //! the 44 functions in every reachable state against the standard's table (section 4.2.4),
 //! argument refusals (NULL arrays, counts, unknown value references, fixed parameters, step
 //! sizes, communication points), bad parameters and inputs; in-process through lv-fmi2's glue
 //! and once through the exported symbols of the packaged binaries (dlopen).
 
-mod calls;
-mod support;
-
-use calls::*;
-use lv_adaptive_pd::AdaptivePdFmu;
-use lv_backstepping::BacksteppingFmu;
 use lv_fmi2::instance::masks;
-use lv_fmi2::lv_model_description::{token, VarType};
+use lv_fmi2::lv_model_description::{token, Causality, VarType, Variability};
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::types::*;
-use lv_fmi2::MachineState as S;
-use lv_pd::PdFmu;
-use lv_plant::PlantFmu;
+use lv_fmi2::{MachineState as S, Model};
+use lv_fmu_tests::calls::*;
+use lv_fmus::lv_plant::PlantFmu;
+use lv_fmus::{for_each_fmu, Fmu, FMUS};
 use std::ffi::{CStr, CString};
 
+fn glue<M: Model>(_: &Fmu) -> Box<dyn Api> {
+    Box::new(Glue::<M>::default())
+}
+
+/// Every registered FMU through the glue.
 fn glues() -> Vec<Box<dyn Api>> {
-    vec![
-        Box::new(Glue::<PlantFmu>::default()),
-        Box::new(Glue::<PdFmu>::default()),
-        Box::new(Glue::<BacksteppingFmu>::default()),
-        Box::new(Glue::<AdaptivePdFmu>::default()),
-    ]
+    for_each_fmu!(glue).into_iter().collect()
 }
 
 /// The mask lv-fmi2 uses for `f` (to compare with the standard's table).
@@ -302,19 +297,13 @@ fn every_function_in_every_state_follows_the_standard() {
     for api in glues() {
         n += grid(&*api).len();
     }
-    assert_eq!(n, 4 * REACHABLE.len() * 44);
+    assert_eq!(n, FMUS.len() * REACHABLE.len() * 44);
     println!("{n} (FMU, state, function) calls checked");
 }
 
 #[test]
 fn packaged_binaries_behave_as_the_glue() {
-    let pairs: Vec<(Box<dyn Api>, &str)> = vec![
-        (Box::new(Glue::<PlantFmu>::default()), "lv_plant"),
-        (Box::new(Glue::<PdFmu>::default()), "lv_pd"),
-        (Box::new(Glue::<BacksteppingFmu>::default()), "lv_backstepping"),
-        (Box::new(Glue::<AdaptivePdFmu>::default()), "lv_adaptive_pd"),
-    ];
-    for (glue, id) in pairs {
+    for (glue, id) in glues().into_iter().zip(FMUS.iter().map(|f| f.id)) {
         let Some(path) = fmu_binary(id) else {
             println!("SKIPPED: lib{id}.so not found (run `lvfmu build` or set LV_FMU_BINARY_DIR)");
             continue;
@@ -572,7 +561,7 @@ fn argument_refusals(api: &dyn Api) {
         ok(&inst, api.do_step(c, t + 0.01, 0.01, 0), "DoStep after the refused states");
     }
     // Instantiate refusals.
-    let log = support::Log::default();
+    let log = lv_fmu_tests::log::Log::default();
     let cb = callbacks(&log);
     let guid = CString::new(token(api.info())).unwrap();
     unsafe {
@@ -614,59 +603,55 @@ fn argument_refusals_name_the_argument() {
     }
 }
 
+/// Bad values of parameters, by name, set in state instantiated (to the FMUs that have a
+/// parameter of that name).
+const BAD_PARAMETERS: &[(&str, &[f64])] = &[
+    ("tau_a", &[-1e-9, -2.5, f64::NAN]),
+    ("delta_max", &[0.0, -0.1, -1.0, std::f64::consts::FRAC_PI_2, 3.0, f64::INFINITY, f64::NAN]),
+    ("I0", &[0.0, -1.0, f64::NEG_INFINITY]),
+    ("m0", &[0.0, -4700.0, f64::NAN]),
+    ("m_rate", &[f64::NAN, f64::INFINITY]),
+    ("I_rate", &[f64::NAN]),
+    ("lc_rate", &[f64::INFINITY]),
+    ("theta0", &[f64::NAN]),
+    ("omega_m", &[0.0, -1.0, f64::NAN]),
+    ("zeta_m", &[0.0]),
+    ("gamma_k", &[-1.0, f64::INFINITY]),
+    ("g0", &[0.0, f64::NAN]),
+    ("gamma_l", &[0.0]),
+];
+
+/// Bad values of inputs and tunable parameters, by name, set mid-run (to the FMUs that have an
+/// input or a tunable parameter of that name).
+const BAD_MID_RUN: &[(&str, &[f64])] = &[
+    ("delta_c", &[f64::NAN, f64::INFINITY, -f64::INFINITY, 1.0000001e6, -1e300]),
+    ("theta", &[f64::NAN, f64::INFINITY]),
+    ("q", &[f64::INFINITY, f64::NEG_INFINITY]),
+    ("delta", &[f64::NEG_INFINITY]),
+    ("theta_c", &[f64::NAN, f64::NEG_INFINITY]),
+    ("kp", &[0.0, -1.0, f64::NAN]),
+    ("kd", &[0.0, f64::INFINITY]),
+];
+
 /// Item 4: a refused set (bad parameter before init, bad input mid-run) leaves the instance
 /// exactly as it was: it continues bit for bit like a twin that never saw the call.
 #[test]
 fn refused_sets_leave_the_state_unchanged() {
-    // (model, variable, bad values) — parameters in state instantiated, inputs mid-run.
-    let cases: Vec<(Box<dyn Api>, Vec<(&str, Vec<f64>)>, Vec<(&str, Vec<f64>)>)> = vec![
-        (
-            Box::new(Glue::<PlantFmu>::default()),
-            vec![
-                ("tau_a", vec![-1e-9, -2.5, f64::NAN]),
-                ("delta_max", vec![0.0, -0.1, std::f64::consts::FRAC_PI_2, 3.0, f64::INFINITY]),
-                ("I0", vec![0.0, -1.0, f64::NEG_INFINITY]),
-                ("m0", vec![0.0, -4700.0, f64::NAN]),
-                ("m_rate", vec![f64::NAN, f64::INFINITY]),
-                ("I_rate", vec![f64::NAN]),
-                ("lc_rate", vec![f64::INFINITY]),
-                ("theta0", vec![f64::NAN]),
-            ],
-            vec![("delta_c", vec![f64::NAN, f64::INFINITY, -f64::INFINITY, 1.0000001e6, -1e300])],
-        ),
-        (
-            Box::new(Glue::<PdFmu>::default()),
-            vec![],
-            vec![
-                ("theta", vec![f64::NAN, f64::INFINITY]),
-                ("q", vec![f64::NEG_INFINITY]),
-                ("theta_c", vec![f64::NAN]),
-                ("kp", vec![0.0, -1.0, f64::NAN]),
-                ("kd", vec![0.0, f64::INFINITY]),
-            ],
-        ),
-        (
-            Box::new(Glue::<BacksteppingFmu>::default()),
-            vec![("delta_max", vec![0.0, std::f64::consts::FRAC_PI_2, -1.0, f64::NAN])],
-            vec![
-                ("theta", vec![f64::NAN]),
-                ("q", vec![f64::INFINITY]),
-                ("delta", vec![f64::NEG_INFINITY]),
-                ("theta_c", vec![f64::NAN]),
-            ],
-        ),
-        (
-            Box::new(Glue::<AdaptivePdFmu>::default()),
-            vec![
-                ("omega_m", vec![0.0, -1.0, f64::NAN]),
-                ("zeta_m", vec![0.0]),
-                ("gamma_k", vec![-1.0, f64::INFINITY]),
-                ("g0", vec![0.0, f64::NAN]),
-                ("gamma_l", vec![0.0]),
-            ],
-            vec![("theta", vec![f64::NAN]), ("q", vec![f64::INFINITY]), ("theta_c", vec![f64::NEG_INFINITY])],
-        ),
-    ];
+    // Every registered FMU, on those of its variables named in the two tables.
+    let cases = glues().into_iter().map(|api| {
+        let has = |name: &str, mid_run: bool| {
+            api.info().var_by_name(name).is_some_and(|v| match v.causality {
+                Causality::Parameter => !mid_run || v.variability == Variability::Tunable,
+                Causality::Input => mid_run,
+                _ => false,
+            })
+        };
+        let pick = |table: &[(&'static str, &'static [f64])], mid_run: bool| -> Vec<(&'static str, Vec<f64>)> {
+            table.iter().filter(|(n, _)| has(n, mid_run)).map(|(n, v)| (*n, v.to_vec())).collect()
+        };
+        let (params, inputs) = (pick(BAD_PARAMETERS, false), pick(BAD_MID_RUN, true));
+        (api, params, inputs)
+    });
     for (api, params, inputs) in cases {
         let a = Inst::new(&*api);
         let b = Inst::new(&*api);
@@ -742,7 +727,7 @@ fn mass_inertia_lever_reaching_zero_and_absurd_inputs() {
     // I(t) reaching 0 inside a step without a stop time: the step fails cleanly (error state,
     // the outputs still finite and from the last good point).
     let a = Inst::new(&api);
-    let i0 = lv_plant::model_info().var_by_name("I0").unwrap().start.unwrap();
+    let i0 = lv_fmus::lv_plant::model_info().var_by_name("I0").unwrap().start.unwrap();
     assert_eq!(a.set("I_rate", -i0 / 100.0), fmi2OK);
     a.init();
     assert_eq!(a.step(0.0, 60.0), fmi2OK);

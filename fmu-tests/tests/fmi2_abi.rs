@@ -2,11 +2,9 @@
 //! official FMI 2.0 prototype, then a short Co-Simulation run goes through the C symbols.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
-use common::*;
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::types::*;
+use lv_fmu_tests::demo::*;
 use std::ffi::{c_char, CStr, CString};
 
 lv_fmi2::export_fmi2!(Integrator);

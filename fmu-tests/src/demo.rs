@@ -1,13 +1,15 @@
-//! A tiny physics-free test model ("integrator": dy/dt = k*u, Euler) and a harness that drives
-//! the generic glue functions through their public API with a recording logger.
-#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! lv-fmi2's physics-free demo model ("integrator": dy/dt = k*u, Euler) and a harness that
+//! drives the generic glue functions for it through their public API with the recording
+//! logger. Used by `tests/fmi2_glue.rs`, `tests/fmi2_abi.rs` and the examples
+//! `integrator_fmu` / `integrator_xml` (fmi2/tests/fmpy_e2e.py).
 
 use lv_fmi2::glue as g;
 use lv_fmi2::lv_model_description::{token, Causality, ModelInfo, VarDef, VarType, Variability};
 use lv_fmi2::types::*;
 use lv_fmi2::{Model, Values};
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
-use std::sync::Mutex;
+use std::ffi::CString;
+
+pub use crate::log::{callbacks, logger, Entry, Log};
 
 pub const VR_TIME: u32 = 0;
 pub const VR_U: u32 = 1;
@@ -169,61 +171,6 @@ impl Model for Integrator {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Recording logger
-// ---------------------------------------------------------------------------------------------
-
-#[derive(Debug, Clone)]
-pub struct Entry {
-    pub instance: String,
-    pub status: c_int,
-    pub category: String,
-    pub format: String,
-    pub message: String,
-}
-
-#[derive(Default)]
-pub struct Log(pub Mutex<Vec<Entry>>);
-
-unsafe fn s(p: *const c_char) -> String {
-    if p.is_null() {
-        "<NULL>".to_string()
-    } else {
-        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-    }
-}
-
-/// Receives the glue's `logger(env, name, status, category, "%s", message)` calls. Rust cannot
-/// define a C-variadic function on stable, so this is a fixed-arity function with one extra
-/// `const char*` argument, used through the variadic pointer type: on the System V x86-64 and
-/// AAPCS64 (Linux) ABIs the first integer/pointer arguments travel in the same registers for
-/// variadic and non-variadic calls, so it receives exactly what the glue passes.
-unsafe extern "C" fn recording_logger(
-    env: *mut c_void,
-    name: *const c_char,
-    status: c_int,
-    category: *const c_char,
-    format: *const c_char,
-    arg: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    let format = unsafe { s(format) };
-    let message = if format == "%s" { unsafe { s(arg) } } else { format.clone() };
-    log.0.lock().unwrap().push(Entry {
-        instance: unsafe { s(name) },
-        status,
-        category: unsafe { s(category) },
-        format,
-        message,
-    });
-}
-
-pub fn logger() -> fmi2CallbackLogger {
-    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, *const c_char);
-    // SAFETY: see recording_logger.
-    unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(recording_logger as Fixed) }
-}
-
-// ---------------------------------------------------------------------------------------------
 // Harness
 // ---------------------------------------------------------------------------------------------
 
@@ -232,16 +179,6 @@ pub type M = Integrator;
 pub struct Fmu {
     pub c: fmi2Component,
     pub log: Box<Log>,
-}
-
-pub fn callbacks(log: &Log) -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        logger: Some(logger()),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: log as *const Log as *mut c_void,
-    }
 }
 
 pub fn guid() -> String {

@@ -4,7 +4,7 @@
 //! values, negative/zero/huge step sizes, wrong communication points, NULL and garbage
 //! pointers with zero counts, FMU states got/set/freed/serialized and deserialized from
 //! corrupted bytes — some with the checksum fixed up —, reset, terminate, free + reinstantiate)
-//! on each of the four FMUs, through lv-fmi2's generic glue.
+//! on each registered FMU, through lv-fmi2's generic glue.
 //!
 //! Checked after every call: no crash and no fmi2Fatal (a caught panic), a valid status, every
 //! fmi2Error explained by a log line, no non-finite value from an fmi2GetReal that returned
@@ -14,21 +14,16 @@
 //! Long run (10^5 sequences per FMU), optionally with the packaged binaries too:
 //!
 //! ```sh
-//! cargo test --release -p lv-plant-fmu --test fuzz_calls -- --ignored --nocapture
-//! LV_FUZZ_SEQUENCES=20000 LV_FUZZ_SEED=7 cargo test --release -p lv-plant-fmu --test fuzz_calls -- --nocapture
+//! cargo test --release -p lv-fmu-tests --test fuzz_calls -- --ignored --nocapture
+//! LV_FUZZ_SEQUENCES=20000 LV_FUZZ_SEED=7 cargo test --release -p lv-fmu-tests --test fuzz_calls -- --nocapture
 //! ```
 
-mod calls;
-mod support;
-
-use calls::*;
-use lv_adaptive_pd::AdaptivePdFmu;
-use lv_backstepping::BacksteppingFmu;
 use lv_fmi2::lv_model_description::{token, VarType};
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::types::*;
-use lv_pd::PdFmu;
-use lv_plant::PlantFmu;
+use lv_fmi2::Model;
+use lv_fmu_tests::calls::*;
+use lv_fmus::{for_each_fmu, Fmu, FMUS};
 use std::ffi::CString;
 use std::time::{Duration, Instant};
 
@@ -232,7 +227,7 @@ impl<'a> Fuzz<'a> {
                 }
                 "fmi2Instantiate" => {
                     // A second instance (wrong or right arguments), freed at once.
-                    let log = support::Log::default();
+                    let log = lv_fmu_tests::log::Log::default();
                     let cb = callbacks(&log);
                     let good = CString::new(token(api.info())).unwrap();
                     let guid = if self.rng.chance(0.8) { good.as_ptr() } else { c"{junk}".as_ptr() };
@@ -585,25 +580,20 @@ fn run(api: &dyn Api, sequences: u64, seed: u64) -> Stats {
     fz.stats
 }
 
+fn glue<M: Model>(_: &Fmu) -> Box<dyn Api> {
+    Box::new(Glue::<M>::default())
+}
+
+/// Every registered FMU through the glue.
 fn apis() -> Vec<Box<dyn Api>> {
-    vec![
-        Box::new(Glue::<PlantFmu>::default()),
-        Box::new(Glue::<PdFmu>::default()),
-        Box::new(Glue::<BacksteppingFmu>::default()),
-        Box::new(Glue::<AdaptivePdFmu>::default()),
-    ]
+    for_each_fmu!(glue).into_iter().collect()
 }
 
 fn fuzz_all(sequences: u64, seed: u64, with_binaries: bool) {
     let t_all = Instant::now();
     let mut targets = apis();
     if with_binaries {
-        for (id, info) in [
-            ("lv_plant", lv_plant::model_info()),
-            ("lv_pd", lv_pd::model_info()),
-            ("lv_backstepping", lv_backstepping::model_info()),
-            ("lv_adaptive_pd", lv_adaptive_pd::model_info()),
-        ] {
+        for (id, info) in FMUS.iter().map(|f| (f.id, (f.model_info)())) {
             match fmu_binary(id) {
                 Some(p) => targets.push(Box::new(Lib::open(&p, info).unwrap())),
                 None => println!("SKIPPED: lib{id}.so not found"),
@@ -613,7 +603,7 @@ fn fuzz_all(sequences: u64, seed: u64, with_binaries: bool) {
     let (mut calls, mut seqs) = (0, 0);
     for (k, api) in targets.iter().enumerate() {
         let t0 = Instant::now();
-        let s = run(&**api, sequences, seed.wrapping_add(k as u64 % 4));
+        let s = run(&**api, sequences, seed.wrapping_add((k % FMUS.len()) as u64));
         calls += s.calls;
         seqs += s.sequences;
         println!(

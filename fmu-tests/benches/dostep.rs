@@ -1,20 +1,17 @@
-//! Per-FMU `fmi2DoStep` cost (a benchmark: prints figures, asserts nothing). Each FMU runs in a
-//! Gauss-Seidel closed loop with the plant through lv-fmi2's glue functions in-process (the same
-//! code the exported C symbols call), h = 10 ms over the 575 s pitch program; the time of every
-//! doStep call is accumulated per FMU. `cargo bench -p lv-plant-fmu --bench dostep`.
-
-#[path = "../tests/support/mod.rs"]
-mod support;
+//! Per-FMU `fmi2DoStep` cost (a benchmark: prints figures, asserts nothing). Each registered
+//! autopilot runs in a Gauss-Seidel closed loop with the plant through lv-fmi2's glue functions
+//! in-process (the same code the exported C symbols call), h = 10 ms over the 575 s pitch
+//! program; the time of every doStep call is accumulated per FMU. An autopilot that reads the
+//! actuator (an input `delta`) runs with τa = 2.5 s, the others with τa = 0 and 0.3 s.
+//! `cargo bench -p lv-fmu-tests --bench dostep`.
 
 use std::time::{Duration, Instant};
 
-use lv_adaptive_pd::AdaptivePdFmu;
-use lv_backstepping::BacksteppingFmu;
 use lv_fmi2::Model;
-use lv_pd::PdFmu;
-use lv_plant::PlantFmu;
+use lv_fmu_tests::glue::Fmu;
+use lv_fmus::lv_plant::PlantFmu;
+use lv_fmus::{for_each_fmu, Role};
 use lv_reference::guidance::PitchProgram;
-use support::Fmu;
 
 struct Cost {
     plant: Duration,
@@ -69,9 +66,18 @@ fn report(name: &str, c: &Cost) {
     );
 }
 
+/// One autopilot FMU with the plant, at the actuator lags above.
+fn bench<A: Model>(fmu: &lv_fmus::Fmu) {
+    if fmu.role == Role::Plant {
+        return;
+    }
+    let has_delta = A::info().var_by_name("delta").is_some();
+    let taus: &[f64] = if has_delta { &[2.5] } else { &[0.0, 0.3] };
+    for &tau in taus {
+        report(&format!("plant (tau_a {tau}) + {}", fmu.id), &closed_loop::<A>(tau, has_delta));
+    }
+}
+
 fn main() {
-    report("plant (tau_a 0) + lv_pd", &closed_loop::<PdFmu>(0.0, false));
-    report("plant (tau_a 0.3) + lv_pd", &closed_loop::<PdFmu>(0.3, false));
-    report("plant (tau_a 2.5) + lv_backstepping", &closed_loop::<BacksteppingFmu>(2.5, true));
-    report("plant (tau_a 0) + lv_adaptive_pd", &closed_loop::<AdaptivePdFmu>(0.0, false));
+    for_each_fmu!(bench);
 }

@@ -1,0 +1,270 @@
+//! # lv-fmus — the one registry of the workspace's FMUs
+//!
+//! [`fmu_list!`] below is the only place that lists the FMUs. Everything that needs "every FMU"
+//! or "the FMU of this autopilot" reads it:
+//!
+//! - [`FMUS`]: one [`Fmu`] per entry (identifier, package, [`Role`], variable table,
+//!   documentation, case-study parameters) — `lvfmu build`, `lvfmu validate`, the
+//!   co-simulation master and `lvfmu list [--json]` (which the shell scripts and the Python
+//!   tests read);
+//! - [`for_each_fmu!`]: a generic function instantiated for each entry's `Model` type — the
+//!   in-process conformance grid, the fuzzers and the benchmark.
+//!
+//! Adding an FMU: its crate (a `lv_fmi2::Model`, `model_info()`, `documentation_html()`),
+//! a dependency line in this crate's Cargo.toml, and one entry in [`fmu_list!`].
+
+use lv_model_description::ModelInfo;
+use lv_reference::case_study::{GainSet, Gains};
+pub use lv_reference::scenario::AutopilotKind;
+use lv_reference::scenario::Run;
+
+pub use lv_adaptive_pd;
+pub use lv_backstepping;
+pub use lv_pd;
+pub use lv_plant;
+
+/// The registry. One entry per FMU:
+///
+/// ```text
+/// "<modelIdentifier>", "<cargo package>", <crate>::<Model type>, <Role>, <parameters of a run>;
+/// ```
+///
+/// The role is `Plant` or `Autopilot(<AutopilotKind variant>)`; the parameters are what the
+/// co-simulation master sets in initialization mode for a case-study [`Run`] (a closure
+/// `|run, gains, gain_set| -> Vec<(name, value)>`). The order is the build order and the order
+/// of [`FMUS`] and [`for_each_fmu!`].
+///
+/// The macro hands the list to another macro of this crate (`$callback!((args) list)`); use
+/// [`FMUS`] or [`for_each_fmu!`] instead of calling it.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! fmu_list {
+    ($callback:ident ! ( $($args:tt)* )) => {
+        $crate::$callback! { ( $($args)* )
+            "lv_plant", "lv-plant-fmu", lv_plant::PlantFmu, Plant,
+                |run, _, _| lv_plant::parameters_for(&run.plant, &run.x0);
+            "lv_pd", "lv-pd-fmu", lv_pd::PdFmu, Autopilot(Pd),
+                |_, gains, _| vec![("kp", gains.pd.kp), ("kd", gains.pd.kd)];
+            "lv_backstepping", "lv-backstepping-fmu", lv_backstepping::BacksteppingFmu, Autopilot(Backstepping),
+                |run, gains, gain_set| vec![
+                    ("kp", gains.pd.kp),
+                    ("kd", gains.pd.kd),
+                    ("delta_max", run.plant.vehicle.delta_max),
+                    ("gain_set", if gain_set == GainSet::Sampled { 0.0 } else { 1.0 }),
+                ];
+            // The adaptive PD keeps its defaults, which are the case study's design.
+            "lv_adaptive_pd", "lv-adaptive-pd-fmu", lv_adaptive_pd::AdaptivePdFmu, Autopilot(AdaptivePd),
+                |_, _, _| Vec::new();
+        }
+    };
+}
+
+/// What an FMU is in the case study's loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The vehicle: inputs `delta_c`; outputs `theta`, `q`, `delta`, … (one per workspace).
+    Plant,
+    /// An autopilot: inputs `theta`, `q`, `theta_c` (and `delta` if it reads the actuator);
+    /// output `delta_c`. At most one FMU per kind.
+    Autopilot(AutopilotKind),
+}
+
+impl Role {
+    /// `plant` or `autopilot`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Autopilot(_) => "autopilot",
+        }
+    }
+
+    /// The autopilot kind, for an autopilot.
+    pub fn autopilot(&self) -> Option<AutopilotKind> {
+        match self {
+            Role::Plant => None,
+            Role::Autopilot(k) => Some(*k),
+        }
+    }
+}
+
+/// The parameters the co-simulation master sets for a run: (variable name, value).
+pub type Parameters = fn(&Run, &Gains, GainSet) -> Vec<(&'static str, f64)>;
+
+/// One FMU of the workspace.
+#[derive(Clone, Copy)]
+pub struct Fmu {
+    /// The model identifier: lib name, binary `<id>.so`, archive `<id>.fmu`.
+    pub id: &'static str,
+    /// The cargo package of its crate.
+    pub package: &'static str,
+    pub role: Role,
+    /// Its variable table (modelDescription.xml, token).
+    pub model_info: fn() -> &'static ModelInfo,
+    /// Its documentation/index.html.
+    pub documentation_html: fn() -> String,
+    /// Its parameters for a case-study run.
+    pub parameters: Parameters,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu").field("id", &self.id).field("package", &self.package).field("role", &self.role).finish()
+    }
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmu_table {
+    (() $( $id:literal, $package:literal, $krate:ident :: $ty:ident, $role:ident $(($kind:ident))?, $params:expr; )*) => {
+        const LIST: &[Fmu] = &[ $(
+            Fmu {
+                id: $id,
+                package: $package,
+                role: Role::$role $((AutopilotKind::$kind))?,
+                model_info: $krate::model_info,
+                documentation_html: $krate::documentation_html,
+                parameters: $params,
+            },
+        )* ];
+    };
+}
+
+fmu_list!(__fmu_table!());
+
+/// Every FMU of the workspace, in the order of [`fmu_list!`] (the build order).
+pub static FMUS: &[Fmu] = LIST;
+
+/// Index of the plant in [`FMUS`]; checked at compile time: exactly one plant, at most one FMU
+/// per autopilot kind, no identifier twice.
+const PLANT: usize = {
+    let mut plant = usize::MAX;
+    let mut i = 0;
+    while i < LIST.len() {
+        match LIST[i].role {
+            Role::Plant => {
+                assert!(plant == usize::MAX, "lv-fmus: two plants in the registry");
+                plant = i;
+            }
+            Role::Autopilot(k) => {
+                let mut j = i + 1;
+                while j < LIST.len() {
+                    if let Role::Autopilot(l) = LIST[j].role {
+                        assert!(k as u8 != l as u8, "lv-fmus: two FMUs for one autopilot kind");
+                    }
+                    j += 1;
+                }
+            }
+        }
+        let mut j = i + 1;
+        while j < LIST.len() {
+            assert!(!const_str_eq(LIST[i].id, LIST[j].id), "lv-fmus: an identifier is registered twice");
+            j += 1;
+        }
+        i += 1;
+    }
+    assert!(plant != usize::MAX, "lv-fmus: no plant in the registry");
+    plant
+};
+
+const fn const_str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// The plant FMU.
+pub fn plant() -> &'static Fmu {
+    &FMUS[PLANT]
+}
+
+/// The FMU of an autopilot kind, if one is registered.
+pub fn autopilot(kind: AutopilotKind) -> Option<&'static Fmu> {
+    FMUS.iter().find(|f| f.role == Role::Autopilot(kind))
+}
+
+/// The FMU with this model identifier.
+pub fn by_id(id: &str) -> Option<&'static Fmu> {
+    FMUS.iter().find(|f| f.id == id)
+}
+
+/// Calls a generic function once per registered FMU, with the entry's `Model` type, and
+/// returns the results as an array (in the order of [`FMUS`]):
+///
+/// ```ignore
+/// fn glue<M: lv_fmi2::Model>(fmu: &lv_fmus::Fmu) -> Box<dyn Api> { Box::new(Glue::<M>::default()) }
+/// let all: [Box<dyn Api>; lv_fmus::FMUS.len()] = lv_fmus::for_each_fmu!(glue);
+/// let tallies = lv_fmus::for_each_fmu!(fuzz, &seeds, &mut rng); // fuzz::<M>(fmu, &seeds, &mut rng)
+/// ```
+///
+/// `f::<M>(fmu: &'static Fmu, args…)`: the extra arguments are repeated for every call, in
+/// order (so `&mut x` may be passed).
+#[macro_export]
+macro_rules! for_each_fmu {
+    ($f:ident $(, $arg:expr)* $(,)?) => {
+        $crate::fmu_list!(__for_each_fmu!($f ($($arg),*)))
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __for_each_fmu {
+    (($f:ident $args:tt) $( $id:literal, $package:literal, $krate:ident :: $ty:ident, $role:ident $(($kind:ident))?, $params:expr; )*) => {
+        [ $( $crate::__call_with_fmu!(
+            $f,
+            $crate::$krate::$ty,
+            $crate::by_id($id).unwrap_or_else(|| unreachable!("{} is in the registry", $id)),
+            $args
+        ) ),* ]
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __call_with_fmu {
+    ($f:ident, $t:ty, $fmu:expr, ($($arg:expr),*)) => {
+        $f::<$t>($fmu $(, $arg)*)
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lv_fmi2::Model;
+
+    fn identity<M: Model>(fmu: &'static Fmu) -> (&'static str, &'static str, bool) {
+        (fmu.id, M::info().model_identifier, std::ptr::eq(M::info(), (fmu.model_info)()))
+    }
+
+    #[test]
+    fn entries_match_their_model_types() {
+        let all = for_each_fmu!(identity);
+        assert_eq!(all.len(), FMUS.len());
+        for ((id, model_id, same_table), fmu) in all.into_iter().zip(FMUS) {
+            assert_eq!(id, fmu.id, "for_each_fmu! and FMUS are in the same order");
+            assert_eq!(model_id, id, "{id}: the Model's modelIdentifier is the registered id");
+            assert!(same_table, "{id}: model_info() is the Model's table");
+            assert_eq!(fmu.package.replace('-', "_").trim_end_matches("_fmu"), id, "{id}: package name");
+        }
+    }
+
+    #[test]
+    fn roles() {
+        assert_eq!(plant().role, Role::Plant);
+        assert_eq!(plant().id, "lv_plant");
+        for k in [AutopilotKind::Pd, AutopilotKind::Backstepping, AutopilotKind::AdaptivePd] {
+            let f = autopilot(k).unwrap_or_else(|| panic!("no FMU for {k:?}"));
+            assert_eq!(f.role.autopilot(), Some(k));
+            assert_eq!(by_id(f.id).map(|g| g.package), Some(f.package));
+        }
+        assert!(by_id("lv_nothing").is_none());
+    }
+}

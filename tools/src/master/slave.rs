@@ -1,0 +1,161 @@
+//! One FMU instance of the co-simulation, loaded with fmi-rs: value references by name, FMI
+//! calls timed, failures carrying the FMU's log.
+
+use anyhow::{anyhow, bail, Result};
+use fmi_rs::fmi2::builder::FMU2Builder;
+use fmi_rs::fmi2::log::Logger;
+use fmi_rs::fmi2::types::fmi2Status;
+use fmi_rs::fmi2::{CS, FMU2};
+use fmi_rs::model_description::fmi2::{Causality, VariableType};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Keeps the messages an FMU logs, to attach them to errors.
+#[derive(Default)]
+struct Recorder(Mutex<Vec<String>>);
+
+impl Logger for Recorder {
+    fn log_call(&self, _status: fmi2Status, _message: &str) {}
+    fn log_message(&self, status: fmi2Status, category: &str, message: &str) {
+        if let Ok(mut v) = self.0.lock() {
+            if v.len() >= 64 {
+                v.remove(0);
+            }
+            v.push(format!("{status:?} [{category}] {message}"));
+        }
+    }
+}
+
+/// One Co-Simulation instance of one FMU, its value references by name, and the time spent in
+/// its FMI calls.
+pub struct Slave {
+    pub id: String,
+    fmu: Arc<FMU2<CS>>,
+    log: Arc<Recorder>,
+    vars: BTreeMap<String, (u32, bool, Causality)>,
+    pub can_variable_step: bool,
+    pub calls: Duration,
+    // Dropped after `fmu` (field order): holds the unpacked FMU.
+    _builder: FMU2Builder,
+}
+
+impl Slave {
+    /// Unpacks `path` into a temporary directory and instantiates it (Co-Simulation).
+    pub fn load(path: &Path, instance: &str) -> Result<Slave> {
+        let b = FMU2Builder::new(&path).map_err(|e| anyhow!("{}: cannot load: {e}", path.display()))?;
+        let md = &b.model_description;
+        let cs = md.coSimulation.as_ref().ok_or_else(|| anyhow!("{}: no CoSimulation interface", path.display()))?;
+        let log = Arc::new(Recorder::default());
+        let fmu = FMU2::<CS>::new(
+            b.unzipdir.path(),
+            &cs.modelIdentifier,
+            instance,
+            &md.guid,
+            false,
+            false,
+            false,
+            log.clone(),
+            !cs.canNotUseMemoryManagementFunctions,
+        )
+        .map_err(|e| anyhow!("{}: fmi2Instantiate failed: {e} {}", cs.modelIdentifier, log_text(&log)))?;
+        let vars = md
+            .modelVariables
+            .iter()
+            .map(|v| {
+                (v.name.clone(), (v.valueReference, matches!(v.variableType, VariableType::Real { .. }), v.causality))
+            })
+            .collect();
+        Ok(Slave {
+            id: cs.modelIdentifier.clone(),
+            fmu,
+            log,
+            vars,
+            can_variable_step: cs.canHandleVariableCommunicationStepSize,
+            calls: Duration::ZERO,
+            _builder: b,
+        })
+    }
+
+    /// Whether the FMU has a variable `name` of causality input.
+    pub fn has_input(&self, name: &str) -> bool {
+        self.vars.get(name).is_some_and(|v| v.2 == Causality::Input)
+    }
+
+    pub fn vr(&self, name: &str) -> Result<u32> {
+        self.vars
+            .get(name)
+            .map(|v| v.0)
+            .ok_or_else(|| anyhow!("{}: no variable `{name}` in its modelDescription", self.id))
+    }
+
+    fn check(&self, what: &dyn Fn() -> String, s: fmi2Status) -> Result<()> {
+        match s {
+            fmi2Status::Ok | fmi2Status::Warning => Ok(()),
+            other => bail!("{}: {} returned {other:?}: {}", self.id, what(), log_text(&self.log)),
+        }
+    }
+
+    fn timed<T>(&mut self, f: impl FnOnce(&FMU2<CS>) -> T) -> T {
+        let t0 = Instant::now();
+        let r = f(&self.fmu);
+        self.calls += t0.elapsed();
+        r
+    }
+
+    pub fn set_reals(&mut self, vrs: &[u32], x: &[f64]) -> Result<()> {
+        let s = self.timed(|f| f.setReal(vrs, x));
+        self.check(&|| format!("fmi2SetReal({vrs:?}, {x:?})"), s)
+    }
+
+    pub fn get_reals(&mut self, vrs: &[u32], x: &mut [f64]) -> Result<()> {
+        let s = self.timed(|f| f.getReal(vrs, x));
+        self.check(&|| format!("fmi2GetReal({vrs:?})"), s)
+    }
+
+    /// Sets a parameter by name, Real or Integer after the modelDescription.
+    pub fn set_param(&mut self, name: &str, x: f64) -> Result<()> {
+        let (vr, real, _) =
+            *self.vars.get(name).ok_or_else(|| anyhow!("{}: no variable `{name}` in its modelDescription", self.id))?;
+        if real {
+            let s = self.timed(|f| f.setReal(&[vr], &[x]));
+            self.check(&|| format!("fmi2SetReal({name} = {x})"), s)
+        } else {
+            let i = x as i32;
+            let s = self.timed(|f| f.setInteger(&[vr], &[i]));
+            self.check(&|| format!("fmi2SetInteger({name} = {i})"), s)
+        }
+    }
+
+    pub fn get(&mut self, name: &str) -> Result<f64> {
+        let vr = self.vr(name)?;
+        let mut x = [f64::NAN];
+        self.get_reals(&[vr], &mut x)?;
+        Ok(x[0])
+    }
+
+    pub(super) fn enter_init(&mut self, t_end: f64) -> Result<()> {
+        let s = self.timed(|f| f.setupExperiment(None, 0.0, Some(t_end)));
+        self.check(&|| "fmi2SetupExperiment".into(), s)?;
+        let s = self.timed(|f| f.enterInitializationMode());
+        self.check(&|| "fmi2EnterInitializationMode".into(), s)
+    }
+
+    pub(super) fn exit_init(&mut self) -> Result<()> {
+        let s = self.timed(|f| f.exitInitializationMode());
+        self.check(&|| "fmi2ExitInitializationMode".into(), s)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
+        let s = self.timed(|f| f.doStep(t, h, 1));
+        self.check(&|| format!("fmi2DoStep(t = {t}, h = {h})"), s)
+    }
+}
+
+fn log_text(log: &Recorder) -> String {
+    match log.0.lock() {
+        Ok(v) if !v.is_empty() => format!("FMU log: {}", v.join(" | ")),
+        _ => "(the FMU logged nothing)".into(),
+    }
+}
