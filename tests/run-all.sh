@@ -48,7 +48,11 @@ echo "CLI end to end ok ($out)"
 echo "== FMUs: validate"
 ./target/release/lvfmu validate target/fmu/*.fmu
 # The binaries export the 44 FMI 2.0 functions and nothing else of ours (nm -D, as a user checks).
-for so in target/fmu-build/release/liblv_{plant,pd,backstepping,adaptive_pd}.so; do
+# Every FMU of the registry (`lvfmu list`: id, package, role, autopilot).
+ids=$(./target/release/lvfmu list | cut -f1)
+[ -n "$ids" ] || { echo "lvfmu list gave no FMU" >&2; exit 1; }
+for id in $ids; do
+  so=target/fmu-build/release/lib$id.so
   syms=$(nm -D --defined-only "$so" | awk '{print $3}' | sort)
   n_fmi=$(grep -c '^fmi2' <<<"$syms" || true)
   n_all=$(wc -l <<<"$syms")

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""End to end with fmpy: builds the test model as a real FMU (examples/integrator_fmu.rs +
-integrator_xml.rs), validates it (fmpy.validate_fmu), simulates it (Co-Simulation), and drives
+"""End to end with fmpy: builds lv-fmi2's demo model as a real FMU (lv-fmu-tests' examples
+integrator_fmu.rs + integrator_xml.rs), validates it (fmpy.validate_fmu), simulates it (Co-Simulation), and drives
 it through FMU2Slave: wrong-state call, unknown vr, FMU state serialize/deserialize rollback,
 garbage bytes, and the logger (fmpy's variadic C logger proxy).
 
@@ -35,10 +35,11 @@ def main():
         return 2
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     target = os.environ.get("CARGO_TARGET_DIR", os.path.join(root, "target"))
-    subprocess.run(["cargo", "build", "-q", "-p", "lv-fmi2", "--examples"], cwd=root, check=True)
-    xml = subprocess.run([os.path.join(target, "debug", "examples", "integrator_xml")],
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "lv-fmu-tests", "--example", "integrator_fmu",
+                    "--example", "integrator_xml"], cwd=root, check=True)
+    xml = subprocess.run([os.path.join(target, "release", "examples", "integrator_xml")],
                          check=True, capture_output=True, text=True).stdout
-    so = os.path.join(target, "debug", "examples", "libintegrator_fmu.so")
+    so = os.path.join(target, "release", "examples", "libintegrator_fmu.so")
 
     tmp = tempfile.mkdtemp(prefix="lv-fmi2-e2e-")
     fmu = os.path.join(tmp, "integrator.fmu")

@@ -26,9 +26,8 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2True, fmi2ValueReference
 
-from conftest import FMU_DIR, ROOT
+from conftest import AUTOPILOT_FMU, FMU_DIR, LVFMU, PLANT_ID, ROOT
 
-LVFMU = ROOT / "target" / "release" / "lvfmu"
 H = 0.01
 """Communication step of every closed-loop run, s (the sampled gain set is designed for it)."""
 SEED = 1
@@ -192,9 +191,6 @@ def pitch_program_rate(t: float) -> float:
 # ---------------------------------------------------------------------------------------------
 # Scenarios (reference/src/scenario.rs)
 
-AUTOPILOT_FMU = {"pd": "lv_pd", "backstepping": "lv_backstepping", "adaptive-pd": "lv_adaptive_pd"}
-
-
 @dataclass
 class Case:
     """One run: plant start values, autopilot, command, length and convergence criterion."""
@@ -298,7 +294,7 @@ class Result:
 
 
 def make_pair(c: Case, plant_path=None, ap_path=None, validate=True):
-    plant = Slave(plant_path or fmu_path("lv_plant"), start_values=c.plant, stop_time=c.t_end,
+    plant = Slave(plant_path or fmu_path(PLANT_ID), start_values=c.plant, stop_time=c.t_end,
                   validate=validate)
     th, q, d = plant.get(PLANT_OUT)
     m = {"theta": th, "q": q, "delta": d, "theta_c": c.theta_c(0.0)}

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 
 import cosim
-from conftest import REPORT
+from conftest import PLANT_ID, REPORT
 
 TOL_THETA = 1e-9
 """rad; see the module docstring."""
@@ -160,7 +160,7 @@ def _analytic(times, tau, md):
 
 @pytest.mark.parametrize("tau", [0.0, 0.4])
 def test_plant_alone_follows_a_step_sequence(fmu_paths, tau):
-    """fmpy.simulate_fmu of lv_plant with an input table of steps in δc (at communication
+    """fmpy.simulate_fmu of the plant FMU with an input table of steps in δc (at communication
     points, where fmpy's CS master switches them: it holds each input over a step, so a step
     table is represented exactly, a ramp would not be), ideal and τa = 0.4 s actuators, Θ0 =
     0.2 rad, Q0 = −0.05 rad/s, Eq 56's time-varying G: Θ and Q against the quadrature of
@@ -173,9 +173,9 @@ def test_plant_alone_follows_a_step_sequence(fmu_paths, tau):
     for (a, c), b in zip(STEPS, [s[0] for s in STEPS[1:]] + [T_OPEN]):
         rows += [(a, c), (b, c)]
     signal = np.array(rows, dtype=[("time", np.float64), ("delta_c", np.float64)])
-    res = fmpy.simulate_fmu(fmu_paths["lv_plant"], start_time=0.0, stop_time=T_OPEN, output_interval=0.01,
+    res = fmpy.simulate_fmu(fmu_paths[PLANT_ID], start_time=0.0, stop_time=T_OPEN, output_interval=0.01,
                             start_values=start, input=signal, output=["theta", "q", "delta", "delta_sat"])
-    md = fmpy.read_model_description(str(fmu_paths["lv_plant"]))
+    md = fmpy.read_model_description(str(fmu_paths[PLANT_ID]))
     for v in md.modelVariables:
         if v.name in start:
             v.start = str(start[v.name])

@@ -14,7 +14,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 import cosim
-from conftest import REPORT
+from conftest import AUTOPILOT_FMU, PLANT_ID, REPORT
 
 CASES = [("fig9", "adaptive-pd", 0), ("fig7", "backstepping", 0)]
 
@@ -123,11 +123,11 @@ def test_serialized_state_continues_bit_for_bit_in_another_process(tmp_path):
     auto.free()
 
 
-@pytest.mark.parametrize("fmu_id", ["lv_plant", "lv_adaptive_pd"])
+@pytest.mark.parametrize("fmu_id", [PLANT_ID, AUTOPILOT_FMU["adaptive-pd"]])
 def test_garbage_or_foreign_state_bytes_are_refused(fmu_id):
     c = cosim.case("fig9", "adaptive-pd", 0)
     plant, auto = cosim.make_pair(c)
-    s, other = (plant, auto) if fmu_id == "lv_plant" else (auto, plant)
+    s, other = (plant, auto) if fmu_id == PLANT_ID else (auto, plant)
     good = s.fmu.serializeFMUstate(s.fmu.getFMUstate())
     foreign = other.fmu.serializeFMUstate(other.fmu.getFMUstate())
     flipped = bytearray(good)

@@ -1,4 +1,4 @@
-"""The closed loop (lv_plant + lv_pd, lv_plant + lv_backstepping) under two more FMI 2.0 masters,
+"""The closed loop (plant + PD, plant + backstepping FMUs) under two more FMI 2.0 masters,
 libcosim (libcosimpy 0.0.6, FMI Library inside) and Ecos (ecospy 0.7.2, fmi4c inside), each
 compared with the same loop run step by step through fmpy's FMU2Slave.
 
@@ -52,6 +52,8 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
+from conftest import AUTOPILOT_FMU, PLANT_ID
+
 try:
     import ecospy
 except OSError as e:  # libecosc.so links libtbb.so.12
@@ -88,10 +90,10 @@ CLOCKS = {"libcosim": _clock_libcosim, "ecos": _clock_ecos, "plain": _clock_plai
 # name -> (autopilot FMU id, plant tau_a, stop time, autopilot inputs fed by the plant, extra start values)
 CASES = {
     # τa = 0: ideal actuator; 0.3 s: within the PD's stability bound τa < kd/kp = 2.3 s
-    "pd-tau0": ("lv_pd", 0.0, 60.0, ["theta", "q"], {}),
-    "pd-tau0.3": ("lv_pd", 0.3, 60.0, ["theta", "q"], {}),
+    "pd-tau0": (AUTOPILOT_FMU["pd"], 0.0, 60.0, ["theta", "q"], {}),
+    "pd-tau0.3": (AUTOPILOT_FMU["pd"], 0.3, 60.0, ["theta", "q"], {}),
     # the sampled gain set (gain_set = 0) is slow: 120 s
-    "backstepping-tau2.5": ("lv_backstepping", 2.5, 120.0, ["theta", "q", "delta"], {"gain_set": 0}),
+    "backstepping-tau2.5": (AUTOPILOT_FMU["backstepping"], 2.5, 120.0, ["theta", "q", "delta"], {"gain_set": 0}),
 }
 
 
@@ -124,7 +126,7 @@ def _fmpy_loop(fmu_paths, case, scheme, clock="plain"):
     autopilot gets the plant outputs at t_k and its delta_c is applied by the plant over
     [t_k, t_k+1] (no delay); only used to show that TOL_AGREE tells the schemes apart."""
     ap_id = CASES[case][0]
-    ids = {"plant": "lv_plant", "ap": ap_id}
+    ids = {"plant": PLANT_ID, "ap": ap_id}
     conns = _connections(case)
     start = _start_values(case)
     fmus, vrs, types, dirs = {}, {}, {}, []
@@ -229,7 +231,7 @@ def _libcosim_loop(fmu_paths, case):
     log_output_level(CosimLogLevel.FATAL)
     ap_id = CASES[case][0]
     ex = CosimExecution.from_step_size(int(round(H * 1e9)))
-    idx = {"plant": ex.add_local_slave(CosimLocalSlave(str(fmu_paths["lv_plant"]), "plant")),
+    idx = {"plant": ex.add_local_slave(CosimLocalSlave(str(fmu_paths[PLANT_ID]), "plant")),
            "ap": ex.add_local_slave(CosimLocalSlave(str(fmu_paths[ap_id]), "ap"))}
     assert min(idx.values()) >= 0, "libcosim could not load the FMUs"
     vars_ = {inst: {v.name.decode(): v for v in ex.slave_variables(i)} for inst, i in idx.items()}
@@ -265,7 +267,7 @@ def _ecos_loop(fmu_paths, case):
     n = _steps(case)
     theta = np.empty(n)
     with ecospy.EcosSimulationStructure() as ss:
-        ss.add_model("plant", str(fmu_paths["lv_plant"]))
+        ss.add_model("plant", str(fmu_paths[PLANT_ID]))
         ss.add_model("ap", str(fmu_paths[ap_id]))
         for so, sv, si, svi in _connections(case):
             ss.make_real_connection(f"{so}::{sv}", f"{si}::{svi}")

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import cosim
-from conftest import REPORT
+from conftest import PLANT_ID, REPORT
 
 MODEL = textwrap.dedent('''
     """A third-party pitch-plane plant: Eqs 3, 4, 6 with constant G (classic RK4 substeps)."""
@@ -101,13 +101,13 @@ def test_our_autopilots_stabilise_a_third_party_plant(third_party_fmu, ap, tau, 
     # integrate the same equations (RK4 at 0.5 ms vs Dormand–Prince at rtol 1e-12), so the loops
     # agree to the RK4's error, ≲ 1e-6 rad (h⁴ ≈ 6e-14 on smooth arcs; O(h²·|Δ̇|) at each entry
     # into or exit from the saturation).
-    ours = cosim.Case(f"lv_plant-{ap}", ap, cosim.constant_g_plant(2.0, tau) | {"theta0": 1.0, "q0": 0.0},
+    ours = cosim.Case(f"{PLANT_ID}-{ap}", ap, cosim.constant_g_plant(2.0, tau) | {"theta0": 1.0, "q0": 0.0},
                       program=False, t_end=t_end)
     r2 = cosim.closed_loop(ours)
     diff = float(np.max(np.abs(r.theta - r2.theta)))
     REPORT.append(f"third-party plant (pythonfmu) + {ap} (tau_a = {tau} s): converged={ok}, "
                   f"|theta| in the last 10 s <= {err:.2e} rad, max|delta| {math.degrees(max_delta):.2f} deg, "
-                  f"max|theta - theta(lv_plant)| {diff:.2e} rad, fmpy {r.wall:.2f} s")
+                  f"max|theta - theta({PLANT_ID})| {diff:.2e} rad, fmpy {r.wall:.2f} s")
     assert ok, (err, rate)
     assert r.theta[0] == 1.0
     assert diff < 1e-6

@@ -5,7 +5,7 @@ import fmpy
 import numpy as np
 from fmpy.validation import validate_fmu
 import pytest
-from conftest import FMU_IDS
+from conftest import FMU_IDS, PLANT_ID
 
 
 @pytest.mark.parametrize("fmu_id", FMU_IDS)
@@ -34,7 +34,7 @@ def test_plant_alone_holds_a_constant_deflection(fmu_paths):
     delta = math.radians(2.0)
     signal = np.array([(0.0, delta), (1.0, delta)], dtype=[("time", np.float64), ("delta_c", np.float64)])
     res = fmpy.simulate_fmu(
-        str(fmu_paths["lv_plant"]),
+        str(fmu_paths[PLANT_ID]),
         start_time=0.0,
         stop_time=1.0,
         output_interval=0.01,

@@ -10,25 +10,37 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lvfmu::fmu_build;
+use lvfmu::master::Recorder;
 use lvfmu::validate;
 
 use fmi_rs::fmi2::builder::FMU2Builder;
-use fmi_rs::fmi2::log::Logger;
 use fmi_rs::fmi2::types::{fmi2FMUstate, fmi2Status};
 use fmi_rs::fmi2::{CS, FMU2};
 use lv_reference::autopilot::Autopilot;
-use lv_reference::case_study::Gains;
+use lv_reference::case_study::{GainSet, Gains};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::guidance::Command;
 use lv_reference::integrate::{Dopri5, Tolerances};
-use lv_reference::scenario::{self, Run};
+use lv_reference::scenario::{self, AutopilotKind as Ap, Run};
 use lv_reference::sim::{simulate_sampled, summarize, ClosedLoop, Trajectory};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, OnceLock};
 
-const IDS: [&str; 4] = ["lv_plant", "lv_pd", "lv_backstepping", "lv_adaptive_pd"];
+/// The registered FMUs' identifiers.
+fn ids() -> Vec<&'static str> {
+    lv_fmus::FMUS.iter().map(|f| f.id).collect()
+}
+
+/// The plant's and one autopilot's identifiers (from the registry).
+fn plant_id() -> &'static str {
+    lv_fmus::plant().id
+}
+
+fn autopilot_id(kind: Ap) -> &'static str {
+    lv_fmus::autopilot(kind).unwrap().id
+}
 
 /// `lvfmu build --out <tmp>/fmu`, once per test process.
 fn fmu_dir() -> &'static Path {
@@ -44,7 +56,7 @@ fn fmu_dir() -> &'static Path {
             String::from_utf8_lossy(&out.stderr)
         );
         let stdout = String::from_utf8_lossy(&out.stdout);
-        for id in IDS {
+        for id in ids() {
             assert!(stdout.contains(&format!("{id}.fmu")), "lvfmu build did not report {id}.fmu:\n{stdout}");
         }
         dir
@@ -61,7 +73,7 @@ fn fmu_path(id: &str) -> PathBuf {
 
 #[test]
 fn build_writes_the_documented_layout() {
-    for id in IDS {
+    for id in ids() {
         let f = std::fs::File::open(fmu_path(id)).unwrap();
         let mut z = zip::ZipArchive::new(f).unwrap();
         let mut names: Vec<String> =
@@ -82,10 +94,14 @@ fn build_writes_the_documented_layout() {
 
 #[test]
 fn lvfmu_validate_passes_on_all_four() {
-    let out = Process::new(env!("CARGO_BIN_EXE_lvfmu")).arg("validate").args(IDS.map(fmu_path)).output().unwrap();
+    let out = Process::new(env!("CARGO_BIN_EXE_lvfmu"))
+        .arg("validate")
+        .args(ids().into_iter().map(fmu_path))
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "lvfmu validate failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    for id in IDS {
+    for id in ids() {
         assert!(stdout.contains(&format!("{id}.fmu: 0 errors, 0 warnings")), "{id}:\n{stdout}");
     }
 }
@@ -96,23 +112,24 @@ fn lvfmu_validate_fails_on_a_broken_fmu() {
     // plant's XML), but the binary is missing; and a non-zip file.
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-broken");
     std::fs::create_dir_all(&dir).unwrap();
-    let xml = lv_model_description::to_xml(lv_plant::model_info(), "2024-01-01T00:00:00Z")
+    let pd = autopilot_id(Ap::Pd);
+    let xml = lv_model_description::to_xml((lv_fmus::plant().model_info)(), "2024-01-01T00:00:00Z")
         .replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"");
     let so = {
-        let mut z = zip::ZipArchive::new(std::fs::File::open(fmu_path("lv_pd")).unwrap()).unwrap();
-        let mut f = z.by_name("binaries/linux64/lv_pd.so").unwrap();
+        let mut z = zip::ZipArchive::new(std::fs::File::open(fmu_path(pd)).unwrap()).unwrap();
+        let mut f = z.by_name(&fmu_build::binary_entry(pd)).unwrap();
         let mut b = Vec::new();
         std::io::Read::read_to_end(&mut f, &mut b).unwrap();
         b
     };
-    let broken = dir.join("lv_plant.fmu");
+    let broken = dir.join(format!("{}.fmu", plant_id()));
     {
         use std::io::Write;
         let mut z = zip::ZipWriter::new(std::fs::File::create(&broken).unwrap());
         let o = zip::write::SimpleFileOptions::default();
         z.start_file("modelDescription.xml", o).unwrap();
         z.write_all(xml.as_bytes()).unwrap();
-        z.start_file("binaries/linux64/lv_pd.so", o).unwrap();
+        z.start_file(fmu_build::binary_entry(pd), o).unwrap();
         z.write_all(&so).unwrap();
         z.finish().unwrap();
     }
@@ -133,7 +150,7 @@ fn lvfmu_validate_fails_on_a_broken_fmu() {
 
 #[test]
 fn exported_symbols_are_exactly_the_44_fmi2_functions() {
-    for id in IDS {
+    for id in ids() {
         let mut z = zip::ZipArchive::new(std::fs::File::open(fmu_path(id)).unwrap()).unwrap();
         let mut f = z.by_name(&fmu_build::binary_entry(id)).unwrap();
         let mut so = Vec::new();
@@ -154,7 +171,7 @@ fn exported_symbols_are_exactly_the_44_fmi2_functions() {
 
 #[test]
 fn fmi_rs_validate_finds_nothing() {
-    for id in IDS {
+    for id in ids() {
         let b = FMU2Builder::new(&fmu_path(id)).unwrap();
         let problems: Vec<String> = b.model_description.validate().into_iter().map(|p| p.message).collect();
         assert!(problems.is_empty(), "{id}: {problems:?}");
@@ -168,23 +185,13 @@ fn fmi_rs_validate_finds_nothing() {
 // An fmi-rs slave with names
 // ---------------------------------------------------------------------------------------------
 
-/// Collects the FMU's log messages (shown when a call fails).
-#[derive(Default)]
-struct Recorder(Mutex<Vec<String>>);
-
-impl Logger for Recorder {
-    fn log_call(&self, _status: fmi2Status, _message: &str) {}
-    fn log_message(&self, status: fmi2Status, category: &str, message: &str) {
-        self.0.lock().unwrap().push(format!("{status:?} [{category}] {message}"));
-    }
-}
-
 /// One instance of one FMU, with its value references by name.
 struct Slave {
     id: String,
     fmu: Arc<FMU2<CS>>,
     log: Arc<Recorder>,
-    vr: BTreeMap<String, u32>,
+    /// Value reference and whether the variable is a Real, by name.
+    vr: BTreeMap<String, (u32, bool)>,
     // Kept alive for the instance's lifetime (holds the unpacked FMU).
     _builder: FMU2Builder,
 }
@@ -207,17 +214,33 @@ impl Slave {
             log.clone(),
             !cs.canNotUseMemoryManagementFunctions,
         )
-        .unwrap_or_else(|e| panic!("{id}: instantiate failed: {e} {:?}", log.0.lock().unwrap()));
-        let vr = md.modelVariables.iter().map(|v| (v.name.clone(), v.valueReference)).collect();
+        .unwrap_or_else(|e| panic!("{id}: instantiate failed: {e} {}", log.text()));
+        let vr = md
+            .modelVariables
+            .iter()
+            .map(|v| {
+                let real = matches!(v.variableType, fmi_rs::model_description::fmi2::VariableType::Real { .. });
+                (v.name.clone(), (v.valueReference, real))
+            })
+            .collect();
         Slave { id: id.to_string(), fmu, log, vr, _builder: b }
     }
 
     fn vr(&self, name: &str) -> u32 {
-        *self.vr.get(name).unwrap_or_else(|| panic!("{}: no variable `{name}` in the modelDescription", self.id))
+        self.vr.get(name).unwrap_or_else(|| panic!("{}: no variable `{name}` in the modelDescription", self.id)).0
     }
 
     fn ok(&self, what: &str, s: fmi2Status) {
-        assert_eq!(s, fmi2Status::Ok, "{}: {what}: {:?}", self.id, self.log.0.lock().unwrap());
+        assert_eq!(s, fmi2Status::Ok, "{}: {what}: {}", self.id, self.log.text());
+    }
+
+    /// A parameter by name, Real or Integer after the modelDescription.
+    fn set_param(&self, name: &str, x: f64) {
+        if self.vr.get(name).is_some_and(|v| v.1) {
+            self.set(name, x);
+        } else {
+            self.set_int(name, x as i32);
+        }
     }
 
     fn set(&self, name: &str, x: f64) {
@@ -272,27 +295,18 @@ impl Slave {
 // The closed loop
 // ---------------------------------------------------------------------------------------------
 
-#[derive(Clone, Copy, PartialEq, Debug)]
-enum Ap {
-    Pd,
-    Backstepping,
-    AdaptivePd,
-}
-
-impl Ap {
-    fn id(self) -> &'static str {
-        match self {
-            Ap::Pd => "lv_pd",
-            Ap::Backstepping => "lv_backstepping",
-            Ap::AdaptivePd => "lv_adaptive_pd",
-        }
-    }
+/// Whether the autopilot FMU of `kind` has an input `delta` (the actuator state).
+fn reads_delta(kind: Ap) -> bool {
+    use lv_model_description::Causality;
+    let info = (lv_fmus::autopilot(kind).unwrap().model_info)();
+    info.var_by_name("delta").is_some_and(|v| v.causality == Causality::Input)
 }
 
 struct Loop {
     plant: Slave,
     ap: Slave,
-    kind: Ap,
+    /// The autopilot has an input `delta` (the actuator state).
+    reads_delta: bool,
     command: Command,
     h: f64,
     /// Index of the next communication point: t = k·h.
@@ -302,29 +316,22 @@ struct Loop {
 impl Loop {
     /// Instantiates plant + autopilot for a scenario run, sets the parameters and initializes.
     fn new(run: &Run, kind: Ap, h: f64, t_end: f64) -> Loop {
-        let plant = Slave::new("lv_plant", "plant");
-        let ap = Slave::new(kind.id(), "autopilot");
+        let plant = Slave::new(plant_id(), "plant");
+        let ap = Slave::new(autopilot_id(kind), "autopilot");
         plant.init(t_end);
         ap.init(t_end);
-        for (n, x) in lv_plant::parameters_for(&run.plant, &run.x0) {
-            plant.set(n, x);
-        }
+        // The parameters the co-simulation master sets (the registry's), the sampled gain set.
         let gains = Gains::case_study(Variant::Paper);
-        match kind {
-            Ap::Pd => {
-                ap.set("kp", gains.pd.kp);
-                ap.set("kd", gains.pd.kd);
-            }
-            Ap::Backstepping => {
-                ap.set("kp", gains.pd.kp);
-                ap.set("kd", gains.pd.kd);
-                ap.set("delta_max", run.plant.vehicle.delta_max);
-                ap.set_int("gain_set", 0);
-            }
-            Ap::AdaptivePd => {}
+        for (n, x) in (lv_fmus::plant().parameters)(run, &gains, GainSet::Sampled) {
+            plant.set_param(n, x);
+        }
+        let mut run = run.clone();
+        run.autopilot = kind;
+        for (n, x) in (lv_fmus::autopilot(kind).unwrap().parameters)(&run, &gains, GainSet::Sampled) {
+            ap.set_param(n, x);
         }
         plant.exit_init();
-        let lp = Loop { plant, ap, kind, command: run.command, h, k: 0 };
+        let lp = Loop { plant, ap, reads_delta: reads_delta(kind), command: run.command, h, k: 0 };
         lp.feed_autopilot(0.0);
         lp.ap.exit_init();
         lp
@@ -333,7 +340,7 @@ impl Loop {
     fn feed_autopilot(&self, t: f64) {
         self.ap.set("theta", self.plant.get("theta"));
         self.ap.set("q", self.plant.get("q"));
-        if self.kind == Ap::Backstepping {
+        if self.reads_delta {
             self.ap.set("delta", self.plant.get("delta"));
         }
         self.ap.set("theta_c", self.command.theta_c(t));
@@ -546,9 +553,9 @@ fn state_roundtrip(kind: Ap, figure: &str, index: usize, h: f64, n1: usize, n2: 
     let first = a.run(n2);
 
     let mut b = Loop {
-        plant: Slave::new("lv_plant", "plant2"),
-        ap: Slave::new(kind.id(), "autopilot2"),
-        kind,
+        plant: Slave::new(plant_id(), "plant2"),
+        ap: Slave::new(autopilot_id(kind), "autopilot2"),
+        reads_delta: reads_delta(kind),
         command: run.command,
         h,
         k,

@@ -143,13 +143,14 @@ fn a_refused_parameter_carries_the_fmu_message() {
     run.plant.tau_a = -1.0;
     let gains = Gains::case_study(Variant::Paper);
     let e = master::simulate(fmu_dir(), &run, &gains, &fixed(0.01, 0.01)).err().expect("tau_a = -1 must be refused");
+    let e = format!("{e:#}");
     eprintln!("{e}");
-    assert!(e.contains("lv_plant") && e.contains("tau_a") && e.contains("FMU log"), "{e}");
+    assert!(e.contains(lv_fmus::plant().id) && e.contains("tau_a") && e.contains("FMU log"), "{e}");
 }
 
 #[test]
 fn missing_fmus_say_run_lvfmu_build() {
-    let e = master::fmu_paths(Path::new("/nonexistent"), scenario::AutopilotKind::Pd).unwrap_err();
+    let e = master::fmu_paths(Path::new("/nonexistent"), scenario::AutopilotKind::Pd).unwrap_err().to_string();
     assert!(e.contains("lvfmu build"), "{e}");
 }
 

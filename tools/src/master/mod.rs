@@ -52,7 +52,7 @@
 mod slave;
 mod steps;
 
-pub use slave::Slave;
+pub use slave::{Recorder, Slave};
 pub use steps::StepPolicy;
 
 use anyhow::{anyhow, bail, Result};

@@ -12,9 +12,27 @@ use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// Keeps the messages an FMU logs, to attach them to errors.
+/// The fmi-rs logger of the tool and its tests: keeps the last 64 messages an FMU logs, to
+/// attach them to errors.
 #[derive(Default)]
-struct Recorder(Mutex<Vec<String>>);
+pub struct Recorder(Mutex<Vec<String>>);
+
+impl Recorder {
+    /// The kept messages, `Status [category] message`, oldest first.
+    pub fn messages(&self) -> Vec<String> {
+        self.0.lock().map(|v| v.clone()).unwrap_or_default()
+    }
+
+    /// `FMU log: m1 | m2 …`, or `(the FMU logged nothing)`.
+    pub fn text(&self) -> String {
+        let v = self.messages();
+        if v.is_empty() {
+            "(the FMU logged nothing)".into()
+        } else {
+            format!("FMU log: {}", v.join(" | "))
+        }
+    }
+}
 
 impl Logger for Recorder {
     fn log_call(&self, _status: fmi2Status, _message: &str) {}
@@ -154,8 +172,5 @@ impl Slave {
 }
 
 fn log_text(log: &Recorder) -> String {
-    match log.0.lock() {
-        Ok(v) if !v.is_empty() => format!("FMU log: {}", v.join(" | ")),
-        _ => "(the FMU logged nothing)".into(),
-    }
+    log.text()
 }
