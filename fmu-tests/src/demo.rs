@@ -333,6 +333,12 @@ impl Fmu {
     }
 }
 
+impl Default for Fmu {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl Drop for Fmu {
     fn drop(&mut self) {
         unsafe { g::free_instance::<M>(self.c) };

@@ -138,6 +138,12 @@ impl<M: Model> Fmu<M> {
     }
 }
 
+impl<M: Model> Default for Fmu<M> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl<M: Model> Drop for Fmu<M> {
     fn drop(&mut self) {
         unsafe { g::free_instance::<M>(self.c) };
@@ -156,7 +162,7 @@ pub fn check_and_validate_xml(info: &ModelInfo) {
     let file = dir.join("modelDescription.xml");
     std::fs::write(&file, &xml).unwrap();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription/tests/validate_xml.py");
-    match std::process::Command::new("python3").arg(&script).arg(&file).output() {
+    match std::process::Command::new("python3").arg(script).arg(&file).output() {
         Err(e) => println!("SKIPPED: python3 not available ({e}); the XML was not validated by fmpy"),
         Ok(out) => {
             let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));

@@ -11,6 +11,10 @@
 //! This lib depends on no FMU crate: every FMU crate uses it as a dev-dependency. The
 //! cross-FMU suites in `tests/` reach the FMUs through the registry (`lv-fmus`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+// The harness passes FMU states (`fmi2FMUstate`, opaque handles the FMU made) through to the
+// FMU as a host does, and several tests pass invalid ones on purpose to check the refusals: the
+// functions taking them are safe wrappers by design.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 pub mod calls;
 pub mod demo;
