@@ -11,17 +11,13 @@
 //!   in-process conformance grid, the fuzzers and the benchmark.
 //!
 //! Adding an FMU: its crate (a `lv_fmi2::Model`, `model_info()`, `documentation_html()`),
-//! a dependency line in this crate's Cargo.toml, and one entry in [`fmu_list!`].
+//! a dependency line in this crate's Cargo.toml, and one entry in [`fmu_list!`] (which also
+//! re-exports the crate, for [`for_each_fmu!`]).
 
 use lv_model_description::ModelInfo;
 use lv_reference::case_study::{GainSet, Gains};
 pub use lv_reference::scenario::AutopilotKind;
 use lv_reference::scenario::Run;
-
-pub use lv_adaptive_pd;
-pub use lv_backstepping;
-pub use lv_pd;
-pub use lv_plant;
 
 /// The registry. One entry per FMU:
 ///
@@ -116,6 +112,11 @@ impl std::fmt::Debug for Fmu {
 #[macro_export]
 macro_rules! __fmu_table {
     (() $( $id:literal, $package:literal, $krate:ident :: $ty:ident, $role:ident $(($kind:ident))?, $params:expr; )*) => {
+        $(
+            #[doc = concat!("The crate of `", $id, "` (package `", $package, "`).")]
+            pub use $krate;
+        )*
+
         const LIST: &[Fmu] = &[ $(
             Fmu {
                 id: $id,
