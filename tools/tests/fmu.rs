@@ -10,12 +10,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lvfmu::fmu_build;
-use lvfmu::master::Recorder;
+use lvfmu::master;
 use lvfmu::validate;
 
 use fmi_rs::fmi2::builder::FMU2Builder;
-use fmi_rs::fmi2::types::{fmi2FMUstate, fmi2Status};
-use fmi_rs::fmi2::{CS, FMU2};
 use lv_reference::autopilot::Autopilot;
 use lv_reference::case_study::{GainSet, Gains};
 use lv_reference::design::backstepping::Variant;
@@ -23,10 +21,10 @@ use lv_reference::guidance::Command;
 use lv_reference::integrate::{Dopri5, Tolerances};
 use lv_reference::scenario::{self, AutopilotKind as Ap, Run};
 use lv_reference::sim::{simulate_sampled, summarize, ClosedLoop, Trajectory};
-use std::collections::BTreeMap;
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
-use std::sync::{Arc, OnceLock};
+use std::sync::OnceLock;
 
 /// The registered FMUs' identifiers.
 fn ids() -> Vec<&'static str> {
@@ -182,112 +180,56 @@ fn fmi_rs_validate_finds_nothing() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// An fmi-rs slave with names
+// A slave with names
 // ---------------------------------------------------------------------------------------------
 
-/// One instance of one FMU, with its value references by name.
-struct Slave {
-    id: String,
-    fmu: Arc<FMU2<CS>>,
-    log: Arc<Recorder>,
-    /// Value reference and whether the variable is a Real, by name.
-    vr: BTreeMap<String, (u32, bool)>,
-    // Kept alive for the instance's lifetime (holds the unpacked FMU).
-    _builder: FMU2Builder,
+/// The co-simulation master's slave ([`master::Slave`]) of one FMU, a failing call a test
+/// failure (with the FMU's log).
+struct Slave(RefCell<master::Slave>);
+
+fn ok<T>(r: anyhow::Result<T>) -> T {
+    r.unwrap_or_else(|e| panic!("{e:#}"))
 }
 
 impl Slave {
     /// Unpacks (its own temp directory) and instantiates a Co-Simulation instance.
     fn new(id: &str, instance: &str) -> Slave {
-        let b = FMU2Builder::new(&fmu_path(id)).unwrap();
-        let md = &b.model_description;
-        let cs = md.coSimulation.as_ref().unwrap();
-        let log = Arc::new(Recorder::default());
-        let fmu = FMU2::<CS>::new(
-            b.unzipdir.path(),
-            &cs.modelIdentifier,
-            instance,
-            &md.guid,
-            false,
-            false,
-            false,
-            log.clone(),
-            !cs.canNotUseMemoryManagementFunctions,
-        )
-        .unwrap_or_else(|e| panic!("{id}: instantiate failed: {e} {}", log.text()));
-        let vr = md
-            .modelVariables
-            .iter()
-            .map(|v| {
-                let real = matches!(v.variableType, fmi_rs::model_description::fmi2::VariableType::Real { .. });
-                (v.name.clone(), (v.valueReference, real))
-            })
-            .collect();
-        Slave { id: id.to_string(), fmu, log, vr, _builder: b }
+        Slave(RefCell::new(ok(master::Slave::load(&fmu_path(id), instance))))
     }
 
-    fn vr(&self, name: &str) -> u32 {
-        self.vr.get(name).unwrap_or_else(|| panic!("{}: no variable `{name}` in the modelDescription", self.id)).0
-    }
-
-    fn ok(&self, what: &str, s: fmi2Status) {
-        assert_eq!(s, fmi2Status::Ok, "{}: {what}: {}", self.id, self.log.text());
+    fn set(&self, name: &str, x: f64) {
+        ok(self.0.borrow_mut().set(name, x));
     }
 
     /// A parameter by name, Real or Integer after the modelDescription.
     fn set_param(&self, name: &str, x: f64) {
-        if self.vr.get(name).is_some_and(|v| v.1) {
-            self.set(name, x);
-        } else {
-            self.set_int(name, x as i32);
-        }
-    }
-
-    fn set(&self, name: &str, x: f64) {
-        self.ok(&format!("setReal {name} = {x}"), self.fmu.setReal(&[self.vr(name)], &[x]));
-    }
-
-    fn set_int(&self, name: &str, x: i32) {
-        self.ok(&format!("setInteger {name} = {x}"), self.fmu.setInteger(&[self.vr(name)], &[x]));
+        ok(self.0.borrow_mut().set_param(name, x));
     }
 
     fn get(&self, name: &str) -> f64 {
-        let mut x = [f64::NAN];
-        self.ok(&format!("getReal {name}"), self.fmu.getReal(&[self.vr(name)], &mut x));
-        x[0]
+        ok(self.0.borrow_mut().get(name))
     }
 
     fn init(&self, t_end: f64) {
-        self.ok("setupExperiment", self.fmu.setupExperiment(None, 0.0, Some(t_end)));
-        self.ok("enterInitializationMode", self.fmu.enterInitializationMode());
+        ok(self.0.borrow_mut().enter_init(t_end));
     }
 
     fn exit_init(&self) {
-        self.ok("exitInitializationMode", self.fmu.exitInitializationMode());
+        ok(self.0.borrow_mut().exit_init());
     }
 
     fn step(&self, t: f64, h: f64) {
-        self.ok(&format!("doStep({t}, {h})"), self.fmu.doStep(t, h, 1));
+        ok(self.0.borrow_mut().do_step(t, h));
     }
 
     /// fmi2GetFMUstate + serialize, then free.
     fn save(&self) -> Vec<u8> {
-        let mut s: fmi2FMUstate = std::ptr::null_mut();
-        self.ok("getFMUstate", self.fmu.getFMUstate(&mut s));
-        let mut n = 0usize;
-        self.ok("serializedFMUstateSize", self.fmu.serializedFMUstateSize(s, &mut n));
-        let mut bytes = vec![0u8; n];
-        self.ok("serializeFMUstate", self.fmu.serializeFMUstate(s, &mut bytes));
-        self.ok("freeFMUstate", self.fmu.freeFMUstate(&mut s));
-        bytes
+        ok(self.0.borrow_mut().save_state())
     }
 
     /// deserialize + fmi2SetFMUstate, then free.
     fn restore(&self, bytes: &[u8]) {
-        let mut s: fmi2FMUstate = std::ptr::null_mut();
-        self.ok("deSerializeFMUstate", self.fmu.deSerializeFMUstate(bytes, &mut s));
-        self.ok("setFMUstate", self.fmu.setFMUstate(s));
-        self.ok("freeFMUstate", self.fmu.freeFMUstate(&mut s));
+        ok(self.0.borrow_mut().restore_state(bytes));
     }
 }
 

@@ -4,7 +4,7 @@
 use anyhow::{anyhow, bail, Result};
 use fmi_rs::fmi2::builder::FMU2Builder;
 use fmi_rs::fmi2::log::Logger;
-use fmi_rs::fmi2::types::fmi2Status;
+use fmi_rs::fmi2::types::{fmi2FMUstate, fmi2Status};
 use fmi_rs::fmi2::{CS, FMU2};
 use fmi_rs::model_description::fmi2::{Causality, VariableType};
 use std::collections::BTreeMap;
@@ -146,6 +146,12 @@ impl Slave {
         }
     }
 
+    /// Sets a Real variable by name.
+    pub fn set(&mut self, name: &str, x: f64) -> Result<()> {
+        let vr = self.vr(name)?;
+        self.set_reals(&[vr], &[x])
+    }
+
     pub fn get(&mut self, name: &str) -> Result<f64> {
         let vr = self.vr(name)?;
         let mut x = [f64::NAN];
@@ -153,14 +159,15 @@ impl Slave {
         Ok(x[0])
     }
 
-    pub(super) fn enter_init(&mut self, t_end: f64) -> Result<()> {
+    /// fmi2SetupExperiment(0, t_end) and fmi2EnterInitializationMode.
+    pub fn enter_init(&mut self, t_end: f64) -> Result<()> {
         let s = self.timed(|f| f.setupExperiment(None, 0.0, Some(t_end)));
         self.check(&|| "fmi2SetupExperiment".into(), s)?;
         let s = self.timed(|f| f.enterInitializationMode());
         self.check(&|| "fmi2EnterInitializationMode".into(), s)
     }
 
-    pub(super) fn exit_init(&mut self) -> Result<()> {
+    pub fn exit_init(&mut self) -> Result<()> {
         let s = self.timed(|f| f.exitInitializationMode());
         self.check(&|| "fmi2ExitInitializationMode".into(), s)
     }
@@ -168,6 +175,34 @@ impl Slave {
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
         let s = self.timed(|f| f.doStep(t, h, 1));
         self.check(&|| format!("fmi2DoStep(t = {t}, h = {h})"), s)
+    }
+
+    /// The FMU state, serialized (fmi2GetFMUstate, fmi2SerializeFMUstate, fmi2FreeFMUstate).
+    pub fn save_state(&mut self) -> Result<Vec<u8>> {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        let r = self.timed(|f| f.getFMUstate(&mut s));
+        self.check(&|| "fmi2GetFMUstate".into(), r)?;
+        let mut n = 0usize;
+        let r = self.timed(|f| f.serializedFMUstateSize(s, &mut n));
+        let mut bytes = vec![0u8; n];
+        let saved = self.check(&|| "fmi2SerializedFMUstateSize".into(), r).and_then(|()| {
+            let r = self.timed(|f| f.serializeFMUstate(s, &mut bytes));
+            self.check(&|| "fmi2SerializeFMUstate".into(), r)
+        });
+        let r = self.timed(|f| f.freeFMUstate(&mut s));
+        saved.and_then(|()| self.check(&|| "fmi2FreeFMUstate".into(), r)).map(|()| bytes)
+    }
+
+    /// Restores a state from [`Slave::save_state`]'s bytes (fmi2DeSerializeFMUstate,
+    /// fmi2SetFMUstate, fmi2FreeFMUstate).
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        let r = self.timed(|f| f.deSerializeFMUstate(bytes, &mut s));
+        self.check(&|| "fmi2DeSerializeFMUstate".into(), r)?;
+        let r = self.timed(|f| f.setFMUstate(s));
+        let set = self.check(&|| "fmi2SetFMUstate".into(), r);
+        let r = self.timed(|f| f.freeFMUstate(&mut s));
+        set.and_then(|()| self.check(&|| "fmi2FreeFMUstate".into(), r))
     }
 }
 
