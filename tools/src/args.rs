@@ -155,7 +155,7 @@ pub struct CaseStudyArgs {
 pub fn fmu_dir_or_default(dir: Option<PathBuf>) -> anyhow::Result<PathBuf> {
     match dir {
         Some(d) => Ok(d),
-        None => Ok(crate::fmu_build::workspace_root().map_err(anyhow::Error::msg)?.join("target").join("fmu")),
+        None => Ok(crate::fmu_build::workspace_root()?.join("target").join("fmu")),
     }
 }
 

@@ -6,6 +6,7 @@ pub mod args;
 pub mod case_study;
 pub mod design_cmd;
 pub mod fmu_build;
+pub mod list;
 pub mod master;
 pub mod plot;
 pub mod simulate_cmd;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use lvfmu::args::{CaseStudyArgs, SimulateArgs, VariantArg};
-use lvfmu::{case_study, design_cmd, fmu_build, simulate_cmd, validate};
+use lvfmu::{case_study, design_cmd, fmu_build, list, simulate_cmd, validate};
 
 #[derive(Parser)]
 #[command(
@@ -68,6 +68,16 @@ enum Cmd {
         #[arg(required = true, value_name = "FMU")]
         fmus: Vec<PathBuf>,
     },
+    /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
+    ///
+    /// One tab-separated line per FMU (`id package role autopilot`, `-` for the plant), or with
+    /// --json an array of {"id", "package", "role", "autopilot"}; read by tests/*.sh and the
+    /// Python tests.
+    List {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn run() -> anyhow::Result<()> {
@@ -75,8 +85,12 @@ fn run() -> anyhow::Result<()> {
         Cmd::Design { json, variant, verify, seed } => design_cmd::design(json, variant.0, verify, seed),
         Cmd::Simulate(a) => simulate_cmd::simulate(a),
         Cmd::CaseStudy(a) => case_study::command(a),
-        Cmd::Build { out } => fmu_build::build(out).map(|_| ()).map_err(anyhow::Error::msg),
+        Cmd::Build { out } => fmu_build::build(out).map(|_| ()),
         Cmd::Validate { fmus } => validate::run(&fmus).map_err(anyhow::Error::msg),
+        Cmd::List { json } => {
+            list::print(json);
+            Ok(())
+        }
     }
 }
 

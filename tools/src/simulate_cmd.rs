@@ -64,12 +64,12 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
 /// `--engine fmu`: the run co-simulated by the master.
 fn simulate_fmu(a: &SimulateArgs, run: &Run, gains: &Gains, gain_set: GainSet, dt_out: f64) -> anyhow::Result<()> {
     let steps = match &a.step_schedule {
-        Some(s) => master::StepPolicy::parse_schedule(s).map_err(anyhow::Error::msg)?,
+        Some(s) => master::StepPolicy::parse_schedule(s)?,
         None => master::StepPolicy::Fixed(a.step),
     };
     let opts = master::MasterOptions { steps, output_step: dt_out, gain_set };
     let dir = fmu_dir_or_default(a.fmu_dir.clone())?;
-    let r = master::simulate(&dir, run, gains, &opts).map_err(anyhow::Error::msg)?;
+    let r = master::simulate(&dir, run, gains, &opts)?;
     let out = &a.out;
     std::fs::write(out, r.traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
     let summary = summarize(&r.traj, &run.command, run.t_end, &run.convergence);

@@ -2,7 +2,7 @@
 //! the reference engine's sampled loop at the same step (and, for Figs 6, 7 and 10, the
 //! continuous loop with the paper's κ).
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -34,9 +34,6 @@ pub struct FmuOptions {
     /// Time spent building the FMUs before, s.
     pub build_s: f64,
 }
-
-/// The FMUs the case study loads from `--fmu-dir`.
-const FMU_IDS: [&str; 4] = ["lv_plant", "lv_pd", "lv_backstepping", "lv_adaptive_pd"];
 
 /// The figures also run with the continuous reference loop and the paper's κ.
 fn with_continuous(fig: Figure) -> bool {
@@ -93,12 +90,8 @@ pub fn run_fmu(o: &FmuOptions) -> anyhow::Result<()> {
     let (csv_dir, fig_dir) = create_dirs(&o.out)?;
     let ref_csv = csv_dir.join("reference");
     std::fs::create_dir_all(&ref_csv).with_context(|| format!("cannot create {}", ref_csv.display()))?;
-    for id in FMU_IDS {
-        let p = o.fmu_dir.join(format!("{id}.fmu"));
-        if !p.is_file() {
-            bail!("{} not found: run `lvfmu build` first, or drop --no-build", p.display());
-        }
-    }
+    master::require_fmus(&o.fmu_dir, lv_fmus::FMUS.iter().map(|f| f.id))
+        .context("the case study needs every FMU of the registry (drop --no-build to build them)")?;
     let gains = Gains::case_study(o.variant);
     let setup = Setup {
         o,
@@ -169,7 +162,7 @@ fn simulate_figure(s: &Setup<'_>, fig: Figure) -> anyhow::Result<Vec<Trio>> {
 
 /// One run: the FMUs, the reference's sampled loop (and continuous loop), their difference.
 fn simulate_one(s: &Setup<'_>, fig: Figure, run: &Run) -> anyhow::Result<Trio> {
-    let r = master::simulate(&s.o.fmu_dir, run, &s.gains, &s.master).map_err(anyhow::Error::msg)?;
+    let r = master::simulate(&s.o.fmu_dir, run, &s.gains, &s.master)?;
     let summary = lv_reference::sim::summarize(&r.traj, &run.command, run.t_end, &run.convergence);
     let fmu = Done {
         run: run.clone(),

@@ -77,7 +77,7 @@ pub fn command(a: crate::args::CaseStudyArgs) -> anyhow::Result<()> {
                 fmu_dir_or_default(a.fmu_dir)?
             } else {
                 eprintln!("case study: building the FMUs (lvfmu build)");
-                let written = crate::fmu_build::build(a.fmu_dir).map_err(anyhow::Error::msg)?;
+                let written = crate::fmu_build::build(a.fmu_dir)?;
                 written.first().and_then(|p| p.parent()).map(PathBuf::from).context("lvfmu build wrote no FMU")?
             };
             let build_s = t0.elapsed().as_secs_f64();
