@@ -6,10 +6,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
-# System packages: fontconfig/freetype headers for plotters' text rendering, a font, and
-# libtbb12 for the ecospy co-simulation master.
+# System packages, for the tests only (the lvfmu command itself needs none: its figures use a
+# font from the crates.io `dejavu` crate): libtbb12 for the ecospy co-simulation master,
+# valgrind for the lifecycle leak check.
 need=()
-for p in libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12 valgrind; do
+for p in libtbb12 valgrind; do
   dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
 done
 if [ ${#need[@]} -gt 0 ]; then
@@ -29,8 +30,13 @@ fi
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
 export PATH="$root/.venv/bin:$PATH"
 
-echo "== cargo build, FMU packaging, cargo test, clippy"
+echo "== cargo fmt, cargo build, FMU packaging, cargo test, clippy"
+cargo fmt --all --check
 cargo build --workspace --release
+# The main command links no font or system graphics library (plotters with ab_glyph).
+if ldd target/release/lvfmu | grep -E 'fontconfig|freetype'; then
+  echo "target/release/lvfmu links a system font library" >&2; exit 1
+fi
 # The FMUs first: some Rust tests dlopen the packaged binaries (target/fmu-build).
 ./target/release/lvfmu build --out target/fmu
 cargo test --workspace --release
