@@ -1,0 +1,256 @@
+//! Platform and version, instantiation, logging and the life cycle (setup, initialization,
+//! terminate, reset).
+
+use super::ptr::{in_slice, null_arg, opt_str};
+use super::OK;
+use crate::instance::{call_logger, guard, MachineState};
+use crate::instance::{masks, Instance};
+use crate::types::*;
+use crate::Model;
+use lv_model_description::{check, token};
+use std::ffi::{c_char, CStr, CString};
+
+pub fn get_types_platform() -> *const c_char {
+    fmi2TypesPlatform.as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    fmi2Version.as_ptr()
+}
+
+/// `fmi2Instantiate`. Returns NULL (after logging why, when a logger is available) on: NULL
+/// callbacks or logger, NULL/empty instance name, fmuType ≠ fmi2CoSimulation, NULL or wrong
+/// GUID (≠ [`token`]), or a table that fails [`check`].
+///
+/// # Safety
+/// Module contract for the strings `instance_name`, `fmu_guid`, `fmu_resource_location` and for
+/// `functions` (NULL or one readable `fmi2CallbackFunctions`).
+pub unsafe fn instantiate<M: Model>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    fmu_resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let r = guard(|| {
+        let f = "fmi2Instantiate";
+        // SAFETY: `functions` is NULL or points to one readable `fmi2CallbackFunctions` during
+        // the call (contract, "arrays" of one element); `in_slice` refuses NULL and misaligned
+        // pointers. Its fields (`Option<fn>`, a raw pointer) are valid for every bit pattern. The
+        // struct is copied: the importer's need not outlive this call.
+        let Some(callbacks) = unsafe { in_slice(functions, 1) }.and_then(|s| s.first().copied()) else {
+            return std::ptr::null_mut();
+        };
+        if callbacks.logger.is_none() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: the three are NULL or NUL-terminated and readable during the call (contract,
+        // "strings"); `opt_str` maps NULL to `None` and copies the rest.
+        let (name, guid, resources) =
+            unsafe { (opt_str(instance_name), opt_str(fmu_guid), opt_str(fmu_resource_location)) };
+        let cname = CString::new(name.clone().unwrap_or_default().replace('\0', " ")).unwrap_or_default();
+        let refuse = |msg: String| {
+            let shown: &CStr = if cname.as_bytes().is_empty() { c"?" } else { &cname };
+            call_logger(&callbacks, shown, fmi2Status::fmi2Error, crate::instance::CAT_ERROR, &msg);
+            std::ptr::null_mut()
+        };
+        match name.as_deref() {
+            None => return refuse(format!("{f}: instanceName is NULL")),
+            Some("") => return refuse(format!("{f}: instanceName is empty")),
+            Some(_) => {}
+        }
+        let info = M::info();
+        if fmu_type == fmi2Type::fmi2ModelExchange {
+            return refuse(format!(
+                "{f}: fmuType fmi2ModelExchange is not supported by {} (Co-Simulation only)",
+                info.model_identifier
+            ));
+        }
+        if fmu_type != fmi2Type::fmi2CoSimulation {
+            return refuse(format!("{f}: invalid fmuType {} (expected fmi2CoSimulation = 1)", fmu_type.0));
+        }
+        let tok = token(info);
+        match guid {
+            None => return refuse(format!("{f}: fmuGUID is NULL (expected {tok})")),
+            Some(g) if g != tok => {
+                return refuse(format!(
+                    "{f}: fmuGUID {g} does not match this binary's token {tok}: the modelDescription.xml belongs to another version of {}",
+                    info.model_identifier
+                ))
+            }
+            Some(_) => {}
+        }
+        let problems = check(info);
+        if !problems.is_empty() {
+            return refuse(format!("{f}: the FMU's variable table is invalid: {}", problems.join("; ")));
+        }
+        let inst = Instance::<M>::new(cname.clone(), callbacks, logging_on != fmi2False, tok, resources);
+        inst.trace(|| format!("{f}: instance of {} created", info.model_identifier));
+        inst.into_ptr()
+    });
+    r.unwrap_or(std::ptr::null_mut())
+}
+
+/// `fmi2FreeInstance`: NULL or an invalid pointer is ignored.
+///
+/// # Safety
+/// Module contract for `c`; the importer does not use `c` afterwards.
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    let _ = guard(|| {
+        // SAFETY: `c` is NULL or a live instance of `M` (contract, "component"); `from_ptr`
+        // refuses NULL, misaligned and magic-less pointers.
+        if let Some(inst) = unsafe { Instance::<M>::from_ptr(c) } {
+            if inst.allowed("fmi2FreeInstance", masks::FREE_INSTANCE) {
+                inst.trace(|| "fmi2FreeInstance".to_string());
+                // SAFETY: `c` is a live instance of `M` (validated by `from_ptr` above, live by the
+                // contract) and `inst`, the only borrow of it, is not used afterwards; the importer
+                // does not use `c` after fmi2FreeInstance (contract: "not yet freed").
+                unsafe { Instance::<M>::free(c) };
+            }
+        }
+    });
+}
+
+/// # Safety
+/// Module contract for `c` and `categories` (an input array of `n_categories` strings).
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n_categories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    let f = "fmi2SetDebugLogging";
+    on_instance!(c, f, masks::SET_DEBUG_LOGGING, |inst| {
+        let on = logging_on != fmi2False;
+        let known = M::info().log_categories;
+        // SAFETY: `categories` is NULL or an array of `n_categories` strings readable during
+        // the call (contract, "arrays"); `in_slice` refuses NULL/misaligned.
+        let Some(cats) = (unsafe { in_slice(categories, n_categories) }) else {
+            return null_arg(inst, f, "categories[]", n_categories);
+        };
+        let mut idx = Vec::with_capacity(cats.len());
+        for (i, &p) in cats.iter().enumerate() {
+            // SAFETY: each element is NULL or a NUL-terminated string (contract, "strings").
+            let Some(name) = (unsafe { opt_str(p) }) else {
+                return inst.error(&format!("{f}: categories[{i}] is NULL"));
+            };
+            match known.iter().position(|k| k.name == name) {
+                Some(k) => idx.push(k),
+                None => {
+                    let names: Vec<&str> = known.iter().map(|k| k.name).collect();
+                    return inst.error(&format!("{f}: unknown log category \"{name}\" (known: {})", names.join(", ")));
+                }
+            }
+        }
+        if idx.is_empty() {
+            inst.log_on.iter_mut().for_each(|x| *x = on);
+        } else {
+            for k in idx {
+                if let Some(x) = inst.log_on.get_mut(k) {
+                    *x = on;
+                }
+            }
+        }
+        inst.trace(|| format!("{f}: loggingOn={on}, {n_categories} categories"));
+        OK
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Life cycle
+// ---------------------------------------------------------------------------------------------
+
+/// # Safety
+/// Module contract for `c`.
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    let f = "fmi2SetupExperiment";
+    on_instance!(c, f, masks::SETUP_EXPERIMENT, |inst| {
+        if !start_time.is_finite() {
+            return inst.error(&format!("{f}: startTime = {start_time} is not finite"));
+        }
+        let stop = (stop_time_defined != fmi2False).then_some(stop_time);
+        if let Some(s) = stop {
+            if !s.is_finite() || s < start_time {
+                return inst.error(&format!("{f}: stopTime = {s} must be finite and ≥ startTime = {start_time}"));
+            }
+        }
+        let tol = (tolerance_defined != fmi2False).then_some(tolerance);
+        if let Some(t) = tol {
+            if !(t.is_finite() && t > 0.0) {
+                return inst.error(&format!("{f}: tolerance = {t} must be finite and > 0"));
+            }
+        }
+        inst.start_time = start_time;
+        inst.time = start_time;
+        inst.stop_time = stop;
+        inst.tolerance = tol;
+        inst.trace(|| format!("{f}: startTime={start_time}, stopTime={stop:?}, tolerance={tol:?}"));
+        OK
+    })
+}
+
+/// # Safety
+/// Module contract for `c`.
+pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    let f = "fmi2EnterInitializationMode";
+    on_instance!(c, f, masks::ENTER_INITIALIZATION_MODE, |inst| {
+        inst.state = MachineState::InitializationMode;
+        inst.time = inst.start_time;
+        inst.dirty = true;
+        inst.sync_time();
+        inst.trace(|| f.to_string());
+        OK
+    })
+}
+
+/// # Safety
+/// Module contract for `c`.
+pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    let f = "fmi2ExitInitializationMode";
+    on_instance!(c, f, masks::EXIT_INITIALIZATION_MODE, |inst| {
+        let (start, stop) = (inst.start_time, inst.stop_time);
+        match inst.model.initialize(&mut inst.values, start, stop) {
+            Ok(()) => {
+                inst.state = MachineState::StepComplete;
+                inst.time = start;
+                inst.last_successful_time = start;
+                inst.dirty = false;
+                inst.sync_time();
+                inst.trace(|| format!("{f}: initialized at t = {start}"));
+                OK
+            }
+            Err(e) => inst.fail(&format!("{f}: {e}")),
+        }
+    })
+}
+
+/// # Safety
+/// Module contract for `c`.
+pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+    let f = "fmi2Terminate";
+    on_instance!(c, f, masks::TERMINATE, |inst| {
+        inst.state = MachineState::Terminated;
+        inst.trace(|| format!("{f} at t = {}", inst.time));
+        OK
+    })
+}
+
+/// # Safety
+/// Module contract for `c`.
+pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+    let f = "fmi2Reset";
+    on_instance!(c, f, masks::RESET, |inst| {
+        inst.reset();
+        inst.trace(|| f.to_string());
+        OK
+    })
+}
