@@ -1,6 +1,6 @@
 //! One FMU instance: machine state, allowed-state masks, logging, panic containment.
 //!
-//! The [`Instance`] and the instance-level entry [`with_instance`] live here; the state machine
+//! The [`Instance`] and the instance-level entry `with_instance` live here; the state machine
 //! and masks in `machine`, the logger call in `log`, panic containment in `panic` (all
 //! re-exported here, `lv_fmi2::instance::<item>`).
 
