@@ -4,6 +4,10 @@ use crate::error::{ModelError, ValueError};
 use lv_model_description::{ModelInfo, VarDef, VarType};
 use std::sync::Arc;
 
+/// Largest value reference for which [`VarIndex`] keeps a dense vr-indexed table (4 bytes per
+/// vr up to it).
+pub const DENSE_LIMIT: u32 = 4096;
+
 /// Where the value of one variable lives.
 #[derive(Debug, Clone, Copy)]
 pub struct Slot {
@@ -14,11 +18,17 @@ pub struct Slot {
     pub var: &'static VarDef,
 }
 
-/// vr → slot map of a table (sorted by vr, binary-searched).
+/// vr → slot map of a table: slots sorted by vr, found through a dense vr-indexed table when
+/// the value references are small (as in every FMU of this workspace), by binary search
+/// otherwise. The models read every input and parameter at each step, so this lookup is on the
+/// hot path of `fmi2DoStep` and of every get/set.
 #[derive(Debug)]
 pub struct VarIndex {
     pub info: &'static ModelInfo,
     slots: Vec<Slot>,
+    /// `dense[vr]` = position of `vr` in `slots` + 1 (0: no such vr); empty when the largest
+    /// vr is above [`DENSE_LIMIT`].
+    dense: Vec<u32>,
     pub n_reals: usize,
     pub n_integers: usize,
     pub n_booleans: usize,
@@ -38,11 +48,27 @@ impl VarIndex {
             *counter += 1;
         }
         slots.sort_by_key(|s| s.vr);
-        VarIndex { info, slots, n_reals: nr, n_integers: ni, n_booleans: nb }
+        let max_vr = slots.last().map_or(0, |s| s.vr);
+        let mut dense = Vec::new();
+        if max_vr <= DENSE_LIMIT {
+            dense = vec![0; max_vr as usize + 1];
+            for (i, s) in slots.iter().enumerate() {
+                if let Some(d) = dense.get_mut(s.vr as usize) {
+                    *d = i as u32 + 1;
+                }
+            }
+        }
+        VarIndex { info, slots, dense, n_reals: nr, n_integers: ni, n_booleans: nb }
     }
 
     pub fn slot(&self, vr: u32) -> Option<&Slot> {
-        self.slots.binary_search_by_key(&vr, |s| s.vr).ok().and_then(|i| self.slots.get(i))
+        if self.dense.is_empty() {
+            return self.slots.binary_search_by_key(&vr, |s| s.vr).ok().and_then(|i| self.slots.get(i));
+        }
+        match self.dense.get(vr as usize) {
+            Some(&d) if d > 0 => self.slots.get(d as usize - 1),
+            _ => None,
+        }
     }
 
     pub fn slots(&self) -> &[Slot] {
@@ -195,8 +221,9 @@ impl Values {
     /// its [`Rule`](lv_model_description::Rule)): the error names the variable and says what
     /// is allowed.
     pub fn read_checked<T: Scalar>(&self, vr: u32) -> Result<T, ModelError> {
-        let x = T::get(self, vr)?;
-        ModelError::check(self.var(vr)?, x.to_f64())?;
+        let s = self.slot_of(vr, T::TYPE)?;
+        let x = T::at(self, s.index).ok_or_else(|| Self::missing(vr))?;
+        ModelError::check(s.var, x.to_f64())?;
         Ok(x)
     }
 
@@ -216,6 +243,8 @@ pub trait Scalar: Copy {
     const TYPE: VarType;
     fn get(values: &Values, vr: u32) -> Result<Self, ValueError>;
     fn set(values: &mut Values, vr: u32, x: Self) -> Result<(), ValueError>;
+    /// The value at per-type index `i` (see [`Values::index_of`]).
+    fn at(values: &Values, i: usize) -> Option<Self>;
     /// The value as f64 (Boolean as 0/1), as the table's start/min/max and rules see it.
     fn to_f64(self) -> f64;
 }
@@ -227,6 +256,9 @@ impl Scalar for f64 {
     }
     fn set(values: &mut Values, vr: u32, x: Self) -> Result<(), ValueError> {
         values.set_real(vr, x)
+    }
+    fn at(values: &Values, i: usize) -> Option<Self> {
+        values.reals.get(i).copied()
     }
     fn to_f64(self) -> f64 {
         self
@@ -241,6 +273,9 @@ impl Scalar for i32 {
     fn set(values: &mut Values, vr: u32, x: Self) -> Result<(), ValueError> {
         values.set_integer(vr, x)
     }
+    fn at(values: &Values, i: usize) -> Option<Self> {
+        values.integers.get(i).copied()
+    }
     fn to_f64(self) -> f64 {
         f64::from(self)
     }
@@ -254,11 +289,54 @@ impl Scalar for bool {
     fn set(values: &mut Values, vr: u32, x: Self) -> Result<(), ValueError> {
         values.set_boolean(vr, x)
     }
+    fn at(values: &Values, i: usize) -> Option<Self> {
+        values.booleans.get(i).copied()
+    }
     fn to_f64(self) -> f64 {
         if self {
             1.0
         } else {
             0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lv_model_description::{Causality, VarDef};
+
+    fn table(vrs: &[u32]) -> &'static ModelInfo {
+        let vars: Vec<VarDef> = vrs
+            .iter()
+            .map(|&vr| VarDef {
+                name: lv_model_description::leak_str(format!("x{vr}")),
+                vr,
+                causality: Causality::Input,
+                start: Some(f64::from(vr)),
+                ..VarDef::DEFAULT
+            })
+            .collect();
+        Box::leak(Box::new(ModelInfo { variables: Box::leak(vars.into_boxed_slice()), ..ModelInfo::DEFAULT }))
+    }
+
+    /// The dense table (small vrs) and the binary search (a vr above DENSE_LIMIT) find the same
+    /// slots, and neither finds a vr that is not in the table.
+    #[test]
+    fn both_lookups_find_exactly_the_table() {
+        for vrs in [&[3, 0, 7, 20][..], &[3, 0, 7, DENSE_LIMIT + 1, u32::MAX - 1][..]] {
+            let info = table(vrs);
+            let idx = VarIndex::new(info);
+            assert_eq!(idx.dense.is_empty(), vrs.iter().any(|&v| v > DENSE_LIMIT));
+            let values = Values::start(info);
+            for &vr in vrs {
+                assert_eq!(idx.slot(vr).map(|s| s.vr), Some(vr));
+                assert_eq!(values.read_checked::<f64>(vr).ok(), Some(f64::from(vr)));
+            }
+            for vr in [1, 2, 8, 19, 21, DENSE_LIMIT, u32::MAX] {
+                assert!(idx.slot(vr).is_none(), "vr {vr} found in {vrs:?}");
+                assert!(values.real(vr).is_err());
+            }
         }
     }
 }
