@@ -8,6 +8,8 @@ use std::path::PathBuf;
 
 use lv_reference::case_study::GainSet;
 use lv_reference::design::backstepping::Variant;
+use lv_reference::design::{DesignBox, PdSpecs};
+use lv_reference::params::{Interval, VehicleData};
 use lv_reference::scenario::{AutopilotKind, Figure};
 
 /// A newtype over a reference enum with `ALL` and `name()`, as a clap value.
@@ -41,7 +43,7 @@ macro_rules! value_enum {
 }
 
 value_enum!(
-    /// `--variant`: as-printed, paper, corrected.
+    /// `--variant`: as-printed, paper, paper-squared, paper-printed-rho, gmax-cstar, corrected.
     VariantArg(Variant),
     Variant::ALL
 );
@@ -60,6 +62,80 @@ value_enum!(
     FigureArg(Figure),
     Figure::ALL
 );
+
+/// `--box G_min,G_max,tau_a_min,tau_a_max`: the G interval (s⁻²) and the τa interval (s) a
+/// design is made for. Parsed here (four finite numbers); the ranges are checked by
+/// [`DesignBox::validate`], which names the parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoxSpec {
+    pub g: Interval,
+    pub tau_a: Interval,
+}
+
+impl std::str::FromStr for BoxSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        const NAMES: [&str; 4] = ["G_min", "G_max", "tau_a_min", "tau_a_max"];
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        if parts.len() != 4 {
+            return Err(format!(
+                "expected four comma-separated numbers G_min,G_max,tau_a_min,tau_a_max (s^-2, s^-2, s, s), got {} in `{s}`",
+                parts.len()
+            ));
+        }
+        let mut v = [0.0; 4];
+        for ((x, p), name) in v.iter_mut().zip(&parts).zip(NAMES) {
+            *x = match p.parse::<f64>() {
+                Ok(x) if x.is_finite() => x,
+                _ => return Err(format!("{name} = `{p}`: expected a finite number")),
+            };
+        }
+        Ok(Self { g: Interval::new(v[0], v[1]), tau_a: Interval::new(v[2], v[3]) })
+    }
+}
+
+/// The design box options shared by `design` and `simulate`.
+#[derive(Debug, Clone, Args)]
+pub struct BoxArgs {
+    /// Design for this box instead of the case study's: `G_min,G_max,tau_a_min,tau_a_max`
+    /// (s^-2, s^-2, s, s), e.g. `--box 1.5,3.5,0.05,0.15`. Eq 59 on G_min (not rounded), κ1..κ10
+    /// of Appendices A-D on the box, the sampled-loop set for the box and the step.
+    #[arg(long = "box", value_name = "G_MIN,G_MAX,TAU_A_MIN,TAU_A_MAX", allow_hyphen_values = true)]
+    pub design_box: Option<BoxSpec>,
+    /// With --box: deflection limit Δ̄ of the design, rad, 0 < D < pi/2 (default: the case
+    /// study's 10 deg = 0.17453 rad).
+    #[arg(long, value_name = "D", allow_hyphen_values = true)]
+    pub delta_max: Option<f64>,
+    /// With --box: minimum damping ratio of Eq 59 (default 0.8).
+    #[arg(long, value_name = "ZETA", allow_hyphen_values = true)]
+    pub zeta_min: Option<f64>,
+    /// With --box: minimum natural frequency of Eq 59, rad/s (default 0.7).
+    #[arg(long, value_name = "OMEGA", allow_hyphen_values = true)]
+    pub omega_min: Option<f64>,
+}
+
+impl BoxArgs {
+    /// The box, if --box was given (not yet validated); the other options need --box.
+    pub fn design_box(&self) -> anyhow::Result<Option<DesignBox>> {
+        let Some(b) = self.design_box else {
+            anyhow::ensure!(
+                self.delta_max.is_none() && self.zeta_min.is_none() && self.omega_min.is_none(),
+                "--delta-max, --zeta-min and --omega-min need --box"
+            );
+            return Ok(None);
+        };
+        let specs = PdSpecs::case_study();
+        Ok(Some(DesignBox {
+            g: b.g,
+            tau_a: b.tau_a,
+            delta_max: self.delta_max.unwrap_or(VehicleData::case_study().delta_max),
+            specs: PdSpecs {
+                zeta_min: self.zeta_min.unwrap_or(specs.zeta_min),
+                omega_min: self.omega_min.unwrap_or(specs.omega_min),
+            },
+        }))
+    }
+}
 
 /// `--engine`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -119,6 +195,9 @@ pub struct SimulateArgs {
     /// Output CSV file.
     #[arg(long)]
     pub out: PathBuf,
+    /// The autopilot's gains designed on a box (the plant stays the scenario's).
+    #[command(flatten)]
+    pub design_box: BoxArgs,
 }
 
 /// `lvfmu case-study`.
@@ -186,7 +265,28 @@ mod tests {
         for (n, f) in (2..=10).zip(Figure::ALL) {
             assert_eq!(parse::<FigureArg>(&format!("fig{n}")).0, f);
         }
+        assert_eq!(parse::<VariantArg>("gmax-cstar").0, Variant::GmaxCstar);
         assert!(VariantArg::from_str("printed", false).is_err());
         assert!(FigureArg::from_str("fig11", false).is_err());
+    }
+}
+
+#[cfg(test)]
+mod box_tests {
+    use super::BoxSpec;
+
+    #[test]
+    fn box_spec_parses_four_numbers_and_names_the_bad_one() {
+        let b: BoxSpec = match "1.5, 3.5,0.05,0.15".parse() {
+            Ok(b) => b,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!((b.g.lo, b.g.hi, b.tau_a.lo, b.tau_a.hi), (1.5, 3.5, 0.05, 0.15));
+        let e = "1,2,3".parse::<BoxSpec>().err().unwrap_or_default();
+        assert!(e.contains("four comma-separated numbers"), "{e}");
+        let e = "1,2,x,3".parse::<BoxSpec>().err().unwrap_or_default();
+        assert!(e.contains("tau_a_min = `x`"), "{e}");
+        let e = "1,inf,2,3".parse::<BoxSpec>().err().unwrap_or_default();
+        assert!(e.contains("G_max"), "{e}");
     }
 }

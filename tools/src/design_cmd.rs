@@ -2,19 +2,65 @@
 
 use serde_json::{json, Value};
 
-use lv_reference::case_study::{Gains, SAMPLED_DESIGN_MARGIN};
-use lv_reference::design::backstepping::{departures, Variant, KAPPA_PRINTED};
+use lv_reference::case_study::{Gains, SAMPLED_DESIGN_MARGIN, SAMPLED_DESIGN_STEP};
+use lv_reference::design::backstepping::{departures, KappaDesign, Variant, KAPPA_PRINTED};
 use lv_reference::design::pd::PdSpecs;
 use lv_reference::design::sampled::design_sampled;
 use lv_reference::design::verify::{verify, Obligation};
+use lv_reference::design::{design_box, BoxDesign, DesignBox};
 use lv_reference::params::{UncertaintyBox, G_PRINTED};
+
+/// Samples of the proof check `lvfmu design` always runs on the chosen variant.
+pub const DEFAULT_CHECK_SAMPLES: usize = 20_000;
 
 fn ratios(k: &[f64; 10]) -> Vec<f64> {
     k.iter().zip(KAPPA_PRINTED).map(|(a, b)| a / b).collect()
 }
 
-/// The JSON document of `lvfmu design --json`.
-pub fn design_json(variant: Variant) -> Value {
+/// What `lvfmu design` is asked for.
+#[derive(Debug, Clone, Copy)]
+pub struct DesignRequest {
+    pub json: bool,
+    pub variant: Variant,
+    /// `--verify N`: every variant, N samples.
+    pub verify: Option<usize>,
+    pub seed: u64,
+    /// `--box`: the user's box (None: the case study's, rounded as section 5).
+    pub design_box: Option<DesignBox>,
+    /// `--step` (with --box; default 0.01 s).
+    pub step: Option<f64>,
+}
+
+/// The κ synthesis, its departures and the proof check, as JSON.
+fn kappa_json(k: &KappaDesign, check: &[Obligation], with_ratios: bool) -> Value {
+    let deps: Vec<_> = departures().into_iter().filter(|d| d.variant == k.variant).collect();
+    let mut v = json!({
+        "variant": k.variant.name(),
+        "kappa": k.kappa,
+        "inputs": k.inputs,
+        "appendix_a": k.appendix_a,
+        "appendix_b": k.appendix_b,
+        "appendix_c": k.appendix_c,
+        "section_4_3": k.section_4_3,
+        "appendix_d": k.appendix_d,
+        "departures": deps,
+        "proof_check": obligations_json(check),
+        "proof_violated": violated(check),
+    });
+    if with_ratios {
+        v["kappa_printed"] = json!(KAPPA_PRINTED);
+        v["ratio_to_printed"] = json!(ratios(&k.kappa));
+    }
+    v
+}
+
+/// The labels of the violated obligations.
+fn violated(obs: &[Obligation]) -> Vec<&'static str> {
+    obs.iter().filter(|o| o.violations > 0).map(|o| o.equation).collect()
+}
+
+/// The JSON document of `lvfmu design --json` (the case study's box).
+pub fn design_json(variant: Variant, seed: u64) -> Value {
     let g = Gains::case_study(variant);
     let gx = UncertaintyBox::case_study().g_exact();
     let specs = PdSpecs::case_study();
@@ -25,6 +71,10 @@ pub fn design_json(variant: Variant) -> Value {
             json!({"variant": v.name(), "kappa": k.kappa, "ratio_to_printed": ratios(&k.kappa)})
         })
         .collect();
+    let check = verify(&g.kappa, DEFAULT_CHECK_SAMPLES, seed);
+    let mut bs = kappa_json(&g.kappa, &check, true);
+    bs["all_departures"] = json!(departures());
+    bs["all_variants"] = json!(others);
     json!({
         "pd": {
             "kp": g.pd.kp,
@@ -39,20 +89,7 @@ pub fn design_json(variant: Variant) -> Value {
             "g_max_printed": G_PRINTED.hi,
             "equation": "Eq 59: kp = omega_min^2/G_min, kd = 2 zeta_min omega_min/G_min (rounded to 2 decimals as in section 5.1)",
         },
-        "backstepping": {
-            "variant": variant.name(),
-            "kappa": g.kappa.kappa,
-            "kappa_printed": KAPPA_PRINTED,
-            "ratio_to_printed": ratios(&g.kappa.kappa),
-            "inputs": g.kappa.inputs,
-            "appendix_a": g.kappa.appendix_a,
-            "appendix_b": g.kappa.appendix_b,
-            "appendix_c": g.kappa.appendix_c,
-            "section_4_3": g.kappa.section_4_3,
-            "appendix_d": g.kappa.appendix_d,
-            "departures": departures(),
-            "all_variants": others,
-        },
+        "backstepping": bs,
         "backstepping_sampled": {
             "h_10ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.01, SAMPLED_DESIGN_MARGIN),
             "h_1ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, SAMPLED_DESIGN_MARGIN),
@@ -69,6 +106,25 @@ pub fn design_json(variant: Variant) -> Value {
     })
 }
 
+/// The JSON document of `lvfmu design --box ... --json`.
+pub fn box_json(d: &BoxDesign, check: &[Obligation]) -> Value {
+    json!({
+        "box": d.design_box,
+        "step": d.h,
+        "pd": {
+            "kp": d.pd.kp,
+            "kd": d.pd.kd,
+            "zeta_min": d.design_box.specs.zeta_min,
+            "omega_min": d.design_box.specs.omega_min,
+            "g_min": d.design_box.g.lo,
+            "g_max": d.design_box.g.hi,
+            "equation": "Eq 59: kp = omega_min^2/G_min, kd = 2 zeta_min omega_min/G_min (not rounded)",
+        },
+        "backstepping": kappa_json(&d.kappa, check, false),
+        "backstepping_sampled": d.sampled,
+    })
+}
+
 fn obligations_json(obs: &[Obligation]) -> Value {
     Value::Array(
         obs.iter()
@@ -81,20 +137,78 @@ fn obligations_json(obs: &[Obligation]) -> Value {
     )
 }
 
-/// `lvfmu design [--json] [--verify N]`: prints the gains (and the proof obligations).
-pub fn design(json_out: bool, variant: Variant, verify_n: Option<usize>, seed: u64) -> anyhow::Result<()> {
-    let mut doc = design_json(variant);
+/// One line on the proof check of a design.
+fn proof_line(variant: Variant, obs: &[Obligation]) -> String {
+    let bad: Vec<String> = obs
+        .iter()
+        .filter(|o| o.violations > 0)
+        .map(|o| {
+            format!("{} ({}/{} samples, worst margin {:+.2e})", o.equation, o.violations, o.samples, o.worst_margin)
+        })
+        .collect();
+    let n = obs.first().map_or(0, |o| o.samples);
+    if bad.is_empty() {
+        format!("Proof obligations of `{}` ({n} samples): all hold", variant.name())
+    } else {
+        format!(
+            "Proof obligations of `{}` ({n} samples): VIOLATED {} — these κ do not carry the paper's proof",
+            variant.name(),
+            bad.join(", ")
+        )
+    }
+}
+
+fn print_obligations(v: Variant, obs: &[Obligation]) {
+    println!("Proof obligations, variant `{}`:", v.name());
+    for o in obs {
+        let pt: Vec<String> = o.worst_point.iter().map(|(k, x)| format!("{k}={x:.4e}")).collect();
+        println!(
+            "  {:<6} {:<45} {:>7} samples {:>7} violations  worst margin {:+.3e} at {}",
+            o.equation,
+            o.statement,
+            o.samples,
+            o.violations,
+            o.worst_margin,
+            pt.join(" ")
+        );
+    }
+}
+
+fn print_departures(variant: Variant) {
+    for d in departures().into_iter().filter(|d| d.variant == variant) {
+        println!("  departure {}: printed `{}` -> used `{}`", d.equation, d.printed, d.used);
+    }
+}
+
+/// `lvfmu design`: prints the gains, the proof check of the chosen variant (and with --verify
+/// every variant's obligations in full).
+pub fn design(r: DesignRequest) -> anyhow::Result<()> {
+    match r.design_box {
+        Some(bx) => design_on_box(&r, &bx),
+        None => {
+            anyhow::ensure!(
+                r.step.is_none(),
+                "--step needs --box (the case study's sampled sets are at 10 ms and 1 ms)"
+            );
+            design_case_study(&r)
+        }
+    }
+}
+
+fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
+    let variant = r.variant;
+    let mut doc = design_json(variant, r.seed);
     let mut verified = Vec::new();
-    if let Some(n) = verify_n {
+    if let Some(n) = r.verify {
         for v in Variant::ALL {
             let g = Gains::case_study(v);
-            verified.push((v, verify(&g.kappa, n, seed)));
+            verified.push((v, verify(&g.kappa, n, r.seed)));
         }
         let m: serde_json::Map<String, Value> =
             verified.iter().map(|(v, o)| (v.name().to_string(), obligations_json(o))).collect();
         doc["verify"] = Value::Object(m);
     }
-    if json_out {
+    if r.json {
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
@@ -114,23 +228,75 @@ pub fn design(json_out: bool, variant: Variant, verify_n: Option<usize>, seed: u
     for (i, (k, p)) in g.kappa.kappa.iter().zip(KAPPA_PRINTED).enumerate() {
         println!("  κ{:<2} = {:.4e}   paper {:.2e}   ratio {:.4}", i + 1, k, p, k / p);
     }
-    for d in departures() {
-        println!("  departure [{}] {}: printed `{}` -> used `{}`", d.variant.name(), d.equation, d.printed, d.used);
+    print_departures(variant);
+    let check = verify(&g.kappa, DEFAULT_CHECK_SAMPLES, r.seed);
+    println!("{}", proof_line(variant, &check));
+    println!("Other readings (κ / printed; proof obligations violated):");
+    for v in Variant::ALL.into_iter().filter(|v| *v != variant) {
+        let k = Gains::case_study(v).kappa;
+        let rs: Vec<String> = ratios(&k.kappa).iter().map(|x| format!("{x:.4}")).collect();
+        let bad = violated(&verify(&k, DEFAULT_CHECK_SAMPLES, r.seed));
+        let bad = if bad.is_empty() { "none".to_string() } else { bad.join(", ") };
+        println!("  {:<18} {}   violated: {bad}", v.name(), rs.join(" "));
+    }
+    println!(
+        "Sampled-loop set (h = {} s): κ1 = {:.6}",
+        SAMPLED_DESIGN_STEP,
+        design_sampled(
+            g.pd.kp,
+            g.pd.kd,
+            g.kappa.inputs.g,
+            g.kappa.inputs.tau_a,
+            SAMPLED_DESIGN_STEP,
+            SAMPLED_DESIGN_MARGIN
+        )
+        .kappa[0]
+    );
+    for (v, obs) in &verified {
+        print_obligations(*v, obs);
+    }
+    Ok(())
+}
+
+fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
+    let h = r.step.unwrap_or(SAMPLED_DESIGN_STEP);
+    let d = design_box(bx, h, r.variant)?;
+    let check = verify(&d.kappa, DEFAULT_CHECK_SAMPLES, r.seed);
+    let mut doc = box_json(&d, &check);
+    let mut verified = Vec::new();
+    if let Some(n) = r.verify {
+        for v in Variant::ALL {
+            let dv = design_box(bx, h, v)?;
+            verified.push((v, verify(&dv.kappa, n, r.seed)));
+        }
+        let m: serde_json::Map<String, Value> =
+            verified.iter().map(|(v, o)| (v.name().to_string(), obligations_json(o))).collect();
+        doc["verify"] = Value::Object(m);
+    }
+    if r.json {
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    println!(
+        "Box: G in [{}, {}] s^-2, tau_a in [{}, {}] s, delta_max = {} rad, zeta_min = {}, omega_min = {} rad/s, step {} s",
+        bx.g.lo, bx.g.hi, bx.tau_a.lo, bx.tau_a.hi, bx.delta_max, bx.specs.zeta_min, bx.specs.omega_min, h
+    );
+    println!("PD (Eq 59 on G_min, not rounded): kp = {:.6}, kd = {:.6}", d.pd.kp, d.pd.kd);
+    println!("Backstepping κ (variant `{}`, Appendices A-D on the box):", r.variant.name());
+    for (i, k) in d.kappa.kappa.iter().enumerate() {
+        println!("  κ{:<2} = {:.4e}", i + 1, k);
+    }
+    print_departures(r.variant);
+    println!("{}", proof_line(r.variant, &check));
+    println!("Sampled-loop set for the box and h = {h} s:");
+    let sampled = serde_json::to_value(d.sampled)?;
+    if let Value::Object(m) = sampled {
+        for (k, v) in m {
+            println!("  {k} = {v}");
+        }
     }
     for (v, obs) in &verified {
-        println!("Proof obligations, variant `{}`:", v.name());
-        for o in obs {
-            let pt: Vec<String> = o.worst_point.iter().map(|(k, x)| format!("{k}={x:.4e}")).collect();
-            println!(
-                "  {:<6} {:<45} {:>7} samples {:>7} violations  worst margin {:+.3e} at {}",
-                o.equation,
-                o.statement,
-                o.samples,
-                o.violations,
-                o.worst_margin,
-                pt.join(" ")
-            );
-        }
+        print_obligations(*v, obs);
     }
     Ok(())
 }

@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use lvfmu::args::{CaseStudyArgs, SimulateArgs, VariantArg};
+use lvfmu::args::{BoxArgs, CaseStudyArgs, SimulateArgs, VariantArg};
 use lvfmu::{case_study, design_cmd, fmu_build, list, simulate_cmd, validate};
 
 #[derive(Parser)]
@@ -20,14 +20,27 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Compute the PD gains (Eq 59) and the backstepping κ1..κ10 (section 4.3, Appendices A-D).
+    /// Compute the PD gains (Eq 59), the backstepping κ1..κ10 (section 4.3, Appendices A-D)
+    /// and the sampled-loop set, for the case study or for any box (--box).
+    ///
+    /// The proof's inequalities are always checked for the chosen variant (20000 samples) and a
+    /// violated one is named. Without --box: the case study's box, kp, kd rounded as section 5.1,
+    /// κ compared with the printed ones.
     Design {
-        /// Print JSON: {"pd": {...}, "backstepping": {"kappa": [...], ...}}.
+        /// Print JSON: {"pd": {...}, "backstepping": {"kappa": [...], "proof_check": [...], ...},
+        /// "backstepping_sampled": ...}; with --box also "box" and "step".
         #[arg(long)]
         json: bool,
-        /// Reading of the printed formulas: as-printed, paper (default), corrected.
+        /// Reading of the printed formulas: paper (default; reproduces the printed κ),
+        /// as-printed, corrected, paper-squared, paper-printed-rho, gmax-cstar (README).
         #[arg(long, default_value = "paper")]
         variant: VariantArg,
+        #[command(flatten)]
+        design_box: BoxArgs,
+        /// With --box: communication step of the sampled-loop set, s, 1e-4 <= h <= 0.05
+        /// (default 0.01).
+        #[arg(long, value_name = "H", allow_hyphen_values = true)]
+        step: Option<f64>,
         /// Sample N points of the state/parameter boxes and check the proof's inequalities
         /// Eq A.1, Eq A.9, Eq B.1, Eq 40, Eq 42, Eq 43, Eq 52 and Eq 25 for every variant.
         #[arg(long, value_name = "N")]
@@ -82,7 +95,16 @@ enum Cmd {
 
 fn run() -> anyhow::Result<()> {
     match Cli::parse().cmd {
-        Cmd::Design { json, variant, verify, seed } => design_cmd::design(json, variant.0, verify, seed),
+        Cmd::Design { json, variant, design_box, step, verify, seed } => {
+            design_cmd::design(design_cmd::DesignRequest {
+                json,
+                variant: variant.0,
+                verify,
+                seed,
+                design_box: design_box.design_box()?,
+                step,
+            })
+        }
         Cmd::Simulate(a) => simulate_cmd::simulate(a),
         Cmd::CaseStudy(a) => case_study::command(a),
         Cmd::Build { out } => fmu_build::build(out).map(|_| ()),

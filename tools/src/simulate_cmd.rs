@@ -2,7 +2,9 @@
 
 use anyhow::{bail, ensure, Context};
 
-use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
+use lv_reference::autopilot::Pd;
+use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, SAMPLED_DESIGN_STEP};
+use lv_reference::design::design_box;
 use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::summarize;
 
@@ -29,12 +31,41 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
         run.autopilot != AutopilotKind::Backstepping || run.plant.tau_a > 0.0,
         "backstepping needs an actuator with tau_a > 0 (scenario `{scenario}` has tau_a = 0)"
     );
-    let gains = Gains::case_study(a.variant.0);
     let gain_set = match a.gain_set {
         Some(g) => g.0,
         None if a.sampled || a.engine == Engine::Fmu => GainSet::Sampled,
         None => GainSet::Paper,
     };
+    let mut gains = Gains::case_study(a.variant.0);
+    if let Some(bx) = a.design_box.design_box()? {
+        ensure!(
+            a.engine == Engine::Reference,
+            "--box needs --engine reference: the FMU master sets only kp, kd on the autopilot FMU, so the \
+             FMU's κ would stay the case study's"
+        );
+        ensure!(
+            run.autopilot != AutopilotKind::AdaptivePd,
+            "--box designs the PD and backstepping gains; the adaptive PD has no box design"
+        );
+        // The sampled set is designed for the step the loop is sampled at (10 ms otherwise).
+        let h = if a.sampled { step } else { SAMPLED_DESIGN_STEP };
+        let d = design_box(&bx, h, a.variant.0)?;
+        eprintln!(
+            "gains designed on the box G in [{}, {}], tau_a in [{}, {}], delta_max {} rad (h = {h} s): kp = {:.6}, \
+             kd = {:.6}, kappa_1 = {:.4e}, sampled kappa_1 = {:.6}",
+            bx.g.lo,
+            bx.g.hi,
+            bx.tau_a.lo,
+            bx.tau_a.hi,
+            bx.delta_max,
+            d.pd.kp,
+            d.pd.kd,
+            d.kappa.kappa[0],
+            d.sampled.kappa[0]
+        );
+        gains =
+            Gains { pd_exact: d.pd, pd: Pd { kp: d.pd.kp, kd: d.pd.kd }, kappa: d.kappa, sampled: d.sampled, ..gains };
+    }
     let dt_out = a.output_step.unwrap_or(step);
     ensure!(dt_out.is_finite() && dt_out > 0.0, "--output-step {dt_out}: expected an interval > 0 s");
     if a.engine == Engine::Fmu {

@@ -11,7 +11,7 @@
 //! * Appendix D (upper bound of |q̃|): Ḡ, and 1/τa ≤ 1/τ̲a.
 //! * Eq 51: b̃ ≥ b̃0 = 1/τ̄a.
 //!
-//! Three variants are offered ([`Variant`]); they differ only where noted.
+//! Five variants are offered ([`Variant`]); they differ only where noted ([`Reading`], [`departures`]).
 
 use serde::Serialize;
 use std::f64::consts::{PI, SQRT_2};
@@ -25,26 +25,85 @@ use crate::params::Interval;
 pub enum Variant {
     /// Every formula exactly as printed (with the bar reading above).
     AsPrinted,
-    /// The reading closest to the paper's printed κ1..κ10 that we found: as printed except for
-    /// the departures documented in [`departures`] (κ within 0.4-7.3 %; see the README: the
-    /// exact Appendix B departure was not identified).
+    /// The reading that reproduces the paper's printed κ1..κ10 (within 0.35 %): b = 1 in
+    /// Appendix A, (π² kd)² in c* and the ρ° that follows from Eqs B.15-B.16 in Appendix B, the
+    /// printed χz0 (see [`departures`]). With the printed discriminants Eq 43 fails at some
+    /// points (`lvfmu design --verify`), as for `as-printed`.
     Paper,
+    /// `paper` with the squared χz0 discriminants of `corrected`: the reading of the printed κ
+    /// made to satisfy Eq 43.
+    PaperSquared,
+    /// `paper` but with ρ° as printed (1/(G̲ √(kd³) cos² x̄)): shows what the ρ° departure buys.
+    PaperPrintedRho,
+    /// The former `paper` reading (before the reading above was found): α̲°1 = a b² sin Δ̄/(2π)
+    /// in Appendix A, Ḡ in the second term of c*, squared χz0 discriminants (κ within 0.4-7.3 %).
+    GmaxCstar,
     /// Every formula as printed except the discriminants of χz0, corrected so that q1, q2 ≥ 0
     /// really holds (and with it Eq 43): the mathematically valid chain of the paper.
     Corrected,
 }
 
+/// The switches a variant sets; each `true` is a departure from the printed text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct Reading {
+    /// Appendix A: b = 1 wherever b appears (α̲°0, α̲°1, r*).
+    pub b_one: bool,
+    /// Appendix A: α̲°1 = a b² sin Δ̄/(2π).
+    pub alpha1_b_squared: bool,
+    /// Appendix B, c*: second term G̲ kp sin²Δ̄/(π² kd)².
+    pub c_star_squared: bool,
+    /// Appendix B, c*: Ḡ in the second term.
+    pub c_star_g_max: bool,
+    /// Appendix B, ρ°: second term 1/(kp G̲ √kd cos² x̄) (Eqs B.15-B.16).
+    pub rho_from_b15: bool,
+    /// Section 4.3, χz0: the squared discriminants.
+    pub squared_discriminants: bool,
+}
+
 impl Variant {
-    pub const ALL: [Variant; 3] = [Variant::AsPrinted, Variant::Paper, Variant::Corrected];
-    pub fn name(&self) -> &'static str {
+    pub const ALL: [Variant; 6] = [
+        Variant::AsPrinted,
+        Variant::Paper,
+        Variant::PaperSquared,
+        Variant::PaperPrintedRho,
+        Variant::GmaxCstar,
+        Variant::Corrected,
+    ];
+    pub const fn name(&self) -> &'static str {
         match self {
             Variant::AsPrinted => "as-printed",
             Variant::Paper => "paper",
+            Variant::PaperSquared => "paper-squared",
+            Variant::PaperPrintedRho => "paper-printed-rho",
+            Variant::GmaxCstar => "gmax-cstar",
             Variant::Corrected => "corrected",
         }
     }
     pub fn parse(s: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|v| v.name() == s)
+    }
+    /// The departures this variant makes.
+    pub const fn reading(&self) -> Reading {
+        let none = Reading {
+            b_one: false,
+            alpha1_b_squared: false,
+            c_star_squared: false,
+            c_star_g_max: false,
+            rho_from_b15: false,
+            squared_discriminants: false,
+        };
+        match self {
+            Variant::AsPrinted => none,
+            Variant::Paper => Reading { b_one: true, c_star_squared: true, rho_from_b15: true, ..none },
+            Variant::PaperSquared => {
+                Reading { b_one: true, c_star_squared: true, rho_from_b15: true, squared_discriminants: true, ..none }
+            }
+            Variant::PaperPrintedRho => Reading { b_one: true, c_star_squared: true, ..none },
+            Variant::GmaxCstar => {
+                Reading { alpha1_b_squared: true, c_star_g_max: true, squared_discriminants: true, ..none }
+            }
+            Variant::Corrected => Reading { squared_discriminants: true, ..none },
+        }
     }
 }
 
@@ -58,38 +117,76 @@ pub struct Departure {
     pub why: &'static str,
 }
 
-/// The departures from the printed text, by variant.
+/// The departures from the printed text, by variant (one entry per variant and departure).
 pub fn departures() -> Vec<Departure> {
-    let discriminant = |variant| Departure {
-        variant,
-        equation: "Section 4.3, χz0 (the roots of q1 and q2)",
-        printed: "max{α*2 + √((α*2)² + 4α*3), α*2 + 2 + √((α*2 − 2)² + 4α*1)}",
-        used: "max{α*2 + √((α*2)² + 4(α*3)²), α*2 + 2 + √((α*2 − 2)² + 4(α*1)²)}",
-        why: "the discriminants of q1 and q2 are 4G²α̂0²(α*3)² − 4α*0χ(α*0χ − Gα̂0α*2) and \
-              G²α̂0²(α*1)² − (α*0χ − Gα̂0α*2)(α*0χ − 2Gα̂0); the printed roots drop the squares \
-              of α*3 and α*1, and `lvfmu design --verify` then finds Eq 43 violated",
-    };
-    vec![
-        Departure {
-            variant: Variant::Paper,
-            equation: "Appendix A, after Eq A.6 (α̲°1, hence α°1 of Eq A.7)",
-            printed: "α̲°1 = a b sin Δ̄/(2π), so α°1 = α̲°0/α̲°1 = b π/(8 sin Δ̄)",
-            used: "α̲°1 = a b² sin Δ̄/(2π), so α°1 = π/(8 sin Δ̄)",
-            why: "pinned by the printed κ: γz2/γz1² = αz1 = α°1 exactly, and a fit of all ten printed \
-                  κ gives α°1 = 2.2607 (π/(8 sin 10°) = 2.2615); it is the bound a·ε(br/2) ≥ a b² ε(r/2), \
-                  still valid since b ≤ 1",
-        },
-        Departure {
-            variant: Variant::Paper,
-            equation: "Appendix B, c* (second term of the min)",
-            printed: "c* = ½ min{G̲² kd sin²Δ̄, G̲ kp sin²Δ̄/(π² kd)}",
-            used: "c* = ½ min{G̲² kd sin²Δ̄, Ḡ kp sin²Δ̄/(π² kd)}",
-            why: "the closest natural reading found (κ within 0.4-7.3 %); the exact departure that \
-                  gives the paper's κ within 0.4 % was not identified",
-        },
-        discriminant(Variant::Paper),
-        discriminant(Variant::Corrected),
-    ]
+    let mut out = Vec::new();
+    for variant in Variant::ALL {
+        let r = variant.reading();
+        if r.b_one {
+            out.push(Departure {
+                variant,
+                equation: "Appendix A, after Eq A.6 (α̲°0, α̲°1, r*; hence α°0, α°1 of Eq A.7)",
+                printed: "b = min{1, kp}: α̲°0 = a b²/16, α̲°1 = a b sin Δ̄/(2π), r* = 4 sin Δ̄/(π b)",
+                used: "b = 1: α̲°0 = a/16, α̲°1 = a sin Δ̄/(2π), r* = 4 sin Δ̄/π",
+                why: "reproduces the printed κ (with the two Appendix B departures below: κ1..κ10 within \
+                      0.35 %); α°1 = π/(8 sin Δ̄) = 2.2615 as the printed κ pin it (γz2/γz1² = αz1 = α°1). \
+                      With kp = 0.43 < 1 it is not the bound Eq A.6 derives (b = min{1, kp}); \
+                      `lvfmu design --verify` says whether Eq A.1 still holds",
+            });
+        }
+        if r.alpha1_b_squared {
+            out.push(Departure {
+                variant,
+                equation: "Appendix A, after Eq A.6 (α̲°1, hence α°1 of Eq A.7)",
+                printed: "α̲°1 = a b sin Δ̄/(2π), so α°1 = α̲°0/α̲°1 = b π/(8 sin Δ̄)",
+                used: "α̲°1 = a b² sin Δ̄/(2π), so α°1 = π/(8 sin Δ̄)",
+                why: "gives the α°1 the printed κ pin (γz2/γz1² = αz1 = α°1); it is the bound \
+                      a·ε(br/2) ≥ a b² ε(r/2), still valid since b ≤ 1",
+            });
+        }
+        if r.c_star_squared {
+            out.push(Departure {
+                variant,
+                equation: "Appendix B, c* (after Eq B.11, second term of the min)",
+                printed: "c* = ½ min{G̲² kd sin²Δ̄, G̲ kp sin²Δ̄/(π² kd)}",
+                used: "c* = ½ min{G̲² kd sin²Δ̄, G̲ kp sin²Δ̄/(π² kd)²}",
+                why: "reproduces the printed κ; the Q² coefficient of Eq B.11, G̲ kp kd − c π² kd²/sin²Δ̄, \
+                      is positive for c < G̲ kp sin²Δ̄/(π² kd), so the squared (smaller, since π² kd > 1) \
+                      bound keeps it positive",
+            });
+        }
+        if r.c_star_g_max {
+            out.push(Departure {
+                variant,
+                equation: "Appendix B, c* (after Eq B.11, second term of the min)",
+                printed: "c* = ½ min{G̲² kd sin²Δ̄, G̲ kp sin²Δ̄/(π² kd)}",
+                used: "c* = ½ min{G̲² kd sin²Δ̄, Ḡ kp sin²Δ̄/(π² kd)}",
+                why: "the closest natural reading found before the `paper` reading (κ within 0.4-7.3 %)",
+            });
+        }
+        if r.rho_from_b15 {
+            out.push(Departure {
+                variant,
+                equation: "Appendix B, ρ° (after Eq B.17)",
+                printed: "ρ° = (kd/kp + 1) ρ°1 + 1/(G̲ √(kd³) cos² x̄)",
+                used: "ρ° = (kd/kp + 1) ρ°1 + 1/(kp G̲ √kd cos² x̄)",
+                why: "the form that follows from Eqs B.15-B.16: the τ term of Eq B.15 is (1/kp) τ(c/(G̲² kd)) \
+                      and Eq B.16 bounds τ(c/(G̲² kd)) by √c/(G̲ √kd cos² x̄)",
+            });
+        }
+        if r.squared_discriminants {
+            out.push(Departure {
+                variant,
+                equation: "Section 4.3, χz0 (the roots of q1 and q2)",
+                printed: "max{α*2 + √((α*2)² + 4α*3), α*2 + 2 + √((α*2 − 2)² + 4α*1)}",
+                used: "max{α*2 + √((α*2)² + 4(α*3)²), α*2 + 2 + √((α*2 − 2)² + 4(α*1)²)}",
+                why: "the discriminants of q1 and q2 are 4G²α̂0²(α*3)² − 4α*0χ(α*0χ − Gα̂0α*2) and \
+                      G²α̂0²(α*1)² − (α*0χ − Gα̂0α*2)(α*0χ − 2Gα̂0); the printed roots drop the squares \
+                      of α*3 and α*1, and `lvfmu design --verify` then finds Eq 43 violated",
+            });
+        }
+    }
+    out
 }
 
 /// What the synthesis starts from.
@@ -124,11 +221,11 @@ impl KappaInputs {
 pub struct AppendixA {
     /// a = min{G̲, kp}.
     pub a: f64,
-    /// b = min{1, kp}.
+    /// b = min{1, kp} (1 in `paper`).
     pub b: f64,
     /// α̲°0 = a b²/16 (piecewise bound, quadratic part).
     pub alpha0_pw: f64,
-    /// α̲°1 = a b sin Δ̄/(2π) (piecewise bound, linear part; a b² sin Δ̄/(2π) in `paper`).
+    /// α̲°1 = a b sin Δ̄/(2π) (piecewise bound, linear part; a b² sin Δ̄/(2π) in `gmax-cstar`).
     pub alpha1_pw: f64,
     /// r* = 4 sin Δ̄/(π b).
     pub r_star: f64,
@@ -231,16 +328,15 @@ pub const KAPPA_PRINTED: [f64; 10] =
 /// Appendix A.
 pub fn appendix_a(inp: &KappaInputs, variant: Variant) -> AppendixA {
     let (kp, kd, s) = (inp.kp, inp.kd, inp.delta_max.sin());
+    let r = variant.reading();
     let g_lo = inp.g.lo;
     let g_hi = inp.g.hi;
     let a = g_lo.min(kp);
-    let b = kp.min(1.0);
+    // Departure `b_one` (see `departures`): b = 1.
+    let b = if r.b_one { 1.0 } else { kp.min(1.0) };
     let alpha0_pw = a * b * b / 16.0;
-    let alpha1_pw = match variant {
-        Variant::AsPrinted | Variant::Corrected => a * b * s / (2.0 * PI),
-        // Departure (see `departures`): α̲°1 = a b² sin Δ̄/(2π).
-        Variant::Paper => a * b * b * s / (2.0 * PI),
-    };
+    // Departure `alpha1_b_squared`: α̲°1 = a b² sin Δ̄/(2π).
+    let alpha1_pw = if r.alpha1_b_squared { a * b * b * s / (2.0 * PI) } else { a * b * s / (2.0 * PI) };
     let r_star = 4.0 * s / (PI * b);
     let alpha0 = alpha0_pw / 2.0;
     let alpha1 = alpha0_pw / alpha1_pw;
@@ -255,13 +351,12 @@ pub fn appendix_b(inp: &KappaInputs, variant: Variant) -> AppendixB {
     let s2 = s * s;
     let g = inp.g.lo;
     let pi2 = PI * PI;
-    // Eq B.9 and the positivity of the Q² coefficient of Eq B.11.
-    let g2 = match variant {
-        Variant::AsPrinted | Variant::Corrected => g,
-        // Departure (see `departures`): Ḡ in the second term.
-        Variant::Paper => inp.g.hi,
-    };
-    let c_star = 0.5 * (g * g * kd * s2).min(g2 * kp * s2 / (pi2 * kd));
+    let r = variant.reading();
+    // Eq B.9 and the positivity of the Q² coefficient of Eq B.11; departures `c_star_g_max`
+    // (Ḡ in the second term) and `c_star_squared` ((π² kd)² in its denominator).
+    let g2 = if r.c_star_g_max { inp.g.hi } else { g };
+    let den = if r.c_star_squared { (pi2 * kd).powi(2) } else { pi2 * kd };
+    let c_star = 0.5 * (g * g * kd * s2).min(g2 * kp * s2 / den);
     let tau_star = tau_inv_sigma2(c_star / (g * g * kd), dm);
     // ρ°1 from the last line of Eq B.12.
     let lin = c_star.sqrt() * pi2 * kd / s2 * tau_star;
@@ -272,7 +367,10 @@ pub fn appendix_b(inp: &KappaInputs, variant: Variant) -> AppendixB {
     let c_bar = c_star / 2.0;
     // Eq B.16: tan x ≤ x/cos²(x̄) with x̄ = π√c̄/(2 G̲ √kd sin Δ̄).
     let cos2 = (PI * c_bar.sqrt() / (2.0 * g * kd.sqrt() * s)).cos().powi(2);
-    let rho = (kd / kp + 1.0) * rho1 + 1.0 / (g * (kd * kd * kd).sqrt() * cos2);
+    // Departure `rho_from_b15`: the τ term of Eq B.15 is (1/kp)·τ, bounded by Eq B.16.
+    let tau_term =
+        if r.rho_from_b15 { 1.0 / (kp * g * kd.sqrt() * cos2) } else { 1.0 / (g * (kd * kd * kd).sqrt() * cos2) };
+    let rho = (kd / kp + 1.0) * rho1 + tau_term;
     AppendixB { c_star, c_bar, tau_star, rho1, rho, alpha0: 1.0 / (rho * rho), alpha1: 1.0 / (rho * rho * c_bar) }
 }
 
@@ -289,10 +387,8 @@ pub fn section_4_3(inp: &KappaInputs, a: &AppendixA, b: &AppendixB, c: &Appendix
     let s1 = a.alpha1;
     let s2 = b.alpha1;
     let s3 = a.alpha1 * b.alpha1;
-    let (d3, d1) = match variant {
-        Variant::AsPrinted => (4.0 * s3, 4.0 * s1),
-        Variant::Paper | Variant::Corrected => (4.0 * s3 * s3, 4.0 * s1 * s1),
-    };
+    let (d3, d1) =
+        if variant.reading().squared_discriminants { (4.0 * s3 * s3, 4.0 * s1 * s1) } else { (4.0 * s3, 4.0 * s1) };
     let m = (s2 + (s2 * s2 + d3).sqrt()).max(s2 + 2.0 + ((s2 - 2.0).powi(2) + d1).sqrt());
     let chi_z0 = inp.g.hi * c.alpha_hat0 / (2.0 * s0) * m;
     let alpha_z0 = a.alpha0 / SQRT_2;
