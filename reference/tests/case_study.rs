@@ -29,17 +29,44 @@ fn appendix_a_departure_is_pinned_by_the_printed_kappa() {
 }
 
 #[test]
-fn paper_variant_comes_within_7_5_percent_of_the_printed_kappa() {
-    // The issue's goal is 1 %; the best reading we found reaches 0.4 % on κ1 and 7.3 % on κ10
-    // (see README). This asserts what is measured, so any regression shows.
-    let g = Gains::case_study(Variant::Paper);
-    let ratios: Vec<f64> = g.kappa.kappa.iter().zip(KAPPA_PRINTED).map(|(k, p)| k / p).collect();
-    assert!((ratios[0] - 1.0).abs() < 0.005, "{ratios:?}");
-    assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.075), "{ratios:?}");
+fn paper_variant_reproduces_the_printed_kappa_within_0_35_percent() {
+    // The `paper` reading (b = 1 in Appendix A, (π² kd)² in c*, ρ° from Eqs B.15-B.16, printed
+    // χz0) against the printed κ (three digits, ±0.5 %). Measured: 0.9967 … 1.0035.
+    let ratios = |v: Variant| -> Vec<f64> {
+        Gains::case_study(v).kappa.kappa.iter().zip(KAPPA_PRINTED).map(|(k, p)| k / p).collect()
+    };
+    let r = ratios(Variant::Paper);
+    assert!(r.iter().all(|x| (x - 1.0).abs() < 0.0036), "paper {r:?}");
+    // With ρ° as printed instead: 0.986 … 0.997 (the issue's numbers).
+    let r = ratios(Variant::PaperPrintedRho);
+    assert!(r.iter().all(|x| *x > 0.985 && *x < 0.998), "paper-printed-rho {r:?}");
+    assert!(r.iter().any(|x| (x - 1.0).abs() > 0.01), "paper-printed-rho {r:?}");
+    // The former `paper` reading: 0.4 % on κ1, 7.3 % on κ10.
+    let r = ratios(Variant::GmaxCstar);
+    assert!((r[0] - 1.0).abs() < 0.005 && r.iter().all(|x| (x - 1.0).abs() < 0.075), "gmax-cstar {r:?}");
+    assert!((r[9] - 1.0).abs() > 0.07, "gmax-cstar {r:?}");
     // The as-printed chain is off by factors 0.2-1.5.
-    let p = Gains::case_study(Variant::AsPrinted);
-    let worst = p.kappa.kappa.iter().zip(KAPPA_PRINTED).map(|(k, q)| (k / q - 1.0).abs()).fold(0.0, f64::max);
+    let worst = ratios(Variant::AsPrinted).iter().map(|x| (x - 1.0).abs()).fold(0.0, f64::max);
     assert!(worst > 0.7, "as-printed worst deviation {worst}");
+}
+
+#[test]
+fn the_paper_reading_makes_its_departures_where_the_text_differs() {
+    // Each departure changes the quantity it names, and only the named readings change it.
+    let p = Gains::case_study(Variant::Paper).kappa;
+    let a = Gains::case_study(Variant::AsPrinted).kappa;
+    let (kp, kd, g, s) = (0.43, 0.99, 1.13, 10f64.to_radians().sin());
+    // Appendix A, b = 1 (printed b = min{1, kp} = 0.43).
+    assert_eq!(a.appendix_a.b, kp);
+    assert_eq!(p.appendix_a.b, 1.0);
+    assert!((p.appendix_a.alpha0_pw - kp / 16.0).abs() < 1e-15); // a = min{G̲, kp} = kp
+    assert!((p.appendix_a.r_star - 4.0 * s / std::f64::consts::PI).abs() < 1e-15);
+    // Appendix B, c* = ½ min{G̲² kd sin²Δ̄, G̲ kp sin²Δ̄/(π² kd)²}: the second term is the smaller.
+    let pi2 = std::f64::consts::PI.powi(2);
+    assert!((p.appendix_b.c_star - 0.5 * g * kp * s * s / (pi2 * kd).powi(2)).abs() < 1e-15);
+    assert!((a.appendix_b.c_star - 0.5 * g * kp * s * s / (pi2 * kd)).abs() < 1e-15);
+    // The printed discriminants are kept.
+    assert_eq!(Variant::Paper.reading().squared_discriminants, false);
 }
 
 #[test]
@@ -51,7 +78,14 @@ fn printed_discriminant_violates_eq43_and_the_corrected_one_does_not() {
     };
     assert!(find(Variant::AsPrinted).violations > 0);
     assert_eq!(find(Variant::Corrected).violations, 0);
-    assert_eq!(find(Variant::Paper).violations, 0);
+    // The `paper` reading keeps the printed discriminants: it reproduces the printed κ and
+    // breaks Eq 43 (measured: 2842 of 20000 samples, worst margin −30 %; before issue 9 the
+    // `paper` variant was today's `gmax-cstar`, which holds).
+    let paper = find(Variant::Paper);
+    assert!(paper.violations > 1000 && paper.worst_margin < -0.2, "{paper:?}");
+    assert!(find(Variant::PaperPrintedRho).violations > 0);
+    assert_eq!(find(Variant::PaperSquared).violations, 0);
+    assert_eq!(find(Variant::GmaxCstar).violations, 0);
 }
 
 #[test]

@@ -139,13 +139,18 @@ mod tests {
 
     #[test]
     fn appendix_a_c_d_bounds_hold_and_checks_can_fail() {
-        let d = synthesize(&KappaInputs::case_study_printed(), Variant::Paper);
-        let obs = verify(&d, 20_000, 3);
-        for o in &obs {
-            if ["Eq A.1", "Eq A.9", "Eq 42", "Eq 52"].contains(&o.equation) {
-                assert_eq!(o.violations, 0, "{o:?}");
+        // Every reading, including `paper` with b = 1 in Appendix A, keeps Eq A.1 and the bounds
+        // of Appendices B-D (the readings differ on Eq 43 only; see tests/case_study.rs).
+        for v in Variant::ALL {
+            let d = synthesize(&KappaInputs::case_study_printed(), v);
+            let obs = verify(&d, 20_000, 3);
+            for o in &obs {
+                if ["Eq A.1", "Eq A.9", "Eq B.1", "Eq 40", "Eq 42", "Eq 52", "Eq 25"].contains(&o.equation) {
+                    assert_eq!(o.violations, 0, "{}: {o:?}", v.name());
+                }
             }
         }
+        let d = synthesize(&KappaInputs::case_study_printed(), Variant::Paper);
         // The checker is able to fail: a design with κ scaled down violates Eq 25.
         let mut weak = d.clone();
         for k in weak.kappa.iter_mut() {

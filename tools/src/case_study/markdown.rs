@@ -94,8 +94,8 @@ pub fn design_section() -> String {
         );
     }
     s.push_str(
-        "\nThe issue's target (paper κ within 1 %) is **not met** beyond κ2: the Appendix B departure that \
-reproduces the printed κ within 0.4 % was not identified (see README).\n",
+        "\nThe `paper` reading reproduces the printed κ within 0.35 % but keeps the printed χz0 \
+discriminants, so Eq 43 fails at some points (see README, \"The κ synthesis and the lost bars\").\n",
     );
     s
 }
