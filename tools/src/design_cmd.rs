@@ -266,8 +266,10 @@ fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
     let mut verified = Vec::new();
     if let Some(n) = r.verify {
         for v in Variant::ALL {
-            let dv = design_box(bx, h, v)?;
-            verified.push((v, verify(&dv.kappa, n, r.seed)));
+            // A reading whose κ overflow on this box has nothing to verify (listed above).
+            if let Ok(dv) = design_box(bx, h, v) {
+                verified.push((v, verify(&dv.kappa, n, r.seed)));
+            }
         }
         let m: serde_json::Map<String, Value> =
             verified.iter().map(|(v, o)| (v.name().to_string(), obligations_json(o))).collect();
@@ -288,6 +290,19 @@ fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
     }
     print_departures(r.variant);
     println!("{}", proof_line(r.variant, &check));
+    println!("Other readings on this box (κ1, κ10; proof obligations violated):");
+    for v in Variant::ALL.into_iter().filter(|v| *v != r.variant) {
+        let k = match design_box(bx, h, v) {
+            Ok(d) => d.kappa,
+            Err(e) => {
+                println!("  {:<18} {e}", v.name());
+                continue;
+            }
+        };
+        let bad = violated(&verify(&k, DEFAULT_CHECK_SAMPLES, r.seed));
+        let bad = if bad.is_empty() { "none".to_string() } else { bad.join(", ") };
+        println!("  {:<18} κ1 = {:.4e}  κ10 = {:.4e}   violated: {bad}", v.name(), k.kappa[0], k.kappa[9]);
+    }
     println!("Sampled-loop set for the box and h = {h} s:");
     let sampled = serde_json::to_value(d.sampled)?;
     if let Value::Object(m) = sampled {

@@ -85,9 +85,24 @@ pub struct BoxDesign {
     pub sampled: SampledDesign,
 }
 
+/// Why [`design_box`] refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignError {
+    /// A parameter of the box or the step is out of range.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// The synthesis overflowed: the box is too wide (κ grow like powers of Ḡ/G̲ and 1/τ̲a).
+    #[error(
+        "the κ synthesis overflows on this box ({which} = {value:e}): G in [{g_lo}, {g_hi}] s^-2, \
+         tau_a in [{tau_lo}, {tau_hi}] s; narrow the box"
+    )]
+    Overflow { which: String, value: f64, g_lo: f64, g_hi: f64, tau_lo: f64, tau_hi: f64 },
+}
+
 /// Runs Eq 59, the κ synthesis (reading `variant`) and the sampled-loop design on `bx` and step
-/// `h` (in [`STEP_RANGE`]); a bad box or step is refused with the parameter's name.
-pub fn design_box(bx: &DesignBox, h: f64, variant: Variant) -> Result<BoxDesign, ParamError> {
+/// `h` (in [`STEP_RANGE`]); a bad box or step is refused with the parameter's name, a box whose
+/// κ overflow f64 with [`DesignError::Overflow`].
+pub fn design_box(bx: &DesignBox, h: f64, variant: Variant) -> Result<BoxDesign, DesignError> {
     bx.validate()?;
     check(
         "step",
@@ -98,6 +113,16 @@ pub fn design_box(bx: &DesignBox, h: f64, variant: Variant) -> Result<BoxDesign,
     let pd = design_pd(&bx.specs, bx.g);
     let inputs = KappaInputs { kp: pd.kp, kd: pd.kd, g: bx.g, tau_a: bx.tau_a, delta_max: bx.delta_max };
     let kappa = synthesize(&inputs, variant);
+    if let Some((i, k)) = kappa.kappa.iter().enumerate().find(|(_, k)| !k.is_finite()) {
+        return Err(DesignError::Overflow {
+            which: format!("kappa_{}", i + 1),
+            value: *k,
+            g_lo: bx.g.lo,
+            g_hi: bx.g.hi,
+            tau_lo: bx.tau_a.lo,
+            tau_hi: bx.tau_a.hi,
+        });
+    }
     let sampled = design_sampled(pd.kp, pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN);
     Ok(BoxDesign { design_box: *bx, h, pd, kappa, sampled })
 }
@@ -122,9 +147,15 @@ mod tests {
         ];
         for (name, bx, h) in cases {
             match design_box(&bx, h, Variant::Paper) {
-                Err(e) => assert_eq!(e.name, name, "{e}"),
-                Ok(_) => panic!("{name}: box {bx:?} h {h} accepted"),
+                Err(DesignError::Param(e)) => assert_eq!(e.name, name, "{e}"),
+                other => panic!("{name}: box {bx:?} h {h}: {other:?}"),
             }
+        }
+        // A box so wide that κ10 overflows is refused, not returned with infinities.
+        let wide = DesignBox { g: Interval::new(1e-3, 1e3), tau_a: Interval::new(0.02, 5.0), ..ok };
+        match design_box(&wide, 0.01, Variant::Paper) {
+            Err(e @ DesignError::Overflow { .. }) => assert!(e.to_string().contains("kappa_10"), "{e}"),
+            other => panic!("{other:?}"),
         }
     }
 }
