@@ -154,7 +154,9 @@ mod tests {
         // A box so wide that κ10 overflows is refused, not returned with infinities.
         let wide = DesignBox { g: Interval::new(1e-3, 1e3), tau_a: Interval::new(0.02, 5.0), ..ok };
         match design_box(&wide, 0.01, Variant::Paper) {
-            Err(e @ DesignError::Overflow { .. }) => assert!(e.to_string().contains("kappa_10"), "{e}"),
+            Err(e @ DesignError::Overflow { .. }) => {
+                assert!(e.to_string().contains("overflows on this box (kappa_7 = inf)"), "{e}")
+            }
             other => panic!("{other:?}"),
         }
     }
