@@ -81,7 +81,7 @@ fn design_on_a_box() {
 
 #[test]
 fn bad_boxes_are_refused_naming_the_parameter_and_range() {
-    let cases: [(&[&str], &str); 10] = [
+    let cases: [(&[&str], &str); 11] = [
         (&["--box", "0,4,1,2"], "`G_min` = 0 is not allowed: expected G_min > 0"),
         (&["--box", "-1,4,1,2"], "`G_min` = -1"),
         (&["--box", "3,2,1,2"], "`G_max` = 2 is not allowed: expected G_max >= G_min = 3"),
@@ -95,6 +95,7 @@ fn bad_boxes_are_refused_naming_the_parameter_and_range() {
         (&["--box", "1,2,1,2", "--step", "0.06"], "`step` = 0.06 is not allowed: expected 0.0001 s <= step <= 0.05 s"),
         (&["--box", "1,2,1,2", "--step", "0.00005"], "`step` = 0.00005"),
         (&["--box", "1,2,1"], "expected four comma-separated numbers G_min,G_max,tau_a_min,tau_a_max"),
+        (&["--box", "1e-3,1e3,0.02,5"], "the κ synthesis overflows on this box"),
     ];
     for (args, msg) in cases {
         let mut a = vec!["design"];
