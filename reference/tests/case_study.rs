@@ -66,7 +66,7 @@ fn the_paper_reading_makes_its_departures_where_the_text_differs() {
     assert!((p.appendix_b.c_star - 0.5 * g * kp * s * s / (pi2 * kd).powi(2)).abs() < 1e-15);
     assert!((a.appendix_b.c_star - 0.5 * g * kp * s * s / (pi2 * kd)).abs() < 1e-15);
     // The printed discriminants are kept.
-    assert_eq!(Variant::Paper.reading().squared_discriminants, false);
+    assert!(!Variant::Paper.reading().squared_discriminants);
 }
 
 #[test]

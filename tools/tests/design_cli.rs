@@ -1,4 +1,5 @@
 //! `lvfmu design` and `lvfmu simulate --box` through the binary.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::process::{Command, Output};
 

@@ -130,8 +130,8 @@ pub fn departures() -> Vec<Departure> {
                 used: "b = 1: α̲°0 = a/16, α̲°1 = a sin Δ̄/(2π), r* = 4 sin Δ̄/π",
                 why: "reproduces the printed κ (with the two Appendix B departures below: κ1..κ10 within \
                       0.35 %); α°1 = π/(8 sin Δ̄) = 2.2615 as the printed κ pin it (γz2/γz1² = αz1 = α°1). \
-                      With kp = 0.43 < 1 it is not the bound Eq A.6 derives (b = min{1, kp}); \
-                      `lvfmu design --verify` says whether Eq A.1 still holds",
+                      With kp = 0.43 < 1 it is not the bound the step of Eq A.6 derives (b = min{1, kp}), \
+                      but the final Eq A.1 holds at every sample of `lvfmu design --verify` (tested)",
             });
         }
         if r.alpha1_b_squared {

@@ -104,12 +104,7 @@ pub enum DesignError {
 /// κ overflow f64 with [`DesignError::Overflow`].
 pub fn design_box(bx: &DesignBox, h: f64, variant: Variant) -> Result<BoxDesign, DesignError> {
     bx.validate()?;
-    check(
-        "step",
-        h,
-        h >= STEP_RANGE.lo && h <= STEP_RANGE.hi,
-        &format!("{} s <= step <= {} s", STEP_RANGE.lo, STEP_RANGE.hi),
-    )?;
+    check("step", h, STEP_RANGE.contains(h), &format!("{} s <= step <= {} s", STEP_RANGE.lo, STEP_RANGE.hi))?;
     let pd = design_pd(&bx.specs, bx.g);
     let inputs = KappaInputs { kp: pd.kp, kd: pd.kd, g: bx.g, tau_a: bx.tau_a, delta_max: bx.delta_max };
     let kappa = synthesize(&inputs, variant);
