@@ -304,7 +304,7 @@ fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
         println!("  {:<18} κ1 = {:.4e}  κ10 = {:.4e}   violated: {bad}", v.name(), k.kappa[0], k.kappa[9]);
     }
     println!("Sampled-loop set for the box and h = {h} s:");
-    let sampled = serde_json::to_value(&d.sampled)?;
+    let sampled = serde_json::to_value(d.sampled)?;
     if let Value::Object(m) = sampled {
         for (k, v) in m {
             println!("  {k} = {v}");
