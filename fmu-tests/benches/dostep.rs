@@ -68,7 +68,7 @@ fn report(name: &str, c: &Cost) {
 
 /// One autopilot FMU with the plant, at the actuator lags above.
 fn bench<A: Model>(fmu: &lv_fmus::Fmu) {
-    if fmu.role == Role::Plant {
+    if !matches!(fmu.role, Role::Autopilot(_)) {
         return;
     }
     let has_delta = A::info().var_by_name("delta").is_some();

@@ -14,7 +14,7 @@ fn eight_threads_bit_identical_to_sequential() {
         FMUS.iter().filter(|f| role(f.role)).map(|f| Lib::load(&dir, f.id, (f.model_info)())).collect()
     };
     let plant = &load(|r| r == Role::Plant)[0];
-    let autopilots = load(|r| r != Role::Plant);
+    let autopilots = load(|r| matches!(r, Role::Autopilot(_)));
     // Thread k: autopilot k % n in registry order (pd, backstepping, adaptive PD), command
     // 0.1 + 0.05 k rad.
     let job = |k: usize| closed_loop(plant, &autopilots[k % autopilots.len()], 0.1 + 0.05 * k as f64, 6000, 0.01);

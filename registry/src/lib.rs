@@ -25,7 +25,7 @@ use lv_reference::scenario::Run;
 /// "<modelIdentifier>", "<cargo package>", <crate>::<Model type>, <Role>, <parameters of a run>;
 /// ```
 ///
-/// The role is `Plant` or `Autopilot(<AutopilotKind variant>)`; the parameters are what the
+/// The role is `Plant`, `Autopilot(<AutopilotKind variant>)` or `Guidance`; the parameters are what the
 /// co-simulation master sets in initialization mode for a case-study [`Run`] (a closure
 /// `|run, gains, gain_set| -> Vec<(name, value)>`). The order is the build order and the order
 /// of [`FMUS`] and [`for_each_fmu!`].
@@ -51,6 +51,8 @@ macro_rules! fmu_list {
             // The adaptive PD keeps its defaults, which are the case study's design.
             "lv_adaptive_pd", "lv-adaptive-pd-fmu", lv_adaptive_pd::AdaptivePdFmu, Autopilot(AdaptivePd),
                 |_, _, _| Vec::new();
+            "lv_guidance", "lv-guidance-fmu", lv_guidance::GuidanceFmu, Guidance,
+                |run, _, _| lv_guidance::parameters_for(&run.command);
         }
     };
 }
@@ -63,21 +65,24 @@ pub enum Role {
     /// An autopilot: inputs `theta`, `q`, `theta_c` (and `delta` if it reads the actuator);
     /// output `delta_c`. At most one FMU per kind.
     Autopilot(AutopilotKind),
+    /// The guidance command: no inputs; outputs `theta_c`, `theta_c_dot` (at most one).
+    Guidance,
 }
 
 impl Role {
-    /// `plant` or `autopilot`.
+    /// `plant`, `autopilot` or `guidance`.
     pub fn name(&self) -> &'static str {
         match self {
             Role::Plant => "plant",
             Role::Autopilot(_) => "autopilot",
+            Role::Guidance => "guidance",
         }
     }
 
     /// The autopilot kind, for an autopilot.
     pub fn autopilot(&self) -> Option<AutopilotKind> {
         match self {
-            Role::Plant => None,
+            Role::Plant | Role::Guidance => None,
             Role::Autopilot(k) => Some(*k),
         }
     }
@@ -136,7 +141,7 @@ fmu_list!(__fmu_table!());
 pub static FMUS: &[Fmu] = LIST;
 
 /// Index of the plant in [`FMUS`]; checked at compile time: exactly one plant, at most one FMU
-/// per autopilot kind, no identifier twice.
+/// per autopilot kind, at most one guidance, no identifier twice.
 const PLANT: usize = {
     let mut plant = usize::MAX;
     let mut i = 0;
@@ -145,6 +150,13 @@ const PLANT: usize = {
             Role::Plant => {
                 assert!(plant == usize::MAX, "lv-fmus: two plants in the registry");
                 plant = i;
+            }
+            Role::Guidance => {
+                let mut j = i + 1;
+                while j < LIST.len() {
+                    assert!(!matches!(LIST[j].role, Role::Guidance), "lv-fmus: two guidance FMUs in the registry");
+                    j += 1;
+                }
             }
             Role::Autopilot(k) => {
                 let mut j = i + 1;
@@ -190,6 +202,11 @@ pub fn plant() -> &'static Fmu {
 /// The FMU of an autopilot kind, if one is registered.
 pub fn autopilot(kind: AutopilotKind) -> Option<&'static Fmu> {
     FMUS.iter().find(|f| f.role == Role::Autopilot(kind))
+}
+
+/// The guidance FMU, if one is registered.
+pub fn guidance() -> Option<&'static Fmu> {
+    FMUS.iter().find(|f| f.role == Role::Guidance)
 }
 
 /// The FMU with this model identifier.
@@ -267,5 +284,7 @@ mod tests {
             assert_eq!(by_id(f.id).map(|g| g.package), Some(f.package));
         }
         assert!(by_id("lv_nothing").is_none());
+        let g = guidance().unwrap_or_else(|| panic!("no guidance FMU"));
+        assert_eq!((g.id, g.role.name(), g.role.autopilot()), ("lv_guidance", "guidance", None));
     }
 }
