@@ -66,15 +66,15 @@ lv_fmi2::variables! {
         )
         .range(0.0, 2.0)
         .check(|x| x == 0.0 || x == 1.0 || x == 2.0, "0 (constant), 1 (cubic blend) or 2 (table)"),
-        theta_constant: f64 = 21 => fixed(0.0, "Command of profile 0, rad").unit("rad").display("deg"),
-        theta_start: f64 = 22 => fixed(p.theta_start, "Blend (profile 1): Θc before and at t_start, rad")
+        theta_constant: f64 = 21 => tunable(0.0, "Command of profile 0, rad").unit("rad").display("deg"),
+        theta_start: f64 = 22 => tunable(p.theta_start, "Blend (profile 1): Θc before and at t_start, rad")
             .unit("rad")
             .display("deg"),
-        theta_end: f64 = 23 => fixed(p.theta_end, "Blend (profile 1): Θc at and after t_end, rad")
+        theta_end: f64 = 23 => tunable(p.theta_end, "Blend (profile 1): Θc at and after t_end, rad")
             .unit("rad")
             .display("deg"),
-        t_start: f64 = 24 => fixed(0.0, "Blend (profile 1): start time, s (t_end > t_start)").unit("s"),
-        t_end: f64 = 25 => fixed(p.t_end, "Blend (profile 1): end time, s (> t_start); the case study's tf = 575 s")
+        t_start: f64 = 24 => tunable(0.0, "Blend (profile 1): start time, s (t_end > t_start)").unit("s"),
+        t_end: f64 = 25 => tunable(p.t_end, "Blend (profile 1): end time, s (> t_start); the case study's tf = 575 s")
             .unit("s"),
         interpolation: i32 = 26 => fixed(1.0, "Table (profile 2): 0 = linear, 1 = monotone cubic (Fritsch-Carlson, C1)")
             .range(0.0, 1.0)
@@ -82,22 +82,22 @@ lv_fmi2::variables! {
         table_n: i32 = 27 => fixed(2.0, "Table (profile 2): number of points in use, 2..8 (points 1..table_n)")
             .range(2.0, 8.0)
             .check(|x| (2.0..=8.0).contains(&x) && x.fract() == 0.0, "an integer in 2..=8"),
-        table_t_1: f64 = 30 => fixed(T_DEFAULT[0], "Table point 1: time t_1, s (points 1..table_n: strictly increasing)").unit("s"),
-        table_t_2: f64 = 31 => fixed(T_DEFAULT[1], "Table point 2: time t_2, s (points 1..table_n: strictly increasing)").unit("s"),
-        table_t_3: f64 = 32 => fixed(T_DEFAULT[2], "Table point 3: time t_3, s (points 1..table_n: strictly increasing)").unit("s"),
-        table_t_4: f64 = 33 => fixed(T_DEFAULT[3], "Table point 4: time t_4, s (points 1..table_n: strictly increasing)").unit("s"),
-        table_t_5: f64 = 34 => fixed(T_DEFAULT[4], "Table point 5: time t_5, s (points 1..table_n: strictly increasing)").unit("s"),
-        table_t_6: f64 = 35 => fixed(T_DEFAULT[5], "Table point 6: time t_6, s (points 1..table_n: strictly increasing)").unit("s"),
-        table_t_7: f64 = 36 => fixed(T_DEFAULT[6], "Table point 7: time t_7, s (points 1..table_n: strictly increasing)").unit("s"),
-        table_t_8: f64 = 37 => fixed(T_DEFAULT[7], "Table point 8: time t_8, s (points 1..table_n: strictly increasing)").unit("s"),
-        table_theta_1: f64 = 40 => fixed(THETA_DEFAULT[0], "Table point 1: command θ_1, rad").unit("rad").display("deg"),
-        table_theta_2: f64 = 41 => fixed(THETA_DEFAULT[1], "Table point 2: command θ_2, rad").unit("rad").display("deg"),
-        table_theta_3: f64 = 42 => fixed(THETA_DEFAULT[2], "Table point 3: command θ_3, rad").unit("rad").display("deg"),
-        table_theta_4: f64 = 43 => fixed(THETA_DEFAULT[3], "Table point 4: command θ_4, rad").unit("rad").display("deg"),
-        table_theta_5: f64 = 44 => fixed(THETA_DEFAULT[4], "Table point 5: command θ_5, rad").unit("rad").display("deg"),
-        table_theta_6: f64 = 45 => fixed(THETA_DEFAULT[5], "Table point 6: command θ_6, rad").unit("rad").display("deg"),
-        table_theta_7: f64 = 46 => fixed(THETA_DEFAULT[6], "Table point 7: command θ_7, rad").unit("rad").display("deg"),
-        table_theta_8: f64 = 47 => fixed(THETA_DEFAULT[7], "Table point 8: command θ_8, rad").unit("rad").display("deg"),
+        table_t_1: f64 = 30 => tunable(T_DEFAULT[0], "Table point 1: time t_1, s (points 1..table_n: strictly increasing)").unit("s"),
+        table_t_2: f64 = 31 => tunable(T_DEFAULT[1], "Table point 2: time t_2, s (points 1..table_n: strictly increasing)").unit("s"),
+        table_t_3: f64 = 32 => tunable(T_DEFAULT[2], "Table point 3: time t_3, s (points 1..table_n: strictly increasing)").unit("s"),
+        table_t_4: f64 = 33 => tunable(T_DEFAULT[3], "Table point 4: time t_4, s (points 1..table_n: strictly increasing)").unit("s"),
+        table_t_5: f64 = 34 => tunable(T_DEFAULT[4], "Table point 5: time t_5, s (points 1..table_n: strictly increasing)").unit("s"),
+        table_t_6: f64 = 35 => tunable(T_DEFAULT[5], "Table point 6: time t_6, s (points 1..table_n: strictly increasing)").unit("s"),
+        table_t_7: f64 = 36 => tunable(T_DEFAULT[6], "Table point 7: time t_7, s (points 1..table_n: strictly increasing)").unit("s"),
+        table_t_8: f64 = 37 => tunable(T_DEFAULT[7], "Table point 8: time t_8, s (points 1..table_n: strictly increasing)").unit("s"),
+        table_theta_1: f64 = 40 => tunable(THETA_DEFAULT[0], "Table point 1: command θ_1, rad").unit("rad").display("deg"),
+        table_theta_2: f64 = 41 => tunable(THETA_DEFAULT[1], "Table point 2: command θ_2, rad").unit("rad").display("deg"),
+        table_theta_3: f64 = 42 => tunable(THETA_DEFAULT[2], "Table point 3: command θ_3, rad").unit("rad").display("deg"),
+        table_theta_4: f64 = 43 => tunable(THETA_DEFAULT[3], "Table point 4: command θ_4, rad").unit("rad").display("deg"),
+        table_theta_5: f64 = 44 => tunable(THETA_DEFAULT[4], "Table point 5: command θ_5, rad").unit("rad").display("deg"),
+        table_theta_6: f64 = 45 => tunable(THETA_DEFAULT[5], "Table point 6: command θ_6, rad").unit("rad").display("deg"),
+        table_theta_7: f64 = 46 => tunable(THETA_DEFAULT[6], "Table point 7: command θ_7, rad").unit("rad").display("deg"),
+        table_theta_8: f64 = 47 => tunable(THETA_DEFAULT[7], "Table point 8: command θ_8, rad").unit("rad").display("deg"),
     }
 }
 
@@ -225,10 +225,12 @@ impl Profile {
                 let interpolation = match p.interpolation {
                     0 => Interpolation::Linear,
                     1 => Interpolation::Cubic,
-                    other => return Err(format!(
+                    other => {
+                        return Err(format!(
                         "parameter `interpolation` = {other} is not allowed: expected 0 (linear) or 1 (monotone cubic)"
                     )
-                    .into()),
+                        .into())
+                    }
                 };
                 Ok(Profile::Table { t, theta, interpolation })
             }
@@ -252,12 +254,10 @@ impl Profile {
     }
 }
 
-/// The guidance FMU's model: the checked profile (parameters are fixed, so it is built at
-/// initialization).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct GuidanceFmu {
-    profile: Option<Profile>,
-}
+/// The guidance FMU's model (memory-less: the profile is built from the parameters at every
+/// call, since the angles and times are tunable).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GuidanceFmu;
 
 fn write(profile: &Profile, v: &mut Values, t: f64) -> Result<(), ModelError> {
     let (theta_c, theta_c_dot) = profile.eval(t);
@@ -272,22 +272,17 @@ impl Model for GuidanceFmu {
         model_info()
     }
     fn new(_values: &Values) -> Self {
-        GuidanceFmu { profile: None }
+        GuidanceFmu
     }
     fn initialize(&mut self, v: &mut Values, start_time: f64, _stop: Option<f64>) -> Result<(), ModelError> {
-        let profile = Profile::from_params(&Params::read(v)?)?;
-        write(&profile, v, start_time)?;
-        self.profile = Some(profile);
-        Ok(())
+        write(&Profile::from_params(&Params::read(v)?)?, v, start_time)
     }
     fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        let profile = match self.profile.take() {
-            Some(p) => p,
-            None => Profile::from_params(&Params::read(v)?)?,
-        };
-        let r = write(&profile, v, t + h);
-        self.profile = Some(profile);
-        r
+        write(&Profile::from_params(&Params::read(v)?)?, v, t + h)
+    }
+    fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), ModelError> {
+        // A tunable parameter set at a communication point takes effect at once.
+        write(&Profile::from_params(&Params::read(v)?)?, v, t)
     }
 }
 
@@ -374,7 +369,7 @@ mod tests {
         );
         assert!(err(|p| p.profile = 3).is_err_and(|e| e.contains("`profile` = 3")));
         let v = Values::start(model_info());
-        let m = GuidanceFmu::default();
+        let m = GuidanceFmu;
         assert!(m.check_set(vr::PROFILE, 5.0, &v).is_err());
         assert!(m.check_set(vr::TABLE_N, 9.0, &v).is_err());
         assert!(m.check_set(vr::INTERPOLATION, 1.0, &v).is_ok());

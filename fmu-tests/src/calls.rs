@@ -742,6 +742,15 @@ pub fn enter_state(inst: &Inst, s: S) -> f64 {
                 assert_eq!(inst.step(10.0, 500.0), St::fmi2Error);
                 assert!(inst.last_error().contains("m(t) > 0"), "{}", inst.last_error());
                 10.0
+            } else if inst.api.info().var_by_name("theta_end").is_some() {
+                // lv_guidance (no inputs): an absurd blend, θend − θstart overflows, the step fails.
+                inst.init();
+                assert_eq!(inst.step(0.0, 0.01), ok);
+                assert_eq!(inst.set("theta_start", -1e308), ok, "{}", inst.last_error());
+                assert_eq!(inst.set("theta_end", 1e308), ok, "{}", inst.last_error());
+                assert_eq!(inst.step(0.01, 0.01), St::fmi2Error, "{}", id);
+                assert!(inst.last_error().contains("finite"), "{}", inst.last_error());
+                0.01
             } else {
                 // An absurd measured attitude: the command is not finite, the step fails.
                 inst.init();

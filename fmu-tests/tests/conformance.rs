@@ -75,6 +75,21 @@ fn lv_fmi2_masks_equal_the_standard_table() {
     }
 }
 
+/// A Real settable in every state where fmi2SetReal is allowed: the first input, or (an FMU
+/// without inputs: lv_guidance) the first tunable Real parameter.
+fn settable_real(info: &lv_fmi2::ModelInfo) -> &'static lv_fmi2::lv_model_description::VarDef {
+    use lv_fmi2::lv_model_description::{Causality, Variability};
+    let vars = info.variables;
+    vars.iter()
+        .find(|v| v.causality == Causality::Input)
+        .or_else(|| {
+            vars.iter().find(|v| {
+                v.causality == Causality::Parameter && v.variability == Variability::Tunable && v.ty == VarType::Real
+            })
+        })
+        .unwrap()
+}
+
 /// Calls `f` on `inst` (in a state entered by [`enter_state`], FMU time `t`) with valid
 /// arguments; returns its status (fmi2OK for the void FreeInstance and for the three functions
 /// without an instance, after checking what they return).
@@ -84,8 +99,7 @@ fn call_valid(inst: &mut Inst, f: &str, t: f64) -> St {
     let reals = inst.vrs_of(VarType::Real);
     let ints = inst.vrs_of(VarType::Integer);
     let bools = inst.vrs_of(VarType::Boolean);
-    let input =
-        api.info().variables.iter().find(|v| v.causality == lv_fmi2::lv_model_description::Causality::Input).unwrap();
+    let input = settable_real(api.info());
     let mut rbuf = vec![0.0; reals.len()];
     let mut ibuf = vec![0; ints.len().max(1)];
     let mut bbuf = vec![0; bools.len().max(1)];
@@ -419,12 +433,7 @@ fn argument_refusals(api: &dyn Api) {
             let n = inst.n_log();
             refused(&inst, n, api.set_boolean(c, &bad, 1, &i), &["unknown value reference", &bad.to_string()]);
         }
-        let input = api
-            .info()
-            .variables
-            .iter()
-            .find(|v| v.causality == lv_fmi2::lv_model_description::Causality::Input)
-            .unwrap();
+        let input = settable_real(api.info());
         let vrs = [input.vr, 9999];
         let vals = [0.125, 1.0];
         let n = inst.n_log();

@@ -73,9 +73,12 @@ pub enum Engine {
 /// `lvfmu simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// Scenario: fig3 … fig10.
-    #[arg(long)]
-    pub scenario: FigureArg,
+    /// Scenario: fig3 … fig10 (not with --ssp).
+    #[arg(long, required_unless_present = "ssp", conflicts_with = "ssp")]
+    pub scenario: Option<FigureArg>,
+    /// `--ssp FILE` and its options (crate::ssp::run).
+    #[command(flatten)]
+    pub ssp: crate::ssp::run::SspSimArgs,
     /// Autopilot (default: the scenario's own).
     #[arg(long)]
     pub autopilot: Option<AutopilotArg>,

@@ -10,4 +10,5 @@ pub mod list;
 pub mod master;
 pub mod plot;
 pub mod simulate_cmd;
+pub mod ssp;
 pub mod validate;

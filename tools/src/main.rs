@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use lvfmu::args::{CaseStudyArgs, SimulateArgs, VariantArg};
-use lvfmu::{case_study, design_cmd, fmu_build, list, simulate_cmd, validate};
+use lvfmu::{case_study, design_cmd, fmu_build, list, simulate_cmd, ssp, validate};
 
 #[derive(Parser)]
 #[command(
@@ -68,6 +68,21 @@ enum Cmd {
         #[arg(required = true, value_name = "FMU")]
         fmus: Vec<PathBuf>,
     },
+    /// Write the case study's closed loops as SSP 1.0 archives: <DIR>/pd.ssp, backstepping.ssp,
+    /// adaptive_pd.ssp.
+    ///
+    /// Each holds SystemStructure.ssd (components guidance → autopilot → plant, every
+    /// connection, units on the connectors, the run's parameter values inline, a
+    /// DefaultExperiment) and resources/<id>.fmu from --fmu-dir (`lvfmu build`). Open one in an
+    /// SSP-capable tool, or run it with `lvfmu simulate --ssp FILE`.
+    Ssp {
+        /// Output directory (default: <workspace>/target/ssp).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Directory of the packaged FMUs (default: <workspace>/target/fmu).
+        #[arg(long, value_name = "DIR")]
+        fmu_dir: Option<PathBuf>,
+    },
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
     /// One tab-separated line per FMU (`id package role autopilot`, `-` for the plant), or with
@@ -87,6 +102,7 @@ fn run() -> anyhow::Result<()> {
         Cmd::CaseStudy(a) => case_study::command(a),
         Cmd::Build { out } => fmu_build::build(out).map(|_| ()),
         Cmd::Validate { fmus } => validate::run(&fmus).map_err(anyhow::Error::msg),
+        Cmd::Ssp { out, fmu_dir } => ssp::write::command(out, fmu_dir).map(|_| ()),
         Cmd::List { json } => {
             list::print(json);
             Ok(())

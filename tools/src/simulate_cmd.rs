@@ -13,7 +13,10 @@ use crate::master;
 pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     let step = a.step;
     ensure!(step.is_finite() && step > 0.0, "--step {step}: expected a step > 0 s");
-    let scenario = a.scenario.0;
+    if a.ssp.ssp.is_some() {
+        return crate::ssp::run::command(&a.ssp, step, &a.out);
+    }
+    let Some(scenario) = a.scenario.map(|s| s.0) else { bail!("--scenario or --ssp is required") };
     let runs = scenario.runs(a.samples, a.seed);
     ensure!(
         !runs.is_empty(),

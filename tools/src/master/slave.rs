@@ -96,6 +96,11 @@ impl Slave {
         })
     }
 
+    /// The variable `name`: (value reference, whether it is Real, causality).
+    pub fn variable(&self, name: &str) -> Option<(u32, bool, Causality)> {
+        self.vars.get(name).copied()
+    }
+
     /// Whether the FMU has a variable `name` of causality input.
     pub fn has_input(&self, name: &str) -> bool {
         self.vars.get(name).is_some_and(|v| v.2 == Causality::Input)
