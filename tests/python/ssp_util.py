@@ -43,10 +43,15 @@ def simulate_ssp_lvfmu(ssp, out_csv, step, stop_time, scheme="gauss-seidel", clo
 
 
 def component_parameter_set(ssp):
-    """The parameters bound to each component of the .ssd, as one fmpy ParameterSet named
-    `<component>.<variable>` (fmpy's `simulate_ssp` applies only the set it is given)."""
+    """The parameters bound in the .ssd — on the system (names `<component>.<variable>` already)
+    and on each component — as one fmpy ParameterSet with names `<component>.<variable>`
+    (fmpy's `simulate_ssp` applies only the set it is given)."""
     ps = ParameterSet(name="case_study")
-    for c in read_ssd(str(ssp)).system.elements:
+    system = read_ssd(str(ssp)).system
+    for b in system.parameterBindings:
+        for values in b.parameterValues:
+            ps.parameters.extend(values.parameters)
+    for c in system.elements:
         for b in c.parameterBindings:
             for values in b.parameterValues:
                 for p in values.parameters:

@@ -195,3 +195,120 @@ def test_ecos_ssp(ssps, ours, loop):
     cols, ref_wall, _ = ours(loop, "jacobi", "sum")
     assert theta_c == cols["guidance.theta_c"][-1]
     _check("Ecos", loop, theta, cols["plant.theta"][1:], theta_c, wall, ref_wall, ours(loop)[0]["plant.theta"][1:])
+
+
+# ---------------------------------------------------------------- a third-party FMU in an SSP
+
+from test_third_party import third_party_fmu  # noqa: E402,F401  (the pythonfmu plant fixture)
+
+THIRD_PARTY_SSD = """<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="third_party">
+  <ssd:System name="third_party">
+    <ssd:ParameterBindings><ssd:ParameterBinding source="resources/vehicle.ssv"/></ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="guidance" type="application/x-fmu-sharedlibrary" source="resources/lv_guidance.fmu">
+        <ssd:Connectors><ssd:Connector name="theta_c" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="vehicle"><ssv:Parameters>
+            <ssv:Parameter name="profile"><ssv:Integer value="0"/></ssv:Parameter>
+            <ssv:Parameter name="theta_constant"><ssv:Real value="0.0"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="autopilot" type="application/x-fmu-sharedlibrary" source="resources/lv_pd.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="theta" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="q" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="theta_c" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="delta_c" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="plant" type="application/x-fmu-sharedlibrary" source="resources/ThirdPartyPitch.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="delta_c" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="theta" kind="output"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="q" kind="output"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="delta" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="guidance" startConnector="theta_c" endElement="autopilot" endConnector="theta_c"/>
+      <ssd:Connection startElement="plant" startConnector="theta" endElement="autopilot" endConnector="theta"/>
+      <ssd:Connection startElement="plant" startConnector="q" endElement="autopilot" endConnector="q"/>
+      <ssd:Connection startElement="autopilot" startConnector="delta_c" endElement="plant" endConnector="delta_c"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="60.0"/>
+</ssd:SystemStructureDescription>
+"""
+
+VEHICLE_SSV = """<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="vehicle">
+  <ssv:Parameters>
+    <ssv:Parameter name="plant.G"><ssv:Real value="2.0"/></ssv:Parameter>
+    <ssv:Parameter name="plant.tau_a"><ssv:Real value="0.05"/></ssv:Parameter>
+    <ssv:Parameter name="plant.theta0"><ssv:Real value="1.0"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>
+"""
+
+
+def _libpython():
+    """The shared libpython of this interpreter: pythonfmu's binary does not link it (it
+    expects a Python host), so a non-Python master such as lvfmu needs it preloaded."""
+    import pathlib
+    import sysconfig
+    name = sysconfig.get_config_var("LDLIBRARY") or ""
+    for d in (sysconfig.get_config_var("LIBDIR"), "/usr/lib/x86_64-linux-gnu"):
+        p = pathlib.Path(d or "") / name
+        if name.endswith(".so") or ".so." in name:
+            if p.is_file():
+                return p
+    return None
+
+
+def test_simulate_ssp_runs_a_system_with_a_third_party_plant(third_party_fmu, fmu_paths, tmp_path):
+    """Any SSP of CS FMUs, not only ours: a hand-written .ssd (parameters of the pythonfmu plant
+    in a system-level .ssv, the guidance's inline) with the pythonfmu plant of
+    test_third_party.py, our lv_pd and lv_guidance (constant 0), run by `lvfmu simulate --ssp`
+    (Gauss-Seidel: converges) and, in the Jacobi scheme, bit for bit like fmpy's simulate_ssp."""
+    lib = _libpython()
+    if lib is None:
+        pytest.skip("no shared libpython for this interpreter: pythonfmu's FMU cannot load outside Python")
+    ssp = tmp_path / "third_party.ssp"
+    with zipfile.ZipFile(ssp, "w") as z:
+        z.writestr("SystemStructure.ssd", THIRD_PARTY_SSD)
+        z.writestr("resources/vehicle.ssv", VEHICLE_SSV)
+        z.write(third_party_fmu, "resources/ThirdPartyPitch.fmu")
+        z.write(fmu_paths["lv_pd"], "resources/lv_pd.fmu")
+        z.write(fmu_paths["lv_guidance"], "resources/lv_guidance.fmu")
+    with zipfile.ZipFile(ssp) as z:
+        schema = _xsd("SystemStructureDescription.xsd")
+        assert schema.validate(etree.fromstring(z.read("SystemStructure.ssd"))), schema.error_log
+
+    import os
+    env_preload = os.environ.get("LD_PRELOAD")
+    os.environ["LD_PRELOAD"] = str(lib)
+    try:
+        gs, line = ssp_util.simulate_ssp_lvfmu(ssp, tmp_path / "gs.csv", H, T)
+        jac, _ = ssp_util.simulate_ssp_lvfmu(ssp, tmp_path / "jacobi.csv", H, T, "jacobi", "sum", 0)
+    finally:
+        if env_preload is None:
+            del os.environ["LD_PRELOAD"]
+        else:
+            os.environ["LD_PRELOAD"] = env_preload
+    theta = gs["plant.theta"]
+    assert theta[0] == 1.0, "plant.theta0 = 1 from the system-level .ssv"
+    tail = np.abs(theta[gs["time"] >= T - 10.0])
+    REPORT.append(f"ssp third-party (pythonfmu plant + lv_pd + lv_guidance) via lvfmu simulate --ssp: {line}; "
+                  f"max|theta| over the last 10 s {tail.max():.2e} rad")
+    assert tail.max() < 1e-3
+
+    r = simulate_ssp(str(ssp), stop_time=T, step_size=H, parameter_set=ssp_util.component_parameter_set(ssp))
+    d = float(np.max(np.abs(np.asarray(r["plant.theta"][:N]) - jac["plant.theta"][1:])))
+    REPORT.append(f"ssp third-party: fmpy simulate_ssp vs lvfmu --scheme jacobi --clock sum --init-exchange 0: "
+                  f"max|dtheta| = {d:.1e} rad")
+    assert d < TOL_SAME
