@@ -4,6 +4,7 @@
 
 pub mod args;
 pub mod case_study;
+pub mod cross_check;
 pub mod design_cmd;
 pub mod fmu_build;
 pub mod list;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use lvfmu::args::{CaseStudyArgs, SimulateArgs, VariantArg};
-use lvfmu::{case_study, design_cmd, fmu_build, list, simulate_cmd, ssp, validate};
+use lvfmu::{case_study, cross_check, design_cmd, fmu_build, list, simulate_cmd, ssp, validate};
 
 #[derive(Parser)]
 #[command(
@@ -83,6 +83,20 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         fmu_dir: Option<PathBuf>,
     },
+    /// Write the FMUs in the FMI cross-check layout: <DIR>/fmus/2.0/cs/linux64/lvfmu/<version>/<model>/
+    /// with <model>.fmu, <model>_in.csv (if it has inputs), <model>_ref.csv, <model>_ref.opt, ReadMe.txt.
+    ///
+    /// The reference results come from the reference crate (lv-reference), the FMUs with their
+    /// default parameters, 0..20 s at 10 ms. Check with fmpy's
+    /// `fmpy.cross_check.validate_vendor_repo.validate_repo(DIR)`.
+    CrossCheck {
+        /// Output directory (default: <workspace>/target/cross-check).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Directory of the packaged FMUs (default: <workspace>/target/fmu).
+        #[arg(long, value_name = "DIR")]
+        fmu_dir: Option<PathBuf>,
+    },
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
     /// One tab-separated line per FMU (`id package role autopilot`, `-` for the plant), or with
@@ -103,6 +117,7 @@ fn run() -> anyhow::Result<()> {
         Cmd::Build { out } => fmu_build::build(out).map(|_| ()),
         Cmd::Validate { fmus } => validate::run(&fmus).map_err(anyhow::Error::msg),
         Cmd::Ssp { out, fmu_dir } => ssp::write::command(out, fmu_dir).map(|_| ()),
+        Cmd::CrossCheck { out, fmu_dir } => cross_check::command(out, fmu_dir),
         Cmd::List { json } => {
             list::print(json);
             Ok(())

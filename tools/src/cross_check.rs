@@ -1,0 +1,234 @@
+//! `lvfmu cross-check --out DIR`: our FMUs in the layout of the FMI cross-check repositories
+//! (`fmus/2.0/cs/linux64/lvfmu/<version>/<model>/`): `<model>.fmu`, `<model>_in.csv` (FMUs with
+//! inputs), `<model>_ref.csv`, `<model>_ref.opt`, `ReadMe.txt`.
+//!
+//! Every FMU runs with its default parameters (an importer of the cross-check sets none) from
+//! t = 0 to [`STOP`] with communication step [`STEP`]. Inputs are smooth signals tabulated at
+//! every communication point (linear interpolation there gives the tabulated value; the FMU holds
+//! it over the step). The reference results are computed by the reference crate, not by the
+//! FMUs: the plant's Eqs 1-6/56 integrated by lv-reference's Dormand–Prince (rtol 1e-12) with
+//! Δc held over each step ([`HeldPlant`]); the autopilots' laws ([`Gains::autopilot_with`],
+//! the FMUs' default gain sets) evaluated on the inputs at each point, the adaptive PD's states
+//! integrated with the measurement held ([`HeldAutopilot`]); the guidance program of
+//! [`PitchProgram::default`]. Columns of `_ref.csv`: the plant's `theta`, `q`, `delta`; an
+//! autopilot's `delta_c`; the guidance's `theta_c`, `theta_c_dot`.
+
+use anyhow::{anyhow, bail, ensure, Context, Result};
+use lv_fmus::{Fmu, Role};
+use lv_reference::autopilot::{Autopilot, Measurement};
+use lv_reference::case_study::{GainSet, Gains};
+use lv_reference::design::Variant;
+use lv_reference::guidance::PitchProgram;
+use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
+use lv_reference::params::VehicleData;
+use lv_reference::plant::{Plant, PlantState, IDELTA, IQ, ITHETA};
+use lv_reference::sim::{HeldAutopilot, HeldPlant};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Communication step and stop time of every reference run, s.
+pub const STEP: f64 = 0.01;
+pub const STOP: f64 = 20.0;
+
+/// The tabulated input signals (name, value at t).
+fn input_signal(name: &str, t: f64) -> Option<f64> {
+    Some(match name {
+        "delta_c" => 0.02 * (0.5 * t).sin(),
+        "theta" => 0.1 + 0.05 * (0.3 * t).sin(),
+        "q" => 0.015 * (0.3 * t).cos(),
+        "delta" => 0.01 * (0.2 * t).sin(),
+        "theta_c" => 0.2,
+        _ => return None,
+    })
+}
+
+fn times() -> Vec<f64> {
+    let n = (STOP / STEP).round() as usize;
+    (0..=n).map(|k| k as f64 * STEP).collect()
+}
+
+fn csv(header: &[&str], rows: &[Vec<f64>]) -> String {
+    let mut s = header.join(",");
+    s.push('\n');
+    for r in rows {
+        let line: Vec<String> = r.iter().map(|x| format!("{x:e}")).collect();
+        s.push_str(&line.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// The start value of a parameter of an FMU's table.
+fn start(fmu: &Fmu, name: &str) -> Result<f64> {
+    (fmu.model_info)()
+        .var_by_name(name)
+        .and_then(|v| v.start)
+        .ok_or_else(|| anyhow!("{}: no start value for `{name}`", fmu.id))
+}
+
+/// Reference outputs (columns, rows) of one FMU with its defaults and the input signals.
+fn reference(fmu: &Fmu, inputs: &[&'static str]) -> Result<(Vec<&'static str>, Vec<Vec<f64>>)> {
+    let ts = times();
+    let tol = Tolerances { rtol: 1e-12, atol: 1e-14, ..Tolerances::default() };
+    let gains = Gains::case_study(Variant::Paper);
+    match fmu.role {
+        Role::Plant => {
+            let v = VehicleData::case_study();
+            let plant = Plant::time_varying(v.thrust_nominal, v.tau_nominal);
+            let x0 = PlantState::default();
+            // The FMU's defaults must be this plant: checked against its table.
+            for (n, x) in lv_fmus::lv_plant::parameters_for(&plant, &x0) {
+                let s = start(fmu, n)?;
+                ensure!(s == x, "{}: default `{n}` = {s}, the reference plant has {x}", fmu.id);
+            }
+            let mut x = x0.to_array();
+            let mut rows = Vec::with_capacity(ts.len());
+            let out = |x: &[f64], dc: f64| {
+                let delta = if plant.tau_a > 0.0 { x[IDELTA] } else { dc };
+                (x[ITHETA], x[IQ], delta)
+            };
+            for w in ts.windows(2) {
+                let (t0, t1) = (w[0], w[1]);
+                let dc = input_signal("delta_c", t0).unwrap_or(0.0);
+                let (th, q, d) = out(&x, dc);
+                rows.push(vec![t0, th, q, d]);
+                let held = HeldPlant { plant, delta_c: dc };
+                let mut t = t0;
+                Dopri5::new(tol).advance(&held, &mut t, &mut x, t1).map_err(|e| anyhow!("reference plant: {e}"))?;
+                if plant.tau_a <= 0.0 {
+                    x[IDELTA] = 0.0;
+                }
+            }
+            let t_last = STOP;
+            let (th, q, d) = out(&x, input_signal("delta_c", t_last).unwrap_or(0.0));
+            rows.push(vec![t_last, th, q, d]);
+            Ok((vec!["time", "theta", "q", "delta"], rows))
+        }
+        Role::Autopilot(kind) => {
+            let gain_set = if kind == lv_reference::scenario::AutopilotKind::Backstepping {
+                match start(fmu, "gain_set")? as i32 {
+                    0 => GainSet::Sampled,
+                    _ => GainSet::Paper,
+                }
+            } else {
+                GainSet::Paper
+            };
+            let ap: Box<dyn Autopilot> = gains.autopilot_with(kind, gain_set);
+            let m = |t: f64| Measurement {
+                t,
+                theta: input_signal("theta", t).unwrap_or(0.0),
+                q: input_signal("q", t).unwrap_or(0.0),
+                delta: if inputs.contains(&"delta") { input_signal("delta", t).unwrap_or(0.0) } else { 0.0 },
+                theta_c: input_signal("theta_c", t).unwrap_or(0.0),
+            };
+            let mut xs = vec![0.0; ap.n_states()];
+            ap.init_states(&m(0.0), &mut xs);
+            let mut rows = Vec::with_capacity(ts.len());
+            for (k, &t) in ts.iter().enumerate() {
+                rows.push(vec![t, ap.command(&m(t), &xs)]);
+                if let Some(&t1) = ts.get(k + 1) {
+                    if !xs.is_empty() {
+                        let held = HeldAutopilot { autopilot: ap.as_ref(), measurement: m(t) };
+                        let mut tt = t;
+                        Dopri5::new(tol)
+                            .advance(&held, &mut tt, &mut xs, t1)
+                            .map_err(|e| anyhow!("reference autopilot: {e}"))?;
+                    }
+                }
+            }
+            Ok((vec!["time", "delta_c"], rows))
+        }
+        Role::Guidance => {
+            let p = PitchProgram::default();
+            ensure!(start(fmu, "profile")? == 1.0, "{}: the default profile is not the pitch program", fmu.id);
+            let rows = ts.iter().map(|&t| vec![t, p.theta_c(t), p.theta_c_dot(t)]).collect();
+            Ok((vec!["time", "theta_c", "theta_c_dot"], rows))
+        }
+    }
+}
+
+/// Writes the bundle under `out` from the FMUs in `fmu_dir`; returns the model directories.
+pub fn write(out: &Path, fmu_dir: &Path) -> Result<Vec<PathBuf>> {
+    let version = env!("CARGO_PKG_VERSION");
+    let base = out.join("fmus").join("2.0").join("cs").join("linux64").join("lvfmu").join(version);
+    let mut dirs = Vec::new();
+    for fmu in lv_fmus::FMUS {
+        let info = (fmu.model_info)();
+        let src = fmu_dir.join(format!("{}.fmu", fmu.id));
+        if !src.is_file() {
+            bail!("{} not found: run `lvfmu build` first (or pass --fmu-dir DIR)", src.display());
+        }
+        let dir = base.join(fmu.id);
+        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::copy(&src, dir.join(format!("{}.fmu", fmu.id)))
+            .with_context(|| format!("cannot copy {}", src.display()))?;
+        let inputs: Vec<&'static str> = info
+            .variables
+            .iter()
+            .filter(|v| v.causality == lv_model_description::Causality::Input)
+            .map(|v| v.name)
+            .collect();
+        if !inputs.is_empty() {
+            let mut header = vec!["time"];
+            header.extend(&inputs);
+            let rows: Vec<Vec<f64>> = times()
+                .into_iter()
+                .map(|t| {
+                    let mut r = vec![t];
+                    r.extend(inputs.iter().map(|n| input_signal(n, t).unwrap_or(0.0)));
+                    r
+                })
+                .collect();
+            for n in &inputs {
+                ensure!(input_signal(n, 0.0).is_some(), "{}: no input signal for `{n}`", fmu.id);
+            }
+            std::fs::write(dir.join(format!("{}_in.csv", fmu.id)), csv(&header, &rows))?;
+        }
+        let (cols, rows) = reference(fmu, &inputs)?;
+        std::fs::write(dir.join(format!("{}_ref.csv", fmu.id)), csv(&cols, &rows))?;
+        let opt = format!("StartTime,0.0\nStopTime,{STOP:?}\nStepSize,{STEP:?}\nRelTol,1e-6\n");
+        std::fs::write(dir.join(format!("{}_ref.opt", fmu.id)), opt)?;
+        let mut readme = String::new();
+        let _ = writeln!(readme, "{} {} (lvfmu {version}): {}", fmu.id, fmu.role.name(), info.description);
+        let _ = writeln!(readme);
+        let _ = writeln!(
+            readme,
+            "FMI 2.0 Co-Simulation, linux64. Simulate from {} s to {STOP} s with communication step {STEP} s and the \
+             FMU's default parameters.",
+            0.0
+        );
+        if inputs.is_empty() {
+            let _ = writeln!(readme, "No inputs.");
+        } else {
+            let _ = writeln!(
+                readme,
+                "Inputs ({}_in.csv): {}, tabulated at every communication point (set them at each point; the FMU \
+                 holds them over the step).",
+                fmu.id,
+                inputs.join(", ")
+            );
+        }
+        let _ = writeln!(
+            readme,
+            "Reference ({}_ref.csv: {}): computed by the lv-reference crate (the paper's equations), not by the FMU. \
+             An autopilot's delta_c is a direct feedthrough: an importer that records outputs after doStep, before \
+             setting the next inputs, sees it one communication step late.",
+            fmu.id,
+            cols[1..].join(", ")
+        );
+        std::fs::write(dir.join("ReadMe.txt"), readme)?;
+        eprintln!("wrote {}", dir.display());
+        dirs.push(dir);
+    }
+    Ok(dirs)
+}
+
+/// `lvfmu cross-check [--out DIR] [--fmu-dir DIR]`.
+pub fn command(out: Option<PathBuf>, fmu_dir: Option<PathBuf>) -> Result<()> {
+    let out = match out {
+        Some(d) => d,
+        None => crate::fmu_build::workspace_root()?.join("target").join("cross-check"),
+    };
+    let dir = crate::args::fmu_dir_or_default(fmu_dir)?;
+    write(&out, &dir).map(|_| ())
+}
