@@ -162,7 +162,7 @@ impl Profile {
         match p.profile {
             PROFILE_CONSTANT => Ok(Profile::Constant(p.theta_constant)),
             PROFILE_BLEND => {
-                if !(p.t_end > p.t_start) {
+                if p.t_end <= p.t_start {
                     return Err(format!(
                         "parameter `t_end` = {} is not allowed: expected t_end > t_start = {}",
                         p.t_end, p.t_start
@@ -210,7 +210,7 @@ impl Profile {
                     (ts.iter().take(n).copied().collect::<Vec<_>>(), ths.iter().take(n).copied().collect());
                 for (i, w) in t.windows(2).enumerate() {
                     if let [a, b] = w {
-                        if !(b > a) {
+                        if b <= a {
                             return Err(format!(
                                 "parameter `table_t_{}` = {b} is not allowed: expected table_t_{} > table_t_{} = {a} \
                                  (table times strictly increasing over the table_n = {n} points)",
