@@ -48,7 +48,7 @@ enum Cmd {
     CaseStudy(CaseStudyArgs),
     /// Build and package every FMU as <DIR>/<modelIdentifier>.fmu.
     ///
-    /// Runs `cargo build --release --features export` for the four FMU crates (into
+    /// Runs `cargo build --release --features export` for the registry's FMU crates (into
     /// target/fmu-build), then zips modelDescription.xml (from the crate's variable table),
     /// binaries/linux64/<id>.so and documentation/index.html.
     Build {
