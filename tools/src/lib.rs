@@ -4,10 +4,12 @@
 
 pub mod args;
 pub mod case_study;
+pub mod cross_check;
 pub mod design_cmd;
 pub mod fmu_build;
 pub mod list;
 pub mod master;
 pub mod plot;
 pub mod simulate_cmd;
+pub mod ssp;
 pub mod validate;

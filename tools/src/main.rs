@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use lvfmu::args::{BoxArgs, CaseStudyArgs, SimulateArgs, VariantArg};
-use lvfmu::{case_study, design_cmd, fmu_build, list, simulate_cmd, validate};
+use lvfmu::{case_study, cross_check, design_cmd, fmu_build, list, simulate_cmd, ssp, validate};
 
 #[derive(Parser)]
 #[command(
@@ -61,7 +61,7 @@ enum Cmd {
     CaseStudy(CaseStudyArgs),
     /// Build and package every FMU as <DIR>/<modelIdentifier>.fmu.
     ///
-    /// Runs `cargo build --release --features export` for the four FMU crates (into
+    /// Runs `cargo build --release --features export` for the registry's FMU crates (into
     /// target/fmu-build), then zips modelDescription.xml (from the crate's variable table),
     /// binaries/linux64/<id>.so and documentation/index.html.
     Build {
@@ -80,6 +80,35 @@ enum Cmd {
         /// The .fmu files.
         #[arg(required = true, value_name = "FMU")]
         fmus: Vec<PathBuf>,
+    },
+    /// Write the case study's closed loops as SSP 1.0 archives: <DIR>/pd.ssp, backstepping.ssp,
+    /// adaptive_pd.ssp.
+    ///
+    /// Each holds SystemStructure.ssd (components guidance → autopilot → plant, every
+    /// connection, units on the connectors, the run's parameter values inline, a
+    /// DefaultExperiment) and resources/<id>.fmu from --fmu-dir (`lvfmu build`). Open one in an
+    /// SSP-capable tool, or run it with `lvfmu simulate --ssp FILE`.
+    Ssp {
+        /// Output directory (default: <workspace>/target/ssp).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Directory of the packaged FMUs (default: <workspace>/target/fmu).
+        #[arg(long, value_name = "DIR")]
+        fmu_dir: Option<PathBuf>,
+    },
+    /// Write the FMUs in the FMI cross-check layout: <DIR>/fmus/2.0/cs/linux64/lvfmu/<version>/<model>/
+    /// with <model>.fmu, <model>_in.csv (if it has inputs), <model>_ref.csv, <model>_ref.opt, ReadMe.txt.
+    ///
+    /// The reference results come from the reference crate (lv-reference), the FMUs with their
+    /// default parameters, 0..20 s at 10 ms. Check with fmpy's
+    /// `fmpy.cross_check.validate_vendor_repo.validate_repo(DIR)`.
+    CrossCheck {
+        /// Output directory (default: <workspace>/target/cross-check).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Directory of the packaged FMUs (default: <workspace>/target/fmu).
+        #[arg(long, value_name = "DIR")]
+        fmu_dir: Option<PathBuf>,
     },
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
@@ -109,6 +138,8 @@ fn run() -> anyhow::Result<()> {
         Cmd::CaseStudy(a) => case_study::command(a),
         Cmd::Build { out } => fmu_build::build(out).map(|_| ()),
         Cmd::Validate { fmus } => validate::run(&fmus).map_err(anyhow::Error::msg),
+        Cmd::Ssp { out, fmu_dir } => ssp::write::command(out, fmu_dir).map(|_| ()),
+        Cmd::CrossCheck { out, fmu_dir } => cross_check::command(out, fmu_dir),
         Cmd::List { json } => {
             list::print(json);
             Ok(())
