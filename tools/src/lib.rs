@@ -3,11 +3,13 @@
 //! over these modules; the integration tests in `tests/` use them directly.
 
 pub mod args;
+pub mod binary;
 pub mod case_study;
 pub mod design_cmd;
 pub mod fmu_build;
 pub mod list;
 pub mod master;
+pub mod platform;
 pub mod plot;
 pub mod simulate_cmd;
 pub mod validate;

@@ -48,22 +48,48 @@ enum Cmd {
     CaseStudy(CaseStudyArgs),
     /// Build and package every FMU as <DIR>/<modelIdentifier>.fmu.
     ///
-    /// Runs `cargo build --release --features export` for the four FMU crates (into
+    /// Runs `cargo build --release --features export` for the FMU crates of the registry (into
     /// target/fmu-build), then zips modelDescription.xml (from the crate's variable table),
-    /// binaries/linux64/<id>.so and documentation/index.html.
+    /// binaries/<platform>/<id>.<ext> and documentation/index.html. The platform folder is the
+    /// build host's (linux64 → .so, win64 → .dll, darwin64 / aarch64-darwin → .dylib).
+    /// Every binary is checked before packaging: its folder's format and architecture, exactly
+    /// the 44 fmi2* exports.
     Build {
         /// Output directory (default: <workspace>/target/fmu).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Build the linux64 binaries for glibc 2.17 (x86_64-unknown-linux-gnu.2.17) with
+        /// cargo-zigbuild, into target/fmu-portable: they load on every Linux with glibc ≥ 2.17
+        /// (RHEL 7+, Ubuntu 14.04+). Needs `cargo install cargo-zigbuild --version 0.24.1
+        /// --locked` and `pip install ziglang==0.17.0` (the message says what is missing);
+        /// refuses a binary needing a newer glibc symbol.
+        #[arg(long)]
+        portable: bool,
+        /// Build only this FMU (model identifier; repeatable). Default: every FMU of the registry.
+        #[arg(long, value_name = "ID")]
+        only: Vec<String>,
+        /// Add a binary built elsewhere: `ID:PLATFORM=FILE` (e.g. lv_pd:win64=lv_pd.dll),
+        /// `PLATFORM=FILE` with a single --only ID, or `PLATFORM=DIR` for every FMU from DIR
+        /// (<id>.dll, or cargo's lib<id>.so / lib<id>.dylib). Platforms: linux64, linux32,
+        /// win64, win32, darwin64, or <arch>-<os> (aarch64-linux, aarch64-darwin, …).
+        /// Checked before the build: format (ELF / PE / Mach-O), architecture, shared
+        /// library, exactly the 44 fmi2* exports. Repeatable.
+        #[arg(long, value_name = "[ID:]PLATFORM=PATH")]
+        platform_binary: Vec<fmu_build::PlatformBinaryArg>,
     },
     /// Check packaged FMUs; exits non-zero on any error.
     ///
     /// Checks: zip layout; modelDescription.xml (fmiVersion 2.0, guid, modelIdentifier matching
-    /// the binary; for this workspace's FMUs, that it is exactly what the variable table gives,
-    /// and lv_model_description::check); the binary's exported dynamic symbols (exactly the 44
-    /// FMI 2.0 functions); fmi-rs's parse and validate(). Prints rustc-style diagnostics and a
-    /// summary line per FMU.
+    /// the binaries; for this workspace's FMUs, that it is exactly what the variable table
+    /// gives, and lv_model_description::check); every binary under binaries/<platform>/: its
+    /// format, architecture and exported symbols (exactly the 44 FMI 2.0 functions); fmi-rs's
+    /// parse and validate(). Prints a note per binary (with the highest GLIBC symbol version
+    /// an ELF binary needs), rustc-style diagnostics and a summary line per FMU.
     Validate {
+        /// Fail any ELF binary that needs a glibc symbol version above this (`2.17` for the
+        /// FMUs of `lvfmu build --portable`).
+        #[arg(long, value_name = "X.Y")]
+        max_glibc: Option<lvfmu::binary::GlibcVersion>,
         /// The .fmu files.
         #[arg(required = true, value_name = "FMU")]
         fmus: Vec<PathBuf>,
@@ -85,8 +111,13 @@ fn run() -> anyhow::Result<()> {
         Cmd::Design { json, variant, verify, seed } => design_cmd::design(json, variant.0, verify, seed),
         Cmd::Simulate(a) => simulate_cmd::simulate(a),
         Cmd::CaseStudy(a) => case_study::command(a),
-        Cmd::Build { out } => fmu_build::build(out).map(|_| ()),
-        Cmd::Validate { fmus } => validate::run(&fmus).map_err(anyhow::Error::msg),
+        Cmd::Build { out, portable, only, platform_binary } => {
+            fmu_build::build_with(&fmu_build::BuildOptions { out, portable, only, platform_binaries: platform_binary })
+                .map(|_| ())
+        }
+        Cmd::Validate { max_glibc, fmus } => {
+            validate::run(&fmus, &validate::Options { max_glibc }).map_err(anyhow::Error::msg)
+        }
         Cmd::List { json } => {
             list::print(json);
             Ok(())

@@ -3,25 +3,43 @@
 //! | check              | what                                                                 |
 //! |--------------------|----------------------------------------------------------------------|
 //! | `zip`              | the file opens as a zip archive, entry names are safe relative paths |
-//! | `layout`           | `modelDescription.xml`, `binaries/linux64/<id>.so`, `documentation/index.html` |
+//! | `layout`           | `modelDescription.xml`, a `binaries/<platform>/<id>.<so|dll|dylib>`, `documentation/index.html`; platform folders FMI 2.0 names (or `<arch>-<os>`) |
 //! | `xml`              | `modelDescription.xml` is UTF-8 and well-formed, root `fmiModelDescription` |
 //! | `fmi-version`      | `fmiVersion="2.0"`                                                   |
 //! | `guid`             | a non-empty `guid`                                                   |
 //! | `model-identifier` | a `<CoSimulation modelIdentifier>`, matching the binary (and the file name) |
 //! | `table`            | one of ours: the XML is what `to_xml(model_info(), same date)` writes |
 //! | `documentation`    | one of ours: `documentation/index.html` is `documentation_html()`    |
-//! | `symbols`          | the binary is a 64-bit ELF shared object whose exported (defined, global) dynamic symbols are exactly the 44 FMI 2.0 functions |
+//! | `binary`           | each binary has its folder's format (ELF / PE / Mach-O), word size and architecture, and is a shared library |
+//! | `symbols`          | each binary exports exactly the 44 FMI 2.0 functions (ELF dynamic symbols, PE export table, Mach-O exports less the `_`) |
+//! | `glibc`            | with `--max-glibc X.Y`: no ELF binary needs a `GLIBC_*` symbol version above X.Y |
 //! | `model-check`      | one of ours: `lv_model_description::check` on the table              |
 //! | `fmi-rs`           | fmi-rs parses the modelDescription and its `validate()` finds nothing |
+//!
+//! Each binary also gets a `note[binary]` line: its format, architecture, number of `fmi2*`
+//! exports and, for ELF, the highest glibc symbol version it needs (with the symbols that need
+//! it). Whether an FMU is meant to be portable is the caller's statement, `--max-glibc 2.17`
+//! (what `lvfmu build --portable` promises; the test command passes it): the archive carries no
+//! marker, so validation checks the binaries themselves, whoever built them.
 
-use crate::fmu_build::{binary_entry, known, DOCUMENTATION, MODEL_DESCRIPTION};
+use crate::binary::{self, GlibcVersion};
+use crate::fmu_build::{known, DOCUMENTATION, MODEL_DESCRIPTION};
+use crate::platform::{Format, Platform};
 use std::collections::BTreeSet;
 use std::fmt;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+pub use binary::symbol_diff;
 /// All 44 functions of the FMI 2.0 C API (one list for the whole project: lv-fmi2).
 pub use lv_fmi2::FMI2_FUNCTIONS;
+
+/// What `lvfmu validate` is asked to check beyond the always-on checks.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    /// Fail every ELF binary that needs a glibc symbol version above this (`--max-glibc`).
+    pub max_glibc: Option<GlibcVersion>,
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Level {
@@ -44,6 +62,10 @@ pub struct Report {
     /// The modelIdentifier, when the XML gave one.
     pub id: Option<String>,
     pub diags: Vec<Diag>,
+    /// One line per binary of the model identifier: entry, what it is, glibc needs.
+    pub notes: Vec<String>,
+    /// The highest glibc version per ELF binary entry (`None`: no versioned glibc symbol).
+    pub glibc: Vec<(String, Option<GlibcVersion>)>,
 }
 
 impl Report {
@@ -71,6 +93,9 @@ fn plural(n: usize, word: &str) -> String {
 impl fmt::Display for Report {
     /// rustc-style: `error[check]: message` / `  --> file`, then the summary line.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for n in &self.notes {
+            writeln!(f, "note[binary]: {n}")?;
+        }
         for d in &self.diags {
             let level = match d.level {
                 Level::Error => "error",
@@ -155,35 +180,16 @@ pub fn read_head(xml: &str) -> Result<XmlHead, String> {
 
 /// Names of the exported functions/data of a shared object: the defined, global (or weak),
 /// non-hidden entries of the ELF dynamic symbol table. `Err` if the bytes are not a 64-bit
-/// x86-64/aarch64 ELF shared object.
+/// ELF shared object ([`binary::inspect`] reads every format).
 pub fn exported_symbols(so: &[u8]) -> Result<BTreeSet<String>, String> {
-    use object::{Object, ObjectKind, ObjectSymbol, SymbolKind, SymbolScope};
-    let file = object::File::parse(so).map_err(|e| format!("not an object file: {e}"))?;
-    if file.format() != object::BinaryFormat::Elf || !file.is_64() {
-        return Err(format!("expected a 64-bit ELF shared object, got {:?} (64-bit: {})", file.format(), file.is_64()));
+    let info = binary::inspect(so)?;
+    if info.format != Some(Format::Elf) || !info.is_64 {
+        return Err(format!("expected a 64-bit ELF shared object, got {}", info.describe()));
     }
-    if file.kind() != ObjectKind::Dynamic {
-        return Err(format!("expected an ELF shared object (ET_DYN), got {:?}", file.kind()));
+    if info.kind != object::ObjectKind::Dynamic {
+        return Err(format!("expected an ELF shared object (ET_DYN), got {}", info.describe()));
     }
-    let mut names = BTreeSet::new();
-    for s in file.dynamic_symbols() {
-        if s.is_undefined() || !s.is_global() || s.scope() != SymbolScope::Dynamic {
-            continue;
-        }
-        if matches!(s.kind(), SymbolKind::Section | SymbolKind::File) {
-            continue;
-        }
-        let name = s.name().map_err(|e| format!("unreadable dynamic symbol name: {e}"))?;
-        names.insert(name.to_string());
-    }
-    Ok(names)
-}
-
-/// Missing and extra names of `exported` against [`FMI2_FUNCTIONS`].
-pub fn symbol_diff(exported: &BTreeSet<String>) -> (Vec<&'static str>, Vec<String>) {
-    let missing = FMI2_FUNCTIONS.iter().copied().filter(|f| !exported.contains(*f)).collect();
-    let extra = exported.iter().filter(|s| !FMI2_FUNCTIONS.contains(&s.as_str())).cloned().collect();
-    (missing, extra)
+    Ok(info.exports)
 }
 
 /// First line where two texts differ, for a readable `table` diagnostic.
@@ -222,9 +228,101 @@ fn read_entry(z: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Result<Vec<
     Ok(bytes)
 }
 
-/// Every check of the module doc on one `.fmu`.
+/// The `binaries/` entries of model identifier `id`: layout, binary, symbols, glibc (and a note
+/// per binary).
+fn check_binaries(
+    rep: &mut Report,
+    z: &mut zip::ZipArchive<std::fs::File>,
+    names: &BTreeSet<String>,
+    id: &str,
+    opts: &Options,
+) {
+    let mut found = 0usize;
+    let mut linux = 0usize;
+    for name in names.iter().filter(|n| n.starts_with("binaries/") && !n.ends_with('/')) {
+        let parts: Vec<&str> = name.split('/').collect();
+        let [_, folder, _] = parts.as_slice() else {
+            rep.warning("layout", format!("entry `{name}` is not binaries/<platform>/<file>"));
+            continue;
+        };
+        let platform = match Platform::parse(folder) {
+            Ok(p) => p,
+            Err(e) => {
+                rep.warning("layout", format!("entry `{name}`: {e}"));
+                continue;
+            }
+        };
+        if *name != platform.entry(id) {
+            rep.warning(
+                "layout",
+                format!("entry `{name}` is not the binary of modelIdentifier \"{id}\" (`{}`)", platform.entry(id)),
+            );
+            continue;
+        }
+        found += 1;
+        let info = match read_entry(z, name).and_then(|b| binary::inspect(&b)) {
+            Ok(i) => i,
+            Err(e) => {
+                rep.error("binary", format!("{name}: {e}"));
+                continue;
+            }
+        };
+        for p in binary::platform_problems(&info, platform) {
+            rep.error("binary", format!("{name}: {p}"));
+        }
+        if info.format == Some(platform.os.format()) {
+            for p in binary::symbol_problems(&info) {
+                rep.error("symbols", format!("{name}: {p}"));
+            }
+        }
+        let n_fmi = info.exports.iter().filter(|s| FMI2_FUNCTIONS.contains(&s.as_str())).count();
+        let mut note = format!("{name}: {}, {n_fmi} fmi2* exports", info.describe());
+        if let Some(g) = &info.glibc {
+            linux += 1;
+            let highest = g.highest().cloned();
+            match &highest {
+                Some(v) => {
+                    let syms: Vec<&String> = g.versions.get(v).map(|s| s.iter().take(4).collect()).unwrap_or_default();
+                    let more = g.versions.get(v).map_or(0, |s| s.len().saturating_sub(4));
+                    let more = if more > 0 { format!(" and {more} more") } else { String::new() };
+                    let list: Vec<&str> = syms.iter().map(|s| s.as_str()).collect();
+                    note.push_str(&format!(", highest GLIBC_{v} ({}{more})", list.join(", ")));
+                }
+                None => note.push_str(", no versioned glibc symbol"),
+            }
+            if let Some(max) = &opts.max_glibc {
+                let above = g.above(max);
+                if !above.is_empty() {
+                    let list: Vec<String> = above.iter().map(|(v, s)| format!("{s}@GLIBC_{v}")).collect();
+                    rep.error("glibc", format!("{name} needs glibc above {max}: {}", list.join(", ")));
+                }
+            }
+            rep.glibc.push((name.clone(), highest));
+        }
+        rep.notes.push(note);
+    }
+    if found == 0 {
+        rep.error(
+            "model-identifier",
+            format!(
+                "modelIdentifier \"{id}\" but no binary `binaries/<platform>/{id}.<so|dll|dylib>` for any platform"
+            ),
+        );
+    }
+    if let (Some(max), 0) = (&opts.max_glibc, linux) {
+        rep.warning("glibc", format!("--max-glibc {max}: no ELF binary of \"{id}\" to check"));
+    }
+}
+
+/// Every check of the module doc on one `.fmu`, without `--max-glibc`.
 pub fn validate_fmu(path: &Path) -> Report {
-    let mut rep = Report { path: path.to_path_buf(), id: None, diags: Vec::new() };
+    validate_fmu_with(path, &Options::default())
+}
+
+/// Every check of the module doc on one `.fmu`.
+pub fn validate_fmu_with(path: &Path, opts: &Options) -> Report {
+    let mut rep =
+        Report { path: path.to_path_buf(), id: None, diags: Vec::new(), notes: Vec::new(), glibc: Vec::new() };
 
     // zip
     let file = match std::fs::File::open(path) {
@@ -320,43 +418,7 @@ pub fn validate_fmu(path: &Path) -> Report {
         if path.file_stem().and_then(|s| s.to_str()) != Some(id) {
             rep.warning("model-identifier", format!("the file is not named after its modelIdentifier (`{id}.fmu`)"));
         }
-        let bin = binary_entry(id);
-        let so_names: Vec<&String> =
-            names.iter().filter(|n| n.starts_with("binaries/linux64/") && n.ends_with(".so")).collect();
-        for other in so_names.iter().filter(|n| ***n != bin) {
-            rep.warning("layout", format!("entry `{other}` is not the binary of modelIdentifier \"{id}\""));
-        }
-        if !names.contains(&bin) {
-            rep.error("model-identifier", format!("modelIdentifier \"{id}\" but no entry `{bin}`"));
-        } else {
-            // symbols
-            match read_entry(&mut z, &bin).and_then(|so| exported_symbols(&so)) {
-                Err(e) => rep.error("symbols", format!("{bin}: {e}")),
-                Ok(exported) => {
-                    let (missing, extra) = symbol_diff(&exported);
-                    if !missing.is_empty() {
-                        rep.error(
-                            "symbols",
-                            format!(
-                                "{bin}: {} of the 44 FMI 2.0 functions not exported: {}",
-                                missing.len(),
-                                missing.join(", ")
-                            ),
-                        );
-                    }
-                    if !extra.is_empty() {
-                        rep.error(
-                            "symbols",
-                            format!(
-                                "{bin}: {} exported symbols are not FMI 2.0 functions: {}",
-                                extra.len(),
-                                extra.join(", ")
-                            ),
-                        );
-                    }
-                }
-            }
-        }
+        check_binaries(&mut rep, &mut z, &names, id, opts);
     }
     if !names.contains(DOCUMENTATION) {
         let msg = format!("missing entry `{DOCUMENTATION}`");
@@ -411,14 +473,14 @@ pub fn validate_fmu(path: &Path) -> Report {
     rep
 }
 
-/// `lvfmu validate FMU…`: prints each report; `Err` when any FMU has an error.
-pub fn run(fmus: &[PathBuf]) -> Result<(), String> {
+/// `lvfmu validate [--max-glibc X.Y] FMU…`: prints each report; `Err` when any FMU has an error.
+pub fn run(fmus: &[PathBuf], opts: &Options) -> Result<(), String> {
     if fmus.is_empty() {
         return Err("no FMU given (usage: lvfmu validate FILE.fmu…)".to_string());
     }
     let mut failed = Vec::new();
     for f in fmus {
-        let rep = validate_fmu(f);
+        let rep = validate_fmu_with(f, opts);
         println!("{rep}");
         if rep.errors() > 0 {
             failed.push(f.display().to_string());

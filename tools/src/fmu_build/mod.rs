@@ -2,20 +2,31 @@
 //! `<out>/<modelIdentifier>.fmu`:
 //!
 //! ```text
-//! modelDescription.xml          lv_model_description::to_xml(model_info(), now, UTC)
-//! binaries/linux64/<id>.so      target/fmu-build/release/lib<id>.so
-//! documentation/index.html      documentation_html()
+//! modelDescription.xml              lv_model_description::to_xml(model_info(), now, UTC)
+//! binaries/<platform>/<id>.<ext>    the cdylib of this build (platform: the host, or linux64 with --portable)
+//! binaries/<other>/<id>.<ext>       --platform-binary: built elsewhere, checked (extra.rs)
+//! documentation/index.html          documentation_html()
 //! ```
 //!
 //! The XML and the documentation come from the FMU crates linked into `lvfmu` as plain rlibs
 //! (without `export`), so the table that wrote the XML is the table compiled into the binary.
+//! Every binary is checked with [`crate::binary::check`] before it is packaged (format and
+//! architecture of its platform folder, exactly the 44 `fmi2*` exports); a `--portable` binary
+//! also must need no glibc symbol version above 2.17.
 
+pub mod cargo;
+pub mod extra;
+
+pub use cargo::{Flavor, PORTABLE_TARGET};
+pub use extra::PlatformBinaryArg;
+
+use crate::binary;
+use crate::platform::Platform;
 use anyhow::{bail, Context, Result};
 use lv_model_description::to_xml;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// One FMU of the workspace (the registry's entry: package, model identifier = lib name =
 /// binary name, role, and the functions of its crate that give the packaged texts).
@@ -28,9 +39,10 @@ pub fn known(id: &str) -> Option<&'static KnownFmu> {
     lv_fmus::by_id(id)
 }
 
-/// Where a binary of an FMU lives in the archive (FMI 2.0, 64-bit Linux).
+/// Where the linux64 binary of an FMU lives in the archive (the platform of `--portable` and of
+/// a build on x86-64 Linux); [`Platform::entry`] for any platform.
 pub fn binary_entry(id: &str) -> String {
-    format!("binaries/linux64/{id}.so")
+    Platform::LINUX64.entry(id)
 }
 
 pub const MODEL_DESCRIPTION: &str = "modelDescription.xml";
@@ -83,31 +95,9 @@ pub fn now_utc() -> String {
     iso8601_utc(secs)
 }
 
-/// Runs `cargo build --release --features <pkg>/export -p <pkg>… --target-dir <target>`,
-/// cargo's output streamed through. Returns the directory holding the built `lib<id>.so`.
-fn cargo_build(root: &Path, fmus: &[&KnownFmu]) -> Result<PathBuf> {
-    let target = root.join("target").join("fmu-build");
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut cmd = Command::new(&cargo);
-    cmd.current_dir(root).arg("build").arg("--release").arg("--target-dir").arg(&target);
-    for f in fmus {
-        cmd.arg("-p").arg(f.package);
-    }
-    let features: Vec<String> = fmus.iter().map(|f| format!("{}/export", f.package)).collect();
-    cmd.arg("--features").arg(features.join(","));
-    let shown = format!("{cmd:?}");
-    eprintln!("running {shown}");
-    // stdout/stderr inherited: cargo's progress and diagnostics go straight to the user.
-    let status = cmd.status().with_context(|| format!("cannot run {}", Path::new(&cargo).display()))?;
-    if !status.success() {
-        bail!("{shown} failed ({status})");
-    }
-    Ok(target.join("release"))
-}
-
 /// Writes one `.fmu` (zip, deflate) atomically: a temporary file (named after this process, so
-/// concurrent builds do not collide) renamed into place.
-pub fn write_fmu(path: &Path, xml: &str, id: &str, so: &[u8], doc: &str) -> Result<()> {
+/// concurrent builds do not collide) renamed into place. `binaries`: (archive entry, bytes).
+pub fn write_fmu(path: &Path, xml: &str, binaries: &[(String, &[u8])], doc: &str) -> Result<()> {
     use zip::write::SimpleFileOptions;
     let tmp = path.with_extension(format!("fmu.{}.part", std::process::id()));
     let err = || format!("cannot write {}", tmp.display());
@@ -115,13 +105,11 @@ pub fn write_fmu(path: &Path, xml: &str, id: &str, so: &[u8], doc: &str) -> Resu
         let file = fs::File::create(&tmp).with_context(err)?;
         let mut z = zip::ZipWriter::new(file);
         let deflate = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-        let entries: [(String, &[u8], u32); 3] = [
-            (MODEL_DESCRIPTION.to_string(), xml.as_bytes(), 0o644),
-            (binary_entry(id), so, 0o755),
-            (DOCUMENTATION.to_string(), doc.as_bytes(), 0o644),
-        ];
+        let mut entries: Vec<(&str, &[u8], u32)> = vec![(MODEL_DESCRIPTION, xml.as_bytes(), 0o644)];
+        entries.extend(binaries.iter().map(|(name, bytes)| (name.as_str(), *bytes, 0o755)));
+        entries.push((DOCUMENTATION, doc.as_bytes(), 0o644));
         for (name, bytes, mode) in entries {
-            z.start_file(&name, deflate.unix_permissions(mode)).with_context(err)?;
+            z.start_file(name, deflate.unix_permissions(mode)).with_context(err)?;
             z.write_all(bytes).with_context(err)?;
         }
         z.finish().with_context(err)?;
@@ -134,12 +122,47 @@ pub fn write_fmu(path: &Path, xml: &str, id: &str, so: &[u8], doc: &str) -> Resu
     r
 }
 
-/// `lvfmu build [--out DIR]`: every FMU of [`KNOWN`]. Returns the written paths.
+/// What `lvfmu build` does (its command-line arguments).
+#[derive(Debug, Clone, Default)]
+pub struct BuildOptions {
+    /// Output directory (default `<workspace>/target/fmu`).
+    pub out: Option<PathBuf>,
+    /// Build for x86_64-unknown-linux-gnu.2.17 with cargo-zigbuild (binaries/linux64).
+    pub portable: bool,
+    /// Only these FMUs (model identifiers); empty: every FMU of the registry.
+    pub only: Vec<String>,
+    /// Binaries built elsewhere, for other platform folders.
+    pub platform_binaries: Vec<PlatformBinaryArg>,
+}
+
+/// `lvfmu build [--out DIR]`: every FMU of [`KNOWN`] for the build host. Returns the written
+/// paths.
 pub fn build(out: Option<PathBuf>) -> Result<Vec<PathBuf>> {
+    build_with(&BuildOptions { out, ..BuildOptions::default() })
+}
+
+/// The FMUs `--only` selects (all when empty), in registry order.
+fn select(only: &[String]) -> Result<Vec<&'static KnownFmu>> {
+    for id in only {
+        if known(id).is_none() {
+            let ids: Vec<&str> = KNOWN.iter().map(|f| f.id).collect();
+            bail!("--only {id}: no such FMU (known: {})", ids.join(", "));
+        }
+    }
+    Ok(KNOWN.iter().filter(|f| only.is_empty() || only.iter().any(|o| o == f.id)).collect())
+}
+
+/// `lvfmu build [--portable] [--only ID]… [--platform-binary [ID:]PLATFORM=PATH]… [--out DIR]`.
+/// Returns the written paths.
+pub fn build_with(o: &BuildOptions) -> Result<Vec<PathBuf>> {
     let root = workspace_root()?;
-    let out = out.unwrap_or_else(|| root.join("target").join("fmu"));
-    let fmus: Vec<&KnownFmu> = KNOWN.iter().collect();
-    let release = cargo_build(&root, &fmus)?;
+    let out = o.out.clone().unwrap_or_else(|| root.join("target").join("fmu"));
+    let fmus = select(&o.only)?;
+    let flavor = if o.portable { Flavor::Portable } else { Flavor::Plain };
+    let platform = flavor.platform()?;
+    // The binaries from elsewhere are checked before the (long) build.
+    let mut extras = extra::resolve(&o.platform_binaries, &fmus, platform)?;
+    let release = cargo::build(&root, &fmus, flavor)?;
     fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let date = now_utc();
     let mut written = Vec::new();
@@ -153,22 +176,59 @@ pub fn build(out: Option<PathBuf>) -> Result<Vec<PathBuf>> {
                 f.id
             );
         }
-        let so_path = release.join(format!("lib{}.so", f.id));
+        let so_path = release.join(platform.os.cargo_cdylib_name(f.id));
         let so = fs::read(&so_path).with_context(|| format!("cannot read {}", so_path.display()))?;
+        let built = binary::check(&so, platform).map_err(|problems| {
+            anyhow::anyhow!(
+                "{}: not a valid {platform} FMU binary:\n  - {}",
+                so_path.display(),
+                problems.join("\n  - ")
+            )
+        })?;
+        if flavor == Flavor::Portable {
+            check_glibc(&so_path, &built, &cargo::glibc_baseline())?;
+        }
+        let mut binaries: Vec<(String, &[u8])> = vec![(platform.entry(f.id), &so)];
+        let extra = extras.remove(f.id).unwrap_or_default();
+        binaries.extend(extra.iter().map(|e| (e.platform.entry(f.id), e.bytes.as_slice())));
         let xml = to_xml(info, &date);
         let doc = (f.documentation_html)();
         let path = out.join(format!("{}.fmu", f.id));
-        write_fmu(&path, &xml, f.id, &so, &doc)?;
+        write_fmu(&path, &xml, &binaries, &doc)?;
         println!(
-            "wrote {} ({} variables, guid {}, {} KiB binary)",
+            "wrote {} ({} variables, guid {}, {} {} KiB{})",
             path.display(),
             info.variables.len(),
             lv_model_description::token(info),
-            so.len() / 1024
+            platform.entry(f.id),
+            so.len() / 1024,
+            built.glibc_summary().map(|g| format!(", {g}")).unwrap_or_default()
         );
+        for e in &extra {
+            println!(
+                "  + {} from {} ({}, {} KiB)",
+                e.platform.entry(f.id),
+                e.source.display(),
+                e.info.describe(),
+                e.bytes.len() / 1024
+            );
+        }
         written.push(path);
     }
     Ok(written)
+}
+
+/// Refuses a binary that needs a glibc symbol version above `max`, naming the symbols.
+pub fn check_glibc(path: &Path, info: &binary::BinaryInfo, max: &binary::GlibcVersion) -> Result<()> {
+    let Some(g) = &info.glibc else {
+        bail!("{}: no ELF version information read", path.display());
+    };
+    let above = g.above(max);
+    if !above.is_empty() {
+        let list: Vec<String> = above.iter().map(|(v, s)| format!("{s}@GLIBC_{v}")).collect();
+        bail!("{}: needs glibc above {max}: {}", path.display(), list.join(", "));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
