@@ -170,7 +170,12 @@ fn elf_exports(file: &object::File<'_>) -> Result<BTreeSet<String>, String> {
     Ok(names)
 }
 
-/// The PE export table / the Mach-O exports (their C names start with `_`).
+/// Symbols a Mach-O linker defines and exports in every dylib (the image header, the DSO
+/// handle): not the library's own exports, so they are not counted (raw names, with `_`).
+pub const MACHO_LINKER_SYMBOLS: [&str; 3] = ["__mh_dylib_header", "__mh_bundle_header", "___dso_handle"];
+
+/// The PE export table / the Mach-O exports (their C names start with `_`; the
+/// [`MACHO_LINKER_SYMBOLS`] left out).
 fn export_table(file: &object::File<'_>, strip_underscore: bool) -> Result<BTreeSet<String>, String> {
     let exports = file.exports().map_err(|e| format!("unreadable export table: {e}"))?;
     let mut names = BTreeSet::new();
@@ -181,6 +186,9 @@ fn export_table(file: &object::File<'_>, strip_underscore: bool) -> Result<BTree
             object::read::NameOrOrdinal::Name(n) => String::from_utf8_lossy(n).into_owned(),
             object::read::NameOrOrdinal::Ordinal(o) => format!("#ordinal {o}"),
         };
+        if strip_underscore && MACHO_LINKER_SYMBOLS.contains(&name.as_str()) {
+            continue;
+        }
         let name = match (strip_underscore, name.strip_prefix('_')) {
             (true, Some(stripped)) => stripped.to_string(),
             _ => name,

@@ -125,18 +125,38 @@ fn output_of(program: &OsString, args: &[&str], dir: &Path) -> Result<String, St
     }
 }
 
-/// Looks for the portable build's tools as cargo-zigbuild does: `cargo zigbuild --version`;
+/// Looks for the portable build's tools as cargo and cargo-zigbuild do: `cargo-zigbuild` in
+/// `$CARGO_HOME/bin` or on PATH;
 /// zig as `$CARGO_ZIGBUILD_PYTHON_PATH -m ziglang` (default `python3`, the pip package) or
 /// `$CARGO_ZIGBUILD_ZIG_PATH` (default `zig`); the Rust standard library of
 /// x86_64-unknown-linux-gnu under `rustc --print target-libdir`.
 pub fn probe_portable_tools(root: &Path) -> ToolProbe {
-    let zigbuild = output_of(&cargo(), &["zigbuild", "--version"], root).and_then(|v| {
-        if v.starts_with("cargo-zigbuild") {
-            Ok(v)
-        } else {
-            Err(format!("`cargo zigbuild --version` printed `{v}`, not cargo-zigbuild's version"))
+    // `cargo zigbuild` runs `cargo-zigbuild` from $CARGO_HOME/bin or PATH (the subcommand
+    // itself refuses `--version`; the binary answers it).
+    let cargo_home = std::env::var_os("CARGO_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")));
+    let mut candidates: Vec<OsString> = Vec::new();
+    if let Some(h) = cargo_home {
+        let exe = h.join("bin").join(format!("cargo-zigbuild{}", std::env::consts::EXE_SUFFIX));
+        if exe.is_file() {
+            candidates.push(exe.into_os_string());
         }
-    });
+    }
+    candidates.push("cargo-zigbuild".into());
+    let mut tried = Vec::new();
+    let mut zigbuild = Err(String::new());
+    for c in &candidates {
+        match output_of(c, &["--version"], root) {
+            Ok(v) if v.starts_with("cargo-zigbuild") => {
+                zigbuild = Ok(v);
+                break;
+            }
+            Ok(v) => tried.push(format!("`{} --version` printed `{v}`", Path::new(c).display())),
+            Err(e) => tried.push(e),
+        }
+    }
+    let zigbuild = zigbuild.map_err(|_| tried.join("; "));
     let python = std::env::var_os("CARGO_ZIGBUILD_PYTHON_PATH").unwrap_or_else(|| "python3".into());
     let zig_bin = std::env::var_os("CARGO_ZIGBUILD_ZIG_PATH").unwrap_or_else(|| "zig".into());
     let zig = match output_of(&python, &["-m", "ziglang", "version"], root) {
