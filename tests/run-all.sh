@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The one test command (README "Run the tests"): installs what the tests need on a fresh
 # machine, then runs every test: Rust unit/integration tests, the CLI end to end, the FMU
-# packaging and validation, and the Python (fmpy) tests in a venv with pinned packages.
+# packaging and validation, the portable (glibc 2.17) FMUs and the merge of foreign-platform
+# binaries, and the Python (fmpy, libcosimpy, ecospy) tests on the portable FMUs in a venv with
+# pinned packages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -28,7 +30,19 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
+# zig for `lvfmu build --portable` (cargo-zigbuild runs `python3 -m ziglang`) and for the stub
+# binaries of tools/tests/platforms.rs.
+.venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-portable.txt
 export PATH="$root/.venv/bin:$PATH"
+
+# cargo-zigbuild (the portable FMUs: x86_64-unknown-linux-gnu.2.17), from crates.io, when
+# cargo cannot find it already ($CARGO_HOME/bin or PATH). About 2 min on 2 cores.
+cargo_home=${CARGO_HOME:-$HOME/.cargo}
+if ! command -v cargo-zigbuild >/dev/null && [ ! -x "$cargo_home/bin/cargo-zigbuild" ]; then
+  SECONDS=0
+  cargo install cargo-zigbuild --version 0.24.1 --locked
+  echo "cargo-zigbuild installed in ${SECONDS} s"
+fi
 
 echo "== cargo fmt, cargo build, FMU packaging, cargo test, clippy"
 cargo fmt --all --check
@@ -69,7 +83,28 @@ done
 echo "== valgrind: 1,000 instantiate/run/free cycles, 0 bytes definitely lost"
 bash tests/valgrind.sh
 
-echo "== Python: modelDescription and glue checks, fmpy tests"
+echo "== portable FMUs (glibc 2.17, cargo-zigbuild): build, glibc baseline, merge tests"
+# The FMUs handed to users: binaries/linux64 built for x86_64-unknown-linux-gnu.2.17.
+SECONDS=0
+./target/release/lvfmu build --portable --out target/fmu-portable-fmus
+echo "portable build ${SECONDS} s"
+# Every binary's highest GLIBC symbol version (printed), none above 2.17.
+./target/release/lvfmu validate --max-glibc 2.17 target/fmu-portable-fmus/*.fmu
+# The dlopen suites on the portable binaries (the plain ones ran in cargo test above).
+portable_so="$root/target/fmu-portable/x86_64-unknown-linux-gnu/release"
+LV_FMU_BINARY_DIR="$portable_so" LVFMU_SO_DIR="$portable_so" \
+  cargo test --workspace --release -q --test conformance --test threads_so -- --nocapture 2>&1 \
+  | tee "$out/portable-so.log" | grep -E "identical to the glue|bit-identical|test result"
+[ "$(grep -c "fmu-portable/.*identical to the glue" "$out/portable-so.log")" = "$(wc -l <<<"$ids")" ] \
+  || { echo "the conformance suite did not load every portable binary" >&2; exit 1; }
+# Several platforms in one FMU (zig-built PE / Mach-O / aarch64 / i386 stubs), the portable
+# FMUs against the plain ones (tools/tests/platforms.rs, its zig-dependent tests).
+# (--workspace, as `cargo test --workspace` above: the same feature set, nothing rebuilt.)
+cargo test --workspace --release --test platforms -- --ignored
+
+echo "== Python: modelDescription and glue checks, fmpy / libcosimpy / ecospy tests on the portable FMUs"
 python modelDescription/tests/validate_xml.py
 python fmi2/tests/fmpy_e2e.py
-LVFMU_FMU_DIR="$root/target/fmu" python -m pytest -q tests/python
+# The whole suite runs on the portable FMUs only (the binaries users receive); the plain ones
+# are covered by the Rust suites above (fmi-rs, dlopen conformance, threads, valgrind).
+LVFMU_FMU_DIR="$root/target/fmu-portable-fmus" python -m pytest -q tests/python
