@@ -22,9 +22,11 @@
 //! (what `lvfmu build --portable` promises; the test command passes it): the archive carries no
 //! marker, so validation checks the binaries themselves, whoever built them.
 
+mod binaries;
+
 use crate::binary::{self, GlibcVersion};
 use crate::fmu_build::{known, DOCUMENTATION, MODEL_DESCRIPTION};
-use crate::platform::{Format, Platform};
+use crate::platform::Format;
 use std::collections::BTreeSet;
 use std::fmt;
 use std::io::Read;
@@ -221,97 +223,11 @@ fn first_difference(got: &str, want: &str) -> String {
     "the texts differ in line endings only".to_string()
 }
 
-fn read_entry(z: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Result<Vec<u8>, String> {
+pub(crate) fn read_entry(z: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Result<Vec<u8>, String> {
     let mut f = z.by_name(name).map_err(|e| format!("cannot open entry {name}: {e}"))?;
     let mut bytes = Vec::new();
     f.read_to_end(&mut bytes).map_err(|e| format!("cannot read entry {name}: {e}"))?;
     Ok(bytes)
-}
-
-/// The `binaries/` entries of model identifier `id`: layout, binary, symbols, glibc (and a note
-/// per binary).
-fn check_binaries(
-    rep: &mut Report,
-    z: &mut zip::ZipArchive<std::fs::File>,
-    names: &BTreeSet<String>,
-    id: &str,
-    opts: &Options,
-) {
-    let mut found = 0usize;
-    let mut linux = 0usize;
-    for name in names.iter().filter(|n| n.starts_with("binaries/") && !n.ends_with('/')) {
-        let parts: Vec<&str> = name.split('/').collect();
-        let [_, folder, _] = parts.as_slice() else {
-            rep.warning("layout", format!("entry `{name}` is not binaries/<platform>/<file>"));
-            continue;
-        };
-        let platform = match Platform::parse(folder) {
-            Ok(p) => p,
-            Err(e) => {
-                rep.warning("layout", format!("entry `{name}`: {e}"));
-                continue;
-            }
-        };
-        if *name != platform.entry(id) {
-            rep.warning(
-                "layout",
-                format!("entry `{name}` is not the binary of modelIdentifier \"{id}\" (`{}`)", platform.entry(id)),
-            );
-            continue;
-        }
-        found += 1;
-        let info = match read_entry(z, name).and_then(|b| binary::inspect(&b)) {
-            Ok(i) => i,
-            Err(e) => {
-                rep.error("binary", format!("{name}: {e}"));
-                continue;
-            }
-        };
-        for p in binary::platform_problems(&info, platform) {
-            rep.error("binary", format!("{name}: {p}"));
-        }
-        if info.format == Some(platform.os.format()) {
-            for p in binary::symbol_problems(&info) {
-                rep.error("symbols", format!("{name}: {p}"));
-            }
-        }
-        let n_fmi = info.exports.iter().filter(|s| FMI2_FUNCTIONS.contains(&s.as_str())).count();
-        let mut note = format!("{name}: {}, {n_fmi} fmi2* exports", info.describe());
-        if let Some(g) = &info.glibc {
-            linux += 1;
-            let highest = g.highest().cloned();
-            match &highest {
-                Some(v) => {
-                    let syms: Vec<&String> = g.versions.get(v).map(|s| s.iter().take(4).collect()).unwrap_or_default();
-                    let more = g.versions.get(v).map_or(0, |s| s.len().saturating_sub(4));
-                    let more = if more > 0 { format!(" and {more} more") } else { String::new() };
-                    let list: Vec<&str> = syms.iter().map(|s| s.as_str()).collect();
-                    note.push_str(&format!(", highest GLIBC_{v} ({}{more})", list.join(", ")));
-                }
-                None => note.push_str(", no versioned glibc symbol"),
-            }
-            if let Some(max) = &opts.max_glibc {
-                let above = g.above(max);
-                if !above.is_empty() {
-                    let list: Vec<String> = above.iter().map(|(v, s)| format!("{s}@GLIBC_{v}")).collect();
-                    rep.error("glibc", format!("{name} needs glibc above {max}: {}", list.join(", ")));
-                }
-            }
-            rep.glibc.push((name.clone(), highest));
-        }
-        rep.notes.push(note);
-    }
-    if found == 0 {
-        rep.error(
-            "model-identifier",
-            format!(
-                "modelIdentifier \"{id}\" but no binary `binaries/<platform>/{id}.<so|dll|dylib>` for any platform"
-            ),
-        );
-    }
-    if let (Some(max), 0) = (&opts.max_glibc, linux) {
-        rep.warning("glibc", format!("--max-glibc {max}: no ELF binary of \"{id}\" to check"));
-    }
 }
 
 /// Every check of the module doc on one `.fmu`, without `--max-glibc`.
@@ -418,7 +334,7 @@ pub fn validate_fmu_with(path: &Path, opts: &Options) -> Report {
         if path.file_stem().and_then(|s| s.to_str()) != Some(id) {
             rep.warning("model-identifier", format!("the file is not named after its modelIdentifier (`{id}.fmu`)"));
         }
-        check_binaries(&mut rep, &mut z, &names, id, opts);
+        binaries::check(&mut rep, &mut z, &names, id, opts);
     }
     if !names.contains(DOCUMENTATION) {
         let msg = format!("missing entry `{DOCUMENTATION}`");
