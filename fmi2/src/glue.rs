@@ -356,6 +356,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
                 inst.dirty = false;
                 inst.sync_time();
                 inst.trace(|| format!("{f}: initialized at t = {start}"));
+                inst.flush_model_log();
                 OK
             }
             Err(e) => inst.fail(&format!("{f}: {e}")),
@@ -1049,6 +1050,7 @@ pub unsafe fn do_step<M: Model>(
                 inst.last_step_status = OK;
                 inst.dirty = false;
                 inst.sync_time();
+                inst.flush_model_log();
                 OK
             }
             Err(e) => {

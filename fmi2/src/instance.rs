@@ -442,6 +442,13 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// Logs the model's pending messages ([`Model::take_log`]) with status fmi2OK.
+    pub(crate) fn flush_model_log(&mut self) {
+        for (category, message) in self.model.take_log() {
+            self.log(fmi2Status::fmi2OK, category, &message);
+        }
+    }
+
     /// Logs `message` as an error and returns fmi2Error.
     pub fn error(&self, message: &str) -> fmi2Status {
         self.log(fmi2Status::fmi2Error, CAT_ERROR, message);

@@ -186,6 +186,14 @@ pub trait Model: Sized + Clone + Send + 'static {
         ModelError::check(values.var(vr)?, value)
     }
 
+    /// Messages the model wants logged after a successful `initialize` (at
+    /// fmi2ExitInitializationMode) or `do_step`: `(category, text)`, logged with status fmi2OK
+    /// when that category (or `logAll`) is on; the category must be one of
+    /// [`ModelInfo::log_categories`]. Drained by the glue. Default: none.
+    fn take_log(&mut self) -> Vec<(&'static str, String)> {
+        Vec::new()
+    }
+
     /// Internal state, for fmi2GetFMUstate and serialization (plain numbers). Default: none
     /// (a model without internal state).
     fn state(&self) -> Vec<f64> {

@@ -39,21 +39,44 @@ macro_rules! fmu_list {
         $crate::$callback! { ( $($args)* )
             "lv_plant", "lv-plant-fmu", lv_plant::PlantFmu, Plant,
                 |run, _, _| lv_plant::parameters_for(&run.plant, &run.x0);
+            // The case study flies the paper's gains (kp, kd rounded as section 5.1 does; the κ of
+            // its variant; the sampled set of `Gains`): manual gains (`gains` = 1).
             "lv_pd", "lv-pd-fmu", lv_pd::PdFmu, Autopilot(Pd),
-                |_, gains, _| vec![("kp", gains.pd.kp), ("kd", gains.pd.kd)];
+                |_, gains, _| vec![("gains", 1.0), ("kp_manual", gains.pd.kp), ("kd_manual", gains.pd.kd)];
             "lv_backstepping", "lv-backstepping-fmu", lv_backstepping::BacksteppingFmu, Autopilot(Backstepping),
-                |run, gains, gain_set| vec![
-                    ("kp", gains.pd.kp),
-                    ("kd", gains.pd.kd),
-                    ("delta_max", run.plant.vehicle.delta_max),
-                    ("gain_set", if gain_set == GainSet::Sampled { 0.0 } else { 1.0 }),
-                ];
+                |run, gains, gain_set| {
+                    let mut p = vec![
+                        ("gains", 1.0),
+                        ("kp_manual", gains.pd.kp),
+                        ("kd_manual", gains.pd.kd),
+                        ("kappa_sampled_manual_1", gains.sampled.kappa[0]),
+                        ("delta_max", run.plant.vehicle.delta_max),
+                        ("gain_set", if gain_set == GainSet::Sampled { 0.0 } else { 1.0 }),
+                    ];
+                    p.extend($crate::KAPPA_MANUAL.iter().copied().zip(gains.kappa.kappa));
+                    p
+                };
             // The adaptive PD keeps its defaults, which are the case study's design.
             "lv_adaptive_pd", "lv-adaptive-pd-fmu", lv_adaptive_pd::AdaptivePdFmu, Autopilot(AdaptivePd),
                 |_, _, _| Vec::new();
         }
     };
 }
+
+/// The names of the backstepping FMU's manual κ1..κ10.
+#[doc(hidden)]
+pub const KAPPA_MANUAL: [&str; 10] = [
+    "kappa_manual_1",
+    "kappa_manual_2",
+    "kappa_manual_3",
+    "kappa_manual_4",
+    "kappa_manual_5",
+    "kappa_manual_6",
+    "kappa_manual_7",
+    "kappa_manual_8",
+    "kappa_manual_9",
+    "kappa_manual_10",
+];
 
 /// What an FMU is in the case study's loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

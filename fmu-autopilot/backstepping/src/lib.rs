@@ -4,68 +4,140 @@
 //! one variable table ([`model_info`]). Memory-less: `delta_c` = −κ(y) is a direct feedthrough
 //! of the inputs θ, q, Δ, θc.
 //!
-//! Two gain sets, selected by the Integer parameter `gain_set`:
-//! - 0 (default), the **sampled** set of [`design_sampled`] for a communication step h = 10 ms
-//!   (κ(y) = κ1·y): what works when a master holds Δc over each communication step;
-//! - 1, the **paper** κ1..κ10 of the synthesis of section 4.3 / Appendices A-D
-//!   ([`Gains::case_study`] with [`Variant::Paper`], up to 1e98). They need continuous time:
-//!   with Δc held over a step the loop blows up. κ(y) is about 1e96 already at |y| = 1 and
-//!   overflows to infinity beyond |y| ≈ 1e21 — a non-finite Δc is refused (fmi2Error) rather
-//!   than returned.
+//! **Designed gains.** The FMU designs its gains for the user's uncertainty box (parameters
+//! `G_min`, `G_max`, `tau_a_min`, `tau_a_max`, `delta_max`, `zeta_min`, `omega_min`,
+//! `theta_err_max`; defaults: the paper's box) with the reference crate:
+//! - at `fmi2ExitInitializationMode`: Eq 59 → `kp`, `kd` (exact, not rounded); the κ synthesis
+//!   of section 4.3 / Appendices A-D ([`synthesize`], variant `paper`) → `kappa_1..kappa_10`;
+//!   a provisional sampled set for h = [`H_PROVISIONAL`] (the DefaultExperiment step: it gives
+//!   `delta_c` at the start time);
+//! - at the **first `fmi2DoStep`**: the sampled-loop set ([`design_sampled_for`]) for the
+//!   communication step h actually used → `kappa_sampled_1`, `h_design`, `rho_sampled`;
+//! - **step-change policy**: a later step h ≤ `h_design` keeps the set (a set designed for a
+//!   step stays safe for shorter ones: κ̄ = coth(h/(2τ̲a))/B̄ grows as h shrinks); a later step
+//!   h > `h_design` (by more than 1e-9 relative) re-designs for it (logged). A step outside
+//!   [1e-4, 0.05] s is refused (fmi2Error) while the sampled set is in use.
+//!
+//! The computed gains are `calculatedParameter`s (the gains in effect, readable by the master).
+//! With `gains` = 1 (manual) they are copied from `kp_manual`, `kd_manual`, `kappa_manual_i`,
+//! `kappa_sampled_manual_1` (tunable) instead, and no design runs.
+//!
+//! Two gain sets, selected by the Integer parameter `gain_set`: 0 (default), the **sampled**
+//! set κ(y) = κ1·y; 1, the **paper** κ1..κ10 (up to 1e98), which need continuous time: with Δc
+//! held over a step the loop blows up, κ(y) is about 1e96 already at |y| = 1 and overflows beyond
+//! |y| ≈ 1e21 — a non-finite Δc is refused (fmi2Error) rather than returned.
 //!
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmi2::{Model, ModelError, Values};
-use lv_model_description::{units, ModelInfo};
+use lv_model_description::{units, LogCategory, ModelInfo, Variability, STANDARD_LOG_CATEGORIES};
 use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::Gains;
-use lv_reference::design::sampled::{design_sampled, SampledDesign};
-use lv_reference::design::Variant;
-use std::f64::consts::FRAC_PI_2;
+use lv_reference::design::backstepping::KappaInputs;
+use lv_reference::design::pd::{design_pd, PdSpecs};
+use lv_reference::design::sampled::{check_domain, design_sampled_for, SampledDesign, H_DOMAIN};
+use lv_reference::design::{synthesize, Variant};
+use lv_reference::params::Interval;
+use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::OnceLock;
 
-/// Communication step the sampled gain set is designed for, s.
-pub const SAMPLED_H: f64 = 0.01;
-/// Safety factor of the sampled design.
+/// The communication step of the provisional sampled set (before the first `fmi2DoStep`) and of
+/// the DefaultExperiment, s.
+pub const H_PROVISIONAL: f64 = 0.01;
+/// Safety factor of the sampled design (κ1 ≤ margin · κ̄).
 pub const SAMPLED_MARGIN: f64 = 0.8;
+/// The log category of the design messages.
+pub const LOG_INFO: &str = "logInfo";
 
-/// The case study's gains and the sampled-loop design (computed once).
-pub struct Designs {
+static LOG_CATEGORIES: [LogCategory; 4] = [
+    STANDARD_LOG_CATEGORIES[0],
+    STANDARD_LOG_CATEGORIES[1],
+    STANDARD_LOG_CATEGORIES[2],
+    LogCategory {
+        name: LOG_INFO,
+        description: "Information: the gain designs (at fmi2ExitInitializationMode and at the first fmi2DoStep)",
+    },
+];
+
+/// The paper's box (the defaults of the design parameters) and the case study's gains.
+pub struct Defaults {
+    /// The case study's gains (kp = 0.43, kd = 0.99, paper κ): the start values of the manual gains.
     pub gains: Gains,
-    pub sampled: SampledDesign,
+    pub specs: PdSpecs,
+    /// G ∈ [1.13, 4.05] s⁻² (as printed), τa ∈ [2.25, 2.75] s, Δ̄ = 10 deg.
+    pub g: Interval,
+    pub tau_a: Interval,
+    pub delta_max: f64,
+    /// The designs on the default box (what the FMU computes with default parameters).
+    pub designed: Design,
 }
 
-pub fn designs() -> &'static Designs {
-    static D: OnceLock<Designs> = OnceLock::new();
+pub fn defaults() -> &'static Defaults {
+    static D: OnceLock<Defaults> = OnceLock::new();
     D.get_or_init(|| {
         let gains = Gains::case_study(Variant::Paper);
-        let i = &gains.kappa.inputs;
-        let sampled = design_sampled(gains.pd.kp, gains.pd.kd, i.g, i.tau_a, SAMPLED_H, SAMPLED_MARGIN);
-        Designs { gains, sampled }
+        let i = gains.kappa.inputs;
+        let specs = PdSpecs::case_study();
+        let designed = Design::new(&specs, i.g, i.tau_a, i.delta_max, PI).unwrap_or_else(|_| Design::nan());
+        Defaults { specs, g: i.g, tau_a: i.tau_a, delta_max: i.delta_max, designed, gains }
     })
 }
 
-static UNITS: [lv_model_description::UnitDef; 3] = [units::RAD, units::RAD_PER_S, units::S];
+/// The gains designed for one box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Design {
+    pub kp: f64,
+    pub kd: f64,
+    pub kappa: [f64; 10],
+    /// The sampled set for [`H_PROVISIONAL`].
+    pub sampled: SampledDesign,
+}
 
-/// Description of κi (i = 1..10), the paper's gains of Eq 54.
+impl Design {
+    /// Eq 59, the κ synthesis (variant `paper`) and the provisional sampled set.
+    pub fn new(specs: &PdSpecs, g: Interval, tau_a: Interval, delta_max: f64, theta_max: f64) -> Result<Self, String> {
+        let pd = design_pd(specs, g);
+        let k = synthesize(&KappaInputs { kp: pd.kp, kd: pd.kd, g, tau_a, delta_max }, Variant::Paper);
+        if let Some(i) = k.kappa.iter().position(|x| !x.is_finite() || *x < 0.0) {
+            return Err(format!(
+                "the κ synthesis (Appendices A-D) gives kappa_{} = {} for this box: not a finite gain ≥ 0",
+                i + 1,
+                k.kappa[i]
+            ));
+        }
+        let sampled = design_sampled_for(pd.kp, pd.kd, g, tau_a, H_PROVISIONAL, SAMPLED_MARGIN, theta_max);
+        Ok(Design { kp: pd.kp, kd: pd.kd, kappa: k.kappa, sampled })
+    }
+    fn nan() -> Self {
+        let s = design_sampled_for(0.43, 0.99, Interval::new(1.0, 1.0), Interval::new(1.0, 1.0), 0.01, 0.8, PI);
+        Design { kp: f64::NAN, kd: f64::NAN, kappa: [f64::NAN; 10], sampled: s }
+    }
+}
+
+static UNITS: [lv_model_description::UnitDef; 4] = [units::RAD, units::RAD_PER_S, units::S, units::PER_S2];
+
 fn kappa_doc(i: usize) -> String {
-    let inp = &designs().gains.kappa.inputs;
+    let d = &defaults().designed;
     format!(
-        "κ{} of Eq 54 for gain_set = 1, ≥ 0: the paper variant of the synthesis (section 4.3, Appendices A-D; \
-         kp = {}, kd = {}, G in [{}, {}], τa in [{}, {}] s). Continuous time only: with a sample-and-hold master \
-         the loop blows up",
-        i, inp.kp, inp.kd, inp.g.lo, inp.g.hi, inp.tau_a.lo, inp.tau_a.hi
+        "κ{i} of Eq 54 in effect for gain_set = 1: the κ synthesis (section 4.3, Appendices A-D, variant paper) on \
+         the box and the designed kp, kd (gains = 0; default box: {:.6e}), or kappa_manual_{i} (gains = 1). \
+         Continuous time only: with a sample-and-hold master the loop blows up",
+        d.kappa[i - 1]
     )
 }
 
+fn kappa_manual_doc(i: usize) -> String {
+    let k = defaults().gains.kappa.kappa[i - 1];
+    format!("κ{i} taken as given when gains = 1 (manual), ≥ 0; default: the case study's κ{i} = {k:.6e}")
+}
+
 lv_fmi2::variables! {
-    /// The backstepping autopilot's variables (every gain computed).
+    /// The backstepping autopilot's variables (every start value computed).
     fn variables() {
-        let d = designs();
-        let g = &d.gains;
-        let s = &d.sampled;
-        let inp = &g.kappa.inputs;
+        let d = defaults();
+        let s = &d.designed.sampled;
+        let cs = &d.gains;
     }
     independent {
         time: f64 = 0 => independent("Simulation time").unit("s"),
@@ -86,23 +158,10 @@ lv_fmi2::variables! {
         y: f64 = 11 => output("y = (1 + Θ̃² + Q²)²·(Δ + arcsin σ(kp Θ̃ + kd Q)) (Eq 55; = (Δ − v*)/β* of Eqs 34, 47)"),
     }
     parameters Params {
-        kp: f64 = 20 => tunable(
-            g.pd.kp,
-            format!("kp of v* (Eq 34), > 0; default: the PD design (Eq 59, rounded) = {}", g.pd.kp),
-        )
-        .min(0.0)
-        .check(|x| x > 0.0, "{name} > 0"),
-        kd: f64 = 21 => tunable(
-            g.pd.kd,
-            format!("kd of v* (Eq 34), > 0; default: the PD design (Eq 59, rounded) = {}", g.pd.kd),
-        )
-        .min(0.0)
-        .unit("s")
-        .check(|x| x > 0.0, "{name} > 0 s"),
         delta_max: f64 = 22 => fixed(
-            inp.delta_max,
-            "Deflection limit Δ̄ entering σ (Eq 35), 0 < delta_max < π/2 (both ends excluded); must be the plant's \
-             delta_max; section 5: 10 deg",
+            d.delta_max,
+            "Deflection limit Δ̄ entering σ (Eq 35) and the κ synthesis, 0 < delta_max < π/2 (both ends excluded); \
+             must be the plant's delta_max; section 5: 10 deg",
         )
         .range(0.0, FRAC_PI_2)
         .unit("rad")
@@ -110,122 +169,405 @@ lv_fmi2::variables! {
         .check(|x| x > 0.0 && x < FRAC_PI_2, "0 < {name} < pi/2 rad (both ends excluded)"),
         gain_set: i32 = 23 => tunable(
             0.0,
-            "Which κ the law uses: 0 = sampled set (κ(y) = kappa_sampled_1·y, designed for communication steps \
-             ≤ 10 ms; default), 1 = the paper's κ1..κ10 (kappa_1..kappa_10: continuous time only — with Δc held \
-             over a communication step they blow up)",
+            "Which κ the law uses: 0 = sampled set (κ(y) = kappa_sampled_1·y, designed for the communication step \
+             of the first fmi2DoStep; default), 1 = κ1..κ10 (kappa_1..kappa_10: continuous time only — with Δc \
+             held over a communication step they blow up)",
         )
         .range(0.0, 1.0)
         .check(|x| x == 0.0 || x == 1.0, "0 (sampled set) or 1 (paper kappa)"),
-        kappa_sampled_1: f64 = 24 => tunable(
-            s.kappa[0],
+        G_min [G_MIN]: f64 = 50 => fixed(
+            d.g.lo,
+            "Smallest control effectiveness G = lc·Tc/I of the box, s⁻², in [0.1, 20], ≤ G_max; Eq 59 designs kp, kd \
+             for it; default: the paper's 1.13",
+        )
+        .unit("1/s2")
+        .min(0.0),
+        G_max [G_MAX]: f64 = 51 => fixed(d.g.hi, "Largest G of the box, s⁻², in [0.1, 20], ≥ G_min; default: the paper's 4.05")
+            .unit("1/s2")
+            .min(0.0),
+        tau_a_min: f64 = 52 => fixed(
+            d.tau_a.lo,
+            "Smallest actuator time constant τa of the box, s, in [0.02, 5], ≤ tau_a_max; default: the paper's 2.25 s",
+        )
+        .unit("s")
+        .min(0.0),
+        tau_a_max: f64 = 53 => fixed(
+            d.tau_a.hi,
+            "Largest actuator time constant τa of the box, s, in [0.02, 5], ≥ tau_a_min; default: the paper's 2.75 s",
+        )
+        .unit("s")
+        .min(0.0),
+        zeta_min: f64 = 54 => fixed(d.specs.zeta_min, "Specification of Eq 59: minimum damping ratio ζ̲ > 0; default 0.8")
+            .min(0.0)
+            .check(|x| x > 0.0, "{name} > 0"),
+        omega_min: f64 = 55 => fixed(
+            d.specs.omega_min,
+            "Specification of Eq 59: minimum natural frequency ω̲n > 0, rad/s; default 0.7",
+        )
+        .unit("rad/s")
+        .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0 rad/s"),
+        theta_err_max: f64 = 57 => fixed(
+            PI,
+            "Largest attitude error |Θ − Θc| the sampled set must be safe from, rad, in (0, π]: B̄ = (1 + \
+             theta_err_max² + 0.5²)² bounds 1/β*. Smaller values allow a larger, faster κ1, but the held loop may \
+             then diverge from larger errors; default π (180 deg)",
+        )
+        .range(0.0, PI)
+        .unit("rad")
+        .display("deg")
+        .check(|x| x > 0.0 && x <= PI, "0 < {name} <= pi rad"),
+        gains: i32 = 56 => fixed(
+            0.0,
+            "0 = designed (default): kp, kd, kappa_i, kappa_sampled_1 are computed from the box; 1 = manual: they \
+             are copied from kp_manual, kd_manual, kappa_manual_i, kappa_sampled_manual_1",
+        )
+        .range(0.0, 1.0)
+        .check(|x| x == 0.0 || x == 1.0, "0 (designed) or 1 (manual)"),
+        kp_manual: f64 = 60 => tunable(cs.pd.kp, format!("kp taken as given when gains = 1, > 0; default: the paper's {}", cs.pd.kp))
+            .min(0.0)
+            .check(|x| x > 0.0, "{name} > 0"),
+        kd_manual: f64 = 61 => tunable(cs.pd.kd, format!("kd taken as given when gains = 1, > 0 s; default: the paper's {}", cs.pd.kd))
+            .min(0.0)
+            .unit("s")
+            .check(|x| x > 0.0, "{name} > 0 s"),
+        kappa_sampled_manual_1: f64 = 62 => tunable(
+            cs.sampled.kappa[0],
             format!(
-                "κ1 of the sampled gain set (gain_set = 0), > 0: κ1 = margin·e^(−h/τ̲a)/(1 − e^(−h/τ̲a))/B̄ with \
-                 h = {} s, margin = {}, τ̲a = {} s, B̄ = {:.4} keeps the held inner loop monotone (multiplier {:.4} \
-                 at B̄); at z = 0 the sampled loop has spectral radius {:.6} and gain margin {:.1} over the G, τa \
-                 box. Designed for communication steps ≤ 10 ms",
-                s.h,
-                s.margin,
-                inp.tau_a.lo,
-                s.b_max,
-                s.inner_multiplier_at_b_max,
-                s.spectral_radius_z0,
-                s.gain_margin_z0
+                "κ1 of the sampled set taken as given when gains = 1, > 0; default: the case study's sampled set at \
+                 10 ms, {}",
+                cs.sampled.kappa[0]
             ),
         )
         .min(0.0)
         .check(|x| x > 0.0, "{name} > 0"),
-        /// κi has value reference `KAPPA_1 + i − 1` (i = 1..10).
-        kappa_1: f64 = 31 => tunable(g.kappa.kappa[0], kappa_doc(1)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_2: f64 = 32 => tunable(g.kappa.kappa[1], kappa_doc(2)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_3: f64 = 33 => tunable(g.kappa.kappa[2], kappa_doc(3)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_4: f64 = 34 => tunable(g.kappa.kappa[3], kappa_doc(4)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_5: f64 = 35 => tunable(g.kappa.kappa[4], kappa_doc(5)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_6: f64 = 36 => tunable(g.kappa.kappa[5], kappa_doc(6)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_7: f64 = 37 => tunable(g.kappa.kappa[6], kappa_doc(7)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_8: f64 = 38 => tunable(g.kappa.kappa[7], kappa_doc(8)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_9: f64 = 39 => tunable(g.kappa.kappa[8], kappa_doc(9)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_10: f64 = 40 => tunable(g.kappa.kappa[9], kappa_doc(10)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_1: f64 = 71 => tunable(cs.kappa.kappa[0], kappa_manual_doc(1)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_2: f64 = 72 => tunable(cs.kappa.kappa[1], kappa_manual_doc(2)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_3: f64 = 73 => tunable(cs.kappa.kappa[2], kappa_manual_doc(3)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_4: f64 = 74 => tunable(cs.kappa.kappa[3], kappa_manual_doc(4)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_5: f64 = 75 => tunable(cs.kappa.kappa[4], kappa_manual_doc(5)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_6: f64 = 76 => tunable(cs.kappa.kappa[5], kappa_manual_doc(6)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_7: f64 = 77 => tunable(cs.kappa.kappa[6], kappa_manual_doc(7)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_8: f64 = 78 => tunable(cs.kappa.kappa[7], kappa_manual_doc(8)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_9: f64 = 79 => tunable(cs.kappa.kappa[8], kappa_manual_doc(9)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_10: f64 = 80 => tunable(cs.kappa.kappa[9], kappa_manual_doc(10)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+    }
+    calculated Calc {
+        kp: f64 = 20 => calculated(format!(
+            "kp of v* (Eq 34) in effect: Eq 59 kp = ω̲n²/G̲ on the box (gains = 0; default box: {:.5}), or kp_manual \
+             (gains = 1)",
+            d.designed.kp
+        ))
+        .variability(Variability::Tunable),
+        kd: f64 = 21 => calculated(format!(
+            "kd of v* (Eq 34) in effect, s: Eq 59 kd = 2ζ̲ω̲n/G̲ on the box (gains = 0; default box: {:.5}), or \
+             kd_manual (gains = 1)",
+            d.designed.kd
+        ))
+        .unit("s")
+        .variability(Variability::Tunable),
+        kappa_sampled_1: f64 = 24 => calculated(format!(
+            "κ1 of the sampled set in effect (gain_set = 0): gains = 0: κ1 = min over the box of the worst spectral \
+             radius of the linearised held loop, capped at margin·coth(h/(2τ̲a))/B̄ (margin {SAMPLED_MARGIN}; \
+             lv-reference design::sampled), designed at the first fmi2DoStep for its step (before it: for \
+             h = {H_PROVISIONAL} s; default box at 10 ms: {:.5}, worst spectral radius {:.6}); gains = 1: \
+             kappa_sampled_manual_1",
+            s.kappa_1, s.spectral_radius_z0
+        ))
+        .variability(Variability::Tunable),
+        kappa_1: f64 = 31 => calculated(kappa_doc(1)).variability(Variability::Tunable),
+        kappa_2: f64 = 32 => calculated(kappa_doc(2)).variability(Variability::Tunable),
+        kappa_3: f64 = 33 => calculated(kappa_doc(3)).variability(Variability::Tunable),
+        kappa_4: f64 = 34 => calculated(kappa_doc(4)).variability(Variability::Tunable),
+        kappa_5: f64 = 35 => calculated(kappa_doc(5)).variability(Variability::Tunable),
+        kappa_6: f64 = 36 => calculated(kappa_doc(6)).variability(Variability::Tunable),
+        kappa_7: f64 = 37 => calculated(kappa_doc(7)).variability(Variability::Tunable),
+        kappa_8: f64 = 38 => calculated(kappa_doc(8)).variability(Variability::Tunable),
+        kappa_9: f64 = 39 => calculated(kappa_doc(9)).variability(Variability::Tunable),
+        kappa_10: f64 = 40 => calculated(kappa_doc(10)).variability(Variability::Tunable),
+        h_design: f64 = 90 => calculated(
+            "Communication step the sampled set in effect was designed for, s (provisional 0.01 until the first \
+             fmi2DoStep; re-designed for a longer step; 0 with gains = 1)",
+        )
+        .unit("s")
+        .variability(Variability::Tunable),
+        rho_sampled: f64 = 91 => calculated(
+            "Worst spectral radius of the linearised held loop at z = 0 over the (G, τa) box for kappa_sampled_1 and \
+             h_design (< 1: stable; closer to 1: slower); NaN-free, 0 with gains = 1",
+        )
+        .variability(Variability::Tunable),
     }
 }
 
 static DEPS: [(u32, &[u32]); 2] =
     [(vr::DELTA_C, &[vr::THETA, vr::Q, vr::DELTA, vr::THETA_C]), (vr::Y, &[vr::THETA, vr::Q, vr::DELTA, vr::THETA_C])];
 
-/// The variable table of the backstepping FMU (built once; every gain computed).
+/// The variable table of the backstepping FMU (built once; every start value computed).
 pub fn model_info() -> &'static ModelInfo {
     static INFO: OnceLock<ModelInfo> = OnceLock::new();
     INFO.get_or_init(|| ModelInfo {
         model_name: "lv_backstepping",
         model_identifier: "lv_backstepping",
         description:
-            "Robust backstepping pitch autopilot accounting for the actuator lag: Δc = −κ(y) (Eqs 34, 35, 47, 54, 55)",
+            "Robust backstepping pitch autopilot accounting for the actuator lag: Δc = −κ(y) (Eqs 34, 35, 47, 54, 55), \
+             gains designed for the user's box",
         author: "lvfmu",
         variables: variables(),
         outputs_depend_on: &DEPS,
         units: &UNITS,
+        log_categories: &LOG_CATEGORIES,
+        default_experiment: Some(lv_model_description::DefaultExperiment {
+            start_time: None,
+            stop_time: None,
+            tolerance: None,
+            step_size: Some(H_PROVISIONAL),
+        }),
         ..ModelInfo::DEFAULT
     })
 }
 
 /// The documentation page (`documentation/index.html` of the FMU).
 pub fn documentation_html() -> String {
-    let intro = "<p>The robust backstepping autopilot of the paper (section 4, Proposition 2): a memory-less law \
+    let d = &defaults().designed;
+    let intro = format!(
+        "<p>The robust backstepping autopilot of the paper (section 4, Proposition 2): a memory-less law \
         of the measured Θ, Q, Δ and the command Θc that accounts for the actuator lag τa. Δc is a direct \
         feedthrough of all four inputs.</p>\
-        <p><b>Gain sets.</b> <code>gain_set</code> = 0 (default) uses κ(y) = κ1·y with the κ1 of the sampled-loop \
-        design (lv-reference <code>design::sampled</code>): with Δc held over a communication step h the inner \
-        loop multiplies Δ − v* by e^(−h/τa) − (1 − e^(−h/τa))·κ'(y)/β* every step, and κ1 is chosen so that \
-        this stays in [0, 1) over the whole uncertainty box at h = 10 ms; use communication steps ≤ 10 ms. \
-        <code>gain_set</code> = 1 uses the paper's κ1..κ10 (up to 1e98), which only work in continuous time \
-        (a stiff solver on the coupled system): under a sample-and-hold master they blow up, and κ(y) \
-        reaches about 1e96 at |y| = 1 and overflows to infinity beyond |y| ≈ 1e21 — a non-finite Δc is refused \
-        (fmi2Error with the value of y) rather than passed on.</p>\
-        <p>Refused (fmi2Error, naming the variable): a value outside its <i>accepted</i> column in the \
-        variable table below, all κi = 0 with gain_set = 1, non-finite values, a non-finite Δc.</p>";
+        <p><b>Designed gains.</b> The FMU designs its gains for <i>your</i> vehicle: set the uncertainty box \
+        <code>G_min</code>, <code>G_max</code> (s⁻², G = lc·Tc/I), <code>tau_a_min</code>, <code>tau_a_max</code> \
+        (s), <code>delta_max</code> and the specifications <code>zeta_min</code>, <code>omega_min</code> \
+        (defaults: the paper's box G ∈ [1.13, 4.05], τa ∈ [2.25, 2.75] s, Δ̄ = 10 deg, ζ ≥ 0.8, ω ≥ 0.7 rad/s). \
+        At fmi2ExitInitializationMode it computes Eq 59 → <code>kp</code>, <code>kd</code> (exact: on the default \
+        box {:.5}, {:.5}; the paper rounds them to 0.43, 0.99) and the κ synthesis of Appendices A-D (variant \
+        paper) → <code>kappa_1..kappa_10</code>; at the first fmi2DoStep the sampled-loop set for the \
+        communication step used → <code>kappa_sampled_1</code>, <code>h_design</code>, <code>rho_sampled</code>. \
+        All are calculatedParameters (the gains in effect). A later step no longer than <code>h_design</code> \
+        keeps the set (it stays safe for shorter steps); a longer one re-designs for it. Each design is \
+        logged in category <code>logInfo</code>. <code>gains</code> = 1 (manual) takes <code>kp_manual</code>, \
+        <code>kd_manual</code>, <code>kappa_manual_i</code>, <code>kappa_sampled_manual_1</code> as given \
+        instead (defaults: the case study's 0.43, 0.99, the paper κ and κ1 = {:.4}).</p>\
+        <p><b>The sampled set.</b> <code>gain_set</code> = 0 (default) uses κ(y) = κ1·y. With Δc held over a \
+        communication step h the inner loop multiplies Δ − v* by e^(−h/τa) − (1 − e^(−h/τa))·κ1/β* every step; \
+        1/β* = (1 + ‖z‖²)² reaches B̄ = (1 + theta_err_max² + 0.5²)² (123.6 for 180 deg), so κ1 is capped at \
+        0.8·coth(h/(2τ̲a))/B̄ (stable inner loop in the whole set) and otherwise chosen to minimise the worst \
+        spectral radius of the linearised held loop over the (G, τa) box. Near z = 0 the held Δ only reaches \
+        κ1/(1 + κ1) of v*, so a fast actuator with a long step (h/τ̲a large) gives a safe but slow loop: for \
+        τa ∈ [0.05, 0.15] s at h = 10 ms κ1 = 0.065 and the loop needs minutes; use h ≤ 1 ms there, or a smaller \
+        <code>theta_err_max</code>. Supported: τa in [0.02, 5] s, G in [0.1, 20] s⁻², h in [1e-4, 0.05] s. \
+        <code>gain_set</code> = 1 uses κ1..κ10 (up to 1e98 for the paper's box), which only work in continuous \
+        time (a stiff solver on the coupled system): under a sample-and-hold master they blow up, and κ(y) \
+        overflows to infinity beyond |y| ≈ 1e21 — a non-finite Δc is refused (fmi2Error with the value of y).</p>\
+        <p>Refused (fmi2Error, naming the parameter): a value outside its <i>accepted</i> column in the \
+        variable table below; at initialization a box outside the supported domain, G_min > G_max, \
+        tau_a_min > tau_a_max, all κi = 0 with gain_set = 1; a communication step outside [1e-4, 0.05] s with \
+        the designed sampled set; non-finite values, a non-finite Δc.</p>",
+        d.kp, d.kd, d.sampled.kappa_1
+    );
     let eqs = "<div class=\"eq\">(35) σ(r) = (2 sin Δ̄/π)·arctan(π r/(2 sin Δ̄))</div>\
         <div class=\"eq\">(34) v*(z) = −arcsin σ(kp Θ̃ + kd Q),  z = (Θ̃, Q),  Θ̃ = Θ − Θc</div>\
         <div class=\"eq\">(47) β*(z) = 1/(1 + ‖z‖²)²,  y = (Δ − v*(z))/β*(z)</div>\
         <div class=\"eq\">(55) y = (1 + Θ̃² + Q²)²·(Δ + arcsin σ(kp Θ̃ + kd Q))</div>\
-        <div class=\"eq\">(54) Δc = −κ(y),  κ(y) = Σ<sub>i=1..10</sub> κi |y|<sup>i</sup> sgn y</div>";
-    lv_model_description::documentation_page(model_info(), intro, eqs)
+        <div class=\"eq\">(54) Δc = −κ(y),  κ(y) = Σ<sub>i=1..10</sub> κi |y|<sup>i</sup> sgn y</div>\
+        <div class=\"eq\">(59) kp = ω̲n²/G̲,  kd = 2ζ̲ω̲n/G̲</div>";
+    lv_model_description::documentation_page(model_info(), &intro, eqs)
 }
 
-/// The law selected by the current parameters, after checking them all.
-fn law(v: &Values) -> Result<(BacksteppingLaw, Params), ModelError> {
+/// The box of the parameters, checked together (the single values were checked by their rules).
+fn design_box(p: &Params) -> Result<(Interval, Interval), ModelError> {
+    let (g, tau) = (Interval::new(p.G_min, p.G_max), Interval::new(p.tau_a_min, p.tau_a_max));
+    // The step is checked at the first fmi2DoStep: pass one inside the domain here.
+    check_domain(g, tau, H_PROVISIONAL).map_err(|e| ModelError::Message(e.to_string()))?;
+    Ok((g, tau))
+}
+
+fn sampled_for(p: &Params, kp: f64, kd: f64, h: f64) -> Result<SampledDesign, ModelError> {
+    let (g, tau) = design_box(p)?;
+    check_domain(g, tau, h).map_err(|e| {
+        ModelError::Message(format!(
+            "communication step h = {h} s is outside the domain of the sampled-loop design [{}, {}] s (gain_set = 0, \
+             gains = 0): use a step in that range, or gains = 1 with kappa_sampled_manual_1 ({e})",
+            H_DOMAIN.lo, H_DOMAIN.hi
+        ))
+    })?;
+    Ok(design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, p.theta_err_max))
+}
+
+fn design_message(what: &str, s: &SampledDesign) -> String {
+    format!(
+        "{what}: sampled set for h = {} s on G in [{}, {}] s^-2, tau_a in [{}, {}] s, |theta - theta_c| <= {:.4} rad: \
+         kappa_sampled_1 = {:.6} ({}), worst spectral radius {:.6} at G = {:.4}, tau_a = {:.4} s (decay {:.4}/s, \
+         about {:.1} s from {:.3} rad to 1e-3), inner multiplier at B = {:.2}: {:.4}",
+        s.h,
+        s.g.lo,
+        s.g.hi,
+        s.tau_a.lo,
+        s.tau_a.hi,
+        s.theta_max,
+        s.kappa_1,
+        s.limited_by,
+        s.spectral_radius_z0,
+        s.worst_g,
+        s.worst_tau_a,
+        s.decay_rate,
+        s.settling_estimate,
+        s.theta_max,
+        s.b_max,
+        s.inner_multiplier_at_b_max
+    )
+}
+
+/// The backstepping FMU's model: the gains in effect live in the calculated parameters (so FMU
+/// states carry them); the model only holds the pending log lines and whether a step was taken.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BacksteppingFmu {
+    log: Vec<(&'static str, String)>,
+}
+
+fn read_calc(v: &Values) -> Result<Calc, ModelError> {
+    let r = |vr| v.real(vr);
+    Ok(Calc {
+        kp: r(vr::KP)?,
+        kd: r(vr::KD)?,
+        kappa_sampled_1: r(vr::KAPPA_SAMPLED_1)?,
+        kappa_1: r(vr::KAPPA_1)?,
+        kappa_2: r(vr::KAPPA_2)?,
+        kappa_3: r(vr::KAPPA_3)?,
+        kappa_4: r(vr::KAPPA_4)?,
+        kappa_5: r(vr::KAPPA_5)?,
+        kappa_6: r(vr::KAPPA_6)?,
+        kappa_7: r(vr::KAPPA_7)?,
+        kappa_8: r(vr::KAPPA_8)?,
+        kappa_9: r(vr::KAPPA_9)?,
+        kappa_10: r(vr::KAPPA_10)?,
+        h_design: r(vr::H_DESIGN)?,
+        rho_sampled: r(vr::RHO_SAMPLED)?,
+    })
+}
+
+/// Manual mode: the gains in effect are the manual parameters.
+fn manual(p: &Params) -> Calc {
+    Calc {
+        kp: p.kp_manual,
+        kd: p.kd_manual,
+        kappa_sampled_1: p.kappa_sampled_manual_1,
+        kappa_1: p.kappa_manual_1,
+        kappa_2: p.kappa_manual_2,
+        kappa_3: p.kappa_manual_3,
+        kappa_4: p.kappa_manual_4,
+        kappa_5: p.kappa_manual_5,
+        kappa_6: p.kappa_manual_6,
+        kappa_7: p.kappa_manual_7,
+        kappa_8: p.kappa_manual_8,
+        kappa_9: p.kappa_manual_9,
+        kappa_10: p.kappa_manual_10,
+        h_design: 0.0,
+        rho_sampled: 0.0,
+    }
+}
+
+impl BacksteppingFmu {
+    /// Initialization: the designs on the box (or the manual gains).
+    fn design(&mut self, v: &mut Values) -> Result<(), ModelError> {
+        let p = Params::read(v)?;
+        if p.gains == 1 {
+            return manual(&p).write(v);
+        }
+        let (g, tau) = design_box(&p)?;
+        let specs = PdSpecs { zeta_min: p.zeta_min, omega_min: p.omega_min };
+        let d = Design::new(&specs, g, tau, p.delta_max, p.theta_err_max).map_err(ModelError::Message)?;
+        let s = &d.sampled;
+        self.log.push((
+            LOG_INFO,
+            format!(
+                "design at initialization (gains = 0): Eq 59 kp = {:.6}, kd = {:.6} (zeta_min = {}, omega_min = {} rad/s, \
+                 G_min = {}); kappa_1..kappa_10 = {:?} (Appendices A-D, variant paper)",
+                d.kp, d.kd, p.zeta_min, p.omega_min, p.G_min, d.kappa
+            ),
+        ));
+        self.log.push((LOG_INFO, design_message("provisional (until the first fmi2DoStep)", s)));
+        let k = d.kappa;
+        Calc {
+            kp: d.kp,
+            kd: d.kd,
+            kappa_sampled_1: s.kappa_1,
+            kappa_1: k[0],
+            kappa_2: k[1],
+            kappa_3: k[2],
+            kappa_4: k[3],
+            kappa_5: k[4],
+            kappa_6: k[5],
+            kappa_7: k[6],
+            kappa_8: k[7],
+            kappa_9: k[8],
+            kappa_10: k[9],
+            h_design: -s.h, // negative: provisional (re-designed at the first step)
+            rho_sampled: s.spectral_radius_z0,
+        }
+        .write(v)
+    }
+
+    /// At a communication step of length h: the step policy of the sampled set.
+    fn step_design(&mut self, v: &mut Values, h: f64) -> Result<(), ModelError> {
+        let p = Params::read(v)?;
+        if p.gains == 1 {
+            return manual(&p).write(v);
+        }
+        let mut c = read_calc(v)?;
+        let provisional = c.h_design < 0.0;
+        let longer = h > c.h_design.abs() * (1.0 + 1e-9);
+        if p.gain_set != 0 || !(provisional || longer) {
+            return Ok(());
+        }
+        let s = sampled_for(&p, c.kp, c.kd, h)?;
+        let what = if provisional {
+            "design at the first fmi2DoStep".to_string()
+        } else {
+            format!("re-design: the step grew from {} s to {h} s", c.h_design)
+        };
+        self.log.push((LOG_INFO, design_message(&what, &s)));
+        c.kappa_sampled_1 = s.kappa_1;
+        c.h_design = s.h;
+        c.rho_sampled = s.spectral_radius_z0;
+        c.write(v)
+    }
+}
+
+/// The law of the gains in effect and the current `gain_set`.
+fn law(v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
     let p = Params::read(v)?;
+    let c = read_calc(v)?;
     let mut kappa = [0.0; 10];
     if p.gain_set == 1 {
         kappa = [
-            p.kappa_1, p.kappa_2, p.kappa_3, p.kappa_4, p.kappa_5, p.kappa_6, p.kappa_7, p.kappa_8, p.kappa_9,
-            p.kappa_10,
+            c.kappa_1, c.kappa_2, c.kappa_3, c.kappa_4, c.kappa_5, c.kappa_6, c.kappa_7, c.kappa_8, c.kappa_9,
+            c.kappa_10,
         ];
         if kappa.iter().all(|k| *k == 0.0) {
             return Err(format!(
                 "parameters `{}`..`{}` are all 0 with {} = 1: expected at least one kappa_i > 0 \
                  (κ must be of class K∞)",
-                names::KAPPA_1,
-                names::KAPPA_10,
+                names::KAPPA_MANUAL_1,
+                names::KAPPA_MANUAL_10,
                 names::GAIN_SET
             )
             .into());
         }
     } else {
-        kappa[0] = p.kappa_sampled_1;
+        kappa[0] = c.kappa_sampled_1;
     }
-    Ok((BacksteppingLaw { kp: p.kp, kd: p.kd, kappa, delta_max: p.delta_max }, p))
+    Ok((BacksteppingLaw { kp: c.kp, kd: c.kd, kappa, delta_max: p.delta_max }, p.gain_set))
 }
 
 fn compute(v: &mut Values) -> Result<(), ModelError> {
-    let (l, p) = law(v)?;
+    let (l, gain_set) = law(v)?;
     let Inputs { theta, q, delta, theta_c } = Inputs::read(v)?;
     let y = l.y(theta - theta_c, q, delta);
     let dc = -l.kappa_of(y);
     if !(y.is_finite() && dc.is_finite()) {
         return Err(format!(
             "delta_c = −κ(y) = {dc} is not finite (y = {y:e}; theta = {theta}, q = {q}, delta = {delta}, \
-             theta_c = {theta_c}, gain_set = {}): {}",
-            p.gain_set,
-            if p.gain_set == 1 {
+             theta_c = {theta_c}, gain_set = {gain_set}): {}",
+            if gain_set == 1 {
                 "the paper's κ (up to 1e98) overflow for |y| beyond about 1e21; they need continuous time — use \
                  gain_set = 0 under a sample-and-hold master"
             } else {
@@ -237,25 +579,31 @@ fn compute(v: &mut Values) -> Result<(), ModelError> {
     Outputs { delta_c: dc, y }.write(v)
 }
 
-/// The backstepping FMU's model (no internal state).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct BacksteppingFmu;
-
 impl Model for BacksteppingFmu {
     fn info() -> &'static ModelInfo {
         model_info()
     }
     fn new(_values: &Values) -> Self {
-        BacksteppingFmu
+        BacksteppingFmu::default()
     }
     fn initialize(&mut self, v: &mut Values, _start: f64, _stop: Option<f64>) -> Result<(), ModelError> {
+        self.log.clear();
+        self.design(v)?;
         compute(v)
     }
-    fn do_step(&mut self, v: &mut Values, _t: f64, _h: f64) -> Result<(), ModelError> {
+    fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
+        self.step_design(v, h)?;
         compute(v)
     }
     fn update_outputs(&mut self, v: &mut Values, _t: f64) -> Result<(), ModelError> {
+        let p = Params::read(v)?;
+        if p.gains == 1 {
+            manual(&p).write(v)?;
+        }
         compute(v)
+    }
+    fn take_log(&mut self) -> Vec<(&'static str, String)> {
+        std::mem::take(&mut self.log)
     }
 }
 
@@ -273,14 +621,17 @@ mod tests {
         let p = [vr::KP, vr::KD, vr::DELTA_MAX, vr::GAIN_SET, vr::KAPPA_SAMPLED_1, vr::KAPPA_1, vr::KAPPA_10];
         assert_eq!(p, [20, 21, 22, 23, 24, 31, 40]);
         let v = Values::start(model_info());
-        let refuse = |vr, x| BacksteppingFmu.check_set(vr, x, &v).map_err(|e| e.to_string()).err();
+        let refuse = |vr, x| BacksteppingFmu::default().check_set(vr, x, &v).map_err(|e| e.to_string()).err();
         let e = refuse(vr::GAIN_SET, 0.5).unwrap_or_default();
         assert_eq!(e, "parameter `gain_set` = 0.5 is not allowed: expected 0 (sampled set) or 1 (paper kappa)");
-        let e = refuse(vr::KAPPA_1 + 2, -1.0).unwrap_or_default();
-        assert_eq!(e, "parameter `kappa_3` = -1 is not allowed: expected kappa_3 >= 0");
-        assert_eq!(refuse(vr::KAPPA_SAMPLED_1, 0.0).as_deref().map(|e| e.ends_with("kappa_sampled_1 > 0")), Some(true));
+        let e = refuse(vr::KAPPA_MANUAL_1 + 2, -1.0).unwrap_or_default();
+        assert_eq!(e, "parameter `kappa_manual_3` = -1 is not allowed: expected kappa_manual_3 >= 0");
+        let e = refuse(vr::KAPPA_SAMPLED_MANUAL_1, 0.0).unwrap_or_default();
+        assert!(e.ends_with("kappa_sampled_manual_1 > 0"), "{e}");
+        let e = refuse(vr::GAINS, 2.0).unwrap_or_default();
+        assert!(e.ends_with("0 (designed) or 1 (manual)"), "{e}");
         assert_eq!(refuse(vr::GAIN_SET, 1.0), None);
         let p = Params::read(&v).map_err(|e| e.to_string());
-        assert_eq!(p.map(|p| (p.gain_set, p.kappa_10)), Ok((0, designs().gains.kappa.kappa[9])));
+        assert_eq!(p.map(|p| (p.gain_set, p.gains, p.kappa_manual_10)), Ok((0, 0, defaults().gains.kappa.kappa[9])));
     }
 }

@@ -3,22 +3,50 @@
 //!
 //! The paper's κ (up to 1e98) only work in continuous time: with the command held over h, the
 //! inner loop Δ → y → Δc multiplies the deviation Δ − v* every step by
-//!   m = e^(−h/τa) − (1 − e^(−h/τa))·κ'(y)/β*(z),        1/β*(z) = (1 + ‖z‖²)² (Eq 47),
-//! and |m| < 1 needs κ'(y)/β* ≲ 2τa/h ≈ 450 at h = 10 ms — against κ1 = 2e11.
+//!   m(z) = a − (1 − a)·κ'(y)/β*(z),        a = e^(−h/τa),   1/β*(z) = (1 + ‖z‖²)² (Eq 47),
+//! and |m| < 1 needs κ'(y)/β* < (1 + a)/(1 − a) = coth(h/(2τa)) ≈ 2τa/h — against κ1 = 2e11.
 //!
-//! Method (documented in the README): keep the law Δc = −κ(y) of Eq 54, Eq 55 and its y, take a
-//! linear κ(y) = κ1·y (κ2..κ10 = 0, still odd and class K∞), and choose κ1 so that the held
-//! inner loop is *monotone* (0 ≤ m < 1) over the whole box:
-//!   κ1 = margin · e^(−h/τ̲a)/(1 − e^(−h/τ̲a)) / B̄,     B̄ = (1 + Θ̃max² + Qmax²)²,
-//! with Θ̃max = π (the sets I3, I4) and Qmax a bound on |Q| along the transients. Monotone means Δ
-//! moves from Δ(0) towards v*(z) without overshoot, and |v*| < Δ̄ (Eq 34), so |Δ| stays inside the
-//! deflection limit. The linearisation at z = 0 then gives the outer-loop margins reported by
-//! [`SampledDesign`].
+//! # Method
+//! Keep the law Δc = −κ(y) of Eq 54, Eq 55 and its y, with a linear κ(y) = κ1·y (κ2..κ10 = 0,
+//! still odd and of class K∞). Two facts fix κ1:
+//!
+//! 1. **Safety at large ‖z‖** (the nonlinear part). 1/β*(z) grows to B̄ = (1 + Θ̃max² + Qmax²)²
+//!    = 123.6 (Θ̃max = π, Qmax = 0.5 rad/s) along the transients from |Θ̃0| ≤ 180 deg, so the
+//!    held inner loop stays stable (|m| < 1) in the whole set only if
+//!    κ1 < κ̄ = coth(h/(2τ̲a))/B̄ (the worst τa is the smallest). The design takes at most
+//!    `margin`·κ̄ (inner multiplier at B̄ then ≥ −(1 − small): oscillating but contracting).
+//! 2. **Speed near z = 0** (the linear part). The ZOH discretisation of the 3-state loop
+//!    (Θ̃, Q, Δ), Δc = −κ1·(Δ + kp Θ̃ + kd Q) (y linearised at z = 0), has a spectral radius
+//!    ρ(κ1; G, τa); the design minimises the worst ρ over a 9 × 9 grid of (G, τa) in the box
+//!    (τa geometrically spaced) for κ1 in (0, margin·κ̄] (log grid of 161 points, then a golden-
+//!    section refinement when the minimum is inside).
+//!
+//! Usually ρ still decreases at the cap, so κ1 = margin·κ̄ ([`SampledDesign::limited_by`]).
+//! Near z = 0 the held Δ only reaches κ1/(1 + κ1) of v* (the inner loop's DC gain), so a small
+//! κ̄ — fast actuator with a long step, h/τ̲a large — makes the outer loop slow: the price of
+//! safety from Θ̃0 = 180 deg with this law. [`SampledDesign::settling_estimate`] is
+//! ln(π/1e-3)/rate with rate = −ln(ρ)/h: about the time to bring Θ̃ from π to 1e-3 rad.
+//! Measured (nonlinear loop, tests): the paper's box converges from every corner within 60 s
+//! at 10 ms and 1 ms; the fast box τa ∈ [0.05, 0.15] s, G ∈ [1.5, 3.5] s⁻² at 1 ms, but
+//! **not at 10 ms** (κ̄ = 0.081: the loop is safe but needs minutes).
+//!
+//! Supported domain ([`check_domain`]): τa in [0.02, 5] s, G in [0.1, 20] s⁻², h in
+//! [1e-4, 0.05] s.
 
-use nalgebra::{Matrix3, Matrix4, Vector3};
+use nalgebra::{Matrix3, Matrix4, RowVector3, Vector3};
 use serde::Serialize;
 
-use crate::params::Interval;
+use crate::params::{Interval, ParamError};
+
+/// The supported range of G, s⁻².
+pub const G_DOMAIN: Interval = Interval::new(0.1, 20.0);
+/// The supported range of τa, s.
+pub const TAU_A_DOMAIN: Interval = Interval::new(0.02, 5.0);
+/// The supported range of the communication step h, s.
+pub const H_DOMAIN: Interval = Interval::new(1e-4, 0.05);
+/// Θ̃max, rad, and Qmax, rad/s, of B̄.
+pub const THETA_MAX: f64 = std::f64::consts::PI;
+pub const Q_MAX: f64 = 0.5;
 
 /// The sampled-loop design and its margins.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -27,27 +55,73 @@ pub struct SampledDesign {
     pub h: f64,
     pub kp: f64,
     pub kd: f64,
-    /// Safety factor on the monotonicity limit (0 < margin < 1).
+    /// The box.
+    pub g: Interval,
+    pub tau_a: Interval,
+    /// Safety factor on the inner-loop stability limit κ̄ (0 < margin < 1).
     pub margin: f64,
     /// Θ̃max, rad, and Qmax, rad/s, defining B̄.
     pub theta_max: f64,
     pub q_max: f64,
     /// B̄ = (1 + Θ̃max² + Qmax²)².
     pub b_max: f64,
-    /// e^(−h/τ̲a)/(1 − e^(−h/τ̲a)): the largest κ'(y)/β* with a monotone held inner loop.
+    /// κ̄ = coth(h/(2τ̲a))/B̄: the largest κ1 with a stable held inner loop at B̄.
+    pub inner_limit: f64,
+    /// e^(−h/τ̲a)/(1 − e^(−h/τ̲a))/B̄: the largest κ1 with a monotone held inner loop at B̄ (the
+    /// former design rule, for comparison).
     pub monotone_limit: f64,
+    /// The designed κ1 (= `kappa[0]`).
+    pub kappa_1: f64,
     /// κ1..κ10 (only κ1 ≠ 0).
     pub kappa: [f64; 10],
-    /// Largest real part of the continuous-time closed-loop poles at z = 0 over the (G, τa) box
-    /// (the slowest mode), 1/s.
-    pub slowest_pole: f64,
-    /// Largest spectral radius of the sampled closed loop at z = 0 over the box, and at the
-    /// design's upper end B̄ (inner loop alone): both must be < 1.
+    /// `"inner-loop stability at B̄"` (κ1 = margin·κ̄) or `"minimum of the spectral radius"`.
+    pub limited_by: &'static str,
+    /// Largest spectral radius of the sampled closed loop at z = 0 over the (G, τa) grid, and
+    /// where it is reached.
     pub spectral_radius_z0: f64,
+    pub worst_g: f64,
+    pub worst_tau_a: f64,
+    /// −ln(ρ)/h, 1/s, and ln(Θ̃max/1e-3)/rate, s (see the module doc).
+    pub decay_rate: f64,
+    pub settling_estimate: f64,
+    /// Largest real part of the continuous-time closed-loop poles at z = 0 over the box, 1/s.
+    pub slowest_pole: f64,
+    /// Inner multiplier e^(−h/τ̲a) − (1 − e^(−h/τ̲a))·κ1·B̄ at B̄ (in (−1, 1)).
     pub inner_multiplier_at_b_max: f64,
     /// Gain margin of κ1 at z = 0: the factor by which κ1 can grow before the sampled loop at
     /// z = 0 loses stability somewhere in the box.
     pub gain_margin_z0: f64,
+}
+
+/// Refuses a box or a step outside the supported domain (or an empty box), naming the
+/// quantity: `G_min`, `G_max`, `tau_a_min`, `tau_a_max` or `h`.
+pub fn check_domain(g: Interval, tau: Interval, h: f64) -> Result<(), ParamError> {
+    let within = |name: &'static str, x: f64, d: Interval, unit: &str| -> Result<(), ParamError> {
+        if x.is_finite() && d.contains(x) {
+            Ok(())
+        } else {
+            Err(ParamError {
+                name,
+                value: x,
+                allowed: format!("{} ≤ {name} ≤ {} {unit} (the domain of the sampled-loop design)", d.lo, d.hi),
+            })
+        }
+    };
+    within("G_min", g.lo, G_DOMAIN, "s^-2")?;
+    within("G_max", g.hi, G_DOMAIN, "s^-2")?;
+    if g.lo > g.hi {
+        return Err(ParamError { name: "G_min", value: g.lo, allowed: format!("G_min ≤ G_max = {}", g.hi) });
+    }
+    within("tau_a_min", tau.lo, TAU_A_DOMAIN, "s")?;
+    within("tau_a_max", tau.hi, TAU_A_DOMAIN, "s")?;
+    if tau.lo > tau.hi {
+        return Err(ParamError {
+            name: "tau_a_min",
+            value: tau.lo,
+            allowed: format!("tau_a_min ≤ tau_a_max = {} s", tau.hi),
+        });
+    }
+    within("h", h, H_DOMAIN, "s")
 }
 
 /// Linearisation at z = 0 of plant (Eq 13-Eq 15) + law (Eq 54, Eq 55, κ = κ1 y): states [Θ̃, Q, Δ].
@@ -56,18 +130,19 @@ fn continuous_matrix(g: f64, tau: f64, kp: f64, kd: f64, k1: f64) -> Matrix3<f64
     Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, g, -k1 * kp / tau, -k1 * kd / tau, -(1.0 + k1) / tau)
 }
 
-/// Zero-order-hold discretisation of the same loop with step h (Δc held).
-fn sampled_matrix(g: f64, tau: f64, kp: f64, kd: f64, k1: f64, h: f64) -> Matrix3<f64> {
+/// Zero-order-hold discretisation of the open loop with step h (Δc held): (Ad, Bd).
+fn zoh(g: f64, tau: f64, h: f64) -> (Matrix3<f64>, Vector3<f64>) {
     let mut m = Matrix4::zeros();
     m[(0, 1)] = h;
     m[(1, 2)] = g * h;
     m[(2, 2)] = -h / tau;
     m[(2, 3)] = h / tau;
     let e = m.exp();
-    let ad = e.fixed_view::<3, 3>(0, 0).into_owned();
-    let bd = Vector3::new(e[(0, 3)], e[(1, 3)], e[(2, 3)]);
-    let k = nalgebra::RowVector3::new(-k1 * kp, -k1 * kd, -k1);
-    ad + bd * k
+    (e.fixed_view::<3, 3>(0, 0).into_owned(), Vector3::new(e[(0, 3)], e[(1, 3)], e[(2, 3)]))
+}
+
+fn closed(ad: &Matrix3<f64>, bd: &Vector3<f64>, kp: f64, kd: f64, k1: f64) -> Matrix3<f64> {
+    ad + bd * RowVector3::new(-k1 * kp, -k1 * kd, -k1)
 }
 
 fn spectral_radius(m: &Matrix3<f64>) -> f64 {
@@ -82,57 +157,145 @@ fn grid(iv: Interval, n: usize) -> impl Iterator<Item = f64> {
     (0..n).map(move |i| iv.lerp(i as f64 / (n - 1).max(1) as f64))
 }
 
-/// Designs κ1 for communication step `h` (see the module doc).
-pub fn design_sampled(kp: f64, kd: f64, g: Interval, tau: Interval, h: f64, margin: f64) -> SampledDesign {
-    let theta_max = std::f64::consts::PI;
-    let q_max = 0.5;
-    let b_max = (1.0 + theta_max * theta_max + q_max * q_max).powi(2);
-    let e = (-h / tau.lo).exp();
-    let monotone_limit = e / (1.0 - e);
-    let k1 = margin * monotone_limit / b_max;
-    let mut kappa = [0.0; 10];
-    kappa[0] = k1;
-    let worst = |k: f64| {
-        let mut rho: f64 = 0.0;
-        let mut re = f64::NEG_INFINITY;
+/// Geometric grid (τa spans up to two decades).
+fn geo_grid(iv: Interval, n: usize) -> impl Iterator<Item = f64> {
+    let r = iv.hi / iv.lo;
+    (0..n).map(move |i| iv.lo * r.powf(i as f64 / (n - 1).max(1) as f64))
+}
+
+/// The (G, τa) grid with its ZOH matrices.
+struct Grid {
+    pts: Vec<(f64, f64, Matrix3<f64>, Vector3<f64>)>,
+}
+
+impl Grid {
+    fn new(g: Interval, tau: Interval, h: f64) -> Self {
+        let mut pts = Vec::with_capacity(81);
         for gi in grid(g, 9) {
-            for ti in grid(tau, 5) {
-                rho = rho.max(spectral_radius(&sampled_matrix(gi, ti, kp, kd, k, h)));
-                re = re.max(max_real(&continuous_matrix(gi, ti, kp, kd, k)));
+            for ti in geo_grid(tau, 9) {
+                let (ad, bd) = zoh(gi, ti, h);
+                pts.push((gi, ti, ad, bd));
             }
         }
-        (rho, re)
+        Grid { pts }
+    }
+    /// Worst spectral radius and where.
+    fn worst(&self, kp: f64, kd: f64, k1: f64) -> (f64, f64, f64) {
+        let mut w = (0.0, f64::NAN, f64::NAN);
+        for (g, t, ad, bd) in &self.pts {
+            let r = spectral_radius(&closed(ad, bd, kp, kd, k1));
+            // A NaN radius counts as unstable.
+            let r = if r.is_nan() { f64::INFINITY } else { r };
+            if r > w.0 {
+                w = (r, *g, *t);
+            }
+        }
+        w
+    }
+}
+
+/// Designs κ1 for communication step `h` on the box G ∈ `g`, τa ∈ `tau` (see the module doc),
+/// safe for |Θ̃| up to [`THETA_MAX`] = π. The inputs are expected inside the domain of
+/// [`check_domain`]; `margin` in (0, 1).
+pub fn design_sampled(kp: f64, kd: f64, g: Interval, tau: Interval, h: f64, margin: f64) -> SampledDesign {
+    design_sampled_for(kp, kd, g, tau, h, margin, THETA_MAX)
+}
+
+/// [`design_sampled`] for a smaller safe set |Θ̃| ≤ `theta_max` (rad, in (0, π]): B̄ =
+/// (1 + theta_max² + Qmax²)² shrinks, κ̄ grows, and the loop is faster — but it is no longer
+/// guaranteed (and in general diverges) from attitude errors beyond `theta_max`.
+pub fn design_sampled_for(
+    kp: f64,
+    kd: f64,
+    g: Interval,
+    tau: Interval,
+    h: f64,
+    margin: f64,
+    theta_max: f64,
+) -> SampledDesign {
+    let b_max = (1.0 + theta_max * theta_max + Q_MAX * Q_MAX).powi(2);
+    let x = h / tau.lo;
+    let a = (-x).exp();
+    let one_minus_a = -(-x).exp_m1();
+    let inner_limit = (1.0 + a) / one_minus_a / b_max;
+    let monotone_limit = a / one_minus_a / b_max;
+    let cap = margin * inner_limit;
+    let grid_pts = Grid::new(g, tau, h);
+    let rho = |k: f64| grid_pts.worst(kp, kd, k).0;
+    // Log grid over (cap·1e-4, cap], then golden section around an interior minimum.
+    let n = 161;
+    let ks: Vec<f64> = (0..n).map(|i| cap * 10f64.powf(-4.0 * (1.0 - i as f64 / (n - 1) as f64))).collect();
+    let rs: Vec<f64> = ks.iter().map(|&k| rho(k)).collect();
+    let mut best = n - 1;
+    for i in 0..n {
+        if rs[i] < rs[best] {
+            best = i;
+        }
+    }
+    let (k1, limited_by) = if best == n - 1 {
+        (cap, "inner-loop stability at B̄")
+    } else {
+        let (mut lo, mut hi) = (ks[best.saturating_sub(1)].ln(), ks[(best + 1).min(n - 1)].ln());
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..60 {
+            let m1 = hi - phi * (hi - lo);
+            let m2 = lo + phi * (hi - lo);
+            if rho(m1.exp()) < rho(m2.exp()) {
+                hi = m2;
+            } else {
+                lo = m1;
+            }
+        }
+        let k = (0.5 * (lo + hi)).exp();
+        (if rho(k) <= rs[best] { k } else { ks[best] }, "minimum of the spectral radius")
     };
-    let (rho, slowest) = worst(k1);
+    let mut kappa = [0.0; 10];
+    kappa[0] = k1;
+    let (rho_w, worst_g, worst_tau_a) = grid_pts.worst(kp, kd, k1);
+    let mut slowest = f64::NEG_INFINITY;
+    for gi in grid(g, 9) {
+        for ti in geo_grid(tau, 9) {
+            slowest = slowest.max(max_real(&continuous_matrix(gi, ti, kp, kd, k1)));
+        }
+    }
     // Gain margin at z = 0: grow κ1 geometrically until ρ ≥ 1, then bisect.
     let mut lo = 1.0;
     let mut hi = 2.0;
-    while worst(k1 * hi).0 < 1.0 && hi < 1e6 {
+    while rho(k1 * hi) < 1.0 && hi < 1e6 {
         lo = hi;
         hi *= 2.0;
     }
     for _ in 0..40 {
         let mid = 0.5 * (lo + hi);
-        if worst(k1 * mid).0 < 1.0 {
+        if rho(k1 * mid) < 1.0 {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    let inner = e - (1.0 - e) * k1 * b_max;
+    let decay_rate = -rho_w.ln() / h;
     SampledDesign {
         h,
         kp,
         kd,
+        g,
+        tau_a: tau,
         margin,
         theta_max,
-        q_max,
+        q_max: Q_MAX,
         b_max,
+        inner_limit,
         monotone_limit,
+        kappa_1: k1,
         kappa,
+        limited_by,
+        spectral_radius_z0: rho_w,
+        worst_g,
+        worst_tau_a,
+        decay_rate,
+        settling_estimate: (theta_max / 1e-3).ln() / decay_rate,
         slowest_pole: slowest,
-        spectral_radius_z0: rho,
-        inner_multiplier_at_b_max: inner,
+        inner_multiplier_at_b_max: a - one_minus_a * k1 * b_max,
         gain_margin_z0: lo,
     }
 }
@@ -141,14 +304,22 @@ pub fn design_sampled(kp: f64, kd: f64, g: Interval, tau: Interval, h: f64, marg
 mod tests {
     use super::*;
 
+    fn paper(h: f64) -> SampledDesign {
+        design_sampled(0.43, 0.99, Interval::new(1.13, 4.05), Interval::new(2.25, 2.75), h, 0.8)
+    }
+
     #[test]
-    fn ten_ms_design_is_monotone_and_stable_at_the_origin() {
-        let d = design_sampled(0.43, 0.99, Interval::new(1.13, 4.05), Interval::new(2.25, 2.75), 0.01, 0.8);
-        assert!(d.kappa[0] > 1.0 && d.kappa[0] < 2.0, "{d:?}");
-        assert!(d.inner_multiplier_at_b_max >= 0.0 && d.inner_multiplier_at_b_max < 1.0);
-        assert!(d.spectral_radius_z0 < 1.0 && d.slowest_pole < 0.0);
-        assert!(d.gain_margin_z0 > 10.0, "{d:?}");
+    fn ten_ms_design_is_stable_in_the_inner_loop_and_at_the_origin() {
+        let d = paper(0.01);
+        // κ̄ = coth(0.01/4.5)/123.6 = 3.64; 0.8 κ̄ = 2.91.
+        assert!((d.inner_limit - 450.0 / 123.6).abs() < 0.01, "{d:?}");
+        assert!(d.kappa_1 > 2.0 && d.kappa_1 <= 0.8 * d.inner_limit + 1e-12, "{d:?}");
+        assert!(d.inner_multiplier_at_b_max > -1.0 && d.inner_multiplier_at_b_max < 1.0, "{d:?}");
+        assert!(d.spectral_radius_z0 < 1.0 && d.slowest_pole < 0.0, "{d:?}");
         assert!(d.kappa[1..].iter().all(|k| *k == 0.0));
+        assert_eq!(d.kappa[0], d.kappa_1);
+        // faster than the former monotone rule (slowest pole −0.140/s at κ1 = 1.4525)
+        assert!(d.slowest_pole < -0.14, "{d:?}");
     }
 
     #[test]
@@ -156,8 +327,21 @@ mod tests {
         let (g, t, kp, kd, k1) = (2.0, 2.5, 0.43, 0.99, 1.5);
         let h = 1e-6;
         let a = continuous_matrix(g, t, kp, kd, k1);
-        let ad = sampled_matrix(g, t, kp, kd, k1, h);
+        let (ad, bd) = zoh(g, t, h);
         let euler = Matrix3::identity() + a * h;
-        assert!((ad - euler).norm() < 1e-10);
+        assert!((closed(&ad, &bd, kp, kd, k1) - euler).norm() < 1e-10);
+    }
+
+    #[test]
+    fn domain_refusals_name_the_quantity() {
+        let ok = (Interval::new(1.0, 2.0), Interval::new(0.1, 0.2), 0.01);
+        assert_eq!(check_domain(ok.0, ok.1, ok.2), Ok(()));
+        let name = |g, t, h| check_domain(g, t, h).err().map(|e| e.name);
+        assert_eq!(name(Interval::new(0.05, 2.0), ok.1, ok.2), Some("G_min"));
+        assert_eq!(name(Interval::new(2.0, 1.0), ok.1, ok.2), Some("G_min"));
+        assert_eq!(name(ok.0, Interval::new(0.1, 6.0), ok.2), Some("tau_a_max"));
+        assert_eq!(name(ok.0, Interval::new(0.3, 0.2), ok.2), Some("tau_a_min"));
+        assert_eq!(name(ok.0, ok.1, 0.1), Some("h"));
+        assert_eq!(name(ok.0, ok.1, f64::NAN), Some("h"));
     }
 }
