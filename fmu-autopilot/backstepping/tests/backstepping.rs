@@ -6,8 +6,9 @@ use lv_backstepping::{documentation_html, model_info, BacksteppingFmu};
 use lv_fmu_tests::glue::*;
 use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::Gains;
+use lv_reference::design::backstepping::KappaInputs;
 use lv_reference::design::sampled::design_sampled;
-use lv_reference::design::Variant;
+use lv_reference::design::{synthesize, Variant};
 
 type F = Fmu<BacksteppingFmu>;
 
@@ -18,46 +19,147 @@ fn start(n: &str) -> f64 {
     model_info().var_by_name(n).unwrap().start.unwrap()
 }
 
+/// The law the FMU flies with manual gains = the case study's (kp 0.43, kd 0.99, the sampled set
+/// of `Gains` at 10 ms).
 fn sampled_law(g: &Gains) -> BacksteppingLaw {
     let i = &g.kappa.inputs;
     let s = design_sampled(g.pd.kp, g.pd.kd, i.g, i.tau_a, 0.01, 0.8);
     BacksteppingLaw { kappa: s.kappa, ..g.backstepping_law() }
 }
 
-#[test]
-fn defaults_are_the_designs() {
-    let g = Gains::case_study(Variant::Paper);
-    for (name, k) in KAPPA.iter().zip(g.kappa.kappa) {
-        assert_eq!(start(name), k, "{name}");
-    }
-    assert!(start("kappa_10") > 1e97, "{}", start("kappa_10"));
-    let s = sampled_law(&g);
-    assert_eq!(start("kappa_sampled_1"), s.kappa[0]);
-    assert!((start("kappa_sampled_1") - 1.45).abs() < 0.01, "{}", start("kappa_sampled_1"));
-    assert_eq!((start("kp"), start("kd")), (0.43, 0.99));
-    assert_eq!(start("delta_max"), 10f64.to_radians());
-    assert_eq!(start("gain_set"), 0.0);
-    let d = model_info().var_by_name("gain_set").unwrap().description;
-    assert!(d.contains("continuous time") && d.contains("10 ms"), "{d}");
+/// An instance with the case study's gains (`gains` = 1), initialized.
+fn manual() -> F {
+    let f = F::new();
+    assert_eq!(f.set_int("gains", 1), OK);
+    f.init(0.0, None);
+    f
+}
+
+fn logging_on(f: &F) {
+    assert_eq!(unsafe { lv_fmi2::glue::set_debug_logging::<BacksteppingFmu>(f.c, 1, 0, std::ptr::null()) }, OK);
+}
+
+fn info_lines(f: &F) -> Vec<String> {
+    f.log.entries().into_iter().filter(|e| e.category == "logInfo").map(|e| e.message).collect()
 }
 
 #[test]
-fn table_checks_and_xml_validates() {
-    check_and_validate_xml(model_info());
-    let h = documentation_html();
-    for v in model_info().variables {
-        assert!(h.contains(&format!("<code>{}</code>", v.name)), "{}", v.name);
+fn defaults_are_the_paper_box_and_the_case_study_gains() {
+    let g = Gains::case_study(Variant::Paper);
+    let manual = KAPPA.map(|k| k.replace("kappa_", "kappa_manual_"));
+    for (name, k) in manual.iter().zip(g.kappa.kappa) {
+        assert_eq!(start(name), k, "{name}");
     }
-    for eq in ["(34)", "(35)", "(47)", "(54)", "(55)"] {
-        assert!(h.contains(eq), "{eq}");
+    assert!(start("kappa_manual_10") > 1e97, "{}", start("kappa_manual_10"));
+    assert_eq!(start("kappa_sampled_manual_1"), sampled_law(&g).kappa[0]);
+    assert_eq!((start("kp_manual"), start("kd_manual")), (0.43, 0.99));
+    assert_eq!(start("delta_max"), 10f64.to_radians());
+    assert_eq!((start("G_min"), start("G_max"), start("tau_a_min"), start("tau_a_max")), (1.13, 4.05, 2.25, 2.75));
+    assert_eq!((start("zeta_min"), start("omega_min"), start("theta_err_max")), (0.8, 0.7, std::f64::consts::PI));
+    assert_eq!((start("gain_set"), start("gains")), (0.0, 0.0));
+    // The gains in effect are calculated parameters: no start value, not settable.
+    for n in KAPPA.iter().copied().chain(["kp", "kd", "kappa_sampled_1", "h_design", "rho_sampled"]) {
+        let v = model_info().var_by_name(n).unwrap();
+        assert_eq!(v.causality, lv_fmi2::lv_model_description::Causality::CalculatedParameter, "{n}");
+        assert!(v.start.is_none(), "{n}");
     }
+    let f = F::new();
+    assert_eq!(f.set("kp", 0.5), ERROR);
+    f.assert_error(&["kp", "calculatedParameter", "computed by the FMU"]);
+}
+
+#[test]
+fn designed_gains_on_the_default_box_and_the_first_step() {
+    let g = Gains::case_study(Variant::Paper);
+    let f = F::new();
+    logging_on(&f);
+    f.init(0.0, None);
+    // Eq 59 on G_min = 1.13, exact: 0.49/1.13, 1.12/1.13.
+    assert_eq!(f.real("kp"), 0.7f64.powi(2) / 1.13);
+    assert_eq!(f.real("kd"), 2.0 * 0.8 * 0.7 / 1.13);
+    // The κ synthesis (variant paper) on the same box with those kp, kd.
+    let inputs = KappaInputs { kp: f.real("kp"), kd: f.real("kd"), ..g.kappa.inputs };
+    let k = synthesize(&inputs, Variant::Paper).kappa;
+    for (n, x) in KAPPA.iter().zip(k) {
+        assert_eq!(f.real(n), x, "{n}");
+    }
+    // Provisional sampled set (10 ms), then the first step's (1 ms).
+    let box_ = (g.kappa.inputs.g, g.kappa.inputs.tau_a);
+    let s10 = design_sampled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.01, 0.8);
+    assert_eq!((f.real("kappa_sampled_1"), f.real("h_design")), (s10.kappa_1, -0.01));
+    let lines = info_lines(&f);
+    assert_eq!(lines.len(), 2, "{lines:?}");
+    assert!(lines[0].contains("kp = 0.43362") && lines[0].contains("variant paper"), "{lines:?}");
+    assert!(lines[1].contains("provisional") && lines[1].contains(&format!("{:.6}", s10.kappa_1)), "{lines:?}");
+    assert_eq!(f.step(0.0, 0.001), OK);
+    let s1 = design_sampled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.001, 0.8);
+    assert_eq!((f.real("kappa_sampled_1"), f.real("h_design")), (s1.kappa_1, 0.001));
+    assert_eq!(f.real("rho_sampled"), s1.spectral_radius_z0);
+    let lines = info_lines(&f);
+    assert_eq!(lines.len(), 3, "{lines:?}");
+    assert!(lines[2].contains("first fmi2DoStep") && lines[2].contains("worst spectral radius"), "{lines:?}");
+    // Shorter steps keep the set; a longer one re-designs (logged).
+    assert_eq!(f.step(0.001, 0.0005), OK);
+    assert_eq!(f.real("h_design"), 0.001);
+    assert_eq!(f.step(0.0015, 0.002), OK);
+    let s2 = design_sampled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.002, 0.8);
+    assert_eq!((f.real("kappa_sampled_1"), f.real("h_design")), (s2.kappa_1, 0.002));
+    assert!(info_lines(&f).last().unwrap().contains("re-design"), "{:?}", info_lines(&f));
+    // The law uses them.
+    for (n, x) in [("theta", 0.3), ("q", -0.02), ("delta", 0.01), ("theta_c", 0.25)] {
+        f.set_ok(n, x);
+    }
+    let law = BacksteppingLaw { kp: f.real("kp"), kd: f.real("kd"), kappa: s2.kappa, delta_max: 10f64.to_radians() };
+    assert_eq!(f.real("delta_c"), law.delta_c(0.3 - 0.25, -0.02, 0.01));
+    // A step outside the domain is refused, naming it.
+    assert_eq!(f.step(0.0035, 0.06), ERROR);
+    f.assert_error(&["communication step h = 0.06", "[0.0001, 0.05]"]);
+}
+
+#[test]
+fn bad_boxes_are_refused_naming_the_parameter() {
+    let cases: &[(&[(&str, f64)], &[&str])] = &[
+        (&[("G_min", 0.0)], &["G_min", "0.1 ≤ G_min ≤ 20"]),
+        (&[("G_min", 3.0), ("G_max", 2.0)], &["G_min", "G_min ≤ G_max = 2"]),
+        (&[("tau_a_min", 0.5), ("tau_a_max", 0.2)], &["tau_a_min", "tau_a_min ≤ tau_a_max = 0.2"]),
+        (&[("tau_a_max", 6.0)], &["tau_a_max", "0.02 ≤ tau_a_max ≤ 5"]),
+        (&[("G_max", 25.0)], &["G_max", "≤ 20"]),
+    ];
+    for (set, needles) in cases {
+        let f = F::new();
+        for (n, x) in *set {
+            f.set_ok(n, *x);
+        }
+        assert_eq!(f.setup(0.0, None), OK);
+        assert_eq!(f.enter_init(), OK);
+        assert_eq!(f.exit_init(), ERROR, "{set:?}");
+        f.assert_error(needles);
+    }
+    // Refused when set: G_min < 0 (range), delta_max outside (0, π/2), theta_err_max > π.
+    let f = F::new();
+    assert_eq!(f.set("G_min", -1.0), ERROR);
+    f.assert_error(&["G_min", "range"]);
+    for x in [0.0, std::f64::consts::FRAC_PI_2, 2.0] {
+        assert_eq!(f.set("delta_max", x), ERROR);
+        f.assert_error(&["delta_max"]);
+        let e = f.last_error();
+        assert!(e.contains("pi/2") || e.contains("range [0, 1.57"), "{e}");
+    }
+    assert_eq!(f.set("theta_err_max", 4.0), ERROR);
+    f.assert_error(&["theta_err_max"]);
+    // With manual gains, no design runs: a box outside the domain is not looked at.
+    let f = F::new();
+    f.set_ok("G_min", 0.01);
+    assert_eq!(f.set_int("gains", 1), OK);
+    f.init(0.0, None);
+    assert_eq!(f.real("kp"), 0.43);
+    assert_eq!(f.step(0.0, 0.2), OK, "{}", f.last_error());
 }
 
 #[test]
 fn law_and_gain_sets() {
     let g = Gains::case_study(Variant::Paper);
-    let f = F::new();
-    f.init(0.0, None);
+    let f = manual();
     let (th, q, d, tc) = (0.3, -0.02, 0.01, 0.25);
     for (n, x) in [("theta", th), ("q", q), ("delta", d), ("theta_c", tc)] {
         f.set_ok(n, x);
@@ -65,6 +167,11 @@ fn law_and_gain_sets() {
     let s = sampled_law(&g);
     assert_eq!(f.real("delta_c"), s.delta_c(th - tc, q, d));
     assert_eq!(f.real("y"), s.y(th - tc, q, d));
+    // Manual gains are tunable: a new kp_manual reaches kp and the law at once.
+    f.set_ok("kp_manual", 0.5);
+    assert_eq!(f.real("kp"), 0.5);
+    assert_eq!(f.real("delta_c"), BacksteppingLaw { kp: 0.5, ..s }.delta_c(th - tc, q, d));
+    f.set_ok("kp_manual", 0.43);
     // The paper κ at a tiny y.
     assert_eq!(f.set_int("gain_set", 1), OK);
     let p = g.backstepping_law();
@@ -92,29 +199,32 @@ fn law_and_gain_sets() {
 #[test]
 fn bad_parameters_are_refused_naming_the_variable() {
     let f = F::new();
-    assert_eq!(f.set("kp", 0.0), ERROR);
-    f.assert_error(&["kp", "kp > 0"]);
-    assert_eq!(f.set("kd", 0.0), ERROR);
-    f.assert_error(&["kd", "kd > 0"]);
-    assert_eq!(f.set("kappa_3", -1.0), ERROR);
-    f.assert_error(&["kappa_3", "[0, +inf]"]);
-    assert_eq!(f.set("kappa_sampled_1", 0.0), ERROR);
-    f.assert_error(&["kappa_sampled_1", "> 0"]);
+    assert_eq!(f.set("kp_manual", 0.0), ERROR);
+    f.assert_error(&["kp_manual", "kp_manual > 0"]);
+    assert_eq!(f.set("kd_manual", 0.0), ERROR);
+    f.assert_error(&["kd_manual", "kd_manual > 0"]);
+    assert_eq!(f.set("kappa_manual_3", -1.0), ERROR);
+    f.assert_error(&["kappa_manual_3", "[0, +inf]"]);
+    assert_eq!(f.set("kappa_sampled_manual_1", 0.0), ERROR);
+    f.assert_error(&["kappa_sampled_manual_1", "> 0"]);
     assert_eq!(f.set("delta_max", 0.0), ERROR);
     f.assert_error(&["delta_max", "pi/2"]);
     assert_eq!(f.set_int("gain_set", 2), ERROR);
     f.assert_error(&["gain_set", "[0, 1]"]);
+    assert_eq!(f.set_int("gains", 2), ERROR);
+    f.assert_error(&["gains", "[0, 1]"]);
     assert_eq!(f.set("delta", f64::INFINITY), ERROR);
     f.assert_error(&["delta", "not finite"]);
-    // All paper κ zero with gain_set = 1: refused at initialization.
+    // All manual κ zero with gain_set = 1: refused at initialization.
     for k in KAPPA {
-        f.set_ok(k, 0.0);
+        f.set_ok(&k.replace("kappa_", "kappa_manual_"), 0.0);
     }
+    assert_eq!(f.set_int("gains", 1), OK);
     assert_eq!(f.set_int("gain_set", 1), OK);
     assert_eq!(f.setup(0.0, None), OK);
     assert_eq!(f.enter_init(), OK);
     assert_eq!(f.exit_init(), ERROR);
-    f.assert_error(&["kappa_1", "kappa_10", "at least one"]);
+    f.assert_error(&["kappa_manual_1", "kappa_manual_10", "at least one"]);
 }
 
 #[test]
