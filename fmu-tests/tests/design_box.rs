@@ -1,0 +1,216 @@
+//! Issue 9, item 2: the backstepping FMU designs its sampled gain set for the user's box and the
+//! communication step, and the held loop through the FMUs (plant FMU with constant G + backstepping
+//! FMU, through lv-fmi2's glue, Gauss–Seidel) is both safe and fast:
+//! every corner (G, τa, Θ̃0 = ±180 deg, Q0 = ±0.1 rad/s) and 50 random points of the box
+//! converge by the reference crate's criterion (`Convergence::regulation`: the last 10 s of 60 s
+//! within 1e-3 rad, 1e-3 rad/s), |Δ| ≤ Δ̄ after the first second, no NaN ever.
+//!
+//! Holds for the paper's box (τa ∈ [2.25, 2.75] s, G ∈ [1.13, 4.05]) at 10 ms and 1 ms and for
+//! the fast-actuator box (τa ∈ [0.05, 0.15] s, G ∈ [1.5, 3.5]) at 1 ms. It does **not** hold for
+//! the fast box at 10 ms: safety from 180 deg caps κ1 at 0.8·coth(h/(2τ̲a))/B̄ = 0.065, the held Δ
+//! then reaches only κ1/(1 + κ1) ≈ 6 % of v* near the origin and the loop needs minutes (the
+//! design's own estimate: 250 s). That case is tested for what is true: safe (no NaN, |Δ| ≤ Δ̄
+//! after 1 s) but not converged in 60 s; converged in 600 s.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use lv_fmu_tests::glue::*;
+use lv_fmus::lv_backstepping::BacksteppingFmu;
+use lv_fmus::lv_plant::{self, PlantFmu};
+use lv_reference::guidance::Command;
+use lv_reference::params::Interval;
+use lv_reference::plant::{Plant, PlantState};
+use lv_reference::rng::Sampler;
+use lv_reference::sim::{summarize, Convergence, Trajectory};
+
+const DELTA_MAX: f64 = 0.17453292519943295; // 10 deg, the plant's and the FMU's default
+
+#[derive(Debug, Clone, Copy)]
+struct Case {
+    g: f64,
+    tau: f64,
+    theta0: f64,
+    q0: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Outcome {
+    converged: bool,
+    /// Last communication point with |Θ̃| > 1e-3 rad or |Q| > 1e-3 rad/s.
+    settling: f64,
+    /// max |Δ| for t ≥ 1 s.
+    max_delta_after_1s: f64,
+    nan: bool,
+    kappa_1: f64,
+    rho: f64,
+}
+
+/// Plant FMU (constant G, τa) + backstepping FMU with the box set, from (θ0, q0), Θc = 0.
+fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64) -> Outcome {
+    let plant = Fmu::<PlantFmu>::new();
+    let bs = Fmu::<BacksteppingFmu>::new();
+    let x0 = PlantState { theta: c.theta0, q: c.q0, ..Default::default() };
+    for (n, x) in lv_plant::parameters_for(&Plant::constant_g(c.g, c.tau), &x0) {
+        plant.set_ok(n, x);
+    }
+    for (n, x) in [("G_min", g_box.lo), ("G_max", g_box.hi), ("tau_a_min", tau_box.lo), ("tau_a_max", tau_box.hi)] {
+        bs.set_ok(n, x);
+    }
+    plant.init(0.0, Some(t_end));
+    bs.init(0.0, Some(t_end));
+    let steps = (t_end / h).round() as usize;
+    let every = ((0.01 / h).round() as usize).max(1);
+    let mut traj = Trajectory::default();
+    let (mut settling, mut max_d, mut nan) = (0.0f64, 0.0f64, false);
+    let (mut kappa_1, mut rho) = (f64::NAN, f64::NAN);
+    let mut t = 0.0;
+    for k in 0..=steps {
+        let (theta, q, delta) = (plant.real("theta"), plant.real("q"), plant.real("delta"));
+        nan |= !(theta.is_finite() && q.is_finite() && delta.is_finite());
+        if theta.abs() > 1e-3 || q.abs() > 1e-3 {
+            settling = t;
+        }
+        if t >= 1.0 {
+            max_d = max_d.max(delta.abs());
+        }
+        if nan {
+            break;
+        }
+        bs.set_ok("theta", theta);
+        bs.set_ok("q", q);
+        bs.set_ok("delta", delta);
+        bs.set_ok("theta_c", 0.0);
+        let dc = bs.real("delta_c");
+        if k % every == 0 || k == steps {
+            let r = |n: &str| plant.real(n);
+            traj.rows.push([t, theta, q, delta, r("delta_sat"), dc, 0.0, r("u"), r("w"), r("G"), r("mass")]);
+        }
+        if k == steps {
+            break;
+        }
+        if plant.set("delta_c", dc) != OK || plant.step(t, h) != OK || bs.step(t, h) != OK {
+            nan = true;
+            break;
+        }
+        if k == 0 {
+            kappa_1 = bs.real("kappa_sampled_1");
+            rho = bs.real("rho_sampled");
+            assert_eq!(bs.real("h_design"), h);
+        }
+        t = (k + 1) as f64 * h;
+    }
+    let s = summarize(&traj, &Command::Constant(0.0), t_end, &Convergence::regulation());
+    Outcome { converged: s.converged && !nan, settling, max_delta_after_1s: max_d, nan, kappa_1, rho }
+}
+
+/// The 16 corners and 50 random points (seeded) of a box.
+fn cases(g: Interval, tau: Interval, seed: u64) -> Vec<Case> {
+    let mut v = Vec::new();
+    for gi in [g.lo, g.hi] {
+        for ti in [tau.lo, tau.hi] {
+            for th in [-180f64, 180.0] {
+                for q0 in [-0.1, 0.1] {
+                    v.push(Case { g: gi, tau: ti, theta0: th.to_radians(), q0 });
+                }
+            }
+        }
+    }
+    let mut s = Sampler::new(seed);
+    let th = Interval::new(-std::f64::consts::PI, std::f64::consts::PI);
+    let qi = Interval::new(-0.1, 0.1);
+    for _ in 0..50 {
+        v.push(Case { g: s.in_interval(g), tau: s.in_interval(tau), theta0: s.in_interval(th), q0: s.in_interval(qi) });
+    }
+    v
+}
+
+struct Tally {
+    label: String,
+    n: usize,
+    converged: usize,
+    worst_settling: f64,
+    max_delta: f64,
+    nan: usize,
+    kappa_1: f64,
+    rho: f64,
+    failures: Vec<(Case, Outcome)>,
+}
+
+fn run_box(label: &str, g: Interval, tau: Interval, h: f64) -> Tally {
+    let cs = cases(g, tau, 9);
+    let mut t = Tally {
+        label: format!("{label}, h = {h} s"),
+        n: cs.len(),
+        converged: 0,
+        worst_settling: 0.0,
+        max_delta: 0.0,
+        nan: 0,
+        kappa_1: f64::NAN,
+        rho: f64::NAN,
+        failures: Vec::new(),
+    };
+    for c in cs {
+        let o = fly(g, tau, c, h, 60.0);
+        t.kappa_1 = o.kappa_1;
+        t.rho = o.rho;
+        t.converged += o.converged as usize;
+        t.nan += o.nan as usize;
+        t.worst_settling = t.worst_settling.max(o.settling);
+        t.max_delta = t.max_delta.max(o.max_delta_after_1s);
+        if !o.converged || o.nan || o.max_delta_after_1s > DELTA_MAX {
+            t.failures.push((c, o));
+        }
+    }
+    println!(
+        "{}: kappa_sampled_1 = {:.6}, worst spectral radius {:.6}; {}/{} converged within 60 s, worst settling \
+         {:.2} s, max |delta| after 1 s {:.3} deg, NaN {}",
+        t.label,
+        t.kappa_1,
+        t.rho,
+        t.converged,
+        t.n,
+        t.worst_settling,
+        t.max_delta.to_degrees(),
+        t.nan
+    );
+    t
+}
+
+const PAPER: (Interval, Interval) = (Interval::new(1.13, 4.05), Interval::new(2.25, 2.75));
+const FAST: (Interval, Interval) = (Interval::new(1.5, 3.5), Interval::new(0.05, 0.15));
+
+#[test]
+fn designed_sampled_set_is_safe_and_fast_on_the_paper_box_and_the_fast_box() {
+    let jobs = [("paper box", PAPER, 0.01), ("paper box", PAPER, 0.001), ("fast box", FAST, 0.001)];
+    let tallies: Vec<Tally> = std::thread::scope(|s| {
+        let hs: Vec<_> = jobs.iter().map(|(l, b, h)| s.spawn(move || run_box(l, b.0, b.1, *h))).collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for t in &tallies {
+        assert_eq!(t.n, 66);
+        assert!(t.failures.is_empty(), "{}: {:?}", t.label, t.failures);
+        assert_eq!(t.converged, t.n, "{}", t.label);
+        assert!(t.rho < 1.0 && t.kappa_1 > 0.0, "{}", t.label);
+    }
+}
+
+#[test]
+fn fast_box_at_10_ms_is_safe_but_slow() {
+    let (g, tau) = FAST;
+    let t = run_box("fast box", g, tau, 0.01);
+    // Safe everywhere: no NaN, |Δ| ≤ Δ̄ after the first second.
+    assert_eq!(t.nan, 0, "{:?}", t.failures);
+    assert!(t.max_delta <= DELTA_MAX, "max |Δ| after 1 s = {} deg", t.max_delta.to_degrees());
+    // Not fast: the requirement (all converge within 60 s) does not hold.
+    assert!(t.converged < t.n, "all converged: update the documentation of the 10 ms limitation");
+    // κ1 = 0.8·coth(0.01/(2·0.05))/B̄.
+    let b = (1.0 + std::f64::consts::PI.powi(2) + 0.25f64).powi(2);
+    assert!((t.kappa_1 - 0.8 / (0.1f64).tanh() / b).abs() < 1e-12, "{}", t.kappa_1);
+    // It does converge, given ten times longer (the worst corners).
+    let mut worst = 0.0f64;
+    for c in cases(g, tau, 9).into_iter().take(16) {
+        let o = fly(g, tau, c, 0.01, 600.0);
+        assert!(o.converged && !o.nan, "{c:?}: {o:?}");
+        worst = worst.max(o.settling);
+    }
+    println!("fast box, h = 0.01 s, corners over 600 s: all converged, worst settling {worst:.1} s");
+}
