@@ -1,0 +1,176 @@
+"""Issue 9: the autopilot FMUs design their gains for the user's vehicle (fmpy).
+
+- A third-party plant (the pythonfmu model of test_third_party.py) with G = 2.67 s⁻², τa = 0.1 s,
+  Δ̄ = 10 deg, from Θ = 120 deg, paired with `lv_backstepping` whose box is set to that vehicle
+  (G_min = G_max = 2.67, tau_a_min = tau_a_max = 0.1), h = 10 ms, 60 s. Measured: with the box
+  alone the design is safe from 180 deg (κ1 = 0.8·coth(h/(2τa))/B̄ = 0.13) — no NaN, |Δ| ≤ Δ̄
+  after 1 s — but too slow to converge within 60 s; with `theta_err_max` = 120 deg (the largest
+  attitude error this run needs) κ1 = 0.50 and it converges. Both are tested as measured.
+- The design is logged in category `logInfo` and readable as calculatedParameters.
+- Bad boxes are refused with messages naming the parameter.
+"""
+import ctypes
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.logging import addLoggerProxy
+
+import cosim
+import test_third_party
+from conftest import AUTOPILOT_FMU, REPORT
+
+G, TAU, DMAX = 2.67, 0.1, math.radians(10.0)
+VEHICLE_BOX = {"G_min": G, "G_max": G, "tau_a_min": TAU, "tau_a_max": TAU, "delta_max": DMAX}
+
+
+@pytest.fixture(scope="module")
+def vehicle_fmu(tmp_path_factory):
+    d = tmp_path_factory.mktemp("pythonfmu-vehicle")
+    src = d / "third_party_pitch.py"
+    src.write_text(test_third_party.MODEL)
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(src), "-d", str(d)],
+                   check=True, capture_output=True, cwd=d)
+    fmus = list(d.glob("*.fmu"))
+    assert len(fmus) == 1, fmus
+    return fmus[0]
+
+
+def fly(vehicle_fmu, ap_params):
+    plant = {"G": G, "tau_a": TAU, "delta_max": DMAX, "theta0": math.radians(120.0), "q0": 0.0}
+    c = cosim.Case("vehicle-backstepping", "backstepping", plant, program=False, t_end=60.0,
+                   ap_params=ap_params)
+    p, a = cosim.make_pair(c, plant_path=vehicle_fmu, validate=False)
+    r = cosim.closed_loop(c, p, a)
+    k1, h_design, rho = a.get(["kappa_sampled_1", "h_design", "rho_sampled"])
+    p.free()
+    a.free()
+    return c, r, k1, h_design, rho
+
+
+def _summary(c, r, k1, rho, label):
+    ok, err, _ = cosim.converged(c, r)
+    after = r.t >= 1.0
+    dmax = float(np.max(np.abs(r.delta[after])))
+    REPORT.append(f"vehicle G = {G}, tau_a = {TAU} s from 120 deg, lv_backstepping {label}: kappa_sampled_1 = "
+                  f"{k1:.4f}, rho = {rho:.6f}; converged within 60 s: {ok}; |theta(60 s)| = "
+                  f"{math.degrees(abs(r.theta[-1])):.3g} deg; max|delta| after 1 s {math.degrees(dmax):.2f} deg")
+    return ok, dmax
+
+
+def test_vehicle_box_alone_is_safe_from_180_deg_but_too_slow_at_10_ms(vehicle_fmu):
+    c, r, k1, h_design, rho = fly(vehicle_fmu, VEHICLE_BOX)
+    assert r.failed_at is None, r.reason
+    assert h_design == cosim.H
+    # κ1 = 0.8·coth(h/(2τa))/B̄, B̄ = (1 + π² + 0.5²)²
+    b = (1 + math.pi ** 2 + 0.25) ** 2
+    assert k1 == pytest.approx(0.8 / math.tanh(cosim.H / (2 * TAU)) / b, rel=1e-12)
+    ok, dmax = _summary(c, r, k1, rho, "box only (safe from 180 deg)")
+    assert np.all(np.isfinite(r.theta)) and np.all(np.isfinite(r.delta))
+    assert dmax <= DMAX
+    assert not ok, "converged within 60 s: update the documented limitation"
+    assert abs(r.theta[-1]) < abs(r.theta[0]) / 10  # it does move towards 0
+
+
+def test_vehicle_box_with_theta_err_max_120_deg_converges_within_60_s(vehicle_fmu):
+    c, r, k1, h_design, rho = fly(vehicle_fmu, VEHICLE_BOX | {"theta_err_max": math.radians(120.0)})
+    assert r.failed_at is None, r.reason
+    b = (1 + (2 * math.pi / 3) ** 2 + 0.25) ** 2
+    assert k1 == pytest.approx(0.8 / math.tanh(cosim.H / (2 * TAU)) / b, rel=1e-12)
+    ok, dmax = _summary(c, r, k1, rho, "theta_err_max = 120 deg")
+    assert ok
+    assert dmax <= DMAX
+
+
+class Logged:
+    """An FMU2Slave with a logger that records (status, category, message)."""
+
+    def __init__(self, fmu_id):
+        self.messages = []
+        self.md, d = cosim.unpack(cosim.fmu_path(fmu_id))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.types = {v.name: v.type for v in self.md.modelVariables}
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(self._log)
+        cb.allocateMemory = defaultCallbacks.allocateMemory
+        cb.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(ctypes.byref(cb))
+        self.cb = cb
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=d,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="logged")
+        self.fmu.instantiate(callbacks=cb, loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+
+    def _log(self, env, name, status, category, message):
+        self.messages.append((status, category.decode(), message.decode()))
+
+    def set(self, values):
+        for n, x in values.items():
+            if self.types[n] == "Integer":
+                self.fmu.setInteger([self.vr[n]], [int(x)])
+            else:
+                self.fmu.setReal([self.vr[n]], [float(x)])
+
+    def get(self, n):
+        return self.fmu.getReal([self.vr[n]])[0]
+
+    def errors(self):
+        return " | ".join(m for s, _, m in self.messages if s >= 3)
+
+    def info(self):
+        return [m for _, c, m in self.messages if c == "logInfo"]
+
+
+def test_design_is_logged_and_readable():
+    f = Logged(AUTOPILOT_FMU["backstepping"])
+    f.set(VEHICLE_BOX)
+    f.fmu.enterInitializationMode()
+    f.fmu.exitInitializationMode()
+    assert f.get("kp") == pytest.approx(0.7 ** 2 / G, rel=1e-15)
+    assert f.get("kd") == pytest.approx(2 * 0.8 * 0.7 / G, rel=1e-15)
+    f.fmu.doStep(0.0, 0.001)
+    assert f.get("h_design") == 0.001
+    info = f.info()
+    assert len(info) == 3, info
+    assert "Eq 59" in info[0] and "variant paper" in info[0]
+    last = info[-1]
+    assert "first fmi2DoStep" in last and f"kappa_sampled_1 = {f.get('kappa_sampled_1'):.6f}" in last, last
+    assert "worst spectral radius" in last
+    REPORT.append(f"lv_backstepping logInfo at the first step: {last}")
+    f.fmu.terminate()
+    f.fmu.freeInstance()
+
+
+BAD = [
+    ("backstepping", {"G_min": 0.0}, "exit", "G_min"),
+    ("backstepping", {"G_min": 3.0, "G_max": 2.0}, "exit", "G_min ≤ G_max"),
+    ("backstepping", {"tau_a_min": 0.5, "tau_a_max": 0.2}, "exit", "tau_a_min ≤ tau_a_max"),
+    ("backstepping", {"tau_a_max": 10.0}, "exit", "tau_a_max"),
+    ("backstepping", {"delta_max": 0.0}, "set", "delta_max"),
+    ("backstepping", {"delta_max": 2.0}, "set", "delta_max"),
+    ("backstepping", {}, "step", "communication step h = 0.1"),
+    ("pd", {"G_min": 3.0, "G_max": 2.0}, "exit", "G_min <= G_max"),
+    ("pd", {"G_min": -1.0}, "set", "G_min"),
+]
+
+
+@pytest.mark.parametrize("ap,values,where,needle", BAD, ids=[f"{b[0]}-{b[2]}-{i}" for i, b in enumerate(BAD)])
+def test_bad_boxes_are_refused_naming_the_parameter(ap, values, where, needle):
+    f = Logged(AUTOPILOT_FMU[ap])
+    with pytest.raises(Exception):
+        f.set(values)
+        f.fmu.enterInitializationMode()
+        f.fmu.exitInitializationMode()
+        f.fmu.doStep(0.0, 0.1)
+    errors = f.errors()
+    assert needle in errors, errors
+    if where == "set":
+        assert "fmi2Set" in errors, errors
+    elif where == "exit":
+        assert "fmi2ExitInitializationMode" in errors, errors
+    else:
+        assert "fmi2DoStep" in errors, errors
+    f.fmu.freeInstance()
