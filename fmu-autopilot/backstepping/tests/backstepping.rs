@@ -69,6 +69,18 @@ fn defaults_are_the_paper_box_and_the_case_study_gains() {
 }
 
 #[test]
+fn table_checks_and_xml_validates() {
+    check_and_validate_xml(model_info());
+    let h = documentation_html();
+    for v in model_info().variables {
+        assert!(h.contains(&format!("<code>{}</code>", v.name)), "{}", v.name);
+    }
+    for eq in ["(34)", "(35)", "(47)", "(54)", "(55)", "(59)"] {
+        assert!(h.contains(eq), "{eq}");
+    }
+}
+
+#[test]
 fn designed_gains_on_the_default_box_and_the_first_step() {
     let g = Gains::case_study(Variant::Paper);
     let f = F::new();
@@ -118,7 +130,8 @@ fn designed_gains_on_the_default_box_and_the_first_step() {
 
 #[test]
 fn bad_boxes_are_refused_naming_the_parameter() {
-    let cases: &[(&[(&str, f64)], &[&str])] = &[
+    type Case<'a> = (&'a [(&'a str, f64)], &'a [&'a str]);
+    let cases: &[Case] = &[
         (&[("G_min", 0.0)], &["G_min", "0.1 ≤ G_min ≤ 20"]),
         (&[("G_min", 3.0), ("G_max", 2.0)], &["G_min", "G_min ≤ G_max = 2"]),
         (&[("tau_a_min", 0.5), ("tau_a_max", 0.2)], &["tau_a_min", "tau_a_min ≤ tau_a_max = 0.2"]),
