@@ -14,7 +14,9 @@
 //!    = 123.6 (Θ̃max = π, Qmax = 0.5 rad/s) along the transients from |Θ̃0| ≤ 180 deg, so the
 //!    held inner loop stays stable (|m| < 1) in the whole set only if
 //!    κ1 < κ̄ = coth(h/(2τ̲a))/B̄ (the worst τa is the smallest). The design takes at most
-//!    `margin`·κ̄ (inner multiplier at B̄ then ≥ −(1 − small): oscillating but contracting).
+//!    `margin`·κ̄ (inner multiplier at B̄ then m = a − margin·(1 + a) ∈ [−margin, 1 − 2·margin]:
+//!    −0.6 for margin 0.8 and h ≪ τ̲a, oscillating but contracting). [`design_sampled_for`] takes a smaller Θ̃max (the FMU's
+//!    `theta_err_max`): larger κ̄, faster, but no longer safe from larger attitude errors.
 //! 2. **Speed near z = 0** (the linear part). The ZOH discretisation of the 3-state loop
 //!    (Θ̃, Q, Δ), Δc = −κ1·(Δ + kp Θ̃ + kd Q) (y linearised at z = 0), has a spectral radius
 //!    ρ(κ1; G, τa); the design minimises the worst ρ over a 9 × 9 grid of (G, τa) in the box
