@@ -267,7 +267,7 @@ fn seeds<M: Model>(prep: &dyn Fn(&Fmu<M>)) -> Vec<Vec<u8>> {
     let f2 = Fmu::<M>::new();
     f2.init(0.0, None);
     prep(&f2);
-    assert_eq!(f2.step(0.0, 0.5), OK, "{}", f2.last_error());
+    assert_eq!(f2.step(0.0, 0.05), OK, "{}", f2.last_error());
     out.push(snap(&f2));
     assert_eq!(unsafe { g::terminate::<M>(f2.c) }, OK);
     out.push(snap(&f2));

@@ -247,8 +247,20 @@ def constant_g_plant(g, tau_a):
             "m_rate": 0.0, "thrust": THRUST_NOMINAL, "tau_a": tau_a}
 
 
+CASE_STUDY_GAINS = {"pd": {"gains": 1}, "backstepping": {"gains": 1}}
+"""Autopilot parameters of the case study's runs: the paper's gains (`gains` = 1: the manual
+gains, whose defaults are the case study's kp = 0.43, kd = 0.99, κ and sampled κ1), as the
+reference engine and `lvfmu case-study` fly them; by default the FMUs design their own."""
+
+
 def case(fig: str, autopilot: str | None = None, sample: int = 0, t_end: float | None = None) -> Case:
     """The run `lvfmu simulate --scenario fig --sample K --samples 3 --seed 1` picks."""
+    c = _case(fig, autopilot, sample, t_end)
+    c.ap_params = dict(CASE_STUDY_GAINS.get(c.autopilot, {}))
+    return c
+
+
+def _case(fig: str, autopilot: str | None, sample: int, t_end: float | None) -> Case:
     s = case_study_samples()
     if fig in ("fig3", "fig6"):
         rid = f"{fig}-s{sample:02d}"

@@ -286,8 +286,9 @@ lv_fmi2::variables! {
         kappa_9: f64 = 39 => calculated(kappa_doc(9)).variability(Variability::Tunable),
         kappa_10: f64 = 40 => calculated(kappa_doc(10)).variability(Variability::Tunable),
         h_design: f64 = 90 => calculated(
-            "Communication step the sampled set in effect was designed for, s (provisional 0.01 until the first \
-             fmi2DoStep; re-designed for a longer step; 0 with gains = 1)",
+            "Communication step the sampled set in effect was designed for, s: −0.01 before the first fmi2DoStep \
+             (the provisional set for 10 ms; the minus sign marks it provisional), then the first step's h, or a \
+             longer later step it was re-designed for; 0 with gains = 1",
         )
         .unit("s")
         .variability(Variability::Tunable),
