@@ -17,11 +17,13 @@ import sys
 import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.logging import addLoggerProxy
 
 import cosim
 import test_third_party
 from conftest import AUTOPILOT_FMU, REPORT
+
+LOGGER6 = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p,
+                           ctypes.c_char_p)
 
 G, TAU, DMAX = 2.67, 0.1, math.radians(10.0)
 VEHICLE_BOX = {"G_min": G, "G_max": G, "tau_a_min": TAU, "tau_a_max": TAU, "delta_max": DMAX}
@@ -93,18 +95,23 @@ class Logged:
         self.md, d = cosim.unpack(cosim.fmu_path(fmu_id))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
+        # Our FMUs call logger(env, name, status, category, "%s", message): a fixed-arity function
+        # with the message as a sixth argument receives it (System V x86-64 passes the variadic
+        # pointer like a named one). fmpy's addLoggerProxy is not used: it keeps the Python
+        # callback in a process-wide C global, which outlives this object.
+        self._logger6 = LOGGER6(self._log)
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(self._log)
+        cb.logger = ctypes.cast(self._logger6, fmi2CallbackLoggerTYPE)
         cb.allocateMemory = defaultCallbacks.allocateMemory
         cb.freeMemory = defaultCallbacks.freeMemory
-        addLoggerProxy(ctypes.byref(cb))
         self.cb = cb
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=d,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="logged")
         self.fmu.instantiate(callbacks=cb, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
 
-    def _log(self, env, name, status, category, message):
+    def _log(self, env, name, status, category, fmt, message):
+        assert fmt == b"%s"
         self.messages.append((status, category.decode(), message.decode()))
 
     def set(self, values):
