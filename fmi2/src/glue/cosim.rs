@@ -80,6 +80,7 @@ pub unsafe fn do_step<M: Model>(
                 inst.last_step_status = OK;
                 inst.dirty = false;
                 inst.sync_time();
+                inst.flush_model_log();
                 OK
             }
             Err(e) => {

@@ -226,6 +226,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
                 inst.dirty = false;
                 inst.sync_time();
                 inst.trace(|| format!("{f}: initialized at t = {start}"));
+                inst.flush_model_log();
                 OK
             }
             Err(e) => inst.fail(&format!("{f}: {e}")),
