@@ -1,6 +1,7 @@
 //! FMU state snapshots (`fmi2FMUstate`) and their serialized byte format.
 //!
-//! Format, version 1 (all numbers little-endian):
+//! Format, version 2 (all numbers little-endian; version 1, without the Model Exchange flag,
+//! is still read):
 //!
 //! | bytes | content |
 //! |---|---|
@@ -8,8 +9,8 @@
 //! | 2 | format version (u16) = 1 |
 //! | 2 | token length n (u16, ≤ 64) |
 //! | n | the FMU's instantiation token (a state of another FMU is refused) |
-//! | 1 | machine state |
-//! | 1 | flags: bit 0 stop time defined, bit 1 tolerance defined, bit 2 initial values stale |
+//! | 1 | machine state (9 eventMode, 10 continuousTimeMode: version 2 only) |
+//! | 1 | flags: bit 0 stop time defined, bit 1 tolerance defined, bit 2 initial values stale, bit 3 a Model Exchange instance (version 2 only) |
 //! | 5 × 8 | time, start time, stop time, tolerance, last successful time (f64) |
 //! | 4 × 4 | counts: reals, integers, booleans, model-state values (u32) |
 //! | … | reals (f64), integers (i32), booleans (u8 0/1), model state (f64) |
@@ -23,13 +24,15 @@
 //! was recomputed and that passes every check is a valid state of the FMU (another time, input
 //! or plant state) and is usable (`fmu-plant/tests/state_blob_fuzz.rs`).
 
-use crate::instance::{Instance, MachineState};
+use crate::instance::{Instance, Interface, MachineState};
 use crate::Model;
 use lv_model_description::Fnv1a;
 
 pub(crate) const STATE_MAGIC: u64 = 0x4c56_464d_5553_5441; // "LVFMUSTA"
 pub const FORMAT_MAGIC: &[u8; 5] = b"LVFMU";
-pub const FORMAT_VERSION: u16 = 1;
+pub const FORMAT_VERSION: u16 = 2;
+/// The oldest format version still read.
+pub const OLDEST_FORMAT_VERSION: u16 = 1;
 const MAX_TOKEN_LEN: usize = 64;
 /// Upper bound for any count field (far above any real table).
 const MAX_COUNT: usize = 1 << 24;
@@ -45,6 +48,9 @@ pub enum RestoreError {
     /// Nothing was changed.
     #[error("the FMU state does not match this FMU's variables")]
     ShapeMismatch,
+    /// The state was taken from an instance of the other interface. Nothing was changed.
+    #[error("the FMU state was taken from a {} instance; this instance is {}", .state.name(), .instance.name())]
+    OtherInterface { state: Interface, instance: Interface },
     /// The model's `set_state` refused the model state (its message). The model may be partly
     /// changed: the caller puts the instance into state error.
     #[error("the model refused the state: {0}")]
@@ -56,7 +62,7 @@ impl RestoreError {
     /// without a state change) rather than possibly half-restored (state error).
     pub fn left_instance_unchanged(&self) -> bool {
         match self {
-            RestoreError::ForeignFmu { .. } | RestoreError::ShapeMismatch => true,
+            RestoreError::ForeignFmu { .. } | RestoreError::ShapeMismatch | RestoreError::OtherInterface { .. } => true,
             RestoreError::ModelRefused(_) => false,
         }
     }
@@ -81,7 +87,9 @@ pub enum DeserializeError {
     Checksum,
     #[error("not a serialized FMU state of an lvfmu FMU (bad magic bytes)")]
     BadMagic,
-    #[error("unsupported serialized FMU state format version {0} (this FMU reads {FORMAT_VERSION})")]
+    #[error(
+        "unsupported serialized FMU state format version {0} (this FMU reads {OLDEST_FORMAT_VERSION} to {FORMAT_VERSION})"
+    )]
     UnsupportedVersion(u16),
     #[error("token length {0} out of range")]
     TokenLength(usize),
@@ -128,6 +136,7 @@ pub struct Snapshot {
     pub(crate) magic: u64,
     pub token: String,
     pub state: MachineState,
+    pub interface: Interface,
     pub time: f64,
     pub start_time: f64,
     pub stop_time: Option<f64>,
@@ -146,6 +155,7 @@ impl Snapshot {
             magic: STATE_MAGIC,
             token: inst.token.clone(),
             state: inst.state,
+            interface: inst.interface,
             time: inst.time,
             start_time: inst.start_time,
             stop_time: inst.stop_time,
@@ -172,6 +182,9 @@ impl Snapshot {
         }
         if !inst.values.same_shape(self.reals.len(), self.integers.len(), self.booleans.len()) {
             return Err(RestoreError::ShapeMismatch);
+        }
+        if self.interface != inst.interface {
+            return Err(RestoreError::OtherInterface { state: self.interface, instance: inst.interface });
         }
         inst.model.set_state(&self.model_state).map_err(|e| RestoreError::ModelRefused(e.to_string()))?;
         inst.values.reals.clone_from(&self.reals);
@@ -221,7 +234,8 @@ impl Snapshot {
         b.push(self.state.to_u8());
         let flags = u8::from(self.stop_time.is_some())
             | (u8::from(self.tolerance.is_some()) << 1)
-            | (u8::from(self.dirty) << 2);
+            | (u8::from(self.dirty) << 2)
+            | (u8::from(self.interface == Interface::ModelExchange) << 3);
         b.push(flags);
         for x in [
             self.time,
@@ -274,7 +288,7 @@ impl Snapshot {
             return Err(E::BadMagic);
         }
         let version = r.u16()?;
-        if version != FORMAT_VERSION {
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&version) {
             return Err(E::UnsupportedVersion(version));
         }
         let tlen = usize::from(r.u16()?);
@@ -294,8 +308,14 @@ impl Snapshot {
             return Err(E::NotRestorable(state));
         }
         let flags = r.u8()?;
-        if flags & !0b111 != 0 {
+        let known_flags = if version >= 2 { 0b1111 } else { 0b111 };
+        if flags & !known_flags != 0 {
             return Err(E::InvalidFlags(flags));
+        }
+        let interface = if flags & 8 != 0 { Interface::ModelExchange } else { Interface::CoSimulation };
+        // The states of the other interface are never entered by an instance of this one.
+        if MachineState::of(interface).all(|s| s != state) {
+            return Err(E::NotRestorable(state));
         }
         let time = r.f64()?;
         let start_time = r.f64()?;
@@ -361,6 +381,7 @@ impl Snapshot {
             magic: STATE_MAGIC,
             token: token.to_string(),
             state,
+            interface,
             time,
             start_time,
             stop_time: (flags & 1 != 0).then_some(stop),
@@ -424,6 +445,7 @@ mod tests {
             magic: STATE_MAGIC,
             token: "{tok}".to_string(),
             state: MachineState::StepComplete,
+            interface: Interface::CoSimulation,
             time: 1.5,
             start_time: 0.0,
             stop_time: Some(10.0),

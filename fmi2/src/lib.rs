@@ -1,11 +1,11 @@
-//! FMI 2.0 Co-Simulation glue: an FMU crate is "a [`Model`] + one variable table".
+//! FMI 2.0 Co-Simulation and Model Exchange glue: an FMU crate is "a [`Model`] + one variable
+//! table".
 //!
 //! - [`types`]: hand-written `#[repr(C)]` FMI 2.0 types (no bindgen).
 //! - [`Model`]: the physics-free trait an FMU implements. The glue owns the variable values
 //!   ([`Values`], one vector per base type, addressed by value reference through the table).
-//! - [`export_fmi2!`]: defines all 44 `fmi2*` C functions for a model (ME functions included:
-//!   they log why and return fmi2Error). Each delegates to the generic function of the same
-//!   name in [`glue`], so the logic is written and tested once.
+//! - [`export_fmi2!`]: defines all 44 `fmi2*` C functions for a model. Each delegates to the
+//!   generic function of the same name in [`glue`], so the logic is written and tested once.
 //!
 //! ```
 //! use lv_fmi2::{export_fmi2, Model, ModelError, Values};
@@ -46,7 +46,12 @@
 //! table and typed reads/writes from one entry per variable).
 //!
 //! # Behaviour
-//! - **States** (standard 4.2.4): instantiated → initializationMode → stepComplete ⇄ (DoStep)
+//! - **States** (Co-Simulation, standard 4.2.4): instantiated → initializationMode →
+//!   stepComplete ⇄ (DoStep) → terminated, plus error and fatal. **Model Exchange** (3.2.3,
+//!   when the table says `model_exchange`): instantiated → initializationMode → eventMode ⇄
+//!   continuousTimeMode → terminated, error, fatal; the continuous states, derivatives, event
+//!   indicators and nominals come from the [`Model`]'s continuous-state API, outputs and
+//!   derivative variables are recomputed from (t, states, inputs) when read.
 //!   → terminated, plus error and fatal. Every function checks its allowed-state mask
 //!   ([`instance::masks`]); a wrong-state call returns fmi2Error and logs the function, the
 //!   current state and the allowed ones.
@@ -68,8 +73,11 @@
 //! - **FMU state**: get/set/free are real (a boxed [`fmu_state::Snapshot`] of the values, the
 //!   model's [`Model::state`], the times and the machine state); serialization is a versioned,
 //!   checksummed little-endian format tied to the FMU's token ([`fmu_state`]).
-//! - **Unsupported** (logged, fmi2Error): all Model Exchange functions (and Instantiate with
-//!   fmi2ModelExchange → NULL), fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives,
+//! - **Directional derivatives** from [`Model::jacobian`] (analytic) when the table says
+//!   `provides_directional_derivative`: unknowns are outputs and derivatives (ME) / outputs
+//!   (CS), knowns are continuous states and inputs (ME) / inputs (CS); not in initializationMode.
+//! - **Unsupported** (logged, fmi2Error): Model Exchange for a table without `model_exchange`
+//!   (Instantiate with fmi2ModelExchange → NULL), fmi2SetRealInputDerivatives,
 //!   fmi2GetRealOutputDerivatives, fmi2CancelStep (steps are synchronous: never in progress),
 //!   String variables. fmi2GetStatus(fmi2DoStepStatus), fmi2GetRealStatus(
 //!   fmi2LastSuccessfulTime) and fmi2GetBooleanStatus(fmi2Terminated) (always false) work; the
@@ -81,13 +89,15 @@ pub mod error;
 pub mod fmu_state;
 pub mod glue;
 pub mod instance;
+pub mod jacobian;
 mod macros;
 pub mod types;
 pub mod values;
 pub mod variables;
 
 pub use error::{ModelError, ValueError};
-pub use instance::{Instance, MachineState};
+pub use instance::{Instance, Interface, MachineState};
+pub use jacobian::Jacobian;
 pub use lv_model_description;
 pub use lv_model_description::ModelInfo;
 pub use values::{Scalar, Values};
@@ -190,6 +200,51 @@ pub trait Model: Sized + Clone + Send + 'static {
     /// (a model without internal state).
     fn state(&self) -> Vec<f64> {
         Vec::new()
+    }
+
+    // ---- Model Exchange (used when `info().model_exchange`) and the continuous-state API --
+    //
+    // The state vector is the table's continuous states in the order of their derivative
+    // variables ([`ModelInfo::states`]); its length is `info().n_states()`. The defaults are
+    // those of a model without continuous states (outputs a direct feedthrough of the inputs,
+    // computed by `update_outputs`). A future closed-loop model or ME master may call these
+    // directly on plain slices.
+
+    /// The continuous states into `x` (`x.len()` = n_states). Default: none.
+    fn continuous_states(&self, x: &mut [f64]) {
+        let _ = x;
+    }
+
+    /// Sets the continuous states (fmi2SetContinuousStates; the glue has checked the length and
+    /// that every value is finite). Default: accepts only an empty slice.
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        if x.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("{} has no continuous states, got {}", Self::info().model_name, x.len()).into())
+        }
+    }
+
+    /// The state derivatives ẋ at time `t` for the current states and the inputs and
+    /// parameters in `values` (`dx.len()` = n_states). Default: none.
+    fn derivatives(&self, values: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
+        let _ = (values, t, dx);
+        Ok(())
+    }
+
+    /// The event indicators at time `t` (`z.len()` = `info().event_indicators`; an event is a
+    /// sign change). Default: none.
+    fn event_indicators(&self, values: &Values, t: f64, z: &mut [f64]) -> Result<(), ModelError> {
+        let _ = (values, t, z);
+        Ok(())
+    }
+
+    /// The analytic partial derivatives of outputs and state derivatives with respect to
+    /// continuous states and inputs at time `t` (for fmi2GetDirectionalDerivative when
+    /// `info().provides_directional_derivative`). Default: `None` (not provided).
+    fn jacobian(&self, values: &Values, t: f64) -> Result<Option<Jacobian>, ModelError> {
+        let _ = (values, t);
+        Ok(None)
     }
 
     /// Restores a state from [`Model::state`]; `Err` if the slice has the wrong length or

@@ -113,29 +113,28 @@ macro_rules! export_fmi2 {
                 dvUnknown: *mut fmi2Real,
             ) -> fmi2Status = get_directional_derivative(c, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown);
 
-            // ---- Model Exchange (unsupported: log + fmi2Error; other arguments unused) -----
-            fmi2EnterEventMode(c: fmi2Component) -> fmi2Status = model_exchange_unsupported(c, "fmi2EnterEventMode");
-            fmi2NewDiscreteStates(c: fmi2Component, _fmi2eventInfo: *mut fmi2EventInfo)
-                -> fmi2Status = model_exchange_unsupported(c, "fmi2NewDiscreteStates");
-            fmi2EnterContinuousTimeMode(c: fmi2Component)
-                -> fmi2Status = model_exchange_unsupported(c, "fmi2EnterContinuousTimeMode");
+            // ---- Model Exchange ------------------------------------------------------------
+            fmi2EnterEventMode(c: fmi2Component) -> fmi2Status = enter_event_mode(c);
+            fmi2NewDiscreteStates(c: fmi2Component, fmi2eventInfo: *mut fmi2EventInfo)
+                -> fmi2Status = new_discrete_states(c, fmi2eventInfo);
+            fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status = enter_continuous_time_mode(c);
             fmi2CompletedIntegratorStep(
                 c: fmi2Component,
-                _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-                _enterEventMode: *mut fmi2Boolean,
-                _terminateSimulation: *mut fmi2Boolean,
-            ) -> fmi2Status = model_exchange_unsupported(c, "fmi2CompletedIntegratorStep");
-            fmi2SetTime(c: fmi2Component, _time: fmi2Real) -> fmi2Status = model_exchange_unsupported(c, "fmi2SetTime");
-            fmi2SetContinuousStates(c: fmi2Component, _x: *const fmi2Real, _nx: usize)
-                -> fmi2Status = model_exchange_unsupported(c, "fmi2SetContinuousStates");
-            fmi2GetDerivatives(c: fmi2Component, _derivatives: *mut fmi2Real, _nx: usize)
-                -> fmi2Status = model_exchange_unsupported(c, "fmi2GetDerivatives");
-            fmi2GetEventIndicators(c: fmi2Component, _eventIndicators: *mut fmi2Real, _ni: usize)
-                -> fmi2Status = model_exchange_unsupported(c, "fmi2GetEventIndicators");
-            fmi2GetContinuousStates(c: fmi2Component, _x: *mut fmi2Real, _nx: usize)
-                -> fmi2Status = model_exchange_unsupported(c, "fmi2GetContinuousStates");
-            fmi2GetNominalsOfContinuousStates(c: fmi2Component, _x_nominal: *mut fmi2Real, _nx: usize)
-                -> fmi2Status = model_exchange_unsupported(c, "fmi2GetNominalsOfContinuousStates");
+                noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+                enterEventMode: *mut fmi2Boolean,
+                terminateSimulation: *mut fmi2Boolean,
+            ) -> fmi2Status = completed_integrator_step(c, noSetFMUStatePriorToCurrentPoint, enterEventMode, terminateSimulation);
+            fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status = set_time(c, time);
+            fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: usize)
+                -> fmi2Status = set_continuous_states(c, x, nx);
+            fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize)
+                -> fmi2Status = get_derivatives(c, derivatives, nx);
+            fmi2GetEventIndicators(c: fmi2Component, eventIndicators: *mut fmi2Real, ni: usize)
+                -> fmi2Status = get_event_indicators(c, eventIndicators, ni);
+            fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize)
+                -> fmi2Status = get_continuous_states(c, x, nx);
+            fmi2GetNominalsOfContinuousStates(c: fmi2Component, x_nominal: *mut fmi2Real, nx: usize)
+                -> fmi2Status = get_nominals_of_continuous_states(c, x_nominal, nx);
 
             // ---- Co-Simulation -----------------------------------------------------------
             fmi2SetRealInputDerivatives(

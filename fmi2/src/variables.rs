@@ -15,10 +15,11 @@
 //!   the variable and says what is allowed), `write(&self, &mut values)` for outputs and
 //!   calculated parameters.
 //!
-//! Sections come in this order, each optional: `independent`, `inputs`, `outputs`,
+//! Sections come in this order, each optional: `independent`, `inputs`, `outputs`, `locals`,
 //! `parameters`, `calculated`; the table keeps the order of the entries. The constructor of an
 //! entry must belong to its section (a compile error otherwise): `independent(description)`,
-//! `input(start, description)`, `output(description)`, `tunable(start, description)` or
+//! `input(start, description)`, `output(description)`, `local(description)` or `derivative(state vr, description)` (a
+//! continuous state's derivative: Model Exchange), `tunable(start, description)` or
 //! `fixed(start, description)`, `calculated(description)`. A description is a `&'static str`
 //! or a `String` (then leaked: tables are built once).
 //!
@@ -116,6 +117,19 @@ pub mod outputs {
     }
 }
 
+/// Constructors allowed in the `locals` section: continuous locals computed by the model, and
+/// derivatives of continuous states (Model Exchange).
+pub mod locals {
+    use super::{Text, VarDef};
+    pub fn local(name: &'static str, vr: u32, description: impl Text) -> VarDef {
+        VarDef::local(name, vr, description.into_static())
+    }
+    /// The time derivative of the state with value reference `state`.
+    pub fn derivative(name: &'static str, vr: u32, state: u32, description: impl Text) -> VarDef {
+        VarDef::derivative(name, vr, state, description.into_static())
+    }
+}
+
 /// Constructors allowed in the `parameters` section.
 pub mod parameters {
     use super::{Text, VarDef};
@@ -144,6 +158,7 @@ macro_rules! variables {
         $( independent { $($ind:tt)* } )?
         $( inputs $Inputs:ident { $($inp:tt)* } )?
         $( outputs $Outputs:ident { $($out:tt)* } )?
+        $( locals $Locals:ident { $($loc:tt)* } )?
         $( parameters $Params:ident { $($par:tt)* } )?
         $( calculated $Calc:ident { $($cal:tt)* } )?
     ) => {
@@ -152,6 +167,7 @@ macro_rules! variables {
             $( $crate::__lv_variables!(@consts vr; $($ind)*); )?
             $( $crate::__lv_variables!(@consts vr; $($inp)*); )?
             $( $crate::__lv_variables!(@consts vr; $($out)*); )?
+            $( $crate::__lv_variables!(@consts vr; $($loc)*); )?
             $( $crate::__lv_variables!(@consts vr; $($par)*); )?
             $( $crate::__lv_variables!(@consts vr; $($cal)*); )?
         }
@@ -161,6 +177,7 @@ macro_rules! variables {
             $( $crate::__lv_variables!(@consts names; $($ind)*); )?
             $( $crate::__lv_variables!(@consts names; $($inp)*); )?
             $( $crate::__lv_variables!(@consts names; $($out)*); )?
+            $( $crate::__lv_variables!(@consts names; $($loc)*); )?
             $( $crate::__lv_variables!(@consts names; $($par)*); )?
             $( $crate::__lv_variables!(@consts names; $($cal)*); )?
         }
@@ -175,6 +192,7 @@ macro_rules! variables {
                 $( table.extend($crate::__lv_variables!(@defs independent; $($ind)*)); )?
                 $( table.extend($crate::__lv_variables!(@defs inputs; $($inp)*)); )?
                 $( table.extend($crate::__lv_variables!(@defs outputs; $($out)*)); )?
+                $( table.extend($crate::__lv_variables!(@defs locals; $($loc)*)); )?
                 $( table.extend($crate::__lv_variables!(@defs parameters; $($par)*)); )?
                 $( table.extend($crate::__lv_variables!(@defs calculated; $($cal)*)); )?
                 ::std::boxed::Box::leak(table.into_boxed_slice())
@@ -183,6 +201,7 @@ macro_rules! variables {
 
         $( $crate::__lv_variables!(@read $Inputs, "The inputs"; $($inp)*); )?
         $( $crate::__lv_variables!(@write $Outputs, "The outputs"; $($out)*); )?
+        $( $crate::__lv_variables!(@write $Locals, "The local variables"; $($loc)*); )?
         $( $crate::__lv_variables!(@read $Params, "The parameters"; $($par)*); )?
         $( $crate::__lv_variables!(@write $Calc, "The calculated parameters"; $($cal)*); )?
     };

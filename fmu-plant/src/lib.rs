@@ -1,4 +1,4 @@
-//! # lv_plant — the launch-vehicle plant as an FMI 2.0 Co-Simulation FMU
+//! # lv_plant — the launch-vehicle plant as an FMI 2.0 Co-Simulation and Model Exchange FMU
 //!
 //! The reference model ([`lv_reference::plant::Plant`]: Eqs 1-6 with Eq 56) plus one variable
 //! table ([`model_info`]). Inside `fmi2DoStep` the commanded deflection `delta_c` is held over
@@ -7,13 +7,21 @@
 //! communication step is the first step it tries in the next one (it is part of the FMU state, so
 //! a saved and restored state continues bit for bit).
 //!
+//! **Model Exchange** (the same binary): continuous states U, W, Q, Θ (the outputs `u`, `w`,
+//! `q`, `theta`) and the actuator state Δ (the local `delta_state`), derivatives `der_*`, nominals
+//! 100 m/s, 10 m/s, 0.1 rad/s, 1 rad, 0.1 rad; analytic directional derivatives
+//! ([`lv_reference::plant::Plant::jacobian`]); two event indicators Δ̄ ∓ Δ at the saturation
+//! corners. **τa = 0** (ideal actuator): the Δ state is frozen (derivative 0, it keeps its
+//! initial value 0) and the applied deflection `delta` is `delta_c` (a direct feedthrough), as in
+//! Co-Simulation.
+//!
 //! Time is the FMU's simulation time: Eq 56 is evaluated at it (startTime = 0 is ignition).
 //!
 //! Build the FMU binary with `--features export` (that feature invokes
 //! [`lv_fmi2::export_fmi2!`]); without it the crate is a plain library (for `model_info()`).
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Model, ModelError, Values};
+use lv_fmi2::{Jacobian, Model, ModelError, Values};
 use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
 use lv_reference::nonlin::sat;
@@ -77,22 +85,40 @@ lv_fmi2::variables! {
         ),
     }
     outputs Outputs {
-        theta: f64 = 10 => output("Pitch angle Θ (Eq 4), measured from the local vertical").unit("rad").display("deg"),
-        q: f64 = 11 => output("Pitch rate Q (Eq 3)").unit("rad/s").display("deg/s"),
+        theta: f64 = 10 => output("Pitch angle Θ (Eq 4), measured from the local vertical")
+            .unit("rad")
+            .display("deg")
+            .nominal(1.0),
+        q: f64 = 11 => output("Pitch rate Q (Eq 3)").unit("rad/s").display("deg/s").nominal(0.1),
         delta: f64 = 12 => output(
             "Engine deflection Δ: the actuator state of Eq 6, or Δc itself when tau_a = 0 \
              (then a direct feedthrough of delta_c)",
         )
         .unit("rad")
         .display("deg"),
-        u: f64 = 13 => output("Axial velocity U (Eq 1)").unit("m/s"),
-        w: f64 = 14 => output("Normal velocity W (Eq 2)").unit("m/s"),
+        u: f64 = 13 => output("Axial velocity U (Eq 1)").unit("m/s").nominal(100.0),
+        w: f64 = 14 => output("Normal velocity W (Eq 2)").unit("m/s").nominal(10.0),
         delta_sat: f64 = 15 => output("Applied deflection sat(Δ) = clamp(Δ, −delta_max, delta_max) (Eq 5)")
             .unit("rad")
             .display("deg"),
         G: f64 = 16 => output("Control effectiveness G(t) = lc(t)·Tc/I(t) (Eq 7 with Eq 56): Q̇ = G·sin(sat Δ)")
             .unit("1/s2"),
         mass: f64 = 17 => output("Vehicle mass m(t) = m0 + m_rate·t (Eq 56)").unit("kg"),
+    }
+    locals Locals {
+        delta_state: f64 = 18 => local(
+            "Actuator state Δ of Eq 6 (the fifth continuous state); with tau_a = 0 it is frozen (derivative 0) and \
+             the applied deflection `delta` is delta_c",
+        )
+        .unit("rad")
+        .display("deg")
+        .nominal(0.1),
+        der_u: f64 = 40 => derivative(vr::U, "dU/dt (Eq 1)").unit("m/s2"),
+        der_w: f64 = 41 => derivative(vr::W, "dW/dt (Eq 2)").unit("m/s2"),
+        der_q: f64 = 42 => derivative(vr::Q, "dQ/dt (Eq 3), rad/s2"),
+        der_theta: f64 = 43 => derivative(vr::THETA, "dΘ/dt = Q (Eq 4)").unit("rad/s"),
+        der_delta_state: f64 = 44 => derivative(vr::DELTA_STATE, "dΔ/dt = (Δc − Δ)/τa (Eq 6); 0 when tau_a = 0")
+            .unit("rad/s"),
     }
     parameters Params {
         lc0: f64 = 20 => fixed(
@@ -192,19 +218,39 @@ pub fn parameters_for(
     ]
 }
 
-/// Outputs and the inputs they depend on directly: `delta`/`delta_sat` are Δc itself when
-/// tau_a = 0 (declared as feedthrough of `delta_c` for every tau_a: the table cannot depend on
-/// a parameter); all others are states or functions of time only.
+/// Outputs and the knowns (inputs, continuous states) they depend on: `delta`/`delta_sat` are
+/// the actuator state, or Δc itself when tau_a = 0 (declared as depending on both for every
+/// tau_a: the table cannot depend on a parameter); the states are outputs of themselves; G and
+/// the mass are functions of time only.
 static OUTPUT_DEPS: [(u32, &[u32]); 8] = [
-    (vr::THETA, &[]),
-    (vr::Q, &[]),
-    (vr::DELTA, &[vr::DELTA_C]),
-    (vr::U, &[]),
-    (vr::W, &[]),
-    (vr::DELTA_SAT, &[vr::DELTA_C]),
+    (vr::THETA, &[vr::THETA]),
+    (vr::Q, &[vr::Q]),
+    (vr::DELTA, &[vr::DELTA_C, vr::DELTA_STATE]),
+    (vr::U, &[vr::U]),
+    (vr::W, &[vr::W]),
+    (vr::DELTA_SAT, &[vr::DELTA_C, vr::DELTA_STATE]),
     (vr::G, &[]),
     (vr::MASS, &[]),
 ];
+
+/// The state derivatives (Eqs 1-4, 6) and their knowns (the union over tau_a = 0 and > 0).
+static DERIVATIVE_DEPS: [(u32, &[u32]); 5] = [
+    (vr::DER_U, &[vr::DELTA_C, vr::W, vr::Q, vr::THETA, vr::DELTA_STATE]),
+    (vr::DER_W, &[vr::DELTA_C, vr::U, vr::Q, vr::THETA, vr::DELTA_STATE]),
+    (vr::DER_Q, &[vr::DELTA_C, vr::DELTA_STATE]),
+    (vr::DER_THETA, &[vr::Q]),
+    (vr::DER_DELTA_STATE, &[vr::DELTA_C, vr::DELTA_STATE]),
+];
+
+/// Number of event indicators declared: 0. [`Model::event_indicators`] computes Δ̄ − Δ and
+/// Δ̄ + Δ (sign changes at the saturation corners of Eq 5, where the right-hand side has a kink),
+/// but declaring them did not make fmpy's CVode more accurate (measured on a 10 s run with
+/// τa = 0.5 s that crosses both corners four times, max |ΔΘ| against the Co-Simulation run at
+/// rtol 1e-12: rtol 1e-4: 9.5e-4 with / 8.0e-4 without; 1e-6: 1.4e-5 / 7.9e-6; 1e-8: 8.7e-8 /
+/// 3.7e-7; 1e-10: 8.3e-9 / 5.9e-9 rad) while costing 10-35 % more derivative evaluations and
+/// twice the wall time (the indicators are evaluated at every step): CVode's error control
+/// handles the C0 kink. Set to 2 to declare them.
+pub const EVENT_INDICATORS: u32 = 0;
 
 static INFO: OnceLock<ModelInfo> = OnceLock::new();
 
@@ -219,6 +265,10 @@ pub fn model_info() -> &'static ModelInfo {
         author: "lvfmu",
         variables: variables(),
         outputs_depend_on: &OUTPUT_DEPS,
+        model_exchange: true,
+        derivatives_depend_on: &DERIVATIVE_DEPS,
+        event_indicators: EVENT_INDICATORS,
+        provides_directional_derivative: true,
         default_experiment: Some(DefaultExperiment {
             start_time: Some(0.0),
             stop_time: Some(VehicleData::case_study().tf),
@@ -408,6 +458,73 @@ impl Model for PlantFmu {
         let (p, _) = plant_checked(v)?;
         let input = Inputs::read(v)?;
         self.write_outputs(v, &p, &input, t)
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        for (o, v) in x.iter_mut().zip(&self.x) {
+            *o = *v;
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        match x {
+            [u, w, q, theta, delta] => {
+                self.x = [*u, *w, *q, *theta, *delta];
+                Ok(())
+            }
+            _ => Err(format!("expected {N_PLANT} states (U, W, Q, Θ, Δ), got {}", x.len()).into()),
+        }
+    }
+
+    fn derivatives(&self, v: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
+        let (p, _) = plant_checked(v)?;
+        positive_at(&p, t)?;
+        let dc = Inputs::read(v)?.delta_c;
+        if dx.len() != N_PLANT {
+            return Err(format!("expected {N_PLANT} derivatives, got room for {}", dx.len()).into());
+        }
+        p.derivatives(t, &self.x, dc, dx);
+        Ok(())
+    }
+
+    fn event_indicators(&self, v: &Values, _t: f64, z: &mut [f64]) -> Result<(), ModelError> {
+        let (p, _) = plant_checked(v)?;
+        let d = p.delta(&self.x, Inputs::read(v)?.delta_c);
+        let dm = p.vehicle.delta_max;
+        for (o, x) in z.iter_mut().zip([dm - d, dm + d]) {
+            *o = x;
+        }
+        Ok(())
+    }
+
+    fn jacobian(&self, v: &Values, t: f64) -> Result<Option<Jacobian>, ModelError> {
+        let (p, _) = plant_checked(v)?;
+        positive_at(&p, t)?;
+        let dc = Inputs::read(v)?.delta_c;
+        let (jx, ju) = p.jacobian(t, &self.x, dc);
+        let states = [vr::U, vr::W, vr::Q, vr::THETA, vr::DELTA_STATE];
+        let ders = [vr::DER_U, vr::DER_W, vr::DER_Q, vr::DER_THETA, vr::DER_DELTA_STATE];
+        let outputs = [vr::THETA, vr::Q, vr::DELTA, vr::U, vr::W, vr::DELTA_SAT, vr::G, vr::MASS];
+        let mut knowns = states.to_vec();
+        knowns.push(vr::DELTA_C);
+        let mut j = Jacobian::new([&ders[..], &outputs[..]].concat(), knowns);
+        for (i, d) in ders.iter().enumerate() {
+            for (k, s) in states.iter().enumerate() {
+                j.set(*d, *s, jx[i][k]);
+            }
+            j.set(*d, vr::DELTA_C, ju[i]);
+        }
+        // The states among the outputs.
+        for (o, s) in [(vr::THETA, vr::THETA), (vr::Q, vr::Q), (vr::U, vr::U), (vr::W, vr::W)] {
+            j.set(o, s, 1.0);
+        }
+        // delta = the actuator state (tau_a > 0) or delta_c; delta_sat = sat(delta).
+        let d = p.delta(&self.x, dc);
+        let slope = if d.abs() < p.vehicle.delta_max { 1.0 } else { 0.0 };
+        let k = if p.tau_a > 0.0 { vr::DELTA_STATE } else { vr::DELTA_C };
+        j.set(vr::DELTA, k, 1.0);
+        j.set(vr::DELTA_SAT, k, slope);
+        Ok(Some(j))
     }
 
     fn state(&self) -> Vec<f64> {

@@ -252,10 +252,10 @@ pub fn check(info: &ModelInfo) -> Vec<String> {
                             ov.name
                         )),
                         Some(dv) => {
-                            if dv.causality != Causality::Input {
+                            if dv.causality != Causality::Input && !info.is_state(dv.vr) {
                                 p.push(format!(
-                                    "outputs_depend_on: output \"{}\" depends on \"{}\", which is not an input \
-                                     (causality=\"{}\")",
+                                    "outputs_depend_on: output \"{}\" depends on \"{}\", which is neither an \
+                                     input nor a continuous state (causality=\"{}\")",
                                     ov.name,
                                     dv.name,
                                     dv.causality.as_str()
@@ -272,6 +272,57 @@ pub fn check(info: &ModelInfo) -> Vec<String> {
                 }
             }
         }
+    }
+
+    // Continuous states and their derivatives.
+    for d in info.variables.iter().filter(|v| v.derivative.is_some()) {
+        let s = d.derivative.unwrap_or_default();
+        if d.ty != VarType::Real || d.variability != Variability::Continuous {
+            p.push(format!("variable \"{}\": a derivative must be a continuous Real", d.name));
+        }
+        match info.var(s) {
+            None => {
+                p.push(format!("variable \"{}\": derivative of vr {s}, which is not a variable of the table", d.name))
+            }
+            Some(sv) => {
+                if sv.ty != VarType::Real || sv.variability != Variability::Continuous {
+                    p.push(format!(
+                        "variable \"{}\": derivative of \"{}\", which is not a continuous Real",
+                        d.name, sv.name
+                    ));
+                }
+                if info.variables.iter().filter(|o| o.derivative == Some(s)).count() > 1 {
+                    p.push(format!("variable \"{}\": \"{}\" has more than one derivative", d.name, sv.name));
+                }
+            }
+        }
+    }
+    for v in info.variables {
+        if let Some(x) = v.nominal {
+            if !(x.is_finite() && x > 0.0) || v.ty != VarType::Real {
+                p.push(format!("variable \"{}\": nominal = {x} must be finite and > 0 (Real only)", v.name));
+            }
+        }
+    }
+    for (i, (dvr, deps)) in info.derivatives_depend_on.iter().enumerate() {
+        let Some(dv) = info.var(*dvr).filter(|v| v.derivative.is_some()) else {
+            p.push(format!("derivatives_depend_on: vr {dvr} is not a derivative variable of the table"));
+            continue;
+        };
+        if info.derivatives_depend_on.iter().take(i).any(|(x, _)| x == dvr) {
+            p.push(format!("derivatives_depend_on: \"{}\" is listed twice", dv.name));
+        }
+        for d in *deps {
+            if !info.var(*d).is_some_and(|k| k.causality == Causality::Input || info.is_state(k.vr)) {
+                p.push(format!(
+                    "derivatives_depend_on: \"{}\" depends on vr {d}, which is neither an input nor a continuous state",
+                    dv.name
+                ));
+            }
+        }
+    }
+    if !info.model_exchange && (info.n_states() > 0 || info.event_indicators > 0) {
+        p.push("continuous states or event indicators need model_exchange".to_string());
     }
 
     if let Some(d) = &info.default_experiment {

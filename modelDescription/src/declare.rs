@@ -90,6 +90,23 @@ impl VarDef {
         }
     }
 
+    /// A continuous local variable computed by the model (initial calculated, no start value),
+    /// e.g. a continuous state that is not an output.
+    pub const fn local(name: &'static str, vr: u32, description: &'static str) -> VarDef {
+        VarDef::base(name, vr, Causality::Local, description)
+    }
+
+    /// The time derivative of the continuous state with value reference `state` (a continuous
+    /// local computed by the model). Declaring it makes `state` a Model Exchange state.
+    pub const fn derivative(name: &'static str, vr: u32, state: u32, description: &'static str) -> VarDef {
+        VarDef { derivative: Some(state), ..VarDef::base(name, vr, Causality::Local, description) }
+    }
+
+    /// With nominal value `nominal` (for a state: its nominal for the importer's error control).
+    pub const fn nominal(self, nominal: f64) -> VarDef {
+        VarDef { nominal: Some(nominal), ..self }
+    }
+
     /// With base type `ty` (the constructors make Reals).
     pub const fn of_type(self, ty: VarType) -> VarDef {
         VarDef { ty, ..self }

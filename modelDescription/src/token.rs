@@ -92,6 +92,8 @@ fn canonical_bytes(info: &ModelInfo) -> Vec<u8> {
         e.ostr(v.unit);
         e.ostr(v.display_unit);
         e.str(v.description);
+        e.of(v.derivative.map(f64::from));
+        e.of(v.nominal);
     }
     e.u(info.outputs_depend_on.len() as u64);
     for (o, deps) in info.outputs_depend_on {
@@ -115,6 +117,16 @@ fn canonical_bytes(info: &ModelInfo) -> Vec<u8> {
     e.b(info.can_get_and_set_fmu_state);
     e.b(info.can_serialize);
     e.b(info.model_exchange);
+    e.u(info.derivatives_depend_on.len() as u64);
+    for (o, deps) in info.derivatives_depend_on {
+        e.u(u64::from(*o));
+        e.u(deps.len() as u64);
+        for d in *deps {
+            e.u(u64::from(*d));
+        }
+    }
+    e.u(u64::from(info.event_indicators));
+    e.b(info.provides_directional_derivative);
     e.u(info.units.len() as u64);
     for u in info.units {
         e.str(u.name);

@@ -142,6 +142,13 @@ pub struct VarDef {
     /// What the model accepts beyond `[min, max]` (e.g. an open bound): checked by the model
     /// (see [`VarDef::refusal`]); not part of the XML or the token.
     pub rule: Option<Rule>,
+    /// For a derivative variable: the value reference of the continuous state it is the
+    /// derivative of (`derivative="index of that state"` in the XML). The derivative variables,
+    /// in table order, define the Model Exchange state vector ([`ModelInfo::states`]).
+    pub derivative: Option<u32>,
+    /// `nominal` of a Real variable (for a state: what fmi2GetNominalsOfContinuousStates
+    /// returns; 1 when absent).
+    pub nominal: Option<f64>,
 }
 
 impl VarDef {
@@ -160,6 +167,8 @@ impl VarDef {
         display_unit: None,
         description: "",
         rule: None,
+        derivative: None,
+        nominal: None,
     };
 
     /// `initial` as written, or the FMI default for the combination. Inputs count as `exact`
@@ -232,8 +241,16 @@ pub struct ModelInfo {
     pub can_handle_variable_step: bool,
     pub can_get_and_set_fmu_state: bool,
     pub can_serialize: bool,
-    /// Also write a `<ModelExchange>` element (the glue does not implement ME yet).
+    /// Also a Model Exchange FMU: a `<ModelExchange>` element; lv-fmi2 then accepts
+    /// `fmi2Instantiate(fmi2ModelExchange)`.
     pub model_exchange: bool,
+    /// Derivatives and the knowns (states, inputs) they depend on: `(derivative vr, knowns)`,
+    /// the `<Derivatives>` of `<ModelStructure>`. A derivative not listed depends on all knowns.
+    pub derivatives_depend_on: &'static [(u32, &'static [u32])],
+    /// `numberOfEventIndicators` (Model Exchange).
+    pub event_indicators: u32,
+    /// `providesDirectionalDerivative` (both interfaces): fmi2GetDirectionalDerivative works.
+    pub provides_directional_derivative: bool,
     pub units: &'static [UnitDef],
     pub log_categories: &'static [LogCategory],
 }
@@ -254,6 +271,9 @@ impl ModelInfo {
         can_get_and_set_fmu_state: true,
         can_serialize: true,
         model_exchange: false,
+        derivatives_depend_on: &[],
+        event_indicators: 0,
+        provides_directional_derivative: false,
         units: &[],
         log_categories: STANDARD_LOG_CATEGORIES,
     };
@@ -274,13 +294,31 @@ impl ModelInfo {
     }
 
     /// Variables of `<ModelStructure><InitialUnknowns>`, in table order (FMI 2.0 section
-    /// 2.2.8): outputs with initial approx/calculated, and all calculated parameters. (States
-    /// and derivatives also belong there, but Co-Simulation tables declare none.)
-    pub fn initial_unknowns(&self) -> impl Iterator<Item = &'static VarDef> {
+    /// 2.2.8): outputs with initial approx/calculated, all calculated parameters, and (Model
+    /// Exchange) the continuous states with initial approx/calculated and all derivatives.
+    pub fn initial_unknowns(&self) -> impl Iterator<Item = &'static VarDef> + '_ {
         self.variables.iter().filter(|v| {
+            let computed = matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated));
             v.causality == Causality::CalculatedParameter
-                || (v.causality == Causality::Output
-                    && matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)))
+                || (v.causality == Causality::Output && computed)
+                || v.derivative.is_some()
+                || (self.is_state(v.vr) && computed)
         })
+    }
+
+    /// The continuous states: `(state, derivative)` in the order of the derivative variables
+    /// of the table (the order of `<Derivatives>`, i.e. of the Model Exchange state vector).
+    pub fn states(&self) -> impl Iterator<Item = (&'static VarDef, &'static VarDef)> + '_ {
+        self.variables.iter().filter_map(|d| d.derivative.and_then(|s| self.var(s)).map(|s| (s, d)))
+    }
+
+    /// Number of continuous states.
+    pub fn n_states(&self) -> usize {
+        self.variables.iter().filter(|v| v.derivative.is_some()).count()
+    }
+
+    /// Whether `vr` is a continuous state (some variable is its derivative).
+    pub fn is_state(&self, vr: u32) -> bool {
+        self.variables.iter().any(|v| v.derivative == Some(vr))
     }
 }

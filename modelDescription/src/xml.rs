@@ -69,18 +69,19 @@ fn write_all(info: &ModelInfo, generation_date: &str) -> io::Result<Vec<u8>> {
         root.push_attribute(("generationDateAndTime", generation_date));
     }
     root.push_attribute(("variableNamingConvention", "flat"));
-    root.push_attribute(("numberOfEventIndicators", "0"));
+    root.push_attribute(("numberOfEventIndicators", info.event_indicators.to_string().as_str()));
     x.open(root)?;
 
     let state = bool_str(info.can_get_and_set_fmu_state);
     let ser = bool_str(info.can_serialize);
+    let dd = bool_str(info.provides_directional_derivative);
     if info.model_exchange {
         let mut me = el("ModelExchange");
         me.push_attribute(("modelIdentifier", info.model_identifier));
         me.push_attribute(("canNotUseMemoryManagementFunctions", "true"));
         me.push_attribute(("canGetAndSetFMUstate", state));
         me.push_attribute(("canSerializeFMUstate", ser));
-        me.push_attribute(("providesDirectionalDerivative", "false"));
+        me.push_attribute(("providesDirectionalDerivative", dd));
         x.empty(me)?;
     }
     let mut cs = el("CoSimulation");
@@ -94,7 +95,7 @@ fn write_all(info: &ModelInfo, generation_date: &str) -> io::Result<Vec<u8>> {
     cs.push_attribute(("canNotUseMemoryManagementFunctions", "true"));
     cs.push_attribute(("canGetAndSetFMUstate", state));
     cs.push_attribute(("canSerializeFMUstate", ser));
-    cs.push_attribute(("providesDirectionalDerivative", "false"));
+    cs.push_attribute(("providesDirectionalDerivative", dd));
     x.empty(cs)?;
 
     if !info.units.is_empty() {
@@ -185,6 +186,7 @@ fn write_all(info: &ModelInfo, generation_date: &str) -> io::Result<Vec<u8>> {
             sv.push_attribute(("initial", ini.as_str()));
         }
         x.open(sv)?;
+        let derivative_of = v.derivative.and_then(|s| info.index_of(s)).map(|i| i.to_string());
         let mut t = el(v.ty.as_str());
         match v.ty {
             VarType::Real => {
@@ -194,6 +196,9 @@ fn write_all(info: &ModelInfo, generation_date: &str) -> io::Result<Vec<u8>> {
                 if let Some(d) = v.display_unit {
                     t.push_attribute(("displayUnit", d));
                 }
+                if let Some(i) = &derivative_of {
+                    t.push_attribute(("derivative", i.as_str()));
+                }
                 if let Some(m) = v.min {
                     t.push_attribute(("min", real(m).as_str()));
                 }
@@ -202,6 +207,9 @@ fn write_all(info: &ModelInfo, generation_date: &str) -> io::Result<Vec<u8>> {
                 }
                 if let Some(s) = v.start {
                     t.push_attribute(("start", real(s).as_str()));
+                }
+                if let Some(n) = v.nominal {
+                    t.push_attribute(("nominal", real(n).as_str()));
                 }
             }
             VarType::Integer => {
@@ -246,6 +254,24 @@ fn write_all(info: &ModelInfo, generation_date: &str) -> io::Result<Vec<u8>> {
             x.empty(u)?;
         }
         x.close("Outputs")?;
+    }
+    let derivatives: Vec<(usize, &crate::VarDef)> =
+        info.variables.iter().enumerate().filter(|(_, v)| v.derivative.is_some()).map(|(i, v)| (i + 1, v)).collect();
+    if !derivatives.is_empty() {
+        x.open(el("Derivatives"))?;
+        for (index, v) in &derivatives {
+            let mut u = el("Unknown");
+            u.push_attribute(("index", index.to_string().as_str()));
+            if let Some((_, deps)) = info.derivatives_depend_on.iter().find(|(o, _)| *o == v.vr) {
+                let mut idx: Vec<usize> = deps.iter().filter_map(|d| info.index_of(*d)).collect();
+                idx.sort_unstable();
+                idx.dedup();
+                let s: Vec<String> = idx.iter().map(|i| i.to_string()).collect();
+                u.push_attribute(("dependencies", s.join(" ").as_str()));
+            }
+            x.empty(u)?;
+        }
+        x.close("Derivatives")?;
     }
     let initial: Vec<usize> = info.initial_unknowns().filter_map(|v| info.index_of(v.vr)).collect();
     if !initial.is_empty() {

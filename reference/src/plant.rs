@@ -110,6 +110,50 @@ impl Plant {
         dx[IDELTA] = if self.tau_a > 0.0 { (delta_c - x[IDELTA]) / self.tau_a } else { 0.0 };
     }
 
+    /// Analytic Jacobian of [`Plant::derivatives`] at (t, x, Δc): `(∂ẋ/∂x, ∂ẋ/∂Δc)`, rows and
+    /// columns in the state order `[U, W, Q, Θ, Δ]`. At the saturation corners |Δ| = Δ̄ the
+    /// one-sided derivative from outside (0) is used, as in [`Plant::pitch_partials`].
+    pub fn jacobian(&self, t: f64, x: &[f64], delta_c: f64) -> ([[f64; N_PLANT]; N_PLANT], [f64; N_PLANT]) {
+        let v = &self.vehicle;
+        let (u, w, q, theta) = (x[IU], x[IW], x[IQ], x[ITHETA]);
+        let d = self.delta(x, delta_c);
+        let slope = if d.abs() < v.delta_max { 1.0 } else { 0.0 };
+        let (sd, cd) = sat(d, v.delta_max).sin_cos();
+        let (st, ct) = theta.sin_cos();
+        let a = self.thrust / v.mass(t);
+        // ∂(applied deflection)/∂x and /∂Δc.
+        let mut dd = [0.0; N_PLANT];
+        let mut dd_c = 0.0;
+        if self.tau_a > 0.0 {
+            dd[IDELTA] = slope;
+        } else {
+            dd_c = slope;
+        }
+        let mut jx = [[0.0; N_PLANT]; N_PLANT];
+        let mut ju = [0.0; N_PLANT];
+        let (ku, kw, kq) = (-a * sd, a * cd, self.g_of_t(t) * cd);
+        jx[IU][IW] = -q;
+        jx[IU][IQ] = -w;
+        jx[IU][ITHETA] = v.g * st;
+        jx[IW][IU] = q;
+        jx[IW][IQ] = u;
+        jx[IW][ITHETA] = -v.g * ct;
+        jx[ITHETA][IQ] = 1.0;
+        for j in 0..N_PLANT {
+            jx[IU][j] += ku * dd[j];
+            jx[IW][j] += kw * dd[j];
+            jx[IQ][j] += kq * dd[j];
+        }
+        ju[IU] = ku * dd_c;
+        ju[IW] = kw * dd_c;
+        ju[IQ] = kq * dd_c;
+        if self.tau_a > 0.0 {
+            jx[IDELTA][IDELTA] = -1.0 / self.tau_a;
+            ju[IDELTA] = 1.0 / self.tau_a;
+        }
+        (jx, ju)
+    }
+
     /// Partial derivatives of [Q̇, Θ̇, Δ̇] with respect to (Q, Θ, Δ, Δc): the pitch/actuator
     /// block used by the stiff solver. Rows: Q̇, Δ̇. Returns (dQ̇/dΔ, dΔ̇/dΔ, dΔ̇/dΔc).
     pub fn pitch_partials(&self, t: f64, x: &[f64], delta_c: f64) -> (f64, f64, f64) {
@@ -169,6 +213,39 @@ mod tests {
         p.derivatives(0.0, &[0.0; 5], 0.05, &mut dx);
         assert!((dx[IQ] - 1.25 * 0.05f64.sin()).abs() < 1e-15);
         assert_eq!(dx[IDELTA], 0.0);
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences() {
+        for (tau, x, dc) in [
+            (2.5, [100.0, 5.0, 0.02, 0.3, 0.05], 0.1),
+            (0.0, [50.0, -3.0, -0.1, 1.2, 0.0], -0.07),
+            (0.7, [10.0, 1.0, 0.3, -0.4, 0.3], 0.0), // saturated
+        ] {
+            let p = Plant::time_varying(1.15e4, tau);
+            let (jx, ju) = p.jacobian(10.0, &x, dc);
+            let f = |x: &[f64], dc: f64| {
+                let mut dx = [0.0; N_PLANT];
+                p.derivatives(10.0, x, dc, &mut dx);
+                dx
+            };
+            for j in 0..=N_PLANT {
+                let h = 1e-6;
+                let (a, b) = if j < N_PLANT {
+                    let (mut xp, mut xm) = (x, x);
+                    xp[j] += h;
+                    xm[j] -= h;
+                    (f(&xp, dc), f(&xm, dc))
+                } else {
+                    (f(&x, dc + h), f(&x, dc - h))
+                };
+                for i in 0..N_PLANT {
+                    let fd = (a[i] - b[i]) / (2.0 * h);
+                    let an = if j < N_PLANT { jx[i][j] } else { ju[i] };
+                    assert!((fd - an).abs() <= 1e-6 * an.abs().max(1.0), "tau {tau}: d{i}/d{j}: {an} vs {fd}");
+                }
+            }
+        }
     }
 
     #[test]

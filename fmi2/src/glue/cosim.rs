@@ -73,7 +73,11 @@ pub unsafe fn do_step<M: Model>(
             }
         }
         inst.trace(|| format!("{f}: t = {t}, h = {h}"));
-        match inst.model.do_step(&mut inst.values, t, h) {
+        let r = inst
+            .model
+            .do_step(&mut inst.values, t, h)
+            .and_then(|()| crate::instance::write_continuous(&inst.model, &mut inst.values, end));
+        match r {
             Ok(()) => {
                 inst.time = end;
                 inst.last_successful_time = end;

@@ -3,7 +3,7 @@
 
 use super::ptr::{in_slice, null_arg, opt_str};
 use super::OK;
-use crate::instance::{call_logger, guard, MachineState};
+use crate::instance::{call_logger, guard, write_continuous, Interface, MachineState};
 use crate::instance::{masks, Instance};
 use crate::types::*;
 use crate::Model;
@@ -19,7 +19,8 @@ pub fn get_version() -> *const c_char {
 }
 
 /// `fmi2Instantiate`. Returns NULL (after logging why, when a logger is available) on: NULL
-/// callbacks or logger, NULL/empty instance name, fmuType ≠ fmi2CoSimulation, NULL or wrong
+/// callbacks or logger, NULL/empty instance name, fmuType neither fmi2CoSimulation nor (for a
+/// table with `model_exchange`) fmi2ModelExchange, NULL or wrong
 /// GUID (≠ [`token`]), or a table that fails [`check`].
 ///
 /// # Safety
@@ -62,15 +63,22 @@ pub unsafe fn instantiate<M: Model>(
             Some(_) => {}
         }
         let info = M::info();
-        if fmu_type == fmi2Type::fmi2ModelExchange {
+        let interface = if fmu_type == fmi2Type::fmi2ModelExchange {
+            if !info.model_exchange {
+                return refuse(format!(
+                    "{f}: fmuType fmi2ModelExchange is not supported by {} (Co-Simulation only)",
+                    info.model_identifier
+                ));
+            }
+            Interface::ModelExchange
+        } else if fmu_type == fmi2Type::fmi2CoSimulation {
+            Interface::CoSimulation
+        } else {
             return refuse(format!(
-                "{f}: fmuType fmi2ModelExchange is not supported by {} (Co-Simulation only)",
-                info.model_identifier
+                "{f}: invalid fmuType {} (expected fmi2ModelExchange = 0 or fmi2CoSimulation = 1)",
+                fmu_type.0
             ));
-        }
-        if fmu_type != fmi2Type::fmi2CoSimulation {
-            return refuse(format!("{f}: invalid fmuType {} (expected fmi2CoSimulation = 1)", fmu_type.0));
-        }
+        };
         let tok = token(info);
         match guid {
             None => return refuse(format!("{f}: fmuGUID is NULL (expected {tok})")),
@@ -86,8 +94,8 @@ pub unsafe fn instantiate<M: Model>(
         if !problems.is_empty() {
             return refuse(format!("{f}: the FMU's variable table is invalid: {}", problems.join("; ")));
         }
-        let inst = Instance::<M>::new(cname.clone(), callbacks, logging_on != fmi2False, tok, resources);
-        inst.trace(|| format!("{f}: instance of {} created", info.model_identifier));
+        let inst = Instance::<M>::new(cname.clone(), callbacks, logging_on != fmi2False, tok, resources, interface);
+        inst.trace(|| format!("{f}: {} instance of {} created", interface.name(), info.model_identifier));
         inst.into_ptr()
     });
     r.unwrap_or(std::ptr::null_mut())
@@ -218,9 +226,16 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
     let f = "fmi2ExitInitializationMode";
     on_instance!(c, f, masks::EXIT_INITIALIZATION_MODE, |inst| {
         let (start, stop) = (inst.start_time, inst.stop_time);
-        match inst.model.initialize(&mut inst.values, start, stop) {
+        let r = inst
+            .model
+            .initialize(&mut inst.values, start, stop)
+            .and_then(|()| write_continuous(&inst.model, &mut inst.values, start));
+        match r {
             Ok(()) => {
-                inst.state = MachineState::StepComplete;
+                inst.state = match inst.interface {
+                    Interface::CoSimulation => MachineState::StepComplete,
+                    Interface::ModelExchange => MachineState::EventMode,
+                };
                 inst.time = start;
                 inst.last_successful_time = start;
                 inst.dirty = false;

@@ -33,7 +33,7 @@
 //! - `values`: fmi2GetXXX / fmi2SetXXX;
 //! - `state`: FMU state (get, set, free, serialize, deserialize);
 //! - `cosim`: Co-Simulation (input/output derivatives, doStep, cancelStep, status queries);
-//! - `unsupported`: directional derivatives and the Model Exchange functions;
+//! - `me`: Model Exchange and directional derivatives;
 //! - `ptr`: the importer's pointers as references (`in_slice`, `out_slice`, `out_ref`,
 //!   `inout_ref`, `opt_str`), each with its safety contract;
 //! - this file: `on_instance!`, [`log_all`] and [`instance`].
@@ -68,15 +68,15 @@ macro_rules! on_instance {
 // Declared after `on_instance!`, which they use (textual macro scope).
 mod cosim;
 mod lifecycle;
+mod me;
 mod ptr;
 mod state;
-mod unsupported;
 mod values;
 
 pub use cosim::*;
 pub use lifecycle::*;
+pub use me::*;
 pub use state::*;
-pub use unsupported::*;
 pub use values::*;
 
 /// Logs `message` through the instance's logger in category `logAll` (for model code that

@@ -1,9 +1,36 @@
-//! The FMI 2.0 Co-Simulation state machine: the states, the allowed-state mask of each function,
-//! and which variables fmi2SetXXX may set in which state.
+//! The FMI 2.0 state machines of Co-Simulation (section 4.2.4) and Model Exchange (section
+//! 3.2.3): the states, the allowed-state mask of each function, and which variables fmi2SetXXX
+//! may set in which state. An instance is one or the other (its [`Interface`]); both share
+//! instantiated, initializationMode, terminated, error and fatal, so each function has one mask
+//! over all states plus the interfaces it belongs to ([`masks::CS`], [`masks::ME`]).
 
 use lv_model_description::{Causality, Initial, VarDef, Variability};
 
-/// The FMI 2.0 Co-Simulation states (standard, section 4.2.4).
+/// The interface an instance was created for (`fmuType` of fmi2Instantiate).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    pub const fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
+    /// The interface bit of [`masks`].
+    pub const fn bit(self) -> u32 {
+        match self {
+            Interface::CoSimulation => masks::CS,
+            Interface::ModelExchange => masks::ME,
+        }
+    }
+}
+
+/// The FMI 2.0 states: Co-Simulation (section 4.2.4) and Model Exchange (section 3.2.3, the
+/// last two); the numbering of the first nine is the serialized FMU-state format's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MachineState {
     Instantiated,
@@ -15,10 +42,14 @@ pub enum MachineState {
     Terminated,
     Error,
     Fatal,
+    /// Model Exchange: after fmi2ExitInitializationMode and fmi2EnterEventMode.
+    EventMode,
+    /// Model Exchange: after fmi2EnterContinuousTimeMode.
+    ContinuousTimeMode,
 }
 
 impl MachineState {
-    pub const ALL: [MachineState; 9] = [
+    pub const ALL: [MachineState; 11] = [
         MachineState::Instantiated,
         MachineState::InitializationMode,
         MachineState::StepComplete,
@@ -28,7 +59,21 @@ impl MachineState {
         MachineState::Terminated,
         MachineState::Error,
         MachineState::Fatal,
+        MachineState::EventMode,
+        MachineState::ContinuousTimeMode,
     ];
+
+    /// The states an instance of `interface` can be in.
+    pub fn of(interface: Interface) -> impl Iterator<Item = MachineState> {
+        Self::ALL.into_iter().filter(move |s| match s {
+            MachineState::StepComplete
+            | MachineState::StepInProgress
+            | MachineState::StepFailed
+            | MachineState::StepCanceled => interface == Interface::CoSimulation,
+            MachineState::EventMode | MachineState::ContinuousTimeMode => interface == Interface::ModelExchange,
+            _ => true,
+        })
+    }
 
     pub const fn bit(self) -> u32 {
         1 << (self as u32)
@@ -45,6 +90,8 @@ impl MachineState {
             MachineState::Terminated => "terminated",
             MachineState::Error => "error",
             MachineState::Fatal => "fatal",
+            MachineState::EventMode => "eventMode",
+            MachineState::ContinuousTimeMode => "continuousTimeMode",
         }
     }
 
@@ -57,59 +104,130 @@ impl MachineState {
     }
 }
 
-/// Allowed-state masks, one per FMI function (after the standard's tables and the
-/// Reference-FMUs), as bit sets of [`MachineState::bit`].
+/// Allowed-state masks, one per FMI function (after the standard's tables, sections 3.2.3 and
+/// 4.2.4, and the Reference-FMUs), as bit sets of [`MachineState::bit`], plus the interface
+/// bits [`CS`](masks::CS) / [`ME`](masks::ME) of the interfaces the function belongs to.
 pub mod masks {
     use super::MachineState as S;
 
     const fn b(s: S) -> u32 {
         s.bit()
     }
+    /// The function belongs to Co-Simulation.
+    pub const CS: u32 = 1 << 30;
+    /// The function belongs to Model Exchange.
+    pub const ME: u32 = 1 << 31;
+    /// Both interface bits.
+    pub const BOTH: u32 = CS | ME;
+    /// The state bits of a mask.
+    pub const STATES: u32 = !BOTH;
     pub const NONE: u32 = 0;
-    pub const SET_DEBUG_LOGGING: u32 = b(S::Instantiated)
+    const ME_RUNNING: u32 = b(S::EventMode) | b(S::ContinuousTimeMode);
+    pub const SET_DEBUG_LOGGING: u32 = BOTH
+        | b(S::Instantiated)
         | b(S::InitializationMode)
         | b(S::StepComplete)
         | b(S::StepInProgress)
         | b(S::StepFailed)
         | b(S::StepCanceled)
         | b(S::Terminated)
-        | b(S::Error);
+        | b(S::Error)
+        | ME_RUNNING;
     /// FreeInstance is accepted in every state, fatal included, so memory is never leaked.
     pub const FREE_INSTANCE: u32 = SET_DEBUG_LOGGING | b(S::Fatal);
-    pub const SETUP_EXPERIMENT: u32 = b(S::Instantiated);
-    pub const ENTER_INITIALIZATION_MODE: u32 = b(S::Instantiated);
-    pub const EXIT_INITIALIZATION_MODE: u32 = b(S::InitializationMode);
-    pub const TERMINATE: u32 = b(S::StepComplete) | b(S::StepFailed);
-    pub const RESET: u32 = b(S::Instantiated)
+    pub const SETUP_EXPERIMENT: u32 = BOTH | b(S::Instantiated);
+    pub const ENTER_INITIALIZATION_MODE: u32 = BOTH | b(S::Instantiated);
+    pub const EXIT_INITIALIZATION_MODE: u32 = BOTH | b(S::InitializationMode);
+    pub const TERMINATE: u32 = BOTH | b(S::StepComplete) | b(S::StepFailed) | ME_RUNNING;
+    pub const RESET: u32 = BOTH
+        | b(S::Instantiated)
         | b(S::InitializationMode)
         | b(S::StepComplete)
         | b(S::StepFailed)
         | b(S::StepCanceled)
         | b(S::Terminated)
-        | b(S::Error);
-    pub const GET: u32 = b(S::InitializationMode)
+        | b(S::Error)
+        | ME_RUNNING;
+    pub const GET: u32 = BOTH
+        | b(S::InitializationMode)
         | b(S::StepComplete)
         | b(S::StepFailed)
         | b(S::StepCanceled)
         | b(S::Terminated)
-        | b(S::Error);
-    pub const SET_REAL: u32 = b(S::Instantiated) | b(S::InitializationMode) | b(S::StepComplete);
+        | b(S::Error)
+        | ME_RUNNING;
+    pub const SET_REAL: u32 = BOTH | b(S::Instantiated) | b(S::InitializationMode) | b(S::StepComplete) | ME_RUNNING;
     pub const SET_OTHER: u32 = SET_REAL;
     pub const FMU_STATE: u32 = RESET;
     pub const GET_DIRECTIONAL_DERIVATIVE: u32 = GET;
-    pub const SET_REAL_INPUT_DERIVATIVES: u32 = b(S::Instantiated) | b(S::InitializationMode) | b(S::StepComplete);
+    pub const SET_REAL_INPUT_DERIVATIVES: u32 = CS | b(S::Instantiated) | b(S::InitializationMode) | b(S::StepComplete);
     pub const GET_REAL_OUTPUT_DERIVATIVES: u32 =
-        b(S::StepComplete) | b(S::StepFailed) | b(S::StepCanceled) | b(S::Terminated) | b(S::Error);
-    pub const DO_STEP: u32 = b(S::StepComplete);
-    pub const CANCEL_STEP: u32 = b(S::StepInProgress);
-    pub const GET_STATUS: u32 = b(S::StepComplete) | b(S::StepInProgress) | b(S::StepFailed) | b(S::Terminated);
-    /// Model Exchange functions: a Co-Simulation instance is never in an ME state.
-    pub const MODEL_EXCHANGE: u32 = NONE;
+        CS | b(S::StepComplete) | b(S::StepFailed) | b(S::StepCanceled) | b(S::Terminated) | b(S::Error);
+    pub const DO_STEP: u32 = CS | b(S::StepComplete);
+    pub const CANCEL_STEP: u32 = CS | b(S::StepInProgress);
+    pub const GET_STATUS: u32 = CS | b(S::StepComplete) | b(S::StepInProgress) | b(S::StepFailed) | b(S::Terminated);
+    // Model Exchange (section 3.2.3).
+    pub const ENTER_EVENT_MODE: u32 = ME | ME_RUNNING;
+    pub const NEW_DISCRETE_STATES: u32 = ME | b(S::EventMode);
+    pub const ENTER_CONTINUOUS_TIME_MODE: u32 = ME | b(S::EventMode);
+    pub const COMPLETED_INTEGRATOR_STEP: u32 = ME | b(S::ContinuousTimeMode);
+    pub const SET_TIME: u32 = ME | ME_RUNNING;
+    pub const SET_CONTINUOUS_STATES: u32 = ME | b(S::ContinuousTimeMode);
+    pub const GET_EVENT_INDICATORS: u32 = ME | b(S::InitializationMode) | ME_RUNNING | b(S::Terminated) | b(S::Error);
+    pub const GET_CONTINUOUS_STATES: u32 = GET_EVENT_INDICATORS;
+    pub const GET_DERIVATIVES: u32 = ME | ME_RUNNING | b(S::Terminated) | b(S::Error);
+    pub const GET_NOMINALS_OF_CONTINUOUS_STATES: u32 =
+        ME | b(S::Instantiated) | ME_RUNNING | b(S::Terminated) | b(S::Error);
+
+    /// The mask of each FMI function with an instance, by name (`None` for the three without:
+    /// fmi2GetTypesPlatform, fmi2GetVersion, fmi2Instantiate).
+    pub fn of(function: &str) -> Option<u32> {
+        Some(match function {
+            "fmi2SetDebugLogging" => SET_DEBUG_LOGGING,
+            "fmi2FreeInstance" => FREE_INSTANCE,
+            "fmi2SetupExperiment" => SETUP_EXPERIMENT,
+            "fmi2EnterInitializationMode" => ENTER_INITIALIZATION_MODE,
+            "fmi2ExitInitializationMode" => EXIT_INITIALIZATION_MODE,
+            "fmi2Terminate" => TERMINATE,
+            "fmi2Reset" => RESET,
+            "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => GET,
+            "fmi2SetReal" => SET_REAL,
+            "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => SET_OTHER,
+            "fmi2GetFMUstate"
+            | "fmi2SetFMUstate"
+            | "fmi2FreeFMUstate"
+            | "fmi2SerializedFMUstateSize"
+            | "fmi2SerializeFMUstate"
+            | "fmi2DeSerializeFMUstate" => FMU_STATE,
+            "fmi2GetDirectionalDerivative" => GET_DIRECTIONAL_DERIVATIVE,
+            "fmi2SetRealInputDerivatives" => SET_REAL_INPUT_DERIVATIVES,
+            "fmi2GetRealOutputDerivatives" => GET_REAL_OUTPUT_DERIVATIVES,
+            "fmi2DoStep" => DO_STEP,
+            "fmi2CancelStep" => CANCEL_STEP,
+            "fmi2GetStatus"
+            | "fmi2GetRealStatus"
+            | "fmi2GetIntegerStatus"
+            | "fmi2GetBooleanStatus"
+            | "fmi2GetStringStatus" => GET_STATUS,
+            "fmi2EnterEventMode" => ENTER_EVENT_MODE,
+            "fmi2NewDiscreteStates" => NEW_DISCRETE_STATES,
+            "fmi2EnterContinuousTimeMode" => ENTER_CONTINUOUS_TIME_MODE,
+            "fmi2CompletedIntegratorStep" => COMPLETED_INTEGRATOR_STEP,
+            "fmi2SetTime" => SET_TIME,
+            "fmi2SetContinuousStates" => SET_CONTINUOUS_STATES,
+            "fmi2GetDerivatives" => GET_DERIVATIVES,
+            "fmi2GetEventIndicators" => GET_EVENT_INDICATORS,
+            "fmi2GetContinuousStates" => GET_CONTINUOUS_STATES,
+            "fmi2GetNominalsOfContinuousStates" => GET_NOMINALS_OF_CONTINUOUS_STATES,
+            _ => return None,
+        })
+    }
 }
 
 /// Names of the states in `mask`, for messages.
 pub fn mask_states(mask: u32) -> String {
-    let v: Vec<&str> = MachineState::ALL.iter().filter(|s| mask & s.bit() != 0).map(|s| s.name()).collect();
+    let v: Vec<&str> =
+        MachineState::ALL.iter().filter(|s| mask & masks::STATES & s.bit() != 0).map(|s| s.name()).collect();
     if v.is_empty() {
         "none".to_string()
     } else {
@@ -149,7 +267,10 @@ fn state_rule(state: MachineState) -> &'static str {
         MachineState::InitializationMode => {
             "only inputs and variables with initial=exact can be set in initialization mode"
         }
-        MachineState::StepComplete => "only inputs and tunable parameters can be set after initialization",
+        MachineState::StepComplete | MachineState::EventMode => {
+            "only inputs and tunable parameters can be set after initialization"
+        }
+        MachineState::ContinuousTimeMode => "only continuous inputs can be set in continuous-time mode",
         _ => "no variable can be set in this state",
     }
 }
@@ -168,7 +289,8 @@ fn computed_hint(var: &VarDef) -> &'static str {
 /// Whether `var` may be set in `state` (FMI 2.0 section 4.2.4, conditions on fmi2SetXXX):
 /// instantiated: variability ≠ constant and initial exact/approx (inputs count as exact);
 /// initializationMode: variability ≠ constant and initial exact, or input;
-/// stepComplete: inputs and tunable parameters. `Err` explains why not.
+/// stepComplete and eventMode: inputs and tunable parameters; continuousTimeMode: continuous
+/// inputs. `Err` explains why not.
 pub fn settable(var: &'static VarDef, state: MachineState) -> Result<(), NotSettable> {
     if var.variability == Variability::Constant {
         return Err(NotSettable::Constant(var));
@@ -180,9 +302,12 @@ pub fn settable(var: &'static VarDef, state: MachineState) -> Result<(), NotSett
     let ok = match state {
         MachineState::Instantiated => matches!(ini, Some(Initial::Exact | Initial::Approx)),
         MachineState::InitializationMode => var.causality == Causality::Input || matches!(ini, Some(Initial::Exact)),
-        MachineState::StepComplete => {
+        MachineState::StepComplete | MachineState::EventMode => {
             var.causality == Causality::Input
                 || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
+        }
+        MachineState::ContinuousTimeMode => {
+            var.causality == Causality::Input && var.variability == Variability::Continuous
         }
         _ => false,
     };

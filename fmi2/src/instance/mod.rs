@@ -10,7 +10,7 @@ mod panic;
 
 pub(crate) use log::call_logger;
 pub use log::{CAT_ALL, CAT_ERROR, CAT_WARNING};
-pub use machine::{mask_states, masks, settable, MachineState, NotSettable};
+pub use machine::{mask_states, masks, settable, Interface, MachineState, NotSettable};
 pub use panic::guard;
 
 use crate::types::*;
@@ -33,6 +33,8 @@ pub struct Instance<M: Model> {
     /// Parallel to `M::info().log_categories`.
     pub(crate) log_on: Vec<bool>,
     pub(crate) state: MachineState,
+    /// Co-Simulation or Model Exchange (fmi2Instantiate's fmuType).
+    pub(crate) interface: Interface,
     pub(crate) values: Values,
     pub(crate) model: M,
     pub(crate) time: f64,
@@ -41,7 +43,8 @@ pub struct Instance<M: Model> {
     pub(crate) tolerance: Option<f64>,
     pub(crate) last_successful_time: f64,
     pub(crate) last_step_status: fmi2Status,
-    /// Values were set since the last (preview) initialization.
+    /// Values (or, in Model Exchange, the time or the states) were set since the outputs were
+    /// last computed.
     pub(crate) dirty: bool,
     pub(crate) token: String,
     pub(crate) resource_location: Option<String>,
@@ -54,6 +57,7 @@ impl<M: Model> Instance<M> {
         logging_on: bool,
         token: String,
         resource_location: Option<String>,
+        interface: Interface,
     ) -> Self {
         let info = M::info();
         let values = Values::start_with(Arc::new(VarIndex::new(info)));
@@ -64,6 +68,7 @@ impl<M: Model> Instance<M> {
             callbacks,
             log_on: vec![logging_on; info.log_categories.len()],
             state: MachineState::Instantiated,
+            interface,
             values,
             model,
             time: 0.0,
@@ -124,6 +129,10 @@ impl<M: Model> Instance<M> {
         self.state
     }
 
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
     pub fn values(&self) -> &Values {
         &self.values
     }
@@ -174,6 +183,19 @@ impl<M: Model> Instance<M> {
 
     /// Checks the state mask of `function`; logs and returns false when refused.
     pub(crate) fn allowed(&self, function: &str, mask: u32) -> bool {
+        if mask & self.interface.bit() == 0 {
+            let other = match self.interface {
+                Interface::CoSimulation => Interface::ModelExchange,
+                Interface::ModelExchange => Interface::CoSimulation,
+            };
+            self.error(&format!(
+                "{function}: not allowed in state {}: a {} function, and this instance was instantiated for {}",
+                self.state.name(),
+                other.name(),
+                self.interface.name()
+            ));
+            return false;
+        }
         if mask & self.state.bit() != 0 {
             return true;
         }
@@ -210,10 +232,19 @@ impl<M: Model> Instance<M> {
     /// In initialization mode, computes the initial unknowns on copies of the model and values
     /// (so getters see consistent values) when something was set since the last computation.
     pub(crate) fn refresh_initial_values(&mut self, function: &str) -> Result<(), fmi2Status> {
-        if self.state == MachineState::StepComplete && self.dirty {
-            // Direct feedthrough: inputs were set since the outputs were last computed.
+        let running = matches!(
+            self.state,
+            MachineState::StepComplete | MachineState::EventMode | MachineState::ContinuousTimeMode
+        );
+        if running && self.dirty {
+            // Direct feedthrough (and, in Model Exchange, new time or states): inputs were set
+            // since the outputs were last computed.
             let t = self.time;
-            return match self.model.update_outputs(&mut self.values, t) {
+            let r = self
+                .model
+                .update_outputs(&mut self.values, t)
+                .and_then(|()| write_continuous(&self.model, &mut self.values, t));
+            return match r {
                 Ok(()) => {
                     self.dirty = false;
                     Ok(())
@@ -226,7 +257,11 @@ impl<M: Model> Instance<M> {
         }
         let mut model = self.model.clone();
         let mut values = self.values.clone();
-        match model.initialize(&mut values, self.start_time, self.stop_time) {
+        let start = self.start_time;
+        match model
+            .initialize(&mut values, start, self.stop_time)
+            .and_then(|()| write_continuous(&model, &mut values, start))
+        {
             Ok(()) => {
                 self.values = values;
                 self.dirty = false;
@@ -248,6 +283,32 @@ impl<M: Model> Instance<M> {
         self.last_step_status = fmi2Status::fmi2OK;
         self.dirty = true;
     }
+}
+
+/// Writes the model's continuous states and their derivatives at `t` into the table's state and
+/// derivative variables (so that fmi2GetReal sees them). Nothing for a model without states.
+pub(crate) fn write_continuous<M: Model>(model: &M, values: &mut Values, t: f64) -> Result<(), crate::ModelError> {
+    let info = M::info();
+    let n = info.n_states();
+    if n == 0 {
+        return Ok(());
+    }
+    let mut x = vec![0.0; n];
+    let mut dx = vec![0.0; n];
+    model.continuous_states(&mut x);
+    model.derivatives(values, t, &mut dx)?;
+    for ((s, d), (xi, dxi)) in info.states().zip(x.iter().zip(&dx)) {
+        if !(xi.is_finite() && dxi.is_finite()) {
+            return Err(format!(
+                "state `{}` = {xi} or its derivative `{}` = {dxi} is not finite at t = {t}",
+                s.name, d.name
+            )
+            .into());
+        }
+        values.set_real(s.vr, *xi)?;
+        values.set_real(d.vr, *dxi)?;
+    }
+    Ok(())
 }
 
 /// Runs an FMI function body for the instance behind `c`: NULL/invalid instance → fmi2Error;

@@ -1,4 +1,4 @@
-//! # lv_adaptive_pd — the adaptive PD (MRAC) autopilot as an FMI 2.0 Co-Simulation FMU
+//! # lv_adaptive_pd — the adaptive PD (MRAC) autopilot as an FMI 2.0 Co-Simulation and Model Exchange FMU
 //!
 //! The reference law ([`lv_reference::autopilot::AdaptivePd`]: Eqs 60-62 and the reference
 //! model) plus one variable table ([`model_info`]). `delta_c` = −Ka·x + La·θc (Eq 61) is a direct
@@ -13,10 +13,15 @@
 //! fmi2ExitInitializationMode, or, if the master sets the inputs only after initialization, the
 //! inputs present at the start time before the first step.
 //!
+//! **Model Exchange** (the same binary): the five continuous states are the outputs `Ka_theta`,
+//! `Ka_q`, `La`, `theta_m`, `q_m` (derivatives `der_*`, Eq 62 and the reference model), analytic
+//! directional derivatives ([`AdaptivePd::jacobian`]), no event indicators. The reference model
+//! follows the inputs until the first fmi2SetContinuousStates.
+//!
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Model, ModelError, Values};
+use lv_fmi2::{Jacobian, Model, ModelError, Values};
 use lv_model_description::{units, ModelInfo, UnitDef};
 use lv_reference::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Measurement};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
@@ -73,6 +78,13 @@ lv_fmi2::variables! {
             .unit("rad/s")
             .display("deg/s"),
     }
+    locals Locals {
+        der_Ka_theta: f64 = 40 => derivative(vr::KA_THETA, "dKa,1/dt (Eq 62)"),
+        der_Ka_q: f64 = 41 => derivative(vr::KA_Q, "dKa,2/dt (Eq 62)"),
+        der_La: f64 = 42 => derivative(vr::LA, "dLa/dt (Eq 62)"),
+        der_theta_m: f64 = 43 => derivative(vr::THETA_M, "dxm,1/dt (reference model)").unit("rad/s"),
+        der_q_m: f64 = 44 => derivative(vr::Q_M, "dxm,2/dt (reference model), rad/s2"),
+    }
     parameters Params {
         zeta_m: f64 = 20 => fixed(
             d.zeta_m,
@@ -117,13 +129,26 @@ lv_fmi2::variables! {
 }
 
 static DEPS: [(u32, &[u32]); 6] = [
-    (vr::DELTA_C, &[vr::THETA, vr::Q, vr::THETA_C]),
-    (vr::KA_THETA, &[]),
-    (vr::KA_Q, &[]),
-    (vr::LA, &[]),
-    (vr::THETA_M, &[]),
-    (vr::Q_M, &[]),
+    (vr::DELTA_C, &[vr::THETA, vr::Q, vr::THETA_C, vr::KA_THETA, vr::KA_Q, vr::LA]),
+    (vr::KA_THETA, &[vr::KA_THETA]),
+    (vr::KA_Q, &[vr::KA_Q]),
+    (vr::LA, &[vr::LA]),
+    (vr::THETA_M, &[vr::THETA_M]),
+    (vr::Q_M, &[vr::Q_M]),
 ];
+
+/// Eq 62 and the reference model: which knowns each state derivative depends on.
+static DERIVATIVE_DEPS: [(u32, &[u32]); 5] = [
+    (vr::DER_KA_THETA, &[vr::THETA, vr::Q, vr::THETA_M, vr::Q_M]),
+    (vr::DER_KA_Q, &[vr::THETA, vr::Q, vr::THETA_M, vr::Q_M]),
+    (vr::DER_LA, &[vr::THETA, vr::Q, vr::THETA_C, vr::THETA_M, vr::Q_M]),
+    (vr::DER_THETA_M, &[vr::Q_M]),
+    (vr::DER_Q_M, &[vr::THETA_C, vr::THETA_M, vr::Q_M]),
+];
+
+/// The states [Ka1, Ka2, La, xm1, xm2] and their derivatives, by value reference.
+const STATE_VRS: [u32; 5] = [vr::KA_THETA, vr::KA_Q, vr::LA, vr::THETA_M, vr::Q_M];
+const DERIVATIVE_VRS: [u32; 5] = [vr::DER_KA_THETA, vr::DER_KA_Q, vr::DER_LA, vr::DER_THETA_M, vr::DER_Q_M];
 
 /// The variable table of the adaptive PD FMU (built once; defaults from
 /// [`AdaptivePdDesign::case_study`]).
@@ -137,6 +162,9 @@ pub fn model_info() -> &'static ModelInfo {
         author: "lvfmu",
         variables: variables(),
         outputs_depend_on: &DEPS,
+        model_exchange: true,
+        derivatives_depend_on: &DERIVATIVE_DEPS,
+        provides_directional_derivative: true,
         units: &UNITS,
         ..ModelInfo::DEFAULT
     })
@@ -200,6 +228,17 @@ impl AdaptivePdFmu {
     /// The internal states [Ka1, Ka2, La, xm1, xm2].
     pub fn states(&self) -> [f64; 5] {
         self.xs
+    }
+
+    /// The states as the law sees them: until the first step (or fmi2SetContinuousStates) the
+    /// reference model follows the measured x (see the crate doc).
+    fn current_states(&self, m: &Measurement) -> [f64; 5] {
+        let mut xs = self.xs;
+        if !self.stepped {
+            xs[3] = m.theta;
+            xs[4] = m.q;
+        }
+        xs
     }
 
     fn write_outputs(&self, v: &mut Values, ap: &AdaptivePd, m: &Measurement) -> Result<(), ModelError> {
@@ -295,6 +334,60 @@ impl Model for AdaptivePdFmu {
             self.xs[4] = m.q;
         }
         self.write_outputs(v, &ap, &m)
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        for (o, v) in x.iter_mut().zip(&self.xs) {
+            *o = *v;
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        match x {
+            [k1, k2, l, m1, m2] => {
+                self.xs = [*k1, *k2, *l, *m1, *m2];
+                // From now on the reference model is a state of its own (see the crate doc).
+                self.stepped = true;
+                Ok(())
+            }
+            _ => Err(format!("expected 5 states (Ka_theta, Ka_q, La, theta_m, q_m), got {}", x.len()).into()),
+        }
+    }
+
+    fn derivatives(&self, v: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
+        let ap = AdaptivePd::new(design_from(v)?);
+        let m = measurement(v, t)?;
+        if dx.len() != 5 {
+            return Err(format!("expected 5 derivatives, got room for {}", dx.len()).into());
+        }
+        ap.state_derivatives(&m, &self.current_states(&m), dx);
+        Ok(())
+    }
+
+    fn jacobian(&self, v: &Values, t: f64) -> Result<Option<Jacobian>, ModelError> {
+        let ap = AdaptivePd::new(design_from(v)?);
+        let m = measurement(v, t)?;
+        let xs = self.current_states(&m);
+        let (jx, ju, cx, cu) = ap.jacobian(&m, &xs);
+        let inputs = [vr::THETA, vr::Q, vr::THETA_C];
+        let unknowns = [&DERIVATIVE_VRS[..], &[vr::DELTA_C], &STATE_VRS[..]].concat();
+        let mut j = Jacobian::new(unknowns, [&STATE_VRS[..], &inputs[..]].concat());
+        for (i, d) in DERIVATIVE_VRS.iter().enumerate() {
+            for (k, s) in STATE_VRS.iter().enumerate() {
+                j.set(*d, *s, jx[i][k]);
+            }
+            for (k, u) in inputs.iter().enumerate() {
+                j.set(*d, *u, ju[i][k]);
+            }
+        }
+        for (k, s) in STATE_VRS.iter().enumerate() {
+            j.set(vr::DELTA_C, *s, cx[k]);
+            j.set(*s, *s, 1.0);
+        }
+        for (k, u) in inputs.iter().enumerate() {
+            j.set(vr::DELTA_C, *u, cu[k]);
+        }
+        Ok(Some(j))
     }
 
     fn state(&self) -> Vec<f64> {

@@ -82,6 +82,7 @@ pub fn model_info() -> &'static ModelInfo {
         author: "lvfmu",
         variables: variables(),
         outputs_depend_on: &DEPS,
+        model_exchange: true,
         units: &UNITS,
         ..ModelInfo::DEFAULT
     })

@@ -105,8 +105,91 @@ impl Autopilot for AdaptivePd {
     }
 }
 
+impl AdaptivePd {
+    /// Analytic partial derivatives at (measurement, states `xs` = [Ka1, Ka2, La, xm1, xm2]):
+    /// `(∂ẋs/∂xs, ∂ẋs/∂(Θ, Q, Θc), ∂Δc/∂xs, ∂Δc/∂(Θ, Q, Θc))` of
+    /// [`Autopilot::state_derivatives`] and [`Autopilot::command`] (Eq 61, Eq 62, reference model).
+    #[allow(clippy::type_complexity)]
+    pub fn jacobian(&self, m: &Measurement, xs: &[f64]) -> ([[f64; 5]; 5], [[f64; 3]; 5], [f64; 5], [f64; 3]) {
+        let d = &self.design;
+        let bm = d.bm();
+        // eᵀ P Bm = c1 e1 + c2 e2.
+        let pb = self.p * bm;
+        let (c1, c2) = (pb[0], pb[1]);
+        let (e1, e2) = (m.theta - xs[3], m.q - xs[4]);
+        let epb = c1 * e1 + c2 * e2;
+        let gk = &d.gamma_k;
+        let mut jx = [[0.0; 5]; 5];
+        let mut ju = [[0.0; 3]; 5];
+        for j in 0..2 {
+            // K̇a_j = (Θ ΓK[0][j] + Q ΓK[1][j]) epb
+            let g = m.theta * gk[(0, j)] + m.q * gk[(1, j)];
+            ju[j][0] = gk[(0, j)] * epb + g * c1;
+            ju[j][1] = gk[(1, j)] * epb + g * c2;
+            jx[j][3] = -g * c1;
+            jx[j][4] = -g * c2;
+        }
+        // L̇a = −ΓL Θc epb
+        let gl = d.gamma_l;
+        ju[2][0] = -gl * m.theta_c * c1;
+        ju[2][1] = -gl * m.theta_c * c2;
+        ju[2][2] = -gl * epb;
+        jx[2][3] = gl * m.theta_c * c1;
+        jx[2][4] = gl * m.theta_c * c2;
+        // ẋm = Am xm + Bm Θc
+        let am = d.am();
+        for i in 0..2 {
+            jx[3 + i][3] = am[(i, 0)];
+            jx[3 + i][4] = am[(i, 1)];
+            ju[3 + i][2] = bm[i];
+        }
+        let cx = [-m.theta, -m.q, m.theta_c, 0.0, 0.0];
+        let cu = [-xs[0], -xs[1], xs[2]];
+        (jx, ju, cx, cu)
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn jacobian_matches_central_differences() {
+        use super::*;
+        let ap = AdaptivePd::new(AdaptivePdDesign::case_study());
+        let m = Measurement { t: 0.0, theta: 0.3, q: -0.02, delta: 0.0, theta_c: 0.5 };
+        let xs = [0.4, 0.9, 0.35, 0.25, 0.01];
+        let (jx, ju, cx, cu) = ap.jacobian(&m, &xs);
+        let f = |m: &Measurement, xs: &[f64]| {
+            let mut d = [0.0; 6];
+            ap.state_derivatives(m, xs, &mut d[..5]);
+            d[5] = ap.command(m, xs);
+            d
+        };
+        let h = 1e-6;
+        for j in 0..8 {
+            let (mut mp, mut mm, mut xp, mut xm) = (m, m, xs, xs);
+            match j {
+                0..=4 => {
+                    xp[j] += h;
+                    xm[j] -= h;
+                }
+                5 => (mp.theta, mm.theta) = (m.theta + h, m.theta - h),
+                6 => (mp.q, mm.q) = (m.q + h, m.q - h),
+                _ => (mp.theta_c, mm.theta_c) = (m.theta_c + h, m.theta_c - h),
+            }
+            let (a, b) = (f(&mp, &xp), f(&mm, &xm));
+            for i in 0..6 {
+                let fd = (a[i] - b[i]) / (2.0 * h);
+                let an = match (i, j) {
+                    (5, 0..=4) => cx[j],
+                    (5, _) => cu[j - 5],
+                    (_, 0..=4) => jx[i][j],
+                    _ => ju[i][j - 5],
+                };
+                assert!((fd - an).abs() <= 1e-6 * an.abs().max(1.0), "d{i}/d{j}: {an} vs {fd}");
+            }
+        }
+    }
+
     use super::*;
 
     #[test]
