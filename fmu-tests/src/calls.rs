@@ -9,7 +9,7 @@ use crate::log::{Entry, Log};
 use lv_fmi2::glue as g;
 use lv_fmi2::lv_model_description::{token, ModelInfo, VarType};
 use lv_fmi2::types::*;
-use lv_fmi2::{MachineState as S, Model};
+use lv_fmi2::{Interface, MachineState as S, Model};
 use std::ffi::{c_char, CString};
 use std::marker::PhantomData;
 
@@ -26,12 +26,54 @@ pub const ME_FUNCS: std::ops::Range<usize> = 25..35;
 pub const REACHABLE: [S; 7] =
     [S::Instantiated, S::InitializationMode, S::StepComplete, S::StepFailed, S::StepCanceled, S::Terminated, S::Error];
 
+/// The Model Exchange states a test can reach (all but fatal).
+pub const REACHABLE_ME: [S; 6] =
+    [S::Instantiated, S::InitializationMode, S::EventMode, S::ContinuousTimeMode, S::Terminated, S::Error];
+
 /// FMI 2.0 standard, section 4.2.4, table "Calling sequence of Co-Simulation C functions":
 /// the states in which each function may be called (written from the standard's table, not
 /// from lv-fmi2's masks). `None` for the functions outside the table (GetTypesPlatform,
 /// GetVersion and Instantiate have no instance); Model Exchange functions are in no CS state.
 pub fn standard_states(f: &str) -> Option<&'static [S]> {
+    standard_states_of(f, Interface::CoSimulation)
+}
+
+/// The standard's table of `interface`: section 4.2.4 (Co-Simulation) or section 3.2.3,
+/// "Calling sequence of Model Exchange C functions" (written from the standard's tables, not
+/// from lv-fmi2's masks). Functions of the other interface are allowed in no state.
+pub fn standard_states_of(f: &str, interface: Interface) -> Option<&'static [S]> {
     use S::*;
+    if interface == Interface::ModelExchange {
+        const ALL: &[S] = &[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error];
+        const GETTERS: &[S] = &[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error];
+        return Some(match f {
+            "fmi2GetTypesPlatform" | "fmi2GetVersion" | "fmi2Instantiate" => return None,
+            "fmi2SetDebugLogging" | "fmi2FreeInstance" | "fmi2Reset" => ALL,
+            "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => &[Instantiated],
+            "fmi2ExitInitializationMode" => &[InitializationMode],
+            "fmi2Terminate" => &[EventMode, ContinuousTimeMode],
+            "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => GETTERS,
+            "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => {
+                &[Instantiated, InitializationMode, EventMode, ContinuousTimeMode]
+            }
+            "fmi2GetFMUstate"
+            | "fmi2SetFMUstate"
+            | "fmi2FreeFMUstate"
+            | "fmi2SerializedFMUstateSize"
+            | "fmi2SerializeFMUstate"
+            | "fmi2DeSerializeFMUstate" => ALL,
+            "fmi2GetDirectionalDerivative" => GETTERS,
+            "fmi2EnterEventMode" => &[EventMode, ContinuousTimeMode],
+            "fmi2NewDiscreteStates" | "fmi2EnterContinuousTimeMode" => &[EventMode],
+            "fmi2CompletedIntegratorStep" | "fmi2SetContinuousStates" => &[ContinuousTimeMode],
+            "fmi2SetTime" => &[EventMode, ContinuousTimeMode],
+            "fmi2GetEventIndicators" | "fmi2GetContinuousStates" => GETTERS,
+            "fmi2GetDerivatives" => &[EventMode, ContinuousTimeMode, Terminated, Error],
+            "fmi2GetNominalsOfContinuousStates" => &[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error],
+            _ if FUNCS.contains(&f) => &[],
+            _ => panic!("unknown function {f}"),
+        });
+    }
     const FMU_STATE: &[S] =
         &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error];
     const GETTERS: &[S] = &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error];
@@ -76,16 +118,10 @@ pub fn standard_states(f: &str) -> Option<&'static [S]> {
 }
 
 /// Functions these FMUs do not support (documented in lv-fmi2 and the modelDescription): they
-/// return fmi2Error with a log line in every state.
+/// return fmi2Error with a log line in every state. fmi2GetDirectionalDerivative is supported
+/// by the FMUs whose table says so, outside initializationMode.
 pub fn unsupported(f: &str) -> bool {
-    FUNCS[ME_FUNCS].contains(&f)
-        || matches!(
-            f,
-            "fmi2GetDirectionalDerivative"
-                | "fmi2SetRealInputDerivatives"
-                | "fmi2GetRealOutputDerivatives"
-                | "fmi2CancelStep"
-        )
+    matches!(f, "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" | "fmi2CancelStep")
 }
 
 /// The raw FMI 2.0 C API of one FMU.
@@ -259,8 +295,31 @@ impl<M: Model> Api for Glue<M> {
     ) -> St {
         unsafe { g::get_directional_derivative::<M>(c, u, nu, k, nk, dk, du) }
     }
-    unsafe fn model_exchange(&self, c: C, k: usize, _buf: *mut f64, _n: usize, _x: f64) -> St {
-        unsafe { g::model_exchange_unsupported::<M>(c, FUNCS[ME_FUNCS.start + k]) }
+    unsafe fn model_exchange(&self, c: C, k: usize, buf: *mut f64, n: usize, x: f64) -> St {
+        let mut ev = fmi2EventInfo {
+            newDiscreteStatesNeeded: 0,
+            terminateSimulation: 0,
+            nominalsOfContinuousStatesChanged: 0,
+            valuesOfContinuousStatesChanged: 0,
+            nextEventTimeDefined: 0,
+            nextEventTime: 0.0,
+        };
+        let (mut a, mut b) = (0, 0);
+        unsafe {
+            match k {
+                0 => g::enter_event_mode::<M>(c),
+                1 => g::new_discrete_states::<M>(c, &mut ev),
+                2 => g::enter_continuous_time_mode::<M>(c),
+                3 => g::completed_integrator_step::<M>(c, i32::from(x != 0.0), &mut a, &mut b),
+                4 => g::set_time::<M>(c, x),
+                5 => g::set_continuous_states::<M>(c, buf, n),
+                6 => g::get_derivatives::<M>(c, buf, n),
+                7 => g::get_event_indicators::<M>(c, buf, n),
+                8 => g::get_continuous_states::<M>(c, buf, n),
+                9 => g::get_nominals_of_continuous_states::<M>(c, buf, n),
+                _ => panic!("ME function {k}"),
+            }
+        }
     }
     unsafe fn set_real_input_derivatives(
         &self,
@@ -568,19 +627,20 @@ pub fn callbacks(log: &Log) -> Box<fmi2CallbackFunctions> {
 
 impl<'a> Inst<'a> {
     pub fn new(api: &'a dyn Api) -> Inst<'a> {
+        Inst::new_as(api, Interface::CoSimulation)
+    }
+
+    /// An instance for `interface` (fmi2Instantiate's fmuType).
+    pub fn new_as(api: &'a dyn Api, interface: Interface) -> Inst<'a> {
+        let ty = match interface {
+            Interface::CoSimulation => fmi2Type::fmi2CoSimulation,
+            Interface::ModelExchange => fmi2Type::fmi2ModelExchange,
+        };
         let log = Box::<Log>::default();
         let cb = callbacks(&log);
         let guid = CString::new(token(api.info())).unwrap();
         let c = unsafe {
-            api.instantiate(
-                c"conf".as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                guid.as_ptr(),
-                std::ptr::null(),
-                &*cb,
-                fmi2False,
-                fmi2False,
-            )
+            api.instantiate(c"conf".as_ptr(), ty, guid.as_ptr(), std::ptr::null(), &*cb, fmi2False, fmi2False)
         };
         assert!(!c.is_null(), "{}: instantiate failed: {:?}", api.label(), log.0.lock().unwrap());
         Inst { api, c, log, cb }
@@ -753,6 +813,45 @@ pub fn enter_state(inst: &Inst, s: S) -> f64 {
                 0.01
             }
         }
+        S::EventMode => {
+            inst.init();
+            0.0
+        }
+        S::ContinuousTimeMode => {
+            inst.init();
+            assert_eq!(unsafe { inst.api.model_exchange(inst.c, 2, std::ptr::null_mut(), 0, 0.0) }, ok);
+            0.0
+        }
         S::StepInProgress | S::Fatal => panic!("state {s:?} is not reachable"),
+    }
+}
+
+/// Puts a Model Exchange instance into state `s` (one of [`REACHABLE_ME`]); returns its time.
+/// terminated: from eventMode; error: a restored eventMode state re-labelled error (as
+/// [`enter_state`] does for stepFailed).
+pub fn enter_state_me(inst: &Inst, s: S) -> f64 {
+    let ok = St::fmi2OK;
+    match s {
+        S::Instantiated | S::InitializationMode | S::EventMode | S::ContinuousTimeMode => enter_state(inst, s),
+        S::Terminated => {
+            inst.init();
+            assert_eq!(unsafe { inst.api.terminate(inst.c) }, ok);
+            0.0
+        }
+        S::Error => {
+            inst.init();
+            let st = inst.get_state();
+            let mut b = inst.serialize(st);
+            inst.free_state(st);
+            let k = state_byte_offset(&b);
+            b[k] = S::Error as u8;
+            reseal(&mut b);
+            let (r, st) = inst.deserialize(&b);
+            assert_eq!(r, ok, "{}", inst.last_error());
+            assert_eq!(unsafe { inst.api.set_fmu_state(inst.c, st) }, ok, "{}", inst.last_error());
+            inst.free_state(st);
+            0.0
+        }
+        _ => panic!("state {s:?} is not a reachable Model Exchange state"),
     }
 }

@@ -9,7 +9,7 @@ use lv_fmi2::instance::masks;
 use lv_fmi2::lv_model_description::{token, Causality, VarType, Variability};
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::types::*;
-use lv_fmi2::{MachineState as S, Model};
+use lv_fmi2::{Interface, MachineState, MachineState as S, Model};
 use lv_fmu_tests::calls::*;
 use lv_fmus::lv_plant::PlantFmu;
 use lv_fmus::{for_each_fmu, Fmu, FMUS};
@@ -24,53 +24,29 @@ fn glues() -> Vec<Box<dyn Api>> {
     for_each_fmu!(glue).into_iter().collect()
 }
 
-/// The mask lv-fmi2 uses for `f` (to compare with the standard's table).
-fn lv_mask(f: &str) -> u32 {
-    match f {
-        "fmi2SetDebugLogging" => masks::SET_DEBUG_LOGGING,
-        "fmi2FreeInstance" => masks::FREE_INSTANCE,
-        "fmi2SetupExperiment" => masks::SETUP_EXPERIMENT,
-        "fmi2EnterInitializationMode" => masks::ENTER_INITIALIZATION_MODE,
-        "fmi2ExitInitializationMode" => masks::EXIT_INITIALIZATION_MODE,
-        "fmi2Terminate" => masks::TERMINATE,
-        "fmi2Reset" => masks::RESET,
-        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => masks::GET,
-        "fmi2SetReal" => masks::SET_REAL,
-        "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => masks::SET_OTHER,
-        "fmi2GetFMUstate"
-        | "fmi2SetFMUstate"
-        | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate"
-        | "fmi2DeSerializeFMUstate" => masks::FMU_STATE,
-        "fmi2GetDirectionalDerivative" => masks::GET_DIRECTIONAL_DERIVATIVE,
-        "fmi2SetRealInputDerivatives" => masks::SET_REAL_INPUT_DERIVATIVES,
-        "fmi2GetRealOutputDerivatives" => masks::GET_REAL_OUTPUT_DERIVATIVES,
-        "fmi2DoStep" => masks::DO_STEP,
-        "fmi2CancelStep" => masks::CANCEL_STEP,
-        "fmi2GetStatus"
-        | "fmi2GetRealStatus"
-        | "fmi2GetIntegerStatus"
-        | "fmi2GetBooleanStatus"
-        | "fmi2GetStringStatus" => masks::GET_STATUS,
-        _ => masks::MODEL_EXCHANGE,
-    }
-}
-
 #[test]
 fn lv_fmi2_masks_equal_the_standard_table() {
-    for f in FUNCS {
-        let Some(states) = standard_states(f) else { continue };
-        for s in S::ALL {
-            let standard = states.contains(&s);
-            let lv = lv_mask(f) & s.bit() != 0;
-            // Deviation (documented in lv-fmi2): FreeInstance is also accepted in fatal (no
-            // leak) and in stepInProgress (unreachable: steps are synchronous).
-            if f == "fmi2FreeInstance" && matches!(s, S::Fatal | S::StepInProgress) {
-                assert!(lv);
-                continue;
+    for interface in [Interface::CoSimulation, Interface::ModelExchange] {
+        for f in FUNCS {
+            let Some(states) = standard_states_of(f, interface) else { continue };
+            let mask = masks::of(f).unwrap();
+            for s in MachineState::of(interface) {
+                let standard = states.contains(&s);
+                let lv = mask & interface.bit() != 0 && mask & s.bit() != 0;
+                // Deviation (documented in lv-fmi2): FreeInstance is also accepted in fatal (no
+                // leak) and in stepInProgress (unreachable: steps are synchronous).
+                if f == "fmi2FreeInstance" && matches!(s, S::Fatal | S::StepInProgress) {
+                    assert!(lv);
+                    continue;
+                }
+                assert_eq!(
+                    lv,
+                    standard,
+                    "{} {f} in state {}: lv-fmi2 allows = {lv}, FMI 2.0 table = {standard}",
+                    interface.name(),
+                    s.name()
+                );
             }
-            assert_eq!(lv, standard, "{f} in state {}: lv-fmi2 allows = {lv}, FMI 2.0 table = {standard}", s.name());
         }
     }
 }
@@ -188,7 +164,9 @@ fn call_valid(inst: &mut Inst, f: &str, t: f64) -> St {
                 r
             }),
             "fmi2GetDirectionalDerivative" => {
-                let (u, k) = (reals[0], reals[0]);
+                let vars = api.info().variables;
+                let u = vars.iter().find(|v| v.causality == Causality::Output).unwrap().vr;
+                let k = input.vr;
                 let dk = [1.0];
                 let mut du = [0.0];
                 api.get_directional_derivative(c, &u, 1, &k, 1, dk.as_ptr(), du.as_mut_ptr())
@@ -239,17 +217,28 @@ fn call_valid(inst: &mut Inst, f: &str, t: f64) -> St {
             }
             _ => {
                 let k = FUNCS[ME_FUNCS].iter().position(|x| *x == f).unwrap();
-                let mut buf = [0.0; 4];
-                api.model_exchange(c, k, buf.as_mut_ptr(), 0, 0.0)
+                let info = api.info();
+                let n = if k == 7 { info.event_indicators as usize } else { info.n_states() };
+                let mut buf = [0.0; 8];
+                if k == 5 {
+                    // SetContinuousStates with the current states (read first where allowed).
+                    let _ = api.model_exchange(c, 8, buf.as_mut_ptr(), n, 0.0);
+                }
+                let r = api.model_exchange(c, k, buf.as_mut_ptr(), n, t);
+                if r == fmi2OK && matches!(k, 6..=9) {
+                    assert!(buf[..n].iter().all(|x| x.is_finite()), "{}: {f}: non-finite {buf:?}", api.label());
+                }
+                r
             }
         }
     }
 }
 
-/// What the standard (and the FMUs' documented capabilities) require of `f` in state `s`.
-fn expected(f: &str, s: S) -> St {
-    let Some(states) = standard_states(f) else { return fmi2OK };
-    if unsupported(f) || !states.contains(&s) {
+/// What the standard (and the FMUs' documented capabilities) require of `f` in state `s` of
+/// an `interface` instance.
+fn expected(api: &dyn Api, f: &str, s: S, interface: Interface) -> St {
+    let Some(states) = standard_states_of(f, interface) else { return fmi2OK };
+    if unsupported(f) || !states.contains(&s) || refused_by_design(api, f, s) {
         return fmi2Error;
     }
     match f {
@@ -260,26 +249,43 @@ fn expected(f: &str, s: S) -> St {
     }
 }
 
-/// Runs the whole (state × function) grid on `api`; returns the statuses and the number of
-/// calls checked.
-fn grid(api: &dyn Api) -> Vec<(S, &'static str, St)> {
+/// Allowed by the table but refused by the FMU's documented capabilities: directional
+/// derivatives of an FMU without them, or in initializationMode (not provided there).
+fn refused_by_design(api: &dyn Api, f: &str, s: S) -> bool {
+    f == "fmi2GetDirectionalDerivative" && (!api.info().provides_directional_derivative || s == S::InitializationMode)
+}
+
+/// Runs the whole (state × function) grid on `api` for `interface`; returns the statuses.
+fn grid_of(api: &dyn Api, interface: Interface) -> Vec<(S, &'static str, St)> {
     let mut out = vec![];
-    for s in REACHABLE {
+    let states: &[S] = match interface {
+        Interface::CoSimulation => &REACHABLE,
+        Interface::ModelExchange => &REACHABLE_ME,
+    };
+    for &s in states {
         for f in FUNCS {
-            let mut inst = Inst::new(api);
-            let t = enter_state(&inst, s);
+            let mut inst = Inst::new_as(api, interface);
+            let t = match interface {
+                Interface::CoSimulation => enter_state(&inst, s),
+                Interface::ModelExchange => enter_state_me(&inst, s),
+            };
             let n0 = inst.n_log();
             let r = call_valid(&mut inst, f, t);
-            let want = expected(f, s);
+            let want = expected(api, f, s, interface);
             let new = inst.entries_since(n0);
-            let ctx = format!("{}: {f} in state {}: got {r:?}, expected {want:?}; log {new:?}", api.label(), s.name());
+            let ctx = format!(
+                "{} ({}): {f} in state {}: got {r:?}, expected {want:?}; log {new:?}",
+                api.label(),
+                interface.name(),
+                s.name()
+            );
             assert_eq!(r, want, "{ctx}");
             let errors: Vec<_> = new.iter().filter(|e| e.status == fmi2Error as i32).collect();
             if r == fmi2Error {
                 assert!(!errors.is_empty(), "no log line for an fmi2Error: {ctx}");
                 let m = &errors.last().unwrap().message;
                 assert!(m.contains(f), "the message does not name {f}: {ctx}");
-                if !unsupported(f) {
+                if !unsupported(f) && !refused_by_design(api, f, s) {
                     assert!(m.contains("not allowed in state") && m.contains(s.name()), "{ctx}");
                 }
             } else {
@@ -291,13 +297,21 @@ fn grid(api: &dyn Api) -> Vec<(S, &'static str, St)> {
     out
 }
 
+/// Both grids (Co-Simulation, then Model Exchange).
+fn grid(api: &dyn Api) -> Vec<(S, &'static str, St)> {
+    let mut g = grid_of(api, Interface::CoSimulation);
+    g.extend(grid_of(api, Interface::ModelExchange));
+    g
+}
+
 #[test]
 fn every_function_in_every_state_follows_the_standard() {
     let mut n = 0;
     for api in glues() {
         n += grid(&*api).len();
     }
-    assert_eq!(n, FMUS.len() * REACHABLE.len() * 44);
+    assert!(glues().iter().all(|g| g.info().model_exchange), "every registered FMU has Model Exchange");
+    assert_eq!(n, FMUS.len() * (REACHABLE.len() + REACHABLE_ME.len()) * 44);
     println!("{n} (FMU, state, function) calls checked");
 }
 
@@ -567,7 +581,6 @@ fn argument_refusals(api: &dyn Api) {
     unsafe {
         for (name, ty, g, needle) in [
             (std::ptr::null(), fmi2Type::fmi2CoSimulation, guid.as_ptr(), "instanceName is NULL"),
-            (c"x".as_ptr(), fmi2Type::fmi2ModelExchange, guid.as_ptr(), "ModelExchange is not supported"),
             (c"x".as_ptr(), fmi2Type(5), guid.as_ptr(), "invalid fmuType"),
             (c"x".as_ptr(), fmi2Type::fmi2CoSimulation, std::ptr::null(), "fmuGUID is NULL"),
             (c"x".as_ptr(), fmi2Type::fmi2CoSimulation, c"{bad}".as_ptr(), "does not match"),

@@ -626,10 +626,13 @@ fn unsupported_functions_log_and_fail() {
     let f = Fmu::new();
     f.init();
     unsafe {
-        for name in ["fmi2EnterEventMode", "fmi2SetTime", "fmi2GetDerivatives"] {
-            assert_eq!(g::model_exchange_unsupported::<M>(f.c, name), fmi2Error);
-            f.assert_error(&[name, "Model Exchange is not supported", "integrator"]);
-        }
+        // A Co-Simulation instance refuses the Model Exchange functions, naming the interface.
+        assert_eq!(g::enter_event_mode::<M>(f.c), fmi2Error);
+        f.assert_error(&["fmi2EnterEventMode", "a Model Exchange function", "instantiated for Co-Simulation"]);
+        assert_eq!(g::set_time::<M>(f.c, 0.0), fmi2Error);
+        f.assert_error(&["fmi2SetTime", "a Model Exchange function"]);
+        assert_eq!(g::get_derivatives::<M>(f.c, std::ptr::null_mut(), 0), fmi2Error);
+        f.assert_error(&["fmi2GetDerivatives", "a Model Exchange function"]);
         assert_eq!(
             g::get_directional_derivative::<M>(
                 f.c,
@@ -683,6 +686,9 @@ fn masks_match_the_standard_for_key_functions() {
     assert!(has(masks::TERMINATE, S::StepComplete) && !has(masks::TERMINATE, S::Error));
     assert!(!has(masks::SET_REAL, S::Terminated) && !has(masks::SET_REAL, S::Error));
     assert!(has(masks::FMU_STATE, S::Error));
-    assert_eq!(masks::MODEL_EXCHANGE, 0);
+    assert!(masks::DO_STEP & masks::ME == 0 && masks::SET_TIME & masks::CS == 0);
+    assert!(
+        has(masks::SET_CONTINUOUS_STATES, S::ContinuousTimeMode) && !has(masks::SET_CONTINUOUS_STATES, S::EventMode)
+    );
     assert!(has(masks::FREE_INSTANCE, S::Fatal));
 }
