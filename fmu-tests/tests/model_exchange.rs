@@ -1,0 +1,134 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! Model Exchange through lv-fmi2's glue: fmi2GetDirectionalDerivative (the models' analytic
+//! Jacobians) against central differences of fmi2GetDerivatives / fmi2GetReal, 1e-6 relative.
+
+use lv_fmi2::lv_model_description::Causality;
+use lv_fmi2::types::fmi2Status::*;
+use lv_fmi2::Interface;
+use lv_fmu_tests::calls::*;
+use lv_fmus::lv_adaptive_pd::AdaptivePdFmu;
+use lv_fmus::lv_plant::PlantFmu;
+
+/// (unknown vrs, known vrs) of an ME FMU: derivatives + outputs, states + inputs.
+fn unknowns_knowns(api: &dyn Api) -> (Vec<u32>, Vec<u32>) {
+    let info = api.info();
+    let mut u: Vec<u32> = info.states().map(|(_, d)| d.vr).collect();
+    u.extend(info.variables.iter().filter(|v| v.causality == Causality::Output).map(|v| v.vr));
+    let mut k: Vec<u32> = info.states().map(|(s, _)| s.vr).collect();
+    k.extend(info.variables.iter().filter(|v| v.causality == Causality::Input).map(|v| v.vr));
+    (u, k)
+}
+
+/// Values of the unknowns at states `x` and inputs (by vr) `inputs`.
+fn eval(inst: &Inst, x: &[f64], inputs: &[(u32, f64)], unknowns: &[u32]) -> Vec<f64> {
+    let api = inst.api;
+    let mut xs = x.to_vec();
+    unsafe {
+        assert_eq!(api.model_exchange(inst.c, 5, xs.as_mut_ptr(), xs.len(), 0.0), fmi2OK, "{}", inst.last_error());
+        for (vr, v) in inputs {
+            assert_eq!(api.set_real(inst.c, vr, 1, v), fmi2OK, "{}", inst.last_error());
+        }
+        let mut out = vec![0.0; unknowns.len()];
+        assert_eq!(api.get_real(inst.c, unknowns.as_ptr(), unknowns.len(), out.as_mut_ptr()), fmi2OK);
+        out
+    }
+}
+
+fn check(api: &dyn Api, params: &[(&str, f64)], x: &[f64], inputs: &[(&str, f64)], t: f64) -> usize {
+    let inst = Inst::new_as(api, Interface::ModelExchange);
+    for (n, v) in params {
+        assert_eq!(inst.set(n, *v), fmi2OK, "{}", inst.last_error());
+    }
+    inst.init();
+    unsafe {
+        assert_eq!(api.model_exchange(inst.c, 2, std::ptr::null_mut(), 0, 0.0), fmi2OK);
+        assert_eq!(api.model_exchange(inst.c, 4, std::ptr::null_mut(), 0, t), fmi2OK);
+    }
+    let (unknowns, knowns) = unknowns_knowns(api);
+    let ins: Vec<(u32, f64)> = inputs.iter().map(|(n, v)| (inst.vr(n), *v)).collect();
+    let n = x.len();
+    let mut checked = 0;
+    for (j, k) in knowns.iter().enumerate() {
+        eval(&inst, x, &ins, &unknowns);
+        let seed = [1.0];
+        let mut dd = vec![0.0; unknowns.len()];
+        let r = unsafe {
+            api.get_directional_derivative(
+                inst.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                k,
+                1,
+                seed.as_ptr(),
+                dd.as_mut_ptr(),
+            )
+        };
+        assert_eq!(r, fmi2OK, "{}", inst.last_error());
+        let h = 1e-6;
+        let (mut xp, mut xm, mut ip, mut im) = (x.to_vec(), x.to_vec(), ins.clone(), ins.clone());
+        if j < n {
+            xp[j] += h;
+            xm[j] -= h;
+        } else {
+            ip[j - n].1 += h;
+            im[j - n].1 -= h;
+        }
+        let (a, b) = (eval(&inst, &xp, &ip, &unknowns), eval(&inst, &xm, &im, &unknowns));
+        for (i, u) in unknowns.iter().enumerate() {
+            let fd = (a[i] - b[i]) / (2.0 * h);
+            let name = |vr: u32| api.info().var(vr).unwrap().name;
+            assert!(
+                (fd - dd[i]).abs() <= 1e-6 * dd[i].abs().max(1.0),
+                "{}: d{}/d{}: analytic {} vs central difference {fd}",
+                api.label(),
+                name(*u),
+                name(*k),
+                dd[i]
+            );
+            checked += 1;
+        }
+    }
+    checked
+}
+
+#[test]
+fn directional_derivatives_match_central_differences() {
+    let plant = Glue::<PlantFmu>::default();
+    let mut n = 0;
+    // Actuator lag, unsaturated and saturated; ideal actuator.
+    for (tau, x, dc) in [
+        (0.5, [100.0, 5.0, 0.02, 0.3, 0.05], 0.1),
+        (0.5, [10.0, -2.0, 0.3, -0.4, 0.3], -0.2),
+        (0.0, [50.0, 3.0, -0.1, 1.2, 0.0], -0.07),
+    ] {
+        n += check(&plant, &[("tau_a", tau)], &x, &[("delta_c", dc)], 12.5);
+    }
+    let ap = Glue::<AdaptivePdFmu>::default();
+    n += check(&ap, &[], &[0.4, 0.9, 0.35, 0.25, 0.01], &[("theta", 0.3), ("q", -0.02), ("theta_c", 0.5)], 1.0);
+    println!("{n} partial derivatives checked against central differences");
+    assert!(n > 200);
+}
+
+#[test]
+fn directional_derivatives_refuse_what_is_not_an_unknown_or_a_known() {
+    let plant = Glue::<PlantFmu>::default();
+    let inst = Inst::new_as(&plant, Interface::ModelExchange);
+    inst.init();
+    let (u, k) = (inst.vr("theta"), inst.vr("lc0"));
+    let (seed, mut out) = ([1.0], [0.0]);
+    let r = unsafe { plant.get_directional_derivative(inst.c, &u, 1, &k, 1, seed.as_ptr(), out.as_mut_ptr()) };
+    assert_eq!(r, fmi2Error);
+    assert!(inst.last_error().contains("\"lc0\"") && inst.last_error().contains("cannot be a known"));
+    // A Co-Simulation instance: states are not knowns there.
+    let cs = Inst::new(&plant);
+    cs.init();
+    let k = cs.vr("theta");
+    let r = unsafe { plant.get_directional_derivative(cs.c, &u, 1, &k, 1, seed.as_ptr(), out.as_mut_ptr()) };
+    assert_eq!(r, fmi2Error);
+    assert!(cs.last_error().contains("expected an input"), "{}", cs.last_error());
+    // And the number of states is checked.
+    let mut buf = [0.0; 4];
+    let r = unsafe { plant.model_exchange(inst.c, 8, buf.as_mut_ptr(), 4, 0.0) };
+    assert_eq!(r, fmi2Error);
+    assert!(inst.last_error().contains("nx = 4") && inst.last_error().contains("has 5"), "{}", inst.last_error());
+}
