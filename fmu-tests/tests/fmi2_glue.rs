@@ -473,7 +473,14 @@ fn serialize_round_trip_across_instances() {
     assert_eq!(f.get_state(&mut s), fmi2OK);
     let bytes = f.serialize(s);
     assert_eq!(&bytes[..5], b"LVFMU");
-    assert_eq!(u16::from_le_bytes([bytes[5], bytes[6]]), 1);
+    assert_eq!(u16::from_le_bytes([bytes[5], bytes[6]]), 2);
+    // A Co-Simulation state of format version 1 (no Model Exchange flag) is still read.
+    let mut v1 = bytes.clone();
+    v1[5..7].copy_from_slice(&1u16.to_le_bytes());
+    lv_fmu_tests::calls::reseal(&mut v1);
+    let mut s1: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(unsafe { g::de_serialize_fmu_state::<M>(f.c, v1.as_ptr().cast(), v1.len(), &mut s1) }, fmi2OK);
+    assert_eq!(f.free_state(&mut s1), fmi2OK);
     let y = f.real(VR_Y);
     assert_eq!(f.free_state(&mut s), fmi2OK);
 

@@ -4,7 +4,11 @@
 //! values, negative/zero/huge step sizes, wrong communication points, NULL and garbage
 //! pointers with zero counts, FMU states got/set/freed/serialized and deserialized from
 //! corrupted bytes — some with the checksum fixed up —, reset, terminate, free + reinstantiate)
-//! on each registered FMU, through lv-fmi2's generic glue.
+//! on each registered FMU, through lv-fmi2's generic glue. Half of the sequences use a Model
+//! Exchange instance (for the FMUs whose table has it): the prelude then goes to event or
+//! continuous-time mode and takes a few integrator steps (SetTime, SetContinuousStates,
+//! GetDerivatives, CompletedIntegratorStep), and the work functions are the ME ones, with
+//! right and wrong counts and random state values.
 //!
 //! Checked after every call: no crash and no fmi2Fatal (a caught panic), a valid status, every
 //! fmi2Error explained by a log line, no non-finite value from an fmi2GetReal that returned
@@ -21,7 +25,7 @@
 use lv_fmi2::lv_model_description::{token, VarType};
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::types::*;
-use lv_fmi2::Model;
+use lv_fmi2::{Interface, Model};
 use lv_fmu_tests::calls::*;
 use lv_fmus::{for_each_fmu, Fmu, FMUS};
 use std::ffi::CString;
@@ -58,6 +62,7 @@ impl Rng {
 #[derive(Default, Debug, Clone)]
 struct Stats {
     sequences: u64,
+    me_sequences: u64,
     calls: u64,
     ok: u64,
     errors: u64,
@@ -73,6 +78,8 @@ struct Fuzz<'a> {
     api: &'a dyn Api,
     rng: Rng,
     inst: Option<Inst<'a>>,
+    /// The interface of this sequence's instances.
+    interface: Interface,
     states: Vec<fmi2FMUstate>,
     blobs: Vec<Vec<u8>>,
     /// The FMU's time as far as the fuzzer knows (queried when possible).
@@ -147,7 +154,7 @@ impl<'a> Fuzz<'a> {
     }
 
     fn new_instance(&mut self) {
-        let inst = Inst::new(self.api);
+        let inst = Inst::new_as(self.api, self.interface);
         if self.rng.chance(0.2) {
             let cats = [c"logAll".as_ptr()];
             unsafe { self.api.set_debug_logging(inst.c, fmi2True, 1, cats.as_ptr()) };
@@ -169,10 +176,32 @@ impl<'a> Fuzz<'a> {
         if k >= 2 {
             inst.exit();
         }
-        if k >= 3 {
+        if k >= 3 && self.interface == Interface::CoSimulation {
             for i in 0..self.rng.below(20) {
                 inst.step(i as f64 * 0.01, 0.01);
                 self.t = (i + 1) as f64 * 0.01;
+            }
+        }
+        if k >= 3 && self.interface == Interface::ModelExchange {
+            // Continuous-time mode and a few explicit Euler steps, as an importer would take.
+            let api = self.api;
+            let n = api.info().n_states();
+            let mut x = [0.0; 8];
+            let mut dx = [0.0; 8];
+            unsafe {
+                api.model_exchange(inst.c, 2, x.as_mut_ptr(), 0, 0.0);
+                api.model_exchange(inst.c, 8, x.as_mut_ptr(), n, 0.0);
+                for i in 0..self.rng.below(20) {
+                    let t = (i + 1) as f64 * 0.01;
+                    api.model_exchange(inst.c, 6, dx.as_mut_ptr(), n, 0.0);
+                    for (xi, di) in x.iter_mut().zip(&dx).take(n) {
+                        *xi += 0.01 * di;
+                    }
+                    api.model_exchange(inst.c, 4, x.as_mut_ptr(), 0, t);
+                    api.model_exchange(inst.c, 5, x.as_mut_ptr(), n, 0.0);
+                    api.model_exchange(inst.c, 3, x.as_mut_ptr(), 0, 1.0);
+                    self.t = t;
+                }
             }
         }
     }
@@ -190,7 +219,26 @@ impl<'a> Fuzz<'a> {
     fn call(&mut self) -> (&'static str, Option<St>) {
         let api = self.api;
         // Half of the calls go to the functions that do work; the rest are uniform over 44.
-        let f = if self.rng.chance(0.5) {
+        let f = if self.rng.chance(0.5) && self.interface == Interface::ModelExchange {
+            self.rng.pick(&[
+                "fmi2SetTime",
+                "fmi2SetContinuousStates",
+                "fmi2SetContinuousStates",
+                "fmi2GetDerivatives",
+                "fmi2GetDerivatives",
+                "fmi2GetContinuousStates",
+                "fmi2EnterEventMode",
+                "fmi2NewDiscreteStates",
+                "fmi2EnterContinuousTimeMode",
+                "fmi2CompletedIntegratorStep",
+                "fmi2SetReal",
+                "fmi2GetReal",
+                "fmi2GetDirectionalDerivative",
+                "fmi2GetFMUstate",
+                "fmi2SetFMUstate",
+                "fmi2DeSerializeFMUstate",
+            ])
+        } else if self.rng.chance(0.5) {
             self.rng.pick(&[
                 "fmi2DoStep",
                 "fmi2DoStep",
@@ -231,8 +279,10 @@ impl<'a> Fuzz<'a> {
                     let cb = callbacks(&log);
                     let good = CString::new(token(api.info())).unwrap();
                     let guid = if self.rng.chance(0.8) { good.as_ptr() } else { c"{junk}".as_ptr() };
-                    let ty = if self.rng.chance(0.9) {
+                    let ty = if self.rng.chance(0.45) {
                         fmi2Type::fmi2CoSimulation
+                    } else if self.rng.chance(0.8) {
+                        fmi2Type::fmi2ModelExchange
                     } else {
                         fmi2Type(self.rng.below(4) as i32 - 1)
                     };
@@ -511,8 +561,34 @@ impl<'a> Fuzz<'a> {
                 }
                 _ => {
                     let k = FUNCS[ME_FUNCS].iter().position(|x| *x == f).unwrap();
-                    let n = self.rng.below(3);
-                    api.model_exchange(c, k, rbuf.as_mut_ptr(), n, value(&mut self.rng, 0.0))
+                    let info = api.info();
+                    let right = if k == 7 { info.event_indicators as usize } else { info.n_states() };
+                    let n = if self.rng.chance(0.8) { right } else { self.rng.below(8) };
+                    if k == 5 {
+                        // States: the current ones, perturbed now and then (even absurdly).
+                        api.model_exchange(c, 8, rbuf.as_mut_ptr(), n, 0.0);
+                        for x in rbuf.iter_mut().take(n) {
+                            if self.rng.chance(0.3) {
+                                *x = value(&mut self.rng, *x);
+                            }
+                        }
+                    }
+                    let x = if k == 4 && self.rng.chance(0.7) {
+                        self.t + 0.01 * self.rng.unit()
+                    } else {
+                        value(&mut self.rng, self.t)
+                    };
+                    let p = self.ptr(rbuf.as_mut_ptr(), n);
+                    let r = api.model_exchange(c, k, p, n, x);
+                    if r == fmi2OK && matches!(k, 6 | 8 | 9) {
+                        for (i, v) in rbuf.iter().take(n).enumerate() {
+                            assert!(v.is_finite(), "{}: {f} OK with x[{i}] = {v}", api.label());
+                        }
+                    }
+                    if r == fmi2OK && k == 4 {
+                        self.t = x;
+                    }
+                    r
                 }
             }
         };
@@ -521,6 +597,12 @@ impl<'a> Fuzz<'a> {
     }
 
     fn sequence(&mut self) {
+        self.interface = if self.api.info().model_exchange && self.rng.chance(0.5) {
+            self.stats.me_sequences += 1;
+            Interface::ModelExchange
+        } else {
+            Interface::CoSimulation
+        };
         self.prelude();
         let n = 1 + self.rng.below(MAX_CALLS);
         for _ in 0..n {
@@ -572,8 +654,16 @@ impl<'a> Fuzz<'a> {
 }
 
 fn run(api: &dyn Api, sequences: u64, seed: u64) -> Stats {
-    let mut fz =
-        Fuzz { api, rng: Rng(seed), inst: None, states: vec![], blobs: vec![], t: 0.0, stats: Stats::default() };
+    let mut fz = Fuzz {
+        api,
+        rng: Rng(seed),
+        inst: None,
+        interface: Interface::CoSimulation,
+        states: vec![],
+        blobs: vec![],
+        t: 0.0,
+        stats: Stats::default(),
+    };
     for _ in 0..sequences {
         fz.sequence();
     }
@@ -607,9 +697,10 @@ fn fuzz_all(sequences: u64, seed: u64, with_binaries: bool) {
         calls += s.calls;
         seqs += s.sequences;
         println!(
-            "{}: {} sequences, {} calls ({} OK, {} error, {} discard; {} OK steps, {} states restored, {} blobs deserialized), {:.2} s, slowest call {:?} ({})",
+            "{}: {} sequences ({} Model Exchange), {} calls ({} OK, {} error, {} discard; {} OK steps, {} states restored, {} blobs deserialized), {:.2} s, slowest call {:?} ({})",
             api.label(),
             s.sequences,
+            s.me_sequences,
             s.calls,
             s.ok,
             s.errors,
