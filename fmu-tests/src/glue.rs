@@ -23,19 +23,16 @@ pub struct Fmu<M: Model> {
 
 impl<M: Model> Fmu<M> {
     pub fn new() -> Self {
+        Self::new_as(fmi2Type::fmi2CoSimulation)
+    }
+
+    /// An instance of `ty` (fmi2CoSimulation or fmi2ModelExchange).
+    pub fn new_as(ty: fmi2Type) -> Self {
         let log = Box::<Log>::default();
         let cb = callbacks(&log);
         let guid = CString::new(token(M::info())).unwrap();
         let c = unsafe {
-            g::instantiate::<M>(
-                c"test".as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                guid.as_ptr(),
-                std::ptr::null(),
-                &cb,
-                fmi2False,
-                fmi2False,
-            )
+            g::instantiate::<M>(c"test".as_ptr(), ty, guid.as_ptr(), std::ptr::null(), &cb, fmi2False, fmi2False)
         };
         assert!(!c.is_null(), "instantiate failed: {:?}", log.0.lock().unwrap());
         Fmu { c, log, _m: PhantomData }

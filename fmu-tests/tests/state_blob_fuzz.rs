@@ -15,6 +15,8 @@
 //! mutators target the format's structure (lengths, counts, version, token, checksum fix-up),
 //! which a coverage-guided fuzzer would first have to rediscover through the checksum.
 //!
+//! Seeds: valid states of Co-Simulation and (version 2) Model Exchange instances in every
+//! restorable state; a blob is deserialized in an instance of the interface its flags say.
 //! Blob classes: every truncation of each seed blob; wrong version (checksum fixed up); a valid
 //! blob of another FMU; 1-8 flipped bits; huge/random token length or count fields (fixed up);
 //! random bytes (raw, and behind a valid header with the checksum fixed up); bytes appended or
@@ -164,10 +166,28 @@ fn check_blob<M: Model>(f: &Fmu<M>, blob: &[u8], seed: Option<&[u8]>, strict: bo
     }
 }
 
+/// Whether a blob says it is a Model Exchange state (flags bit 3; version 2).
+fn is_me(blob: &[u8]) -> bool {
+    if blob.len() < 9 {
+        return false;
+    }
+    let at = 10 + tlen(blob);
+    blob.len() > at && blob[at] & 8 != 0
+}
+
+/// A fresh instance of the interface the blob says.
+fn instance_for<M: Model>(blob: &[u8]) -> Fmu<M> {
+    if is_me(blob) {
+        Fmu::<M>::new_as(fmi2Type::fmi2ModelExchange)
+    } else {
+        Fmu::<M>::new()
+    }
+}
+
 /// An accepted blob must be usable in a fresh instance.
 fn usable<M: Model>(blob: &[u8], seed: Option<&[u8]>, tally: &mut Tally, what: &str) {
     let id = M::info().model_identifier;
-    let h = Fmu::<M>::new();
+    let h = instance_for::<M>(blob);
     let st = h.deserialize(blob);
     assert_eq!(h.set_state(st), OK, "{id} {what}: SetFMUstate of an accepted blob: {}", h.last_error());
     h.free_state(st);
@@ -185,6 +205,19 @@ fn usable<M: Model>(blob: &[u8], seed: Option<&[u8]>, tally: &mut Tally, what: &
     let n = tlen(blob);
     let state = blob[9 + n];
     let time = f64::from_le_bytes(blob[11 + n..19 + n].try_into().unwrap());
+    if state == lv_fmi2::MachineState::EventMode as u8 || state == lv_fmi2::MachineState::ContinuousTimeMode as u8 {
+        // The derivatives at the restored point: OK (finite) or Error, never anything else.
+        let n = M::info().n_states();
+        let mut dx = vec![0.0; n];
+        match unsafe { g::get_derivatives::<M>(h.c, dx.as_mut_ptr(), n) } {
+            OK => {
+                tally.accepted_then_step_ok += 1;
+                assert!(dx.iter().all(|x| x.is_finite()), "{id} {what}: derivatives OK but not finite: {dx:?}");
+            }
+            ERROR => tally.accepted_then_step_error += 1,
+            other => panic!("{id} {what}: GetDerivatives after an accepted blob returned {other:?}"),
+        }
+    }
     if state == lv_fmi2::MachineState::StepComplete as u8 {
         if !cheap_to_step::<M>(blob, seed) {
             tally.not_stepped += 1;
@@ -271,15 +304,45 @@ fn seeds<M: Model>(prep: &dyn Fn(&Fmu<M>)) -> Vec<Vec<u8>> {
     out.push(snap(&f2));
     assert_eq!(unsafe { g::terminate::<M>(f2.c) }, OK);
     out.push(snap(&f2));
+    // Model Exchange: instantiated, initialization mode, event mode, continuous-time mode after
+    // an integrator step, terminated.
+    let m = Fmu::<M>::new_as(fmi2Type::fmi2ModelExchange);
+    out.push(snap(&m));
+    assert_eq!(m.setup(0.0, Some(100.0)), OK);
+    assert_eq!(m.enter_init(), OK);
+    out.push(snap(&m));
+    assert_eq!(m.exit_init(), OK, "{}", m.last_error());
+    prep(&m);
+    out.push(snap(&m));
+    let n = M::info().n_states();
+    let mut x = vec![0.0; n];
+    let mut dx = vec![0.0; n];
+    unsafe {
+        assert_eq!(g::enter_continuous_time_mode::<M>(m.c), OK);
+        assert_eq!(g::get_continuous_states::<M>(m.c, x.as_mut_ptr(), n), OK);
+        assert_eq!(g::get_derivatives::<M>(m.c, dx.as_mut_ptr(), n), OK, "{}", m.last_error());
+        for (xi, di) in x.iter_mut().zip(&dx) {
+            *xi += 0.01 * di;
+        }
+        assert_eq!(g::set_time::<M>(m.c, 0.01), OK);
+        assert_eq!(g::set_continuous_states::<M>(m.c, x.as_ptr(), n), OK);
+    }
+    out.push(snap(&m));
+    assert_eq!(unsafe { g::terminate::<M>(m.c) }, OK);
+    out.push(snap(&m));
     out
 }
 
 fn fuzz<M: Model>(own: &[Vec<u8>], foreign: &[Vec<u8>], n: usize, rng: &mut Rng) -> Tally {
     let id = M::info().model_identifier;
-    let f = Fmu::<M>::new();
+    let cs = Fmu::<M>::new();
+    let me = Fmu::<M>::new_as(fmi2Type::fmi2ModelExchange);
+    // The instance a blob is deserialized in: the interface it says.
+    let inst = |b: &[u8]| if is_me(b) { &me } else { &cs };
     let mut t = Tally::default();
     // Each seed is valid: accepted, usable.
     for s in own {
+        let f = inst(s);
         let st = f.deserialize(s);
         f.free_state(st);
         usable::<M>(s, None, &mut t, "seed");
@@ -287,7 +350,7 @@ fn fuzz<M: Model>(own: &[Vec<u8>], foreign: &[Vec<u8>], n: usize, rng: &mut Rng)
     // Every truncation of every seed.
     for s in own {
         for len in 0..s.len() {
-            check_blob(&f, &s[..len], None, true, &mut t, "truncated");
+            check_blob(inst(&s[..len]), &s[..len], None, true, &mut t, "truncated");
         }
     }
     for _ in 0..n {
@@ -297,9 +360,10 @@ fn fuzz<M: Model>(own: &[Vec<u8>], foreign: &[Vec<u8>], n: usize, rng: &mut Rng)
         let kind = rng.below(10);
         let strict = match kind {
             0 => {
+                // A version this FMU does not read (it reads 1 and 2).
                 let mut v = rng.next() as u16;
-                if v == 1 {
-                    v = 2;
+                if (lv_fmi2::fmu_state::OLDEST_FORMAT_VERSION..=lv_fmi2::fmu_state::FORMAT_VERSION).contains(&v) {
+                    v = lv_fmi2::fmu_state::FORMAT_VERSION + 1;
                 }
                 b[5..7].copy_from_slice(&v.to_le_bytes());
                 fix_checksum(&mut b);
@@ -389,7 +453,7 @@ fn fuzz<M: Model>(own: &[Vec<u8>], foreign: &[Vec<u8>], n: usize, rng: &mut Rng)
             }
         };
         let same_len = b.len() == seed.len();
-        check_blob(&f, &b, same_len.then_some(&seed[..]), strict, &mut t, &format!("kind {kind}"));
+        check_blob(inst(&b), &b, same_len.then_some(&seed[..]), strict, &mut t, &format!("kind {kind}"));
     }
     println!("{id}: {t:?}");
     t

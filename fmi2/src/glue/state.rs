@@ -231,8 +231,16 @@ pub unsafe fn de_serialize_fmu_state<M: Model>(
         let shape = (v.reals.len(), v.integers.len(), v.booleans.len());
         match Snapshot::deserialize(bytes, &inst.token, shape) {
             Ok(snap) => {
-                // Refuse here what fmi2SetFMUstate would refuse (putting the instance in
-                // state error): the model checks the state on a copy.
+                // Refuse here what fmi2SetFMUstate would refuse: a state of the other
+                // interface, and (putting the instance in state error) a model state the model
+                // refuses, checked on a copy.
+                if snap.interface != inst.interface {
+                    return inst.error(&format!(
+                        "{f}: the serialized state was taken from a {} instance; this instance is {}",
+                        snap.interface.name(),
+                        inst.interface.name()
+                    ));
+                }
                 if let Err(e) = inst.model.clone().set_state(&snap.model_state) {
                     return inst.error(&format!("{f}: the model refuses the serialized state: {e}"));
                 }
