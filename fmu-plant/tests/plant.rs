@@ -151,7 +151,8 @@ fn ideal_actuator_is_a_declared_feedthrough() {
     ] {
         let d = deps.iter().find(|(o, _)| *o == F::vr(name)).unwrap().1;
         assert_eq!(d.contains(&dc), feed, "{name}");
-        assert_eq!(d.len(), usize::from(feed), "{name}");
+        // Besides delta_c, only continuous states (Model Exchange knowns).
+        assert!(d.iter().all(|k| *k == dc || model_info().is_state(*k)), "{name}: {d:?}");
     }
     let f = F::new();
     f.set_ok("tau_a", 0.0);

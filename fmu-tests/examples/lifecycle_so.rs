@@ -1,6 +1,8 @@
 //! Valgrind driver (issue 5, item 5a): loads the packaged binaries of every registered FMU once
 //! and runs N instantiate → setup → init → doSteps → get/serialize/deserialize/set/free FMU
-//! state → terminate → free cycles through their exported fmi2* symbols, spread over the FMUs.
+//! state → terminate → free cycles through their exported fmi2* symbols, spread over the FMUs;
+//! every other cycle is a Model Exchange one (event iteration, continuous-time mode, explicit
+//! Euler steps with states, derivatives, nominals and directional derivatives, FMU state).
 //!
 //! ```sh
 //! bash tests/valgrind.sh            # builds, then runs this under valgrind memcheck
@@ -44,6 +46,24 @@ fn run(libs: &[Lib], cycles: usize) {
     let t0 = std::time::Instant::now();
     for k in 0..cycles {
         let lib = &libs[k % libs.len()];
+        if (k / libs.len()) % 2 == 1 {
+            let f = lib.instantiate_as("cycle-me", lv_fmi2::types::fmi2Type::fmi2ModelExchange);
+            f.init(0.0, Some(10.0));
+            for (name, x) in plausible_inputs(lib.info) {
+                f.set(name, x);
+            }
+            let s = f.get_state();
+            let bytes = f.serialize(s);
+            f.me_euler(5, 0.01);
+            let s2 = f.deserialize(&bytes);
+            assert_eq!(f.set_state(s2), OK);
+            f.free_state(s2);
+            f.free_state(s);
+            f.me_euler(5, 0.01);
+            assert_eq!(f.terminate(), OK);
+            drop(f);
+            continue;
+        }
         let f = lib.instantiate("cycle");
         f.init(0.0, Some(10.0));
         for (name, x) in plausible_inputs(lib.info) {

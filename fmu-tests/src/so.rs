@@ -62,6 +62,19 @@ pub struct Lib {
     state_size: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
     serialize: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
     deserialize: unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status,
+    // Model Exchange.
+    enter_event_mode: C0,
+    new_discrete_states: unsafe extern "C" fn(fmi2Component, *mut fmi2EventInfo) -> fmi2Status,
+    enter_ct_mode: C0,
+    completed_integrator_step:
+        unsafe extern "C" fn(fmi2Component, fmi2Boolean, *mut fmi2Boolean, *mut fmi2Boolean) -> fmi2Status,
+    set_time: unsafe extern "C" fn(fmi2Component, fmi2Real) -> fmi2Status,
+    set_states: unsafe extern "C" fn(fmi2Component, *const fmi2Real, usize) -> fmi2Status,
+    get_states: unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status,
+    get_derivatives: unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status,
+    get_nominals: unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status,
+    get_directional_derivative:
+        unsafe extern "C" fn(fmi2Component, Vr, usize, Vr, usize, *const fmi2Real, *mut fmi2Real) -> fmi2Status,
 }
 
 unsafe extern "C" fn quiet_logger(
@@ -109,6 +122,16 @@ impl Lib {
                 state_size: sym!("fmi2SerializedFMUstateSize"),
                 serialize: sym!("fmi2SerializeFMUstate"),
                 deserialize: sym!("fmi2DeSerializeFMUstate"),
+                enter_event_mode: sym!("fmi2EnterEventMode"),
+                new_discrete_states: sym!("fmi2NewDiscreteStates"),
+                enter_ct_mode: sym!("fmi2EnterContinuousTimeMode"),
+                completed_integrator_step: sym!("fmi2CompletedIntegratorStep"),
+                set_time: sym!("fmi2SetTime"),
+                set_states: sym!("fmi2SetContinuousStates"),
+                get_states: sym!("fmi2GetContinuousStates"),
+                get_derivatives: sym!("fmi2GetDerivatives"),
+                get_nominals: sym!("fmi2GetNominalsOfContinuousStates"),
+                get_directional_derivative: sym!("fmi2GetDirectionalDerivative"),
                 _lib: lib,
             }
         }
@@ -123,6 +146,11 @@ impl Lib {
     }
 
     pub fn instantiate(&self, name: &str) -> Inst<'_> {
+        self.instantiate_as(name, fmi2Type::fmi2CoSimulation)
+    }
+
+    /// An instance of `ty` (fmi2CoSimulation or fmi2ModelExchange).
+    pub fn instantiate_as(&self, name: &str, ty: fmi2Type) -> Inst<'_> {
         let cb = fmi2CallbackFunctions {
             logger: Some(logger()),
             allocateMemory: None,
@@ -133,15 +161,7 @@ impl Lib {
         let name = CString::new(name).unwrap();
         // SAFETY: valid strings and callbacks (copied by the FMU).
         let c = unsafe {
-            (self.instantiate)(
-                name.as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                self.guid.as_ptr(),
-                std::ptr::null(),
-                &cb,
-                fmi2False,
-                fmi2False,
-            )
+            (self.instantiate)(name.as_ptr(), ty, self.guid.as_ptr(), std::ptr::null(), &cb, fmi2False, fmi2False)
         };
         assert!(!c.is_null(), "{}: fmi2Instantiate returned NULL", self.info.model_identifier);
         Inst { lib: self, c }
@@ -179,6 +199,55 @@ impl Inst<'_> {
         assert_eq!(unsafe { (self.lib.get_real)(self.c, &vr, 1, &mut x) }, OK, "get {name}");
         x
     }
+    /// Model Exchange: event iteration, continuous-time mode, then `steps` explicit Euler steps
+    /// of size `h` through the exported symbols (SetTime, GetDerivatives, SetContinuousStates,
+    /// CompletedIntegratorStep, plus nominals and one directional derivative per step when the
+    /// FMU provides them). Returns the final states.
+    pub fn me_euler(&self, steps: usize, h: f64) -> Vec<f64> {
+        let n = self.lib.info.n_states();
+        let (mut x, mut dx, mut nom) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut ev = fmi2EventInfo {
+            newDiscreteStatesNeeded: 0,
+            terminateSimulation: 0,
+            nominalsOfContinuousStatesChanged: 0,
+            valuesOfContinuousStatesChanged: 0,
+            nextEventTimeDefined: 0,
+            nextEventTime: 0.0,
+        };
+        let l = self.lib;
+        let dd = l.info.provides_directional_derivative;
+        let (u, k) = (
+            l.info.states().next().map(|(_, d)| d.vr).unwrap_or(0),
+            l.info.states().next().map(|(s, _)| s.vr).unwrap_or(0),
+        );
+        // SAFETY: a live ME instance; every array has the length passed with it.
+        unsafe {
+            assert_eq!((l.new_discrete_states)(self.c, &mut ev), OK);
+            assert_eq!((l.enter_ct_mode)(self.c), OK);
+            assert_eq!((l.get_nominals)(self.c, nom.as_mut_ptr(), n), OK);
+            assert_eq!((l.get_states)(self.c, x.as_mut_ptr(), n), OK);
+            for j in 0..steps {
+                assert_eq!((l.get_derivatives)(self.c, dx.as_mut_ptr(), n), OK);
+                for (xi, di) in x.iter_mut().zip(&dx) {
+                    *xi += h * di;
+                }
+                assert_eq!((l.set_time)(self.c, (j + 1) as f64 * h), OK);
+                assert_eq!((l.set_states)(self.c, x.as_ptr(), n), OK);
+                if dd && n > 0 {
+                    let (seed, mut out) = ([1.0], [0.0]);
+                    assert_eq!(
+                        (l.get_directional_derivative)(self.c, &u, 1, &k, 1, seed.as_ptr(), out.as_mut_ptr()),
+                        OK
+                    );
+                }
+                let (mut a, mut b) = (0, 0);
+                assert_eq!((l.completed_integrator_step)(self.c, fmi2True, &mut a, &mut b), OK);
+            }
+            assert_eq!((l.enter_event_mode)(self.c), OK);
+        }
+        x
+    }
+
     pub fn terminate(&self) -> fmi2Status {
         unsafe { (self.lib.terminate)(self.c) }
     }

@@ -97,7 +97,7 @@ fn model_structure_and_misc() {
     let p = check(&ModelInfo { outputs_depend_on: &[(1, &[])], ..INFO });
     assert_problem(&p, &["\"delta_c\"", "not an output"]);
     let p = check(&ModelInfo { outputs_depend_on: &[(2, &[4])], ..INFO });
-    assert_problem(&p, &["\"theta\"", "depends on \"tau_a\"", "not an input"]);
+    assert_problem(&p, &["\"theta\"", "depends on \"tau_a\"", "neither an input nor a continuous state"]);
     let p = check(&ModelInfo { outputs_depend_on: &[(2, &[99])], ..INFO });
     assert_problem(&p, &["\"theta\"", "vr 99"]);
     let p = check(&ModelInfo { model_identifier: "bad id", ..INFO });
