@@ -293,11 +293,20 @@ pub(crate) fn write_continuous<M: Model>(model: &M, values: &mut Values, t: f64)
     if n == 0 {
         return Ok(());
     }
-    let mut x = vec![0.0; n];
-    let mut dx = vec![0.0; n];
-    model.continuous_states(&mut x);
-    model.derivatives(values, t, &mut dx)?;
-    for ((s, d), (xi, dxi)) in info.states().zip(x.iter().zip(&dx)) {
+    // On the stack for the usual sizes (this runs after every doStep).
+    let (mut xa, mut da) = ([0.0; 16], [0.0; 16]);
+    let (mut xv, mut dv) = (Vec::new(), Vec::new());
+    let (x, dx): (&mut [f64], &mut [f64]) = match (xa.get_mut(..n), da.get_mut(..n)) {
+        (Some(x), Some(dx)) => (x, dx),
+        _ => {
+            xv.resize(n, 0.0);
+            dv.resize(n, 0.0);
+            (&mut xv, &mut dv)
+        }
+    };
+    model.continuous_states(x);
+    model.derivatives(values, t, dx)?;
+    for ((s, d), (xi, dxi)) in info.states().zip(x.iter().zip(dx.iter())) {
         if !(xi.is_finite() && dxi.is_finite()) {
             return Err(format!(
                 "state `{}` = {xi} or its derivative `{}` = {dxi} is not finite at t = {t}",
