@@ -693,7 +693,7 @@ fn masks_match_the_standard_for_key_functions() {
     assert!(has(masks::TERMINATE, S::StepComplete) && !has(masks::TERMINATE, S::Error));
     assert!(!has(masks::SET_REAL, S::Terminated) && !has(masks::SET_REAL, S::Error));
     assert!(has(masks::FMU_STATE, S::Error));
-    assert!(masks::DO_STEP & masks::ME == 0 && masks::SET_TIME & masks::CS == 0);
+    assert_eq!((masks::DO_STEP & masks::ME, masks::SET_TIME & masks::CS), (0, 0));
     assert!(
         has(masks::SET_CONTINUOUS_STATES, S::ContinuousTimeMode) && !has(masks::SET_CONTINUOUS_STATES, S::EventMode)
     );

@@ -43,7 +43,8 @@ fn unit(v: &VarDef) -> String {
 pub fn documentation_page(info: &ModelInfo, intro_html: &str, equations_html: &str) -> String {
     let mut s = String::with_capacity(16 * 1024);
     s.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
-    s.push_str(&format!("<title>{} — FMI 2.0 Co-Simulation FMU</title>\n", esc(info.model_name)));
+    let kind = if info.model_exchange { "Co-Simulation and Model Exchange" } else { "Co-Simulation" };
+    s.push_str(&format!("<title>{} — FMI 2.0 {kind} FMU</title>\n", esc(info.model_name)));
     s.push_str(
         "<style>body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}\
          table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;vertical-align:top}\

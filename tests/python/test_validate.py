@@ -1,5 +1,9 @@
-"""fmpy's own validation of every packaged FMU (XSD + semantic checks) and a plant-alone run."""
+"""fmpy's own validation of every packaged FMU (XSD + semantic checks), fmutool's check
+(fmu-manipulation-toolbox) and a plant-alone run."""
 import math
+import pathlib
+import subprocess
+import sys
 
 import fmpy
 import numpy as np
@@ -12,6 +16,20 @@ from conftest import FMU_IDS, PLANT_ID
 def test_fmpy_validate_reports_no_problem(fmu_paths, fmu_id):
     problems = validate_fmu(str(fmu_paths[fmu_id]))
     assert problems == [], problems
+
+
+@pytest.mark.parametrize("fmu_id", FMU_IDS)
+def test_fmutool_check_reports_no_problem(fmu_paths, fmu_id):
+    """`fmutool -input X.fmu -check` (fmu-manipulation-toolbox 2.0): generic conformity and
+    semantic checks of the modelDescription, both interfaces."""
+    fmutool = pathlib.Path(sys.executable).with_name("fmutool")
+    out = subprocess.run([str(fmutool), "-input", str(fmu_paths[fmu_id]), "-check"], capture_output=True,
+                         text=True, timeout=120)
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text
+    assert "This FMU seems to be compliant with FMI-2.0." in text, text
+    assert "No semantic error against the FMI-2 standard." in text, text
+    assert "ERROR" not in text and "WARNING" not in text, text
 
 
 @pytest.mark.parametrize("fmu_id", FMU_IDS)
