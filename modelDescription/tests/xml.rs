@@ -212,3 +212,62 @@ fn minimal_table_without_outputs_or_units() {
     assert_eq!(root.names(), ["CoSimulation", "LogCategories", "ModelVariables", "ModelStructure"]);
     assert!(root.child("ModelStructure").children.is_empty());
 }
+
+/// A Model Exchange table: a state output `x` with its derivative `der_x`, a local state `z`
+/// with `der_z`, nominals, dependencies, event indicators, directional derivatives.
+#[test]
+fn model_exchange_states_derivatives_and_structure() {
+    static VARS: [VarDef; 6] = [
+        VarDef::independent("time", 0, ""),
+        VarDef::input("u", 1, 0.0, ""),
+        VarDef::output("x", 2, "").nominal(10.0),
+        VarDef::local("z", 3, ""),
+        VarDef::derivative("der_x", 4, 2, ""),
+        VarDef::derivative("der_z", 5, 3, ""),
+    ];
+    static ME: ModelInfo = ModelInfo {
+        model_name: "me",
+        model_identifier: "me",
+        variables: &VARS,
+        outputs_depend_on: &[(2, &[2])],
+        model_exchange: true,
+        derivatives_depend_on: &[(4, &[3]), (5, &[1, 3])],
+        event_indicators: 2,
+        provides_directional_derivative: true,
+        ..ModelInfo::DEFAULT
+    };
+    assert!(check(&ME).is_empty(), "{:?}", check(&ME));
+    assert_eq!(ME.n_states(), 2);
+    assert_eq!(ME.states().map(|(s, d)| (s.name, d.name)).collect::<Vec<_>>(), [("x", "der_x"), ("z", "der_z")]);
+    let root = parse(&to_xml(&ME, DATE));
+    assert_eq!(root.attr("numberOfEventIndicators"), Some("2"));
+    assert_eq!(root.child("ModelExchange").attr("providesDirectionalDerivative"), Some("true"));
+    assert_eq!(root.child("CoSimulation").attr("providesDirectionalDerivative"), Some("true"));
+    let vars: Vec<&Node> = root.child("ModelVariables").children_named("ScalarVariable").collect();
+    assert_eq!(vars[2].child("Real").attr("nominal"), Some("10.0"));
+    assert_eq!(vars[4].child("Real").attr("derivative"), Some("3"));
+    assert_eq!(vars[5].child("Real").attr("derivative"), Some("4"));
+    let ms = root.child("ModelStructure");
+    assert_eq!(ms.names(), ["Outputs", "Derivatives", "InitialUnknowns"]);
+    let der: Vec<_> =
+        ms.child("Derivatives").children_named("Unknown").map(|u| (u.attr("index"), u.attr("dependencies"))).collect();
+    assert_eq!(der, [(Some("5"), Some("4")), (Some("6"), Some("2 4"))]);
+    let init: Vec<_> =
+        ms.child("InitialUnknowns").children_named("Unknown").map(|u| u.attr("index").unwrap()).collect();
+    assert_eq!(init, ["3", "4", "5", "6"]);
+    // A derivative of a non-state and a bad nominal are reported by name.
+    static BAD: [VarDef; 3] = [
+        VarDef::fixed("k", 0, 1.0, ""),
+        VarDef::derivative("der_k", 1, 0, ""),
+        VarDef::output("y", 2, "").nominal(-1.0),
+    ];
+    let p = check(&ModelInfo {
+        model_name: "b",
+        model_identifier: "b",
+        variables: &BAD,
+        model_exchange: true,
+        ..ModelInfo::DEFAULT
+    });
+    assert!(p.iter().any(|m| m.contains("\"der_k\": derivative of \"k\", which is not a continuous Real")), "{p:?}");
+    assert!(p.iter().any(|m| m.contains("\"y\": nominal = -1")), "{p:?}");
+}
