@@ -1,4 +1,4 @@
-//! # lv_guidance — the guidance command θc(t) as an FMI 2.0 Co-Simulation FMU
+//! # lv_guidance — the guidance command θc(t) as an FMI 2.0 FMU (Co-Simulation and Model Exchange)
 //!
 //! No inputs; outputs the commanded pitch angle `theta_c` and its rate `theta_c_dot` at the
 //! FMU's simulation time, selected by the Integer parameter `profile`:
@@ -114,6 +114,9 @@ pub fn model_info() -> &'static ModelInfo {
         variables: variables(),
         outputs_depend_on: &DEPS,
         units: &UNITS,
+        // Model Exchange too: no continuous states; the outputs are functions of time, recomputed
+        // whenever fmi2SetTime moves it (as at every communication point in Co-Simulation).
+        model_exchange: true,
         ..ModelInfo::DEFAULT
     })
 }

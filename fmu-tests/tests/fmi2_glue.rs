@@ -473,7 +473,14 @@ fn serialize_round_trip_across_instances() {
     assert_eq!(f.get_state(&mut s), fmi2OK);
     let bytes = f.serialize(s);
     assert_eq!(&bytes[..5], b"LVFMU");
-    assert_eq!(u16::from_le_bytes([bytes[5], bytes[6]]), 1);
+    assert_eq!(u16::from_le_bytes([bytes[5], bytes[6]]), 2);
+    // A Co-Simulation state of format version 1 (no Model Exchange flag) is still read.
+    let mut v1 = bytes.clone();
+    v1[5..7].copy_from_slice(&1u16.to_le_bytes());
+    lv_fmu_tests::calls::reseal(&mut v1);
+    let mut s1: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(unsafe { g::de_serialize_fmu_state::<M>(f.c, v1.as_ptr().cast(), v1.len(), &mut s1) }, fmi2OK);
+    assert_eq!(f.free_state(&mut s1), fmi2OK);
     let y = f.real(VR_Y);
     assert_eq!(f.free_state(&mut s), fmi2OK);
 
@@ -626,10 +633,13 @@ fn unsupported_functions_log_and_fail() {
     let f = Fmu::new();
     f.init();
     unsafe {
-        for name in ["fmi2EnterEventMode", "fmi2SetTime", "fmi2GetDerivatives"] {
-            assert_eq!(g::model_exchange_unsupported::<M>(f.c, name), fmi2Error);
-            f.assert_error(&[name, "Model Exchange is not supported", "integrator"]);
-        }
+        // A Co-Simulation instance refuses the Model Exchange functions, naming the interface.
+        assert_eq!(g::enter_event_mode::<M>(f.c), fmi2Error);
+        f.assert_error(&["fmi2EnterEventMode", "a Model Exchange function", "instantiated for Co-Simulation"]);
+        assert_eq!(g::set_time::<M>(f.c, 0.0), fmi2Error);
+        f.assert_error(&["fmi2SetTime", "a Model Exchange function"]);
+        assert_eq!(g::get_derivatives::<M>(f.c, std::ptr::null_mut(), 0), fmi2Error);
+        f.assert_error(&["fmi2GetDerivatives", "a Model Exchange function"]);
         assert_eq!(
             g::get_directional_derivative::<M>(
                 f.c,
@@ -683,6 +693,9 @@ fn masks_match_the_standard_for_key_functions() {
     assert!(has(masks::TERMINATE, S::StepComplete) && !has(masks::TERMINATE, S::Error));
     assert!(!has(masks::SET_REAL, S::Terminated) && !has(masks::SET_REAL, S::Error));
     assert!(has(masks::FMU_STATE, S::Error));
-    assert_eq!(masks::MODEL_EXCHANGE, 0);
+    assert_eq!((masks::DO_STEP & masks::ME, masks::SET_TIME & masks::CS), (0, 0));
+    assert!(
+        has(masks::SET_CONTINUOUS_STATES, S::ContinuousTimeMode) && !has(masks::SET_CONTINUOUS_STATES, S::EventMode)
+    );
     assert!(has(masks::FREE_INSTANCE, S::Fatal));
 }

@@ -1,4 +1,4 @@
-//! # lv_backstepping — the robust backstepping autopilot as an FMI 2.0 Co-Simulation FMU
+//! # lv_backstepping — the robust backstepping autopilot as an FMI 2.0 FMU (Co-Simulation and Model Exchange)
 //!
 //! The reference law ([`lv_reference::autopilot::BacksteppingLaw`]: Eqs 34, 35, 47, 54, 55) plus
 //! one variable table ([`model_info`]). Memory-less: `delta_c` = −κ(y) is a direct feedthrough
@@ -315,6 +315,7 @@ pub fn model_info() -> &'static ModelInfo {
         author: "lvfmu",
         variables: variables(),
         outputs_depend_on: &DEPS,
+        model_exchange: true,
         units: &UNITS,
         log_categories: &LOG_CATEGORIES,
         default_experiment: Some(lv_model_description::DefaultExperiment {

@@ -1,4 +1,4 @@
-//! # lv_pd — the PD autopilot (Eq 8) as an FMI 2.0 Co-Simulation FMU
+//! # lv_pd — the PD autopilot (Eq 8) as an FMI 2.0 FMU (Co-Simulation and Model Exchange)
 //!
 //! The reference law ([`lv_reference::autopilot::Pd`]) plus one variable table ([`model_info`]).
 //! Memory-less: `delta_c` = kp(θc − θ) − kd·q is a direct feedthrough of the inputs, recomputed
@@ -143,6 +143,7 @@ pub fn model_info() -> &'static ModelInfo {
         author: "lvfmu",
         variables: variables(),
         outputs_depend_on: &DEPS,
+        model_exchange: true,
         units: &UNITS,
         log_categories: &LOG_CATEGORIES,
         ..ModelInfo::DEFAULT
