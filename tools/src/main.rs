@@ -136,6 +136,12 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         fmu_dir: Option<PathBuf>,
     },
+    /// Monte Carlo over a sample set I1-I4: runs.csv (one row per sample, streamed), summary.json
+    /// (counts, Wilson 95 % interval of the convergence probability, worst samples), figures/.
+    ///
+    /// Same seed, same numbers, whatever --threads or --shard. Samples are the case study's
+    /// (sample i of I3 = fig6-s<i> of `lvfmu case-study` with the same seed).
+    MonteCarlo(lvfmu::monte_carlo::MonteCarloArgs),
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
     /// One tab-separated line per FMU (`id package role autopilot`, `-` for the plant), or with
@@ -171,6 +177,7 @@ fn run() -> anyhow::Result<()> {
         }
         Cmd::Ssp { out, fmu_dir } => ssp::write::command(out, fmu_dir).map(|_| ()),
         Cmd::CrossCheck { out, fmu_dir } => cross_check::command(out, fmu_dir),
+        Cmd::MonteCarlo(a) => lvfmu::monte_carlo::command(a),
         Cmd::List { json } => {
             list::print(json);
             Ok(())

@@ -1,0 +1,419 @@
+//! `lvfmu monte-carlo`: thousands of samples of a set I1-I4 on all cores, streamed to `runs.csv`
+//! (one flushed row per sample, so a killed run keeps what it did), `summary.json` (counts,
+//! worst values with their samples, the Wilson 95 % interval of the convergence probability)
+//! and PNG histograms and a scatter of the worst samples over the box.
+//!
+//! Samples are those of the case study's sets (`Figure::runs(N, seed)`: sample i of I3 with
+//! seed S is `fig6-s<i>` of `lvfmu case-study --seed S`), so the numbers depend on the seed
+//! only, never on the thread count or the shard: `--shard k/K` runs the samples i with
+//! i mod K = k, and the shards' rows together are the rows of the whole run.
+
+mod csv;
+mod metrics;
+mod plots;
+// search
+mod summary;
+
+pub use csv::{read_rows, Row, CSV_HEADER};
+pub use metrics::{overshoot, settling_time};
+pub use summary::{wilson95, Summary};
+
+use anyhow::{bail, ensure, Context, Result};
+use clap::{Args, ValueEnum};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use lv_reference::autopilot::Pd;
+use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, SAMPLED_DESIGN_STEP};
+use lv_reference::design::backstepping::Variant;
+use lv_reference::design::design_box;
+use lv_reference::plant::Plant;
+use lv_reference::scenario::{AutopilotKind, Figure, Run};
+use lv_reference::sim::{summarize, RunSummary, Trajectory};
+
+use crate::args::{AutopilotArg, BoxArgs, Engine};
+use crate::master::{self, MasterOptions, StepPolicy};
+
+/// A sample set of section 5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SetArg {
+    /// [Θ̃0, Q0, G], constant G, Θc = 0, 60 s (Fig 3; PD).
+    #[value(name = "I1")]
+    I1,
+    /// [Θ0, Q0, Tc], Eq 56, pitch program, 575 s (Fig 4; PD).
+    #[value(name = "I2")]
+    I2,
+    /// [Θ̃0, Q0, G, τa], constant G, Θc = 0, 60 s (Fig 6; backstepping).
+    #[value(name = "I3")]
+    I3,
+    /// [Θ0, Q0, Tc, τa], Eq 56, pitch program, 575 s (Fig 7; backstepping).
+    #[value(name = "I4")]
+    I4,
+}
+
+impl SetArg {
+    /// The figure whose sample set this is.
+    pub fn figure(self) -> Figure {
+        match self {
+            SetArg::I1 => Figure::Fig3,
+            SetArg::I2 => Figure::Fig4,
+            SetArg::I3 => Figure::Fig6,
+            SetArg::I4 => Figure::Fig7,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            SetArg::I1 => "I1",
+            SetArg::I2 => "I2",
+            SetArg::I3 => "I3",
+            SetArg::I4 => "I4",
+        }
+    }
+}
+
+/// `--gains`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GainsArg {
+    /// The paper's κ (section 4.3) and kp, kd of Eq 59 rounded (section 5.1).
+    Paper,
+    /// The sampled-loop set (κ(y) = κ1·y, designed for the step).
+    Sampled,
+    /// Every gain designed on --box (Eq 59 on G_min, κ of Appendices A-D, the sampled set).
+    Box,
+}
+
+/// `--shard k/K`: the samples i with i mod K = k (0 ≤ k < K).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub k: usize,
+    pub of: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (a, b) = s.split_once('/').ok_or_else(|| format!("--shard `{s}`: expected k/K, e.g. 0/4"))?;
+        let k: usize = a.trim().parse().map_err(|_| format!("--shard `{s}`: k = `{a}` is not an integer ≥ 0"))?;
+        let of: usize = b.trim().parse().map_err(|_| format!("--shard `{s}`: K = `{b}` is not an integer ≥ 1"))?;
+        if of == 0 || k >= of {
+            return Err(format!("--shard `{s}`: expected 0 <= k < K"));
+        }
+        Ok(Self { k, of })
+    }
+}
+
+/// `lvfmu monte-carlo`.
+#[derive(Debug, Clone, Args)]
+pub struct MonteCarloArgs {
+    /// Sample set: I1, I2 (PD), I3, I4 (backstepping).
+    #[arg(long, value_enum, ignore_case = true)]
+    pub set: SetArg,
+    /// Number of samples (the whole run; with --shard, this shard's part of it).
+    #[arg(long, default_value_t = 1000)]
+    pub samples: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Autopilot (default: the set's own — I1, I2 pd; I3, I4 backstepping).
+    #[arg(long)]
+    pub autopilot: Option<AutopilotArg>,
+    /// Engine: reference (default) or fmu (the packaged FMUs, Gauss-Seidel master).
+    #[arg(long, default_value = "reference")]
+    pub engine: Engine,
+    /// Gains: paper (default on the reference engine), sampled (default on the FMUs: gain_set 0),
+    /// or box (designed on --box).
+    #[arg(long, value_enum)]
+    pub gains: Option<GainsArg>,
+    /// The box of --gains box.
+    #[command(flatten)]
+    pub design_box: BoxArgs,
+    /// Communication step, s: engine fmu (default 0.01), or on the reference engine the sampled
+    /// loop at this step (default: the continuous loop).
+    #[arg(long, value_name = "H")]
+    pub step: Option<f64>,
+    /// Interval of the recorded points the metrics are computed on, s.
+    #[arg(long, default_value_t = 0.05)]
+    pub output_step: f64,
+    /// Worker threads (default: every core).
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Run only the samples i with i mod K = k (0 <= k < K), for a cluster (python/lvfmu_dask).
+    #[arg(long, value_name = "k/K")]
+    pub shard: Option<Shard>,
+    /// Engine fmu: directory of the .fmu files (default: <workspace>/target/fmu).
+    #[arg(long, value_name = "DIR")]
+    pub fmu_dir: Option<PathBuf>,
+    /// Do not simulate: recompute summary.json and the figures from DIR/runs.csv (e.g. after
+    /// merging shards).
+    #[arg(long)]
+    pub summarize_only: bool,
+    /// No PNG figures.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// Output directory: runs.csv, summary.json, figures/*.png.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Everything one sample needs, resolved from the arguments.
+pub struct Setup {
+    pub set: SetArg,
+    pub autopilot: AutopilotKind,
+    pub engine: Engine,
+    pub gains: Gains,
+    pub gain_set: GainSet,
+    pub gains_name: &'static str,
+    /// Communication step (fmu), or the reference's sampled-loop step.
+    pub step: Option<f64>,
+    pub output_step: f64,
+    pub fmu_dir: Option<PathBuf>,
+}
+
+impl Setup {
+    pub fn from_args(a: &MonteCarloArgs) -> Result<Self> {
+        let autopilot = a.autopilot.map_or_else(|| a.set.figure().runs(1, 0)[0].autopilot, |x| x.0);
+        ensure!(
+            a.output_step.is_finite() && a.output_step > 0.0,
+            "--output-step {}: expected an interval > 0 s",
+            a.output_step
+        );
+        if let Some(h) = a.step {
+            ensure!(h.is_finite() && (1e-5..=0.1).contains(&h), "--step {h}: expected 1e-5 <= h <= 0.1 s");
+        }
+        let step = match a.engine {
+            Engine::Fmu => Some(a.step.unwrap_or(SAMPLED_DESIGN_STEP)),
+            Engine::Reference => a.step,
+        };
+        let gains_arg = a.gains.unwrap_or(match a.engine {
+            Engine::Fmu => GainsArg::Sampled,
+            Engine::Reference => GainsArg::Paper,
+        });
+        let mut gains = Gains::case_study(Variant::Paper);
+        let bx = a.design_box.design_box()?;
+        ensure!(
+            bx.is_none() || gains_arg == GainsArg::Box,
+            "--box needs --gains box (the box the gains are designed on)"
+        );
+        let gain_set = match gains_arg {
+            GainsArg::Paper => GainSet::Paper,
+            GainsArg::Sampled => GainSet::Sampled,
+            GainsArg::Box => {
+                let Some(bx) = bx else { bail!("--gains box needs --box G_min,G_max,tau_a_min,tau_a_max") };
+                ensure!(autopilot != AutopilotKind::AdaptivePd, "--gains box: the adaptive PD has no box design");
+                ensure!(
+                    a.engine == Engine::Reference || autopilot == AutopilotKind::Pd,
+                    "--gains box with --engine fmu: the master sets only kp, kd on lv_backstepping (its κ and \
+                     sampled κ1 stay the case study's until the FMU designs its own gains from box parameters); \
+                     use --engine reference"
+                );
+                let d = design_box(&bx, step.unwrap_or(SAMPLED_DESIGN_STEP), Variant::Paper)?;
+                gains = Gains {
+                    pd_exact: d.pd,
+                    pd: Pd { kp: d.pd.kp, kd: d.pd.kd },
+                    kappa: d.kappa,
+                    sampled: d.sampled,
+                    ..gains
+                };
+                // The sampled set on a sampled loop, the continuous κ otherwise.
+                if step.is_some() {
+                    GainSet::Sampled
+                } else {
+                    GainSet::Paper
+                }
+            }
+        };
+        ensure!(
+            !(a.engine == Engine::Fmu && gain_set == GainSet::Paper && autopilot == AutopilotKind::Backstepping),
+            "--gains paper with --engine fmu: the paper's κ (up to 1e98) blow up under a sample-and-hold master; \
+             use the reference engine's continuous loop"
+        );
+        let gains_name = match gains_arg {
+            GainsArg::Paper => "paper",
+            GainsArg::Sampled => "sampled",
+            GainsArg::Box => "box",
+        };
+        let fmu_dir = match a.engine {
+            Engine::Fmu => {
+                let d = crate::args::fmu_dir_or_default(a.fmu_dir.clone())?;
+                master::fmu_paths(&d, autopilot)?;
+                Some(d)
+            }
+            Engine::Reference => None,
+        };
+        Ok(Self {
+            set: a.set,
+            autopilot,
+            engine: a.engine,
+            gains,
+            gain_set,
+            gains_name,
+            step,
+            output_step: a.output_step,
+            fmu_dir,
+        })
+    }
+
+    /// The set's runs (the seed's samples), with this setup's autopilot.
+    pub fn runs(&self, samples: usize, seed: u64) -> Vec<Run> {
+        let mut runs = self.set.figure().runs(samples, seed);
+        for r in &mut runs {
+            r.autopilot = self.autopilot;
+        }
+        runs
+    }
+
+    /// A run of the set at a point of its box (the sample's parameter names, in the set's order).
+    pub fn run_at(&self, template: &Run, params: &[f64]) -> Run {
+        let mut r = template.clone();
+        let tau = params.get(3).copied().unwrap_or(0.0);
+        r.x0.theta = params[0];
+        r.x0.q = params[1];
+        r.plant = match self.set {
+            SetArg::I1 => Plant::constant_g(params[2], 0.0),
+            SetArg::I3 => Plant::constant_g(params[2], tau),
+            SetArg::I2 => Plant::time_varying(params[2], 0.0),
+            SetArg::I4 => Plant::time_varying(params[2], tau),
+        };
+        for (s, &x) in r.sample.iter_mut().zip(params) {
+            s.1 = x;
+        }
+        r
+    }
+
+    /// Simulates one run: its trajectory and summary (the FMU error, if any, in the trajectory's
+    /// completion: a stopped co-simulation is not completed).
+    pub fn simulate(&self, run: &Run) -> Result<(Trajectory, RunSummary)> {
+        match self.engine {
+            Engine::Reference => {
+                let opts = EngineOptions {
+                    dt_out: self.output_step,
+                    sampled: self.step,
+                    gain_set: self.gain_set,
+                    ..EngineOptions::default()
+                };
+                Ok(execute(run, &self.gains, &opts))
+            }
+            Engine::Fmu => {
+                let Some(dir) = &self.fmu_dir else { bail!("engine fmu without an FMU directory") };
+                let opts = MasterOptions {
+                    steps: StepPolicy::Fixed(self.step.unwrap_or(SAMPLED_DESIGN_STEP)),
+                    output_step: self.output_step,
+                    gain_set: self.gain_set,
+                };
+                let r = master::simulate(dir, run, &self.gains, &opts)?;
+                let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+                Ok((r.traj, s))
+            }
+        }
+    }
+
+    /// One sample: simulated, measured, timed.
+    pub fn sample(&self, index: usize, run: &Run) -> Result<Row> {
+        let t0 = Instant::now();
+        let (traj, s) = self.simulate(run)?;
+        Ok(Row {
+            index,
+            id: run.id.clone(),
+            params: run.sample.iter().map(|p| p.1).collect(),
+            converged: s.converged,
+            completed: s.completed,
+            settling_time: settling_time(&traj, run),
+            overshoot: overshoot(&traj),
+            max_abs_delta: s.max_abs_delta,
+            final_error: s.final_error,
+            tracking_error: s.tracking_error,
+            wall_s: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The names of the set's parameters (runs.csv's columns after `id`).
+    pub fn param_names(&self) -> Vec<&'static str> {
+        self.set.figure().runs(1, 0)[0].sample.iter().map(|p| p.0).collect()
+    }
+}
+
+/// `lvfmu monte-carlo`.
+pub fn command(a: MonteCarloArgs) -> Result<()> {
+    let setup = Setup::from_args(&a)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    let csv_path = a.out.join("runs.csv");
+    let names = setup.param_names();
+    if a.summarize_only {
+        let rows = read_rows(&csv_path, names.len())?;
+        return finish(&a, &setup, &rows, None);
+    }
+    ensure!(a.samples > 0, "--samples 0: expected at least one sample");
+    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()));
+    ensure!(threads >= 1, "--threads 0: expected at least one thread");
+    let runs = setup.runs(a.samples, a.seed);
+    let mine: Vec<(usize, &Run)> =
+        runs.iter().enumerate().filter(|(i, _)| a.shard.is_none_or(|s| i % s.of == s.k)).collect();
+    let file = std::fs::File::create(&csv_path).with_context(|| format!("cannot create {}", csv_path.display()))?;
+    let writer = Mutex::new(std::io::BufWriter::new(file));
+    {
+        let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
+        writeln!(w, "{}", csv::header(&names))?;
+        w.flush()?;
+    }
+    let bar = progress_bar(mine.len() as u64);
+    let t0 = Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let rows: Result<Vec<Row>> = pool.install(|| {
+        use rayon::prelude::*;
+        mine.par_iter()
+            .map(|&(i, run)| {
+                let row = setup.sample(i, run).with_context(|| format!("sample {i} ({})", run.id))?;
+                let line = row.to_csv();
+                {
+                    let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
+                    w.write_all(line.as_bytes())?;
+                    w.flush()?;
+                }
+                bar.inc(1);
+                Ok(row)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut rows = rows?;
+    rows.sort_by_key(|r| r.index);
+    let wall = t0.elapsed().as_secs_f64();
+    finish(&a, &setup, &rows, Some((wall, threads)))
+}
+
+/// summary.json and the figures from the rows.
+fn finish(a: &MonteCarloArgs, setup: &Setup, rows: &[Row], timing: Option<(f64, usize)>) -> Result<()> {
+    let names = setup.param_names();
+    let s = Summary::new(a, setup, rows, &names, timing);
+    let path = a.out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&s)? + "\n")
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    if !a.no_plots {
+        plots::draw(&a.out.join("figures"), setup, rows, &names, &s)?;
+    }
+    eprintln!("{}", s.one_line());
+    Ok(())
+}
+
+/// An indicatif bar with rate and ETA on a terminal; hidden otherwise.
+fn progress_bar(n: u64) -> indicatif::ProgressBar {
+    use std::io::IsTerminal as _;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(n);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} samples, {per_sec}, ETA {eta_precise}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// The rows of a runs.csv, sorted by sample index (for the tests and the worst-case search).
+pub fn rows_sorted(path: &Path, n_params: usize) -> Result<Vec<Row>> {
+    let mut r = read_rows(path, n_params)?;
+    r.sort_by_key(|r| r.index);
+    Ok(r)
+}
