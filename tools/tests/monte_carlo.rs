@@ -1,0 +1,201 @@
+//! `lvfmu monte-carlo`: the same seed gives the same rows whatever the thread count or the
+//! shard, a killed run leaves only complete rows (which a re-run reproduces), and summary.json
+//! is a function of the rows.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use lvfmu::monte_carlo::{rows_sorted, Row};
+
+fn lvfmu(args: &[&str]) -> Output {
+    match Command::new(env!("CARGO_BIN_EXE_lvfmu")).args(args).output() {
+        Ok(o) => o,
+        Err(e) => panic!("cannot run lvfmu: {e}"),
+    }
+}
+
+fn ok(args: &[&str]) {
+    let o = lvfmu(args);
+    assert!(o.status.success(), "lvfmu {args:?} failed: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lvfmu-mc-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The rows without their wall times (the only column that is not a function of the seed).
+fn numbers(dir: &Path, n_params: usize) -> Vec<Row> {
+    let rows = match rows_sorted(&dir.join("runs.csv"), n_params) {
+        Ok(r) => r,
+        Err(e) => panic!("{e:#}"),
+    };
+    rows.into_iter().map(|r| Row { wall_s: 0.0, ..r }).collect()
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    if let Some(m) = v.as_object_mut() {
+        m.remove("timing");
+    }
+    v
+}
+
+#[test]
+fn same_seed_same_numbers_whatever_the_threads_and_shards() {
+    let (a, b, s0, s1) = (tmp("t1"), tmp("t2"), tmp("s0"), tmp("s1"));
+    let base = ["monte-carlo", "--set", "I3", "--samples", "12", "--seed", "7", "--no-plots"];
+    let run = |dir: &Path, extra: &[&str]| {
+        let mut v: Vec<&str> = base.to_vec();
+        v.extend_from_slice(extra);
+        let d = dir.to_string_lossy().to_string();
+        v.extend_from_slice(&["--out", &d]);
+        ok(&v);
+    };
+    run(&a, &["--threads", "1"]);
+    run(&b, &["--threads", "2"]);
+    run(&s0, &["--threads", "2", "--shard", "0/2"]);
+    run(&s1, &["--threads", "1", "--shard", "1/2"]);
+    let (ra, rb) = (numbers(&a, 4), numbers(&b, 4));
+    assert_eq!(ra.len(), 12);
+    assert_eq!(ra, rb, "T = 1 and T = 2 differ");
+    assert_eq!(summary(&a), summary(&b));
+    assert_eq!(summary(&a)["samples"], 12);
+    // The shards: disjoint, together the whole run.
+    let mut merged = numbers(&s0, 4);
+    assert!(merged.iter().all(|r| r.index % 2 == 0) && merged.len() == 6);
+    merged.extend(numbers(&s1, 4));
+    merged.sort_by_key(|r| r.index);
+    assert_eq!(merged, ra);
+    // The samples are the case study's: sample 3 of I3 is fig6-s03.
+    let fig6 = lv_reference::scenario::Figure::Fig6.runs(12, 7);
+    assert_eq!(ra[3].id, "fig6-s03");
+    assert_eq!(ra[3].params, fig6[3].sample.iter().map(|p| p.1).collect::<Vec<_>>());
+    // --summarize-only on the whole rows gives the same summary.
+    ok(&[
+        "monte-carlo",
+        "--set",
+        "I3",
+        "--samples",
+        "12",
+        "--seed",
+        "7",
+        "--no-plots",
+        "--summarize-only",
+        "--out",
+        &a.to_string_lossy(),
+    ]);
+    assert_eq!(summary(&a), summary(&b));
+    for d in [a, b, s0, s1] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_killed_run_keeps_complete_rows_that_a_rerun_reproduces() {
+    let dir = tmp("kill");
+    let d = dir.to_string_lossy().to_string();
+    let mut child = match Command::new(env!("CARGO_BIN_EXE_lvfmu"))
+        .args([
+            "monte-carlo",
+            "--set",
+            "I3",
+            "--samples",
+            "400",
+            "--seed",
+            "3",
+            "--threads",
+            "1",
+            "--no-plots",
+            "--out",
+            &d,
+        ])
+        .spawn()
+    {
+        Ok(c) => c,
+        Err(e) => panic!("cannot start lvfmu: {e}"),
+    };
+    let csv = dir.join("runs.csv");
+    let t0 = Instant::now();
+    loop {
+        let lines = std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count());
+        if lines >= 6 || t0.elapsed() > Duration::from_secs(120) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    if let Err(e) = child.kill() {
+        panic!("cannot kill lvfmu: {e}");
+    }
+    let status = child.wait();
+    assert!(status.is_ok_and(|s| !s.success()), "the run should have been killed before its end");
+    let text = std::fs::read_to_string(&csv).unwrap_or_default();
+    assert!(text.ends_with('\n'), "the last row is cut short");
+    assert!(!dir.join("summary.json").exists(), "a killed run wrote its summary");
+    let kept = numbers(&dir, 4);
+    assert!(kept.len() >= 5 && kept.len() < 400, "{} rows kept", kept.len());
+    // The same seed again, up to the last kept sample.
+    let n = kept.iter().map(|r| r.index).max().unwrap_or(0) + 1;
+    let again = tmp("kill-again");
+    ok(&[
+        "monte-carlo",
+        "--set",
+        "I3",
+        "--samples",
+        &n.to_string(),
+        "--seed",
+        "3",
+        "--no-plots",
+        "--out",
+        &again.to_string_lossy(),
+    ]);
+    let all = numbers(&again, 4);
+    for r in &kept {
+        assert_eq!(Some(r), all.iter().find(|x| x.index == r.index), "sample {} differs after a re-run", r.index);
+    }
+    for d in [dir, again] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn bad_options_are_refused_with_their_name() {
+    for (args, want) in [
+        (vec!["--shard", "2/2"], "0 <= k < K"),
+        (vec!["--gains", "box"], "--gains box needs --box"),
+        (vec!["--box", "1,2,0.1,0.2"], "--box needs --gains box"),
+        (vec!["--step", "0"], "--step 0"),
+        (vec!["--samples", "0"], "--samples 0"),
+    ] {
+        let dir = tmp("bad");
+        let d = dir.to_string_lossy().to_string();
+        let mut v = vec!["monte-carlo", "--set", "I1", "--out", &d];
+        v.extend(args.iter().copied());
+        let o = lvfmu(&v);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(want), "{args:?}: {err}");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+#[test]
+fn pd_on_i1_writes_the_figures_and_a_summary_of_the_rows() {
+    let dir = tmp("i1");
+    ok(&["monte-carlo", "--set", "I1", "--samples", "30", "--out", &dir.to_string_lossy()]);
+    let rows = numbers(&dir, 3);
+    let s = summary(&dir);
+    let conv = rows.iter().filter(|r| r.converged).count();
+    assert_eq!(s["converged"], conv);
+    assert_eq!(s["samples"], 30);
+    assert_eq!(s["autopilot"], "pd");
+    let worst = rows.iter().map(|r| r.max_abs_delta).fold(0.0, f64::max);
+    assert_eq!(s["worst"]["max_abs_delta"][0]["value"].as_f64(), Some(worst));
+    for f in ["histograms.png", "worst_scatter.png"] {
+        let len = std::fs::metadata(dir.join("figures").join(f)).map_or(0, |m| m.len());
+        assert!(len > 10_000, "{f}: {len} bytes");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
