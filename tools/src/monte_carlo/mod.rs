@@ -11,7 +11,7 @@
 mod csv;
 mod metrics;
 mod plots;
-// search
+pub mod search;
 mod summary;
 
 pub use csv::{read_rows, Row, CSV_HEADER};
@@ -26,9 +26,10 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use lv_reference::autopilot::Pd;
-use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, SAMPLED_DESIGN_STEP};
+use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, Solver, SAMPLED_DESIGN_STEP};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::design::design_box;
+use lv_reference::integrate::Tolerances;
 use lv_reference::plant::Plant;
 use lv_reference::scenario::{AutopilotKind, Figure, Run};
 use lv_reference::sim::{summarize, RunSummary, Trajectory};
@@ -82,6 +83,15 @@ pub enum GainsArg {
     Sampled,
     /// Every gain designed on --box (Eq 59 on G_min, κ of Appendices A-D, the sampled set).
     Box,
+}
+
+/// `--worst-search`: the metric maximized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MetricArg {
+    SettlingTime,
+    Overshoot,
+    MaxAbsDelta,
+    FinalError,
 }
 
 /// `--shard k/K`: the samples i with i mod K = k (0 ≤ k < K).
@@ -148,6 +158,17 @@ pub struct MonteCarloArgs {
     /// merging shards).
     #[arg(long)]
     pub summarize_only: bool,
+    /// Do not simulate the set: from the worst samples of DIR/runs.csv, a bounded Nelder-Mead over
+    /// the box for the largest value of this metric; the worst point is run again with the other
+    /// engine. Writes DIR/worst_search.json.
+    #[arg(long, value_enum, value_name = "METRIC")]
+    pub worst_search: Option<MetricArg>,
+    /// --worst-search: how many worst samples to start from.
+    #[arg(long, default_value_t = 3)]
+    pub search_starts: usize,
+    /// --worst-search: evaluations per start.
+    #[arg(long, default_value_t = 80)]
+    pub search_evals: usize,
     /// No PNG figures.
     #[arg(long)]
     pub no_plots: bool,
@@ -157,6 +178,7 @@ pub struct MonteCarloArgs {
 }
 
 /// Everything one sample needs, resolved from the arguments.
+#[derive(Clone)]
 pub struct Setup {
     pub set: SetArg,
     pub autopilot: AutopilotKind,
@@ -168,6 +190,9 @@ pub struct Setup {
     pub step: Option<f64>,
     pub output_step: f64,
     pub fmu_dir: Option<PathBuf>,
+    /// Reference engine, continuous loop: the integrator and its tolerances.
+    pub solver: Solver,
+    pub tol: Tolerances,
 }
 
 impl Setup {
@@ -251,6 +276,8 @@ impl Setup {
             step,
             output_step: a.output_step,
             fmu_dir,
+            solver: Solver::Auto,
+            tol: EngineOptions::default().tol,
         })
     }
 
@@ -290,7 +317,8 @@ impl Setup {
                     dt_out: self.output_step,
                     sampled: self.step,
                     gain_set: self.gain_set,
-                    ..EngineOptions::default()
+                    solver: self.solver,
+                    tol: self.tol,
                 };
                 Ok(execute(run, &self.gains, &opts))
             }
@@ -339,6 +367,10 @@ pub fn command(a: MonteCarloArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
     let csv_path = a.out.join("runs.csv");
     let names = setup.param_names();
+    if let Some(m) = a.worst_search {
+        let rows = read_rows(&csv_path, names.len())?;
+        return worst_search(&a, &setup, &rows, m as usize);
+    }
     if a.summarize_only {
         let rows = read_rows(&csv_path, names.len())?;
         return finish(&a, &setup, &rows, None);
@@ -416,4 +448,87 @@ pub fn rows_sorted(path: &Path, n_params: usize) -> Result<Vec<Row>> {
     let mut r = read_rows(path, n_params)?;
     r.sort_by_key(|r| r.index);
     Ok(r)
+}
+
+/// The same point with the other engine: FMU ↔ the reference's sampled loop at the same step and
+/// gains (the same loop: expected bit for bit); for the continuous reference loop, Radau IIA at
+/// rtol 1e-10 instead of 1e-9, and the FMUs with their own (sampled) gain set at 10 ms.
+fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
+    let mut v = Vec::new();
+    match (setup.engine, setup.step) {
+        (Engine::Fmu, Some(h)) => v.push((
+            format!("reference sampled loop, h = {h} s, same gains"),
+            Setup { engine: Engine::Reference, fmu_dir: None, ..setup.clone() },
+        )),
+        (Engine::Reference, Some(h)) => {
+            let d = crate::args::fmu_dir_or_default(None)?;
+            v.push((
+                format!("FMU co-simulation, h = {h} s, same gains"),
+                Setup { engine: Engine::Fmu, fmu_dir: Some(d), ..setup.clone() },
+            ))
+        }
+        _ => {
+            v.push((
+                "reference continuous loop, Radau IIA at rtol 1e-10 (instead of 1e-9)".to_string(),
+                Setup {
+                    solver: Solver::Radau5,
+                    tol: Tolerances { rtol: 1e-10, atol: 1e-13, ..Tolerances::default() },
+                    ..setup.clone()
+                },
+            ));
+            let d = crate::args::fmu_dir_or_default(None)?;
+            if setup.autopilot != AutopilotKind::AdaptivePd && master::fmu_paths(&d, setup.autopilot).is_ok() {
+                v.push((
+                    format!("FMU co-simulation, h = {SAMPLED_DESIGN_STEP} s, the FMUs' sampled gain set (not the same gains)"),
+                    Setup { engine: Engine::Fmu, fmu_dir: Some(d), step: Some(SAMPLED_DESIGN_STEP), gain_set: GainSet::Sampled, ..setup.clone() },
+                ));
+            }
+        }
+    }
+    Ok(v)
+}
+
+/// `--worst-search METRIC`.
+fn worst_search(a: &MonteCarloArgs, setup: &Setup, rows: &[Row], metric: usize) -> Result<()> {
+    ensure!(!rows.is_empty(), "{}: no rows to start the search from", a.out.join("runs.csv").display());
+    let t0 = Instant::now();
+    let template = setup.runs(1, a.seed).remove(0);
+    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()));
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let found = pool.install(|| search::search(setup, &template, rows, metric, a.search_starts, a.search_evals))?;
+    let best =
+        found.iter().max_by(|x, y| x.value.total_cmp(&y.value)).ok_or_else(|| anyhow::anyhow!("no search started"))?;
+    let run = setup.run_at(&template, &best.params);
+    let mut checks = Vec::new();
+    for (label, other) in other_engines(setup)? {
+        let r = other.sample(best.start_index, &run)?;
+        checks.push(serde_json::json!({ "engine": label, "value": r.metric(metric), "row": r }));
+    }
+    let names = setup.param_names();
+    let doc = serde_json::json!({
+        "set": setup.set.name(),
+        "engine": match setup.engine { Engine::Fmu => "fmu", Engine::Reference => "reference" },
+        "gains": setup.gains_name,
+        "step": setup.step,
+        "metric": summary::METRICS[metric],
+        "method": "Nelder-Mead on the box scaled to [0,1]^d, trial points clamped to the box, from the worst Monte Carlo samples",
+        "parameters": names,
+        "monte_carlo_worst": rows.iter().map(|r| r.metric(metric)).fold(f64::NEG_INFINITY, f64::max),
+        "worst_found": { "value": best.value, "params": names.iter().zip(&best.params).map(|(n, x)| (n.to_string(), serde_json::json!(x))).collect::<serde_json::Map<_, _>>(), "row": best.row },
+        "cross_check": checks,
+        "searches": found,
+        "wall_s": t0.elapsed().as_secs_f64(),
+    });
+    search::write(&a.out, &doc)?;
+    eprintln!(
+        "worst-case search ({}): Monte Carlo worst {:.6e}, found {:.6e} at {:?} ({} searches, {:.1} s); cross-check: {}",
+        summary::METRICS[metric],
+        doc["monte_carlo_worst"].as_f64().unwrap_or(f64::NAN),
+        best.value,
+        best.params,
+        found.len(),
+        t0.elapsed().as_secs_f64(),
+        doc["cross_check"].as_array().map_or(String::new(), |c| c.iter().map(|x| format!("{} -> {}", x["engine"], x["value"])).collect::<Vec<_>>().join("; "))
+    );
+    Ok(())
 }

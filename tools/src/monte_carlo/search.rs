@@ -1,0 +1,194 @@
+//! Worst-case search: from the worst Monte Carlo samples, a bounded Nelder-Mead over the set's
+//! box for the largest settling time, max |Δ| or final error; the worst point found is run
+//! again with the other engine.
+//!
+//! Nelder-Mead (reflection 1, expansion 2, contraction 1/2, shrink 1/2) on coordinates scaled
+//! to [0, 1]^d, every trial point clamped to the box (a projection: the search stays feasible).
+//! Maximizes; a run that does not complete scores +∞ and ends the search (a divergence found).
+
+use anyhow::{Context, Result};
+use std::path::Path;
+
+use lv_reference::params::Interval;
+use lv_reference::scenario::{Run, SampleSets};
+
+use super::csv::Row;
+use super::summary::{worst_rows, METRICS};
+use super::{SetArg, Setup};
+
+/// Maximizes `f` over the unit box from `x0` with at most `max_evals` evaluations; returns the
+/// best point, its value and the evaluations used.
+pub fn nelder_mead_max(
+    f: &mut dyn FnMut(&[f64]) -> f64,
+    x0: &[f64],
+    step: f64,
+    max_evals: usize,
+) -> (Vec<f64>, f64, usize) {
+    let d = x0.len();
+    let clamp = |x: Vec<f64>| -> Vec<f64> { x.into_iter().map(|v| v.clamp(0.0, 1.0)).collect() };
+    let mut evals = 0usize;
+    let mut eval = |x: &[f64], evals: &mut usize| {
+        *evals += 1;
+        let v = f(x);
+        // Minimize the negative; NaN counts as a divergence.
+        if v.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            -v
+        }
+    };
+    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(d + 1);
+    let p0 = clamp(x0.to_vec());
+    let v0 = eval(&p0, &mut evals);
+    simplex.push((p0.clone(), v0));
+    for i in 0..d {
+        let mut p = p0.clone();
+        p[i] = if p[i] + step <= 1.0 { p[i] + step } else { p[i] - step };
+        let v = eval(&p, &mut evals);
+        simplex.push((p, v));
+    }
+    while evals < max_evals {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        if simplex[0].1 == f64::NEG_INFINITY {
+            break;
+        }
+        let spread = simplex[d].1 - simplex[0].1;
+        let size = (0..d)
+            .map(|i| {
+                simplex.iter().map(|s| s.0[i]).fold(f64::NEG_INFINITY, f64::max)
+                    - simplex.iter().map(|s| s.0[i]).fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max);
+        if size < 1e-6 || (spread.abs() < 1e-14 && size < 1e-3) {
+            break;
+        }
+        let centroid: Vec<f64> = (0..d).map(|i| simplex[..d].iter().map(|s| s.0[i]).sum::<f64>() / d as f64).collect();
+        let worst = simplex[d].clone();
+        let along = |t: f64| clamp((0..d).map(|i| centroid[i] + t * (worst.0[i] - centroid[i])).collect());
+        let xr = along(-1.0);
+        let fr = eval(&xr, &mut evals);
+        if fr < simplex[0].1 {
+            let xe = along(-2.0);
+            let fe = eval(&xe, &mut evals);
+            simplex[d] = if fe < fr { (xe, fe) } else { (xr, fr) };
+        } else if fr < simplex[d - 1].1 {
+            simplex[d] = (xr, fr);
+        } else {
+            let (xc, fc) = if fr < worst.1 {
+                let x = along(-0.5);
+                let v = eval(&x, &mut evals);
+                (x, v)
+            } else {
+                let x = along(0.5);
+                let v = eval(&x, &mut evals);
+                (x, v)
+            };
+            if fc < worst.1.min(fr) {
+                simplex[d] = (xc, fc);
+            } else {
+                let best = simplex[0].0.clone();
+                for s in simplex.iter_mut().skip(1) {
+                    s.0 = clamp((0..d).map(|i| best[i] + 0.5 * (s.0[i] - best[i])).collect());
+                    s.1 = eval(&s.0, &mut evals);
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let (x, v) = simplex.swap_remove(0);
+    (x, -v, evals)
+}
+
+/// The set's box, in the order of its parameters.
+pub fn set_box(set: SetArg) -> Vec<Interval> {
+    let s = SampleSets::case_study();
+    match set {
+        SetArg::I1 => vec![s.theta0, s.q0, s.g],
+        SetArg::I2 => vec![s.theta0, s.q0, s.thrust],
+        SetArg::I3 => vec![s.theta0, s.q0, s.g, s.tau_a],
+        SetArg::I4 => vec![s.theta0, s.q0, s.thrust, s.tau_a],
+    }
+}
+
+/// One search's outcome.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Found {
+    pub metric: &'static str,
+    pub start_index: usize,
+    pub start_value: f64,
+    pub value: f64,
+    pub params: Vec<f64>,
+    pub evals: usize,
+    pub row: Row,
+}
+
+/// Searches from the `starts` worst rows of metric `metric` (index into [`METRICS`]).
+pub fn search(
+    setup: &Setup,
+    template: &Run,
+    rows: &[Row],
+    metric: usize,
+    starts: usize,
+    max_evals: usize,
+) -> Result<Vec<Found>> {
+    use rayon::prelude::*;
+    let bx = set_box(setup.set);
+    let to_unit = |p: &[f64]| -> Vec<f64> { p.iter().zip(&bx).map(|(x, b)| (x - b.lo) / (b.hi - b.lo)).collect() };
+    let from_unit = |u: &[f64]| -> Vec<f64> { u.iter().zip(&bx).map(|(x, b)| b.lo + x * (b.hi - b.lo)).collect() };
+    let begin = worst_rows(rows, metric, starts);
+    begin
+        .par_iter()
+        .map(|start| -> Result<Found> {
+            let mut failure: Option<anyhow::Error> = None;
+            let mut f = |u: &[f64]| -> f64 {
+                let run = setup.run_at(template, &from_unit(u));
+                match setup.sample(start.index, &run) {
+                    Ok(r) => r.metric(metric),
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        f64::NAN
+                    }
+                }
+            };
+            let (u, v, evals) = nelder_mead_max(&mut f, &to_unit(&start.params), 0.05, max_evals);
+            if let Some(e) = failure {
+                return Err(e.context(format!("worst-case search from sample {}", start.index)));
+            }
+            let params = from_unit(&u);
+            let row = setup.sample(start.index, &setup.run_at(template, &params))?;
+            Ok(Found {
+                metric: METRICS[metric],
+                start_index: start.index,
+                start_value: start.metric(metric),
+                value: v,
+                params,
+                evals,
+                row,
+            })
+        })
+        .collect()
+}
+
+/// Writes `worst_search.json` in `dir`.
+pub fn write(dir: &Path, doc: &serde_json::Value) -> Result<()> {
+    let p = dir.join("worst_search.json");
+    std::fs::write(&p, serde_json::to_string_pretty(doc)? + "\n")
+        .with_context(|| format!("cannot write {}", p.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::nelder_mead_max;
+
+    /// A concave quadratic with its maximum inside the box, and one with it outside (found on
+    /// the boundary).
+    #[test]
+    fn finds_the_maximum_of_a_quadratic_in_and_on_the_box() {
+        let mut f = |x: &[f64]| -(x[0] - 0.3).powi(2) - 2.0 * (x[1] - 0.7).powi(2);
+        let (x, v, n) = nelder_mead_max(&mut f, &[0.9, 0.1], 0.1, 400);
+        assert!((x[0] - 0.3).abs() < 1e-3 && (x[1] - 0.7).abs() < 1e-3 && v > -1e-6, "{x:?} {v} after {n}");
+        let mut g = |x: &[f64]| x[0] + 0.5 * x[1] - (x[2] - 0.5).powi(2);
+        let (x, _, _) = nelder_mead_max(&mut g, &[0.2, 0.2, 0.2], 0.1, 600);
+        assert!(x[0] > 0.999 && x[1] > 0.999 && (x[2] - 0.5).abs() < 1e-2, "{x:?}");
+    }
+}
