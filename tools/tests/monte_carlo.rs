@@ -199,3 +199,38 @@ fn pd_on_i1_writes_the_figures_and_a_summary_of_the_rows() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn the_worst_case_search_finds_at_least_the_monte_carlo_worst_and_cross_checks_it() {
+    let dir = tmp("search");
+    let d = dir.to_string_lossy().to_string();
+    ok(&["monte-carlo", "--set", "I1", "--samples", "10", "--no-plots", "--out", &d]);
+    ok(&[
+        "monte-carlo",
+        "--set",
+        "I1",
+        "--worst-search",
+        "max-abs-delta",
+        "--search-starts",
+        "2",
+        "--search-evals",
+        "25",
+        "--out",
+        &d,
+    ]);
+    let text = std::fs::read_to_string(dir.join("worst_search.json")).unwrap_or_default();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    let mc = numbers(&dir, 3).iter().map(|r| r.max_abs_delta).fold(0.0, f64::max);
+    let found = v["worst_found"]["value"].as_f64().unwrap_or(f64::NAN);
+    assert!(found >= mc && mc > 0.0, "found {found} < Monte Carlo worst {mc}");
+    assert_eq!(v["monte_carlo_worst"].as_f64(), Some(mc));
+    // The point stays in I1's box.
+    let p = &v["worst_found"]["params"];
+    let g = p["G"].as_f64().unwrap_or(f64::NAN);
+    let th = p["theta0"].as_f64().unwrap_or(f64::NAN);
+    assert!((1.13..=4.06).contains(&g) && th.abs() <= std::f64::consts::PI, "{p}");
+    // The cross-check (Radau IIA at rtol 1e-10 against Dormand-Prince at 1e-9) agrees.
+    let other = v["cross_check"][0]["value"].as_f64().unwrap_or(f64::NAN);
+    assert!((other - found).abs() <= 1e-6 * found, "cross-check {other} vs {found}");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -469,7 +469,7 @@ fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
         }
         _ => {
             v.push((
-                "reference continuous loop, Radau IIA at rtol 1e-10 (instead of 1e-9)".to_string(),
+                "reference continuous loop, Radau IIA at rtol 1e-10 (the run: rtol 1e-9, Radau IIA for backstepping, Dormand-Prince otherwise)".to_string(),
                 Setup {
                     solver: Solver::Radau5,
                     tol: Tolerances { rtol: 1e-10, atol: 1e-13, ..Tolerances::default() },
