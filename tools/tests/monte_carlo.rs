@@ -1,6 +1,7 @@
 //! `lvfmu monte-carlo`: the same seed gives the same rows whatever the thread count or the
 //! shard, a killed run leaves only complete rows (which a re-run reproduces), and summary.json
 //! is a function of the rows.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
