@@ -11,9 +11,11 @@ use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
 
 mod convergence;
 mod trajectory;
+mod wform;
 
 pub use convergence::{summarize, Convergence, RunSummary};
 pub use trajectory::{Column, Record, Row, Trajectory, COLUMNS, N_COLUMNS};
+pub use wform::WPitchLoop;
 
 /// Plant + autopilot + command as one ODE: state `[U, W, Q, Θ, Δ, autopilot states…]`.
 pub struct ClosedLoop<'a> {

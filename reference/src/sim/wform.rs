@@ -1,0 +1,130 @@
+//! The pitch loop closed by the backstepping law in the coordinates w = Δ − v*(z) (Eq 34, Eq 47):
+//! state `[Θ̃, Q, w]`, Θc constant, τa > 0. The same system as [`super::PitchLoop`] with
+//! [`crate::autopilot::Backstepping`] (the Δ-form, kept as the check), written so that
+//! y = β*(z)⁻¹·w (Eq 47) is computed from the state instead of from the difference Δ − v*(z) of
+//! two nearly equal numbers: with the paper's κ (κ1 ≈ 2e11 … κ10 ≈ 1e98) that difference's
+//! round-off is amplified by κ and the implicit solver must resolve it; in w it is not there.
+//!
+//! Equations: Δ = w + v*(Θ̃, Q), Θ̃' = Q, Q' = G sin(sat Δ), Δ' = (−κ(y) − Δ)/τa with
+//! y = (1 + Θ̃² + Q²)² w, and w' = Δ' − ∂v*/∂Θ̃·Θ̃' − ∂v*/∂Q·Q'. A consistent start is
+//! w0 = Δ0 − v*(z0).
+
+use nalgebra::DMatrix;
+
+use crate::autopilot::BacksteppingLaw;
+use crate::integrate::OdeSystem;
+use crate::nonlin::{sat, sigma, sigma_prime};
+use crate::plant::Plant;
+
+/// [`super::PitchLoop`] + backstepping in the w coordinates.
+pub struct WPitchLoop<'a> {
+    pub plant: Plant,
+    pub law: &'a BacksteppingLaw,
+}
+
+impl WPitchLoop<'_> {
+    /// v*(Θ̃, Q) and dv*/dr, r = kp Θ̃ + kd Q.
+    fn v_star(&self, th: f64, q: f64) -> (f64, f64) {
+        let l = self.law;
+        let r = l.kp * th + l.kd * q;
+        let s = sigma(r, l.delta_max);
+        (-s.asin(), -sigma_prime(r, l.delta_max) / (1.0 - s * s).sqrt())
+    }
+    /// The w state of a Δ-form state `[Θ̃, Q, Δ]`.
+    pub fn to_w(&self, x: &[f64; 3]) -> [f64; 3] {
+        [x[0], x[1], x[2] - self.v_star(x[0], x[1]).0]
+    }
+    /// The Δ-form state `[Θ̃, Q, Δ]` of a w state.
+    pub fn to_delta(&self, x: &[f64; 3]) -> [f64; 3] {
+        [x[0], x[1], x[2] + self.v_star(x[0], x[1]).0]
+    }
+}
+
+impl OdeSystem for WPitchLoop<'_> {
+    fn dim(&self) -> usize {
+        3
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let (th, q, w) = (x[0], x[1], x[2]);
+        let (v, dv) = self.v_star(th, q);
+        let delta = w + v;
+        let n2 = 1.0 + th * th + q * q;
+        let y = n2 * n2 * w;
+        let dc = -self.law.kappa_of(y);
+        let tau = self.plant.tau_a;
+        let qdot = self.plant.g_of_t(t) * sat(delta, self.plant.vehicle.delta_max).sin();
+        let ddelta = (dc - delta) / tau;
+        dx[0] = q;
+        dx[1] = qdot;
+        dx[2] = ddelta - dv * (self.law.kp * q + self.law.kd * qdot);
+    }
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        // The dominant terms exactly (the fast κ'(y)·β⁻¹/τa direction and the plant); the
+        // curvature terms of v* (d²v*/dr²) are left out — Radau IIA's Newton iteration only needs
+        // an approximate Jacobian, and its error control sees the exact right-hand side.
+        let (th, q, w) = (x[0], x[1], x[2]);
+        let (v, dv) = self.v_star(th, q);
+        let delta = w + v;
+        let n2 = 1.0 + th * th + q * q;
+        let b = n2 * n2;
+        let y = b * w;
+        let kp_ = self.law.kappa_prime(y);
+        let tau = self.plant.tau_a;
+        let g = self.plant.g_of_t(t);
+        let slope = if delta.abs() < self.plant.vehicle.delta_max { g * delta.cos() } else { 0.0 };
+        let (kp, kd) = (self.law.kp, self.law.kd);
+        // ∂Δ/∂(Θ̃, Q, w) = (dv·kp, dv·kd, 1); ∂y/∂(Θ̃, Q, w) = (4 n2 Θ̃ w, 4 n2 Q w, b).
+        let dd = [dv * kp, dv * kd, 1.0];
+        let dy = [4.0 * n2 * th * w, 4.0 * n2 * q * w, b];
+        jac.fill(0.0);
+        jac[(0, 1)] = 1.0;
+        for j in 0..3 {
+            let dqdot = slope * dd[j];
+            jac[(1, j)] = dqdot;
+            let dddelta = (-kp_ * dy[j] - dd[j]) / tau;
+            let dq = if j == 1 { 1.0 } else { 0.0 };
+            jac[(2, j)] = dddelta - dv * (kp * dq + kd * dqdot);
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::autopilot::Backstepping;
+    use crate::case_study::Gains;
+    use crate::design::backstepping::Variant;
+    use crate::integrate::{Integrator, Radau5, Tolerances};
+    use crate::sim::PitchLoop;
+
+    /// The w form and the Δ form (the check) integrate the same loop: the paper's κ at a
+    /// sample of I3 and at the stiff corner, Θ̃ and Q along the way and Δ at the end.
+    #[test]
+    fn w_form_matches_the_delta_form() {
+        let gains = Gains::case_study(Variant::Paper);
+        let law = gains.backstepping_law();
+        let bs = Backstepping { law: law.clone() };
+        let tol = Tolerances { rtol: 1e-9, atol: 1e-12, ..Tolerances::default() };
+        for (x0, g, tau) in [([std::f64::consts::PI, 0.1, 0.0], 1.13, 2.75), ([-1.2, -0.05, 0.02], 3.3, 2.3)] {
+            let plant = Plant::constant_g(g, tau);
+            let dl = PitchLoop { plant, autopilot: &bs };
+            let wl = WPitchLoop { plant, law: &law };
+            let (mut xd, mut xw) = (x0, wl.to_w(&x0));
+            let (mut rd, mut rw) = (Radau5::new(tol), Radau5::new(tol));
+            let (mut td, mut tw) = (0.0, 0.0);
+            for k in 1..=12 {
+                let t1 = 5.0 * k as f64;
+                assert!(rd.advance(&dl, &mut td, &mut xd, t1).is_ok());
+                assert!(rw.advance(&wl, &mut tw, &mut xw, t1).is_ok());
+                let back = wl.to_delta(&xw);
+                assert!(
+                    (back[0] - xd[0]).abs() < 1e-6 && (back[1] - xd[1]).abs() < 1e-6,
+                    "t = {t1}: {back:?} vs {xd:?}"
+                );
+            }
+            assert!(xw[0].abs() < 1e-8 && xd[0].abs() < 1e-8, "{xw:?} {xd:?}");
+            assert!(rw.stats().accepted < rd.stats().accepted, "w form {:?}, Δ form {:?}", rw.stats(), rd.stats());
+        }
+    }
+}
