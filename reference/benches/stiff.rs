@@ -70,6 +70,7 @@ fn main() {
     // The same corner in the coordinates w = Δ − v*(z) (sim::WPitchLoop), consistent start.
     let law = gains.backstepping_law();
     let wl = WPitchLoop { plant: Plant::constant_g(1.13, 2.75), law: &law };
+    let mut w_ms = f64::NAN;
     for wtol in [tol, Tolerances { rtol: 1e-9, atol: 1e-12, ..Tolerances::default() }] {
         let (tw, (res, theta, stats)) = time_runs(50, || {
             let mut x = wl.to_w(&[PI, 0.1, 0.0]);
@@ -78,6 +79,9 @@ fn main() {
             let r = solver.advance(&wl, &mut t, &mut x, 60.0);
             (r, x[0], solver.stats())
         });
+        if w_ms.is_nan() {
+            w_ms = tw.median;
+        }
         println!(
             "stiff corner, w form, Radau5 rtol {:e} atol {:e}: median {:.3} ms, min {:.3} ms over {} runs; \
              target 2 ms: ratio {:.2}; Δ form / w form {:.1}; |theta_err(60 s)| = {:.3e} rad (target < 1e-9); {res:?}; {stats:?}",
@@ -91,7 +95,7 @@ fn main() {
             theta.abs()
         );
     }
-    scipy_ratio(tm.median);
+    scipy_ratio(tm.median, w_ms);
 
     let runs = scenario::runs("fig6", 20, 1).unwrap_or_default();
     let opts = EngineOptions::default();
@@ -106,7 +110,7 @@ fn main() {
 
 /// scipy's Radau with an analytic Jacobian on the same corner (Δ form, rtol 1e-8), when python3
 /// with scipy is available; prints its time and the ratio to ours.
-fn scipy_ratio(ours_ms: f64) {
+fn scipy_ratio(ours_ms: f64, w_ms: f64) {
     let gains = Gains::case_study(Variant::Paper);
     let k: Vec<String> = gains.kappa.kappa.iter().map(|x| format!("{x:e}")).collect();
     let law = gains.backstepping_law();
@@ -147,19 +151,30 @@ print((time.perf_counter()-t0)*1e3, r.status, abs(r.y[0,-1]), r.t.size)
         kd = law.kd,
         dm = law.delta_max
     );
-    match std::process::Command::new("python3").args(["-c", &script]).output() {
+    // $LVFMU_PYTHON, the workspace's .venv (tests/requirements.txt pins scipy), or python3.
+    let venv = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python");
+    let python = std::env::var("LVFMU_PYTHON").ok().unwrap_or_else(|| {
+        if venv.exists() {
+            venv.display().to_string()
+        } else {
+            "python3".to_string()
+        }
+    });
+    match std::process::Command::new(&python).args(["-c", &script]).output() {
         Ok(o) if o.status.success() => {
             let text = String::from_utf8_lossy(&o.stdout);
             let f: Vec<&str> = text.split_whitespace().collect();
             let ms: f64 = f.first().and_then(|x| x.parse().ok()).unwrap_or(f64::NAN);
             println!(
-                "scipy Radau (analytic Jacobian, Δ form, rtol 1e-8) on the corner: {ms:.0} ms (status {}, |theta_err(60 s)| {}, {} points); scipy / ours (Δ form, median) = {:.0}",
+                "scipy Radau (analytic Jacobian, Δ form, rtol 1e-8, {python}) on the corner: {ms:.0} ms (status {}, \
+                 |theta_err(60 s)| {}, {} points); scipy / ours: Δ form {:.0}, w form (rtol 1e-6) {:.0}",
                 f.get(1).unwrap_or(&"?"),
                 f.get(2).unwrap_or(&"?"),
                 f.get(3).unwrap_or(&"?"),
-                ms / ours_ms
+                ms / ours_ms,
+                ms / w_ms
             );
         }
-        _ => println!("scipy not available (python3 -c 'import scipy' failed): no ratio"),
+        _ => println!("scipy not available ({python} -c 'import scipy' failed; set LVFMU_PYTHON): no ratio"),
     }
 }

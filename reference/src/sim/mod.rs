@@ -15,7 +15,7 @@ mod wform;
 
 pub use convergence::{summarize, Convergence, RunSummary};
 pub use trajectory::{Column, Record, Row, Trajectory, COLUMNS, N_COLUMNS};
-pub use wform::WPitchLoop;
+pub use wform::{simulate_pitch_w, WPitchLoop};
 
 /// Plant + autopilot + command as one ODE: state `[U, W, Q, Θ, Δ, autopilot states…]`.
 pub struct ClosedLoop<'a> {

@@ -11,10 +11,11 @@
 
 use nalgebra::DMatrix;
 
+use super::{Record, Row, Trajectory};
 use crate::autopilot::BacksteppingLaw;
-use crate::integrate::OdeSystem;
+use crate::integrate::{Integrator, OdeSystem, SolveError};
 use crate::nonlin::{sat, sigma, sigma_prime};
-use crate::plant::Plant;
+use crate::plant::{Plant, PlantState};
 
 /// [`super::PitchLoop`] + backstepping in the w coordinates.
 pub struct WPitchLoop<'a> {
@@ -89,14 +90,90 @@ impl OdeSystem for WPitchLoop<'_> {
     }
 }
 
+/// A constant-command backstepping run (Figs 6, the set I3) integrated in the w form, recorded
+/// every `dt_out` like [`super::simulate`]. U and W are not integrated (Eq 13-Eq 15: they do not
+/// feed back into the pitch loop): their columns hold 0, so use this for Θ, Q, Δ, Δc and the
+/// summaries, not for U, W.
+pub fn simulate_pitch_w(
+    plant: Plant,
+    law: &BacksteppingLaw,
+    theta_c: f64,
+    x0: &PlantState,
+    t_end: f64,
+    dt_out: f64,
+    integrator: &mut dyn Integrator,
+) -> Trajectory {
+    let lp = WPitchLoop { plant, law };
+    let mut x = lp.to_w(&[x0.theta - theta_c, x0.q, x0.delta]);
+    let row = |t: f64, x: &[f64; 3]| -> Row {
+        let d = lp.to_delta(x);
+        let n2 = 1.0 + x[0] * x[0] + x[1] * x[1];
+        Record {
+            time: t,
+            theta: d[0] + theta_c,
+            q: d[1],
+            delta: d[2],
+            delta_sat: sat(d[2], plant.vehicle.delta_max),
+            delta_c: -law.kappa_of(n2 * n2 * x[2]),
+            theta_c,
+            u: 0.0,
+            w: 0.0,
+            g: plant.g_of_t(t),
+            mass: plant.vehicle.mass(t),
+        }
+        .row()
+    };
+    let mut traj = Trajectory::default();
+    let mut t = 0.0;
+    traj.rows.push(row(t, &x));
+    let steps = (t_end / dt_out).round().max(1.0) as usize;
+    for k in 1..=steps {
+        let t_next = if k == steps { t_end } else { k as f64 * dt_out };
+        if let Err(e) = integrator.advance(&lp, &mut t, &mut x, t_next) {
+            traj.error = Some(e);
+            break;
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            traj.error = Some(SolveError::NonFinite { t });
+            break;
+        }
+        traj.rows.push(row(t, &x));
+    }
+    traj.stats = integrator.stats();
+    traj
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::autopilot::Backstepping;
     use crate::case_study::Gains;
+    use crate::case_study::{execute, EngineOptions};
     use crate::design::backstepping::Variant;
     use crate::integrate::{Integrator, Radau5, Tolerances};
-    use crate::sim::PitchLoop;
+    use crate::scenario::Figure;
+    use crate::sim::{summarize, Column, PitchLoop};
+
+    /// On samples of I3 the w-form run and the case study's Δ-form run (full closed loop,
+    /// Radau IIA) give the same Θ, Δ and the same verdict.
+    #[test]
+    fn w_form_runs_match_the_case_study_runs() {
+        let gains = Gains::case_study(Variant::Paper);
+        let law = gains.backstepping_law();
+        let opts = EngineOptions::default();
+        for run in Figure::Fig6.runs(4, 5) {
+            let (td, sd) = execute(&run, &gains, &opts);
+            let tw =
+                simulate_pitch_w(run.plant, &law, 0.0, &run.x0, run.t_end, opts.dt_out, &mut Radau5::new(opts.tol));
+            let sw = summarize(&tw, &run.command, run.t_end, &run.convergence);
+            assert_eq!(td.rows.len(), tw.rows.len());
+            assert_eq!(sd.converged, sw.converged);
+            for (a, b) in td.rows.iter().zip(&tw.rows) {
+                assert!((a[Column::Theta] - b[Column::Theta]).abs() < 1e-6, "{}: {a:?} vs {b:?}", run.id);
+                assert!((a[Column::Delta] - b[Column::Delta]).abs() < 1e-6, "{}: {a:?} vs {b:?}", run.id);
+            }
+        }
+    }
 
     /// The w form and the Δ form (the check) integrate the same loop: the paper's κ at a
     /// sample of I3 and at the stiff corner, Θ̃ and Q along the way and Δ at the end.

@@ -29,10 +29,10 @@ use lv_reference::autopilot::Pd;
 use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, Solver, SAMPLED_DESIGN_STEP};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::design::design_box;
-use lv_reference::integrate::Tolerances;
+use lv_reference::integrate::{Radau5, Tolerances};
 use lv_reference::plant::Plant;
 use lv_reference::scenario::{AutopilotKind, Figure, Run};
-use lv_reference::sim::{summarize, RunSummary, Trajectory};
+use lv_reference::sim::{simulate_pitch_w, summarize, RunSummary, Trajectory};
 
 use crate::args::{AutopilotArg, BoxArgs, Engine};
 use crate::master::{self, MasterOptions, StepPolicy};
@@ -169,6 +169,11 @@ pub struct MonteCarloArgs {
     /// --worst-search: evaluations per start.
     #[arg(long, default_value_t = 80)]
     pub search_evals: usize,
+    /// Reference engine, continuous loop, backstepping on I1 or I3 (constant command): integrate
+    /// the pitch loop in w = Δ − v*(z) (lv_reference::sim::simulate_pitch_w; far less work for
+    /// Radau IIA with the paper's κ) instead of the full Δ-form closed loop.
+    #[arg(long)]
+    pub w_form: bool,
     /// No PNG figures.
     #[arg(long)]
     pub no_plots: bool,
@@ -192,6 +197,8 @@ pub struct Setup {
     pub fmu_dir: Option<PathBuf>,
     /// Reference engine, continuous loop: the integrator and its tolerances.
     pub solver: Solver,
+    /// The w-form pitch loop instead of the Δ-form closed loop (see `--w-form`).
+    pub w_form: bool,
     pub tol: Tolerances,
 }
 
@@ -258,6 +265,14 @@ impl Setup {
             GainsArg::Sampled => "sampled",
             GainsArg::Box => "box",
         };
+        ensure!(
+            !a.w_form
+                || (a.engine == Engine::Reference
+                    && step.is_none()
+                    && autopilot == AutopilotKind::Backstepping
+                    && matches!(a.set, SetArg::I1 | SetArg::I3)),
+            "--w-form: the reference engine's continuous loop, backstepping, on I1 or I3 (constant command)"
+        );
         let fmu_dir = match a.engine {
             Engine::Fmu => {
                 let d = crate::args::fmu_dir_or_default(a.fmu_dir.clone())?;
@@ -278,6 +293,7 @@ impl Setup {
             fmu_dir,
             solver: Solver::Auto,
             tol: EngineOptions::default().tol,
+            w_form: a.w_form,
         })
     }
 
@@ -312,6 +328,21 @@ impl Setup {
     /// completion: a stopped co-simulation is not completed).
     pub fn simulate(&self, run: &Run) -> Result<(Trajectory, RunSummary)> {
         match self.engine {
+            Engine::Reference if self.w_form => {
+                let law = self.gains.backstepping_law_with(self.gain_set);
+                let theta_c = run.command.theta_c(0.0);
+                let traj = simulate_pitch_w(
+                    run.plant,
+                    &law,
+                    theta_c,
+                    &run.x0,
+                    run.t_end,
+                    self.output_step,
+                    &mut Radau5::new(self.tol),
+                );
+                let s = summarize(&traj, &run.command, run.t_end, &run.convergence);
+                Ok((traj, s))
+            }
             Engine::Reference => {
                 let opts = EngineOptions {
                     dt_out: self.output_step,

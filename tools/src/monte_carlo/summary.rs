@@ -49,6 +49,8 @@ pub struct Summary {
     pub engine: &'static str,
     pub gains: &'static str,
     pub step: Option<f64>,
+    /// The w-form pitch loop (`--w-form`) instead of the Δ-form closed loop.
+    pub w_form: bool,
     pub output_step: f64,
     pub seed: u64,
     /// The whole run's sample count (`--samples`).
@@ -118,6 +120,7 @@ impl Summary {
             },
             gains: setup.gains_name,
             step: setup.step,
+            w_form: setup.w_form,
             output_step: setup.output_step,
             seed: a.seed,
             samples_requested: a.samples,
