@@ -1,0 +1,565 @@
+//! `lvfmu monte-carlo`: thousands of samples of a set I1-I4 on all cores, streamed to `runs.csv`
+//! (one flushed row per sample, so a killed run keeps what it did), `summary.json` (counts,
+//! worst values with their samples, the Wilson 95 % interval of the convergence probability)
+//! and PNG histograms and a scatter of the worst samples over the box.
+//!
+//! Samples are those of the case study's sets (`Figure::runs(N, seed)`: sample i of I3 with
+//! seed S is `fig6-s<i>` of `lvfmu case-study --seed S`), so the numbers depend on the seed
+//! only, never on the thread count or the shard: `--shard k/K` runs the samples i with
+//! i mod K = k, and the shards' rows together are the rows of the whole run.
+
+mod csv;
+mod metrics;
+mod plots;
+pub mod search;
+mod summary;
+
+pub use csv::{read_rows, Row, CSV_HEADER};
+pub use metrics::{overshoot, settling_time};
+pub use summary::{wilson95, Summary};
+
+use anyhow::{bail, ensure, Context, Result};
+use clap::{Args, ValueEnum};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use lv_reference::autopilot::Pd;
+use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, Solver, SAMPLED_DESIGN_STEP};
+use lv_reference::design::backstepping::Variant;
+use lv_reference::design::design_box;
+use lv_reference::integrate::{Radau5, Tolerances};
+use lv_reference::plant::Plant;
+use lv_reference::scenario::{AutopilotKind, Figure, Run};
+use lv_reference::sim::{simulate_pitch_w, summarize, RunSummary, Trajectory};
+
+use crate::args::{AutopilotArg, BoxArgs, Engine};
+use crate::master::{self, MasterOptions, StepPolicy};
+
+/// A sample set of section 5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SetArg {
+    /// [Θ̃0, Q0, G], constant G, Θc = 0, 60 s (Fig 3; PD).
+    #[value(name = "I1")]
+    I1,
+    /// [Θ0, Q0, Tc], Eq 56, pitch program, 575 s (Fig 4; PD).
+    #[value(name = "I2")]
+    I2,
+    /// [Θ̃0, Q0, G, τa], constant G, Θc = 0, 60 s (Fig 6; backstepping).
+    #[value(name = "I3")]
+    I3,
+    /// [Θ0, Q0, Tc, τa], Eq 56, pitch program, 575 s (Fig 7; backstepping).
+    #[value(name = "I4")]
+    I4,
+}
+
+impl SetArg {
+    /// The figure whose sample set this is.
+    pub fn figure(self) -> Figure {
+        match self {
+            SetArg::I1 => Figure::Fig3,
+            SetArg::I2 => Figure::Fig4,
+            SetArg::I3 => Figure::Fig6,
+            SetArg::I4 => Figure::Fig7,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            SetArg::I1 => "I1",
+            SetArg::I2 => "I2",
+            SetArg::I3 => "I3",
+            SetArg::I4 => "I4",
+        }
+    }
+}
+
+/// `--gains`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GainsArg {
+    /// The paper's κ (section 4.3) and kp, kd of Eq 59 rounded (section 5.1).
+    Paper,
+    /// The sampled-loop set (κ(y) = κ1·y, designed for the step).
+    Sampled,
+    /// Every gain designed on --box (Eq 59 on G_min, κ of Appendices A-D, the sampled set).
+    Box,
+}
+
+/// `--worst-search`: the metric maximized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MetricArg {
+    SettlingTime,
+    Overshoot,
+    MaxAbsDelta,
+    FinalError,
+}
+
+/// `--shard k/K`: the samples i with i mod K = k (0 ≤ k < K).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub k: usize,
+    pub of: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (a, b) = s.split_once('/').ok_or_else(|| format!("--shard `{s}`: expected k/K, e.g. 0/4"))?;
+        let k: usize = a.trim().parse().map_err(|_| format!("--shard `{s}`: k = `{a}` is not an integer ≥ 0"))?;
+        let of: usize = b.trim().parse().map_err(|_| format!("--shard `{s}`: K = `{b}` is not an integer ≥ 1"))?;
+        if of == 0 || k >= of {
+            return Err(format!("--shard `{s}`: expected 0 <= k < K"));
+        }
+        Ok(Self { k, of })
+    }
+}
+
+/// `lvfmu monte-carlo`.
+#[derive(Debug, Clone, Args)]
+pub struct MonteCarloArgs {
+    /// Sample set: I1, I2 (PD), I3, I4 (backstepping).
+    #[arg(long, value_enum, ignore_case = true)]
+    pub set: SetArg,
+    /// Number of samples (the whole run; with --shard, this shard's part of it).
+    #[arg(long, default_value_t = 1000)]
+    pub samples: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Autopilot (default: the set's own — I1, I2 pd; I3, I4 backstepping).
+    #[arg(long)]
+    pub autopilot: Option<AutopilotArg>,
+    /// Engine: reference (default) or fmu (the packaged FMUs, Gauss-Seidel master).
+    #[arg(long, default_value = "reference")]
+    pub engine: Engine,
+    /// Gains: paper (default on the reference engine), sampled (default on the FMUs: gain_set 0),
+    /// or box (designed on --box).
+    #[arg(long, value_enum)]
+    pub gains: Option<GainsArg>,
+    /// The box of --gains box.
+    #[command(flatten)]
+    pub design_box: BoxArgs,
+    /// Communication step, s: engine fmu (default 0.01), or on the reference engine the sampled
+    /// loop at this step (default: the continuous loop).
+    #[arg(long, value_name = "H")]
+    pub step: Option<f64>,
+    /// Interval of the recorded points the metrics are computed on, s.
+    #[arg(long, default_value_t = 0.05)]
+    pub output_step: f64,
+    /// Worker threads (default: every core).
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Run only the samples i with i mod K = k (0 <= k < K), for a cluster (python/lvfmu_dask).
+    #[arg(long, value_name = "k/K")]
+    pub shard: Option<Shard>,
+    /// Engine fmu: directory of the .fmu files (default: <workspace>/target/fmu).
+    #[arg(long, value_name = "DIR")]
+    pub fmu_dir: Option<PathBuf>,
+    /// Do not simulate: recompute summary.json and the figures from DIR/runs.csv (e.g. after
+    /// merging shards).
+    #[arg(long)]
+    pub summarize_only: bool,
+    /// Do not simulate the set: from the worst samples of DIR/runs.csv, a bounded Nelder-Mead over
+    /// the box for the largest value of this metric; the worst point is run again with the other
+    /// engine. Writes DIR/worst_search.json.
+    #[arg(long, value_enum, value_name = "METRIC")]
+    pub worst_search: Option<MetricArg>,
+    /// --worst-search: how many worst samples to start from.
+    #[arg(long, default_value_t = 3)]
+    pub search_starts: usize,
+    /// --worst-search: evaluations per start.
+    #[arg(long, default_value_t = 80)]
+    pub search_evals: usize,
+    /// Reference engine, continuous loop, backstepping on I1 or I3 (constant command): integrate
+    /// the pitch loop in w = Δ − v*(z) (lv_reference::sim::simulate_pitch_w; far less work for
+    /// Radau IIA with the paper's κ) instead of the full Δ-form closed loop.
+    #[arg(long)]
+    pub w_form: bool,
+    /// No PNG figures.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// Output directory: runs.csv, summary.json, figures/*.png.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Everything one sample needs, resolved from the arguments.
+#[derive(Clone)]
+pub struct Setup {
+    pub set: SetArg,
+    pub autopilot: AutopilotKind,
+    pub engine: Engine,
+    pub gains: Gains,
+    pub gain_set: GainSet,
+    pub gains_name: &'static str,
+    /// Communication step (fmu), or the reference's sampled-loop step.
+    pub step: Option<f64>,
+    pub output_step: f64,
+    pub fmu_dir: Option<PathBuf>,
+    /// Reference engine, continuous loop: the integrator and its tolerances.
+    pub solver: Solver,
+    /// The w-form pitch loop instead of the Δ-form closed loop (see `--w-form`).
+    pub w_form: bool,
+    pub tol: Tolerances,
+}
+
+impl Setup {
+    pub fn from_args(a: &MonteCarloArgs) -> Result<Self> {
+        let autopilot = a.autopilot.map_or_else(|| a.set.figure().runs(1, 0)[0].autopilot, |x| x.0);
+        ensure!(
+            a.output_step.is_finite() && a.output_step > 0.0,
+            "--output-step {}: expected an interval > 0 s",
+            a.output_step
+        );
+        if let Some(h) = a.step {
+            ensure!(h.is_finite() && (1e-5..=0.1).contains(&h), "--step {h}: expected 1e-5 <= h <= 0.1 s");
+        }
+        let step = match a.engine {
+            Engine::Fmu => Some(a.step.unwrap_or(SAMPLED_DESIGN_STEP)),
+            Engine::Reference => a.step,
+        };
+        let gains_arg = a.gains.unwrap_or(match a.engine {
+            Engine::Fmu => GainsArg::Sampled,
+            Engine::Reference => GainsArg::Paper,
+        });
+        let mut gains = Gains::case_study(Variant::Paper);
+        let bx = a.design_box.design_box()?;
+        ensure!(
+            bx.is_none() || gains_arg == GainsArg::Box,
+            "--box needs --gains box (the box the gains are designed on)"
+        );
+        let gain_set = match gains_arg {
+            GainsArg::Paper => GainSet::Paper,
+            GainsArg::Sampled => GainSet::Sampled,
+            GainsArg::Box => {
+                let Some(bx) = bx else { bail!("--gains box needs --box G_min,G_max,tau_a_min,tau_a_max") };
+                ensure!(autopilot != AutopilotKind::AdaptivePd, "--gains box: the adaptive PD has no box design");
+                ensure!(
+                    a.engine == Engine::Reference || autopilot == AutopilotKind::Pd,
+                    "--gains box with --engine fmu: the master sets only kp, kd on lv_backstepping (its κ and \
+                     sampled κ1 stay the case study's until the FMU designs its own gains from box parameters); \
+                     use --engine reference"
+                );
+                let d = design_box(&bx, step.unwrap_or(SAMPLED_DESIGN_STEP), Variant::Paper)?;
+                gains = Gains {
+                    pd_exact: d.pd,
+                    pd: Pd { kp: d.pd.kp, kd: d.pd.kd },
+                    kappa: d.kappa,
+                    sampled: d.sampled,
+                    ..gains
+                };
+                // The sampled set on a sampled loop, the continuous κ otherwise.
+                if step.is_some() {
+                    GainSet::Sampled
+                } else {
+                    GainSet::Paper
+                }
+            }
+        };
+        ensure!(
+            !(a.engine == Engine::Fmu && gain_set == GainSet::Paper && autopilot == AutopilotKind::Backstepping),
+            "--gains paper with --engine fmu: the paper's κ (up to 1e98) blow up under a sample-and-hold master; \
+             use the reference engine's continuous loop"
+        );
+        let gains_name = match gains_arg {
+            GainsArg::Paper => "paper",
+            GainsArg::Sampled => "sampled",
+            GainsArg::Box => "box",
+        };
+        ensure!(
+            !a.w_form
+                || (a.engine == Engine::Reference
+                    && step.is_none()
+                    && autopilot == AutopilotKind::Backstepping
+                    && matches!(a.set, SetArg::I1 | SetArg::I3)),
+            "--w-form: the reference engine's continuous loop, backstepping, on I1 or I3 (constant command)"
+        );
+        let fmu_dir = match a.engine {
+            Engine::Fmu => {
+                let d = crate::args::fmu_dir_or_default(a.fmu_dir.clone())?;
+                master::fmu_paths(&d, autopilot)?;
+                Some(d)
+            }
+            Engine::Reference => None,
+        };
+        Ok(Self {
+            set: a.set,
+            autopilot,
+            engine: a.engine,
+            gains,
+            gain_set,
+            gains_name,
+            step,
+            output_step: a.output_step,
+            fmu_dir,
+            solver: Solver::Auto,
+            tol: EngineOptions::default().tol,
+            w_form: a.w_form,
+        })
+    }
+
+    /// The set's runs (the seed's samples), with this setup's autopilot.
+    pub fn runs(&self, samples: usize, seed: u64) -> Vec<Run> {
+        let mut runs = self.set.figure().runs(samples, seed);
+        for r in &mut runs {
+            r.autopilot = self.autopilot;
+        }
+        runs
+    }
+
+    /// A run of the set at a point of its box (the sample's parameter names, in the set's order).
+    pub fn run_at(&self, template: &Run, params: &[f64]) -> Run {
+        let mut r = template.clone();
+        let tau = params.get(3).copied().unwrap_or(0.0);
+        r.x0.theta = params[0];
+        r.x0.q = params[1];
+        r.plant = match self.set {
+            SetArg::I1 => Plant::constant_g(params[2], 0.0),
+            SetArg::I3 => Plant::constant_g(params[2], tau),
+            SetArg::I2 => Plant::time_varying(params[2], 0.0),
+            SetArg::I4 => Plant::time_varying(params[2], tau),
+        };
+        for (s, &x) in r.sample.iter_mut().zip(params) {
+            s.1 = x;
+        }
+        r
+    }
+
+    /// Simulates one run: its trajectory and summary (the FMU error, if any, in the trajectory's
+    /// completion: a stopped co-simulation is not completed).
+    pub fn simulate(&self, run: &Run) -> Result<(Trajectory, RunSummary)> {
+        match self.engine {
+            Engine::Reference if self.w_form => {
+                let law = self.gains.backstepping_law_with(self.gain_set);
+                let theta_c = run.command.theta_c(0.0);
+                let traj = simulate_pitch_w(
+                    run.plant,
+                    &law,
+                    theta_c,
+                    &run.x0,
+                    run.t_end,
+                    self.output_step,
+                    &mut Radau5::new(self.tol),
+                );
+                let s = summarize(&traj, &run.command, run.t_end, &run.convergence);
+                Ok((traj, s))
+            }
+            Engine::Reference => {
+                let opts = EngineOptions {
+                    dt_out: self.output_step,
+                    sampled: self.step,
+                    gain_set: self.gain_set,
+                    solver: self.solver,
+                    tol: self.tol,
+                };
+                Ok(execute(run, &self.gains, &opts))
+            }
+            Engine::Fmu => {
+                let Some(dir) = &self.fmu_dir else { bail!("engine fmu without an FMU directory") };
+                let opts = MasterOptions {
+                    steps: StepPolicy::Fixed(self.step.unwrap_or(SAMPLED_DESIGN_STEP)),
+                    output_step: self.output_step,
+                    gain_set: self.gain_set,
+                };
+                let r = master::simulate(dir, run, &self.gains, &opts)?;
+                let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+                Ok((r.traj, s))
+            }
+        }
+    }
+
+    /// One sample: simulated, measured, timed.
+    pub fn sample(&self, index: usize, run: &Run) -> Result<Row> {
+        let t0 = Instant::now();
+        let (traj, s) = self.simulate(run)?;
+        Ok(Row {
+            index,
+            id: run.id.clone(),
+            params: run.sample.iter().map(|p| p.1).collect(),
+            converged: s.converged,
+            completed: s.completed,
+            settling_time: settling_time(&traj, run),
+            overshoot: overshoot(&traj),
+            max_abs_delta: s.max_abs_delta,
+            final_error: s.final_error,
+            tracking_error: s.tracking_error,
+            wall_s: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The names of the set's parameters (runs.csv's columns after `id`).
+    pub fn param_names(&self) -> Vec<&'static str> {
+        self.set.figure().runs(1, 0)[0].sample.iter().map(|p| p.0).collect()
+    }
+}
+
+/// `lvfmu monte-carlo`.
+pub fn command(a: MonteCarloArgs) -> Result<()> {
+    let setup = Setup::from_args(&a)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    let csv_path = a.out.join("runs.csv");
+    let names = setup.param_names();
+    if let Some(m) = a.worst_search {
+        let rows = read_rows(&csv_path, names.len())?;
+        return worst_search(&a, &setup, &rows, m as usize);
+    }
+    if a.summarize_only {
+        let rows = read_rows(&csv_path, names.len())?;
+        return finish(&a, &setup, &rows, None);
+    }
+    ensure!(a.samples > 0, "--samples 0: expected at least one sample");
+    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()));
+    ensure!(threads >= 1, "--threads 0: expected at least one thread");
+    let runs = setup.runs(a.samples, a.seed);
+    let mine: Vec<(usize, &Run)> =
+        runs.iter().enumerate().filter(|(i, _)| a.shard.is_none_or(|s| i % s.of == s.k)).collect();
+    let file = std::fs::File::create(&csv_path).with_context(|| format!("cannot create {}", csv_path.display()))?;
+    let writer = Mutex::new(std::io::BufWriter::new(file));
+    {
+        let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
+        writeln!(w, "{}", csv::header(&names))?;
+        w.flush()?;
+    }
+    let bar = progress_bar(mine.len() as u64);
+    let t0 = Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let rows: Result<Vec<Row>> = pool.install(|| {
+        use rayon::prelude::*;
+        mine.par_iter()
+            .map(|&(i, run)| {
+                let row = setup.sample(i, run).with_context(|| format!("sample {i} ({})", run.id))?;
+                let line = row.to_csv();
+                {
+                    let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
+                    w.write_all(line.as_bytes())?;
+                    w.flush()?;
+                }
+                bar.inc(1);
+                Ok(row)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut rows = rows?;
+    rows.sort_by_key(|r| r.index);
+    let wall = t0.elapsed().as_secs_f64();
+    finish(&a, &setup, &rows, Some((wall, threads)))
+}
+
+/// summary.json and the figures from the rows.
+fn finish(a: &MonteCarloArgs, setup: &Setup, rows: &[Row], timing: Option<(f64, usize)>) -> Result<()> {
+    let names = setup.param_names();
+    let s = Summary::new(a, setup, rows, &names, timing);
+    let path = a.out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&s)? + "\n")
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    if !a.no_plots {
+        plots::draw(&a.out.join("figures"), setup, rows, &names, &s)?;
+    }
+    eprintln!("{}", s.one_line());
+    Ok(())
+}
+
+/// An indicatif bar with rate and ETA on a terminal; hidden otherwise.
+fn progress_bar(n: u64) -> indicatif::ProgressBar {
+    use std::io::IsTerminal as _;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(n);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} samples, {per_sec}, ETA {eta_precise}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// The rows of a runs.csv, sorted by sample index (for the tests and the worst-case search).
+pub fn rows_sorted(path: &Path, n_params: usize) -> Result<Vec<Row>> {
+    let mut r = read_rows(path, n_params)?;
+    r.sort_by_key(|r| r.index);
+    Ok(r)
+}
+
+/// The same point with the other engine: FMU ↔ the reference's sampled loop at the same step and
+/// gains (the same loop: expected bit for bit); for the continuous reference loop, Radau IIA at
+/// rtol 1e-10 instead of 1e-9, and the FMUs with their own (sampled) gain set at 10 ms.
+fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
+    let mut v = Vec::new();
+    match (setup.engine, setup.step) {
+        (Engine::Fmu, Some(h)) => v.push((
+            format!("reference sampled loop, h = {h} s, same gains"),
+            Setup { engine: Engine::Reference, fmu_dir: None, ..setup.clone() },
+        )),
+        (Engine::Reference, Some(h)) => {
+            let d = crate::args::fmu_dir_or_default(None)?;
+            v.push((
+                format!("FMU co-simulation, h = {h} s, same gains"),
+                Setup { engine: Engine::Fmu, fmu_dir: Some(d), ..setup.clone() },
+            ))
+        }
+        _ => {
+            v.push((
+                "reference continuous loop, Radau IIA at rtol 1e-10 (the run: rtol 1e-9, Radau IIA for backstepping, Dormand-Prince otherwise)".to_string(),
+                Setup {
+                    solver: Solver::Radau5,
+                    tol: Tolerances { rtol: 1e-10, atol: 1e-13, ..Tolerances::default() },
+                    ..setup.clone()
+                },
+            ));
+            let d = crate::args::fmu_dir_or_default(None)?;
+            if setup.autopilot != AutopilotKind::AdaptivePd && master::fmu_paths(&d, setup.autopilot).is_ok() {
+                v.push((
+                    format!("FMU co-simulation, h = {SAMPLED_DESIGN_STEP} s, the FMUs' sampled gain set (not the same gains)"),
+                    Setup { engine: Engine::Fmu, fmu_dir: Some(d), step: Some(SAMPLED_DESIGN_STEP), gain_set: GainSet::Sampled, ..setup.clone() },
+                ));
+            }
+        }
+    }
+    Ok(v)
+}
+
+/// `--worst-search METRIC`.
+fn worst_search(a: &MonteCarloArgs, setup: &Setup, rows: &[Row], metric: usize) -> Result<()> {
+    ensure!(!rows.is_empty(), "{}: no rows to start the search from", a.out.join("runs.csv").display());
+    let t0 = Instant::now();
+    let template = setup.runs(1, a.seed).remove(0);
+    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()));
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let found = pool.install(|| search::search(setup, &template, rows, metric, a.search_starts, a.search_evals))?;
+    let best =
+        found.iter().max_by(|x, y| x.value.total_cmp(&y.value)).ok_or_else(|| anyhow::anyhow!("no search started"))?;
+    let run = setup.run_at(&template, &best.params);
+    let mut checks = Vec::new();
+    for (label, other) in other_engines(setup)? {
+        let r = other.sample(best.start_index, &run)?;
+        checks.push(serde_json::json!({ "engine": label, "value": r.metric(metric), "row": r }));
+    }
+    let names = setup.param_names();
+    let doc = serde_json::json!({
+        "set": setup.set.name(),
+        "engine": match setup.engine { Engine::Fmu => "fmu", Engine::Reference => "reference" },
+        "gains": setup.gains_name,
+        "step": setup.step,
+        "metric": summary::METRICS[metric],
+        "method": "Nelder-Mead on the box scaled to [0,1]^d, trial points clamped to the box, from the worst Monte Carlo samples",
+        "parameters": names,
+        "monte_carlo_worst": rows.iter().map(|r| r.metric(metric)).fold(f64::NEG_INFINITY, f64::max),
+        "worst_found": { "value": best.value, "params": names.iter().zip(&best.params).map(|(n, x)| (n.to_string(), serde_json::json!(x))).collect::<serde_json::Map<_, _>>(), "row": best.row },
+        "cross_check": checks,
+        "searches": found,
+        "wall_s": t0.elapsed().as_secs_f64(),
+    });
+    search::write(&a.out, &doc)?;
+    eprintln!(
+        "worst-case search ({}): Monte Carlo worst {:.6e}, found {:.6e} at {:?} ({} searches, {:.1} s); cross-check: {}",
+        summary::METRICS[metric],
+        doc["monte_carlo_worst"].as_f64().unwrap_or(f64::NAN),
+        best.value,
+        best.params,
+        found.len(),
+        t0.elapsed().as_secs_f64(),
+        doc["cross_check"].as_array().map_or(String::new(), |c| c.iter().map(|x| format!("{} -> {}", x["engine"], x["value"])).collect::<Vec<_>>().join("; "))
+    );
+    Ok(())
+}
