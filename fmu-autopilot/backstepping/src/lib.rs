@@ -36,7 +36,7 @@ use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::Gains;
 use lv_reference::design::backstepping::KappaInputs;
 use lv_reference::design::pd::{design_pd, PdSpecs};
-use lv_reference::design::sampled::{check_domain, design_sampled_for, SampledDesign, H_DOMAIN};
+use lv_reference::design::sampled::{check_domain, design_sampled_for, design_scheduled, SampledDesign, H_DOMAIN};
 use lv_reference::design::{synthesize, Variant};
 use lv_reference::params::Interval;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -171,10 +171,12 @@ lv_fmi2::variables! {
             0.0,
             "Which κ the law uses: 0 = sampled set (κ(y) = kappa_sampled_1·y, designed for the communication step \
              of the first fmi2DoStep; default), 1 = κ1..κ10 (kappa_1..kappa_10: continuous time only — with Δc \
-             held over a communication step they blow up)",
+             held over a communication step they blow up), 2 = scheduled sampled set (Δc = −kappa_sampled_1·(Δ − \
+             v*(z)) = −κ1·β*(z)·y, a departure from Eq 54: safe from any attitude error with a larger κ1, fast \
+             for fast actuators)",
         )
-        .range(0.0, 1.0)
-        .check(|x| x == 0.0 || x == 1.0, "0 (sampled set) or 1 (paper kappa)"),
+        .range(0.0, 2.0)
+        .check(|x| x == 0.0 || x == 1.0 || x == 2.0, "0 (sampled set), 1 (paper kappa) or 2 (scheduled sampled set)"),
         G_min [G_MIN]: f64 = 50 => fixed(
             d.g.lo,
             "Smallest control effectiveness G = lc·Tc/I of the box, s⁻², in [0.1, 20], ≤ G_max; Eq 59 designs kp, kd \
@@ -292,6 +294,12 @@ lv_fmi2::variables! {
         )
         .unit("s")
         .variability(Variability::Tunable),
+        sampled_rule: i32 = 92 => calculated(
+            "The gain_set kappa_sampled_1, h_design, rho_sampled were designed for: 0 (memory-less sampled set) or 2 \
+             (scheduled sampled set); a change of gain_set between 0 and 2 re-designs at the next evaluation; 0 with \
+             gains = 1",
+        )
+        .variability(Variability::Tunable),
         rho_sampled: f64 = 91 => calculated(
             "Worst spectral radius of the linearised held loop at z = 0 over the (G, τa) box for kappa_sampled_1 and \
              h_design (< 1: stable; closer to 1: slower); NaN-free, 0 with gains = 1",
@@ -382,6 +390,15 @@ fn design_box(p: &Params) -> Result<(Interval, Interval), ModelError> {
     Ok((g, tau))
 }
 
+/// The sampled set of the rule of `gain_set` (2: scheduled; otherwise the memory-less set).
+fn sampled_design(p: &Params, kp: f64, kd: f64, g: Interval, tau: Interval, h: f64) -> SampledDesign {
+    if p.gain_set == 2 {
+        design_scheduled(kp, kd, g, tau, h, SAMPLED_MARGIN)
+    } else {
+        design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, p.theta_err_max)
+    }
+}
+
 fn sampled_for(p: &Params, kp: f64, kd: f64, h: f64) -> Result<SampledDesign, ModelError> {
     let (g, tau) = design_box(p)?;
     check_domain(g, tau, h).map_err(|e| {
@@ -391,14 +408,15 @@ fn sampled_for(p: &Params, kp: f64, kd: f64, h: f64) -> Result<SampledDesign, Mo
             H_DOMAIN.lo, H_DOMAIN.hi
         ))
     })?;
-    Ok(design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, p.theta_err_max))
+    Ok(sampled_design(p, kp, kd, g, tau, h))
 }
 
 fn design_message(what: &str, s: &SampledDesign) -> String {
     format!(
-        "{what}: sampled set for h = {} s on G in [{}, {}] s^-2, tau_a in [{}, {}] s, |theta - theta_c| <= {:.4} rad: \
+        "{what}: {} for h = {} s on G in [{}, {}] s^-2, tau_a in [{}, {}] s, |theta - theta_c| <= {:.4} rad: \
          kappa_sampled_1 = {:.6} ({}), worst spectral radius {:.6} at G = {:.4}, tau_a = {:.4} s (decay {:.4}/s, \
          about {:.1} s from {:.3} rad to 1e-3), inner multiplier at B = {:.2}: {:.4}",
+        if s.scheduled { "scheduled sampled set (gain_set = 2)" } else { "sampled set" },
         s.h,
         s.g.lo,
         s.g.hi,
@@ -442,6 +460,7 @@ fn read_calc(v: &Values) -> Result<Calc, ModelError> {
         kappa_9: r(vr::KAPPA_9)?,
         kappa_10: r(vr::KAPPA_10)?,
         h_design: r(vr::H_DESIGN)?,
+        sampled_rule: v.read_checked::<i32>(vr::SAMPLED_RULE)?,
         rho_sampled: r(vr::RHO_SAMPLED)?,
     })
 }
@@ -463,6 +482,7 @@ fn manual(p: &Params) -> Calc {
         kappa_9: p.kappa_manual_9,
         kappa_10: p.kappa_manual_10,
         h_design: 0.0,
+        sampled_rule: 0,
         rho_sampled: 0.0,
     }
 }
@@ -477,7 +497,7 @@ impl BacksteppingFmu {
         let (g, tau) = design_box(&p)?;
         let specs = PdSpecs { zeta_min: p.zeta_min, omega_min: p.omega_min };
         let d = Design::new(&specs, g, tau, p.delta_max, p.theta_err_max).map_err(ModelError::Message)?;
-        let s = &d.sampled;
+        let s = &sampled_design(&p, d.kp, d.kd, g, tau, H_PROVISIONAL);
         self.log.push((
             LOG_INFO,
             format!(
@@ -503,6 +523,7 @@ impl BacksteppingFmu {
             kappa_9: k[8],
             kappa_10: k[9],
             h_design: -s.h, // negative: provisional (re-designed at the first step)
+            sampled_rule: if s.scheduled { 2 } else { 0 },
             rho_sampled: s.spectral_radius_z0,
         }
         .write(v)
@@ -517,8 +538,11 @@ impl BacksteppingFmu {
         let mut c = read_calc(v)?;
         let provisional = c.h_design < 0.0;
         let longer = h > c.h_design.abs() * (1.0 + 1e-9);
-        if p.gain_set != 0 || !(provisional || longer) {
+        if p.gain_set == 1 {
             return Ok(());
+        }
+        if !(provisional || longer) {
+            return self.rule_design(v);
         }
         let s = sampled_for(&p, c.kp, c.kd, h)?;
         let what = if provisional {
@@ -529,6 +553,25 @@ impl BacksteppingFmu {
         self.log.push((LOG_INFO, design_message(&what, &s)));
         c.kappa_sampled_1 = s.kappa_1;
         c.h_design = s.h;
+        c.sampled_rule = p.gain_set;
+        c.rho_sampled = s.spectral_radius_z0;
+        c.write(v)
+    }
+
+    /// `gain_set` changed between 0 and 2 since the sampled set was designed: re-design it for the
+    /// same step (kept provisional if it was).
+    fn rule_design(&mut self, v: &mut Values) -> Result<(), ModelError> {
+        let p = Params::read(v)?;
+        let mut c = read_calc(v)?;
+        if p.gains == 1 || p.gain_set == 1 || p.gain_set == c.sampled_rule {
+            return Ok(());
+        }
+        let s = sampled_for(&p, c.kp, c.kd, c.h_design.abs())?;
+        let what = format!("re-design: gain_set changed from {} to {}", c.sampled_rule, p.gain_set);
+        self.log.push((LOG_INFO, design_message(&what, &s)));
+        c.kappa_sampled_1 = s.kappa_1;
+        c.h_design = s.h.copysign(c.h_design);
+        c.sampled_rule = p.gain_set;
         c.rho_sampled = s.spectral_radius_z0;
         c.write(v)
     }
@@ -564,7 +607,7 @@ fn compute(v: &mut Values) -> Result<(), ModelError> {
     let (l, gain_set) = law(v)?;
     let Inputs { theta, q, delta, theta_c } = Inputs::read(v)?;
     let y = l.y(theta - theta_c, q, delta);
-    let dc = -l.kappa_of(y);
+    let dc = if gain_set == 2 { l.delta_c_scheduled(theta - theta_c, q, delta) } else { -l.kappa_of(y) };
     if !(y.is_finite() && dc.is_finite()) {
         return Err(format!(
             "delta_c = −κ(y) = {dc} is not finite (y = {y:e}; theta = {theta}, q = {q}, delta = {delta}, \
@@ -601,6 +644,8 @@ impl Model for BacksteppingFmu {
         let p = Params::read(v)?;
         if p.gains == 1 {
             manual(&p).write(v)?;
+        } else {
+            self.rule_design(v)?;
         }
         compute(v)
     }

@@ -46,6 +46,12 @@ impl BacksteppingLaw {
     pub fn delta_c(&self, theta_err: f64, q: f64, delta: f64) -> f64 {
         -self.kappa_of(self.y(theta_err, q, delta))
     }
+    /// The **scheduled** sampled set (a named departure from Eq 54 for the sampled loop, not the
+    /// paper's κ): Δc = −κ(β*(z)·y) = −κ(Δ − v*(z)), with β*·y = Δ − v* evaluated directly. With
+    /// Δc held over a step the inner multiplier no longer depends on z (`design::sampled`).
+    pub fn delta_c_scheduled(&self, theta_err: f64, q: f64, delta: f64) -> f64 {
+        -self.kappa_of(delta - self.v_star(theta_err, q))
+    }
     /// ∂y/∂(Θ̃, Q, Δ).
     pub fn y_gradient(&self, theta_err: f64, q: f64, delta: f64) -> [f64; 3] {
         self.y_and_gradient(theta_err, q, delta).1
@@ -80,6 +86,22 @@ impl Autopilot for Backstepping {
         let (y, g) = self.law.y_and_gradient(m.theta - m.theta_c, m.q, m.delta);
         let k = -self.law.kappa_prime(y);
         Some([k * g[0], k * g[1], k * g[2]])
+    }
+}
+
+/// The backstepping autopilot with the scheduled sampled set: Δc = −κ(Δ − v*(z))
+/// ([`BacksteppingLaw::delta_c_scheduled`]; `gain_set` = 2 of the FMU).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduledBackstepping {
+    pub law: BacksteppingLaw,
+}
+
+impl Autopilot for ScheduledBackstepping {
+    fn name(&self) -> &'static str {
+        "backstepping-scheduled"
+    }
+    fn command(&self, m: &Measurement, _xs: &[f64]) -> f64 {
+        self.law.delta_c_scheduled(m.theta - m.theta_c, m.q, m.delta)
     }
 }
 
@@ -121,6 +143,17 @@ mod tests {
         }
         let y = 0.8;
         assert!((l.kappa_prime(y) - (l.kappa_of(y + h) - l.kappa_of(y - h)) / (2.0 * h)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn scheduled_law_is_beta_times_y() {
+        let mut l = law();
+        l.kappa = [0.0; 10];
+        l.kappa[0] = 3.0;
+        let (e, q, d): (f64, f64, f64) = (2.5, -0.08, 0.05);
+        let beta = 1.0 / (1.0 + e * e + q * q).powi(2);
+        assert!((l.delta_c_scheduled(e, q, d) - (-3.0 * beta * l.y(e, q, d))).abs() < 1e-12);
+        assert!((l.delta_c_scheduled(e, q, d) + 3.0 * (d - l.v_star(e, q))).abs() < 1e-15);
     }
 
     #[test]

@@ -53,6 +53,9 @@ pub const Q_MAX: f64 = 0.5;
 /// The sampled-loop design and its margins.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SampledDesign {
+    /// `false`: the memory-less set κ(y) = κ1·y (B̄ = (1 + Θ̃max² + Qmax²)²); `true`: the scheduled
+    /// set Δc = −κ1·(Δ − v*(z)) ([`design_scheduled`]; B̄ = 1).
+    pub scheduled: bool,
     /// Communication step the gain set is designed for, s.
     pub h: f64,
     pub kp: f64,
@@ -216,6 +219,30 @@ pub fn design_sampled_for(
     theta_max: f64,
 ) -> SampledDesign {
     let b_max = (1.0 + theta_max * theta_max + Q_MAX * Q_MAX).powi(2);
+    design_for_bound(kp, kd, g, tau, h, margin, theta_max, b_max, false)
+}
+
+/// The **scheduled** sampled set (a departure from the paper's memory-less κ(y), see the module
+/// doc): Δc = −κ1·β*(z)·y = −κ1·(Δ − v*(z)). Its held inner multiplier a − (1 − a)·κ1 does not
+/// depend on z, so B̄ = 1 and κ1 ≤ `margin`·coth(h/(2τ̲a)) keeps the held inner loop stable for
+/// every attitude error; κ1 minimises the same worst spectral radius (the loop linearised at
+/// z = 0 is the same as the memory-less set's, β*(0) = 1).
+pub fn design_scheduled(kp: f64, kd: f64, g: Interval, tau: Interval, h: f64, margin: f64) -> SampledDesign {
+    design_for_bound(kp, kd, g, tau, h, margin, THETA_MAX, 1.0, true)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn design_for_bound(
+    kp: f64,
+    kd: f64,
+    g: Interval,
+    tau: Interval,
+    h: f64,
+    margin: f64,
+    theta_max: f64,
+    b_max: f64,
+    scheduled: bool,
+) -> SampledDesign {
     let x = h / tau.lo;
     let a = (-x).exp();
     let one_minus_a = -(-x).exp_m1();
@@ -235,7 +262,7 @@ pub fn design_sampled_for(
         }
     }
     let (k1, limited_by) = if best == n - 1 {
-        (cap, "inner-loop stability at B̄")
+        (cap, if scheduled { "inner-loop stability" } else { "inner-loop stability at B̄" })
     } else {
         let (mut lo, mut hi) = (ks[best.saturating_sub(1)].ln(), ks[(best + 1).min(n - 1)].ln());
         let phi = 0.5 * (5f64.sqrt() - 1.0);
@@ -277,6 +304,7 @@ pub fn design_sampled_for(
     }
     let decay_rate = -rho_w.ln() / h;
     SampledDesign {
+        scheduled,
         h,
         kp,
         kd,
@@ -322,6 +350,42 @@ mod tests {
         assert_eq!(d.kappa[0], d.kappa_1);
         // faster than the former monotone rule (slowest pole −0.140/s at κ1 = 1.4525)
         assert!(d.slowest_pole < -0.14, "{d:?}");
+    }
+
+    #[test]
+    fn scheduled_set_is_larger_and_faster_on_the_fast_box_at_10_ms() {
+        let (kp, kd) = (0.49 / 1.5, 1.12 / 1.5);
+        let (g, tau) = (Interval::new(1.5, 3.5), Interval::new(0.05, 0.15));
+        for h in [0.01, 0.001] {
+            let m = design_sampled(kp, kd, g, tau, h, 0.8);
+            let s = design_scheduled(kp, kd, g, tau, h, 0.8);
+            println!(
+                "fast box h = {h}: memory-less κ1 = {:.6} ρ = {:.6} ({}); scheduled κ1 = {:.6} ρ = {:.6} ({}), \
+                 inner multiplier {:.4}, gain margin {:.3}, settling estimate {:.1} s",
+                m.kappa_1,
+                m.spectral_radius_z0,
+                m.limited_by,
+                s.kappa_1,
+                s.spectral_radius_z0,
+                s.limited_by,
+                s.inner_multiplier_at_b_max,
+                s.gain_margin_z0,
+                s.settling_estimate
+            );
+            assert!(s.scheduled && !m.scheduled && s.b_max == 1.0);
+            assert!(s.kappa_1 > 10.0 * m.kappa_1, "{s:?}");
+            assert!(s.kappa_1 <= 0.8 * s.inner_limit * (1.0 + 1e-12));
+            assert!(s.spectral_radius_z0 < m.spectral_radius_z0, "{s:?}");
+            assert!(s.inner_multiplier_at_b_max.abs() < 1.0);
+        }
+        for h in [0.01, 0.001] {
+            let s = design_scheduled(0.43, 0.99, Interval::new(1.13, 4.05), Interval::new(2.25, 2.75), h, 0.8);
+            println!(
+                "paper box h = {h}: scheduled κ1 = {:.6} ρ = {:.6} ({}), inner multiplier {:.4}",
+                s.kappa_1, s.spectral_radius_z0, s.limited_by, s.inner_multiplier_at_b_max
+            );
+            assert!(s.spectral_radius_z0 < paper(h).spectral_radius_z0);
+        }
     }
 
     #[test]
