@@ -169,6 +169,69 @@ mod backstepping {
         println!("backstepping (sampled set) + plant vs simulate_sampled: max difference {worst:e}");
     }
 
+    /// gain_set = 2 (the scheduled sampled set, designed by the FMU on the fast-actuator box for the
+    /// step it is given) against `simulate_sampled` with `ScheduledBackstepping` and the reference
+    /// crate's designs: bit for bit.
+    #[test]
+    fn scheduled_set_with_the_plant_matches_simulate_sampled() {
+        use lv_reference::autopilot::ScheduledBackstepping;
+        use lv_reference::design::pd::{design_pd, PdSpecs};
+        use lv_reference::design::sampled::design_scheduled;
+        use lv_reference::params::Interval;
+        let (gb, tb) = (Interval::new(1.5, 3.5), Interval::new(0.05, 0.15));
+        let (g, tau, theta0, q0, t_end, h) = (2.2, 0.08, 2.5, -0.1, 30.0, 0.01);
+        let command = Command::Constant(0.0);
+        let plant = Fmu::<PlantFmu>::new();
+        let bs = F::new();
+        let x0 = PlantState { theta: theta0, q: q0, ..Default::default() };
+        let p = Plant::constant_g(g, tau);
+        for (n, x) in lv_plant::parameters_for(&p, &x0) {
+            plant.set_ok(n, x);
+        }
+        plant.init(0.0, Some(t_end));
+        for (n, x) in [("G_min", gb.lo), ("G_max", gb.hi), ("tau_a_min", tb.lo), ("tau_a_max", tb.hi)] {
+            bs.set_ok(n, x);
+        }
+        assert_eq!(bs.set_int("gain_set", 2), OK);
+        bs.init(0.0, Some(t_end));
+        let pd = design_pd(&PdSpecs::case_study(), gb);
+        let s = design_scheduled(pd.kp, pd.kd, gb, tb, h, 0.8);
+        let law = BacksteppingLaw { kp: pd.kp, kd: pd.kd, kappa: s.kappa, delta_max: 10f64.to_radians() };
+        let ap = ScheduledBackstepping { law };
+        let lp = lv_reference::sim::ClosedLoop { plant: p, autopilot: &ap, command };
+        let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
+        let mut ai = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
+        let reference = simulate_sampled(&lp, &x0, t_end, h, &mut pi, &mut ai);
+        assert!(reference.error.is_none());
+        let steps = (t_end / h).round() as usize;
+        let mut worst: f64 = 0.0;
+        let mut t = 0.0;
+        for (k, row) in reference.rows.iter().enumerate() {
+            for n in ["theta", "q", "delta"] {
+                bs.set_ok(n, plant.real(n));
+            }
+            bs.set_ok("theta_c", 0.0);
+            let dc = bs.real("delta_c");
+            plant.set_ok("delta_c", dc);
+            for (i, x) in [plant.real("theta"), plant.real("q"), plant.real("delta"), dc].iter().enumerate() {
+                worst = worst.max((x - row[[1, 2, 3, 5][i]]).abs());
+            }
+            if k == steps {
+                break;
+            }
+            assert_eq!(plant.step(t, h), OK, "{}", plant.last_error());
+            assert_eq!(bs.step(t, h), OK, "{}", bs.last_error());
+            if k == 0 {
+                assert_eq!((bs.real("kappa_sampled_1"), bs.real("h_design")), (s.kappa_1, h));
+                assert_eq!(bs.int("sampled_rule"), 2);
+            }
+            t = (k + 1) as f64 * h;
+        }
+        assert_eq!(worst, 0.0, "max difference {worst:e}");
+        assert!(plant.real("theta").abs() < 1e-3, "{}", plant.real("theta"));
+        println!("backstepping (scheduled set, fast box) + plant vs simulate_sampled: max difference {worst:e}");
+    }
+
     /// Plant + backstepping FMUs (through the glue, as a master would call them) with the gains the
     /// FMU designs on its default box (the paper's) for the step `h`, Gauss-Seidel, on one scenario
     /// run; returns

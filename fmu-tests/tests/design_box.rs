@@ -45,7 +45,7 @@ struct Outcome {
 }
 
 /// Plant FMU (constant G, τa) + backstepping FMU with the box set, from (θ0, q0), Θc = 0.
-fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64) -> Outcome {
+fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64, gain_set: i32) -> Outcome {
     let plant = Fmu::<PlantFmu>::new();
     let bs = Fmu::<BacksteppingFmu>::new();
     let x0 = PlantState { theta: c.theta0, q: c.q0, ..Default::default() };
@@ -55,6 +55,7 @@ fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64) -> Outco
     for (n, x) in [("G_min", g_box.lo), ("G_max", g_box.hi), ("tau_a_min", tau_box.lo), ("tau_a_max", tau_box.hi)] {
         bs.set_ok(n, x);
     }
+    assert_eq!(bs.set_int("gain_set", gain_set), OK);
     plant.init(0.0, Some(t_end));
     bs.init(0.0, Some(t_end));
     let steps = (t_end / h).round() as usize;
@@ -95,6 +96,7 @@ fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64) -> Outco
             kappa_1 = bs.real("kappa_sampled_1");
             rho = bs.real("rho_sampled");
             assert_eq!(bs.real("h_design"), h);
+            assert_eq!(bs.int("sampled_rule"), gain_set);
         }
         t = (k + 1) as f64 * h;
     }
@@ -135,10 +137,10 @@ struct Tally {
     failures: Vec<(Case, Outcome)>,
 }
 
-fn run_box(label: &str, g: Interval, tau: Interval, h: f64) -> Tally {
+fn run_box(label: &str, g: Interval, tau: Interval, h: f64, gain_set: i32) -> Tally {
     let cs = cases(g, tau, 9);
     let mut t = Tally {
-        label: format!("{label}, h = {h} s"),
+        label: format!("{label}, h = {h} s, gain_set = {gain_set}"),
         n: cs.len(),
         converged: 0,
         worst_settling: 0.0,
@@ -149,7 +151,7 @@ fn run_box(label: &str, g: Interval, tau: Interval, h: f64) -> Tally {
         failures: Vec::new(),
     };
     for c in cs {
-        let o = fly(g, tau, c, h, 60.0);
+        let o = fly(g, tau, c, h, 60.0, gain_set);
         t.kappa_1 = o.kappa_1;
         t.rho = o.rho;
         t.converged += o.converged as usize;
@@ -182,7 +184,7 @@ const FAST: (Interval, Interval) = (Interval::new(1.5, 3.5), Interval::new(0.05,
 fn designed_sampled_set_is_safe_and_fast_on_the_paper_box_and_the_fast_box() {
     let jobs = [("paper box", PAPER, 0.01), ("paper box", PAPER, 0.001), ("fast box", FAST, 0.001)];
     let tallies: Vec<Tally> = std::thread::scope(|s| {
-        let hs: Vec<_> = jobs.iter().map(|(l, b, h)| s.spawn(move || run_box(l, b.0, b.1, *h))).collect();
+        let hs: Vec<_> = jobs.iter().map(|(l, b, h)| s.spawn(move || run_box(l, b.0, b.1, *h, 0))).collect();
         hs.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for t in &tallies {
@@ -196,7 +198,7 @@ fn designed_sampled_set_is_safe_and_fast_on_the_paper_box_and_the_fast_box() {
 #[test]
 fn fast_box_at_10_ms_is_safe_but_slow() {
     let (g, tau) = FAST;
-    let t = run_box("fast box", g, tau, 0.01);
+    let t = run_box("fast box", g, tau, 0.01, 0);
     // Safe everywhere: no NaN, |Δ| ≤ Δ̄ after the first second.
     assert_eq!(t.nan, 0, "{:?}", t.failures);
     assert!(t.max_delta <= DELTA_MAX, "max |Δ| after 1 s = {} deg", t.max_delta.to_degrees());
@@ -208,9 +210,27 @@ fn fast_box_at_10_ms_is_safe_but_slow() {
     // It does converge, given ten times longer (the worst corners).
     let mut worst = 0.0f64;
     for c in cases(g, tau, 9).into_iter().take(16) {
-        let o = fly(g, tau, c, 0.01, 600.0);
+        let o = fly(g, tau, c, 0.01, 600.0, 0);
         assert!(o.converged && !o.nan, "{c:?}: {o:?}");
         worst = worst.max(o.settling);
     }
     println!("fast box, h = 0.01 s, corners over 600 s: all converged, worst settling {worst:.1} s");
+}
+
+/// The scheduled sampled set (gain_set = 2, Δc = −κ1·(Δ − v*(z))): the requirement holds on both
+/// boxes at both steps, the fast box at 10 ms included.
+#[test]
+fn scheduled_sampled_set_meets_the_requirement_on_both_boxes_at_both_steps() {
+    let jobs =
+        [("paper box", PAPER, 0.01), ("paper box", PAPER, 0.001), ("fast box", FAST, 0.01), ("fast box", FAST, 0.001)];
+    let tallies: Vec<Tally> = std::thread::scope(|s| {
+        let hs: Vec<_> = jobs.iter().map(|(l, b, h)| s.spawn(move || run_box(l, b.0, b.1, *h, 2))).collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for t in &tallies {
+        assert_eq!(t.n, 66);
+        assert!(t.failures.is_empty(), "{}: {:?}", t.label, t.failures);
+        assert_eq!(t.converged, t.n, "{}", t.label);
+        assert!(t.rho < 1.0 && t.kappa_1 > 0.0, "{}", t.label);
+    }
 }
