@@ -6,6 +6,9 @@
   alone the design is safe from 180 deg (κ1 = 0.8·coth(h/(2τa))/B̄ = 0.13) — no NaN, |Δ| ≤ Δ̄
   after 1 s — but too slow to converge within 60 s; with `theta_err_max` = 120 deg (the largest
   attitude error this run needs) κ1 = 0.50 and it converges. Both are tested as measured.
+  With the scheduled sampled set (`gain_set` = 2: Δc = −κ1·(Δ − v*(z)), safe from any attitude
+  error with κ1 = 0.8·coth(h/(2τa)) = 16.0) the box alone converges within 60 s (the issue's
+  Must show).
 - The design is logged in category `logInfo` and readable as calculatedParameters.
 - Bad boxes are refused with messages naming the parameter.
 """
@@ -83,6 +86,18 @@ def test_vehicle_box_with_theta_err_max_120_deg_converges_within_60_s(vehicle_fm
     b = (1 + (2 * math.pi / 3) ** 2 + 0.25) ** 2
     assert k1 == pytest.approx(0.8 / math.tanh(cosim.H / (2 * TAU)) / b, rel=1e-12)
     ok, dmax = _summary(c, r, k1, rho, "theta_err_max = 120 deg")
+    assert ok
+    assert dmax <= DMAX
+
+
+def test_vehicle_box_alone_with_the_scheduled_set_converges_within_60_s(vehicle_fmu):
+    c, r, k1, h_design, rho = fly(vehicle_fmu, VEHICLE_BOX | {"gain_set": 2})
+    assert r.failed_at is None, r.reason
+    assert h_design == cosim.H
+    # the inner multiplier a − (1 − a)·κ1 no longer depends on z: κ1 = 0.8·coth(h/(2τa)) (B̄ = 1)
+    assert k1 == pytest.approx(0.8 / math.tanh(cosim.H / (2 * TAU)), rel=1e-12)
+    ok, dmax = _summary(c, r, k1, rho, "gain_set = 2 (scheduled set), box only")
+    assert np.all(np.isfinite(r.theta)) and np.all(np.isfinite(r.delta))
     assert ok
     assert dmax <= DMAX
 

@@ -22,10 +22,15 @@
 //! With `gains` = 1 (manual) they are copied from `kp_manual`, `kd_manual`, `kappa_manual_i`,
 //! `kappa_sampled_manual_1` (tunable) instead, and no design runs.
 //!
-//! Two gain sets, selected by the Integer parameter `gain_set`: 0 (default), the **sampled**
+//! Three gain sets, selected by the Integer parameter `gain_set`: 0 (default), the **sampled**
 //! set κ(y) = κ1·y; 1, the **paper** κ1..κ10 (up to 1e98), which need continuous time: with Δc
 //! held over a step the loop blows up, κ(y) is about 1e96 already at |y| = 1 and overflows beyond
-//! |y| ≈ 1e21 — a non-finite Δc is refused (fmi2Error) rather than returned.
+//! |y| ≈ 1e21 — a non-finite Δc is refused (fmi2Error) rather than returned; 2, the **scheduled
+//! sampled** set Δc = −κ1·(Δ − v*(z)) = −κ1·β*(z)·y ([`design_scheduled`]: a named departure
+//! from Eq 54's memory-less κ(y); its held inner loop does not depend on z, so κ1 may be about
+//! 124 times larger, safe from any attitude error — fast for fast actuators: τa ∈ [0.05, 0.15] s
+//! at 10 ms, κ1 = 8.03 against 0.065). `sampled_rule` records which of 0 / 2 the sampled set in
+//! effect was designed for; changing `gain_set` between them re-designs at the next evaluation.
 //!
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -269,11 +274,12 @@ lv_fmi2::variables! {
         .unit("s")
         .variability(Variability::Tunable),
         kappa_sampled_1: f64 = 24 => calculated(format!(
-            "κ1 of the sampled set in effect (gain_set = 0): gains = 0: κ1 = min over the box of the worst spectral \
-             radius of the linearised held loop, capped at margin·coth(h/(2τ̲a))/B̄ (margin {SAMPLED_MARGIN}; \
-             lv-reference design::sampled), designed at the first fmi2DoStep for its step (before it: for \
-             h = {H_PROVISIONAL} s; default box at 10 ms: {:.5}, worst spectral radius {:.6}); gains = 1: \
-             kappa_sampled_manual_1",
+            "κ1 of the sampled set in effect (gain_set = 0 or 2): gains = 0: κ1 = min over the box of the worst \
+             spectral radius of the linearised held loop, capped at margin·coth(h/(2τ̲a))/B̄ (margin \
+             {SAMPLED_MARGIN}; B̄ = (1 + theta_err_max² + 0.5²)² for gain_set = 0, 1 for the scheduled set \
+             gain_set = 2; lv-reference design::sampled), designed at the first fmi2DoStep for its step (before it: \
+             for h = {H_PROVISIONAL} s; default box at 10 ms, gain_set = 0: {:.5}, worst spectral radius {:.6}); \
+             gains = 1: kappa_sampled_manual_1",
             s.kappa_1, s.spectral_radius_z0
         ))
         .variability(Variability::Tunable),
@@ -362,8 +368,11 @@ pub fn documentation_html() -> String {
         0.8·coth(h/(2τ̲a))/B̄ (stable inner loop in the whole set) and otherwise chosen to minimise the worst \
         spectral radius of the linearised held loop over the (G, τa) box. Near z = 0 the held Δ only reaches \
         κ1/(1 + κ1) of v*, so a fast actuator with a long step (h/τ̲a large) gives a safe but slow loop: for \
-        τa ∈ [0.05, 0.15] s at h = 10 ms κ1 = 0.065 and the loop needs minutes; use h ≤ 1 ms there, or a smaller \
-        <code>theta_err_max</code>. Supported: τa in [0.02, 5] s, G in [0.1, 20] s⁻², h in [1e-4, 0.05] s. \
+        τa ∈ [0.05, 0.15] s at h = 10 ms κ1 = 0.065 and the loop needs minutes. <code>gain_set</code> = 2, the \
+        <b>scheduled</b> sampled set Δc = −κ1·(Δ − v*(z)) = −κ1·β*(z)·y (a departure from Eq 54: the gain depends \
+        on z, not only on y), has an inner multiplier e^(−h/τa) − (1 − e^(−h/τa))·κ1 independent of z: κ1 up to \
+        0.8·coth(h/(2τ̲a)) is safe from any attitude error (8.03 on that box at 10 ms: every corner converges \
+        within 21 s). Supported: τa in [0.02, 5] s, G in [0.1, 20] s⁻², h in [1e-4, 0.05] s. \
         <code>gain_set</code> = 1 uses κ1..κ10 (up to 1e98 for the paper's box), which only work in continuous \
         time (a stiff solver on the coupled system): under a sample-and-hold master they blow up, and κ(y) \
         overflows to infinity beyond |y| ≈ 1e21 — a non-finite Δc is refused (fmi2Error with the value of y).</p>\

@@ -32,9 +32,39 @@
 //! at 10 ms and 1 ms; the fast box τa ∈ [0.05, 0.15] s, G ∈ [1.5, 3.5] s⁻² at 1 ms, but
 //! **not at 10 ms** (κ̄ = 0.081: the loop is safe but needs minutes).
 //!
+//! # The scheduled sampled set ([`design_scheduled`]) — a named departure
+//! **Departure from Eq 54 for the sampled set** (not for the paper's κ, which stay as printed):
+//! κ(y, z) = κ1·β*(z)·y, i.e. Δc = −κ1·(Δ − v*(z)) ([`BacksteppingLaw::delta_c_scheduled`];
+//! the FMU's `gain_set` = 2). The gain now depends on z as well as on y, so it is no longer
+//! the memory-less κ(y) of Proposition 2, and the proof of section 4 does not cover it. Its held
+//! inner multiplier a − (1 − a)·κ1 does not depend on z: B̄ = 1, κ̄ = coth(h/(2τ̲a)), and κ1 up
+//! to margin·κ̄ is safe for every attitude error — about 1/B̄ = 124 times the memory-less cap.
+//! The linearisation at z = 0 is the same (β*(0) = 1), so κ1 comes from the same search.
+//! Measured (margin 0.8, Eq 59 gains on the box, 9 × 9 grid):
+//!
+//! | box | h | memory-less κ1, worst ρ | scheduled κ1, worst ρ |
+//! |---|---|---|---|
+//! | paper (G 1.13-4.05, τa 2.25-2.75 s) | 10 ms | 2.9116, 0.996692 | 360.00, 0.995016 |
+//! | paper | 1 ms | 29.115, 0.999501 | 3600.0, 0.999500 |
+//! | fast (G 1.5-3.5, τa 0.05-0.15 s) | 10 ms | 0.064917, 0.999678 | 8.0266, 0.995016 |
+//! | fast | 1 ms | 0.64703, 0.999780 | 80.003, 0.999447 |
+//!
+//! In every case ρ still falls at the cap (κ1 = margin·κ̄; the z = 0 loop itself turns unstable
+//! at κ̄, gain margin 1/margin = 1.25). The steady-state fraction κ1/(1 + κ1) of v* that the held
+//! Δ reaches scales the effective PD gains of the outer loop near z = 0: on the fast box at 10 ms
+//! (κ1 = 8.03, fraction 0.889) the worst decay rate is −ln(ρ)/h = 0.4999/s, which is the slowest
+//! pole of the continuous PD loop Θ̈ = −G·0.889·(kp Θ̃ + kd Q) at G̲ (0.498/s); with Δ = v*
+//! exactly the PD loop's slowest pole over the box is 0.556/s (at Ḡ): the fraction costs about
+//! 10 % of the decay rate there, and nothing where κ1 is large (paper box: κ1 = 360). The design
+//! does not compensate it (it is inside the ρ it minimises); through the FMUs every corner and
+//! 50 random points of both boxes converge within 60 s at 10 ms and 1 ms with it
+//! (`fmu-tests/tests/design_box.rs`).
+//!
 //! Supported domain ([`check_domain`]): τa in [0.02, 5] s, G in [0.1, 20] s⁻², h in
 //! [1e-4, 0.05] s.
 
+#[allow(unused_imports)] // for the documentation links
+use crate::autopilot::BacksteppingLaw;
 use nalgebra::{Matrix3, Matrix4, RowVector3, Vector3};
 use serde::Serialize;
 
