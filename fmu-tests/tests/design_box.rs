@@ -11,6 +11,10 @@
 //! then reaches only κ1/(1 + κ1) ≈ 6 % of v* near the origin and the loop needs minutes (the
 //! design's own estimate: 250 s). That case is tested for what is true: safe (no NaN, |Δ| ≤ Δ̄
 //! after 1 s) but not converged in 60 s; converged in 600 s.
+//!
+//! The scheduled sampled set (`gain_set` = 2, Δc = −κ1·(Δ − v*(z)), a named departure from
+//! Eq 54; `lv_reference::design::sampled::design_scheduled`) meets the requirement on both
+//! boxes at both steps, the fast box at 10 ms included (κ1 = 8.03 instead of 0.065).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmu_tests::glue::*;
@@ -233,4 +237,32 @@ fn scheduled_sampled_set_meets_the_requirement_on_both_boxes_at_both_steps() {
         assert_eq!(t.converged, t.n, "{}", t.label);
         assert!(t.rho < 1.0 && t.kappa_1 > 0.0, "{}", t.label);
     }
+}
+
+/// `gain_set` is tunable: switching between 0 and 2 after a step re-designs the sampled set for
+/// the step in effect (`sampled_rule` follows), at the next evaluation of the outputs.
+#[test]
+fn switching_between_the_sampled_sets_re_designs() {
+    use lv_reference::design::pd::{design_pd, PdSpecs};
+    use lv_reference::design::sampled::{design_sampled, design_scheduled};
+    let (g, tau) = FAST;
+    let pd = design_pd(&PdSpecs::case_study(), g);
+    let (memoryless, scheduled) =
+        (design_sampled(pd.kp, pd.kd, g, tau, 0.01, 0.8), design_scheduled(pd.kp, pd.kd, g, tau, 0.01, 0.8));
+    let bs = Fmu::<BacksteppingFmu>::new();
+    for (n, x) in [("G_min", g.lo), ("G_max", g.hi), ("tau_a_min", tau.lo), ("tau_a_max", tau.hi)] {
+        bs.set_ok(n, x);
+    }
+    bs.init(0.0, Some(1.0));
+    assert_eq!(bs.step(0.0, 0.01), OK);
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (memoryless.kappa_1, 0));
+    assert_eq!(bs.set_int("gain_set", 2), OK);
+    bs.set_ok("theta", 1.0);
+    assert!(bs.real("delta_c").is_finite());
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (scheduled.kappa_1, 2));
+    assert_eq!(bs.real("h_design"), 0.01);
+    assert_eq!(bs.step(0.01, 0.01), OK);
+    assert_eq!(bs.set_int("gain_set", 0), OK);
+    assert_eq!(bs.step(0.02, 0.01), OK);
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (memoryless.kappa_1, 0));
 }
