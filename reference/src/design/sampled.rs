@@ -30,11 +30,12 @@
 //! ln(π/1e-3)/rate with rate = −ln(ρ)/h: about the time to bring Θ̃ from π to 1e-3 rad.
 //! Measured (nonlinear loop, tests): the paper's box converges from every corner within 60 s
 //! at 10 ms and 1 ms; the fast box τa ∈ [0.05, 0.15] s, G ∈ [1.5, 3.5] s⁻² at 1 ms, but
-//! **not at 10 ms** (κ̄ = 0.081: the loop is safe but needs minutes).
+//! **not at 10 ms** (κ̄ = 0.081: the loop is safe but needs minutes) — the scheduled set below does.
 //!
 //! # The scheduled sampled set ([`design_scheduled`]) — a named departure
 //! **Departure from Eq 54 for the sampled set** (not for the paper's κ, which stay as printed):
-//! κ(y, z) = κ1·β*(z)·y, i.e. Δc = −κ1·(Δ − v*(z)) ([`BacksteppingLaw::delta_c_scheduled`];
+//! κ(y, z) = κ1·β*(z)·y, i.e. Δc = −κ1·(Δ − v*(z))
+//! ([`BacksteppingLaw::delta_c_scheduled`](crate::autopilot::BacksteppingLaw::delta_c_scheduled);
 //! the FMU's `gain_set` = 2). The gain now depends on z as well as on y, so it is no longer
 //! the memory-less κ(y) of Proposition 2, and the proof of section 4 does not cover it. Its held
 //! inner multiplier a − (1 − a)·κ1 does not depend on z: B̄ = 1, κ̄ = coth(h/(2τ̲a)), and κ1 up
@@ -63,8 +64,6 @@
 //! Supported domain ([`check_domain`]): τa in [0.02, 5] s, G in [0.1, 20] s⁻², h in
 //! [1e-4, 0.05] s.
 
-#[allow(unused_imports)] // for the documentation links
-use crate::autopilot::BacksteppingLaw;
 use nalgebra::{Matrix3, Matrix4, RowVector3, Vector3};
 use serde::Serialize;
 
