@@ -679,7 +679,13 @@ mod tests {
         let v = Values::start(model_info());
         let refuse = |vr, x| BacksteppingFmu::default().check_set(vr, x, &v).map_err(|e| e.to_string()).err();
         let e = refuse(vr::GAIN_SET, 0.5).unwrap_or_default();
-        assert_eq!(e, "parameter `gain_set` = 0.5 is not allowed: expected 0 (sampled set) or 1 (paper kappa)");
+        assert_eq!(
+            e,
+            "parameter `gain_set` = 0.5 is not allowed: expected 0 (sampled set), 1 (paper kappa) or 2 (scheduled \
+             sampled set)"
+        );
+        assert!(refuse(vr::GAIN_SET, 3.0).is_some());
+        assert_eq!(refuse(vr::GAIN_SET, 2.0), None);
         let e = refuse(vr::KAPPA_MANUAL_1 + 2, -1.0).unwrap_or_default();
         assert_eq!(e, "parameter `kappa_manual_3` = -1 is not allowed: expected kappa_manual_3 >= 0");
         let e = refuse(vr::KAPPA_SAMPLED_MANUAL_1, 0.0).unwrap_or_default();
