@@ -222,8 +222,8 @@ fn bad_parameters_are_refused_naming_the_variable() {
     f.assert_error(&["kappa_sampled_manual_1", "> 0"]);
     assert_eq!(f.set("delta_max", 0.0), ERROR);
     f.assert_error(&["delta_max", "pi/2"]);
-    assert_eq!(f.set_int("gain_set", 2), ERROR);
-    f.assert_error(&["gain_set", "[0, 1]"]);
+    assert_eq!(f.set_int("gain_set", 3), ERROR);
+    f.assert_error(&["gain_set", "[0, 2]"]);
     assert_eq!(f.set_int("gains", 2), ERROR);
     f.assert_error(&["gains", "[0, 1]"]);
     assert_eq!(f.set("delta", f64::INFINITY), ERROR);
