@@ -300,7 +300,7 @@ lv_fmi2::variables! {
         )
         .unit("s")
         .variability(Variability::Tunable),
-        sampled_rule: i32 = 92 => calculated(
+        sampled_rule: i32 = 93 => calculated(
             "The gain_set kappa_sampled_1, h_design, rho_sampled were designed for: 0 (memory-less sampled set) or 2 \
              (scheduled sampled set); a change of gain_set between 0 and 2 re-designs at the next evaluation; 0 with \
              gains = 1",
