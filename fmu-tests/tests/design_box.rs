@@ -11,6 +11,10 @@
 //! then reaches only κ1/(1 + κ1) ≈ 6 % of v* near the origin and the loop needs minutes (the
 //! design's own estimate: 250 s). That case is tested for what is true: safe (no NaN, |Δ| ≤ Δ̄
 //! after 1 s) but not converged in 60 s; converged in 600 s.
+//!
+//! The scheduled sampled set (`gain_set` = 2, Δc = −κ1·(Δ − v*(z)), a named departure from
+//! Eq 54; `lv_reference::design::sampled::design_scheduled`) meets the requirement on both
+//! boxes at both steps, the fast box at 10 ms included (κ1 = 8.03 instead of 0.065).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmu_tests::glue::*;
@@ -45,7 +49,7 @@ struct Outcome {
 }
 
 /// Plant FMU (constant G, τa) + backstepping FMU with the box set, from (θ0, q0), Θc = 0.
-fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64) -> Outcome {
+fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64, gain_set: i32) -> Outcome {
     let plant = Fmu::<PlantFmu>::new();
     let bs = Fmu::<BacksteppingFmu>::new();
     let x0 = PlantState { theta: c.theta0, q: c.q0, ..Default::default() };
@@ -55,6 +59,7 @@ fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64) -> Outco
     for (n, x) in [("G_min", g_box.lo), ("G_max", g_box.hi), ("tau_a_min", tau_box.lo), ("tau_a_max", tau_box.hi)] {
         bs.set_ok(n, x);
     }
+    assert_eq!(bs.set_int("gain_set", gain_set), OK);
     plant.init(0.0, Some(t_end));
     bs.init(0.0, Some(t_end));
     let steps = (t_end / h).round() as usize;
@@ -95,6 +100,7 @@ fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64) -> Outco
             kappa_1 = bs.real("kappa_sampled_1");
             rho = bs.real("rho_sampled");
             assert_eq!(bs.real("h_design"), h);
+            assert_eq!(bs.int("sampled_rule"), gain_set);
         }
         t = (k + 1) as f64 * h;
     }
@@ -135,10 +141,10 @@ struct Tally {
     failures: Vec<(Case, Outcome)>,
 }
 
-fn run_box(label: &str, g: Interval, tau: Interval, h: f64) -> Tally {
+fn run_box(label: &str, g: Interval, tau: Interval, h: f64, gain_set: i32) -> Tally {
     let cs = cases(g, tau, 9);
     let mut t = Tally {
-        label: format!("{label}, h = {h} s"),
+        label: format!("{label}, h = {h} s, gain_set = {gain_set}"),
         n: cs.len(),
         converged: 0,
         worst_settling: 0.0,
@@ -149,7 +155,7 @@ fn run_box(label: &str, g: Interval, tau: Interval, h: f64) -> Tally {
         failures: Vec::new(),
     };
     for c in cs {
-        let o = fly(g, tau, c, h, 60.0);
+        let o = fly(g, tau, c, h, 60.0, gain_set);
         t.kappa_1 = o.kappa_1;
         t.rho = o.rho;
         t.converged += o.converged as usize;
@@ -182,7 +188,7 @@ const FAST: (Interval, Interval) = (Interval::new(1.5, 3.5), Interval::new(0.05,
 fn designed_sampled_set_is_safe_and_fast_on_the_paper_box_and_the_fast_box() {
     let jobs = [("paper box", PAPER, 0.01), ("paper box", PAPER, 0.001), ("fast box", FAST, 0.001)];
     let tallies: Vec<Tally> = std::thread::scope(|s| {
-        let hs: Vec<_> = jobs.iter().map(|(l, b, h)| s.spawn(move || run_box(l, b.0, b.1, *h))).collect();
+        let hs: Vec<_> = jobs.iter().map(|(l, b, h)| s.spawn(move || run_box(l, b.0, b.1, *h, 0))).collect();
         hs.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for t in &tallies {
@@ -196,7 +202,7 @@ fn designed_sampled_set_is_safe_and_fast_on_the_paper_box_and_the_fast_box() {
 #[test]
 fn fast_box_at_10_ms_is_safe_but_slow() {
     let (g, tau) = FAST;
-    let t = run_box("fast box", g, tau, 0.01);
+    let t = run_box("fast box", g, tau, 0.01, 0);
     // Safe everywhere: no NaN, |Δ| ≤ Δ̄ after the first second.
     assert_eq!(t.nan, 0, "{:?}", t.failures);
     assert!(t.max_delta <= DELTA_MAX, "max |Δ| after 1 s = {} deg", t.max_delta.to_degrees());
@@ -208,9 +214,55 @@ fn fast_box_at_10_ms_is_safe_but_slow() {
     // It does converge, given ten times longer (the worst corners).
     let mut worst = 0.0f64;
     for c in cases(g, tau, 9).into_iter().take(16) {
-        let o = fly(g, tau, c, 0.01, 600.0);
+        let o = fly(g, tau, c, 0.01, 600.0, 0);
         assert!(o.converged && !o.nan, "{c:?}: {o:?}");
         worst = worst.max(o.settling);
     }
     println!("fast box, h = 0.01 s, corners over 600 s: all converged, worst settling {worst:.1} s");
+}
+
+/// The scheduled sampled set (gain_set = 2, Δc = −κ1·(Δ − v*(z))): the requirement holds on both
+/// boxes at both steps, the fast box at 10 ms included.
+#[test]
+fn scheduled_sampled_set_meets_the_requirement_on_both_boxes_at_both_steps() {
+    let jobs =
+        [("paper box", PAPER, 0.01), ("paper box", PAPER, 0.001), ("fast box", FAST, 0.01), ("fast box", FAST, 0.001)];
+    let tallies: Vec<Tally> = std::thread::scope(|s| {
+        let hs: Vec<_> = jobs.iter().map(|(l, b, h)| s.spawn(move || run_box(l, b.0, b.1, *h, 2))).collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for t in &tallies {
+        assert_eq!(t.n, 66);
+        assert!(t.failures.is_empty(), "{}: {:?}", t.label, t.failures);
+        assert_eq!(t.converged, t.n, "{}", t.label);
+        assert!(t.rho < 1.0 && t.kappa_1 > 0.0, "{}", t.label);
+    }
+}
+
+/// `gain_set` is tunable: switching between 0 and 2 after a step re-designs the sampled set for
+/// the step in effect (`sampled_rule` follows), at the next evaluation of the outputs.
+#[test]
+fn switching_between_the_sampled_sets_re_designs() {
+    use lv_reference::design::pd::{design_pd, PdSpecs};
+    use lv_reference::design::sampled::{design_sampled, design_scheduled};
+    let (g, tau) = FAST;
+    let pd = design_pd(&PdSpecs::case_study(), g);
+    let (memoryless, scheduled) =
+        (design_sampled(pd.kp, pd.kd, g, tau, 0.01, 0.8), design_scheduled(pd.kp, pd.kd, g, tau, 0.01, 0.8));
+    let bs = Fmu::<BacksteppingFmu>::new();
+    for (n, x) in [("G_min", g.lo), ("G_max", g.hi), ("tau_a_min", tau.lo), ("tau_a_max", tau.hi)] {
+        bs.set_ok(n, x);
+    }
+    bs.init(0.0, Some(1.0));
+    assert_eq!(bs.step(0.0, 0.01), OK);
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (memoryless.kappa_1, 0));
+    assert_eq!(bs.set_int("gain_set", 2), OK);
+    bs.set_ok("theta", 1.0);
+    assert!(bs.real("delta_c").is_finite());
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (scheduled.kappa_1, 2));
+    assert_eq!(bs.real("h_design"), 0.01);
+    assert_eq!(bs.step(0.01, 0.01), OK);
+    assert_eq!(bs.set_int("gain_set", 0), OK);
+    assert_eq!(bs.step(0.02, 0.01), OK);
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (memoryless.kappa_1, 0));
 }
