@@ -15,13 +15,14 @@
 
 use anyhow::{anyhow, bail, ensure, Context, Result};
 use lv_fmus::{Fmu, Role};
-use lv_reference::autopilot::{Autopilot, Measurement};
-use lv_reference::case_study::{GainSet, Gains};
+use lv_reference::autopilot::{Autopilot, BacksteppingLaw, Measurement};
+use lv_reference::case_study::Gains;
 use lv_reference::design::Variant;
 use lv_reference::guidance::PitchProgram;
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
 use lv_reference::params::VehicleData;
 use lv_reference::plant::{Plant, PlantState, IDELTA, IQ, ITHETA};
+use lv_reference::scenario::AutopilotKind;
 use lv_reference::sim::{HeldAutopilot, HeldPlant};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -66,6 +67,41 @@ fn start(fmu: &Fmu, name: &str) -> Result<f64> {
         .ok_or_else(|| anyhow!("{}: no start value for `{name}`", fmu.id))
 }
 
+/// The autopilot an FMU flies with its defaults: `gains` = 0 (designed), so Eq 59 on its default
+/// box (exact, not rounded as the case study's 0.43, 0.99) and, for backstepping with `gain_set`
+/// 0, the sampled set designed for the communication step [`STEP`] — computed here with
+/// lv-reference's design functions from the table's start values of the design parameters.
+fn designed_autopilot(fmu: &Fmu, kind: AutopilotKind, gains: &Gains) -> Result<Box<dyn Autopilot>> {
+    use lv_reference::autopilot::{Backstepping, Pd};
+    use lv_reference::design::pd::{design_pd, PdSpecs};
+    use lv_reference::design::sampled::design_sampled_for;
+    use lv_reference::params::Interval;
+    if kind == AutopilotKind::AdaptivePd {
+        return Ok(gains.autopilot(kind));
+    }
+    ensure!(start(fmu, "gains")? == 0.0, "{}: the cross-check expects designed gains (gains = 0) by default", fmu.id);
+    let specs = PdSpecs { zeta_min: start(fmu, "zeta_min")?, omega_min: start(fmu, "omega_min")? };
+    let g = Interval::new(start(fmu, "G_min")?, start(fmu, "G_max")?);
+    let pd = design_pd(&specs, g);
+    if kind == AutopilotKind::Pd {
+        return Ok(Box::new(Pd { kp: pd.kp, kd: pd.kd }));
+    }
+    ensure!(start(fmu, "gain_set")? == 0.0, "{}: the cross-check expects gain_set = 0 by default", fmu.id);
+    let tau = Interval::new(start(fmu, "tau_a_min")?, start(fmu, "tau_a_max")?);
+    let delta_max = start(fmu, "delta_max")?;
+    let sampled = design_sampled_for(
+        pd.kp,
+        pd.kd,
+        g,
+        tau,
+        STEP,
+        lv_fmus::lv_backstepping::SAMPLED_MARGIN,
+        start(fmu, "theta_err_max")?,
+    );
+    let law = BacksteppingLaw { kp: pd.kp, kd: pd.kd, kappa: sampled.kappa, delta_max };
+    Ok(Box::new(Backstepping { law }))
+}
+
 /// Reference outputs (columns, rows) of one FMU with its defaults and the input signals.
 fn reference(fmu: &Fmu, inputs: &[&'static str]) -> Result<(Vec<&'static str>, Vec<Vec<f64>>)> {
     let ts = times();
@@ -105,15 +141,7 @@ fn reference(fmu: &Fmu, inputs: &[&'static str]) -> Result<(Vec<&'static str>, V
             Ok((vec!["time", "theta", "q", "delta"], rows))
         }
         Role::Autopilot(kind) => {
-            let gain_set = if kind == lv_reference::scenario::AutopilotKind::Backstepping {
-                match start(fmu, "gain_set")? as i32 {
-                    0 => GainSet::Sampled,
-                    _ => GainSet::Paper,
-                }
-            } else {
-                GainSet::Paper
-            };
-            let ap: Box<dyn Autopilot> = gains.autopilot_with(kind, gain_set);
+            let ap = designed_autopilot(fmu, kind, &gains)?;
             let m = |t: f64| Measurement {
                 t,
                 theta: input_signal("theta", t).unwrap_or(0.0),
