@@ -36,14 +36,11 @@ const MAX_CALLS: usize = 40;
 const MAX_CALL: Duration = Duration::from_secs(1);
 
 /// SplitMix64.
-struct Rng(u64);
+/// The sequence of the seeded SplitMix64 sampler of lv-reference (the same numbers as before).
+struct Rng(lv_reference::rng::Sampler);
 impl Rng {
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     fn below(&mut self, n: usize) -> usize {
         (self.next() % n as u64) as usize
@@ -656,7 +653,7 @@ impl<'a> Fuzz<'a> {
 fn run(api: &dyn Api, sequences: u64, seed: u64) -> Stats {
     let mut fz = Fuzz {
         api,
-        rng: Rng(seed),
+        rng: Rng(lv_reference::rng::Sampler::new(seed)),
         inst: None,
         interface: Interface::CoSimulation,
         states: vec![],

@@ -89,14 +89,11 @@ const MAX_ALLOC: usize = 4 << 20;
 
 // ---------------------------------------------------------------------------------------------
 
-struct Rng(u64);
+/// The sequence of the seeded SplitMix64 sampler of lv-reference (the same numbers as before).
+struct Rng(lv_reference::rng::Sampler);
 impl Rng {
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     fn below(&mut self, n: usize) -> usize {
         (self.next() % n.max(1) as u64) as usize
@@ -486,7 +483,7 @@ fn fuzz_of<M: Model>(fmu: &lv_fmus::Fmu, all: &[Vec<Vec<u8>>], n: usize, rng: &m
 #[test]
 fn deserialize_refuses_corrupt_blobs_without_crash_or_huge_allocation() {
     let n = env("LVFMU_FUZZ_BLOBS", 100_000) as usize;
-    let mut rng = Rng(env("LVFMU_FUZZ_SEED", 1));
+    let mut rng = Rng(lv_reference::rng::Sampler::new(env("LVFMU_FUZZ_SEED", 1)));
     let all = for_each_fmu!(seeds_of);
 
     MAX_SINGLE.store(0, Relaxed);
