@@ -10,10 +10,14 @@ use crate::nonlin::sat;
 use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
 
 mod convergence;
+mod pitch_loop_w;
 mod trajectory;
 mod wform;
 
 pub use convergence::{summarize, Convergence, RunSummary};
+pub use pitch_loop_w::{
+    simulate_w, ThetaCommand, WClosedLoop, WPartials, WPoint, IWD, K_THETA_C, K_THETA_C_DOT, N_KNOWN,
+};
 pub use trajectory::{Column, Record, Row, Trajectory, COLUMNS, N_COLUMNS};
 pub use wform::{simulate_pitch_w, WPitchLoop};
 
