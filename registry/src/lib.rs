@@ -25,7 +25,7 @@ use lv_reference::scenario::Run;
 /// "<modelIdentifier>", "<cargo package>", <crate>::<Model type>, <Role>, <parameters of a run>;
 /// ```
 ///
-/// The role is `Plant`, `Autopilot(<AutopilotKind variant>)` or `Guidance`; the parameters are what the
+/// The role is `Plant`, `Autopilot(<AutopilotKind variant>)`, `Guidance` or `ClosedLoop`; the parameters are what the
 /// co-simulation master sets in initialization mode for a case-study [`Run`] (a closure
 /// `|run, gains, gain_set| -> Vec<(name, value)>`). The order is the build order and the order
 /// of [`FMUS`] and [`for_each_fmu!`].
@@ -61,6 +61,9 @@ macro_rules! fmu_list {
                 |_, _, _| Vec::new();
             "lv_guidance", "lv-guidance-fmu", lv_guidance::GuidanceFmu, Guidance,
                 |run, _, _| lv_guidance::parameters_for(&run.command);
+            // Plant + actuator + backstepping (paper κ) in one FMU: not part of the master's loops.
+            "lv_pitch_loop", "lv-pitch-loop-fmu", lv_pitch_loop::PitchLoopFmu, ClosedLoop,
+                |run, _, _| lv_pitch_loop::parameters_for(&run.plant, &run.x0);
         }
     };
 }
@@ -90,22 +93,27 @@ pub enum Role {
     Autopilot(AutopilotKind),
     /// The guidance command: no inputs; outputs `theta_c`, `theta_c_dot` (at most one).
     Guidance,
+    /// A whole closed loop in one FMU (plant + actuator + autopilot): input `theta_c` (and
+    /// `theta_c_dot`), the plant's outputs. Built, validated and tested like the others; the
+    /// co-simulation master, the case study and the SSP writer do not use it.
+    ClosedLoop,
 }
 
 impl Role {
-    /// `plant`, `autopilot` or `guidance`.
+    /// `plant`, `autopilot`, `guidance` or `closed-loop`.
     pub fn name(&self) -> &'static str {
         match self {
             Role::Plant => "plant",
             Role::Autopilot(_) => "autopilot",
             Role::Guidance => "guidance",
+            Role::ClosedLoop => "closed-loop",
         }
     }
 
     /// The autopilot kind, for an autopilot.
     pub fn autopilot(&self) -> Option<AutopilotKind> {
         match self {
-            Role::Plant | Role::Guidance => None,
+            Role::Plant | Role::Guidance | Role::ClosedLoop => None,
             Role::Autopilot(k) => Some(*k),
         }
     }
@@ -181,6 +189,7 @@ const PLANT: usize = {
                     j += 1;
                 }
             }
+            Role::ClosedLoop => {}
             Role::Autopilot(k) => {
                 let mut j = i + 1;
                 while j < LIST.len() {
@@ -230,6 +239,11 @@ pub fn autopilot(kind: AutopilotKind) -> Option<&'static Fmu> {
 /// The guidance FMU, if one is registered.
 pub fn guidance() -> Option<&'static Fmu> {
     FMUS.iter().find(|f| f.role == Role::Guidance)
+}
+
+/// The closed-loop FMUs (role [`Role::ClosedLoop`]).
+pub fn closed_loops() -> impl Iterator<Item = &'static Fmu> {
+    FMUS.iter().filter(|f| f.role == Role::ClosedLoop)
 }
 
 /// The FMU with this model identifier.
@@ -309,5 +323,7 @@ mod tests {
         assert!(by_id("lv_nothing").is_none());
         let g = guidance().unwrap_or_else(|| panic!("no guidance FMU"));
         assert_eq!((g.id, g.role.name(), g.role.autopilot()), ("lv_guidance", "guidance", None));
+        let c = closed_loops().next().unwrap_or_else(|| panic!("no closed-loop FMU"));
+        assert_eq!((c.id, c.role.name(), c.role.autopilot()), ("lv_pitch_loop", "closed-loop", None));
     }
 }

@@ -39,6 +39,7 @@ fn input_signal(name: &str, t: f64) -> Option<f64> {
         "q" => 0.015 * (0.3 * t).cos(),
         "delta" => 0.01 * (0.2 * t).sin(),
         "theta_c" => 0.2,
+        "theta_c_dot" => 0.0,
         _ => return None,
     })
 }
@@ -165,6 +166,34 @@ fn reference(fmu: &Fmu, inputs: &[&'static str]) -> Result<(Vec<&'static str>, V
                 }
             }
             Ok((vec!["time", "delta_c"], rows))
+        }
+        Role::ClosedLoop => {
+            // lv_pitch_loop with its defaults (the paper's gains, the section-5 plant) and the
+            // constant command: the Δ-form closed loop of the case study (ClosedLoop +
+            // Backstepping; the FMU integrates the w form), Radau IIA at rtol 1e-12.
+            use lv_reference::autopilot::Backstepping;
+            use lv_reference::guidance::Command;
+            use lv_reference::integrate::Radau5;
+            use lv_reference::sim::{simulate, ClosedLoop, Column};
+            ensure!(start(fmu, "gains")? == 1.0, "{}: the cross-check expects the paper's gains by default", fmu.id);
+            let v = VehicleData::case_study();
+            let plant = Plant::time_varying(v.thrust_nominal, v.tau_nominal);
+            let x0 = PlantState::default();
+            for (n, x) in lv_fmus::lv_pitch_loop::parameters_for(&plant, &x0) {
+                let s = start(fmu, n)?;
+                ensure!(s == x, "{}: default `{n}` = {s}, the reference plant has {x}", fmu.id);
+            }
+            let bs = Backstepping { law: gains.backstepping_law() };
+            let command = Command::Constant(input_signal("theta_c", 0.0).unwrap_or(0.0));
+            let lp = ClosedLoop { plant, autopilot: &bs, command };
+            let tight = Tolerances { rtol: 1e-12, atol: 1e-15, ..Tolerances::default() };
+            let traj = simulate(&lp, &x0, STOP, STEP, &mut Radau5::new(tight));
+            if let Some(e) = traj.error {
+                bail!("reference closed loop: {e}");
+            }
+            let rows =
+                traj.rows.iter().map(|r| vec![r[Column::Time], r[Column::Theta], r[Column::Q], r[Column::Delta]]);
+            Ok((vec!["time", "theta", "q", "delta"], rows.collect()))
         }
         Role::Guidance => {
             let p = PitchProgram::default();

@@ -139,6 +139,52 @@ impl WClosedLoop<'_> {
         o
     }
 
+    /// The start on the slow manifold: `x` with w replaced by the root of w' = 0 at fixed
+    /// (t, U, W, Q, Θ) — the end of the initial boundary layer, in which an off-manifold Δ0 (e.g.
+    /// Δ0 = 0 at a large attitude error) reaches v*(z) within about τa/(κ1 β*⁻¹) ≈ 1e-12 s while
+    /// Θ and Q move by less than |Q|·1e-12. With the paper's κ the layer's own rates (up to 1e110
+    /// rad/s at Δ0 = 0, Θ̃0 = 180 deg) are beyond what an importer's error-controlled solver
+    /// can start from; on the manifold they are those of the slow loop. w' is strictly
+    /// decreasing in w (the −κ′(y)·β*⁻¹/τa term dominates), so the root is bracketed from w = 0
+    /// and found by bisection to the last bit.
+    pub fn slow_start(&self, t: f64, x: &[f64; N_PLANT]) -> [f64; N_PLANT] {
+        let f = |w: f64| {
+            let mut xs = *x;
+            xs[IWD] = w;
+            self.eval(t, &xs).dx[IWD]
+        };
+        let f0 = f(0.0);
+        if f0 == 0.0 || !f0.is_finite() {
+            return {
+                let mut o = *x;
+                o[IWD] = 0.0;
+                o
+            };
+        }
+        // The root has the sign of w'(0); expand the bracket until w' changes sign.
+        let dir = f0.signum();
+        let (mut lo, mut hi) = (0.0f64, dir * 1e-16);
+        while f(hi).signum() == dir && hi.abs() < 1.0 {
+            lo = hi;
+            hi *= 2.0;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid == lo || mid == hi {
+                break;
+            }
+            let fm = f(mid);
+            if !fm.is_finite() || fm.signum() != dir {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let mut o = *x;
+        o[IWD] = if f(lo).abs() <= f(hi).abs() { lo } else { hi };
+        o
+    }
+
     /// Every quantity of the loop at (t, x).
     pub fn eval(&self, t: f64, x: &[f64]) -> WPoint {
         let (p, l) = (&self.plant, self.law);
@@ -444,6 +490,32 @@ mod tests {
         println!("steps, Jacobians, LU: w form {work_w:?}, Δ form {work_d:?}");
         assert!(max_theta < 1e-8 && max_delta < 1e-8, "{max_theta} {max_delta}");
         assert!(max_uw < 1e-6, "{max_uw}");
+    }
+
+    /// The slow start: w' = 0 there, and the run from it matches the run that crosses the
+    /// initial layer (Δ0 = 0 at the stiff corner) to 1e-11 rad.
+    #[test]
+    fn slow_start_is_the_end_of_the_initial_layer() {
+        let law = law();
+        let plant = Plant::constant_g(1.13, 2.75);
+        let lp = WClosedLoop { plant, law: &law, command: ThetaCommand::Guidance(Command::Constant(0.0)) };
+        let x0 = PlantState { theta: PI, q: 0.1, ..PlantState::default() };
+        let exact = lp.to_w(0.0, &x0.to_array());
+        let slow = lp.slow_start(0.0, &exact);
+        assert!(exact[IWD] > 0.1 && slow[IWD].abs() < 1e-9, "{exact:?} {slow:?}");
+        let d = lp.eval(0.0, &slow).dx[IWD];
+        assert!(d.abs() < 1e-3, "w' = {d} at the slow start");
+        let tol = Tolerances { rtol: 1e-11, atol: 1e-15, ..Tolerances::default() };
+        let (mut xa, mut xb, mut ta, mut tb) = (exact, slow, 0.0, 0.0);
+        let (mut ra, mut rb) = (Radau5::new(tol), Radau5::new(tol));
+        for k in 1..=60 {
+            let t1 = k as f64;
+            assert!(ra.advance(&lp, &mut ta, &mut xa, t1).is_ok() && rb.advance(&lp, &mut tb, &mut xb, t1).is_ok());
+            assert!(
+                (xa[ITHETA] - xb[ITHETA]).abs() < 1e-11 && (xa[IQ] - xb[IQ]).abs() < 1e-11,
+                "t = {t1}: {xa:?} {xb:?}"
+            );
+        }
     }
 
     /// The w form with a moving command (the pitch program) is the Δ form: Θc' enters w'.

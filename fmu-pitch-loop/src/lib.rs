@@ -1,0 +1,855 @@
+//! # lv_pitch_loop — the closed pitch loop as one FMI 2.0 Co-Simulation and Model Exchange FMU
+//!
+//! Plant (Eqs 1-6 with Eq 56: time-varying G, U, W), actuator lag τa and the robust backstepping
+//! law (Eqs 34, 35, 47, 54, 55) with the **paper's κ1..κ10** (up to 1e98) in one FMU; input the
+//! command `theta_c` (and its derivative `theta_c_dot`); outputs those of `lv_plant` (same names
+//! and units) plus `delta_c` and `y`. The physics is lv-reference's
+//! [`WClosedLoop`](lv_reference::sim::WClosedLoop); this crate is its variable table and the FMI
+//! glue.
+//!
+//! ## Why the w form
+//!
+//! The continuous states are U, W, Q, Θ and **w = Δ − v*(z)** (the local `delta_dev`, nominal
+//! 1e-8) instead of the actuator state Δ: Δ = w + v*(z) and y = (1 + ‖z‖²)²·w (Eq 47) come
+//! from the state. In the Δ form y is the difference of two nearly equal numbers, multiplied by
+//! κ1 ≈ 2e11 … κ10 ≈ 1e98: κ(y) is linear only for |y| ≲ 1e-10 while an importer's error weight
+//! on Δ is ≥ 1e-7, a finite-difference ∂f/∂Δ is off by many orders of magnitude, and the fast
+//! eigenvalue −(κ′(y)·β + 1)/τa (−7e10 at the origin, −2e112 at Δ0 = 0) cannot be resolved:
+//! fmpy's CVode fails at t = 0 there (issue 10). In w the fast direction is a state with its own
+//! nominal and a right-hand side without cancellation; a standard BDF code (CVode with its
+//! defaults) integrates it. The w form is not an approximation: it is the same ODE in other
+//! coordinates (the alternative, the reduced 4-state model with Δ = v*(z) algebraic, drops the
+//! fast state and has an O(1/κ1) error; the w form keeps it and has none by construction).
+//! **Measured** against the Δ form (lv-reference's `ClosedLoop` + `Backstepping`, Radau IIA at
+//! rtol 1e-11) on 6 samples of I3, the stiff corner and 2 samples of I4 over 60 s: max |ΔΘ|
+//! 4.1e-12 rad, max |ΔΔ| 4.3e-12 rad, max |ΔU|, |ΔW| 1.8e-10 m/s — the two integrations' own
+//! tolerance (test `w_form_matches_the_delta_form_on_the_full_loop` of lv-reference).
+//!
+//! The command enters through Θ̃ = Θ − Θc and w' = (Δc − Δ)/τa − v*′(r)·(kp (Q − Θc′) + kd Q′):
+//! `theta_c_dot` = dΘc/dt makes the w form exact for a moving command. Left at 0 with a moving
+//! Θc, the implied Δ is moved with v*(z) (as the paper's fast inner loop does within ~1e-10 s);
+//! the difference from the exact loop is of order τa·v*′·kp·Θc′/κ1, below 1e-13 rad for the
+//! case study's pitch program.
+//!
+//! ## Initialization
+//!
+//! The start state is given physically, as `lv_plant`'s: `theta0`, `q0`, `delta0` (the actuator
+//! state Δ0), `u0`, `w0`. At `fmi2ExitInitializationMode` the gains are designed (or taken, see
+//! `gains`) and the consistent start w(t0) = Δ0 − v*(Θ0 − Θc(t0), Q0) is computed.
+//!
+//! ## Gains
+//!
+//! `gains` = 1 (default): the paper's gains, the case study's kp = 0.43, kd = 0.99 and κ1..κ10
+//! (lv-reference `Gains::case_study`, variant `paper`) as the start values of `kp_manual`,
+//! `kd_manual`, `kappa_manual_i` (tunable before initialization). `gains` = 0: designed on the
+//! box `G_min` … `omega_min` as `lv_backstepping` does (Eq 59 → kp, kd; Appendices A-D → κ, the
+//! continuous-time design: the sampled sets of `lv_backstepping` do not apply here). The gains
+//! in effect are the calculated parameters `kp`, `kd`, `kappa_1..kappa_10`.
+//!
+//! ## Interfaces
+//!
+//! - **Model Exchange**: states `u` (100 m/s), `w` (10 m/s), `q` (0.1 rad/s), `theta` (1 rad),
+//!   `delta_dev` (1e-8 rad); derivatives `der_*`; analytic directional derivatives
+//!   ([`WClosedLoop::partials`](lv_reference::sim::WClosedLoop::partials): w.r.t. the five
+//!   states and both inputs, curvature of v* included). `DefaultExperiment`: 0 … 60 s,
+//!   tolerance [`DEFAULT_TOLERANCE`], step [`DEFAULT_STEP`] s.
+//! - **Co-Simulation**: inside `fmi2DoStep` the w-form loop is integrated by lv-reference's
+//!   Radau IIA (rtol [`CS_RTOL`], atol [`CS_ATOL`], any communication step), with Θc(t) =
+//!   theta_c + theta_c_dot·(t − t_k) over the step; the step size Radau proposes at the end of a
+//!   step is the first one of the next and is part of the FMU state (save/restore continues bit
+//!   for bit).
+//!
+//! Build the FMU binary with `--features export`.
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use lv_fmi2::{Jacobian, Model, ModelError, Values};
+use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef};
+use lv_reference::autopilot::BacksteppingLaw;
+use lv_reference::case_study::Gains;
+use lv_reference::design::backstepping::KappaInputs;
+use lv_reference::design::pd::{design_pd, PdSpecs};
+use lv_reference::design::{synthesize, Variant};
+use lv_reference::integrate::{Integrator, Radau5, Tolerances};
+use lv_reference::params::{Interval, VehicleData};
+use lv_reference::plant::{Plant, IQ, ITHETA, IU, IW, N_PLANT};
+use lv_reference::sim::{ThetaCommand, WClosedLoop, IWD, K_THETA_C, K_THETA_C_DOT};
+use std::f64::consts::FRAC_PI_2;
+use std::sync::OnceLock;
+
+/// Radau IIA tolerances inside `fmi2DoStep`.
+pub const CS_RTOL: f64 = 1e-10;
+pub const CS_ATOL: f64 = 1e-13;
+/// Bound on the Radau steps inside one `fmi2DoStep` (a normal 10 ms step takes a few).
+pub const MAX_STEPS_PER_DO_STEP: usize = 200_000;
+/// DefaultExperiment tolerance (fmpy uses it as CVode's rtol, atol = rtol·nominal) and step.
+pub const DEFAULT_TOLERANCE: f64 = 1e-10;
+pub const DEFAULT_STEP: f64 = 0.01;
+/// DefaultExperiment stop time, s (the case study's constant-command runs).
+pub const DEFAULT_STOP: f64 = 60.0;
+
+static UNITS: [UnitDef; 12] = [
+    units::RAD,
+    units::RAD_PER_S,
+    units::M_PER_S,
+    units::M_PER_S2,
+    units::M,
+    units::S,
+    units::KG,
+    units::KG_PER_S,
+    units::KG_M2,
+    units::KG_M2_PER_S,
+    units::N,
+    units::PER_S2,
+];
+
+/// The case study's gains (the defaults of the manual gains).
+fn case_study() -> &'static Gains {
+    static G: OnceLock<Gains> = OnceLock::new();
+    G.get_or_init(|| Gains::case_study(Variant::Paper))
+}
+
+fn kappa_manual_doc(i: usize) -> String {
+    let k = case_study().kappa.kappa[i - 1];
+    format!("κ{i} of Eq 54 taken as given when gains = 1, ≥ 0; default: the paper's (case study) κ{i} = {k:.6e}")
+}
+
+fn kappa_doc(i: usize) -> String {
+    format!(
+        "κ{i} of Eq 54 in effect: kappa_manual_{i} (gains = 1, default) or the κ synthesis of section 4.3 / \
+         Appendices A-D (variant paper) on the box and the designed kp, kd (gains = 0)"
+    )
+}
+
+lv_fmi2::variables! {
+    /// The closed loop's variables (plant start values from [`VehicleData::case_study`], gains
+    /// from [`Gains::case_study`]).
+    fn variables() {
+        let v = VehicleData::case_study();
+        let tau = v.tau_nominal;
+        let cs = case_study();
+        let bx = cs.kappa.inputs;
+        let specs = PdSpecs::case_study();
+    }
+    independent {
+        time: f64 = 0 => independent("Simulation time t, s (Eq 56 is evaluated at it: t = 0 is ignition)").unit("s"),
+    }
+    inputs Inputs {
+        theta_c: f64 = 1 => input(0.0, "Commanded pitch angle Θc (Θ̃ = Θ − Θc)").unit("rad").display("deg"),
+        theta_c_dot: f64 = 2 => input(
+            0.0,
+            "dΘc/dt, enters w' = Δ' − dv*/dt; give it with a moving command for the exact loop (left at 0 the \
+             deflection follows v*(z) as the fast inner loop does, an error below 1e-13 rad for the case study's \
+             pitch program); in Co-Simulation Θc(t) = theta_c + theta_c_dot·(t − t_k) over a step",
+        )
+        .unit("rad/s")
+        .display("deg/s"),
+    }
+    outputs Outputs {
+        theta: f64 = 10 => output("Pitch angle Θ (Eq 4), measured from the local vertical")
+            .unit("rad")
+            .display("deg")
+            .nominal(1.0),
+        q: f64 = 11 => output("Pitch rate Q (Eq 3)").unit("rad/s").display("deg/s").nominal(0.1),
+        delta: f64 = 12 => output("Engine deflection Δ = w + v*(z) (the actuator state of Eq 6)")
+            .unit("rad")
+            .display("deg"),
+        u: f64 = 13 => output("Axial velocity U (Eq 1)").unit("m/s").nominal(100.0),
+        w: f64 = 14 => output("Normal velocity W (Eq 2)").unit("m/s").nominal(10.0),
+        delta_sat: f64 = 15 => output("Applied deflection sat(Δ) = clamp(Δ, −delta_max, delta_max) (Eq 5)")
+            .unit("rad")
+            .display("deg"),
+        G: f64 = 16 => output("Control effectiveness G(t) = lc(t)·Tc/I(t) (Eq 7 with Eq 56): Q̇ = G·sin(sat Δ)")
+            .unit("1/s2"),
+        mass: f64 = 17 => output("Vehicle mass m(t) = m0 + m_rate·t (Eq 56)").unit("kg"),
+        delta_c: f64 = 18 => output("Commanded deflection Δc = −κ(y) (Eq 54)").unit("rad").display("deg"),
+        y: f64 = 19 => output("y = (1 + Θ̃² + Q²)²·(Δ − v*(z)) = delta_dev/β*(z) (Eq 47, Eq 55)"),
+    }
+    locals Locals {
+        delta_dev: f64 = 45 => local(
+            "w = Δ − v*(z), v*(z) = −arcsin σ(kp Θ̃ + kd Q) (Eq 34): the fifth continuous state, in place of the \
+             actuator state Δ (about 1e-10 rad on the slow manifold)",
+        )
+        .unit("rad")
+        .nominal(1e-8),
+        der_u: f64 = 40 => derivative(vr::U, "dU/dt (Eq 1)").unit("m/s2"),
+        der_w: f64 = 41 => derivative(vr::W, "dW/dt (Eq 2)").unit("m/s2"),
+        der_q: f64 = 42 => derivative(vr::Q, "dQ/dt (Eq 3), rad/s2"),
+        der_theta: f64 = 43 => derivative(vr::THETA, "dΘ/dt = Q (Eq 4)").unit("rad/s"),
+        der_delta_dev: f64 = 44 => derivative(
+            vr::DELTA_DEV,
+            "dw/dt = (Δc − Δ)/τa − v*'(r)·(kp (Q − Θc') + kd Q') (Eq 6 minus dv*/dt)",
+        )
+        .unit("rad/s"),
+    }
+    parameters Params {
+        lc0: f64 = 20 => fixed(
+            v.lc0,
+            format!(
+                "lci: distance from the centre of mass to the engine hinge at t = 0 (Eq 56), > 0; section 5: {} \
+                 (constant G: lc0 = 1, lc_rate = 0, I0 = thrust/G, I_rate = 0, m_rate = 0)",
+                v.lc0
+            ),
+        )
+        .unit("m")
+        .check(|x| x > 0.0, "{name} > 0 m"),
+        lc_rate: f64 = 21 => fixed(
+            v.lc_rate,
+            format!("l̇c (Eq 56), finite; lc(t) must stay > 0 over the run; section 5: {}", v.lc_rate),
+        )
+        .unit("m/s"),
+        I0: f64 = 22 => fixed(v.i0, format!("Ii: pitch moment of inertia at t = 0 (Eq 56), > 0; section 5: {}", v.i0))
+            .unit("kg.m2")
+            .check(|x| x > 0.0, "{name} > 0 kg.m2"),
+        I_rate: f64 = 23 => fixed(
+            v.i_rate,
+            format!("İ (Eq 56), finite; I(t) must stay > 0 over the run; section 5: {}", v.i_rate),
+        )
+        .unit("kg.m2/s"),
+        m0: f64 = 24 => fixed(v.m0, format!("mi: mass at t = 0 (Eq 56), > 0; section 5: {}", v.m0))
+            .unit("kg")
+            .check(|x| x > 0.0, "{name} > 0 kg"),
+        m_rate: f64 = 25 => fixed(
+            v.m_rate,
+            format!("ṁ (Eq 56), finite; m(t) must stay > 0 over the run; section 5: {}", v.m_rate),
+        )
+        .unit("kg/s"),
+        thrust: f64 = 26 => fixed(
+            v.thrust_nominal,
+            format!("Thrust Tc (constant during the flight), > 0; section 5 nominal: {}", v.thrust_nominal),
+        )
+        .min(0.0)
+        .unit("N")
+        .check(|x| x > 0.0, "{name} > 0 N"),
+        delta_max: f64 = 27 => fixed(
+            v.delta_max,
+            "Deflection limit Δ̄ of the saturation (Eq 5) and of σ (Eq 35), 0 < delta_max < π/2 (both ends \
+             excluded); section 5: 10 deg",
+        )
+        .range(0.0, FRAC_PI_2)
+        .unit("rad")
+        .display("deg")
+        .check(|x| x > 0.0 && x < FRAC_PI_2, "0 < {name} < pi/2 rad (both ends excluded)"),
+        tau_a: f64 = 28 => fixed(
+            tau,
+            format!(
+                "Actuator time constant τa (Eq 6), > 0 (the backstepping law is designed for the lag; lv_plant's \
+                 ideal actuator τa = 0 has no w form); section 5.2 nominal: {tau}"
+            ),
+        )
+        .min(0.0)
+        .unit("s")
+        .check(|x| x > 0.0, "{name} > 0 s (the backstepping law needs an actuator lag)"),
+        g [G_ACC]: f64 = 29 => fixed(
+            v.g,
+            "Gravitational acceleration in Eqs 1-2 (standard gravity; it does not enter Eqs 3-4), ≥ 0",
+        )
+        .min(0.0)
+        .unit("m/s2")
+        .check(|x| x >= 0.0, "{name} >= 0 m/s2"),
+        theta0: f64 = 30 => fixed(0.0, "Θ(start time)").unit("rad").display("deg"),
+        q0: f64 = 31 => fixed(0.0, "Q(start time)").unit("rad/s").display("deg/s"),
+        delta0: f64 = 32 => fixed(
+            0.0,
+            "Δ(start time), the actuator state; the state delta_dev starts at Δ0 − v*(Θ0 − Θc, Q0)",
+        )
+        .unit("rad")
+        .display("deg"),
+        u0: f64 = 33 => fixed(0.0, "U(start time)").unit("m/s"),
+        w0: f64 = 34 => fixed(0.0, "W(start time)").unit("m/s"),
+        start_on_manifold: i32 = 57 => fixed(
+            1.0,
+            "1 (default): start on the slow manifold — delta_dev(t0) is the root of its derivative at Θ0, Q0 (the end \
+             of the initial layer, ~1e-12 s, in which Δ goes from delta0 to about v*(z0); Θ, Q move by < 1e-13 \
+             there); needed by an importer's error-controlled solver when delta0 is off the manifold (e.g. delta0 \
+             = 0 at a large attitude error: rates up to 1e110 rad/s). 0: delta_dev(t0) = delta0 − v*(z0) exactly \
+             (the layer is integrated: Co-Simulation's Radau IIA crosses it)",
+        )
+        .range(0.0, 1.0)
+        .check(|x| x == 0.0 || x == 1.0, "0 (exact delta0) or 1 (slow manifold)"),
+        G_min [G_MIN]: f64 = 50 => fixed(
+            bx.g.lo,
+            "Smallest control effectiveness G of the design box, s⁻², > 0, ≤ G_max (gains = 0: Eq 59 and the κ \
+             synthesis); default: the paper's 1.13",
+        )
+        .unit("1/s2")
+        .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0 1/s2"),
+        G_max [G_MAX]: f64 = 51 => fixed(bx.g.hi, "Largest G of the design box, s⁻², ≥ G_min; default: the paper's 4.05")
+            .unit("1/s2")
+            .min(0.0)
+            .check(|x| x > 0.0, "{name} > 0 1/s2"),
+        tau_a_min: f64 = 52 => fixed(
+            bx.tau_a.lo,
+            "Smallest actuator time constant of the design box, s, > 0, ≤ tau_a_max; default: the paper's 2.25 s",
+        )
+        .unit("s")
+        .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0 s"),
+        tau_a_max: f64 = 53 => fixed(
+            bx.tau_a.hi,
+            "Largest actuator time constant of the design box, s, ≥ tau_a_min; default: the paper's 2.75 s",
+        )
+        .unit("s")
+        .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0 s"),
+        zeta_min: f64 = 54 => fixed(specs.zeta_min, "Specification of Eq 59: minimum damping ratio ζ̲ > 0; default 0.8")
+            .min(0.0)
+            .check(|x| x > 0.0, "{name} > 0"),
+        omega_min: f64 = 55 => fixed(
+            specs.omega_min,
+            "Specification of Eq 59: minimum natural frequency ω̲n > 0, rad/s; default 0.7",
+        )
+        .unit("rad/s")
+        .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0 rad/s"),
+        gains: i32 = 56 => fixed(
+            1.0,
+            "1 = manual (default): kp, kd, kappa_i are kp_manual, kd_manual, kappa_manual_i, whose defaults are the \
+             paper's gains (case study: 0.43, 0.99, κ of Appendices A-D on the printed box); 0 = designed on the box \
+             G_min..omega_min (Eq 59 exact, κ synthesis variant paper)",
+        )
+        .range(0.0, 1.0)
+        .check(|x| x == 0.0 || x == 1.0, "0 (designed) or 1 (manual)"),
+        kp_manual: f64 = 60 => fixed(cs.pd.kp, format!("kp taken as given when gains = 1, > 0; default: the paper's {}", cs.pd.kp))
+            .min(0.0)
+            .check(|x| x > 0.0, "{name} > 0"),
+        kd_manual: f64 = 61 => fixed(cs.pd.kd, format!("kd taken as given when gains = 1, > 0 s; default: the paper's {}", cs.pd.kd))
+            .min(0.0)
+            .unit("s")
+            .check(|x| x > 0.0, "{name} > 0 s"),
+        kappa_manual_1: f64 = 71 => fixed(cs.kappa.kappa[0], kappa_manual_doc(1)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_2: f64 = 72 => fixed(cs.kappa.kappa[1], kappa_manual_doc(2)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_3: f64 = 73 => fixed(cs.kappa.kappa[2], kappa_manual_doc(3)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_4: f64 = 74 => fixed(cs.kappa.kappa[3], kappa_manual_doc(4)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_5: f64 = 75 => fixed(cs.kappa.kappa[4], kappa_manual_doc(5)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_6: f64 = 76 => fixed(cs.kappa.kappa[5], kappa_manual_doc(6)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_7: f64 = 77 => fixed(cs.kappa.kappa[6], kappa_manual_doc(7)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_8: f64 = 78 => fixed(cs.kappa.kappa[7], kappa_manual_doc(8)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_9: f64 = 79 => fixed(cs.kappa.kappa[8], kappa_manual_doc(9)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_10: f64 = 80 => fixed(cs.kappa.kappa[9], kappa_manual_doc(10)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+    }
+    calculated Calc {
+        kp: f64 = 90 => calculated("kp of v* (Eq 34) in effect: kp_manual (gains = 1) or Eq 59 on the box (gains = 0)"),
+        kd: f64 = 91 => calculated("kd of v* (Eq 34) in effect, s: kd_manual (gains = 1) or Eq 59 on the box (gains = 0)")
+            .unit("s"),
+        kappa_1: f64 = 101 => calculated(kappa_doc(1)),
+        kappa_2: f64 = 102 => calculated(kappa_doc(2)),
+        kappa_3: f64 = 103 => calculated(kappa_doc(3)),
+        kappa_4: f64 = 104 => calculated(kappa_doc(4)),
+        kappa_5: f64 = 105 => calculated(kappa_doc(5)),
+        kappa_6: f64 = 106 => calculated(kappa_doc(6)),
+        kappa_7: f64 = 107 => calculated(kappa_doc(7)),
+        kappa_8: f64 = 108 => calculated(kappa_doc(8)),
+        kappa_9: f64 = 109 => calculated(kappa_doc(9)),
+        kappa_10: f64 = 110 => calculated(kappa_doc(10)),
+    }
+}
+
+/// The knowns every output and derivative may depend on (the states and the inputs).
+const Z_DEPS: &[u32] = &[vr::Q, vr::THETA, vr::DELTA_DEV, vr::THETA_C];
+
+/// Outputs and their knowns: Δ = w + v*(Θ − Θc, Q) and what follows from it depend on Θc
+/// directly (a direct feedthrough of `theta_c`); the states are outputs of themselves.
+static OUTPUT_DEPS: [(u32, &[u32]); 10] = [
+    (vr::THETA, &[vr::THETA]),
+    (vr::Q, &[vr::Q]),
+    (vr::DELTA, Z_DEPS),
+    (vr::U, &[vr::U]),
+    (vr::W, &[vr::W]),
+    (vr::DELTA_SAT, Z_DEPS),
+    (vr::G, &[]),
+    (vr::MASS, &[]),
+    (vr::DELTA_C, Z_DEPS),
+    (vr::Y, Z_DEPS),
+];
+
+static DERIVATIVE_DEPS: [(u32, &[u32]); 5] = [
+    (vr::DER_U, &[vr::W, vr::Q, vr::THETA, vr::DELTA_DEV, vr::THETA_C]),
+    (vr::DER_W, &[vr::U, vr::Q, vr::THETA, vr::DELTA_DEV, vr::THETA_C]),
+    (vr::DER_Q, Z_DEPS),
+    (vr::DER_THETA, &[vr::Q]),
+    (vr::DER_DELTA_DEV, &[vr::Q, vr::THETA, vr::DELTA_DEV, vr::THETA_C, vr::THETA_C_DOT]),
+];
+
+/// The variable table of the closed-loop FMU (built once).
+pub fn model_info() -> &'static ModelInfo {
+    static INFO: OnceLock<ModelInfo> = OnceLock::new();
+    INFO.get_or_init(|| ModelInfo {
+        model_name: "lv_pitch_loop",
+        model_identifier: "lv_pitch_loop",
+        description: "Closed pitch loop: plant (Eqs 1-6, 56), actuator lag and robust backstepping with the paper's κ \
+                      (Eqs 34, 47, 54, 55), in the coordinates w = Δ − v*(z)",
+        author: "lvfmu",
+        variables: variables(),
+        outputs_depend_on: &OUTPUT_DEPS,
+        model_exchange: true,
+        derivatives_depend_on: &DERIVATIVE_DEPS,
+        provides_directional_derivative: true,
+        default_experiment: Some(DefaultExperiment {
+            start_time: Some(0.0),
+            stop_time: Some(DEFAULT_STOP),
+            tolerance: Some(DEFAULT_TOLERANCE),
+            step_size: Some(DEFAULT_STEP),
+        }),
+        units: &UNITS,
+        ..ModelInfo::DEFAULT
+    })
+}
+
+/// The documentation page (`documentation/index.html` of the FMU).
+pub fn documentation_html() -> String {
+    let intro = "<p>The whole closed loop of the paper in one FMU: the launch-vehicle plant (Eqs 1-6, Eq 56), \
+        the electro-hydraulic actuator lag τa and the robust backstepping autopilot with the paper's κ1..κ10 \
+        (up to 1e98). Input: the command <code>theta_c</code> and its derivative <code>theta_c_dot</code>. Outputs: \
+        those of lv_plant (same names and units) and <code>delta_c</code>, <code>y</code>.</p>\
+        <p><b>Coordinates.</b> The fifth state is w = Δ − v*(z) (<code>delta_dev</code>, nominal 1e-8) instead of \
+        the actuator state Δ: y = (1 + ‖z‖²)² w comes from the state, not from a difference of two nearly equal \
+        numbers amplified by κ. It is the same ODE (not the reduced model): against the Δ form, max |ΔΘ| = 4.1e-12 \
+        rad over I3, I4 samples and the stiff corner. The start state is given as lv_plant's (theta0, q0, delta0, \
+        u0, w0); w0 = Δ0 − v*(z0) is computed at fmi2ExitInitializationMode.</p>\
+        <p><b>Model Exchange</b>: integrate with any stiff solver (fmpy's default CVode works with the \
+        DefaultExperiment tolerance 1e-10); analytic directional derivatives. <b>Co-Simulation</b>: Radau IIA \
+        (rtol 1e-10) inside each fmi2DoStep, any communication step, Θc(t) = theta_c + theta_c_dot·(t − t_k) over \
+        the step.</p>\
+        <p><b>Gains.</b> gains = 1 (default): kp_manual, kd_manual, kappa_manual_i (defaults: the paper's 0.43, \
+        0.99 and κ); gains = 0: designed on the box (Eq 59, Appendices A-D). The gains in effect: kp, kd, \
+        kappa_i.</p>\
+        <p>Refused (fmi2Error, naming the variable and the allowed range): a value outside its <i>accepted</i> \
+        column, tau_a = 0, lc(t), I(t) or m(t) ≤ 0 over [startTime, stopTime], a box with G_min > G_max or \
+        tau_a_min > tau_a_max, all κi = 0, non-finite values.</p>";
+    let eqs = "<div class=\"eq\">(1) U̇ = −g cos Θ + a cos(sat Δ) − Q W,  a = Tc/m(t)</div>\
+        <div class=\"eq\">(2) Ẇ = −g sin Θ + a sin(sat Δ) + Q U</div>\
+        <div class=\"eq\">(3) Q̇ = G(t) sin(sat Δ)</div>\
+        <div class=\"eq\">(4) Θ̇ = Q</div>\
+        <div class=\"eq\">(34) v*(z) = −arcsin σ(kp Θ̃ + kd Q),  Θ̃ = Θ − Θc,  Δ = w + v*(z)</div>\
+        <div class=\"eq\">(47) y = (1 + Θ̃² + Q²)² w,  (54) Δc = −κ(y) = −Σ κi |y|^i sgn y</div>\
+        <div class=\"eq\">ẇ = (Δc − Δ)/τa − v*'(r)·(kp (Q − Θ̇c) + kd Q̇)</div>";
+    lv_model_description::documentation_page(model_info(), intro, eqs)
+}
+
+/// The values of this FMU's parameters that make it the given reference plant and initial
+/// state (as `lv_plant::parameters_for`: for constant-G plants the lc0, lc_rate, I0, I_rate,
+/// m_rate of `Plant::constant_g`); the gains stay the defaults (the paper's).
+pub fn parameters_for(
+    p: &lv_reference::plant::Plant,
+    x0: &lv_reference::plant::PlantState,
+) -> Vec<(&'static str, f64)> {
+    let v = &p.vehicle;
+    vec![
+        (names::LC0, v.lc0),
+        (names::LC_RATE, v.lc_rate),
+        (names::I0, v.i0),
+        (names::I_RATE, v.i_rate),
+        (names::M0, v.m0),
+        (names::M_RATE, v.m_rate),
+        (names::THRUST, p.thrust),
+        (names::DELTA_MAX, v.delta_max),
+        (names::TAU_A, p.tau_a),
+        (names::G_ACC, v.g),
+        (names::THETA0, x0.theta),
+        (names::Q0, x0.q),
+        (names::DELTA0, x0.delta),
+        (names::U0, x0.u),
+        (names::W0, x0.w),
+    ]
+}
+
+/// The plant parameters as the reference crate's [`Plant`].
+fn plant_from(p: &Params) -> Plant {
+    let vehicle = VehicleData {
+        lc0: p.lc0,
+        lc_rate: p.lc_rate,
+        i0: p.I0,
+        i_rate: p.I_rate,
+        m0: p.m0,
+        m_rate: p.m_rate,
+        thrust_nominal: p.thrust,
+        delta_max: p.delta_max,
+        tau_nominal: p.tau_a,
+        tf: VehicleData::case_study().tf,
+        g: p.g,
+    };
+    Plant { vehicle, thrust: vehicle.thrust_nominal, tau_a: vehicle.tau_nominal }
+}
+
+/// lc, I, m of Eq 56 positive at `t`.
+fn positive_at(p: &Plant, t: f64) -> Result<(), ModelError> {
+    let v = &p.vehicle;
+    for (what, base, rate, val) in [
+        ("lc", names::LC0, names::LC_RATE, v.lc(t)),
+        ("I", names::I0, names::I_RATE, v.inertia(t)),
+        ("m", names::M0, names::M_RATE, v.mass(t)),
+    ] {
+        if val.is_nan() || val <= 0.0 {
+            return Err(format!(
+                "{what}(t) = {base} + {rate}·t reaches {val} at t = {t} s: parameters `{base}`, `{rate}` must keep \
+                 {what}(t) > 0 over the whole run (Eq 56)"
+            )
+            .into());
+        }
+    }
+    Ok(())
+}
+
+fn read_calc(v: &Values) -> Result<Calc, ModelError> {
+    let r = |vr| v.real(vr);
+    Ok(Calc {
+        kp: r(vr::KP)?,
+        kd: r(vr::KD)?,
+        kappa_1: r(vr::KAPPA_1)?,
+        kappa_2: r(vr::KAPPA_2)?,
+        kappa_3: r(vr::KAPPA_3)?,
+        kappa_4: r(vr::KAPPA_4)?,
+        kappa_5: r(vr::KAPPA_5)?,
+        kappa_6: r(vr::KAPPA_6)?,
+        kappa_7: r(vr::KAPPA_7)?,
+        kappa_8: r(vr::KAPPA_8)?,
+        kappa_9: r(vr::KAPPA_9)?,
+        kappa_10: r(vr::KAPPA_10)?,
+    })
+}
+
+fn calc_of(kp: f64, kd: f64, k: [f64; 10]) -> Calc {
+    Calc {
+        kp,
+        kd,
+        kappa_1: k[0],
+        kappa_2: k[1],
+        kappa_3: k[2],
+        kappa_4: k[3],
+        kappa_5: k[4],
+        kappa_6: k[5],
+        kappa_7: k[6],
+        kappa_8: k[7],
+        kappa_9: k[8],
+        kappa_10: k[9],
+    }
+}
+
+/// The gains in effect at initialization: manual, or designed on the box.
+fn design(p: &Params) -> Result<(Calc, Option<String>), ModelError> {
+    if p.gains == 1 {
+        let k = [
+            p.kappa_manual_1,
+            p.kappa_manual_2,
+            p.kappa_manual_3,
+            p.kappa_manual_4,
+            p.kappa_manual_5,
+            p.kappa_manual_6,
+            p.kappa_manual_7,
+            p.kappa_manual_8,
+            p.kappa_manual_9,
+            p.kappa_manual_10,
+        ];
+        return Ok((calc_of(p.kp_manual, p.kd_manual, k), None));
+    }
+    if p.G_min > p.G_max {
+        return Err(format!("`G_min` = {} > `G_max` = {}: expected G_min <= G_max", p.G_min, p.G_max).into());
+    }
+    if p.tau_a_min > p.tau_a_max {
+        return Err(format!(
+            "`tau_a_min` = {} > `tau_a_max` = {}: expected tau_a_min <= tau_a_max",
+            p.tau_a_min, p.tau_a_max
+        )
+        .into());
+    }
+    let (g, tau) = (Interval::new(p.G_min, p.G_max), Interval::new(p.tau_a_min, p.tau_a_max));
+    let pd = design_pd(&PdSpecs { zeta_min: p.zeta_min, omega_min: p.omega_min }, g);
+    let k = synthesize(&KappaInputs { kp: pd.kp, kd: pd.kd, g, tau_a: tau, delta_max: p.delta_max }, Variant::Paper);
+    if let Some(i) = k.kappa.iter().position(|x| !x.is_finite() || *x < 0.0) {
+        return Err(format!(
+            "the κ synthesis (Appendices A-D) gives kappa_{} = {} for the box G in [{}, {}], tau_a in [{}, {}]: not a \
+             finite gain >= 0 (choose a smaller box)",
+            i + 1,
+            k.kappa[i],
+            p.G_min,
+            p.G_max,
+            p.tau_a_min,
+            p.tau_a_max
+        )
+        .into());
+    }
+    let msg = format!(
+        "design at initialization (gains = 0): Eq 59 kp = {:.6}, kd = {:.6}; kappa_1..kappa_10 = {:?}",
+        pd.kp, pd.kd, k.kappa
+    );
+    Ok((calc_of(pd.kp, pd.kd, k.kappa), Some(msg)))
+}
+
+/// The law of the gains in effect (the calculated parameters) and the plant.
+fn law_and_plant(v: &Values) -> Result<(BacksteppingLaw, Plant), ModelError> {
+    let p = Params::read(v)?;
+    let c = read_calc(v)?;
+    let kappa =
+        [c.kappa_1, c.kappa_2, c.kappa_3, c.kappa_4, c.kappa_5, c.kappa_6, c.kappa_7, c.kappa_8, c.kappa_9, c.kappa_10];
+    if kappa.iter().all(|k| *k == 0.0) {
+        return Err(format!(
+            "kappa_1..kappa_10 are all 0 (`{}`..`{}` with gains = 1): expected at least one > 0 (κ must be of class K∞)",
+            names::KAPPA_MANUAL_1,
+            names::KAPPA_MANUAL_10
+        )
+        .into());
+    }
+    if !(c.kp > 0.0 && c.kd > 0.0) || kappa.iter().any(|k| !(k.is_finite() && *k >= 0.0)) {
+        return Err(format!(
+            "gains in effect kp = {}, kd = {}, kappa = {kappa:?}: expected kp, kd > 0, kappa_i >= 0",
+            c.kp, c.kd
+        )
+        .into());
+    }
+    Ok((BacksteppingLaw { kp: c.kp, kd: c.kd, kappa, delta_max: p.delta_max }, plant_from(&p)))
+}
+
+/// The state names, in the order of the state vector `[U, W, Q, Θ, w]`.
+const STATE_NAMES: [&str; N_PLANT] = [names::U, names::W, names::Q, names::THETA, names::DELTA_DEV];
+
+/// The closed-loop FMU's model: the w-form state and Radau's proposed next step size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PitchLoopFmu {
+    /// `[U, W, Q, Θ, w]`.
+    x: [f64; N_PLANT],
+    /// Step size Radau IIA tries first in the next `do_step` (0 = choose).
+    h_next: f64,
+    log: Vec<(&'static str, String)>,
+}
+
+impl PitchLoopFmu {
+    /// The states `[U, W, Q, Θ, w]`.
+    pub fn states(&self) -> [f64; N_PLANT] {
+        self.x
+    }
+
+    /// The loop at the inputs in `v` (Θc from the communication point `t0` on).
+    fn system<'a>(law: &'a BacksteppingLaw, plant: Plant, v: &Values, t0: f64) -> Result<WClosedLoop<'a>, ModelError> {
+        let i = Inputs::read(v)?;
+        Ok(WClosedLoop {
+            plant,
+            law,
+            command: ThetaCommand::Ramp { t0, theta_c: i.theta_c, theta_c_dot: i.theta_c_dot },
+        })
+    }
+
+    fn write_outputs(&self, lp: &WClosedLoop<'_>, v: &mut Values, t: f64) -> Result<(), ModelError> {
+        let pt = lp.eval(t, &self.x);
+        let x = &self.x;
+        let o = Outputs {
+            theta: x[ITHETA],
+            q: x[IQ],
+            delta: pt.delta,
+            u: x[IU],
+            w: x[IW],
+            delta_sat: pt.delta_sat,
+            G: pt.g,
+            mass: pt.mass,
+            delta_c: pt.delta_c,
+            y: pt.y,
+        };
+        if !(pt.delta.is_finite() && pt.delta_c.is_finite() && pt.y.is_finite() && pt.g.is_finite()) {
+            return Err(format!(
+                "non-finite output at t = {t} s: delta = {}, delta_c = {}, y = {} (delta_dev = {:e})",
+                pt.delta, pt.delta_c, pt.y, x[IWD]
+            )
+            .into());
+        }
+        o.write(v)
+    }
+}
+
+impl Model for PitchLoopFmu {
+    fn info() -> &'static ModelInfo {
+        model_info()
+    }
+
+    fn new(_values: &Values) -> Self {
+        PitchLoopFmu { x: [0.0; N_PLANT], h_next: 0.0, log: Vec::new() }
+    }
+
+    fn initialize(&mut self, v: &mut Values, start_time: f64, stop_time: Option<f64>) -> Result<(), ModelError> {
+        let p = Params::read(v)?;
+        let plant = plant_from(&p);
+        positive_at(&plant, start_time)?;
+        if let Some(stop) = stop_time {
+            positive_at(&plant, stop).map_err(|e| format!("{e} (stopTime = {stop} s)"))?;
+        }
+        let (calc, msg) = design(&p)?;
+        calc.write(v)?;
+        self.log.clear();
+        if let Some(m) = msg {
+            self.log.push(("logAll", m));
+        }
+        let (law, plant) = law_and_plant(v)?;
+        let lp = Self::system(&law, plant, v, start_time)?;
+        // The consistent start: w0 = Δ0 − v*(Θ0 − Θc(t0), Q0), then (default) the end of the
+        // initial layer.
+        let x0 = lp.to_w(start_time, &[p.u0, p.w0, p.q0, p.theta0, p.delta0]);
+        self.x = if p.start_on_manifold == 1 { lp.slow_start(start_time, &x0) } else { x0 };
+        self.h_next = 0.0;
+        self.write_outputs(&lp, v, start_time)
+    }
+
+    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
+        let (law, plant) = law_and_plant(v)?;
+        let t_end = t + h;
+        // Eq 56 is linear in t and was positive at t: positive at t_end means on the whole step.
+        positive_at(&plant, t_end)?;
+        let lp = Self::system(&law, plant, v, t)?;
+        let tol = Tolerances {
+            rtol: CS_RTOL,
+            atol: CS_ATOL,
+            h_max: 0.0,
+            h_init: self.h_next,
+            max_steps: MAX_STEPS_PER_DO_STEP,
+        };
+        let mut integ = Radau5::new(tol);
+        let mut x = self.x;
+        let mut tt = t;
+        integ
+            .advance(&lp, &mut tt, &mut x, t_end)
+            .map_err(|e| format!("integration of the closed loop (Radau IIA) failed: {e}"))?;
+        if let Some(bad) = x.iter().position(|s| !s.is_finite()) {
+            let name = STATE_NAMES.get(bad).unwrap_or(&"?");
+            return Err(format!("state `{name}` became non-finite at t = {t_end} s").into());
+        }
+        self.x = x;
+        self.h_next = integ.step_size();
+        self.write_outputs(&lp, v, t_end)
+    }
+
+    fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), ModelError> {
+        let (law, plant) = law_and_plant(v)?;
+        let lp = Self::system(&law, plant, v, t)?;
+        self.write_outputs(&lp, v, t)
+    }
+
+    fn take_log(&mut self) -> Vec<(&'static str, String)> {
+        std::mem::take(&mut self.log)
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        for (o, v) in x.iter_mut().zip(&self.x) {
+            *o = *v;
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        match x {
+            [u, w, q, theta, dev] => {
+                self.x = [*u, *w, *q, *theta, *dev];
+                Ok(())
+            }
+            _ => Err(format!("expected {N_PLANT} states (U, W, Q, Θ, delta_dev), got {}", x.len()).into()),
+        }
+    }
+
+    fn derivatives(&self, v: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
+        let (law, plant) = law_and_plant(v)?;
+        positive_at(&plant, t)?;
+        if dx.len() != N_PLANT {
+            return Err(format!("expected {N_PLANT} derivatives, got room for {}", dx.len()).into());
+        }
+        let lp = Self::system(&law, plant, v, t)?;
+        dx.copy_from_slice(&lp.eval(t, &self.x).dx);
+        Ok(())
+    }
+
+    fn jacobian(&self, v: &Values, t: f64) -> Result<Option<Jacobian>, ModelError> {
+        let (law, plant) = law_and_plant(v)?;
+        positive_at(&plant, t)?;
+        let lp = Self::system(&law, plant, v, t)?;
+        let p = lp.partials(t, &self.x);
+        let states = [vr::U, vr::W, vr::Q, vr::THETA, vr::DELTA_DEV];
+        let ders = [vr::DER_U, vr::DER_W, vr::DER_Q, vr::DER_THETA, vr::DER_DELTA_DEV];
+        let outputs = [vr::THETA, vr::Q, vr::DELTA, vr::U, vr::W, vr::DELTA_SAT, vr::G, vr::MASS, vr::DELTA_C, vr::Y];
+        // Knowns in the column order of the partials: the states, Θc, Θc'.
+        let mut knowns = states.to_vec();
+        knowns.extend([vr::THETA_C, vr::THETA_C_DOT]);
+        debug_assert!(
+            knowns.get(K_THETA_C) == Some(&vr::THETA_C) && knowns.get(K_THETA_C_DOT) == Some(&vr::THETA_C_DOT)
+        );
+        let mut j = Jacobian::new([&ders[..], &outputs[..]].concat(), knowns.clone());
+        for (i, d) in ders.iter().enumerate() {
+            for (k, known) in knowns.iter().enumerate() {
+                j.set(*d, *known, p.dx[i][k]);
+            }
+        }
+        for (k, known) in knowns.iter().enumerate() {
+            j.set(vr::DELTA, *known, p.delta[k]);
+            j.set(vr::DELTA_SAT, *known, p.delta_sat[k]);
+            j.set(vr::DELTA_C, *known, p.delta_c[k]);
+            j.set(vr::Y, *known, p.y[k]);
+        }
+        for (o, s) in [(vr::THETA, vr::THETA), (vr::Q, vr::Q), (vr::U, vr::U), (vr::W, vr::W)] {
+            j.set(o, s, 1.0);
+        }
+        Ok(Some(j))
+    }
+
+    fn state(&self) -> Vec<f64> {
+        let mut s = self.x.to_vec();
+        s.push(self.h_next);
+        s
+    }
+
+    fn set_state(&mut self, s: &[f64]) -> Result<(), ModelError> {
+        match s {
+            [u, w, q, theta, dev, h] if s.iter().all(|x| x.is_finite()) && *h >= 0.0 => {
+                self.x = [*u, *w, *q, *theta, *dev];
+                self.h_next = *h;
+                Ok(())
+            }
+            _ => {
+                Err(format!("expected 6 finite numbers (U, W, Q, Θ, delta_dev, next step size >= 0), got {s:?}").into())
+            }
+        }
+    }
+}
+
+#[cfg(feature = "export")]
+lv_fmi2::export_fmi2!(PitchLoopFmu);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_gains_and_pass_their_rules() {
+        let v = Values::start(model_info());
+        let p = Params::read(&v).map_err(|e| e.to_string());
+        let cs = case_study();
+        assert_eq!(p.as_ref().map(|p| (p.gains, p.kp_manual, p.kd_manual)), Ok((1, 0.43, 0.99)));
+        assert_eq!(p.map(|p| p.kappa_manual_10), Ok(cs.kappa.kappa[9]));
+        assert!(Inputs::read(&v).is_ok());
+        let m = PitchLoopFmu::new(&v);
+        let e = m.check_set(vr::TAU_A, 0.0, &v).map_err(|e| e.to_string()).err().unwrap_or_default();
+        assert!(e.starts_with("parameter `tau_a` = 0 is not allowed: expected tau_a > 0 s"), "{e}");
+        // The plant's names and value references are lv_plant's.
+        for n in ["theta", "q", "delta", "u", "w", "delta_sat", "G", "mass", "lc0", "I_rate", "tau_a", "theta0", "w0"] {
+            assert!(model_info().var_by_name(n).is_some(), "{n}");
+        }
+        assert_eq!((vr::THETA, vr::LC0, vr::W0, vr::DELTA_C, vr::Y), (10, 20, 34, 18, 19));
+    }
+
+    /// Initialization computes w0 = Δ0 − v*(z0) and writes the gains in effect.
+    #[test]
+    fn consistent_start() {
+        let mut v = Values::start(model_info());
+        for (vr, x) in [(vr::THETA0, 1.0), (vr::Q0, 0.05), (vr::DELTA0, 0.02)] {
+            assert!(v.set_real(vr, x).is_ok());
+        }
+        assert!(v.set_real(vr::THETA_C, 0.3).is_ok());
+        assert!(v.set_integer(vr::START_ON_MANIFOLD, 0).is_ok());
+        let mut m = PitchLoopFmu::new(&v);
+        assert_eq!(m.initialize(&mut v, 0.0, Some(60.0)), Ok(()));
+        let law =
+            BacksteppingLaw { kp: 0.43, kd: 0.99, kappa: case_study().kappa.kappa, delta_max: 10f64.to_radians() };
+        let expect = 0.02 - law.v_star(1.0 - 0.3, 0.05);
+        assert!((m.states()[IWD] - expect).abs() < 1e-15, "{:?}", m.states());
+        // Δ = w + v* gives Δ0 back (to rounding).
+        assert!(v.real(vr::DELTA).is_ok_and(|d| (d - 0.02).abs() < 1e-16));
+        assert_eq!(v.real(vr::KAPPA_1).ok(), Some(case_study().kappa.kappa[0]));
+        // The default: on the slow manifold (|w| tiny, Δ ≈ v*).
+        assert!(v.set_integer(vr::START_ON_MANIFOLD, 1).is_ok());
+        assert_eq!(m.initialize(&mut v, 0.0, Some(60.0)), Ok(()));
+        assert!(m.states()[IWD].abs() < 1e-10 && expect.abs() > 0.01, "{:?}", m.states());
+    }
+}
