@@ -14,7 +14,7 @@
 
 use lv_fmu_tests::plausible_inputs;
 use lv_fmu_tests::so::*;
-use lv_fmus::FMUS;
+use lv_fmus::{Role, FMUS};
 use std::sync::OnceLock;
 
 /// The loaded binaries stay mapped to the end (as hosts usually keep them), so the FMUs' own
@@ -46,6 +46,9 @@ fn run(libs: &[Lib], cycles: usize) {
     let t0 = std::time::Instant::now();
     for k in 0..cycles {
         let lib = &libs[k % libs.len()];
+        // Explicit Euler needs a step inside the stability region: a closed loop with the
+        // paper's κ (lv_pitch_loop) has a fast eigenvalue of about −1e11/s.
+        let h_me = if FMUS[k % libs.len()].role == Role::ClosedLoop { 1e-12 } else { 0.01 };
         if (k / libs.len()) % 2 == 1 {
             let f = lib.instantiate_as("cycle-me", lv_fmi2::types::fmi2Type::fmi2ModelExchange);
             f.init(0.0, Some(10.0));
@@ -54,12 +57,12 @@ fn run(libs: &[Lib], cycles: usize) {
             }
             let s = f.get_state();
             let bytes = f.serialize(s);
-            f.me_euler(5, 0.01);
+            f.me_euler(5, h_me);
             let s2 = f.deserialize(&bytes);
             assert_eq!(f.set_state(s2), OK);
             f.free_state(s2);
             f.free_state(s);
-            f.me_euler(5, 0.01);
+            f.me_euler(5, h_me);
             assert_eq!(f.terminate(), OK);
             drop(f);
             continue;

@@ -7,6 +7,7 @@ use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::Interface;
 use lv_fmu_tests::calls::*;
 use lv_fmus::lv_adaptive_pd::AdaptivePdFmu;
+use lv_fmus::lv_pitch_loop::PitchLoopFmu;
 use lv_fmus::lv_plant::PlantFmu;
 
 /// (unknown vrs, known vrs) of an ME FMU: derivatives + outputs, states + inputs.
@@ -35,6 +36,21 @@ fn eval(inst: &Inst, x: &[f64], inputs: &[(u32, f64)], unknowns: &[u32]) -> Vec<
 }
 
 fn check(api: &dyn Api, params: &[(&str, f64)], x: &[f64], inputs: &[(&str, f64)], t: f64) -> usize {
+    check_with(api, params, x, inputs, t, &|_, _| 1e-6)
+}
+
+/// [`check`] with the central-difference step `h(known vr, unknown vr)` (a stiff model's fast
+/// state needs a step within the linear range of its fast term for the rows through it, and a
+/// step above rounding for the smooth rows); the tolerance allows the rounding of the
+/// differenced values, 4ε·max|f|/h.
+fn check_with(
+    api: &dyn Api,
+    params: &[(&str, f64)],
+    x: &[f64],
+    inputs: &[(&str, f64)],
+    t: f64,
+    h: &dyn Fn(u32, u32) -> f64,
+) -> usize {
     let inst = Inst::new_as(api, Interface::ModelExchange);
     for (n, v) in params {
         assert_eq!(inst.set(n, *v), fmi2OK, "{}", inst.last_error());
@@ -64,21 +80,31 @@ fn check(api: &dyn Api, params: &[(&str, f64)], x: &[f64], inputs: &[(&str, f64)
             )
         };
         assert_eq!(r, fmi2OK, "{}", inst.last_error());
-        let h = 1e-6;
-        let (mut xp, mut xm, mut ip, mut im) = (x.to_vec(), x.to_vec(), ins.clone(), ins.clone());
-        if j < n {
-            xp[j] += h;
-            xm[j] -= h;
-        } else {
-            ip[j - n].1 += h;
-            im[j - n].1 -= h;
+        // The differences for each distinct step this known needs.
+        let mut diffs: Vec<(f64, Vec<f64>, Vec<f64>)> = Vec::new();
+        for u in &unknowns {
+            let hu = h(*k, *u);
+            if diffs.iter().any(|(s, _, _)| *s == hu) {
+                continue;
+            }
+            let (mut xp, mut xm, mut ip, mut im) = (x.to_vec(), x.to_vec(), ins.clone(), ins.clone());
+            if j < n {
+                xp[j] += hu;
+                xm[j] -= hu;
+            } else {
+                ip[j - n].1 += hu;
+                im[j - n].1 -= hu;
+            }
+            diffs.push((hu, eval(&inst, &xp, &ip, &unknowns), eval(&inst, &xm, &im, &unknowns)));
         }
-        let (a, b) = (eval(&inst, &xp, &ip, &unknowns), eval(&inst, &xm, &im, &unknowns));
         for (i, u) in unknowns.iter().enumerate() {
-            let fd = (a[i] - b[i]) / (2.0 * h);
+            let hu = h(*k, *u);
+            let (_, a, b) = diffs.iter().find(|(s, _, _)| *s == hu).unwrap();
+            let fd = (a[i] - b[i]) / (2.0 * hu);
+            let floor = 4.0 * f64::EPSILON * a[i].abs().max(b[i].abs()) / hu;
             let name = |vr: u32| api.info().var(vr).unwrap().name;
             assert!(
-                (fd - dd[i]).abs() <= 1e-6 * dd[i].abs().max(1.0),
+                (fd - dd[i]).abs() <= 1e-6 * dd[i].abs().max(1.0) + floor,
                 "{}: d{}/d{}: analytic {} vs central difference {fd}",
                 api.label(),
                 name(*u),
@@ -107,6 +133,45 @@ fn directional_derivatives_match_central_differences() {
     n += check(&ap, &[], &[0.4, 0.9, 0.35, 0.25, 0.01], &[("theta", 0.3), ("q", -0.02), ("theta_c", 0.5)], 1.0);
     println!("{n} partial derivatives checked against central differences");
     assert!(n > 200);
+}
+
+/// lv_pitch_loop (the w form with the paper's κ): states [U, W, Q, Θ, w], inputs Θc, Θc', at
+/// points on the slow manifold's scale (w ~ 1e-12, where κ(y) is already curved), with
+/// constant and Eq 56 G and a moving command; the derivative of w and Δc along w with a step
+/// of 1e-6·|w|, every other partial with steps of 1e-4 (U, W) and 1e-7.
+#[test]
+fn pitch_loop_directional_derivatives_match_central_differences() {
+    let glue = Glue::<PitchLoopFmu>::default();
+    let inst = Inst::new_as(&glue, Interface::ModelExchange);
+    let (u, w, wd, wdot, dc) =
+        (inst.vr("u"), inst.vr("w"), inst.vr("delta_dev"), inst.vr("der_delta_dev"), inst.vr("delta_c"));
+    let mut n = 0;
+    let g = 1.13;
+    let constant =
+        [("lc0", 1.0), ("lc_rate", 0.0), ("I0", 11500.0 / g), ("I_rate", 0.0), ("m_rate", 0.0), ("tau_a", 2.75)];
+    for (params, x, inputs, t) in [
+        (&constant[..], [0.0, 0.0, 0.1, std::f64::consts::PI, 3e-13], [("theta_c", 0.0), ("theta_c_dot", 0.0)], 0.5),
+        (&[("tau_a", 2.4)][..], [120.0, -4.0, -0.05, 1.2, -2e-12], [("theta_c", 0.4), ("theta_c_dot", 0.01)], 12.5),
+        (&[("tau_a", 2.3)][..], [50.0, 3.0, 0.02, 0.3, 1e-14], [("theta_c", 0.25), ("theta_c_dot", -0.002)], 40.0),
+    ] {
+        let scale = 1e-6 * x[4].abs();
+        let h = move |k: u32, un: u32| {
+            if k == wd {
+                if un == wdot || un == dc {
+                    scale
+                } else {
+                    1e-9
+                }
+            } else if k == u || k == w {
+                1e-4
+            } else {
+                1e-7
+            }
+        };
+        n += check_with(&glue, params, &x, &inputs, t, &h);
+    }
+    println!("lv_pitch_loop: {n} partial derivatives checked against central differences");
+    assert_eq!(n, 3 * 7 * 15);
 }
 
 #[test]
