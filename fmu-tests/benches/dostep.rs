@@ -2,7 +2,8 @@
 //! autopilot runs in a Gauss-Seidel closed loop with the plant through lv-fmi2's glue functions
 //! in-process (the same code the exported C symbols call), h = 10 ms over the 575 s pitch
 //! program; the time of every doStep call is accumulated per FMU. An autopilot that reads the
-//! actuator (an input `delta`) runs with τa = 2.5 s, the others with τa = 0 and 0.3 s.
+//! actuator (an input `delta`) runs with τa = 2.5 s, the others with τa = 0 and 0.3 s. A
+//! closed-loop FMU runs alone (the stiff corner, 60 s).
 //! `cargo bench -p lv-fmu-tests --bench dostep`.
 
 use std::time::{Duration, Instant};
@@ -66,8 +67,35 @@ fn report(name: &str, c: &Cost) {
     );
 }
 
-/// One autopilot FMU with the plant, at the actuator lags above.
+/// One autopilot FMU with the plant, at the actuator lags above; a closed-loop FMU alone on
+/// the stiff corner (Θ̃0 = 180 deg, Q0 = 0.1 rad/s, G = 1.13, τa = 2.75 s, 60 s at 10 ms).
 fn bench<A: Model>(fmu: &lv_fmus::Fmu) {
+    if fmu.role == Role::ClosedLoop {
+        let f = Fmu::<A>::new();
+        let g = 1.13;
+        for (n, x) in [("lc0", 1.0), ("lc_rate", 0.0), ("I0", 11500.0 / g), ("I_rate", 0.0), ("m_rate", 0.0)] {
+            f.set_ok(n, x);
+        }
+        f.set_ok("tau_a", 2.75);
+        f.set_ok("theta0", std::f64::consts::PI);
+        f.set_ok("q0", 0.1);
+        f.init(0.0, Some(60.0));
+        let (h, n) = (0.01, 6000);
+        let t0 = Instant::now();
+        for k in 0..n {
+            f.step(k as f64 * h, h);
+        }
+        let d = t0.elapsed();
+        println!(
+            "{:<36} {n:>7} steps: doStep {:6.2} us per step (Radau IIA inside); 60 s of the stiff corner in {:.3} s, \
+             theta(60 s) = {:.2e}",
+            fmu.id,
+            d.as_secs_f64() * 1e6 / n as f64,
+            d.as_secs_f64(),
+            f.real("theta")
+        );
+        return;
+    }
     if !matches!(fmu.role, Role::Autopilot(_)) {
         return;
     }

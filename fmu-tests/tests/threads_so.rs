@@ -1,7 +1,8 @@
 //! Issue 5, item 5b: the packaged FMU binaries are thread-safe per instance. Each binary is
 //! loaded once (libloading, as a host does); 8 threads each run their own plant + autopilot
 //! closed loop (60 s at 10 ms, 6000 steps, through the exported fmi2* symbols); every thread's
-//! trajectory is bit-identical to a sequential run of the same loop.
+//! trajectory is bit-identical to a sequential run of the same loop. A closed-loop FMU
+//! (`lv_pitch_loop`) runs alone in each thread, the same way.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmu_tests::so::*;
@@ -38,4 +39,39 @@ fn eight_threads_bit_identical_to_sequential() {
         t_seq.as_secs_f64(),
         t_par.as_secs_f64()
     );
+}
+
+/// Each closed-loop FMU of the registry: 8 threads, each its own instance (60 s at 10 ms from
+/// Θ0 = −1 + 0.25 k rad to the command 0.1 rad), bit-identical to the sequential runs.
+#[test]
+fn closed_loop_fmus_in_eight_threads_bit_identical_to_sequential() {
+    let dir = so_dir(&FMUS.iter().map(|f| f.package).collect::<Vec<_>>());
+    let libs: Vec<Lib> =
+        FMUS.iter().filter(|f| f.role == Role::ClosedLoop).map(|f| Lib::load(&dir, f.id, (f.model_info)())).collect();
+    assert!(!libs.is_empty(), "no closed-loop FMU in the registry");
+    for lib in &libs {
+        let job = |k: usize| {
+            let f = lib.instantiate("loop");
+            f.set("theta0", -1.0 + 0.25 * k as f64);
+            f.init(0.0, Some(61.0));
+            f.set("theta_c", 0.1);
+            (0..6000)
+                .map(|j| {
+                    assert_eq!(f.step(j as f64 * 0.01, 0.01), OK, "{} step {j}", lib.info.model_identifier);
+                    [f.get("theta"), f.get("q"), f.get("delta")].map(f64::to_bits)
+                })
+                .collect::<Vec<_>>()
+        };
+        let sequential: Vec<_> = (0..8).map(job).collect();
+        let threaded: Vec<_> = std::thread::scope(|s| {
+            let hs: Vec<_> = (0..8).map(|k| s.spawn(move || job(k))).collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for (k, (a, b)) in sequential.iter().zip(&threaded).enumerate() {
+            assert!(a == b, "{} thread {k}: trajectory differs from the sequential run", lib.info.model_identifier);
+            let err = f64::from_bits(a[5999][0]) - 0.1;
+            assert!(err.abs() < 1e-6, "{} thread {k}: theta - theta_c = {err}", lib.info.model_identifier);
+        }
+        println!("{}: 8 threads x 6000 steps, bit-identical to the sequential runs", lib.info.model_identifier);
+    }
 }

@@ -28,7 +28,7 @@ def _count_calls(counts):
 def test_both_interfaces_in_one_fmu(fmu_paths, fmu_id):
     md = fmpy.read_model_description(str(fmu_paths[fmu_id]))
     assert md.coSimulation.modelIdentifier == fmu_id and md.modelExchange.modelIdentifier == fmu_id
-    n_states = {"lv_plant": 5, "lv_adaptive_pd": 5}.get(fmu_id, 0)
+    n_states = {"lv_plant": 5, "lv_adaptive_pd": 5, "lv_pitch_loop": 5}.get(fmu_id, 0)
     assert len(md.derivatives) == n_states
     for d in md.derivatives:
         assert d.variable.derivative is not None and d.variable.derivative.variability == "continuous"

@@ -176,6 +176,11 @@ fn reference(fmu: &Fmu, inputs: &[&'static str]) -> Result<(Vec<&'static str>, V
             use lv_reference::integrate::Radau5;
             use lv_reference::sim::{simulate, ClosedLoop, Column};
             ensure!(start(fmu, "gains")? == 1.0, "{}: the cross-check expects the paper's gains by default", fmu.id);
+            ensure!(
+                start(fmu, "start_on_manifold")? == 1.0,
+                "{}: the cross-check expects the slow start by default",
+                fmu.id
+            );
             let v = VehicleData::case_study();
             let plant = Plant::time_varying(v.thrust_nominal, v.tau_nominal);
             let x0 = PlantState::default();
@@ -184,8 +189,12 @@ fn reference(fmu: &Fmu, inputs: &[&'static str]) -> Result<(Vec<&'static str>, V
                 ensure!(s == x, "{}: default `{n}` = {s}, the reference plant has {x}", fmu.id);
             }
             let bs = Backstepping { law: gains.backstepping_law() };
-            let command = Command::Constant(input_signal("theta_c", 0.0).unwrap_or(0.0));
+            let theta_c = input_signal("theta_c", 0.0).unwrap_or(0.0);
+            let command = Command::Constant(theta_c);
             let lp = ClosedLoop { plant, autopilot: &bs, command };
+            // The FMU starts on the slow manifold by default (`start_on_manifold` = 1): Δ0 =
+            // v*(z0) here (Eq 34; the manifold to O(1/κ1), the rest of the layer lasts ~1e-12 s).
+            let x0 = PlantState { delta: bs.law.v_star(x0.theta - theta_c, x0.q), ..x0 };
             let tight = Tolerances { rtol: 1e-12, atol: 1e-15, ..Tolerances::default() };
             let traj = simulate(&lp, &x0, STOP, STEP, &mut Radau5::new(tight));
             if let Some(e) = traj.error {
