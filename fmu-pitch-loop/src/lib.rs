@@ -4,7 +4,7 @@
 //! law (Eqs 34, 35, 47, 54, 55) with the **paper's κ1..κ10** (up to 1e98) in one FMU; input the
 //! command `theta_c` (and its derivative `theta_c_dot`); outputs those of `lv_plant` (same names
 //! and units) plus `delta_c` and `y`. The physics is lv-reference's
-//! [`WClosedLoop`](lv_reference::sim::WClosedLoop); this crate is its variable table and the FMI
+//! [`WClosedLoop`]; this crate is its variable table and the FMI
 //! glue.
 //!
 //! ## Why the w form
@@ -27,15 +27,24 @@
 //!
 //! The command enters through Θ̃ = Θ − Θc and w' = (Δc − Δ)/τa − v*′(r)·(kp (Q − Θc′) + kd Q′):
 //! `theta_c_dot` = dΘc/dt makes the w form exact for a moving command. Left at 0 with a moving
-//! Θc, the implied Δ is moved with v*(z) (as the paper's fast inner loop does within ~1e-10 s);
-//! the difference from the exact loop is of order τa·v*′·kp·Θc′/κ1, below 1e-13 rad for the
-//! case study's pitch program.
+//! Θc (an importer that only feeds Θc(t)), the deflection follows v*(z) through the fast inner
+//! loop instead: measured on 200 s of the case study's pitch program (Eq 56, Θ0 = 0.5 rad),
+//! max |ΔΘ| = 1.6e-14 rad, max |ΔΔ| = 4e-17 rad against the exact loop (lv-reference test
+//! `a_missing_command_rate_costs_little`).
 //!
 //! ## Initialization
 //!
 //! The start state is given physically, as `lv_plant`'s: `theta0`, `q0`, `delta0` (the actuator
 //! state Δ0), `u0`, `w0`. At `fmi2ExitInitializationMode` the gains are designed (or taken, see
-//! `gains`) and the consistent start w(t0) = Δ0 − v*(Θ0 − Θc(t0), Q0) is computed.
+//! `gains`) and the consistent start w(t0) = Δ0 − v*(Θ0 − Θc(t0), Q0) is computed; with
+//! `start_on_manifold` = 1 (default) it is then moved to the end of the initial layer, the
+//! root of w' = 0 at the same Θ0, Q0 ([`WClosedLoop::slow_start`](lv_reference::sim::WClosedLoop::slow_start)):
+//! an off-manifold Δ0 (Δ0 = 0 at Θ̃0 = 180 deg gives y ≈ 16, κ(y) ≈ 1e110 and rates to match)
+//! relaxes within ~1e-12 s in the exact loop while Θ, Q move by < 1e-13, but no
+//! error-controlled importer can start there (fmpy's CVode fails at t = 0 with non-finite
+//! derivatives). Measured: the runs from the exact and from the slow start agree to 1e-11 rad
+//! in Θ, Q over 60 s at the stiff corner (lv-reference test). `start_on_manifold` = 0 keeps the
+//! exact w0 (Co-Simulation's Radau IIA crosses the layer).
 //!
 //! ## Gains
 //!
@@ -52,12 +61,17 @@
 //!   `delta_dev` (1e-8 rad); derivatives `der_*`; analytic directional derivatives
 //!   ([`WClosedLoop::partials`](lv_reference::sim::WClosedLoop::partials): w.r.t. the five
 //!   states and both inputs, curvature of v* included). `DefaultExperiment`: 0 … 60 s,
-//!   tolerance [`DEFAULT_TOLERANCE`], step [`DEFAULT_STEP`] s.
+//!   tolerance [`DEFAULT_TOLERANCE`], step [`DEFAULT_STEP`] s. fmpy 0.3.32's default CVode
+//!   (BDF, atol = rtol·nominal, its own finite-difference Jacobian) with that tolerance: the
+//!   stiff corner in 1,266 steps (1,733 derivative evaluations, 0.12 s), |Θ̃(60 s)| = 4e-13
+//!   rad; 20 samples of I3 within 6.6e-9 rad of the reference engine
+//!   (`tests/python/test_pitch_loop.py`).
 //! - **Co-Simulation**: inside `fmi2DoStep` the w-form loop is integrated by lv-reference's
 //!   Radau IIA (rtol [`CS_RTOL`], atol [`CS_ATOL`], any communication step), with Θc(t) =
 //!   theta_c + theta_c_dot·(t − t_k) over the step; the step size Radau proposes at the end of a
 //!   step is the first one of the next and is part of the FMU state (save/restore continues bit
-//!   for bit).
+//!   for bit). The corner at 10 ms: 8.7 µs per doStep in-process (dostep bench), 0.08 s
+//!   through fmpy; within 1e-11 rad of the Δ-form reference at steps of 1 ms … 2 s.
 //!
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]

@@ -518,6 +518,49 @@ mod tests {
         }
     }
 
+    /// An importer that gives Θc(t) but leaves Θc' = 0 (what Model Exchange does without the
+    /// `theta_c_dot` input): the pitch program from Θ0 = 0.5 rad, Eq 56, against the exact
+    /// w form. Prints the difference (the figure of the FMU's documentation).
+    #[test]
+    fn a_missing_command_rate_costs_little() {
+        struct NoRate<'a>(WClosedLoop<'a>);
+        impl OdeSystem for NoRate<'_> {
+            fn dim(&self) -> usize {
+                N_PLANT
+            }
+            fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+                let (theta_c, _) = self.0.command.at(t);
+                let held =
+                    WClosedLoop { command: ThetaCommand::Ramp { t0: t, theta_c, theta_c_dot: 0.0 }, ..self.0.clone() };
+                held.rhs(t, x, dx);
+            }
+        }
+        let law = law();
+        let plant = Plant::time_varying(1.15e4, 2.5);
+        let exact = WClosedLoop {
+            plant,
+            law: &law,
+            command: ThetaCommand::Guidance(Command::Program(PitchProgram::default())),
+        };
+        let x0 =
+            exact.slow_start(0.0, &exact.to_w(0.0, &PlantState { theta: 0.5, ..PlantState::default() }.to_array()));
+        let tol = Tolerances { rtol: 1e-11, atol: 1e-15, ..Tolerances::default() };
+        let no_rate = NoRate(exact.clone());
+        let (mut xa, mut xb, mut ta, mut tb) = (x0, x0, 0.0, 0.0);
+        let (mut ra, mut rb) = (Radau5::new(tol), Radau5::new(tol));
+        let (mut d_theta, mut d_delta) = (0.0f64, 0.0f64);
+        for k in 1..=200 {
+            let t1 = k as f64;
+            assert!(
+                ra.advance(&exact, &mut ta, &mut xa, t1).is_ok() && rb.advance(&no_rate, &mut tb, &mut xb, t1).is_ok()
+            );
+            d_theta = d_theta.max((xa[ITHETA] - xb[ITHETA]).abs());
+            d_delta = d_delta.max((exact.to_delta(t1, &xa)[IDELTA] - exact.to_delta(t1, &xb)[IDELTA]).abs());
+        }
+        println!("pitch program without Θc': max |ΔΘ| {d_theta:.2e} rad, max |ΔΔ| {d_delta:.2e} rad over 200 s");
+        assert!(d_theta < 1e-11 && d_delta < 1e-11, "{d_theta} {d_delta}");
+    }
+
     /// The w form with a moving command (the pitch program) is the Δ form: Θc' enters w'.
     #[test]
     fn the_command_derivative_enters_w_prime() {
