@@ -31,9 +31,12 @@ use lv_reference::sim::HeldPlant;
 use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
-/// Largest accepted |delta_c|, rad. The deflection saturates at `delta_max` anyway (Eq 5), so
-/// any command beyond it acts the same; a command beyond 1e6 rad means the autopilot upstream
-/// has diverged, and letting it through would only push the actuator state towards overflow.
+/// Default largest accepted |delta_c|, rad (the parameter `delta_c_max`). The deflection
+/// saturates at `delta_max` anyway (Eq 5), so any command beyond it acts the same; a held command
+/// beyond 1e6 rad means the autopilot upstream has diverged, and letting it through would only
+/// push the actuator state towards overflow. A Model Exchange master integrating the paper's κ
+/// sets `delta_c_max` to the largest double: there Δc is −1e111 at the stiff corner's start and
+/// the Newton iterations of a stiff solver evaluate |Δc| up to 1e308.
 pub const DELTA_C_LIMIT: f64 = 1e6;
 
 /// Integrator tolerances used inside `fmi2DoStep`.
@@ -72,17 +75,12 @@ lv_fmi2::variables! {
     inputs Inputs {
         delta_c: f64 = 1 => input(
             0.0,
-            "Commanded engine deflection Δc (Eq 6), held over each communication step; |Δc| ≤ 1e6 rad \
-             (a larger command means the autopilot diverged; Δ saturates at delta_max anyway)",
+            "Commanded engine deflection Δc (Eq 6), held over each communication step; finite, |Δc| ≤ \
+             delta_c_max (default 1e6 rad: a larger command means the autopilot diverged; Δ saturates at \
+             delta_max anyway)",
         )
-        .range(-DELTA_C_LIMIT, DELTA_C_LIMIT)
         .unit("rad")
-        .display("deg")
-        .check(
-            |x| x.abs() <= DELTA_C_LIMIT,
-            "|{name}| <= 1e6 rad (the deflection saturates at delta_max anyway; \
-             a larger command means the autopilot diverged)",
-        ),
+        .display("deg"),
     }
     outputs Outputs {
         theta: f64 = 10 => output("Pitch angle Θ (Eq 4), measured from the local vertical")
@@ -188,6 +186,16 @@ lv_fmi2::variables! {
             .display("deg"),
         u0: f64 = 33 => fixed(0.0, "U(start time)").unit("m/s"),
         w0: f64 = 34 => fixed(0.0, "W(start time)").unit("m/s"),
+        delta_c_max: f64 = 35 => fixed(
+            DELTA_C_LIMIT,
+            "Largest accepted |delta_c|, rad, > 0 (fmi2SetReal refuses a larger command). Default 1e6: under a \
+             sample-and-hold master a larger held command means the autopilot diverged. A Model Exchange master \
+             integrating the paper's κ (Δc ≈ −1e111 at Θ̃ = 180 deg, up to 1e308 inside a stiff solver's Newton \
+             iterations) sets it to the largest double",
+        )
+        .min(0.0)
+        .unit("rad")
+        .check(|x| x > 0.0, "{name} > 0 rad"),
     }
 }
 
@@ -407,6 +415,24 @@ impl PlantFmu {
 impl Model for PlantFmu {
     fn info() -> &'static ModelInfo {
         model_info()
+    }
+
+    /// The table's rules, and |delta_c| ≤ delta_c_max.
+    fn check_set(&self, vr: u32, value: f64, values: &Values) -> Result<(), ModelError> {
+        let var = values.var(vr)?;
+        ModelError::check(var, value)?;
+        let max = values.real(vr::DELTA_C_MAX)?;
+        if vr == vr::DELTA_C && value.abs() > max {
+            return Err(ModelError::refused(
+                var,
+                value,
+                format!(
+                    "|delta_c| <= {max:e} rad (parameter delta_c_max; the deflection saturates at delta_max anyway; a \
+                     larger command means the autopilot diverged)"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn new(_values: &Values) -> Self {

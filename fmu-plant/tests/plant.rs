@@ -201,12 +201,19 @@ fn bad_parameters_are_refused_naming_the_variable() {
     assert_eq!(f.set("delta_c", f64::NAN), ERROR);
     f.assert_error(&["delta_c", "not finite"]);
     assert_eq!(f.set("delta_c", 2e6), ERROR);
-    f.assert_error(&["delta_c", "outside its range"]);
+    f.assert_error(&["delta_c", "|delta_c| <= 1e6 rad (parameter delta_c_max"]);
+    assert_eq!(f.set("delta_c_max", 0.0), ERROR);
+    f.assert_error(&["delta_c_max", "delta_c_max > 0 rad"]);
     assert_eq!(f.set("g", -9.8), ERROR);
     f.assert_error(&["\"g\""]);
     // Nothing was stored: the defaults still initialize.
     f.init(0.0, Some(575.0));
     assert_eq!(f.real("tau_a"), 2.5);
+    // delta_c_max raised (a Model Exchange master with the paper's κ): a huge finite command passes.
+    let g = F::new();
+    g.set_ok("delta_c_max", f64::MAX);
+    g.set_ok("delta_c", -1e300);
+    assert_eq!(g.set("delta_c", f64::INFINITY), ERROR);
     // Fixed parameters cannot change after initialization.
     assert_eq!(f.set("tau_a", 1.0), ERROR);
     f.assert_error(&["tau_a", "cannot be set in state stepComplete"]);

@@ -1,13 +1,23 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 //! Model Exchange through lv-fmi2's glue: fmi2GetDirectionalDerivative (the models' analytic
 //! Jacobians) against central differences of fmi2GetDerivatives / fmi2GetReal, 1e-6 relative.
+//!
+//! The backstepping law with the paper's κ (κ1 = 2e11 … κ10 = 1e98) is a degree-10 polynomial
+//! in y: a fixed step of 1e-6 would move y by far more than its own size near the slow manifold
+//! (|y| ≲ 1e-10 there) and measure nothing. Its steps are chosen per known so that each moves y
+//! by 1e-5 of |y| (truncation error of the central difference ≈ (p−1)(p−2)/6·1e-10 ≈ 1e-9
+//! relative for the y¹⁰ term), at points where y is resolved to full precision: z = 0 (then
+//! v* = 0 and y = Δ exactly, any |y| down to 1e-12), and off-manifold points with |Δ − v*| ≫ ulp.
 
-use lv_fmi2::lv_model_description::Causality;
+use lv_fmi2::lv_model_description::{Causality, VarType};
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::Interface;
 use lv_fmu_tests::calls::*;
 use lv_fmus::lv_adaptive_pd::AdaptivePdFmu;
+use lv_fmus::lv_backstepping::BacksteppingFmu;
 use lv_fmus::lv_plant::PlantFmu;
+use lv_reference::case_study::Gains;
+use lv_reference::design::Variant;
 
 /// (unknown vrs, known vrs) of an ME FMU: derivatives + outputs, states + inputs.
 fn unknowns_knowns(api: &dyn Api) -> (Vec<u32>, Vec<u32>) {
@@ -35,9 +45,27 @@ fn eval(inst: &Inst, x: &[f64], inputs: &[(u32, f64)], unknowns: &[u32]) -> Vec<
 }
 
 fn check(api: &dyn Api, params: &[(&str, f64)], x: &[f64], inputs: &[(&str, f64)], t: f64) -> usize {
+    check_steps(api, params, x, inputs, t, &|_| 1e-6)
+}
+
+/// [`check`] with the central-difference step of each known (index into states, then inputs).
+fn check_steps(
+    api: &dyn Api,
+    params: &[(&str, f64)],
+    x: &[f64],
+    inputs: &[(&str, f64)],
+    t: f64,
+    step: &dyn Fn(usize) -> f64,
+) -> usize {
     let inst = Inst::new_as(api, Interface::ModelExchange);
     for (n, v) in params {
-        assert_eq!(inst.set(n, *v), fmi2OK, "{}", inst.last_error());
+        let var = api.info().var_by_name(n).unwrap();
+        let r = if var.ty == VarType::Integer {
+            unsafe { api.set_integer(inst.c, &var.vr, 1, &(*v as i32)) }
+        } else {
+            inst.set(n, *v)
+        };
+        assert_eq!(r, fmi2OK, "{}", inst.last_error());
     }
     inst.init();
     unsafe {
@@ -64,7 +92,7 @@ fn check(api: &dyn Api, params: &[(&str, f64)], x: &[f64], inputs: &[(&str, f64)
             )
         };
         assert_eq!(r, fmi2OK, "{}", inst.last_error());
-        let h = 1e-6;
+        let h = step(j);
         let (mut xp, mut xm, mut ip, mut im) = (x.to_vec(), x.to_vec(), ins.clone(), ins.clone());
         if j < n {
             xp[j] += h;
@@ -107,6 +135,48 @@ fn directional_derivatives_match_central_differences() {
     n += check(&ap, &[], &[0.4, 0.9, 0.35, 0.25, 0.01], &[("theta", 0.3), ("q", -0.02), ("theta_c", 0.5)], 1.0);
     println!("{n} partial derivatives checked against central differences");
     assert!(n > 200);
+}
+
+/// lv_backstepping (no states; Δc and y direct feedthrough of θ, q, Δ, θc): the paper's κ
+/// (gain_set 1) from the linear regime (|y| = 1e-12) to the start of the stiff corner (y ≈ 20,
+/// Δc ≈ −1e111), the sampled set (0) and the scheduled set (2).
+#[test]
+fn backstepping_directional_derivatives_match_central_differences() {
+    let api = Glue::<BacksteppingFmu>::default();
+    let gains = Gains::case_study(Variant::Paper);
+    let mut params: Vec<(&str, f64)> =
+        vec![("gains", 1.0), ("kp_manual", gains.pd.kp), ("kd_manual", gains.pd.kd), ("gain_set", 1.0)];
+    let names: Vec<String> = (1..=10).map(|i| format!("kappa_manual_{i}")).collect();
+    for (n, k) in names.iter().zip(gains.kappa.kappa) {
+        params.push((n.as_str(), k));
+    }
+    let law = gains.backstepping_law();
+    let mut n = 0;
+    let mut y_seen = Vec::new();
+    // (theta, q, delta − v*, theta_c): at z = 0 (y = Δ), and off the manifold.
+    let mut points: Vec<[f64; 4]> = [1e-12, -1e-9, 1e-6, -1e-3, 0.05].iter().map(|&e| [0.0, 0.0, e, 0.0]).collect();
+    points.extend([[0.5, 0.02, 1e-3, 0.1], [-1.2, -0.08, -2e-2, 0.3], [std::f64::consts::PI, 0.1, f64::NAN, 0.0]]);
+    for [theta, q, e, theta_c] in points {
+        let v = law.v_star(theta - theta_c, q);
+        // NaN: Δ = 0 (the stiff corner's start).
+        let delta = if e.is_nan() { 0.0 } else { v + e / (1.0 + (theta - theta_c).powi(2) + q * q).powi(2) };
+        let (y, gy) = law.y_and_gradient(theta - theta_c, q, delta);
+        y_seen.push(y);
+        let dy = [gy[0], gy[1], gy[2], gy[0]];
+        let step = |j: usize| (1e-5 * y.abs() / dy[j].abs()).min(1e-6);
+        let inputs = [("theta", theta), ("q", q), ("delta", delta), ("theta_c", theta_c)];
+        n += check_steps(&api, &params, &[], &inputs, 0.0, &step);
+    }
+    let (lo, hi) = y_seen.iter().fold((f64::MAX, 0.0f64), |(a, b), y| (a.min(y.abs()), b.max(y.abs())));
+    assert!(lo <= 1e-12 && hi > 19.0, "|y| from {lo:e} to {hi:e}");
+    // The sampled and scheduled sets: κ linear in y (or in Δ − v*), the fixed step is fine.
+    for gain_set in [0.0, 2.0] {
+        let p = [("gains", 1.0), ("gain_set", gain_set), ("kappa_sampled_manual_1", 2.9)];
+        let inputs = [("theta", 0.7), ("q", -0.05), ("delta", 0.02), ("theta_c", 0.2)];
+        n += check(&api, &p, &[], &inputs, 0.0);
+    }
+    println!("{n} partial derivatives of lv_backstepping checked (|y| from {lo:e} to {hi:e})");
+    assert_eq!(n, (8 + 2) * 4 * 2);
 }
 
 #[test]

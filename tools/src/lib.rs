@@ -10,6 +10,7 @@ pub mod design_cmd;
 pub mod fmu_build;
 pub mod list;
 pub mod master;
+pub mod me_master;
 pub mod monte_carlo;
 pub mod platform;
 pub mod plot;

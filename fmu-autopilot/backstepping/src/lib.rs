@@ -35,7 +35,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Model, ModelError, Values};
+use lv_fmi2::{Jacobian, Model, ModelError, Values};
 use lv_model_description::{units, LogCategory, ModelInfo, Variability, STANDARD_LOG_CATEGORIES};
 use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::Gains;
@@ -43,6 +43,7 @@ use lv_reference::design::backstepping::KappaInputs;
 use lv_reference::design::pd::{design_pd, PdSpecs};
 use lv_reference::design::sampled::{check_domain, design_sampled_for, design_scheduled, SampledDesign, H_DOMAIN};
 use lv_reference::design::{synthesize, Variant};
+use lv_reference::nonlin::{sigma, sigma_prime};
 use lv_reference::params::Interval;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::OnceLock;
@@ -330,6 +331,7 @@ pub fn model_info() -> &'static ModelInfo {
         variables: variables(),
         outputs_depend_on: &DEPS,
         model_exchange: true,
+        provides_directional_derivative: true,
         units: &UNITS,
         log_categories: &LOG_CATEGORIES,
         default_experiment: Some(lv_model_description::DefaultExperiment {
@@ -588,8 +590,11 @@ impl BacksteppingFmu {
 
 /// The law of the gains in effect and the current `gain_set`.
 fn law(v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
-    let p = Params::read(v)?;
-    let c = read_calc(v)?;
+    law_from(&Params::read(v)?, &read_calc(v)?)
+}
+
+/// The law of gains `c` and the `gain_set` of `p`.
+fn law_from(p: &Params, c: &Calc) -> Result<(BacksteppingLaw, i32), ModelError> {
     let mut kappa = [0.0; 10];
     if p.gain_set == 1 {
         kappa = [
@@ -612,9 +617,9 @@ fn law(v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
     Ok((BacksteppingLaw { kp: c.kp, kd: c.kd, kappa, delta_max: p.delta_max }, p.gain_set))
 }
 
-fn compute(v: &mut Values) -> Result<(), ModelError> {
-    let (l, gain_set) = law(v)?;
-    let Inputs { theta, q, delta, theta_c } = Inputs::read(v)?;
+/// Δc and y at the inputs, refused when not finite.
+fn evaluate(l: &BacksteppingLaw, gain_set: i32, i: &Inputs) -> Result<(f64, f64), ModelError> {
+    let Inputs { theta, q, delta, theta_c } = *i;
     let y = l.y(theta - theta_c, q, delta);
     let dc = if gain_set == 2 { l.delta_c_scheduled(theta - theta_c, q, delta) } else { -l.kappa_of(y) };
     if !(y.is_finite() && dc.is_finite()) {
@@ -630,7 +635,49 @@ fn compute(v: &mut Values) -> Result<(), ModelError> {
         )
         .into());
     }
-    Outputs { delta_c: dc, y }.write(v)
+    Ok((dc, y))
+}
+
+fn compute(v: &mut Values) -> Result<(), ModelError> {
+    let (l, gain_set) = law(v)?;
+    let (delta_c, y) = evaluate(&l, gain_set, &Inputs::read(v)?)?;
+    Outputs { delta_c, y }.write(v)
+}
+
+/// The law [`BacksteppingFmu::update_outputs`] would use, without changing anything: the manual
+/// gains with `gains` = 1; with `gains` = 0 the calculated ones, the sampled κ1 re-designed (on a
+/// copy) when `gain_set` changed between 0 and 2 since it was designed.
+fn law_in_effect(v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
+    let p = Params::read(v)?;
+    if p.gains == 1 {
+        return law_from(&p, &manual(&p));
+    }
+    let mut c = read_calc(v)?;
+    if p.gain_set != 1 && p.gain_set != c.sampled_rule {
+        c.kappa_sampled_1 = sampled_for(&p, c.kp, c.kd, c.h_design.abs())?.kappa_1;
+    }
+    law_from(&p, &c)
+}
+
+/// ∂(Δc, y)/∂(θ, q, Δ, θc) at the inputs (rows Δc, y; columns θ, q, Δ, θc). Θ̃ = θ − θc, so the
+/// θc column is minus the θ column. y = (1 + Θ̃² + Q²)²·(Δ − v*(z)) (Eq 55) with its gradient
+/// from [`BacksteppingLaw::y_and_gradient`]; Δc = −κ(y), ∂Δc = −κ′(y)·∂y (gain_set 0 and 1);
+/// the scheduled set (gain_set 2) Δc = −κ(e), e = Δ − v*(z), ∂e = (kp·a, kd·a, 1) with
+/// a = σ′(r)/√(1 − σ(r)²), r = kp Θ̃ + kd Q.
+pub fn partials(l: &BacksteppingLaw, gain_set: i32, i: &Inputs) -> [[f64; 4]; 2] {
+    let e = i.theta - i.theta_c;
+    let (y, gy) = l.y_and_gradient(e, i.q, i.delta);
+    let gd = if gain_set == 2 {
+        let r = l.kp * e + l.kd * i.q;
+        let s = sigma(r, l.delta_max);
+        let a = sigma_prime(r, l.delta_max) / (1.0 - s * s).sqrt();
+        let k = -l.kappa_prime(i.delta - l.v_star(e, i.q));
+        [k * l.kp * a, k * l.kd * a, k]
+    } else {
+        let k = -l.kappa_prime(y);
+        [k * gy[0], k * gy[1], k * gy[2]]
+    };
+    [[gd[0], gd[1], gd[2], -gd[0]], [gy[0], gy[1], gy[2], -gy[0]]]
 }
 
 impl Model for BacksteppingFmu {
@@ -660,6 +707,35 @@ impl Model for BacksteppingFmu {
     }
     fn take_log(&mut self) -> Vec<(&'static str, String)> {
         std::mem::take(&mut self.log)
+    }
+    /// ∂(delta_c, y)/∂(theta, q, delta, theta_c) ([`partials`]); refused (like the outputs)
+    /// where Δc or y is not finite, and where a partial is not (κ′ overflows before κ does).
+    fn jacobian(&self, v: &Values, _t: f64) -> Result<Option<Jacobian>, ModelError> {
+        let (l, gain_set) = law_in_effect(v)?;
+        let i = Inputs::read(v)?;
+        evaluate(&l, gain_set, &i)?;
+        let d = partials(&l, gain_set, &i);
+        let knowns = [vr::THETA, vr::Q, vr::DELTA, vr::THETA_C];
+        let mut j = Jacobian::new(vec![vr::DELTA_C, vr::Y], knowns.to_vec());
+        for (row, u) in d.iter().zip([vr::DELTA_C, vr::Y]) {
+            for (x, k) in row.iter().zip(knowns) {
+                if !x.is_finite() {
+                    return Err(format!(
+                        "the partial derivative of {} with respect to {} is {x} (not finite) at theta = {}, q = {}, \
+                         delta = {}, theta_c = {} (gain_set = {gain_set})",
+                        if u == vr::DELTA_C { names::DELTA_C } else { names::Y },
+                        model_info().var(k).map_or("?", |v| v.name),
+                        i.theta,
+                        i.q,
+                        i.delta,
+                        i.theta_c
+                    )
+                    .into());
+                }
+                j.set(u, k, *x);
+            }
+        }
+        Ok(Some(j))
     }
 }
 

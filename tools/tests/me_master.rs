@@ -1,0 +1,210 @@
+//! The coupled Model Exchange master (`tools/src/me_master/`, `--engine fmu-me`) on the packaged
+//! FMUs: the paper's κ through separate lv_plant + lv_backstepping ME FMUs against the reference
+//! engine's continuous loop (same Radau IIA, same tolerances) on the stiff corner and on the 20
+//! samples of I3, and the Jacobian assembled from directional derivatives against central
+//! differences of the stacked right-hand side.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use lv_reference::case_study::{execute, EngineOptions, Gains};
+use lv_reference::design::backstepping::Variant;
+use lv_reference::guidance::Command;
+use lv_reference::integrate::OdeSystem;
+use lv_reference::plant::{Plant, PlantState, IDELTA, IQ, ITHETA};
+use lv_reference::scenario::{AutopilotKind, Figure, Run, T_REGULATION};
+use lv_reference::sim::{ClosedLoop, Convergence, Trajectory};
+use lvfmu::me_master::{self, Coupled, MeOptions};
+use nalgebra::DMatrix;
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+use std::sync::OnceLock;
+use std::time::Instant;
+
+/// `lvfmu build --out <tmp>/lvfmu-fmus-me`, once per test process.
+fn fmu_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-me");
+        let out = Process::new(env!("CARGO_BIN_EXE_lvfmu")).arg("build").arg("--out").arg(&dir).output().unwrap();
+        assert!(out.status.success(), "lvfmu build failed:\n{}", String::from_utf8_lossy(&out.stderr));
+        dir
+    })
+}
+
+/// Θ̃0 = 180 deg, Q0 = 0.1 rad/s, G = 1.13 constant, τa = 2.75 s, 60 s.
+fn stiff_corner() -> Run {
+    Run {
+        id: "stiff-corner".into(),
+        autopilot: AutopilotKind::Backstepping,
+        plant: Plant::constant_g(1.13, 2.75),
+        command: Command::Constant(0.0),
+        x0: PlantState { theta: PI, q: 0.1, ..Default::default() },
+        t_end: T_REGULATION,
+        convergence: Convergence::regulation(),
+        sample: vec![("theta0", PI), ("q0", 0.1), ("G", 1.13), ("tau_a", 2.75)],
+    }
+}
+
+/// max |Θ_a − Θ_b| over the rows (same time grid), rad.
+fn max_dtheta(a: &Trajectory, b: &Trajectory) -> f64 {
+    assert_eq!(a.rows.len(), b.rows.len());
+    a.rows
+        .iter()
+        .zip(&b.rows)
+        .map(|(x, y)| {
+            assert_eq!(x[0], y[0], "time grids differ");
+            (x[1] - y[1]).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The run through the ME FMUs and through the reference engine: (max |ΔΘ| rad, ME Θ(end)).
+fn compare(run: &Run, gains: &Gains) -> (f64, f64) {
+    let opts = MeOptions::default();
+    let t0 = Instant::now();
+    let me = me_master::simulate(fmu_dir(), run, gains, &opts).unwrap();
+    let me_s = t0.elapsed().as_secs_f64();
+    assert!(me.error.is_none(), "{}: {:?}", run.id, me.error);
+    assert!(me.analytic_jacobian);
+    let t0 = Instant::now();
+    let (reference, _) = execute(run, gains, &EngineOptions::default());
+    let ref_s = t0.elapsed().as_secs_f64();
+    assert!(reference.error.is_none());
+    let d = max_dtheta(&me.traj, &reference);
+    let (m, r) = (me.stats, reference.stats);
+    println!(
+        "{}: max |dTheta| {d:.2e} rad; fmu-me {me_s:.3} s ({:.3} s in FMI calls), {} steps ({} rejected), {} rhs, {} \
+         jac, {} LU, {} refused trial points, {} events; reference {ref_s:.3} s, {} steps ({} rejected), {} rhs, {} \
+         jac, {} LU",
+        run.id,
+        me.fmu_time.as_secs_f64(),
+        m.accepted,
+        m.rejected,
+        m.rhs_evals,
+        m.jac_evals,
+        m.lu_decomps,
+        me.refused,
+        me.events,
+        r.accepted,
+        r.rejected,
+        r.rhs_evals,
+        r.jac_evals,
+        r.lu_decomps
+    );
+    (d, me.traj.rows.last().unwrap()[1])
+}
+
+#[test]
+fn stiff_corner_paper_kappa_agrees_with_the_reference_engine() {
+    let gains = Gains::case_study(Variant::Paper);
+    let (d, theta_end) = compare(&stiff_corner(), &gains);
+    assert!(d <= 1e-8, "max |dTheta| = {d:e} rad");
+    assert!(theta_end.abs() < 1e-9, "|Theta(60 s)| = {theta_end:e} rad");
+}
+
+#[test]
+fn i3_samples_paper_kappa_agree_with_the_reference_engine() {
+    let gains = Gains::case_study(Variant::Paper);
+    let runs = Figure::Fig6.runs(20, 1);
+    assert_eq!(runs.len(), 20);
+    let worst = runs.iter().map(|r| compare(r, &gains).0).fold(0.0, f64::max);
+    println!("I3 (fig6, 20 samples, seed 1): worst max |dTheta| {worst:.2e} rad");
+    assert!(worst <= 1e-8, "worst max |dTheta| = {worst:e} rad");
+}
+
+/// Central differences of the stacked right-hand side (through the FMUs) against the Jacobian
+/// from directional derivatives, and that against the reference's analytic closed-loop Jacobian.
+/// Steps: U, W 1e-6 relative (they do not reach y); Q, Θ, Δ move y (Eq 55) by 1e-5 of |y|, at
+/// points where y is resolved (see fmu-tests/tests/model_exchange.rs).
+#[test]
+fn jacobian_from_directional_derivatives_matches_central_differences() {
+    let gains = Gains::case_study(Variant::Paper);
+    let law = gains.backstepping_law();
+    let corner = stiff_corner();
+    let fig7 = Figure::Fig7.runs(1, 1).remove(0);
+    let program = fig7.command;
+    // (run, t, [U, W, Q, Θ], Δ − v* scaled by β* (= y), or NaN for Δ = 0)
+    let cases: Vec<(&Run, f64, [f64; 4], f64)> = vec![
+        (&corner, 0.0, [0.0, 0.0, 0.1, PI], f64::NAN),
+        (&corner, 3.0, [310.0, -4.0, 0.0, 0.0], 1e-9),
+        (&corner, 7.0, [700.0, 12.0, 0.02, 0.5], 1e-3),
+        (&fig7, 100.0, [1500.0, 30.0, -0.05, program.theta_c(100.0) + 0.3], -2e-6),
+    ];
+    let mut checked = 0;
+    for (run, t, [u, w, q, theta], y_target) in cases {
+        let l = me_master::load(fmu_dir(), run, &gains, &MeOptions::default()).unwrap();
+        let sys = Coupled::new(&l.plant, &l.autopilot, run.command).unwrap();
+        let (e, b) = (theta - run.command.theta_c(t), 1.0 + (theta - run.command.theta_c(t)).powi(2) + q * q);
+        let delta = if y_target.is_nan() { 0.0 } else { law.v_star(e, q) + y_target / (b * b) };
+        let x = [u, w, q, theta, delta];
+        let (y, gy) = law.y_and_gradient(e, q, delta);
+        let n = sys.dim();
+        let mut jac = DMatrix::zeros(n, n);
+        assert!(sys.jacobian(t, &x, &mut jac));
+        // The reference's analytic Jacobian of the same closed loop (independent code).
+        let ap = gains.autopilot(AutopilotKind::Backstepping);
+        let lp = ClosedLoop { plant: run.plant, autopilot: ap.as_ref(), command: run.command };
+        let mut jref = DMatrix::zeros(n, n);
+        assert!(lp.jacobian(t, &x, &mut jref));
+        let central = |j: usize, h: f64| {
+            let (mut xp, mut xm) = (x, x);
+            xp[j] += h;
+            xm[j] -= h;
+            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+            sys.rhs(t, &xp, &mut fp);
+            sys.rhs(t, &xm, &mut fm);
+            (0..n).map(|i| (fp[i] - fm[i]) / (xp[j] - xm[j])).collect::<Vec<f64>>()
+        };
+        for j in 0..n {
+            // The smooth rows (U, W, Q, Θ): a plain step; the actuator row (Δc = −κ(y)): a step
+            // moving y by 1e-5 of |y| (Q, Θ, Δ; U and W do not reach y).
+            let plain = central(j, 1e-6 * x[j].abs().max(1.0));
+            let dy = match j {
+                IQ => gy[1],
+                ITHETA => gy[0],
+                IDELTA => gy[2],
+                _ => 0.0,
+            };
+            let fast = if dy == 0.0 { plain.clone() } else { central(j, 1e-5 * y.abs() / dy.abs()) };
+            for i in 0..n {
+                let fd = if i == IDELTA { fast[i] } else { plain[i] };
+                let a = jac[(i, j)];
+                let tol = 1e-6 * a.abs().max(1.0);
+                assert!((fd - a).abs() <= tol, "{} t = {t}: J[{i},{j}] = {a:e} vs central difference {fd:e}", run.id);
+                let r = jref[(i, j)];
+                assert!((r - a).abs() <= 1e-12 * a.abs().max(1.0), "{}: J[{i},{j}] {a:e} vs reference {r:e}", run.id);
+                checked += 1;
+            }
+        }
+        assert_eq!(sys.refusals().0, 0);
+        println!("{} t = {t}: y = {y:e}, largest |J| = {:e}", run.id, jac.amax());
+    }
+    assert_eq!(checked, 4 * 25);
+}
+
+#[test]
+fn refused_trial_points_are_restored_and_counted() {
+    // κ(y) overflows for |y| beyond about 1e21: lv_backstepping refuses the point (fmi2Error), the
+    // right-hand side is NaN there, the FMUs are restored and evaluate the next point normally.
+    let gains = Gains::case_study(Variant::Paper);
+    let run = stiff_corner();
+    let l = me_master::load(fmu_dir(), &run, &gains, &MeOptions::default()).unwrap();
+    let sys = Coupled::new(&l.plant, &l.autopilot, run.command).unwrap();
+    let mut dx = [0.0; 5];
+    sys.rhs(0.0, &[0.0, 0.0, 0.1, PI, 1e30], &mut dx);
+    assert!(dx.iter().all(|v| v.is_nan()), "{dx:?}");
+    let (n, last) = sys.refusals();
+    assert_eq!(n, 1);
+    let last = last.unwrap();
+    assert!(last.contains("lv_backstepping") && last.contains("not finite"), "{last}");
+    // The next point is evaluated as if nothing happened: the reference's right-hand side.
+    let x = [0.0, 0.0, 0.1, PI, 0.0];
+    sys.rhs(0.0, &x, &mut dx);
+    let ap = gains.autopilot(AutopilotKind::Backstepping);
+    let lp = ClosedLoop { plant: run.plant, autopilot: ap.as_ref(), command: run.command };
+    let mut dref = [0.0; 5];
+    lp.rhs(0.0, &x, &mut dref);
+    assert_eq!(dx, dref);
+    assert!(dx[IDELTA] < -1e110, "dDelta/dt = {:e}", dx[IDELTA]);
+    assert!(sys.fatal().is_none());
+}
