@@ -146,6 +146,19 @@ pub enum Engine {
     Reference,
 }
 
+/// `--engine` of `lvfmu simulate` and `lvfmu case-study`: [`Engine`]'s two plus the coupled
+/// Model Exchange master (`lvfmu monte-carlo` keeps [`Engine`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RunEngine {
+    /// Co-simulation of the packaged FMUs (Gauss-Seidel master).
+    Fmu,
+    /// The reference crate's own integrators.
+    Reference,
+    /// The packaged FMUs as separate Model Exchange FMUs, states stacked, integrated by the
+    /// reference crate's Radau IIA with a Jacobian from their directional derivatives.
+    FmuMe,
+}
+
 /// `lvfmu simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
@@ -158,10 +171,11 @@ pub struct SimulateArgs {
     /// Autopilot (default: the scenario's own).
     #[arg(long)]
     pub autopilot: Option<AutopilotArg>,
-    /// Engine: fmu (co-simulation of the packaged FMUs, Gauss-Seidel) or reference (the
-    /// reference crate's own integrators).
+    /// Engine: fmu (co-simulation of the packaged FMUs, Gauss-Seidel), reference (the
+    /// reference crate's own integrators) or fmu-me (the FMUs as Model Exchange FMUs, coupled
+    /// and integrated by Radau IIA; paper κ by default).
     #[arg(long, default_value = "reference")]
-    pub engine: Engine,
+    pub engine: RunEngine,
     /// Communication step (engine fmu, or the reference's --sampled loop), or the output
     /// interval of the continuous reference loop, s.
     #[arg(long, default_value_t = 0.05)]
@@ -206,9 +220,11 @@ pub struct SimulateArgs {
 /// `lvfmu case-study`.
 #[derive(Debug, Args)]
 pub struct CaseStudyArgs {
-    /// Engine: fmu or reference.
+    /// Engine: fmu, reference, or fmu-me (engine fmu, plus the paper-κ backstepping runs of
+    /// Figs 6, 7 and 10 through the separate Model Exchange FMUs, beside the reference engine's
+    /// continuous loop).
     #[arg(long, default_value = "fmu")]
-    pub engine: Engine,
+    pub engine: RunEngine,
     #[arg(long, default_value = "out/case-study")]
     pub out: PathBuf,
     /// Samples per random set (I1-I4 and Fig 2).
@@ -265,6 +281,9 @@ mod tests {
         assert_eq!(parse::<GainSetArg>("sampled").0, GainSet::Sampled);
         assert_eq!(parse::<Engine>("fmu"), Engine::Fmu);
         assert_eq!(parse::<Engine>("reference"), Engine::Reference);
+        assert_eq!(parse::<RunEngine>("fmu-me"), RunEngine::FmuMe);
+        assert_eq!(parse::<RunEngine>("fmu"), RunEngine::Fmu);
+        assert!(Engine::from_str("fmu-me", false).is_err());
         for (n, f) in (2..=10).zip(Figure::ALL) {
             assert_eq!(parse::<FigureArg>(&format!("fig{n}")).0, f);
         }

@@ -8,8 +8,8 @@ use lv_reference::design::design_box;
 use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::summarize;
 
-use crate::args::{fmu_dir_or_default, Engine, SimulateArgs};
-use crate::master;
+use crate::args::{fmu_dir_or_default, RunEngine, SimulateArgs};
+use crate::{master, me_master};
 
 /// `lvfmu simulate`.
 pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
@@ -36,13 +36,13 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     );
     let gain_set = match a.gain_set {
         Some(g) => g.0,
-        None if a.sampled || a.engine == Engine::Fmu => GainSet::Sampled,
+        None if a.sampled || a.engine == RunEngine::Fmu => GainSet::Sampled,
         None => GainSet::Paper,
     };
     let mut gains = Gains::case_study(a.variant.0);
     if let Some(bx) = a.design_box.design_box()? {
         ensure!(
-            a.engine == Engine::Reference,
+            a.engine == RunEngine::Reference,
             "--box needs --engine reference: the FMU master sets only kp, kd on the autopilot FMU, so the \
              FMU's κ would stay the case study's"
         );
@@ -71,8 +71,10 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     }
     let dt_out = a.output_step.unwrap_or(step);
     ensure!(dt_out.is_finite() && dt_out > 0.0, "--output-step {dt_out}: expected an interval > 0 s");
-    if a.engine == Engine::Fmu {
-        return simulate_fmu(&a, &run, &gains, gain_set, dt_out);
+    match a.engine {
+        RunEngine::Fmu => return simulate_fmu(&a, &run, &gains, gain_set, dt_out),
+        RunEngine::FmuMe => return simulate_fmu_me(&a, &run, &gains, gain_set, dt_out),
+        RunEngine::Reference => {}
     }
     ensure!(a.step_schedule.is_none(), "--step-schedule needs --engine fmu");
     let out = &a.out;
@@ -122,6 +124,47 @@ fn simulate_fmu(a: &SimulateArgs, run: &Run, gains: &Gains, gain_set: GainSet, d
     );
     if let Some(e) = r.error {
         bail!("co-simulation stopped early: {e} (partial CSV written)");
+    }
+    Ok(())
+}
+
+/// `--engine fmu-me`: the run through the separate Model Exchange FMUs, coupled by
+/// [`me_master`] (Radau IIA, the reference engine's tolerances; rows every --output-step, or
+/// --step).
+fn simulate_fmu_me(a: &SimulateArgs, run: &Run, gains: &Gains, gain_set: GainSet, dt_out: f64) -> anyhow::Result<()> {
+    ensure!(!a.sampled, "--sampled is the reference engine's sample-and-hold loop; --engine fmu-me is continuous");
+    ensure!(a.step_schedule.is_none(), "--step-schedule needs --engine fmu");
+    let opts = me_master::MeOptions { output_step: dt_out, gain_set, ..me_master::MeOptions::default() };
+    let dir = fmu_dir_or_default(a.fmu_dir.clone())?;
+    let r = me_master::simulate(&dir, run, gains, &opts)?;
+    let out = &a.out;
+    std::fs::write(out, r.traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
+    let summary = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+    let s = r.stats;
+    eprintln!(
+        "{}: {} via Model Exchange FMUs ({}), converged = {}, tracking error {:.3e} deg, max |delta| {:.3} deg; \
+         Radau IIA (rtol {:e}, atol {:e}, Jacobian from {}): {} steps ({} rejected), {} right-hand sides, {} \
+         Jacobians, {} LU; {} trial points refused by an FMU; {:.2} s ({:.2} s in FMU calls)",
+        run.id,
+        run.autopilot.name(),
+        out.display(),
+        summary.converged,
+        summary.tracking_error.to_degrees(),
+        summary.max_abs_delta.to_degrees(),
+        opts.tol.rtol,
+        opts.tol.atol,
+        if r.analytic_jacobian { "directional derivatives" } else { "finite differences" },
+        s.accepted,
+        s.rejected,
+        s.rhs_evals,
+        s.jac_evals,
+        s.lu_decomps,
+        r.refused,
+        r.wall.as_secs_f64(),
+        r.fmu_time.as_secs_f64()
+    );
+    if let Some(e) = r.error {
+        bail!("Model Exchange run stopped early: {e} (partial CSV written)");
     }
     Ok(())
 }

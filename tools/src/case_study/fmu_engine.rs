@@ -1,6 +1,8 @@
 //! `lvfmu case-study --engine fmu`: the FMUs co-simulated by [`crate::master`], each run beside
 //! the reference engine's sampled loop at the same step (and, for Figs 6, 7 and 10, the
-//! continuous loop with the paper's κ).
+//! continuous loop with the paper's κ). With `--engine fmu-me` ([`FmuOptions::model_exchange`])
+//! the paper-κ backstepping runs of Figs 6, 7 and 10 also go through the separate Model Exchange
+//! FMUs, beside that continuous loop ([`super::fmu_me`]).
 
 use anyhow::Context;
 use std::collections::BTreeMap;
@@ -16,6 +18,7 @@ use lv_reference::scenario::{Figure, Run};
 use lv_reference::sim::Column;
 
 use super::eval::{self, dtheta_onset, max_abs_dtheta_deg, FigEval};
+use super::fmu_me::{self, MeRun, MeSection};
 use super::markdown::{self, cell, converged, verdict};
 use super::report::{self, FigureBody, FigureReport, Figures, FmuMeta, FmuReport, ReferenceSection};
 use super::{create_dirs, figures, runner, write_csvs, Done};
@@ -33,6 +36,9 @@ pub struct FmuOptions {
     pub fmu_dir: PathBuf,
     /// Time spent building the FMUs before, s.
     pub build_s: f64,
+    /// `--engine fmu-me`: the paper-κ backstepping runs of Figs 6, 7, 10 through the separate
+    /// Model Exchange FMUs too.
+    pub model_exchange: bool,
 }
 
 /// The figures also run with the continuous reference loop and the paper's κ.
@@ -45,6 +51,8 @@ struct Trio {
     fmu: Done,
     reference: Done,
     continuous: Option<Done>,
+    /// The run through the Model Exchange FMUs (engine fmu-me), beside `continuous`.
+    me: Option<MeRun>,
     dtheta_deg: f64,
     /// When |ΔΘ| first exceeds 1e-6 deg, s.
     onset_s: Option<f64>,
@@ -82,6 +90,8 @@ struct Collected {
     notes: Vec<String>,
     worst: BTreeMap<&'static str, f64>,
     cost: Cost,
+    /// Engine fmu-me: the Model Exchange runs, figure by figure.
+    me: Option<MeSection>,
 }
 
 /// The case study on the FMUs.
@@ -114,7 +124,11 @@ pub fn run_fmu(o: &FmuOptions) -> anyhow::Result<()> {
     };
     let fig2 = eval::fig2(&setup.gains, o.samples, o.seed);
     figures::draw_fig2(&fig_dir, &setup.gains, &fig2.g)?;
-    let mut c = Collected::default();
+    let mut c = Collected { me: o.model_exchange.then(MeSection::new), ..Collected::default() };
+    let me_csv = csv_dir.join("model-exchange");
+    if o.model_exchange {
+        std::fs::create_dir_all(&me_csv).with_context(|| format!("cannot create {}", me_csv.display()))?;
+    }
     if !fig2.paper_ranges {
         c.notes.push(
             "- **Fig 2** (no engine: the closed form of Eq 58): the specs hold but not the paper's printed ranges — \
@@ -129,16 +143,22 @@ pub fn run_fmu(o: &FmuOptions) -> anyhow::Result<()> {
         let ref_done: Vec<Done> = trios.iter().map(|t| t.reference.clone()).collect();
         write_csvs(&csv_dir, &fmu_done)?;
         write_csvs(&ref_csv, &ref_done)?;
+        let me_done: Vec<Done> = trios.iter().filter_map(|t| t.me.as_ref().map(|m| m.done.clone())).collect();
+        write_csvs(&me_csv, &me_done)?;
         figures::draw(&fig_dir, fig, &fmu_done, &ref_done, " - FMU solid, reference dashed")?;
         collect_figure(&setup, fig, &trios, &fmu_done, &ref_done, &mut c);
     }
     let wall = t_all.elapsed().as_secs_f64();
-    let md = markdown_report(&setup, &fig2, &c, wall)?;
+    let mut md = markdown_report(&setup, &fig2, &c, wall)?;
+    if let Some(me) = &c.me {
+        md.push_str(&me.markdown()?);
+    }
     let meta = meta(&setup, &c, wall);
-    let Collected { figures, reference, continuous, .. } = c;
+    let Collected { figures, reference, continuous, me, .. } = c;
     let reference =
         ReferenceSection { figures: reference, engine: "reference-sampled", step: o.step, gain_set: "sampled" };
-    let doc = FmuReport { fig2: fig2.report, figures, reference, reference_continuous: continuous, meta };
+    let doc =
+        FmuReport { fig2: fig2.report, figures, reference, reference_continuous: continuous, model_exchange: me, meta };
     report::write(&o.out, &doc, &md)?;
     eprintln!(
         "case study (engine fmu): {} co-simulations in {:.1} s wall (build {:.1} s); FMU runs {:.1} s summed, \
@@ -174,6 +194,12 @@ fn simulate_one(s: &Setup<'_>, fig: Figure, run: &Run) -> anyhow::Result<Trio> {
     };
     let reference = runner::reference_done(run, &s.gains, &s.sampled);
     let continuous = with_continuous(fig).then(|| runner::reference_done(run, &s.gains, &s.continuous));
+    let me = match &continuous {
+        Some(c) if s.o.model_exchange && fmu_me::wanted(fig, run) => {
+            Some(fmu_me::run_me(&s.o.fmu_dir, run, &s.gains, s.o.output_step, c)?)
+        }
+        _ => None,
+    };
     let dtheta_deg = max_abs_dtheta_deg(&fmu.traj, &reference.traj);
     let onset_s = dtheta_onset(&fmu.traj, &reference.traj, 1e-6);
     let k = s.started.fetch_add(1, Ordering::SeqCst) + 1;
@@ -194,7 +220,22 @@ fn simulate_one(s: &Setup<'_>, fig: Figure, run: &Run) -> anyhow::Result<Trio> {
         fmu.fmu_s,
         converged(&reference),
     );
-    Ok(Trio { fmu, reference, continuous, dtheta_deg, onset_s })
+    if let Some(m) = &me {
+        eprintln!(
+            "[{k}/{}] {} through the Model Exchange FMUs (paper κ): {} ({} Radau steps, {:.2} s; reference {} steps, \
+             {:.2} s); max |dTheta| vs the continuous reference {:.2e} rad{}",
+            s.total,
+            run.id,
+            converged(&m.done),
+            m.stats.accepted,
+            m.done.seconds,
+            m.reference_stats.accepted,
+            m.reference_s,
+            m.dtheta_rad,
+            m.done.error.as_ref().map_or(String::new(), |e| format!(" [stopped: {e}]"))
+        );
+    }
+    Ok(Trio { fmu, reference, continuous, me, dtheta_deg, onset_s })
 }
 
 /// Sets `max_abs_dtheta_deg` on every run (and the set) of a figure's report value.
@@ -267,6 +308,10 @@ fn collect_figure(s: &Setup<'_>, fig: Figure, trios: &[Trio], fmu: &[Done], refe
                 "**Different verdicts.**"
             }
         ));
+        if let Some(me) = c.me.as_mut() {
+            let runs: Vec<&MeRun> = trios.iter().filter_map(|t| t.me.as_ref()).collect();
+            me.add(fig, &runs, &cd, &s.gains, &s.law);
+        }
         ec.report.engine = Some("reference-continuous (paper κ)");
         c.continuous.insert(fig.name(), ec.report);
     }
@@ -346,7 +391,7 @@ fn disagreements(fig: Figure, trios: &[Trio], ef: &FigEval, er: &FigEval, agree:
 fn meta(s: &Setup<'_>, c: &Collected, wall: f64) -> FmuMeta {
     let o = s.o;
     FmuMeta {
-        engine: "fmu",
+        engine: if o.model_exchange { "fmu-me" } else { "fmu" },
         coupling: "Gauss-Seidel: plant outputs at t_k -> autopilot inputs (+theta_c(t_k)) -> autopilot delta_c -> \
                    plant delta_c -> doStep(autopilot), doStep(plant)",
         step: o.step,

@@ -4,7 +4,8 @@
 //! - [`eval`]: each figure's numbers against the paper's claim ([`lv_reference::scenario::Figure`]);
 //! - [`report`]: report.json as serde structs; [`markdown`]: report.md's shared parts;
 //! - [`figures`]: the PNGs;
-//! - [`reference_engine`] and [`fmu_engine`]: the two engines' case studies.
+//! - [`reference_engine`] and [`fmu_engine`]: the two engines' case studies; [`fmu_me`]: the
+//!   Model Exchange runs beside the fmu engine's (`--engine fmu-me`).
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -15,6 +16,7 @@ use lv_reference::sim::{RunSummary, Trajectory};
 pub mod eval;
 pub mod figures;
 pub mod fmu_engine;
+pub mod fmu_me;
 pub mod markdown;
 pub mod reference_engine;
 pub mod report;
@@ -59,7 +61,7 @@ fn write_csvs(dir: &Path, done: &[Done]) -> anyhow::Result<()> {
 /// `lvfmu case-study`: checks the arguments, builds the FMUs (engine fmu, unless --no-build)
 /// and runs the engine's case study.
 pub fn command(a: crate::args::CaseStudyArgs) -> anyhow::Result<()> {
-    use crate::args::{fmu_dir_or_default, Engine};
+    use crate::args::{fmu_dir_or_default, RunEngine};
     anyhow::ensure!(a.samples > 0, "--samples 0: expected at least 1");
     let output_step = a.output_step;
     anyhow::ensure!(
@@ -68,8 +70,8 @@ pub fn command(a: crate::args::CaseStudyArgs) -> anyhow::Result<()> {
     );
     let variant = a.variant.0;
     match a.engine {
-        Engine::Reference => run(&a.out, a.samples, a.seed, variant, a.step.unwrap_or(output_step)),
-        Engine::Fmu => {
+        RunEngine::Reference => run(&a.out, a.samples, a.seed, variant, a.step.unwrap_or(output_step)),
+        RunEngine::Fmu | RunEngine::FmuMe => {
             let h = a.step.unwrap_or(lv_reference::case_study::SAMPLED_DESIGN_STEP);
             anyhow::ensure!(h.is_finite() && h > 0.0, "--step {h}: expected a communication step > 0 s");
             let t0 = std::time::Instant::now();
@@ -90,6 +92,7 @@ pub fn command(a: crate::args::CaseStudyArgs) -> anyhow::Result<()> {
                 output_step,
                 fmu_dir,
                 build_s,
+                model_exchange: a.engine == RunEngine::FmuMe,
             })
         }
     }

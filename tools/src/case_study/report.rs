@@ -196,6 +196,9 @@ pub struct FmuReport {
     pub reference: ReferenceSection,
     /// The continuous reference loop with the paper's κ (Figs 6, 7, 10).
     pub reference_continuous: Figures,
+    /// `--engine fmu-me`: the paper-κ backstepping runs through the Model Exchange FMUs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_exchange: Option<super::fmu_me::MeSection>,
     pub meta: FmuMeta,
 }
 
