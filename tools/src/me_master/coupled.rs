@@ -107,12 +107,19 @@ impl<'a> Coupled<'a> {
         if self.autopilot.n_states() > 0 {
             self.autopilot.set_states(&x[np..])?;
         }
-        let mut y = vec![0.0; self.plant_out.len()];
-        self.plant.get_reals(&self.plant_out, &mut y)?;
-        self.autopilot.set_reals(&self.ap_in, &y)?;
-        if let Some(vr) = self.theta_c_in {
-            self.autopilot.set_reals(&[vr], &[self.command.theta_c(t)])?;
-        }
+        let m = self.plant_out.len();
+        let mut u = [0.0; PLANT_TO_AUTOPILOT.len() + 1];
+        self.plant.get_reals(&self.plant_out, &mut u[..m])?;
+        let mut vrs = [0u32; PLANT_TO_AUTOPILOT.len() + 1];
+        vrs[..m].copy_from_slice(&self.ap_in);
+        let n = match self.theta_c_in {
+            Some(vr) => {
+                (vrs[m], u[m]) = (vr, self.command.theta_c(t));
+                m + 1
+            }
+            None => m,
+        };
+        self.autopilot.set_reals(&vrs[..n], &u[..n])?;
         let mut dc = [f64::NAN];
         self.autopilot.get_reals(&[self.dc_out], &mut dc)?;
         self.plant.set_reals(&[self.dc_in], &dc)?;

@@ -41,6 +41,7 @@ pub struct MeFmu {
     pub can_get_and_set_state: bool,
     pub completed_step_needed: bool,
     calls: Cell<Duration>,
+    n_calls: Cell<usize>,
     /// The state saved by [`MeFmu::save_state`], for [`MeFmu::restore_state`].
     saved: Cell<fmi2FMUstate>,
     // Dropped after `fmu` (field order): holds the unpacked FMU.
@@ -104,6 +105,7 @@ impl MeFmu {
             state_vrs,
             derivative_vrs,
             calls: Cell::new(Duration::ZERO),
+            n_calls: Cell::new(0),
             saved: Cell::new(std::ptr::null_mut()),
             _builder: b,
         })
@@ -116,6 +118,11 @@ impl MeFmu {
     /// Time spent in this FMU's calls so far.
     pub fn fmi_time(&self) -> Duration {
         self.calls.get()
+    }
+
+    /// FMI calls made so far (after instantiation).
+    pub fn fmi_calls(&self) -> usize {
+        self.n_calls.get()
     }
 
     /// Whether the FMU has an input named `name`.
@@ -146,6 +153,7 @@ impl MeFmu {
         let t0 = Instant::now();
         let r = f(&self.fmu);
         self.calls.set(self.calls.get() + t0.elapsed());
+        self.n_calls.set(self.n_calls.get() + 1);
         r
     }
 

@@ -89,8 +89,9 @@ pub struct MeResult {
     pub events: usize,
     /// Whether the Jacobian came from directional derivatives (else finite differences).
     pub analytic_jacobian: bool,
-    /// Time inside FMI calls of both FMUs.
+    /// Time inside FMI calls of both FMUs, and their number (initialization included).
     pub fmu_time: Duration,
+    pub fmi_calls: usize,
     /// Wall time of the whole run, loading included.
     pub wall: Duration,
 }
@@ -206,6 +207,7 @@ pub fn run_loaded(l: &Loaded, run: &Run, opts: &MeOptions) -> MeResult {
         events,
         analytic_jacobian: analytic,
         fmu_time: l.plant.fmi_time() + l.autopilot.fmi_time(),
+        fmi_calls: l.plant.fmi_calls() + l.autopilot.fmi_calls(),
         wall: t0.elapsed(),
     }
 }
