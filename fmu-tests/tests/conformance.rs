@@ -257,7 +257,7 @@ fn call_valid(inst: &mut Inst, f: &str, t: f64, s: S) -> St {
 /// an `interface` instance.
 fn expected(api: &dyn Api, f: &str, s: S, interface: Interface) -> St {
     let Some(states) = standard_states_of(f, interface) else { return fmi2OK };
-    if unsupported(f) || !states.contains(&s) || refused_by_design(api, f, s) {
+    if unsupported(f) || !states.contains(&s) || refused_by_design(api, f, s, interface) {
         return fmi2Error;
     }
     match f {
@@ -269,10 +269,22 @@ fn expected(api: &dyn Api, f: &str, s: S, interface: Interface) -> St {
 }
 
 /// Allowed by the table but refused by the FMU's documented capabilities: directional
-/// derivatives of an FMU without them, or in initializationMode (not provided there).
-fn refused_by_design(api: &dyn Api, f: &str, s: S) -> bool {
-    f == "fmi2GetDirectionalDerivative" && (!api.info().provides_directional_derivative || s == S::InitializationMode)
+/// derivatives of an FMU without them, or in initializationMode (not provided there), or in the
+/// Co-Simulation error state of an FMU in [`NO_PARTIALS_IN_ERROR_STATE`].
+fn refused_by_design(api: &dyn Api, f: &str, s: S, interface: Interface) -> bool {
+    f == "fmi2GetDirectionalDerivative"
+        && (!api.info().provides_directional_derivative
+            || s == S::InitializationMode
+            || (s == S::Error
+                && interface == Interface::CoSimulation
+                && NO_PARTIALS_IN_ERROR_STATE.contains(&api.info().model_identifier)))
 }
+
+/// FMUs whose Co-Simulation error state (reached with the absurd attitude θ = 1e308,
+/// θc = −1e308 of `calls::enter_state`) has no finite partial derivatives: lv_backstepping's
+/// Δc = −κ(y) and ∂Δc/∂θ = −κ′(y)·∂y/∂θ overflow there (y = inf), so fmi2GetDirectionalDerivative
+/// refuses them, naming the non-finite value.
+const NO_PARTIALS_IN_ERROR_STATE: &[&str] = &["lv_backstepping"];
 
 /// Runs the whole (state × function) grid on `api` for `interface`; returns the statuses.
 fn grid_of(api: &dyn Api, interface: Interface) -> Vec<(S, &'static str, St)> {
@@ -304,7 +316,7 @@ fn grid_of(api: &dyn Api, interface: Interface) -> Vec<(S, &'static str, St)> {
                 assert!(!errors.is_empty(), "no log line for an fmi2Error: {ctx}");
                 let m = &errors.last().unwrap().message;
                 assert!(m.contains(f), "the message does not name {f}: {ctx}");
-                if !unsupported(f) && !refused_by_design(api, f, s) {
+                if !unsupported(f) && !refused_by_design(api, f, s, interface) {
                     assert!(m.contains("not allowed in state") && m.contains(s.name()), "{ctx}");
                 }
             } else {
