@@ -208,3 +208,23 @@ fn refused_trial_points_are_restored_and_counted() {
     assert!(dx[IDELTA] < -1e110, "dDelta/dt = {:e}", dx[IDELTA]);
     assert!(sys.fatal().is_none());
 }
+
+/// An autopilot with continuous states (the adaptive PD: 5, Jacobian from directional
+/// derivatives) and one without directional derivatives (the PD: finite differences of the
+/// stacked right-hand side), against the reference engine (its Dormand–Prince, same tolerances),
+/// on the first 100 s of Fig 8.
+#[test]
+fn pd_and_adaptive_pd_through_model_exchange_agree_with_the_reference_engine() {
+    let gains = Gains::case_study(Variant::Paper);
+    for (kind, analytic) in [(AutopilotKind::AdaptivePd, true), (AutopilotKind::Pd, false)] {
+        let mut run = Figure::Fig8.runs(1, 1).into_iter().find(|r| r.autopilot == kind).unwrap();
+        run.t_end = 100.0;
+        let me = me_master::simulate(fmu_dir(), &run, &gains, &MeOptions::default()).unwrap();
+        assert!(me.error.is_none(), "{}: {:?}", run.id, me.error);
+        assert_eq!(me.analytic_jacobian, analytic);
+        let (reference, _) = execute(&run, &gains, &EngineOptions::default());
+        let d = max_dtheta(&me.traj, &reference);
+        println!("{} ({}): max |dTheta| {d:.2e} rad, {} steps", run.id, kind.name(), me.stats.accepted);
+        assert!(d <= 1e-8, "{}: max |dTheta| = {d:e} rad", run.id);
+    }
+}
