@@ -228,3 +228,45 @@ fn pd_and_adaptive_pd_through_model_exchange_agree_with_the_reference_engine() {
         assert!(d <= 1e-8, "{}: max |dTheta| = {d:e} rad", run.id);
     }
 }
+
+/// `lvfmu case-study --engine fmu-me` end to end (2 samples per set): the `model_exchange`
+/// section of report.json beside the co-simulation, its report.md section and CSVs.
+#[test]
+fn case_study_fmu_me_end_to_end() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("me-case-study");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = Process::new(env!("CARGO_BIN_EXE_lvfmu"))
+        .args(["case-study", "--engine", "fmu-me", "--samples", "2", "--no-build", "--fmu-dir"])
+        .arg(fmu_dir())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("through the Model Exchange FMUs (paper κ)"), "{stderr}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(v["meta"]["engine"], "fmu-me");
+    let me = &v["model_exchange"];
+    assert_eq!(me["engine"], "fmu-me");
+    for (fig, runs) in [("fig6", 2), ("fig7", 2), ("fig10", 1)] {
+        let f = &me["figures"][fig];
+        assert_eq!(f["runs"], runs, "{fig}: {f}");
+        let d = f["max_abs_dtheta_rad"].as_f64().unwrap();
+        assert!(d <= 1e-8, "{fig}: max |dTheta| = {d:e} rad");
+        assert_eq!(f["claim_holds"], f["reference_claim_holds"], "{fig}");
+        assert!(f["steps"].as_u64().unwrap() > 1000 && f["wall_s"].is_number(), "{fig}: {f}");
+        // The co-simulation's own sections are still there, beside it.
+        assert!(v[fig].is_object() && v["reference_continuous"][fig].is_object(), "{fig}");
+    }
+    assert!(me["figures"].get("fig3").is_none(), "only Figs 6, 7, 10 run through the ME FMUs");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("FMU co-simulation") && md.contains("separate Model Exchange FMUs (`--engine fmu-me`)"),
+        "{md}"
+    );
+    for id in ["fig6-s00", "fig7-s01", "fig10-backstepping"] {
+        assert!(out.join("csv").join("model-exchange").join(format!("{id}.csv")).is_file(), "{id}");
+    }
+}
