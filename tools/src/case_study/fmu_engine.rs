@@ -161,8 +161,9 @@ pub fn run_fmu(o: &FmuOptions) -> anyhow::Result<()> {
         FmuReport { fig2: fig2.report, figures, reference, reference_continuous: continuous, model_exchange: me, meta };
     report::write(&o.out, &doc, &md)?;
     eprintln!(
-        "case study (engine fmu): {} co-simulations in {:.1} s wall (build {:.1} s); FMU runs {:.1} s summed, \
+        "case study (engine {}): {} co-simulations in {:.1} s wall (build {:.1} s); FMU runs {:.1} s summed, \
          {:.1} s inside FMU calls; reference runs {:.1} s; report in {}",
+        doc.meta.engine,
         setup.total,
         wall + o.build_s,
         o.build_s,
