@@ -2,7 +2,9 @@
 //!
 //! The reference law ([`lv_reference::autopilot::BacksteppingLaw`]: Eqs 34, 35, 47, 54, 55) plus
 //! one variable table ([`model_info`]). Memory-less: `delta_c` = −κ(y) is a direct feedthrough
-//! of the inputs θ, q, Δ, θc.
+//! of the inputs θ, q, Δ, θc. Model Exchange: no continuous states; fmi2GetDirectionalDerivative
+//! gives ∂(delta_c, y)/∂(θ, q, Δ, θc) ([`partials`]; refused where Δc or a partial is not finite),
+//! what a coupled-ME master needs for the Jacobian of the closed loop (`lvfmu --engine fmu-me`).
 //!
 //! **Designed gains.** The FMU designs its gains for the user's uncertainty box (parameters
 //! `G_min`, `G_max`, `tau_a_min`, `tau_a_max`, `delta_max`, `zeta_min`, `omega_min`,
