@@ -700,12 +700,18 @@ impl Model for BacksteppingFmu {
     }
     fn update_outputs(&mut self, v: &mut Values, _t: f64) -> Result<(), ModelError> {
         let p = Params::read(v)?;
-        if p.gains == 1 {
-            manual(&p).write(v)?;
+        let c = if p.gains == 1 {
+            let c = manual(&p);
+            c.write(v)?;
+            c
         } else {
             self.rule_design(v)?;
-        }
-        compute(v)
+            read_calc(v)?
+        };
+        // The law of the gains just written (what `compute` would read back).
+        let (l, gain_set) = law_from(&p, &c)?;
+        let (delta_c, y) = evaluate(&l, gain_set, &Inputs::read(v)?)?;
+        Outputs { delta_c, y }.write(v)
     }
     fn take_log(&mut self) -> Vec<(&'static str, String)> {
         std::mem::take(&mut self.log)
