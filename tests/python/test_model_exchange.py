@@ -32,7 +32,9 @@ def test_both_interfaces_in_one_fmu(fmu_paths, fmu_id):
     assert len(md.derivatives) == n_states
     for d in md.derivatives:
         assert d.variable.derivative is not None and d.variable.derivative.variability == "continuous"
-    assert md.modelExchange.providesDirectionalDerivative == (n_states > 0)
+    # lv_backstepping has no states but gives ∂(delta_c, y)/∂inputs (the coupled-ME master's Jacobian).
+    dd = n_states > 0 or fmu_id == "lv_backstepping"
+    assert md.modelExchange.providesDirectionalDerivative == dd
 
 
 def _at(res, times):
