@@ -138,6 +138,19 @@ fn variable_communication_steps_work_and_converge() {
 }
 
 #[test]
+fn output_points_off_the_step_grid_never_lengthen_a_step() {
+    // h = 0.02 s, output every 0.05 s over 1 s: the communication points are the union of both
+    // grids, 50 + 20 - 10 common points = 60 steps, none longer than h.
+    let mut run = run_of("fig7", 0);
+    run.t_end = 1.0;
+    let gains = Gains::case_study(Variant::Paper);
+    let r = master::simulate(fmu_dir(), &run, &gains, &fixed(0.02, 0.05)).unwrap();
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!(r.steps, 60);
+    assert_eq!(r.traj.rows.len(), 21);
+}
+
+#[test]
 fn a_refused_parameter_carries_the_fmu_message() {
     let mut run = run_of("fig4", 0);
     run.plant.tau_a = -1.0;
@@ -230,4 +243,85 @@ fn case_study_end_to_end() {
         out.join("csv").join("fig4-s00.csv").is_file()
             && out.join("csv").join("reference").join("fig4-s00.csv").is_file()
     );
+}
+
+/// Every recorded value of two trajectories, bit for bit.
+fn assert_bit_identical(what: &str, a: &master::CoSimResult, b: &master::CoSimResult) {
+    assert!(a.error.is_none() && b.error.is_none(), "{what}: {:?} {:?}", a.error, b.error);
+    assert_eq!(a.steps, b.steps, "{what}: communication steps");
+    assert_eq!(a.traj.rows.len(), b.traj.rows.len(), "{what}: recorded rows");
+    for (k, (x, y)) in a.traj.rows.iter().zip(&b.traj.rows).enumerate() {
+        for c in 0..x.len() {
+            assert_eq!(x[c].to_bits(), y[c].to_bits(), "{what}: row {k} column {c}: {} vs {}", x[c], y[c]);
+        }
+    }
+}
+
+#[test]
+fn a_reused_master_gives_the_numbers_of_a_fresh_one() {
+    let gains = Gains::case_study(Variant::Paper);
+    let opts = fixed(0.01, 0.05);
+    let (a, b, c) = (run_of("fig7", 0), run_of("fig7", 1), run_of("fig6", 3));
+    let fresh_a = master::simulate(fmu_dir(), &a, &gains, &opts).unwrap();
+    let fresh_b = master::simulate(fmu_dir(), &b, &gains, &opts).unwrap();
+    let mut cache = master::MasterCache::new();
+    // Another sample (another plant model and command) first, then b and a on the same instances.
+    let reused_c = cache.simulate(fmu_dir(), &c, &gains, &opts, &[]).unwrap();
+    assert!(reused_c.error.is_none() && reused_c.traj.rows.len() == 1201, "{:?}", reused_c.error);
+    let reused_b = cache.simulate(fmu_dir(), &b, &gains, &opts, &[]).unwrap();
+    let reused_a = cache.simulate(fmu_dir(), &a, &gains, &opts, &[]).unwrap();
+    assert_eq!(cache.loads, 1, "the instances must be reused, not loaded again");
+    assert_bit_identical("fig7-s00 fresh vs reused", &fresh_a, &reused_a);
+    assert_bit_identical("fig7-s01 fresh vs reused", &fresh_b, &reused_b);
+    assert!(fresh_a.traj.rows != fresh_b.traj.rows, "two samples must differ");
+    // A refused parameter drops the master; the next run loads a new one and is again the fresh run.
+    let mut bad = a.clone();
+    bad.plant.tau_a = -1.0;
+    assert!(cache.simulate(fmu_dir(), &bad, &gains, &opts, &[]).is_err());
+    let again = cache.simulate(fmu_dir(), &a, &gains, &opts, &[]).unwrap();
+    assert_eq!(cache.loads, 2);
+    assert_bit_identical("fig7-s00 fresh vs after a refused run", &fresh_a, &again);
+}
+
+#[test]
+fn gains_box_the_backstepping_fmu_designs_what_lv_reference_designs() {
+    use lv_reference::design::{design_box, DesignBox};
+    use lv_reference::params::Interval;
+    let gains = Gains::case_study(Variant::Paper);
+    let (p, a) = master::fmu_paths(fmu_dir(), scenario::AutopilotKind::Backstepping).unwrap();
+    let fast = DesignBox { g: Interval::new(1.5, 3.5), tau_a: Interval::new(0.05, 0.15), ..DesignBox::case_study() };
+    let mut m = master::Master::load(&p, &a).unwrap();
+    for (bx, h) in [(fast, 0.02), (DesignBox::case_study(), 0.01), (fast, 0.005), (fast, 0.02)] {
+        let d = design_box(&bx, h, Variant::Paper).unwrap();
+        let mut run = run_of("fig7", 2);
+        run.t_end = 0.1;
+        // Output points on the step grid: every step is h (a longer one would re-design the set).
+        let opts = fixed(h, h);
+        m.initialize(&run, &gains, &opts, &master::backstepping_box_parameters(&bx)).unwrap();
+        let r = m.run(run.t_end, &opts);
+        assert!(r.error.is_none(), "{:?}", r.error);
+        let ap = &mut m.autopilot;
+        let got = |ap: &mut master::Slave, n: &str| ap.get(n).unwrap();
+        assert_eq!(ap.get_integer("gains").unwrap(), 0, "designed gains");
+        assert_eq!(got(ap, "kp"), d.pd.kp, "{bx:?}: kp");
+        assert_eq!(got(ap, "kd"), d.pd.kd, "{bx:?}: kd");
+        for (i, k) in d.kappa.kappa.iter().enumerate() {
+            assert_eq!(got(ap, &format!("kappa_{}", i + 1)), *k, "{bx:?}: kappa_{}", i + 1);
+        }
+        assert_eq!(got(ap, "kappa_sampled_1"), d.sampled.kappa[0], "{bx:?}, h = {h}: kappa_sampled_1");
+        assert_eq!(got(ap, "h_design"), h);
+        // Not the case study's flown gains (kp rounded to 0.43, the manual values the registry set).
+        assert_ne!(got(ap, "kp"), gains.pd.kp);
+        eprintln!(
+            "box G [{}, {}], tau_a [{}, {}], h = {h}: FMU kp {:.6} kd {:.6} kappa_1 {:.4e} kappa_sampled_1 {:.6} = lv-reference's",
+            bx.g.lo,
+            bx.g.hi,
+            bx.tau_a.lo,
+            bx.tau_a.hi,
+            d.pd.kp,
+            d.pd.kd,
+            d.kappa.kappa[0],
+            d.sampled.kappa[0]
+        );
+    }
 }

@@ -235,3 +235,43 @@ fn the_worst_case_search_finds_at_least_the_monte_carlo_worst_and_cross_checks_i
     assert!((other - found).abs() <= 1e-6 * found, "cross-check {other} vs {found}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `lvfmu build --out <tmp>/lvfmu-fmus-mc`, once per test process.
+fn fmu_dir() -> &'static Path {
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-mc");
+        let d = dir.to_string_lossy().to_string();
+        ok(&["build", "--out", &d]);
+        dir
+    })
+}
+
+#[test]
+fn gains_box_on_the_fmus_is_the_reference_sampled_loop_with_the_box_design() {
+    // lv_backstepping designs its own gains (gains = 0) on the box; the reference engine's
+    // sampled loop flies lv-reference's design_box for the same box and step: the same loop.
+    let fmus = fmu_dir().to_string_lossy().to_string();
+    let (f, r, s) = (tmp("box-fmu"), tmp("box-ref"), tmp("box-sampled"));
+    let base = ["monte-carlo", "--set", "I4", "--samples", "4", "--seed", "5", "--no-plots", "--threads", "2"];
+    let run = |dir: &Path, extra: &[&str]| {
+        let mut v: Vec<&str> = base.to_vec();
+        v.extend_from_slice(extra);
+        let d = dir.to_string_lossy().to_string();
+        v.extend_from_slice(&["--out", &d]);
+        ok(&v);
+    };
+    let bx = ["--gains", "box", "--box", "1.13,4.05,2.25,2.75"];
+    run(&f, &[&["--engine", "fmu", "--fmu-dir", &fmus][..], &bx[..]].concat());
+    run(&r, &[&["--engine", "reference", "--step", "0.01"][..], &bx[..]].concat());
+    run(&s, &["--engine", "fmu", "--fmu-dir", &fmus]);
+    let (rf, rr, rs) = (numbers(&f, 4), numbers(&r, 4), numbers(&s, 4));
+    assert_eq!(rf.len(), 4);
+    assert_eq!(rf, rr, "FMU with the box design vs the reference sampled loop");
+    assert!(rf.iter().all(|x| x.converged), "{rf:?}");
+    // The box's design (kp, kd of Eq 59 not rounded) is not the case study's flown set.
+    assert_ne!(rf, rs, "--gains box gave the numbers of the default sampled set");
+    for d in [f, r, s] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -52,12 +52,13 @@
 mod slave;
 mod steps;
 
-pub use slave::{Recorder, Slave};
+pub use slave::{Recorder, Slave, Unpacked};
 pub use steps::StepPolicy;
 
 use anyhow::{anyhow, bail, Result};
 use lv_fmus::Fmu;
 use lv_reference::case_study::{GainSet, Gains};
+use lv_reference::design::DesignBox;
 use lv_reference::guidance::Command;
 use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::Trajectory;
@@ -129,6 +130,24 @@ pub fn connections(autopilot: &Slave) -> Vec<Connection> {
     c
 }
 
+/// The parameters that make `lv_backstepping` design its own gains on a box (set after the
+/// registry's, which fly manual gains): `gains` = 0 (designed), `G_min`, `G_max`, `tau_a_min`,
+/// `tau_a_max`, `delta_max`, `zeta_min`, `omega_min`. The FMU then computes kp, kd (Eq 59, not
+/// rounded), κ1..κ10 and, at the first fmi2DoStep, the sampled κ1 for the step in use — what
+/// [`lv_reference::design::design_box`] computes for the same box and step (tools/tests/master.rs).
+pub fn backstepping_box_parameters(b: &DesignBox) -> Vec<(&'static str, f64)> {
+    vec![
+        ("gains", 0.0),
+        ("G_min", b.g.lo),
+        ("G_max", b.g.hi),
+        ("tau_a_min", b.tau_a.lo),
+        ("tau_a_max", b.tau_a.hi),
+        ("delta_max", b.delta_max),
+        ("zeta_min", b.specs.zeta_min),
+        ("omega_min", b.specs.omega_min),
+    ]
+}
+
 /// Settings of one co-simulation.
 #[derive(Debug, Clone)]
 pub struct MasterOptions {
@@ -166,6 +185,11 @@ pub struct Master {
     conn_src: Vec<Option<usize>>,
     fb: (u32, u32),
     row_vr: [u32; 8],
+    /// Buffers of the coupling (no allocation per communication step).
+    y_buf: Vec<f64>,
+    u_buf: Vec<f64>,
+    /// Whether the instances have been initialized since they were instantiated or reset.
+    initialized: bool,
 }
 
 /// The autopilot's parameters (the case study's gains; the adaptive PD keeps its defaults,
@@ -183,15 +207,16 @@ impl Master {
         gains: &Gains,
         opts: &MasterOptions,
     ) -> Result<Master> {
-        let mut plant = Slave::load(plant_fmu, "plant")?;
-        let mut autopilot = Slave::load(autopilot_fmu, "autopilot")?;
-        if matches!(opts.steps, StepPolicy::Schedule(_)) {
-            for s in [&plant, &autopilot] {
-                if !s.can_variable_step {
-                    bail!("{}: canHandleVariableCommunicationStepSize is false; use a fixed --step", s.id);
-                }
-            }
-        }
+        let mut m = Master::load(plant_fmu, autopilot_fmu)?;
+        m.initialize(run, gains, opts, &[])?;
+        Ok(m)
+    }
+
+    /// Instantiates both FMUs (each unpacked once per process: [`slave::Unpacked`]) and resolves
+    /// the connections; no parameter set, not initialized ([`Master::initialize`]).
+    pub fn load(plant_fmu: &Path, autopilot_fmu: &Path) -> Result<Master> {
+        let plant = Slave::load(plant_fmu, "plant")?;
+        let autopilot = Slave::load(autopilot_fmu, "autopilot")?;
         let connections = connections(&autopilot);
         let mut plant_names: Vec<String> = Vec::new();
         let mut conn_src = Vec::new();
@@ -216,40 +241,82 @@ impl Master {
         for (i, n) in ["theta", "q", "delta", "delta_sat", "u", "w", "G", "mass"].iter().enumerate() {
             row_vr[i] = plant.vr(n)?;
         }
-        let t_end = run.t_end;
-        plant.enter_init(t_end)?;
-        autopilot.enter_init(t_end)?;
-        for (n, x) in (lv_fmus::plant().parameters)(run, gains, opts.gain_set) {
-            plant.set_param(n, x)?;
-        }
-        for (n, x) in autopilot_parameters(run, gains, opts.gain_set)? {
-            autopilot.set_param(n, x)?;
-        }
-        plant.exit_init()?;
-        let mut m = Master {
+        Ok(Master {
             plant,
             autopilot,
-            command: run.command,
+            command: Command::Constant(0.0),
             connections,
             feedback,
+            y_buf: vec![0.0; plant_out.len()],
+            u_buf: vec![0.0; ap_in.len()],
             plant_out,
             ap_in,
             conn_src,
             fb,
             row_vr,
-        };
-        m.feed_autopilot(0.0)?;
-        m.autopilot.exit_init()?;
-        Ok(m)
+            initialized: false,
+        })
+    }
+
+    /// Sets the run's parameters (the registry's for the run, then `overrides`, by name) in
+    /// initialization mode and initializes: the plant first, then the autopilot on the plant's
+    /// outputs at t = 0. On instances already initialized, [`Master::reset`]s them first.
+    pub fn initialize(
+        &mut self,
+        run: &Run,
+        gains: &Gains,
+        opts: &MasterOptions,
+        overrides: &[(&str, f64)],
+    ) -> Result<()> {
+        if self.initialized {
+            self.reset()?;
+        }
+        if matches!(opts.steps, StepPolicy::Schedule(_)) {
+            for s in [&self.plant, &self.autopilot] {
+                if !s.can_variable_step {
+                    bail!("{}: canHandleVariableCommunicationStepSize is false; use a fixed --step", s.id);
+                }
+            }
+        }
+        self.initialized = true;
+        let t_end = run.t_end;
+        self.command = run.command;
+        self.plant.enter_init(t_end)?;
+        self.autopilot.enter_init(t_end)?;
+        for (n, x) in (lv_fmus::plant().parameters)(run, gains, opts.gain_set) {
+            self.plant.set_param(n, x)?;
+        }
+        for (n, x) in autopilot_parameters(run, gains, opts.gain_set)? {
+            self.autopilot.set_param(n, x)?;
+        }
+        for &(n, x) in overrides {
+            self.autopilot.set_param(n, x)?;
+        }
+        self.plant.exit_init()?;
+        self.feed_autopilot(0.0)?;
+        self.autopilot.exit_init()
+    }
+
+    /// fmi2Reset on both instances (every variable back to its start value, call times zero).
+    pub fn reset(&mut self) -> Result<()> {
+        self.plant.reset()?;
+        self.autopilot.reset()?;
+        self.initialized = false;
+        Ok(())
+    }
+
+    /// The .fmu files of the plant and the autopilot.
+    pub fn paths(&self) -> (&Path, &Path) {
+        (&self.plant.unpacked().path, &self.autopilot.unpacked().path)
     }
 
     /// Steps 1-2: plant outputs at t (and θc(t)) → autopilot inputs.
     fn feed_autopilot(&mut self, t: f64) -> Result<()> {
-        let mut y = vec![0.0; self.plant_out.len()];
-        self.plant.get_reals(&self.plant_out, &mut y)?;
-        let u: Vec<f64> = self.conn_src.iter().map(|s| s.map_or_else(|| self.command.theta_c(t), |i| y[i])).collect();
-        let vrs = self.ap_in.clone();
-        self.autopilot.set_reals(&vrs, &u)
+        self.plant.get_reals(&self.plant_out, &mut self.y_buf)?;
+        for (u, s) in self.u_buf.iter_mut().zip(&self.conn_src) {
+            *u = s.map_or_else(|| self.command.theta_c(t), |i| self.y_buf[i]);
+        }
+        self.autopilot.set_reals(&self.ap_in, &self.u_buf)
     }
 
     /// Steps 1-4 at t: returns the Δc now applied to the plant.
@@ -309,7 +376,9 @@ impl Master {
             *steps += 1;
             t = t_next;
             k_fixed = match opts.steps {
-                StepPolicy::Fixed(hf) => (t / hf).round() as usize,
+                // The last grid point k·h at or before t (an output point between grid points
+                // must not round up: the next step would be longer than h).
+                StepPolicy::Fixed(hf) => (t / hf + 1e-9).floor() as usize,
                 StepPolicy::Schedule(_) => 0,
             };
             let dc = self.couple(t)?;
@@ -320,6 +389,63 @@ impl Master {
         }
         Ok(())
     }
+}
+
+/// The master a worker thread reuses from sample to sample: the first co-simulation loads it,
+/// the next ones [`Master::reset`] it (fmi2Reset) and set their own parameters again — so a
+/// Monte Carlo on T threads instantiates the FMUs T times instead of once per sample (and, the
+/// instances sharing one unpacked .fmu, [`Unpacked`], unpacks each FMU once per process). A
+/// reused master gives the same numbers, bit for bit, as a fresh one (tools/tests/master.rs).
+/// Not `Send`: an FMU instance stays on the thread that created it.
+#[derive(Default)]
+pub struct MasterCache {
+    master: Option<Master>,
+    /// How many masters this cache has loaded (1 unless a run failed or the FMUs changed).
+    pub loads: usize,
+}
+
+impl MasterCache {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// [`simulate`] on the cached master (loaded on first use, or when `fmu_dir` gives other
+    /// files), with `overrides` set on the autopilot after the registry's parameters (e.g.
+    /// `gains` = 0 and a design box on lv_backstepping). A master whose initialization or run
+    /// failed is dropped, not reused.
+    pub fn simulate(
+        &mut self,
+        fmu_dir: &Path,
+        run: &Run,
+        gains: &Gains,
+        opts: &MasterOptions,
+        overrides: &[(&str, f64)],
+    ) -> Result<CoSimResult> {
+        let t0 = Instant::now();
+        let (p, a) = fmu_paths(fmu_dir, run.autopilot)?;
+        let reuse = self.master.take().filter(|m| {
+            let (mp, ma) = m.paths();
+            same_file(mp, &p) && same_file(ma, &a)
+        });
+        let mut m = match reuse {
+            Some(m) => m,
+            None => {
+                self.loads += 1;
+                Master::load(&p, &a)?
+            }
+        };
+        m.initialize(run, gains, opts, overrides)?;
+        let mut r = m.run(run.t_end, opts);
+        r.wall = t0.elapsed();
+        if r.error.is_none() {
+            self.master = Some(m);
+        }
+        Ok(r)
+    }
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    a == b || matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
 }
 
 /// Loads the FMUs of `run` from `fmu_dir` and co-simulates it to `run.t_end`.

@@ -7,9 +7,9 @@ use fmi_rs::fmi2::log::Logger;
 use fmi_rs::fmi2::types::{fmi2FMUstate, fmi2Status};
 use fmi_rs::fmi2::{CS, FMU2};
 use fmi_rs::model_description::fmi2::{Causality, VariableType};
-use std::collections::BTreeMap;
-use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, OnceLock, Weak};
 use std::time::{Duration, Instant};
 
 /// The fmi-rs logger of the tool and its tests: keeps the last 64 messages an FMU logs, to
@@ -21,6 +21,13 @@ impl Recorder {
     /// The kept messages, `Status [category] message`, oldest first.
     pub fn messages(&self) -> Vec<String> {
         self.0.lock().map(|v| v.clone()).unwrap_or_default()
+    }
+
+    /// Forgets the kept messages (a reused instance starts a new log).
+    pub fn clear(&self) {
+        if let Ok(mut v) = self.0.lock() {
+            v.clear();
+        }
     }
 
     /// `FMU log: m1 | m2 …`, or `(the FMU logged nothing)`.
@@ -46,6 +53,33 @@ impl Logger for Recorder {
     }
 }
 
+/// An .fmu unpacked once: its temporary directory (removed when the last [`Slave`] of it is
+/// dropped) and its modelDescription. Every instance of the same .fmu in the process shares it,
+/// and so shares one dlopen'ed library (the FMUs support several instances in one process:
+/// the threads suite of lv-fmu-tests).
+pub struct Unpacked {
+    pub path: PathBuf,
+    builder: FMU2Builder,
+}
+
+impl Unpacked {
+    /// The unpacked `path`: the one already in use in this process, or unpacked now.
+    pub fn get(path: &Path) -> Result<Arc<Unpacked>> {
+        static CACHE: OnceLock<Mutex<HashMap<PathBuf, Weak<Unpacked>>>> = OnceLock::new();
+        let key = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+        let mut map = cache.lock().map_err(|_| anyhow!("the cache of unpacked FMUs is poisoned"))?;
+        if let Some(u) = map.get(&key).and_then(Weak::upgrade) {
+            return Ok(u);
+        }
+        let builder = FMU2Builder::new(&path).map_err(|e| anyhow!("{}: cannot load: {e}", path.display()))?;
+        let u = Arc::new(Unpacked { path: path.to_path_buf(), builder });
+        map.retain(|_, w| w.strong_count() > 0);
+        map.insert(key, Arc::downgrade(&u));
+        Ok(u)
+    }
+}
+
 /// One Co-Simulation instance of one FMU, its value references by name, and the time spent in
 /// its FMI calls.
 pub struct Slave {
@@ -56,13 +90,20 @@ pub struct Slave {
     pub can_variable_step: bool,
     pub calls: Duration,
     // Dropped after `fmu` (field order): holds the unpacked FMU.
-    _builder: FMU2Builder,
+    unpacked: Arc<Unpacked>,
 }
 
 impl Slave {
-    /// Unpacks `path` into a temporary directory and instantiates it (Co-Simulation).
+    /// Instantiates `path` (Co-Simulation), unpacking it unless this process already has it
+    /// unpacked ([`Unpacked::get`]).
     pub fn load(path: &Path, instance: &str) -> Result<Slave> {
-        let b = FMU2Builder::new(&path).map_err(|e| anyhow!("{}: cannot load: {e}", path.display()))?;
+        Slave::instantiate(Unpacked::get(path)?, instance)
+    }
+
+    /// fmi2Instantiate (Co-Simulation) of an unpacked FMU.
+    pub fn instantiate(unpacked: Arc<Unpacked>, instance: &str) -> Result<Slave> {
+        let path = &unpacked.path;
+        let b = &unpacked.builder;
         let md = &b.model_description;
         let cs = md.coSimulation.as_ref().ok_or_else(|| anyhow!("{}: no CoSimulation interface", path.display()))?;
         let log = Arc::new(Recorder::default());
@@ -92,8 +133,23 @@ impl Slave {
             vars,
             can_variable_step: cs.canHandleVariableCommunicationStepSize,
             calls: Duration::ZERO,
-            _builder: b,
+            unpacked,
         })
+    }
+
+    /// The unpacked FMU of this instance.
+    pub fn unpacked(&self) -> &Arc<Unpacked> {
+        &self.unpacked
+    }
+
+    /// fmi2Reset: back to the instantiated state with every variable at its start value; the
+    /// kept log messages and the call time are cleared too.
+    pub fn reset(&mut self) -> Result<()> {
+        let s = self.timed(|f| f.reset());
+        self.check(&|| "fmi2Reset".into(), s)?;
+        self.log.clear();
+        self.calls = Duration::ZERO;
+        Ok(())
     }
 
     /// The variable `name`: (value reference, whether it is Real, causality).
@@ -155,6 +211,15 @@ impl Slave {
     pub fn set(&mut self, name: &str, x: f64) -> Result<()> {
         let vr = self.vr(name)?;
         self.set_reals(&[vr], &[x])
+    }
+
+    /// Reads an Integer variable by name.
+    pub fn get_integer(&mut self, name: &str) -> Result<i32> {
+        let vr = self.vr(name)?;
+        let mut x = [0i32];
+        let s = self.timed(|f| f.getInteger(&[vr], &mut x));
+        self.check(&|| format!("fmi2GetInteger({name})"), s)?;
+        Ok(x[0])
     }
 
     pub fn get(&mut self, name: &str) -> Result<f64> {

@@ -24,20 +24,21 @@ pub use summary::{wilson95, Summary};
 use anyhow::{bail, ensure, Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
 use lv_reference::autopilot::Pd;
 use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, Solver, SAMPLED_DESIGN_STEP};
 use lv_reference::design::backstepping::Variant;
-use lv_reference::design::design_box;
+use lv_reference::design::{design_box, DesignBox};
 use lv_reference::integrate::{Radau5, Tolerances};
 use lv_reference::plant::Plant;
 use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::{simulate_pitch_w, summarize, RunSummary, Trajectory};
 
 use crate::args::Engine;
-use crate::master::{self, MasterOptions, StepPolicy};
+use crate::master::{self, MasterCache, MasterOptions, StepPolicy};
 
 /// Everything one sample needs, resolved from the arguments.
 #[derive(Clone)]
@@ -57,6 +58,9 @@ pub struct Setup {
     /// The w-form pitch loop instead of the Δ-form closed loop (see `--w-form`).
     pub w_form: bool,
     pub tol: Tolerances,
+    /// `--gains box`: the box the gains were designed on (on the FMUs, lv_backstepping designs
+    /// its own gains from it: [`Setup::fmu_overrides`]).
+    pub design_box: Option<DesignBox>,
 }
 
 impl Setup {
@@ -90,12 +94,6 @@ impl Setup {
             GainsArg::Box => {
                 let Some(bx) = bx else { bail!("--gains box needs --box G_min,G_max,tau_a_min,tau_a_max") };
                 ensure!(autopilot != AutopilotKind::AdaptivePd, "--gains box: the adaptive PD has no box design");
-                ensure!(
-                    a.engine == Engine::Reference || autopilot == AutopilotKind::Pd,
-                    "--gains box with --engine fmu: the master sets only kp, kd on lv_backstepping (its κ and \
-                     sampled κ1 stay the case study's until the FMU designs its own gains from box parameters); \
-                     use --engine reference"
-                );
                 let d = design_box(&bx, step.unwrap_or(SAMPLED_DESIGN_STEP), Variant::Paper)?;
                 gains = Gains {
                     pd_exact: d.pd,
@@ -151,7 +149,20 @@ impl Setup {
             solver: Solver::Auto,
             tol: EngineOptions::default().tol,
             w_form: a.w_form,
+            design_box: if gains_arg == GainsArg::Box { bx } else { None },
         })
+    }
+
+    /// What the FMU engine sets on the autopilot after the registry's parameters: with
+    /// `--gains box` on lv_backstepping, `gains` = 0 (designed) and the box's design parameters,
+    /// so that the FMU designs kp, kd, κ1..κ10 and the sampled κ1 itself (the registry's manual
+    /// gains, also the box's design, are then unused). Nothing otherwise (lv_pd flies the box's
+    /// kp, kd as manual gains).
+    pub fn fmu_overrides(&self) -> Vec<(&'static str, f64)> {
+        match (&self.design_box, self.autopilot) {
+            (Some(b), AutopilotKind::Backstepping) => master::backstepping_box_parameters(b),
+            _ => Vec::new(),
+        }
     }
 
     /// The set's runs (the seed's samples), with this setup's autopilot.
@@ -182,8 +193,14 @@ impl Setup {
     }
 
     /// Simulates one run: its trajectory and summary (the FMU error, if any, in the trajectory's
-    /// completion: a stopped co-simulation is not completed).
+    /// completion: a stopped co-simulation is not completed). Engine fmu: fresh FMU instances.
     pub fn simulate(&self, run: &Run) -> Result<(Trajectory, RunSummary)> {
+        self.simulate_with(run, &mut MasterCache::new())
+    }
+
+    /// [`Setup::simulate`], engine fmu on the master of `cache` (a worker thread's, reused from
+    /// sample to sample).
+    pub fn simulate_with(&self, run: &Run, cache: &mut MasterCache) -> Result<(Trajectory, RunSummary)> {
         match self.engine {
             Engine::Reference if self.w_form => {
                 let law = self.gains.backstepping_law_with(self.gain_set);
@@ -217,17 +234,22 @@ impl Setup {
                     output_step: self.output_step,
                     gain_set: self.gain_set,
                 };
-                let r = master::simulate(dir, run, &self.gains, &opts)?;
+                let r = cache.simulate(dir, run, &self.gains, &opts, &self.fmu_overrides())?;
                 let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
                 Ok((r.traj, s))
             }
         }
     }
 
-    /// One sample: simulated, measured, timed.
+    /// One sample: simulated, measured, timed (engine fmu: fresh FMU instances).
     pub fn sample(&self, index: usize, run: &Run) -> Result<Row> {
+        self.sample_with(index, run, &mut MasterCache::new())
+    }
+
+    /// [`Setup::sample`] on a worker thread's reused master.
+    pub fn sample_with(&self, index: usize, run: &Run, cache: &mut MasterCache) -> Result<Row> {
         let t0 = Instant::now();
-        let (traj, s) = self.simulate(run)?;
+        let (traj, s) = self.simulate_with(run, cache)?;
         Ok(Row {
             index,
             id: run.id.clone(),
@@ -278,22 +300,42 @@ pub fn command(a: MonteCarloArgs) -> Result<()> {
     }
     let bar = progress_bar(mine.len() as u64);
     let t0 = Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-    let rows: Result<Vec<Row>> = pool.install(|| {
-        use rayon::prelude::*;
-        mine.par_iter()
-            .map(|&(i, run)| {
-                let row = setup.sample(i, run).with_context(|| format!("sample {i} ({})", run.id))?;
-                let line = row.to_csv();
-                {
-                    let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
-                    w.write_all(line.as_bytes())?;
-                    w.flush()?;
-                }
-                bar.inc(1);
-                Ok(row)
+    // T worker threads, each with its own master (FMU instances stay on their thread), taking
+    // the next sample from a shared counter; the rows are sorted by index afterwards.
+    let next = AtomicUsize::new(0);
+    let work = |cache: &mut MasterCache| -> Result<Vec<Row>> {
+        let mut done = Vec::new();
+        while let Some(&(i, run)) = mine.get(next.fetch_add(1, Ordering::Relaxed)) {
+            let row = setup.sample_with(i, run, cache).with_context(|| format!("sample {i} ({})", run.id))?;
+            let line = row.to_csv();
+            {
+                let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
+                w.write_all(line.as_bytes())?;
+                w.flush()?;
+            }
+            bar.inc(1);
+            done.push(row);
+        }
+        Ok(done)
+    };
+    let rows: Result<Vec<Row>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| {
+                    let r = work(&mut MasterCache::new());
+                    if r.is_err() {
+                        // Stop the other workers at their next sample.
+                        next.store(usize::MAX / 2, Ordering::Relaxed);
+                    }
+                    r
+                })
             })
-            .collect()
+            .collect();
+        let mut all = Vec::new();
+        for h in handles {
+            all.extend(h.join().map_err(|_| anyhow::anyhow!("a worker thread panicked"))??);
+        }
+        Ok(all)
     });
     bar.finish_and_clear();
     let mut rows = rows?;

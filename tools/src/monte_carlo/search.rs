@@ -15,6 +15,7 @@ use lv_reference::scenario::{Run, SampleSets};
 use super::csv::Row;
 use super::summary::{worst_rows, METRICS};
 use super::{SetArg, Setup};
+use crate::master::MasterCache;
 
 /// Maximizes `f` over the unit box from `x0` with at most `max_evals` evaluations; returns the
 /// best point, its value and the evaluations used.
@@ -140,9 +141,11 @@ pub fn search(
         .par_iter()
         .map(|start| -> Result<Found> {
             let mut failure: Option<anyhow::Error> = None;
+            // One master per start, reused by its evaluations (engine fmu).
+            let mut cache = MasterCache::new();
             let mut f = |u: &[f64]| -> f64 {
                 let run = setup.run_at(template, &from_unit(u));
-                match setup.sample(start.index, &run) {
+                match setup.sample_with(start.index, &run, &mut cache) {
                     Ok(r) => r.metric(metric),
                     Err(e) => {
                         failure.get_or_insert(e);
@@ -155,7 +158,7 @@ pub fn search(
                 return Err(e.context(format!("worst-case search from sample {}", start.index)));
             }
             let params = from_unit(&u);
-            let row = setup.sample(start.index, &setup.run_at(template, &params))?;
+            let row = setup.sample_with(start.index, &setup.run_at(template, &params), &mut cache)?;
             Ok(Found {
                 metric: METRICS[metric],
                 start_index: start.index,
