@@ -105,7 +105,7 @@ fn a_killed_run_keeps_complete_rows_that_a_rerun_reproduces() {
             "--set",
             "I3",
             "--samples",
-            "400",
+            "4000",
             "--seed",
             "3",
             "--threads",
@@ -137,7 +137,7 @@ fn a_killed_run_keeps_complete_rows_that_a_rerun_reproduces() {
     assert!(text.ends_with('\n'), "the last row is cut short");
     assert!(!dir.join("summary.json").exists(), "a killed run wrote its summary");
     let kept = numbers(&dir, 4);
-    assert!(kept.len() >= 5 && kept.len() < 400, "{} rows kept", kept.len());
+    assert!(kept.len() >= 5 && kept.len() < 4000, "{} rows kept", kept.len());
     // The same seed again, up to the last kept sample.
     let n = kept.iter().map(|r| r.index).max().unwrap_or(0) + 1;
     let again = tmp("kill-again");
@@ -159,6 +159,45 @@ fn a_killed_run_keeps_complete_rows_that_a_rerun_reproduces() {
     }
     for d in [dir, again] {
         let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn the_default_w_form_gives_the_verdicts_of_the_delta_form() {
+    // I3 with the paper's κ on the reference engine: the w form by default, --delta-form the check.
+    let (w, d) = (tmp("w"), tmp("delta"));
+    let base = ["monte-carlo", "--set", "I3", "--samples", "16", "--seed", "11", "--no-plots"];
+    let run = |dir: &Path, extra: &[&str]| {
+        let mut v: Vec<&str> = base.to_vec();
+        v.extend_from_slice(extra);
+        let s = dir.to_string_lossy().to_string();
+        v.extend_from_slice(&["--out", &s]);
+        ok(&v);
+    };
+    run(&w, &[]);
+    run(&d, &["--delta-form"]);
+    assert_eq!(summary(&w)["w_form"], true);
+    assert_eq!(summary(&d)["w_form"], false);
+    let (rw, rd) = (numbers(&w, 4), numbers(&d, 4));
+    assert_eq!(rw.len(), 16);
+    assert!(rw.iter().all(|r| r.converged), "{rw:?}");
+    for (a, b) in rw.iter().zip(&rd) {
+        assert_eq!((a.index, a.converged, a.completed), (b.index, b.converged, b.completed));
+        assert_eq!(a.settling_time, b.settling_time, "sample {}", a.index);
+        for (x, y, what) in [
+            (a.overshoot, b.overshoot, "overshoot"),
+            (a.max_abs_delta, b.max_abs_delta, "max |delta|"),
+            (a.final_error, b.final_error, "final error"),
+        ] {
+            assert!((x - y).abs() <= 1e-7, "sample {} {what}: w {x} vs delta {y}", a.index);
+        }
+    }
+    assert_ne!(rw, rd, "the two forms are different integrations: they cannot agree to the last bit");
+    // Where the w form does not apply, asking for a form is refused.
+    let o = lvfmu(&["monte-carlo", "--set", "I4", "--delta-form", "--out", &tmp("bad-form").to_string_lossy()]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--delta-form"));
+    for dir in [w, d] {
+        let _ = std::fs::remove_dir_all(dir);
     }
 }
 

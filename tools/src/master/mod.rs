@@ -165,7 +165,9 @@ pub struct CoSimResult {
     pub error: Option<String>,
     /// Communication steps taken.
     pub steps: usize,
-    /// Time inside FMI calls (doStep, get, set, initialization) of both FMUs.
+    /// Time inside FMI calls (doStep, get, set, initialization) of both FMUs: initialization call
+    /// by call, each communication step's calls (two doSteps and the coupling) as one block; the
+    /// reads of the recorded rows are not counted.
     pub fmu_time: Duration,
     /// Wall time of the whole run, loading included.
     pub wall: Duration,
@@ -341,12 +343,27 @@ impl Master {
         let t0 = Instant::now();
         let mut traj = Trajectory::default();
         let mut steps = 0usize;
-        let error = self.run_inner(t_end, opts, &mut traj, &mut steps).err().map(|e| format!("{e:#}"));
+        let mut loop_calls = Duration::ZERO;
+        self.plant.timing = false;
+        self.autopilot.timing = false;
+        let error = self.run_inner(t_end, opts, &mut traj, &mut steps, &mut loop_calls).err().map(|e| format!("{e:#}"));
+        self.plant.timing = true;
+        self.autopilot.timing = true;
         traj.stats.accepted = steps;
-        CoSimResult { traj, error, steps, fmu_time: self.plant.calls + self.autopilot.calls, wall: t0.elapsed() }
+        let fmu_time = self.plant.calls + self.autopilot.calls + loop_calls;
+        CoSimResult { traj, error, steps, fmu_time, wall: t0.elapsed() }
     }
 
-    fn run_inner(&mut self, t_end: f64, opts: &MasterOptions, traj: &mut Trajectory, steps: &mut usize) -> Result<()> {
+    /// The loop; `calls` gets the time of each communication step's FMI calls (the two doSteps
+    /// and the coupling that follows), timed as one block.
+    fn run_inner(
+        &mut self,
+        t_end: f64,
+        opts: &MasterOptions,
+        traj: &mut Trajectory,
+        steps: &mut usize,
+        calls: &mut Duration,
+    ) -> Result<()> {
         let dt_out = opts.output_step;
         let eps = 1e-6 * opts.steps.min_step().min(dt_out);
         let n_out = ((t_end / dt_out) - 1e-9).ceil().max(1.0) as usize; // output points 1..n_out (the last = t_end)
@@ -371,17 +388,19 @@ impl Master {
                 t_next = target;
             }
             let h = t_next - t;
+            let c0 = Instant::now();
             self.autopilot.do_step(t, h)?;
             self.plant.do_step(t, h)?;
             *steps += 1;
             t = t_next;
+            let dc = self.couple(t)?;
+            *calls += c0.elapsed();
             k_fixed = match opts.steps {
                 // The last grid point k·h at or before t (an output point between grid points
                 // must not round up: the next step would be longer than h).
                 StepPolicy::Fixed(hf) => (t / hf + 1e-9).floor() as usize,
                 StepPolicy::Schedule(_) => 0,
             };
-            let dc = self.couple(t)?;
             if (t - target).abs() <= eps {
                 traj.rows.push(self.row(t, dc)?);
                 j += 1;

@@ -88,7 +88,12 @@ pub struct Slave {
     log: Arc<Recorder>,
     vars: BTreeMap<String, (u32, bool, Causality)>,
     pub can_variable_step: bool,
+    /// Time inside this instance's FMI calls while [`Slave::timing`] is on.
     pub calls: Duration,
+    /// Whether each FMI call is timed into [`Slave::calls`] (on by default; the master's loop
+    /// turns it off and times each communication step's block of calls at once, which saves
+    /// two clock reads per call).
+    pub timing: bool,
     // Dropped after `fmu` (field order): holds the unpacked FMU.
     unpacked: Arc<Unpacked>,
 }
@@ -133,6 +138,7 @@ impl Slave {
             vars,
             can_variable_step: cs.canHandleVariableCommunicationStepSize,
             calls: Duration::ZERO,
+            timing: true,
             unpacked,
         })
     }
@@ -177,6 +183,9 @@ impl Slave {
     }
 
     fn timed<T>(&mut self, f: impl FnOnce(&FMU2<CS>) -> T) -> T {
+        if !self.timing {
+            return f(&self.fmu);
+        }
         let t0 = Instant::now();
         let r = f(&self.fmu);
         self.calls += t0.elapsed();

@@ -141,11 +141,16 @@ pub struct MonteCarloArgs {
     /// --worst-search: evaluations per start.
     #[arg(long, default_value_t = 80)]
     pub search_evals: usize,
-    /// Reference engine, continuous loop, backstepping on I1 or I3 (constant command): integrate
-    /// the pitch loop in w = Δ − v*(z) (lv_reference::sim::simulate_pitch_w; far less work for
-    /// Radau IIA with the paper's κ) instead of the full Δ-form closed loop.
-    #[arg(long)]
+    /// Integrate the pitch loop in w = Δ − v*(z) (lv_reference::sim::simulate_pitch_w): the
+    /// default wherever it applies — reference engine, continuous loop, backstepping, I1 or I3
+    /// (constant command) —, so this flag only asserts that it applies.
+    #[arg(long, conflicts_with = "delta_form")]
     pub w_form: bool,
+    /// Reference engine, continuous loop, backstepping on I1 or I3: the full Δ-form closed loop
+    /// (the check of the w form: same verdicts and settling times on I3, 6-30 times slower)
+    /// instead of the default w form.
+    #[arg(long)]
+    pub delta_form: bool,
     /// No PNG figures.
     #[arg(long)]
     pub no_plots: bool,

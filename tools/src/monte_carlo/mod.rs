@@ -55,7 +55,8 @@ pub struct Setup {
     pub fmu_dir: Option<PathBuf>,
     /// Reference engine, continuous loop: the integrator and its tolerances.
     pub solver: Solver,
-    /// The w-form pitch loop instead of the Δ-form closed loop (see `--w-form`).
+    /// The w-form pitch loop instead of the Δ-form closed loop (the default where it applies;
+    /// `--delta-form` turns it off).
     pub w_form: bool,
     pub tol: Tolerances,
     /// `--gains box`: the box the gains were designed on (on the FMUs, lv_backstepping designs
@@ -120,13 +121,16 @@ impl Setup {
             GainsArg::Sampled => "sampled",
             GainsArg::Box => "box",
         };
+        // The w form applies to the continuous backstepping loop under a constant command; there
+        // it is the default (same verdicts as the Δ form on 10⁴ samples of I3, far faster).
+        let w_applies = a.engine == Engine::Reference
+            && step.is_none()
+            && autopilot == AutopilotKind::Backstepping
+            && matches!(a.set, SetArg::I1 | SetArg::I3);
         ensure!(
-            !a.w_form
-                || (a.engine == Engine::Reference
-                    && step.is_none()
-                    && autopilot == AutopilotKind::Backstepping
-                    && matches!(a.set, SetArg::I1 | SetArg::I3)),
-            "--w-form: the reference engine's continuous loop, backstepping, on I1 or I3 (constant command)"
+            !(a.w_form || a.delta_form) || w_applies,
+            "--{}: the reference engine's continuous loop, backstepping, on I1 or I3 (constant command)",
+            if a.w_form { "w-form" } else { "delta-form" }
         );
         let fmu_dir = match a.engine {
             Engine::Fmu => {
@@ -148,7 +152,7 @@ impl Setup {
             fmu_dir,
             solver: Solver::Auto,
             tol: EngineOptions::default().tol,
-            w_form: a.w_form,
+            w_form: w_applies && !a.delta_form,
             design_box: if gains_arg == GainsArg::Box { bx } else { None },
         })
     }
@@ -300,31 +304,47 @@ pub fn command(a: MonteCarloArgs) -> Result<()> {
     }
     let bar = progress_bar(mine.len() as u64);
     let t0 = Instant::now();
-    // T worker threads, each with its own master (FMU instances stay on their thread), taking
-    // the next sample from a shared counter; the rows are sorted by index afterwards.
+    let rows = run_parallel(&setup, &mine, threads, |row| {
+        let line = row.to_csv();
+        let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
+        w.write_all(line.as_bytes())?;
+        w.flush()?;
+        bar.inc(1);
+        Ok(())
+    });
+    bar.finish_and_clear();
+    let rows = rows?;
+    let wall = t0.elapsed().as_secs_f64();
+    finish(&a, &setup, &rows, Some((wall, threads)))
+}
+
+/// Runs `samples` (index, run) on `threads` worker threads, each with its own master (engine
+/// fmu: FMU instances stay on their thread and are reused from sample to sample), taking the
+/// next sample from a shared counter; `on_row` gets each finished row (the CSV writer, the
+/// progress bar). The rows are returned sorted by index. The first failing sample stops the
+/// others at their next sample and is the error.
+pub fn run_parallel(
+    setup: &Setup,
+    samples: &[(usize, &Run)],
+    threads: usize,
+    on_row: impl Fn(&Row) -> Result<()> + Sync,
+) -> Result<Vec<Row>> {
     let next = AtomicUsize::new(0);
     let work = |cache: &mut MasterCache| -> Result<Vec<Row>> {
         let mut done = Vec::new();
-        while let Some(&(i, run)) = mine.get(next.fetch_add(1, Ordering::Relaxed)) {
+        while let Some(&(i, run)) = samples.get(next.fetch_add(1, Ordering::Relaxed)) {
             let row = setup.sample_with(i, run, cache).with_context(|| format!("sample {i} ({})", run.id))?;
-            let line = row.to_csv();
-            {
-                let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
-                w.write_all(line.as_bytes())?;
-                w.flush()?;
-            }
-            bar.inc(1);
+            on_row(&row)?;
             done.push(row);
         }
         Ok(done)
     };
-    let rows: Result<Vec<Row>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..threads)
+    let mut rows = std::thread::scope(|s| -> Result<Vec<Row>> {
+        let handles: Vec<_> = (0..threads.max(1))
             .map(|_| {
                 s.spawn(|| {
                     let r = work(&mut MasterCache::new());
                     if r.is_err() {
-                        // Stop the other workers at their next sample.
                         next.store(usize::MAX / 2, Ordering::Relaxed);
                     }
                     r
@@ -336,12 +356,9 @@ pub fn command(a: MonteCarloArgs) -> Result<()> {
             all.extend(h.join().map_err(|_| anyhow::anyhow!("a worker thread panicked"))??);
         }
         Ok(all)
-    });
-    bar.finish_and_clear();
-    let mut rows = rows?;
+    })?;
     rows.sort_by_key(|r| r.index);
-    let wall = t0.elapsed().as_secs_f64();
-    finish(&a, &setup, &rows, Some((wall, threads)))
+    Ok(rows)
 }
 
 /// summary.json and the figures from the rows.
@@ -399,8 +416,9 @@ fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
         }
         _ => {
             v.push((
-                "reference continuous loop, Radau IIA at rtol 1e-10 (the run: rtol 1e-9, Radau IIA for backstepping, Dormand-Prince otherwise)".to_string(),
+                "reference continuous loop, Δ form, Radau IIA at rtol 1e-10 (the run: rtol 1e-9, Radau IIA for backstepping, Dormand-Prince otherwise; the w form where it applies)".to_string(),
                 Setup {
+                    w_form: false,
                     solver: Solver::Radau5,
                     tol: Tolerances { rtol: 1e-10, atol: 1e-13, ..Tolerances::default() },
                     ..setup.clone()
