@@ -70,7 +70,8 @@ def test_merge_refuses_a_missing_or_duplicated_sample():
 
 
 def test_a_worker_killed_mid_shard_loses_no_sample(tmp_path, cluster):
-    n, shards = 60, 2
+    # Enough samples that a shard outlives the killer's polling (I3 runs the fast w form: ~5 ms a sample).
+    n, shards = 600, 2
     attempts = tmp_path / "attempts"
     attempts.mkdir()
     killed = {}
