@@ -368,6 +368,7 @@ impl Master {
         let eps = 1e-6 * opts.steps.min_step().min(dt_out);
         let n_out = ((t_end / dt_out) - 1e-9).ceil().max(1.0) as usize; // output points 1..n_out (the last = t_end)
         let out_time = |j: usize| if j >= n_out { t_end } else { j as f64 * dt_out };
+        traj.rows.reserve(n_out + 1);
         let mut t = 0.0;
         let mut j = 1usize; // next output point
         let mut k_fixed = 0usize;
