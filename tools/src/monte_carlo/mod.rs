@@ -24,20 +24,21 @@ pub use summary::{wilson95, Summary};
 use anyhow::{bail, ensure, Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
 use lv_reference::autopilot::Pd;
 use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, Solver, SAMPLED_DESIGN_STEP};
 use lv_reference::design::backstepping::Variant;
-use lv_reference::design::design_box;
+use lv_reference::design::{design_box, DesignBox};
 use lv_reference::integrate::{Radau5, Tolerances};
 use lv_reference::plant::Plant;
 use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::{simulate_pitch_w, summarize, RunSummary, Trajectory};
 
 use crate::args::Engine;
-use crate::master::{self, MasterOptions, StepPolicy};
+use crate::master::{self, MasterCache, MasterOptions, StepPolicy};
 
 /// Everything one sample needs, resolved from the arguments.
 #[derive(Clone)]
@@ -54,9 +55,13 @@ pub struct Setup {
     pub fmu_dir: Option<PathBuf>,
     /// Reference engine, continuous loop: the integrator and its tolerances.
     pub solver: Solver,
-    /// The w-form pitch loop instead of the Δ-form closed loop (see `--w-form`).
+    /// The w-form pitch loop instead of the Δ-form closed loop (the default where it applies;
+    /// `--delta-form` turns it off).
     pub w_form: bool,
     pub tol: Tolerances,
+    /// `--gains box`: the box the gains were designed on (on the FMUs, lv_backstepping designs
+    /// its own gains from it: [`Setup::fmu_overrides`]).
+    pub design_box: Option<DesignBox>,
 }
 
 impl Setup {
@@ -90,12 +95,6 @@ impl Setup {
             GainsArg::Box => {
                 let Some(bx) = bx else { bail!("--gains box needs --box G_min,G_max,tau_a_min,tau_a_max") };
                 ensure!(autopilot != AutopilotKind::AdaptivePd, "--gains box: the adaptive PD has no box design");
-                ensure!(
-                    a.engine == Engine::Reference || autopilot == AutopilotKind::Pd,
-                    "--gains box with --engine fmu: the master sets only kp, kd on lv_backstepping (its κ and \
-                     sampled κ1 stay the case study's until the FMU designs its own gains from box parameters); \
-                     use --engine reference"
-                );
                 let d = design_box(&bx, step.unwrap_or(SAMPLED_DESIGN_STEP), Variant::Paper)?;
                 gains = Gains {
                     pd_exact: d.pd,
@@ -122,13 +121,16 @@ impl Setup {
             GainsArg::Sampled => "sampled",
             GainsArg::Box => "box",
         };
+        // The w form applies to the continuous backstepping loop under a constant command; there
+        // it is the default (same verdicts as the Δ form on 10⁴ samples of I3, far faster).
+        let w_applies = a.engine == Engine::Reference
+            && step.is_none()
+            && autopilot == AutopilotKind::Backstepping
+            && matches!(a.set, SetArg::I1 | SetArg::I3);
         ensure!(
-            !a.w_form
-                || (a.engine == Engine::Reference
-                    && step.is_none()
-                    && autopilot == AutopilotKind::Backstepping
-                    && matches!(a.set, SetArg::I1 | SetArg::I3)),
-            "--w-form: the reference engine's continuous loop, backstepping, on I1 or I3 (constant command)"
+            !(a.w_form || a.delta_form) || w_applies,
+            "--{}: the reference engine's continuous loop, backstepping, on I1 or I3 (constant command)",
+            if a.w_form { "w-form" } else { "delta-form" }
         );
         let fmu_dir = match a.engine {
             Engine::Fmu => {
@@ -150,8 +152,21 @@ impl Setup {
             fmu_dir,
             solver: Solver::Auto,
             tol: EngineOptions::default().tol,
-            w_form: a.w_form,
+            w_form: w_applies && !a.delta_form,
+            design_box: if gains_arg == GainsArg::Box { bx } else { None },
         })
+    }
+
+    /// What the FMU engine sets on the autopilot after the registry's parameters: with
+    /// `--gains box` on lv_backstepping, `gains` = 0 (designed) and the box's design parameters,
+    /// so that the FMU designs kp, kd, κ1..κ10 and the sampled κ1 itself (the registry's manual
+    /// gains, also the box's design, are then unused). Nothing otherwise (lv_pd flies the box's
+    /// kp, kd as manual gains).
+    pub fn fmu_overrides(&self) -> Vec<(&'static str, f64)> {
+        match (&self.design_box, self.autopilot) {
+            (Some(b), AutopilotKind::Backstepping) => master::backstepping_box_parameters(b),
+            _ => Vec::new(),
+        }
     }
 
     /// The set's runs (the seed's samples), with this setup's autopilot.
@@ -182,8 +197,14 @@ impl Setup {
     }
 
     /// Simulates one run: its trajectory and summary (the FMU error, if any, in the trajectory's
-    /// completion: a stopped co-simulation is not completed).
+    /// completion: a stopped co-simulation is not completed). Engine fmu: fresh FMU instances.
     pub fn simulate(&self, run: &Run) -> Result<(Trajectory, RunSummary)> {
+        self.simulate_with(run, &mut MasterCache::new())
+    }
+
+    /// [`Setup::simulate`], engine fmu on the master of `cache` (a worker thread's, reused from
+    /// sample to sample).
+    pub fn simulate_with(&self, run: &Run, cache: &mut MasterCache) -> Result<(Trajectory, RunSummary)> {
         match self.engine {
             Engine::Reference if self.w_form => {
                 let law = self.gains.backstepping_law_with(self.gain_set);
@@ -217,17 +238,22 @@ impl Setup {
                     output_step: self.output_step,
                     gain_set: self.gain_set,
                 };
-                let r = master::simulate(dir, run, &self.gains, &opts)?;
+                let r = cache.simulate(dir, run, &self.gains, &opts, &self.fmu_overrides())?;
                 let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
                 Ok((r.traj, s))
             }
         }
     }
 
-    /// One sample: simulated, measured, timed.
+    /// One sample: simulated, measured, timed (engine fmu: fresh FMU instances).
     pub fn sample(&self, index: usize, run: &Run) -> Result<Row> {
+        self.sample_with(index, run, &mut MasterCache::new())
+    }
+
+    /// [`Setup::sample`] on a worker thread's reused master.
+    pub fn sample_with(&self, index: usize, run: &Run, cache: &mut MasterCache) -> Result<Row> {
         let t0 = Instant::now();
-        let (traj, s) = self.simulate(run)?;
+        let (traj, s) = self.simulate_with(run, cache)?;
         Ok(Row {
             index,
             id: run.id.clone(),
@@ -278,28 +304,61 @@ pub fn command(a: MonteCarloArgs) -> Result<()> {
     }
     let bar = progress_bar(mine.len() as u64);
     let t0 = Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-    let rows: Result<Vec<Row>> = pool.install(|| {
-        use rayon::prelude::*;
-        mine.par_iter()
-            .map(|&(i, run)| {
-                let row = setup.sample(i, run).with_context(|| format!("sample {i} ({})", run.id))?;
-                let line = row.to_csv();
-                {
-                    let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
-                    w.write_all(line.as_bytes())?;
-                    w.flush()?;
-                }
-                bar.inc(1);
-                Ok(row)
-            })
-            .collect()
+    let rows = run_parallel(&setup, &mine, threads, |row| {
+        let line = row.to_csv();
+        let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
+        w.write_all(line.as_bytes())?;
+        w.flush()?;
+        bar.inc(1);
+        Ok(())
     });
     bar.finish_and_clear();
-    let mut rows = rows?;
-    rows.sort_by_key(|r| r.index);
+    let rows = rows?;
     let wall = t0.elapsed().as_secs_f64();
     finish(&a, &setup, &rows, Some((wall, threads)))
+}
+
+/// Runs `samples` (index, run) on `threads` worker threads, each with its own master (engine
+/// fmu: FMU instances stay on their thread and are reused from sample to sample), taking the
+/// next sample from a shared counter; `on_row` gets each finished row (the CSV writer, the
+/// progress bar). The rows are returned sorted by index. The first failing sample stops the
+/// others at their next sample and is the error.
+pub fn run_parallel(
+    setup: &Setup,
+    samples: &[(usize, &Run)],
+    threads: usize,
+    on_row: impl Fn(&Row) -> Result<()> + Sync,
+) -> Result<Vec<Row>> {
+    let next = AtomicUsize::new(0);
+    let work = |cache: &mut MasterCache| -> Result<Vec<Row>> {
+        let mut done = Vec::new();
+        while let Some(&(i, run)) = samples.get(next.fetch_add(1, Ordering::Relaxed)) {
+            let row = setup.sample_with(i, run, cache).with_context(|| format!("sample {i} ({})", run.id))?;
+            on_row(&row)?;
+            done.push(row);
+        }
+        Ok(done)
+    };
+    let mut rows = std::thread::scope(|s| -> Result<Vec<Row>> {
+        let handles: Vec<_> = (0..threads.max(1))
+            .map(|_| {
+                s.spawn(|| {
+                    let r = work(&mut MasterCache::new());
+                    if r.is_err() {
+                        next.store(usize::MAX / 2, Ordering::Relaxed);
+                    }
+                    r
+                })
+            })
+            .collect();
+        let mut all = Vec::new();
+        for h in handles {
+            all.extend(h.join().map_err(|_| anyhow::anyhow!("a worker thread panicked"))??);
+        }
+        Ok(all)
+    })?;
+    rows.sort_by_key(|r| r.index);
+    Ok(rows)
 }
 
 /// summary.json and the figures from the rows.
@@ -357,8 +416,9 @@ fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
         }
         _ => {
             v.push((
-                "reference continuous loop, Radau IIA at rtol 1e-10 (the run: rtol 1e-9, Radau IIA for backstepping, Dormand-Prince otherwise)".to_string(),
+                "reference continuous loop, Δ form, Radau IIA at rtol 1e-10 (the run: rtol 1e-9, Radau IIA for backstepping, Dormand-Prince otherwise; the w form where it applies)".to_string(),
                 Setup {
+                    w_form: false,
                     solver: Solver::Radau5,
                     tol: Tolerances { rtol: 1e-10, atol: 1e-13, ..Tolerances::default() },
                     ..setup.clone()
