@@ -190,6 +190,8 @@ impl Snapshot {
         inst.values.reals.clone_from(&self.reals);
         inst.values.integers.clone_from(&self.integers);
         inst.values.booleans.clone_from(&self.booleans);
+        // A new parameter generation: the model's parameter caches are rebuilt from these values.
+        inst.values.parameters_changed();
         inst.state = self.state;
         inst.time = self.time;
         inst.start_time = self.start_time;

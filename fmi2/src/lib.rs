@@ -85,6 +85,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 #![deny(clippy::undocumented_unsafe_blocks, clippy::missing_safety_doc)]
 
+pub mod cache;
 pub mod error;
 pub mod fmu_state;
 pub mod glue;
@@ -95,6 +96,7 @@ pub mod types;
 pub mod values;
 pub mod variables;
 
+pub use cache::ParamCache;
 pub use error::{ModelError, ValueError};
 pub use instance::{Instance, Interface, MachineState};
 pub use jacobian::Jacobian;

@@ -1,8 +1,24 @@
 //! The variable values owned by the glue, and the value-reference map built from the table.
 
 use crate::error::{ModelError, ValueError};
-use lv_model_description::{ModelInfo, VarDef, VarType};
+use lv_model_description::{Causality, ModelInfo, VarDef, VarType};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
+
+/// The source of [`Values::parameter_generation`]: one counter per process (per loaded library),
+/// so that no two parameter contents ever get the same generation, whichever `Values` they
+/// live in (copies, snapshots, restored states).
+static NEXT_GENERATION: AtomicU64 = AtomicU64::new(1);
+
+fn fresh_generation() -> u64 {
+    NEXT_GENERATION.fetch_add(1, Ordering::Relaxed)
+}
+
+/// Whether the generation covers the variable: parameters (fixed and tunable) and calculated
+/// parameters.
+fn is_parameter(var: &VarDef) -> bool {
+    matches!(var.causality, Causality::Parameter | Causality::CalculatedParameter)
+}
 
 /// Largest value reference for which [`VarIndex`] keeps a dense vr-indexed table (4 bytes per
 /// vr up to it).
@@ -82,12 +98,23 @@ impl VarIndex {
 /// which return a [`ValueError`] on an unknown vr or a type mismatch so `?` propagates it, or
 /// through the typed reads/writes ([`Values::read`], [`Values::read_checked`], [`Values::write`])
 /// that `lv_fmi2::variables!` generates calls to.
+///
+/// **Parameter generation.** [`Values::parameter_generation`] changes whenever the value of a
+/// parameter or calculated parameter may have changed: a write through [`Values::set_real`] &
+/// co. or [`Values::write`] that changes a stored value, fmi2SetReal/Integer/Boolean of a
+/// parameter, fmi2Reset, fmi2SetFMUstate and fmi2DeSerializeFMUstate. A new generation comes
+/// from a process-wide counter, so two `Values` with the same generation hold the same
+/// parameters (a copy keeps its generation until one of its parameters changes). A model
+/// caches what it derives from the parameters against it ([`crate::ParamCache`]). The vectors
+/// below are public for reading; code that writes a parameter's entry in them directly must
+/// call [`Values::parameters_changed`].
 #[derive(Debug, Clone)]
 pub struct Values {
     pub reals: Vec<f64>,
     pub integers: Vec<i32>,
     pub booleans: Vec<bool>,
     index: Arc<VarIndex>,
+    generation: u64,
 }
 
 impl Values {
@@ -102,12 +129,14 @@ impl Values {
             integers: vec![0; index.n_integers],
             booleans: vec![false; index.n_booleans],
             index,
+            generation: fresh_generation(),
         };
         v.reset_to_start();
         v
     }
 
     pub(crate) fn reset_to_start(&mut self) {
+        self.parameters_changed();
         let index = Arc::clone(&self.index);
         for s in index.slots() {
             let x = s.var.start.unwrap_or(0.0);
@@ -129,6 +158,18 @@ impl Values {
                 }
             }
         }
+    }
+
+    /// The generation of the parameter values (see the type's documentation): equal
+    /// generations mean equal parameters and calculated parameters.
+    pub fn parameter_generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Starts a new parameter generation: for code that changed parameters other than through
+    /// the setters (which call it themselves when a stored parameter value changes).
+    pub fn parameters_changed(&mut self) {
+        self.generation = fresh_generation();
     }
 
     pub fn info(&self) -> &'static ModelInfo {
@@ -168,7 +209,11 @@ impl Values {
     pub fn set_real(&mut self, vr: u32, x: f64) -> Result<(), ValueError> {
         let s = self.slot_of(vr, VarType::Real)?;
         let r = self.reals.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
+        let changed = r.to_bits() != x.to_bits();
         *r = x;
+        if changed && is_parameter(s.var) {
+            self.parameters_changed();
+        }
         Ok(())
     }
 
@@ -180,7 +225,11 @@ impl Values {
     pub fn set_integer(&mut self, vr: u32, x: i32) -> Result<(), ValueError> {
         let s = self.slot_of(vr, VarType::Integer)?;
         let r = self.integers.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
+        let changed = *r != x;
         *r = x;
+        if changed && is_parameter(s.var) {
+            self.parameters_changed();
+        }
         Ok(())
     }
 
@@ -192,7 +241,11 @@ impl Values {
     pub fn set_boolean(&mut self, vr: u32, x: bool) -> Result<(), ValueError> {
         let s = self.slot_of(vr, VarType::Boolean)?;
         let r = self.booleans.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
+        let changed = *r != x;
         *r = x;
+        if changed && is_parameter(s.var) {
+            self.parameters_changed();
+        }
         Ok(())
     }
 

@@ -76,7 +76,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Jacobian, Model, ModelError, Values};
+use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef};
 use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::Gains;
@@ -617,7 +617,8 @@ fn law_and_plant(v: &Values) -> Result<(BacksteppingLaw, Plant), ModelError> {
 /// The state names, in the order of the state vector `[U, W, Q, Θ, w]`.
 const STATE_NAMES: [&str; N_PLANT] = [names::U, names::W, names::Q, names::THETA, names::DELTA_DEV];
 
-/// The closed-loop FMU's model: the w-form state and Radau's proposed next step size.
+/// The closed-loop FMU's model: the w-form state and Radau's proposed next step size (and a
+/// cache of the law and plant, not part of the state).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PitchLoopFmu {
     /// `[U, W, Q, Θ, w]`.
@@ -625,9 +626,18 @@ pub struct PitchLoopFmu {
     /// Step size Radau IIA tries first in the next `do_step` (0 = choose).
     h_next: f64,
     log: Vec<(&'static str, String)>,
+    /// [`law_and_plant`] for the current parameter generation (rebuilt, so checked again, after
+    /// any change of a parameter or calculated parameter, fmi2Reset and a restored or
+    /// deserialized FMU state).
+    law_plant: ParamCache<(BacksteppingLaw, Plant)>,
 }
 
 impl PitchLoopFmu {
+    /// [`law_and_plant`], cached per parameter generation.
+    fn law_and_plant(&self, v: &Values) -> Result<(BacksteppingLaw, Plant), ModelError> {
+        self.law_plant.get(v, law_and_plant)
+    }
+
     /// The states `[U, W, Q, Θ, w]`.
     pub fn states(&self) -> [f64; N_PLANT] {
         self.x
@@ -675,7 +685,7 @@ impl Model for PitchLoopFmu {
     }
 
     fn new(_values: &Values) -> Self {
-        PitchLoopFmu { x: [0.0; N_PLANT], h_next: 0.0, log: Vec::new() }
+        PitchLoopFmu { x: [0.0; N_PLANT], h_next: 0.0, log: Vec::new(), law_plant: ParamCache::new() }
     }
 
     fn initialize(&mut self, v: &mut Values, start_time: f64, stop_time: Option<f64>) -> Result<(), ModelError> {
@@ -691,7 +701,7 @@ impl Model for PitchLoopFmu {
         if let Some(m) = msg {
             self.log.push(("logAll", m));
         }
-        let (law, plant) = law_and_plant(v)?;
+        let (law, plant) = self.law_and_plant(v)?;
         let lp = Self::system(&law, plant, v, start_time)?;
         // The consistent start: w0 = Δ0 − v*(Θ0 − Θc(t0), Q0), then (default) the end of the
         // initial layer.
@@ -702,7 +712,7 @@ impl Model for PitchLoopFmu {
     }
 
     fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        let (law, plant) = law_and_plant(v)?;
+        let (law, plant) = self.law_and_plant(v)?;
         let t_end = t + h;
         // Eq 56 is linear in t and was positive at t: positive at t_end means on the whole step.
         positive_at(&plant, t_end)?;
@@ -730,7 +740,7 @@ impl Model for PitchLoopFmu {
     }
 
     fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), ModelError> {
-        let (law, plant) = law_and_plant(v)?;
+        let (law, plant) = self.law_and_plant(v)?;
         let lp = Self::system(&law, plant, v, t)?;
         self.write_outputs(&lp, v, t)
     }
@@ -756,7 +766,7 @@ impl Model for PitchLoopFmu {
     }
 
     fn derivatives(&self, v: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
-        let (law, plant) = law_and_plant(v)?;
+        let (law, plant) = self.law_and_plant(v)?;
         positive_at(&plant, t)?;
         if dx.len() != N_PLANT {
             return Err(format!("expected {N_PLANT} derivatives, got room for {}", dx.len()).into());
@@ -767,7 +777,7 @@ impl Model for PitchLoopFmu {
     }
 
     fn jacobian(&self, v: &Values, t: f64) -> Result<Option<Jacobian>, ModelError> {
-        let (law, plant) = law_and_plant(v)?;
+        let (law, plant) = self.law_and_plant(v)?;
         positive_at(&plant, t)?;
         let lp = Self::system(&law, plant, v, t)?;
         let p = lp.partials(t, &self.x);

@@ -21,7 +21,7 @@
 //! [`lv_fmi2::export_fmi2!`]); without it the crate is a plain library (for `model_info()`).
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Jacobian, Model, ModelError, Values};
+use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
 use lv_reference::nonlin::sat;
@@ -350,8 +350,10 @@ fn positive_at(p: &Plant, t: f64) -> Result<(), ModelError> {
     Ok(())
 }
 
-/// The parameters as a [`Plant`], each checked alone (cheap; done at every use, so that values
-/// restored from a serialized FMU state cannot bypass the checks), and the parameters.
+/// The parameters as a [`Plant`], each checked alone, and the parameters. Kept per parameter
+/// generation in [`PlantFmu`]'s cache (rebuilt, so checked again, after every change of a
+/// parameter, fmi2Reset and a restored or deserialized FMU state: such values cannot bypass the
+/// checks).
 fn plant_checked(v: &Values) -> Result<(Plant, Params), ModelError> {
     let p = Params::read(v)?;
     Ok((plant_from(&p), p))
@@ -371,16 +373,24 @@ fn validate(v: &Values, start: f64, stop: Option<f64>) -> Result<(Plant, Params)
 /// The state names, in the order of the state vector `[U, W, Q, Θ, Δ]`.
 const STATE_NAMES: [&str; N_PLANT] = [names::U, names::W, names::Q, names::THETA, names::DELTA];
 
-/// The plant FMU's model: the five states and the integrator's proposed next step size.
+/// The plant FMU's model: the five states and the integrator's proposed next step size (and a
+/// cache of the checked parameters, not part of the state).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantFmu {
     /// `[U, W, Q, Θ, Δ]` (Δ = 0 when tau_a = 0).
     x: [f64; N_PLANT],
     /// Step size Dormand–Prince will try first in the next `do_step` (0 = choose).
     h_next: f64,
+    /// [`plant_checked`] for the current parameter generation.
+    params: ParamCache<(Plant, Params)>,
 }
 
 impl PlantFmu {
+    /// The checked parameters and their [`Plant`] (cached per parameter generation).
+    fn plant(&self, v: &Values) -> Result<(Plant, Params), ModelError> {
+        self.params.get(v, plant_checked)
+    }
+
     fn tolerances(&self) -> Tolerances {
         Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: MAX_STEPS_PER_DO_STEP }
     }
@@ -436,7 +446,7 @@ impl Model for PlantFmu {
     }
 
     fn new(_values: &Values) -> Self {
-        PlantFmu { x: [0.0; N_PLANT], h_next: 0.0 }
+        PlantFmu { x: [0.0; N_PLANT], h_next: 0.0, params: ParamCache::new() }
     }
 
     fn initialize(&mut self, v: &mut Values, start_time: f64, stop_time: Option<f64>) -> Result<(), ModelError> {
@@ -454,7 +464,7 @@ impl Model for PlantFmu {
     }
 
     fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        let (p, _) = plant_checked(v)?;
+        let (p, _) = self.plant(v)?;
         let input = Inputs::read(v)?;
         let dc = input.delta_c;
         let t_end = t + h;
@@ -481,7 +491,7 @@ impl Model for PlantFmu {
 
     fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), ModelError> {
         // Only delta and delta_sat depend on delta_c (when tau_a = 0); rewrite all, cheaply.
-        let (p, _) = plant_checked(v)?;
+        let (p, _) = self.plant(v)?;
         let input = Inputs::read(v)?;
         self.write_outputs(v, &p, &input, t)
     }
@@ -503,7 +513,7 @@ impl Model for PlantFmu {
     }
 
     fn derivatives(&self, v: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
-        let (p, _) = plant_checked(v)?;
+        let (p, _) = self.plant(v)?;
         positive_at(&p, t)?;
         let dc = Inputs::read(v)?.delta_c;
         if dx.len() != N_PLANT {
@@ -514,7 +524,7 @@ impl Model for PlantFmu {
     }
 
     fn event_indicators(&self, v: &Values, _t: f64, z: &mut [f64]) -> Result<(), ModelError> {
-        let (p, _) = plant_checked(v)?;
+        let (p, _) = self.plant(v)?;
         let d = p.delta(&self.x, Inputs::read(v)?.delta_c);
         let dm = p.vehicle.delta_max;
         for (o, x) in z.iter_mut().zip([dm - d, dm + d]) {
@@ -524,7 +534,7 @@ impl Model for PlantFmu {
     }
 
     fn jacobian(&self, v: &Values, t: f64) -> Result<Option<Jacobian>, ModelError> {
-        let (p, _) = plant_checked(v)?;
+        let (p, _) = self.plant(v)?;
         positive_at(&p, t)?;
         let dc = Inputs::read(v)?.delta_c;
         let (jx, ju) = p.jacobian(t, &self.x, dc);

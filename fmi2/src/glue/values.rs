@@ -6,7 +6,7 @@ use super::OK;
 use crate::instance::{masks, Instance};
 use crate::types::*;
 use crate::Model;
-use lv_model_description::VarType;
+use lv_model_description::{Causality, VarType};
 
 fn type_mismatch(function: &str, vr: u32, name: &str, actual: VarType, expected: &str) -> String {
     let hint = match actual {
@@ -194,6 +194,7 @@ fn set_common<M: Model>(
     raw: impl Fn(usize) -> Option<Raw>,
 ) -> fmi2Status {
     let mut accepted = Vec::with_capacity(vrs.len());
+    let mut parameter = false;
     for (i, &vr) in vrs.iter().enumerate() {
         let Some(slot) = inst.values.var_index().slot(vr).copied() else {
             return inst.error(&format!("{f}: unknown value reference {vr}"));
@@ -223,6 +224,11 @@ fn set_common<M: Model>(
             return inst.error(&format!("{f}: \"{}\" (vr {vr}) = {x} refused: {e}", var.name));
         }
         accepted.push((slot.index, r));
+        parameter |= matches!(var.causality, Causality::Parameter | Causality::CalculatedParameter);
+    }
+    if parameter {
+        // The model's caches of what it derives from the parameters are now stale.
+        inst.values.parameters_changed();
     }
     for (k, r) in accepted {
         let stored = match r {

@@ -37,7 +37,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Jacobian, Model, ModelError, Values};
+use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_model_description::{units, LogCategory, ModelInfo, Variability, STANDARD_LOG_CATEGORIES};
 use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::Gains;
@@ -450,10 +450,14 @@ fn design_message(what: &str, s: &SampledDesign) -> String {
 }
 
 /// The backstepping FMU's model: the gains in effect live in the calculated parameters (so FMU
-/// states carry them); the model only holds the pending log lines and whether a step was taken.
+/// states carry them); the model only holds the pending log lines and caches of the checked
+/// parameters and of the calculated ones (per parameter generation: rebuilt, so checked again,
+/// after any change of either, fmi2Reset and a restored or deserialized FMU state).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct BacksteppingFmu {
     log: Vec<(&'static str, String)>,
+    params: ParamCache<Params>,
+    calc: ParamCache<Calc>,
 }
 
 fn read_calc(v: &Values) -> Result<Calc, ModelError> {
@@ -501,9 +505,45 @@ fn manual(p: &Params) -> Calc {
 }
 
 impl BacksteppingFmu {
+    /// The checked parameters (cached per parameter generation).
+    fn params(&self, v: &Values) -> Result<Params, ModelError> {
+        self.params.get(v, Params::read)
+    }
+
+    /// The calculated parameters (cached per parameter generation).
+    fn calc(&self, v: &Values) -> Result<Calc, ModelError> {
+        self.calc.get(v, read_calc)
+    }
+
+    /// The law of the gains in effect and the current `gain_set`.
+    fn law(&self, v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
+        law_from(&self.params(v)?, &self.calc(v)?)
+    }
+
+    fn compute(&self, v: &mut Values) -> Result<(), ModelError> {
+        let (l, gain_set) = self.law(v)?;
+        let (delta_c, y) = evaluate(&l, gain_set, &Inputs::read(v)?)?;
+        Outputs { delta_c, y }.write(v)
+    }
+
+    /// The law [`BacksteppingFmu::update_outputs`] would use, without changing anything: the
+    /// manual gains with `gains` = 1; with `gains` = 0 the calculated ones, the sampled κ1
+    /// re-designed (on a copy) when `gain_set` changed between 0 and 2 since it was designed.
+    fn law_in_effect(&self, v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
+        let p = self.params(v)?;
+        if p.gains == 1 {
+            return law_from(&p, &manual(&p));
+        }
+        let mut c = self.calc(v)?;
+        if p.gain_set != 1 && p.gain_set != c.sampled_rule {
+            c.kappa_sampled_1 = sampled_for(&p, c.kp, c.kd, c.h_design.abs())?.kappa_1;
+        }
+        law_from(&p, &c)
+    }
+
     /// Initialization: the designs on the box (or the manual gains).
     fn design(&mut self, v: &mut Values) -> Result<(), ModelError> {
-        let p = Params::read(v)?;
+        let p = self.params(v)?;
         if p.gains == 1 {
             return manual(&p).write(v);
         }
@@ -544,11 +584,11 @@ impl BacksteppingFmu {
 
     /// At a communication step of length h: the step policy of the sampled set.
     fn step_design(&mut self, v: &mut Values, h: f64) -> Result<(), ModelError> {
-        let p = Params::read(v)?;
+        let p = self.params(v)?;
         if p.gains == 1 {
             return manual(&p).write(v);
         }
-        let mut c = read_calc(v)?;
+        let mut c = self.calc(v)?;
         let provisional = c.h_design < 0.0;
         let longer = h > c.h_design.abs() * (1.0 + 1e-9);
         if p.gain_set == 1 {
@@ -574,8 +614,8 @@ impl BacksteppingFmu {
     /// `gain_set` changed between 0 and 2 since the sampled set was designed: re-design it for the
     /// same step (kept provisional if it was).
     fn rule_design(&mut self, v: &mut Values) -> Result<(), ModelError> {
-        let p = Params::read(v)?;
-        let mut c = read_calc(v)?;
+        let p = self.params(v)?;
+        let mut c = self.calc(v)?;
         if p.gains == 1 || p.gain_set == 1 || p.gain_set == c.sampled_rule {
             return Ok(());
         }
@@ -588,11 +628,6 @@ impl BacksteppingFmu {
         c.rho_sampled = s.spectral_radius_z0;
         c.write(v)
     }
-}
-
-/// The law of the gains in effect and the current `gain_set`.
-fn law(v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
-    law_from(&Params::read(v)?, &read_calc(v)?)
 }
 
 /// The law of gains `c` and the `gain_set` of `p`.
@@ -640,27 +675,6 @@ fn evaluate(l: &BacksteppingLaw, gain_set: i32, i: &Inputs) -> Result<(f64, f64)
     Ok((dc, y))
 }
 
-fn compute(v: &mut Values) -> Result<(), ModelError> {
-    let (l, gain_set) = law(v)?;
-    let (delta_c, y) = evaluate(&l, gain_set, &Inputs::read(v)?)?;
-    Outputs { delta_c, y }.write(v)
-}
-
-/// The law [`BacksteppingFmu::update_outputs`] would use, without changing anything: the manual
-/// gains with `gains` = 1; with `gains` = 0 the calculated ones, the sampled κ1 re-designed (on a
-/// copy) when `gain_set` changed between 0 and 2 since it was designed.
-fn law_in_effect(v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
-    let p = Params::read(v)?;
-    if p.gains == 1 {
-        return law_from(&p, &manual(&p));
-    }
-    let mut c = read_calc(v)?;
-    if p.gain_set != 1 && p.gain_set != c.sampled_rule {
-        c.kappa_sampled_1 = sampled_for(&p, c.kp, c.kd, c.h_design.abs())?.kappa_1;
-    }
-    law_from(&p, &c)
-}
-
 /// ∂(Δc, y)/∂(θ, q, Δ, θc) at the inputs (rows Δc, y; columns θ, q, Δ, θc). Θ̃ = θ − θc, so the
 /// θc column is minus the θ column. y = (1 + Θ̃² + Q²)²·(Δ − v*(z)) (Eq 55) with its gradient
 /// from [`BacksteppingLaw::y_and_gradient`]; Δc = −κ(y), ∂Δc = −κ′(y)·∂y (gain_set 0 and 1);
@@ -692,21 +706,21 @@ impl Model for BacksteppingFmu {
     fn initialize(&mut self, v: &mut Values, _start: f64, _stop: Option<f64>) -> Result<(), ModelError> {
         self.log.clear();
         self.design(v)?;
-        compute(v)
+        self.compute(v)
     }
     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
         self.step_design(v, h)?;
-        compute(v)
+        self.compute(v)
     }
     fn update_outputs(&mut self, v: &mut Values, _t: f64) -> Result<(), ModelError> {
-        let p = Params::read(v)?;
+        let p = self.params(v)?;
         let c = if p.gains == 1 {
             let c = manual(&p);
             c.write(v)?;
             c
         } else {
             self.rule_design(v)?;
-            read_calc(v)?
+            self.calc(v)?
         };
         // The law of the gains just written (what `compute` would read back).
         let (l, gain_set) = law_from(&p, &c)?;
@@ -719,7 +733,7 @@ impl Model for BacksteppingFmu {
     /// ∂(delta_c, y)/∂(theta, q, delta, theta_c) ([`partials`]); refused (like the outputs)
     /// where Δc or y is not finite, and where a partial is not (κ′ overflows before κ does).
     fn jacobian(&self, v: &Values, _t: f64) -> Result<Option<Jacobian>, ModelError> {
-        let (l, gain_set) = law_in_effect(v)?;
+        let (l, gain_set) = self.law_in_effect(v)?;
         let i = Inputs::read(v)?;
         evaluate(&l, gain_set, &i)?;
         let d = partials(&l, gain_set, &i);
