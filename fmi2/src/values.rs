@@ -48,6 +48,11 @@ pub struct VarIndex {
     pub n_reals: usize,
     pub n_integers: usize,
     pub n_booleans: usize,
+    /// [`ModelInfo::states`] as slots (state, derivative), in the order of the state vector:
+    /// found once, not by a search of the table at every step.
+    states: Vec<(Slot, Slot)>,
+    /// The Real indices of the independent variable(s) (the time).
+    independent: Vec<usize>,
 }
 
 impl VarIndex {
@@ -74,7 +79,38 @@ impl VarIndex {
                 }
             }
         }
-        VarIndex { info, slots, dense, n_reals: nr, n_integers: ni, n_booleans: nb }
+        let mut idx = VarIndex {
+            info,
+            slots,
+            dense,
+            n_reals: nr,
+            n_integers: ni,
+            n_booleans: nb,
+            states: Vec::new(),
+            independent: Vec::new(),
+        };
+        let states: Vec<(Slot, Slot)> =
+            info.states().filter_map(|(s, d)| Some((*idx.slot(s.vr)?, *idx.slot(d.vr)?))).collect();
+        let independent = idx
+            .slots
+            .iter()
+            .filter(|s| s.var.causality == Causality::Independent && s.ty == VarType::Real)
+            .map(|s| s.index)
+            .collect();
+        idx.states = states;
+        idx.independent = independent;
+        idx
+    }
+
+    /// The continuous states and their derivatives (slots), in the order of the state vector
+    /// ([`ModelInfo::states`]).
+    pub fn states(&self) -> &[(Slot, Slot)] {
+        &self.states
+    }
+
+    /// The Real indices (into [`Values::reals`]) of the independent variable(s).
+    pub fn independent(&self) -> &[usize] {
+        &self.independent
     }
 
     pub fn slot(&self, vr: u32) -> Option<&Slot> {

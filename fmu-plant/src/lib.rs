@@ -383,6 +383,41 @@ pub struct PlantFmu {
     h_next: f64,
     /// [`plant_checked`] for the current parameter generation.
     params: ParamCache<(Plant, Params)>,
+    /// The integrator's buffers, reused from step to step (no allocation per doStep).
+    integ: Workspace,
+}
+
+/// The Dormand–Prince object of `do_step`, kept only for its buffers: each step resets it to
+/// what `Dopri5::new` gives (step size 0 with `h_init` = the carried step, fresh controller
+/// memory), so a step computes exactly what a fresh integrator would. Not part of the state:
+/// two workspaces compare equal, and a clone is a new empty workspace (the glue clones the model
+/// to validate new continuous states: copying buffers there would allocate for nothing).
+#[derive(Debug)]
+struct Workspace(Dopri5);
+
+impl Clone for Workspace {
+    fn clone(&self) -> Self {
+        Workspace::new()
+    }
+}
+
+impl Workspace {
+    fn new() -> Self {
+        Workspace(Dopri5::new(Tolerances::default()))
+    }
+
+    /// The integrator as `Dopri5::new(tol)` would be, with the buffers kept.
+    fn fresh(&mut self, tol: Tolerances) -> &mut Dopri5 {
+        self.0.tol = tol;
+        self.0.reset();
+        &mut self.0
+    }
+}
+
+impl PartialEq for Workspace {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl PlantFmu {
@@ -446,7 +481,7 @@ impl Model for PlantFmu {
     }
 
     fn new(_values: &Values) -> Self {
-        PlantFmu { x: [0.0; N_PLANT], h_next: 0.0, params: ParamCache::new() }
+        PlantFmu { x: [0.0; N_PLANT], h_next: 0.0, params: ParamCache::new(), integ: Workspace::new() }
     }
 
     fn initialize(&mut self, v: &mut Values, start_time: f64, stop_time: Option<f64>) -> Result<(), ModelError> {
@@ -471,7 +506,8 @@ impl Model for PlantFmu {
         // Eq 56 is linear in t and was positive at t: positive at t_end means on the whole step.
         positive_at(&p, t_end)?;
         let held = HeldPlant { plant: p, delta_c: dc };
-        let mut integ = Dopri5::new(self.tolerances());
+        let tol = self.tolerances();
+        let integ = self.integ.fresh(tol);
         let mut x = self.x;
         let mut tt = t;
         integ

@@ -115,7 +115,7 @@ fn check_count<M: Model>(inst: &Instance<M>, f: &str, what: &str, n: usize, expe
 pub unsafe fn set_continuous_states<M: Model>(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
     let f = "fmi2SetContinuousStates";
     on_instance!(c, f, masks::SET_CONTINUOUS_STATES, |inst| {
-        let n = M::info().n_states();
+        let n = inst.values.var_index().states().len();
         if let Err(s) = check_count(inst, f, "nx", nx, n) {
             return s;
         }
@@ -142,7 +142,7 @@ pub unsafe fn set_continuous_states<M: Model>(c: fmi2Component, x: *const fmi2Re
 pub unsafe fn get_derivatives<M: Model>(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2Status {
     let f = "fmi2GetDerivatives";
     on_instance!(c, f, masks::GET_DERIVATIVES, |inst| {
-        let n = M::info().n_states();
+        let n = inst.values.var_index().states().len();
         if let Err(s) = check_count(inst, f, "nx", nx, n) {
             return s;
         }
@@ -151,20 +151,43 @@ pub unsafe fn get_derivatives<M: Model>(c: fmi2Component, derivatives: *mut fmi2
         let Some(out) = (unsafe { out_slice(derivatives, nx) }) else {
             return null_arg(inst, f, "derivatives[]", nx);
         };
-        let mut dx = vec![0.0; n];
+        let mut buf = StateBuf::new(n);
+        let dx = buf.get();
         let t = inst.time;
-        if let Err(e) = inst.model.derivatives(&inst.values, t, &mut dx) {
+        if let Err(e) = inst.model.derivatives(&inst.values, t, dx) {
             return inst.fail(&format!("{f}: at t = {t}: {e}"));
         }
         if let Some((i, v)) = dx.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             let name = M::info().states().nth(i).map_or("?", |(_, d)| d.name);
             return inst.fail(&format!("{f}: `{name}` = {v} is not finite at t = {t}"));
         }
-        for (o, v) in out.iter_mut().zip(&dx) {
+        for (o, v) in out.iter_mut().zip(dx.iter()) {
             o.write(*v);
         }
         OK
     })
+}
+
+/// Room for `n` numbers: on the stack for the usual sizes (the ME functions run at every
+/// evaluation of a master's right-hand side), on the heap beyond.
+struct StateBuf {
+    stack: [f64; 16],
+    heap: Vec<f64>,
+    n: usize,
+}
+
+impl StateBuf {
+    fn new(n: usize) -> Self {
+        StateBuf { stack: [0.0; 16], heap: if n > 16 { vec![0.0; n] } else { Vec::new() }, n }
+    }
+
+    fn get(&mut self) -> &mut [f64] {
+        let n = self.n;
+        match self.stack.get_mut(..n) {
+            Some(s) => s,
+            None => &mut self.heap,
+        }
+    }
 }
 
 /// # Safety
@@ -211,7 +234,7 @@ pub unsafe fn get_event_indicators<M: Model>(c: fmi2Component, indicators: *mut 
 pub unsafe fn get_continuous_states<M: Model>(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
     let f = "fmi2GetContinuousStates";
     on_instance!(c, f, masks::GET_CONTINUOUS_STATES, |inst| {
-        let n = M::info().n_states();
+        let n = inst.values.var_index().states().len();
         if let Err(s) = check_count(inst, f, "nx", nx, n) {
             return s;
         }
@@ -224,15 +247,16 @@ pub unsafe fn get_continuous_states<M: Model>(c: fmi2Component, x: *mut fmi2Real
         if let Err(s) = inst.refresh_initial_values(f) {
             return s;
         }
-        let mut xs = vec![0.0; n];
+        let mut buf = StateBuf::new(n);
+        let xs = buf.get();
         if inst.state == MachineState::InitializationMode {
             for ((s, _), o) in M::info().states().zip(xs.iter_mut()) {
                 *o = inst.values.real(s.vr).unwrap_or(f64::NAN);
             }
         } else {
-            inst.model.continuous_states(&mut xs);
+            inst.model.continuous_states(xs);
         }
-        for (o, v) in out.iter_mut().zip(&xs) {
+        for (o, v) in out.iter_mut().zip(xs.iter()) {
             o.write(*v);
         }
         OK
@@ -248,7 +272,7 @@ pub unsafe fn get_nominals_of_continuous_states<M: Model>(
 ) -> fmi2Status {
     let f = "fmi2GetNominalsOfContinuousStates";
     on_instance!(c, f, masks::GET_NOMINALS_OF_CONTINUOUS_STATES, |inst| {
-        let n = M::info().n_states();
+        let n = inst.values.var_index().states().len();
         if let Err(s) = check_count(inst, f, "nx", nx, n) {
             return s;
         }

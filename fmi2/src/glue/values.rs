@@ -193,7 +193,8 @@ fn set_common<M: Model>(
     ty: VarType,
     raw: impl Fn(usize) -> Option<Raw>,
 ) -> fmi2Status {
-    let mut accepted = Vec::with_capacity(vrs.len());
+    // Two passes over `vrs` (validate all, then store all) instead of a list of the accepted
+    // values: no allocation per call (the masters set inputs at every communication point).
     let mut parameter = false;
     for (i, &vr) in vrs.iter().enumerate() {
         let Some(slot) = inst.values.var_index().slot(vr).copied() else {
@@ -223,14 +224,17 @@ fn set_common<M: Model>(
         if let Err(e) = inst.model.check_set(vr, x, &inst.values) {
             return inst.error(&format!("{f}: \"{}\" (vr {vr}) = {x} refused: {e}", var.name));
         }
-        accepted.push((slot.index, r));
         parameter |= matches!(var.causality, Causality::Parameter | Causality::CalculatedParameter);
     }
     if parameter {
         // The model's caches of what it derives from the parameters are now stale.
         inst.values.parameters_changed();
     }
-    for (k, r) in accepted {
+    for (i, &vr) in vrs.iter().enumerate() {
+        // Every vr and value was found and accepted by the first pass.
+        let (Some(k), Some(r)) = (inst.values.var_index().slot(vr).map(|s| s.index), raw(i)) else {
+            return inst.error(&format!("{f}: internal error: value reference {vr} vanished"));
+        };
         let stored = match r {
             Raw::R(x) => inst.values.reals.get_mut(k).map(|v| *v = x),
             Raw::I(x) => inst.values.integers.get_mut(k).map(|v| *v = x),

@@ -16,7 +16,6 @@ pub use panic::guard;
 use crate::types::*;
 use crate::values::{Values, VarIndex};
 use crate::Model;
-use lv_model_description::Causality;
 use std::ffi::{c_void, CString};
 use std::sync::Arc;
 
@@ -227,11 +226,9 @@ impl<M: Model> Instance<M> {
     pub(crate) fn sync_time(&mut self) {
         let t = self.time;
         let idx = self.values.var_index_arc();
-        for s in idx.slots() {
-            if s.var.causality == Causality::Independent {
-                if let Some(r) = self.values.reals.get_mut(s.index) {
-                    *r = t;
-                }
+        for &k in idx.independent() {
+            if let Some(r) = self.values.reals.get_mut(k) {
+                *r = t;
             }
         }
     }
@@ -295,8 +292,9 @@ impl<M: Model> Instance<M> {
 /// Writes the model's continuous states and their derivatives at `t` into the table's state and
 /// derivative variables (so that fmi2GetReal sees them). Nothing for a model without states.
 pub(crate) fn write_continuous<M: Model>(model: &M, values: &mut Values, t: f64) -> Result<(), crate::ModelError> {
-    let info = M::info();
-    let n = info.n_states();
+    let index = values.var_index_arc();
+    let states = index.states();
+    let n = states.len();
     if n == 0 {
         return Ok(());
     }
@@ -313,11 +311,11 @@ pub(crate) fn write_continuous<M: Model>(model: &M, values: &mut Values, t: f64)
     };
     model.continuous_states(x);
     model.derivatives(values, t, dx)?;
-    for ((s, d), (xi, dxi)) in info.states().zip(x.iter().zip(dx.iter())) {
+    for ((s, d), (xi, dxi)) in states.iter().zip(x.iter().zip(dx.iter())) {
         if !(xi.is_finite() && dxi.is_finite()) {
             return Err(format!(
                 "state `{}` = {xi} or its derivative `{}` = {dxi} is not finite at t = {t}",
-                s.name, d.name
+                s.var.name, d.var.name
             )
             .into());
         }

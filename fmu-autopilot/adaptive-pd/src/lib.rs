@@ -21,7 +21,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Jacobian, Model, ModelError, Values};
+use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_model_description::{units, ModelInfo, UnitDef};
 use lv_reference::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Measurement};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
@@ -219,12 +219,54 @@ pub struct AdaptivePdFmu {
     h_next: f64,
     /// A step was taken (until then the reference model follows the inputs, see the crate doc).
     stepped: bool,
+    /// The checked design and its law (P from the Lyapunov equation) for the current parameter
+    /// generation (rebuilt, so checked again, after any change of a parameter, fmi2Reset and a
+    /// restored or deserialized FMU state); not part of the state.
+    law: ParamCache<(AdaptivePdDesign, AdaptivePd)>,
+    /// The integrator's buffers, reused from step to step.
+    integ: Workspace,
+}
+
+/// The Dormand–Prince object of `do_step`, kept only for its buffers: each step resets it to
+/// what `Dopri5::new` gives, so a step computes exactly what a fresh integrator would. Not part
+/// of the state: two workspaces compare equal, a clone is a new empty workspace.
+#[derive(Debug)]
+struct Workspace(Dopri5);
+
+impl Workspace {
+    fn new() -> Self {
+        Workspace(Dopri5::new(Tolerances::default()))
+    }
+
+    /// The integrator as `Dopri5::new(tol)` would be, with the buffers kept.
+    fn fresh(&mut self, tol: Tolerances) -> &mut Dopri5 {
+        self.0.tol = tol;
+        self.0.reset();
+        &mut self.0
+    }
+}
+
+impl Clone for Workspace {
+    fn clone(&self) -> Self {
+        Workspace::new()
+    }
+}
+
+impl PartialEq for Workspace {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// The names of the internal states [Ka1, Ka2, La, xm1, xm2] (exposed as outputs).
 const STATE_NAMES: [&str; 5] = [names::KA_THETA, names::KA_Q, names::LA, names::THETA_M, names::Q_M];
 
 impl AdaptivePdFmu {
+    /// [`design_from`] and its law, cached per parameter generation.
+    fn law(&self, v: &Values) -> Result<(AdaptivePdDesign, AdaptivePd), ModelError> {
+        self.law.get(v, |v| design_from(v).map(|d| (d, AdaptivePd::new(d))))
+    }
+
     /// The internal states [Ka1, Ka2, La, xm1, xm2].
     pub fn states(&self) -> [f64; 5] {
         self.xs
@@ -264,12 +306,11 @@ impl Model for AdaptivePdFmu {
     }
 
     fn new(_values: &Values) -> Self {
-        AdaptivePdFmu { xs: [0.0; 5], h_next: 0.0, stepped: false }
+        AdaptivePdFmu { xs: [0.0; 5], h_next: 0.0, stepped: false, law: ParamCache::new(), integ: Workspace::new() }
     }
 
     fn initialize(&mut self, v: &mut Values, start_time: f64, _stop: Option<f64>) -> Result<(), ModelError> {
-        let d = design_from(v)?;
-        let ap = AdaptivePd::new(d);
+        let (d, ap) = self.law(v)?;
         let m = measurement(v, start_time)?;
         let mut xs = [0.0; 5];
         ap.init_states(&m, &mut xs);
@@ -299,7 +340,7 @@ impl Model for AdaptivePdFmu {
     }
 
     fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        let ap = AdaptivePd::new(design_from(v)?);
+        let (_, ap) = self.law(v)?;
         let m = measurement(v, t)?;
         if !self.stepped {
             // The reference model starts at the first measured x (see the crate doc).
@@ -309,7 +350,7 @@ impl Model for AdaptivePdFmu {
         let held = HeldAutopilot { autopilot: &ap, measurement: m };
         let tol =
             Tolerances { rtol: RTOL, atol: ATOL, h_max: 0.0, h_init: self.h_next, max_steps: MAX_STEPS_PER_DO_STEP };
-        let mut integ = Dopri5::new(tol);
+        let integ = self.integ.fresh(tol);
         let mut xs = self.xs;
         let mut tt = t;
         integ
@@ -327,7 +368,7 @@ impl Model for AdaptivePdFmu {
     }
 
     fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), ModelError> {
-        let ap = AdaptivePd::new(design_from(v)?);
+        let (_, ap) = self.law(v)?;
         let m = measurement(v, t)?;
         if !self.stepped {
             self.xs[3] = m.theta;
@@ -355,7 +396,7 @@ impl Model for AdaptivePdFmu {
     }
 
     fn derivatives(&self, v: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
-        let ap = AdaptivePd::new(design_from(v)?);
+        let (_, ap) = self.law(v)?;
         let m = measurement(v, t)?;
         if dx.len() != 5 {
             return Err(format!("expected 5 derivatives, got room for {}", dx.len()).into());
@@ -365,7 +406,7 @@ impl Model for AdaptivePdFmu {
     }
 
     fn jacobian(&self, v: &Values, t: f64) -> Result<Option<Jacobian>, ModelError> {
-        let ap = AdaptivePd::new(design_from(v)?);
+        let (_, ap) = self.law(v)?;
         let m = measurement(v, t)?;
         let xs = self.current_states(&m);
         let (jx, ju, cx, cu) = ap.jacobian(&m, &xs);

@@ -13,7 +13,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Model, ModelError, Values};
+use lv_fmi2::{Model, ModelError, ParamCache, Values};
 use lv_model_description::{units, LogCategory, ModelInfo, Variability, STANDARD_LOG_CATEGORIES};
 use lv_reference::autopilot::{Autopilot, Measurement, Pd};
 use lv_reference::case_study::Gains;
@@ -173,10 +173,13 @@ pub fn documentation_html() -> String {
     lv_model_description::documentation_page(model_info(), &intro, eqs)
 }
 
-/// The PD FMU's model (no internal state but the pending log line).
+/// The PD FMU's model (no internal state but the pending log line; a cache of the checked
+/// parameters per parameter generation, rebuilt, so checked again, after any change of a
+/// parameter, fmi2Reset and a restored or deserialized FMU state).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PdFmu {
     log: Vec<(&'static str, String)>,
+    params: ParamCache<Params>,
 }
 
 fn gains_in_effect(v: &mut Values, log: Option<&mut Vec<(&'static str, String)>>) -> Result<Pd, ModelError> {
@@ -226,8 +229,8 @@ fn compute(v: &mut Values, t: f64, pd: Pd) -> Result<(), ModelError> {
 }
 
 /// The gains in effect after initialization: the calculated parameters, or the (tunable) manual ones.
-fn current(v: &mut Values) -> Result<Pd, ModelError> {
-    let p = Params::read(v)?;
+fn current(v: &mut Values, params: &ParamCache<Params>) -> Result<Pd, ModelError> {
+    let p = params.get(v, Params::read)?;
     if p.gains == 1 {
         let c = Calc { kp: p.kp_manual, kd: p.kd_manual };
         c.write(v)?;
@@ -249,11 +252,11 @@ impl Model for PdFmu {
         compute(v, start_time, pd)
     }
     fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        let pd = current(v)?;
+        let pd = current(v, &self.params)?;
         compute(v, t + h, pd)
     }
     fn update_outputs(&mut self, v: &mut Values, t: f64) -> Result<(), ModelError> {
-        let pd = current(v)?;
+        let pd = current(v, &self.params)?;
         compute(v, t, pd)
     }
     fn take_log(&mut self) -> Vec<(&'static str, String)> {
