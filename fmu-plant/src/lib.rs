@@ -652,4 +652,40 @@ mod tests {
         // The start values pass their own rules.
         assert!(Params::read(&v).is_ok() && Inputs::read(&v).is_ok());
     }
+
+    /// A state deserialized from an instance with other (fixed) parameters replaces the cached
+    /// plant: the next steps are those of that instance, bit for bit; fmi2Reset and new
+    /// parameters start over from them.
+    #[test]
+    fn cached_plant_follows_fmu_states_and_reset() {
+        use lv_fmu_tests::glue::{Fmu, OK};
+        let start = |thrust: f64| {
+            let f = Fmu::<PlantFmu>::new();
+            f.set_ok(names::THRUST, thrust);
+            f.set_ok(names::THETA0, 0.5);
+            f.init(0.0, Some(10.0));
+            f.set_ok(names::DELTA_C, 0.05);
+            f
+        };
+        let t0 = VehicleData::case_study().thrust_nominal;
+        let (a, b) = (start(t0), start(1.5 * t0));
+        assert_eq!((a.step(0.0, 0.01), b.step(0.0, 0.01)), (OK, OK));
+        assert_ne!(a.all_reals(), b.all_reals());
+        let sb = b.get_state();
+        let bytes = b.serialize(sb);
+        let sa = a.deserialize(&bytes);
+        assert_eq!(a.set_state(sa), OK);
+        assert_eq!((a.step(0.01, 0.01), b.step(0.01, 0.01)), (OK, OK));
+        assert_eq!(a.all_reals(), b.all_reals());
+        assert_eq!(unsafe { lv_fmi2::glue::reset::<PlantFmu>(a.c) }, OK);
+        let c = start(t0);
+        a.set_ok(names::THRUST, t0);
+        a.set_ok(names::THETA0, 0.5);
+        a.init(0.0, Some(10.0));
+        a.set_ok(names::DELTA_C, 0.05);
+        assert_eq!((a.step(0.0, 0.01), c.step(0.0, 0.01)), (OK, OK));
+        assert_eq!(a.all_reals(), c.all_reals());
+        a.free_state(sa);
+        b.free_state(sb);
+    }
 }

@@ -794,4 +794,56 @@ mod tests {
         let p = Params::read(&v).map_err(|e| e.to_string());
         assert_eq!(p.map(|p| (p.gain_set, p.gains, p.kappa_manual_10)), Ok((0, 0, defaults().gains.kappa.kappa[9])));
     }
+
+    /// The parameter caches follow every change through the glue: a tunable set in stepComplete
+    /// acts at once (equal, bit for bit, to an instance started with it), a refused one changes
+    /// nothing and is refused again with the same message, fmi2SetFMUstate and a deserialized
+    /// state bring back the gains they were taken with.
+    #[test]
+    fn cached_parameters_follow_sets_and_fmu_states() {
+        use lv_fmu_tests::glue::{Fmu, ERROR};
+        let start = |kp: f64| {
+            let f = Fmu::<BacksteppingFmu>::new();
+            f.set_int(names::GAINS, 1);
+            f.set_ok(names::KP_MANUAL, kp);
+            f.init(0.0, None);
+            for (n, x) in [(names::THETA, 0.3), (names::Q, 0.1), (names::DELTA, -0.02), (names::THETA_C, 0.05)] {
+                f.set_ok(n, x);
+            }
+            f
+        };
+        let kp0 = defaults().gains.pd.kp;
+        let (a, b) = (start(kp0), start(2.0 * kp0));
+        let (d0, d1) = (a.real(names::DELTA_C), b.real(names::DELTA_C));
+        assert_ne!(d0.to_bits(), d1.to_bits());
+        let st0 = a.get_state();
+        a.set_ok(names::KP_MANUAL, 2.0 * kp0);
+        assert_eq!(a.real(names::DELTA_C).to_bits(), d1.to_bits());
+        assert_eq!(a.step(0.0, 0.01), lv_fmu_tests::glue::OK);
+        assert_eq!(b.step(0.0, 0.01), lv_fmu_tests::glue::OK);
+        assert_eq!(a.all_reals(), b.all_reals());
+        for _ in 0..2 {
+            assert_eq!(a.set(names::KAPPA_SAMPLED_MANUAL_1, 0.0), ERROR);
+            a.assert_error(&["kappa_sampled_manual_1", "kappa_sampled_manual_1 > 0"]);
+            assert_eq!(a.all_reals(), b.all_reals());
+        }
+        let st1 = a.get_state();
+        let bytes1 = a.serialize(st1);
+        // Restored values are read back as stored; an input set again recomputes from them.
+        assert_eq!(a.set_state(st0), lv_fmu_tests::glue::OK);
+        assert_eq!(a.real(names::KP_MANUAL), kp0);
+        assert_eq!(a.real(names::DELTA_C).to_bits(), d0.to_bits());
+        a.set_ok(names::THETA, 0.3);
+        assert_eq!(a.real(names::DELTA_C).to_bits(), d0.to_bits());
+        let st2 = a.deserialize(&bytes1);
+        assert_eq!(a.set_state(st2), lv_fmu_tests::glue::OK);
+        assert_eq!(a.all_reals(), b.all_reals());
+        a.set_ok(names::THETA, 0.2);
+        b.set_ok(names::THETA, 0.2);
+        assert_eq!((a.step(0.01, 0.01), b.step(0.01, 0.01)), (lv_fmu_tests::glue::OK, lv_fmu_tests::glue::OK));
+        assert_eq!(a.all_reals(), b.all_reals());
+        for st in [st0, st1, st2] {
+            a.free_state(st);
+        }
+    }
 }
