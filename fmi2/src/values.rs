@@ -32,6 +32,8 @@ pub struct Slot {
     /// Index into [`Values::reals`], [`Values::integers`] or [`Values::booleans`].
     pub index: usize,
     pub var: &'static VarDef,
+    /// A parameter or calculated parameter (covered by [`Values::parameter_generation`]).
+    pub parameter: bool,
 }
 
 /// vr → slot map of a table: slots sorted by vr, found through a dense vr-indexed table when
@@ -65,7 +67,7 @@ impl VarIndex {
                 VarType::Integer => &mut ni,
                 VarType::Boolean => &mut nb,
             };
-            slots.push(Slot { vr: v.vr, ty: v.ty, index: *counter, var: v });
+            slots.push(Slot { vr: v.vr, ty: v.ty, index: *counter, var: v, parameter: is_parameter(v) });
             *counter += 1;
         }
         slots.sort_by_key(|s| s.vr);
@@ -202,6 +204,15 @@ impl Values {
         self.generation
     }
 
+    /// Writes `t` into the independent variable(s) (the time).
+    pub(crate) fn set_time(&mut self, t: f64) {
+        for &k in &self.index.independent {
+            if let Some(r) = self.reals.get_mut(k) {
+                *r = t;
+            }
+        }
+    }
+
     /// Starts a new parameter generation: for code that changed parameters other than through
     /// the setters (which call it themselves when a stored parameter value changes).
     pub fn parameters_changed(&mut self) {
@@ -247,7 +258,7 @@ impl Values {
         let r = self.reals.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
         let changed = r.to_bits() != x.to_bits();
         *r = x;
-        if changed && is_parameter(s.var) {
+        if changed && s.parameter {
             self.parameters_changed();
         }
         Ok(())
@@ -263,7 +274,7 @@ impl Values {
         let r = self.integers.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
         let changed = *r != x;
         *r = x;
-        if changed && is_parameter(s.var) {
+        if changed && s.parameter {
             self.parameters_changed();
         }
         Ok(())
@@ -279,7 +290,7 @@ impl Values {
         let r = self.booleans.get_mut(s.index).ok_or_else(|| Self::missing(vr))?;
         let changed = *r != x;
         *r = x;
-        if changed && is_parameter(s.var) {
+        if changed && s.parameter {
             self.parameters_changed();
         }
         Ok(())

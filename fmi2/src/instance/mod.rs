@@ -225,12 +225,7 @@ impl<M: Model> Instance<M> {
     /// Keeps the independent variable (if the table has one) equal to the current time.
     pub(crate) fn sync_time(&mut self) {
         let t = self.time;
-        let idx = self.values.var_index_arc();
-        for &k in idx.independent() {
-            if let Some(r) = self.values.reals.get_mut(k) {
-                *r = t;
-            }
-        }
+        self.values.set_time(t);
     }
 
     /// In initialization mode, computes the initial unknowns on copies of the model and values
@@ -292,12 +287,12 @@ impl<M: Model> Instance<M> {
 /// Writes the model's continuous states and their derivatives at `t` into the table's state and
 /// derivative variables (so that fmi2GetReal sees them). Nothing for a model without states.
 pub(crate) fn write_continuous<M: Model>(model: &M, values: &mut Values, t: f64) -> Result<(), crate::ModelError> {
-    let index = values.var_index_arc();
-    let states = index.states();
-    let n = states.len();
+    let n = values.var_index().states().len();
     if n == 0 {
         return Ok(());
     }
+    let index = values.var_index_arc();
+    let states = index.states();
     // On the stack for the usual sizes (this runs after every doStep).
     let (mut xa, mut da) = ([0.0; 16], [0.0; 16]);
     let (mut xv, mut dv) = (Vec::new(), Vec::new());

@@ -526,6 +526,13 @@ impl BacksteppingFmu {
         Outputs { delta_c, y }.write(v)
     }
 
+    /// [`BacksteppingFmu::compute`] with the parameters and gains in `values` given.
+    fn compute_with(v: &mut Values, p: &Params, c: &Calc) -> Result<(), ModelError> {
+        let (l, gain_set) = law_from(p, c)?;
+        let (delta_c, y) = evaluate(&l, gain_set, &Inputs::read(v)?)?;
+        Outputs { delta_c, y }.write(v)
+    }
+
     /// The law [`BacksteppingFmu::update_outputs`] would use, without changing anything: the
     /// manual gains with `gains` = 1; with `gains` = 0 the calculated ones, the sampled κ1
     /// re-designed (on a copy) when `gain_set` changed between 0 and 2 since it was designed.
@@ -583,19 +590,23 @@ impl BacksteppingFmu {
     }
 
     /// At a communication step of length h: the step policy of the sampled set.
-    fn step_design(&mut self, v: &mut Values, h: f64) -> Result<(), ModelError> {
+    /// Returns the parameters and the gains in effect after it (what `compute` would read back).
+    fn step_design(&mut self, v: &mut Values, h: f64) -> Result<(Params, Calc), ModelError> {
         let p = self.params(v)?;
         if p.gains == 1 {
-            return manual(&p).write(v);
+            let c = manual(&p);
+            c.write(v)?;
+            return Ok((p, c));
         }
         let mut c = self.calc(v)?;
         let provisional = c.h_design < 0.0;
         let longer = h > c.h_design.abs() * (1.0 + 1e-9);
         if p.gain_set == 1 {
-            return Ok(());
+            return Ok((p, c));
         }
         if !(provisional || longer) {
-            return self.rule_design(v);
+            let c = self.rule_design(v, &p, c)?;
+            return Ok((p, c));
         }
         let s = sampled_for(&p, c.kp, c.kd, h)?;
         let what = if provisional {
@@ -608,16 +619,16 @@ impl BacksteppingFmu {
         c.h_design = s.h;
         c.sampled_rule = p.gain_set;
         c.rho_sampled = s.spectral_radius_z0;
-        c.write(v)
+        c.write(v)?;
+        Ok((p, c))
     }
 
     /// `gain_set` changed between 0 and 2 since the sampled set was designed: re-design it for the
-    /// same step (kept provisional if it was).
-    fn rule_design(&mut self, v: &mut Values) -> Result<(), ModelError> {
-        let p = self.params(v)?;
-        let mut c = self.calc(v)?;
+    /// same step (kept provisional if it was). `p`, `c`: the current parameters and calculated
+    /// parameters; returns the calculated parameters after it.
+    fn rule_design(&mut self, v: &mut Values, p: &Params, mut c: Calc) -> Result<Calc, ModelError> {
         if p.gains == 1 || p.gain_set == 1 || p.gain_set == c.sampled_rule {
-            return Ok(());
+            return Ok(c);
         }
         let s = sampled_for(&p, c.kp, c.kd, c.h_design.abs())?;
         let what = format!("re-design: gain_set changed from {} to {}", c.sampled_rule, p.gain_set);
@@ -626,7 +637,8 @@ impl BacksteppingFmu {
         c.h_design = s.h.copysign(c.h_design);
         c.sampled_rule = p.gain_set;
         c.rho_sampled = s.spectral_radius_z0;
-        c.write(v)
+        c.write(v)?;
+        Ok(c)
     }
 }
 
@@ -709,8 +721,8 @@ impl Model for BacksteppingFmu {
         self.compute(v)
     }
     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
-        self.step_design(v, h)?;
-        self.compute(v)
+        let (p, c) = self.step_design(v, h)?;
+        Self::compute_with(v, &p, &c)
     }
     fn update_outputs(&mut self, v: &mut Values, _t: f64) -> Result<(), ModelError> {
         let p = self.params(v)?;
@@ -719,13 +731,11 @@ impl Model for BacksteppingFmu {
             c.write(v)?;
             c
         } else {
-            self.rule_design(v)?;
-            self.calc(v)?
+            let c = self.calc(v)?;
+            self.rule_design(v, &p, c)?
         };
         // The law of the gains just written (what `compute` would read back).
-        let (l, gain_set) = law_from(&p, &c)?;
-        let (delta_c, y) = evaluate(&l, gain_set, &Inputs::read(v)?)?;
-        Outputs { delta_c, y }.write(v)
+        Self::compute_with(v, &p, &c)
     }
     fn take_log(&mut self) -> Vec<(&'static str, String)> {
         std::mem::take(&mut self.log)
