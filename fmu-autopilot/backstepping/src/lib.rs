@@ -630,7 +630,7 @@ impl BacksteppingFmu {
         if p.gains == 1 || p.gain_set == 1 || p.gain_set == c.sampled_rule {
             return Ok(c);
         }
-        let s = sampled_for(&p, c.kp, c.kd, c.h_design.abs())?;
+        let s = sampled_for(p, c.kp, c.kd, c.h_design.abs())?;
         let what = format!("re-design: gain_set changed from {} to {}", c.sampled_rule, p.gain_set);
         self.log.push((LOG_INFO, design_message(&what, &s)));
         c.kappa_sampled_1 = s.kappa_1;
