@@ -163,7 +163,9 @@ pub const FMI2_FUNCTIONS: [&str; 44] = [
 /// state machine; the model owns its internal state (e.g. integrator states).
 ///
 /// Parameters may be set between `new` and `initialize`, so `initialize` and `do_step` must
-/// read parameters and inputs from `values` (not rely on what `new` saw).
+/// read parameters and inputs from `values` (not rely on what `new` saw). What a model derives
+/// from its parameters alone (the checked parameters, a physics object built from them) can be
+/// kept in a [`ParamCache`]: rebuilt only when [`Values::parameter_generation`] changed.
 pub trait Model: Sized + Clone + Send + 'static {
     /// The variable table (a `static`).
     fn info() -> &'static ModelInfo;
