@@ -14,12 +14,14 @@
 //! * [`guidance`] — the pitch program Θc(t).
 //! * [`scenario`] — the case study's named scenarios fig2..fig10 and sample sets I1-I4.
 //! * [`sim`] — closed-loop simulation and the convergence criterion.
+//! * [`gain_study`] — the paper's open question (footnote 2): the smallest gains that still converge.
 //!
 //! This crate knows nothing of FMI.
 
 pub mod autopilot;
 pub mod case_study;
 pub mod design;
+pub mod gain_study;
 pub mod guidance;
 pub mod integrate;
 pub mod nonlin;
