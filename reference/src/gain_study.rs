@@ -16,7 +16,9 @@
 //!    whether the passing gains form one interval on that grid (the monotonicity assumption of
 //!    the bisection: checked there, not assumed);
 //! 2. a bisection on a log scale of every pass/fail transition of the grid, down to a ratio
-//!    `ratio_tol` between the passing and the failing gain.
+//!    `ratio_tol` between the passing and the failing gain;
+//! 3. a check of the edge: the gains 2× and 4× beyond it on the failing side must fail, 2× and
+//!    4× into the passing side must pass ([`Region::contradictions`] lists those that do not).
 //!
 //! The result is a list of intervals [min, max] of passing gains (each end a gain that passed,
 //! with the failing gain beyond it; an end at the grid's edge is open). In continuous time one
@@ -254,7 +256,7 @@ pub struct Point {
     /// Sampling step, s; None = continuous.
     pub h: Option<f64>,
     pub gain: f64,
-    /// `grid` (coarse scan) or `bisection`.
+    /// `grid` (coarse scan), `bisection`, or `check` (2× and 4× beyond an edge on each side).
     pub stage: &'static str,
     pub samples: usize,
     pub converged: usize,
@@ -379,8 +381,12 @@ pub struct Region {
     pub spec: SearchSpec,
     /// The intervals of passing gains, in increasing order (empty: no gain of the grid passed).
     pub intervals: Vec<StableInterval>,
-    /// The passing grid points form at most one interval (the bisection's assumption).
+    /// The passing grid points form at most one interval and every check point agrees with the
+    /// edges (the bisection's assumption).
     pub monotone_on_grid: bool,
+    /// Check points (2× and 4× beyond each edge, on both sides) whose verdict contradicts the
+    /// edge: a passing gain on the failing side or a failing one on the passing side.
+    pub contradictions: Vec<f64>,
     /// Every evaluated gain, in evaluation order.
     pub points: Vec<Point>,
 }
@@ -439,6 +445,7 @@ pub fn search(
     let pass: Vec<bool> = grid.iter().map(|&g| eval(g, "grid", &mut points)).collect();
     // Bisect every transition: (passing, failing) after the bisection, indexed by the grid gap.
     let mut edges: Vec<Option<(f64, f64)>> = vec![None; grid.len().saturating_sub(1)];
+    let mut contradictions = Vec::new();
     for i in 0..grid.len().saturating_sub(1) {
         if pass[i] == pass[i + 1] {
             continue;
@@ -453,6 +460,18 @@ pub fn search(
             }
         }
         edges[i] = Some((good, bad));
+        // The monotonicity check: 2 and 4 times further into each side must agree.
+        let dir = if bad > good { 2.0 } else { 0.5 };
+        for g in [bad * dir, bad * dir * dir] {
+            if eval(g, "check", &mut points) {
+                contradictions.push(g);
+            }
+        }
+        for g in [good / dir, good / (dir * dir)] {
+            if !eval(g, "check", &mut points) {
+                contradictions.push(g);
+            }
+        }
     }
     let mut intervals = Vec::new();
     let mut i = 0;
@@ -476,9 +495,9 @@ pub fn search(
         intervals.push(StableInterval { min, max });
         i += 1;
     }
-    // Monotone on the grid: one interval at most, and no bisection point that contradicts it.
-    let monotone_on_grid = intervals.len() <= 1;
-    Region { form, set, h, samples: runs.len(), spec: *spec, intervals, monotone_on_grid, points }
+    // Monotone: one interval at most on the grid, and no check point that contradicts an edge.
+    let monotone_on_grid = intervals.len() <= 1 && contradictions.is_empty();
+    Region { form, set, h, samples: runs.len(), spec: *spec, intervals, monotone_on_grid, contradictions, points }
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ pub mod case_study;
 pub mod cross_check;
 pub mod design_cmd;
 pub mod fmu_build;
+pub mod gain_study;
 pub mod list;
 pub mod master;
 pub mod monte_carlo;

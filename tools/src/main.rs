@@ -142,6 +142,14 @@ enum Cmd {
     /// Same seed, same numbers, whatever --threads or --shard. Samples are the case study's
     /// (sample i of I3 = fig6-s<i> of `lvfmu case-study` with the same seed).
     MonteCarlo(lvfmu::monte_carlo::MonteCarloArgs),
+    /// The paper's open question (footnote 2): the smallest backstepping gains that still converge
+    /// on every sample of I3 / I4, for κ = s·κ_paper and for κ(y) = κ1·y, in continuous time and
+    /// with Δc sampled and held over h (where the held inner loop also bounds κ1 from above).
+    ///
+    /// A log grid of gains, then a bisection of every pass/fail transition; writes
+    /// DIR/gain_study.json (every evaluated gain: converged count, worst settling time, the
+    /// failing samples), DIR/report.md and DIR/figures/stable_region.png (κ1 against h).
+    GainStudy(lvfmu::gain_study::GainStudyArgs),
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
     /// One tab-separated line per FMU (`id package role autopilot`, `-` for the plant), or with
@@ -178,6 +186,7 @@ fn run() -> anyhow::Result<()> {
         Cmd::Ssp { out, fmu_dir } => ssp::write::command(out, fmu_dir).map(|_| ()),
         Cmd::CrossCheck { out, fmu_dir } => cross_check::command(out, fmu_dir),
         Cmd::MonteCarlo(a) => lvfmu::monte_carlo::command(a),
+        Cmd::GainStudy(a) => lvfmu::gain_study::command(a),
         Cmd::List { json } => {
             list::print(json);
             Ok(())
