@@ -15,6 +15,9 @@
 //! 1. a coarse scan on a log grid (a fixed number of points per decade), which also shows
 //!    whether the passing gains form one interval on that grid (the monotonicity assumption of
 //!    the bisection: checked there, not assumed);
+//!    When no grid gain passes but some samples converge at some gain, the scan is refined
+//!    around the gain with the most converged samples (up to [`REFINE_ROUNDS`] rounds, each 4×
+//!    denser), since the window may be narrower than the grid step;
 //! 2. a bisection on a log scale of every pass/fail transition of the grid, down to a ratio
 //!    `ratio_tol` between the passing and the failing gain;
 //! 3. a check of the edge: the gains 2× and 4× beyond it on the failing side must fail, 2× and
@@ -256,7 +259,8 @@ pub struct Point {
     /// Sampling step, s; None = continuous.
     pub h: Option<f64>,
     pub gain: f64,
-    /// `grid` (coarse scan), `bisection`, or `check` (2× and 4× beyond an edge on each side).
+    /// `grid` (coarse scan), `refine` (denser scan when no grid gain passes), `bisection`, or
+    /// `check` (2× and 4× beyond an edge on each side).
     pub stage: &'static str,
     pub samples: usize,
     pub converged: usize,
@@ -387,9 +391,15 @@ pub struct Region {
     /// Check points (2× and 4× beyond each edge, on both sides) whose verdict contradicts the
     /// edge: a passing gain on the failing side or a failing one on the passing side.
     pub contradictions: Vec<f64>,
+    /// Refinement rounds made because no grid gain passed (0..=[`REFINE_ROUNDS`]).
+    pub refined: usize,
     /// Every evaluated gain, in evaluation order.
     pub points: Vec<Point>,
 }
+
+/// At most this many refinement rounds (each 4× denser, around the gain with the most converged
+/// samples) when no gain of the coarse grid passes.
+pub const REFINE_ROUNDS: usize = 3;
 
 impl Region {
     /// The interval containing the paper's gain if there is one, else the widest.
@@ -419,6 +429,21 @@ pub fn evaluate(
     map.map(runs, &|run| run_sample(run, &law, h))
 }
 
+/// Evaluates `gain` on every run and summarizes it as a [`Point`] (`stage` names why it was run).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_point(
+    form: GainForm,
+    set: StudySet,
+    h: Option<f64>,
+    gain: f64,
+    stage: &'static str,
+    paper: &BacksteppingLaw,
+    runs: &[Run],
+    map: &dyn SampleMap,
+) -> Point {
+    Point::new(form, set, h, gain, stage, &evaluate(form, h, gain, paper, runs, map))
+}
+
 /// The search of the module doc for one family, set and loop. `on_point` sees each point as it is
 /// evaluated (progress, streaming).
 #[allow(clippy::too_many_arguments)]
@@ -441,8 +466,39 @@ pub fn search(
         points.push(p);
         passes
     };
-    let grid = spec.grid();
-    let pass: Vec<bool> = grid.iter().map(|&g| eval(g, "grid", &mut points)).collect();
+    let mut scan: Vec<(f64, bool, usize)> = Vec::new();
+    for g in spec.grid() {
+        eval(g, "grid", &mut points);
+        scan.extend(points.last().map(|p| (p.gain, p.passes, p.converged)));
+    }
+    // No gain of the grid passes but some samples converge somewhere: the window may be
+    // narrower than the grid step. Scan around the best gain, 4× denser each round.
+    let mut refined = 0;
+    let mut density = spec.per_decade;
+    while refined < REFINE_ROUNDS && !scan.iter().any(|p| p.1) {
+        let Some(best) = (0..scan.len()).filter(|&k| scan[k].2 > 0).max_by_key(|&k| (scan[k].2, usize::MAX - k)) else {
+            break;
+        };
+        let step = 10f64.powf(1.0 / density);
+        let (lo, hi) = (
+            if best > 0 { scan[best - 1].0 } else { scan[best].0 / step },
+            if best + 1 < scan.len() { scan[best + 1].0 } else { scan[best].0 * step },
+        );
+        density *= 4.0;
+        refined += 1;
+        let n = ((hi / lo).log10() * density).round().max(2.0) as usize;
+        for k in 1..n {
+            let g = lo * (hi / lo).powf(k as f64 / n as f64);
+            if scan.iter().any(|p| (p.0 / g).ln().abs() < 1e-12) {
+                continue;
+            }
+            eval(g, "refine", &mut points);
+            scan.extend(points.last().map(|p| (p.gain, p.passes, p.converged)));
+        }
+        scan.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    let grid: Vec<f64> = scan.iter().map(|p| p.0).collect();
+    let pass: Vec<bool> = scan.iter().map(|p| p.1).collect();
     // Bisect every transition: (passing, failing) after the bisection, indexed by the grid gap.
     let mut edges: Vec<Option<(f64, f64)>> = vec![None; grid.len().saturating_sub(1)];
     let mut contradictions = Vec::new();
@@ -497,7 +553,18 @@ pub fn search(
     }
     // Monotone: one interval at most on the grid, and no check point that contradicts an edge.
     let monotone_on_grid = intervals.len() <= 1 && contradictions.is_empty();
-    Region { form, set, h, samples: runs.len(), spec: *spec, intervals, monotone_on_grid, contradictions, points }
+    Region {
+        form,
+        set,
+        h,
+        samples: runs.len(),
+        spec: *spec,
+        intervals,
+        monotone_on_grid,
+        contradictions,
+        refined,
+        points,
+    }
 }
 
 #[cfg(test)]

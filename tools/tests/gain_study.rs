@@ -92,3 +92,18 @@ fn gain_study_refuses_bad_arguments_naming_them() {
     }
     assert!(!out.join("gain_study.json").exists());
 }
+
+/// The case-study report carries the footnote-2 section (the small I3 study: continuous and
+/// held at 10 ms), with the continuous linear minimum far below the paper's κ1.
+#[test]
+fn case_study_report_has_the_footnote_2_section() {
+    let out = tmp("case-study");
+    let o = lvfmu(&["case-study", "--engine", "reference", "--samples", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let at = md.find("## The paper's open question (footnote 2)").unwrap_or_else(|| panic!("{md}"));
+    let section = &md[at..];
+    assert!(section.contains("| I3 | continuous |") && section.contains("| I3 | h = 0.01 s |"), "{section}");
+    assert!(section.contains("orders of magnitude below the paper's κ1"), "{section}");
+    let _ = std::fs::remove_dir_all(&out);
+}

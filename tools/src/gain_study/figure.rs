@@ -1,7 +1,7 @@
 //! figures/stable_region.png: κ1 against the sampling step h, log-log — for each set the lower
 //! bound κ1_min(h) (solid, circles) and the upper bound κ1_max(h) (dashed, triangles) of the held
 //! loop, the continuous-time κ1_min (thin horizontal line), the paper's κ1 = 1.99e11 (red) and the
-//! FMUs' sampled κ1 (black crosses).
+//! FMUs' sampled κ1 (black crosses); the window between the bounds is shaded.
 
 use anyhow::{anyhow, Result};
 use plotters::prelude::*;
@@ -101,6 +101,9 @@ pub fn stable_region(path: &Path, study: &Study) -> Result<()> {
     for (k, &set) in study.sets.iter().enumerate() {
         let c = color(k);
         if !lows[k].is_empty() {
+            // The stable window, shaded.
+            let band: Vec<(f64, f64)> = lows[k].iter().chain(highs[k].iter().rev()).copied().collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, c.mix(0.12).filled()))).map_err(err)?;
             chart
                 .draw_series(LineSeries::new(lows[k].clone(), c.stroke_width(2)))
                 .map_err(err)?

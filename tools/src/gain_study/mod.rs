@@ -17,7 +17,9 @@ use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::{Gains, SAMPLED_DESIGN_MARGIN};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::design::sampled::{design_sampled, H_DOMAIN};
-use lv_reference::gain_study::{search, GainForm, Point, Region, SampleMap, SampleOutcome, SearchSpec, StudySet};
+use lv_reference::gain_study::{
+    evaluate_point, search, GainForm, Point, Region, SampleMap, SampleOutcome, SearchSpec, StudySet,
+};
 use lv_reference::scenario::Run;
 
 pub mod figure;
@@ -139,6 +141,8 @@ pub struct Study {
     /// The paper's synthesized κ1..κ10 (variant `paper`).
     pub paper_kappa: [f64; 10],
     pub fmu_sampled: Vec<FmuSampled>,
+    /// The FMUs' sampled κ1 flown on each set at its step (stage `fmu`).
+    pub fmu_points: Vec<Point>,
     pub regions: Vec<RegionRun>,
     pub threads: usize,
     pub wall_s: f64,
@@ -156,6 +160,9 @@ impl Study {
     pub fn fmu_kappa_1(&self, h: f64) -> Option<f64> {
         self.fmu_sampled.iter().find(|f| f.h == h).map(|f| f.kappa_1)
     }
+    pub fn fmu_point(&self, set: StudySet, h: f64) -> Option<&Point> {
+        self.fmu_points.iter().find(|p| p.set == set && p.h == Some(h))
+    }
 }
 
 /// Runs every search of the plan on the current rayon pool; `progress` sees each point.
@@ -164,7 +171,7 @@ pub fn run_plan(plan: &Plan, progress: &mut dyn FnMut(&Point)) -> Study {
     let gains = Gains::case_study(Variant::Paper);
     let paper = gains.backstepping_law();
     let inp = gains.kappa.inputs;
-    let fmu_sampled = plan
+    let fmu_sampled: Vec<FmuSampled> = plan
         .steps
         .iter()
         .flatten()
@@ -175,8 +182,17 @@ pub fn run_plan(plan: &Plan, progress: &mut dyn FnMut(&Point)) -> Study {
         })
         .collect();
     let mut regions = Vec::new();
+    let mut fmu_points = Vec::new();
     for &set in &plan.sets {
         let runs = set.runs(plan.samples, plan.seed);
+        if plan.forms.contains(&GainForm::Linear) {
+            for f in &fmu_sampled {
+                let f: &FmuSampled = f;
+                let p = evaluate_point(GainForm::Linear, set, Some(f.h), f.kappa_1, "fmu", &paper, &runs, &Rayon);
+                progress(&p);
+                fmu_points.push(p);
+            }
+        }
         for &h in &plan.steps {
             for &form in &plan.forms {
                 let spec = SearchSpec { ratio_tol: plan.ratio, ..SearchSpec::default_for(form, h) };
@@ -196,6 +212,7 @@ pub fn run_plan(plan: &Plan, progress: &mut dyn FnMut(&Point)) -> Study {
         kd: paper.kd,
         paper_kappa: paper.kappa,
         fmu_sampled,
+        fmu_points,
         regions,
         threads: rayon::current_num_threads(),
         wall_s: t0.elapsed().as_secs_f64(),

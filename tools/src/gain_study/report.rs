@@ -42,7 +42,7 @@ fn cells(study: &Study, r: Option<&Region>) -> (String, String) {
     match r {
         None => ("—".into(), "—".into()),
         Some(r) => match main_interval(study, r) {
-            None => ("none converges".into(), "—".into()),
+            None => (format!("none ({})", best(r)), "—".into()),
             Some(i) => {
                 let extra = if r.intervals.len() > 1 {
                     format!(" (+{} more intervals)", r.intervals.len() - 1)
@@ -55,6 +55,19 @@ fn cells(study: &Study, r: Option<&Region>) -> (String, String) {
     }
 }
 
+/// "best 19/20 at κ1 = 1.155e0": the gain with the most converged samples (the smallest such gain).
+fn best(r: &Region) -> String {
+    let mut pts: Vec<&lv_reference::gain_study::Point> = r.points.iter().collect();
+    pts.sort_by(|a, b| a.gain.total_cmp(&b.gain));
+    let top = pts.iter().map(|p| p.converged).max().unwrap_or(0);
+    match pts.iter().find(|p| p.converged == top) {
+        Some(p) if p.converged > 0 => {
+            format!("best {}/{} at {} = {}", p.converged, p.samples, r.form.symbol(), e(p.gain))
+        }
+        _ => "no sample converges at any gain tried".to_string(),
+    }
+}
+
 /// The stable-region table: one row per set and loop.
 pub fn summary_table(study: &Study) -> String {
     let mut s =
@@ -63,11 +76,22 @@ pub fn summary_table(study: &Study) -> String {
         for &h in &study.steps {
             let (lmin, lmax) = cells(study, study.region(set, h, GainForm::Linear));
             let (smin, smax) = cells(study, study.region(set, h, GainForm::Scaled));
-            let fmu = h.and_then(|h| study.fmu_kappa_1(h)).map_or("—".to_string(), e);
+            let fmu = h.and_then(|h| study.fmu_kappa_1(h)).map_or("—".to_string(), |k| {
+                let c = h
+                    .and_then(|h| study.fmu_point(set, h))
+                    .map_or(String::new(), |p| format!(": {}/{} converged", p.converged, p.samples));
+                format!("{}{c}", e(k))
+            });
             let _ = writeln!(s, "| {} | {} | {lmin} | {lmax} | {smin} | {smax} | {fmu} |", set.name(), loop_name(h));
         }
     }
     s
+}
+
+/// ", 19/20 converged there" for the FMUs' κ1 at a step.
+fn fmu_count(study: &Study, set: lv_reference::gain_study::StudySet, h: Option<f64>) -> String {
+    h.and_then(|h| study.fmu_point(set, h))
+        .map_or(String::new(), |p| format!(" ({}/{} converged there)", p.converged, p.samples))
 }
 
 /// log10(a / b), one decimal.
@@ -148,6 +172,7 @@ pub fn footnote_section(study: &Study) -> String {
                             let within = i.min.passing <= f && f <= i.max.passing;
                             format!("; the FMUs' κ1 = {} is {}", e(f), if within { "inside" } else { "**outside**" })
                         });
+                        let inside = format!("{inside}{}", fmu_count(study, set, h));
                         held.push(format!(
                             "{} at {}: κ1 ∈ [{}, {}]{inside} ({}–{} orders of magnitude below the paper's κ1)",
                             set.name(),
@@ -158,9 +183,13 @@ pub fn footnote_section(study: &Study) -> String {
                             orders(k1, i.min.passing)
                         ));
                     }
-                    None => {
-                        held.push(format!("{} at {}: no κ1 tried converges on all samples", set.name(), loop_name(h)))
-                    }
+                    None => held.push(format!(
+                        "{} at {}: no κ1 tried converges on all samples ({}){}",
+                        set.name(),
+                        loop_name(h),
+                        best(r),
+                        fmu.map_or(String::new(), |f| format!("; the FMUs' κ1 = {}{}", e(f), fmu_count(study, set, h)))
+                    )),
                 }
             }
             if let Some(r) = study.region(set, h, GainForm::Scaled) {
