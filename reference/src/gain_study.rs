@@ -31,7 +31,8 @@
 //! A sample's outcome is one of [`Verdict`]: converged; not converged (ran to the end outside
 //! the criterion); diverged (the state became non-finite); solver failure (step size too small,
 //! too many steps, Newton failure) — the last is counted and reported separately, never as
-//! converged.
+//! converged. A continuous run whose integrator gives up is repeated once at tighter tolerances
+//! ([`retry_tolerances`]); the retries are counted too.
 //!
 //! The continuous I3 runs (constant Θc) use the w form ([`simulate_pitch_w`], the fast stiff
 //! path); the I4 runs (time-varying G, pitch program: Θ̇c ≠ 0, which the w form does not carry)
@@ -155,6 +156,11 @@ pub struct SampleOutcome {
     pub max_abs_delta: f64,
     /// The integrator's error, if it stopped.
     pub error: Option<String>,
+    /// The integrator gave up at the default tolerances and the run was repeated at
+    /// [`retry_tolerances`] (this outcome is the repeat's).
+    pub retried: bool,
+    /// The first attempt's error when `retried`.
+    pub first_error: Option<String>,
 }
 
 /// |Δ| (rad) past which a run that the integrator gave up on counts as diverged rather than as a
@@ -176,8 +182,27 @@ pub fn sampled_tolerances() -> Tolerances {
     Tolerances { rtol: 1e-12, atol: 1e-14, ..Tolerances::default() }
 }
 
-/// Runs one sample with `law`: continuous (`h = None`) or sampled-and-held with step `h`.
+/// Tolerances of the one retry of a continuous run whose integrator gave up (measured on I4 with
+/// s·κ_paper, s ~ 1e-4 … 1e-30: Radau IIA's Newton iteration fails at rtol 1e-9 with steps of
+/// 1e-15 s on the Δ form, and the same runs converge at rtol 1e-11).
+pub fn retry_tolerances() -> Tolerances {
+    Tolerances { rtol: 1e-11, atol: 1e-14, ..Tolerances::default() }
+}
+
+/// Runs one sample with `law`: continuous (`h = None`) or sampled-and-held with step `h`. A
+/// continuous run whose integrator gives up is run once more at [`retry_tolerances`]; the
+/// outcome then says so (`retried`, `first_error`), and a second failure stays a solver failure.
 pub fn run_sample(run: &Run, law: &BacksteppingLaw, h: Option<f64>) -> SampleOutcome {
+    let first = run_sample_with(run, law, h, continuous_tolerances());
+    if first.verdict != Verdict::SolverFailed || h.is_some() {
+        return first;
+    }
+    let second = run_sample_with(run, law, h, retry_tolerances());
+    SampleOutcome { retried: true, first_error: first.error, ..second }
+}
+
+/// [`run_sample`] without the retry, at tolerances `tol` for the continuous loop.
+pub fn run_sample_with(run: &Run, law: &BacksteppingLaw, h: Option<f64>, tol: Tolerances) -> SampleOutcome {
     let traj = match h {
         Some(h) => {
             let bs = Backstepping { law: law.clone() };
@@ -189,13 +214,13 @@ pub fn run_sample(run: &Run, law: &BacksteppingLaw, h: Option<f64>) -> SampleOut
         None => match run.command {
             // Constant Θc: the w form (G may vary with time, the w form reads g_of_t).
             Command::Constant(theta_c) if run.plant.tau_a > 0.0 => {
-                let mut r = Radau5::new(continuous_tolerances());
+                let mut r = Radau5::new(tol);
                 simulate_pitch_w(run.plant, law, theta_c, &run.x0, run.t_end, DT_OUT, &mut r)
             }
             _ => {
                 let bs = Backstepping { law: law.clone() };
                 let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
-                simulate(&lp, &run.x0, run.t_end, DT_OUT, &mut Radau5::new(continuous_tolerances()))
+                simulate(&lp, &run.x0, run.t_end, DT_OUT, &mut Radau5::new(tol))
             }
         },
     };
@@ -232,6 +257,8 @@ pub fn outcome(run: &Run, traj: &Trajectory) -> SampleOutcome {
         tracking_error: s.tracking_error,
         max_abs_delta: s.max_abs_delta,
         error: traj.error.as_ref().map(|e| e.to_string()),
+        retried: false,
+        first_error: None,
     }
 }
 
@@ -267,6 +294,8 @@ pub struct Point {
     pub not_converged: usize,
     pub diverged: usize,
     pub solver_failed: usize,
+    /// Samples run a second time at [`retry_tolerances`] after a solver failure.
+    pub retried: usize,
     /// All samples converged.
     pub passes: bool,
     /// Largest settling time over the samples, s (∞ if one did not complete).
@@ -301,6 +330,7 @@ impl Point {
             not_converged: count(Verdict::NotConverged),
             diverged: count(Verdict::Diverged),
             solver_failed: count(Verdict::SolverFailed),
+            retried: out.iter().filter(|o| o.retried).count(),
             passes: !out.is_empty() && converged == out.len(),
             worst_settling_time: out.iter().map(|o| o.settling_time).fold(0.0, f64::max),
             worst_tracking_error: out.iter().map(|o| o.tracking_error).fold(0.0, f64::max),

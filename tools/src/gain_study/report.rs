@@ -70,8 +70,8 @@ fn best(r: &Region) -> String {
 
 /// The stable-region table: one row per set and loop.
 pub fn summary_table(study: &Study) -> String {
-    let mut s =
-        format!("| set | loop | κ1 min | κ1 max | s min | s max | FMUs' sampled κ1 |\n|---|---|---|---|---|---|---|\n");
+    let mut s = "| set | loop | κ1 min | κ1 max | s min | s max | FMUs' sampled κ1 |\n|---|---|---|---|---|---|---|\n"
+        .to_string();
     for &set in &study.sets {
         for &h in &study.steps {
             let (lmin, lmax) = cells(study, study.region(set, h, GainForm::Linear));
@@ -282,6 +282,13 @@ pub fn footnote_section(study: &Study) -> String {
             )
         })
         .collect();
+    let retried: usize = study.regions.iter().flat_map(|r| r.region.points.iter()).map(|p| p.retried).sum();
+    let runs: usize = study.regions.iter().flat_map(|r| r.region.points.iter()).map(|p| p.samples).sum();
+    let _ = writeln!(
+        s,
+        "\nRetries: {retried} of {runs} runs had Radau IIA give up at rtol 1e-9 (Newton failures with steps of \
+         ~1e-15 s, the Δ form's round-off at large κ) and were run again at rtol 1e-11, atol 1e-14."
+    );
     if failures.is_empty() {
         let _ = writeln!(
             s,
