@@ -156,8 +156,8 @@ pub struct SampleOutcome {
     pub max_abs_delta: f64,
     /// The integrator's error, if it stopped.
     pub error: Option<String>,
-    /// The integrator gave up at the default tolerances and the run was repeated at
-    /// [`retry_tolerances`] (this outcome is the repeat's).
+    /// The integrator gave up and the run was repeated (continuous: at [`retry_tolerances`];
+    /// held: recording every communication point); this outcome is the repeat's.
     pub retried: bool,
     /// The first attempt's error when `retried`.
     pub first_error: Option<String>,
@@ -192,22 +192,36 @@ pub fn retry_tolerances() -> Tolerances {
 /// Runs one sample with `law`: continuous (`h = None`) or sampled-and-held with step `h`. A
 /// continuous run whose integrator gives up is run once more at [`retry_tolerances`]; the
 /// outcome then says so (`retried`, `first_error`), and a second failure stays a solver failure.
+///
+/// A held run whose integrator gives up is repeated recording every communication point (the
+/// same integration; only the recording differs), so that a deflection that had already blown
+/// up before the failure ([`BLOWN_UP_DELTA`]) is seen and the run counted as diverged.
 pub fn run_sample(run: &Run, law: &BacksteppingLaw, h: Option<f64>) -> SampleOutcome {
-    let first = run_sample_with(run, law, h, continuous_tolerances());
-    if first.verdict != Verdict::SolverFailed || h.is_some() {
+    let first = run_sample_with(run, law, h, continuous_tolerances(), false);
+    if first.verdict != Verdict::SolverFailed {
         return first;
     }
-    let second = run_sample_with(run, law, h, retry_tolerances());
+    let second = match h {
+        None => run_sample_with(run, law, h, retry_tolerances(), false),
+        Some(_) => run_sample_with(run, law, h, continuous_tolerances(), true),
+    };
     SampleOutcome { retried: true, first_error: first.error, ..second }
 }
 
-/// [`run_sample`] without the retry, at tolerances `tol` for the continuous loop.
-pub fn run_sample_with(run: &Run, law: &BacksteppingLaw, h: Option<f64>, tol: Tolerances) -> SampleOutcome {
+/// [`run_sample`] without the retry, at tolerances `tol` for the continuous loop; `every_step`:
+/// the held loop records every communication point (else every [`DT_OUT`]).
+pub fn run_sample_with(
+    run: &Run,
+    law: &BacksteppingLaw,
+    h: Option<f64>,
+    tol: Tolerances,
+    every_step: bool,
+) -> SampleOutcome {
     let traj = match h {
         Some(h) => {
             let bs = Backstepping { law: law.clone() };
             let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
-            let every = (DT_OUT / h).round().max(1.0) as usize;
+            let every = if every_step { 1 } else { (DT_OUT / h).round().max(1.0) as usize };
             let (mut a, mut b) = (Dopri5::new(sampled_tolerances()), Dopri5::new(sampled_tolerances()));
             simulate_sampled_every(&lp, &run.x0, run.t_end, h, every, &mut a, &mut b)
         }
@@ -294,7 +308,7 @@ pub struct Point {
     pub not_converged: usize,
     pub diverged: usize,
     pub solver_failed: usize,
-    /// Samples run a second time at [`retry_tolerances`] after a solver failure.
+    /// Samples run a second time after a solver failure (see [`run_sample`]).
     pub retried: usize,
     /// All samples converged.
     pub passes: bool,

@@ -286,8 +286,11 @@ pub fn footnote_section(study: &Study) -> String {
     let runs: usize = study.regions.iter().flat_map(|r| r.region.points.iter()).map(|p| p.samples).sum();
     let _ = writeln!(
         s,
-        "\nRetries: {retried} of {runs} runs had Radau IIA give up at rtol 1e-9 (Newton failures with steps of \
-         ~1e-15 s, the Δ form's round-off at large κ) and were run again at rtol 1e-11, atol 1e-14."
+        "\nRetries: {retried} of {runs} runs stopped with the integrator giving up and were run again — \
+         continuous: Radau IIA at rtol 1e-11, atol 1e-14 instead of 1e-9 (its Newton iteration fails with steps \
+         of ~1e-15 s on the Δ form at large κ); held: the same run recording every step, to see whether |Δ| had \
+         passed {:e} rad (then counted as diverged) before Dormand–Prince failed.",
+        lv_reference::gain_study::BLOWN_UP_DELTA
     );
     if failures.is_empty() {
         let _ = writeln!(
