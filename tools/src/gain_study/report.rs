@@ -144,18 +144,26 @@ pub fn footnote_section(study: &Study) -> String {
         if let Some(r) = study.region(set, None, GainForm::Scaled) {
             if let Some(i) = main_interval(study, r) {
                 let worst = point_at(r, i.min.passing).map_or(f64::NAN, |p| p.worst_tracking_error);
-                let at_paper = point_at(r, 1.0).map_or(f64::NAN, |p| p.worst_tracking_error);
+                // The final-window error along the grid, every 20 decades of s down to s_min.
+                let mut trend: Vec<String> = r
+                    .points
+                    .iter()
+                    .filter(|p| p.stage == "grid" && p.passes && (p.gain.log10().round() as i64) % 20 == 0)
+                    .map(|p| format!("{} at s = {}", e(p.worst_tracking_error), e(p.gain)))
+                    .collect();
+                trend.reverse();
                 answer.push(format!(
                     "the paper's polynomial scaled by s converges on {} down to s = {} ({} orders of magnitude; its \
-                     linear coefficient s·κ1 = {} is then negligible: the high-order terms do the work, and the \
-                     worst final-window |Θ − Θc| is {} rad, inside the criterion's bound but far from the {} rad \
-                     of the paper's κ)",
+                     linear coefficient s·κ1 = {} is then negligible: near y = 0 the law is almost flat, like a dead \
+                     zone, so small errors are hardly corrected — the worst final-window |Θ − Θc| grows as s falls, \
+                     {}, and {} rad at s_min, where it crosses the criterion's bound: s_min measures the \
+                     criterion's tolerance as much as the law)",
                     set.name(),
                     e(i.min.passing),
                     orders(1.0, i.min.passing),
                     e(i.min.passing * k1),
-                    e(worst),
-                    e(at_paper)
+                    trend.join(", "),
+                    e(worst)
                 ));
             }
         }
@@ -174,7 +182,7 @@ pub fn footnote_section(study: &Study) -> String {
                         });
                         let inside = format!("{inside}{}", fmu_count(study, set, h));
                         held.push(format!(
-                            "{} at {}: κ1 ∈ [{}, {}]{inside} ({}–{} orders of magnitude below the paper's κ1)",
+                            "{} at {}: κ1 ∈ [{}, {}], {}–{} orders of magnitude below the paper's κ1{inside}",
                             set.name(),
                             loop_name(h),
                             e(i.min.passing),
@@ -229,8 +237,8 @@ pub fn footnote_section(study: &Study) -> String {
         s.push_str(
             "\nWith Δc sampled and held (what a digital autopilot or an FMU co-simulation does) the question \
              turns around: the paper's κ are not merely conservative but unusable, and the gains must lie in a \
-             window bounded above by the held inner loop's stability (κ1·h/τa of order 1) and below by the \
-             convergence in the run's time:\n\n",
+             window bounded above by the held inner loop's stability (κ'(y)·(1 + ‖z‖²)² below about \
+             coth(h/(2τa)) ≈ 2τa/h, `design::sampled`) and below by the convergence in the run's time:\n\n",
         );
         for l in held {
             let _ = writeln!(s, "- {l}");
