@@ -31,15 +31,20 @@
 //! A sample's outcome is one of [`Verdict`]: converged; not converged (ran to the end outside
 //! the criterion); diverged (the state became non-finite); solver failure (step size too small,
 //! too many steps, Newton failure) — the last is counted and reported separately, never as
-//! converged. A continuous run whose integrator gives up is repeated once at tighter tolerances
-//! ([`retry_tolerances`]); the retries are counted too.
+//! converged. A run whose integrator gives up is repeated ([`attempts`]: tighter tolerances, the
+//! other form); the repeats are counted too.
 //!
-//! The continuous I3 runs (constant Θc) use the w form ([`simulate_pitch_w`], the fast stiff
-//! path); the I4 runs (time-varying G, pitch program: Θ̇c ≠ 0, which the w form does not carry)
-//! use the Δ form ([`ClosedLoop`] + [`simulate`]). This crate has no thread pool: the caller maps
+//! The continuous runs integrate the pitch loop in the w form (the fast stiff path): I3
+//! (constant Θc) with [`simulate_pitch_w`], I4 (time-varying G and the pitch program, Θ̇c ≠ 0,
+//! which that w form does not carry) with [`simulate_tracking_w`] of this module (its Θ̃' =
+//! Q − Θ̇c; checked against the case study's Δ-form runs); the Δ form ([`ClosedLoop`] +
+//! [`simulate`]) is the last retry. This crate has no thread pool: the caller maps
 //! the samples through a [`SampleMap`] (the `lvfmu gain-study` command uses rayon).
 
 use serde::Serialize;
+
+mod wtrack;
+pub use wtrack::{simulate_tracking_w, WTrackingLoop};
 
 use crate::autopilot::{Backstepping, BacksteppingLaw};
 use crate::guidance::Command;
@@ -156,9 +161,11 @@ pub struct SampleOutcome {
     pub max_abs_delta: f64,
     /// The integrator's error, if it stopped.
     pub error: Option<String>,
-    /// The integrator gave up and the run was repeated (continuous: at [`retry_tolerances`];
-    /// held: recording every communication point); this outcome is the repeat's.
+    /// The integrator gave up and the run was repeated ([`attempts`]); this outcome is the
+    /// repeat's.
     pub retried: bool,
+    /// Attempts made (1 = no repeat).
+    pub attempts: usize,
     /// The first attempt's error when `retried`.
     pub first_error: Option<String>,
 }
@@ -182,61 +189,89 @@ pub fn sampled_tolerances() -> Tolerances {
     Tolerances { rtol: 1e-12, atol: 1e-14, ..Tolerances::default() }
 }
 
-/// Tolerances of the one retry of a continuous run whose integrator gave up (measured on I4 with
-/// s·κ_paper, s ~ 1e-4 … 1e-30: Radau IIA's Newton iteration fails at rtol 1e-9 with steps of
-/// 1e-15 s on the Δ form, and the same runs converge at rtol 1e-11).
+/// Tolerances of the retries of a continuous run whose integrator gave up.
 pub fn retry_tolerances() -> Tolerances {
     Tolerances { rtol: 1e-11, atol: 1e-14, ..Tolerances::default() }
 }
 
-/// Runs one sample with `law`: continuous (`h = None`) or sampled-and-held with step `h`. A
-/// continuous run whose integrator gives up is run once more at [`retry_tolerances`]; the
-/// outcome then says so (`retried`, `first_error`), and a second failure stays a solver failure.
-///
-/// A held run whose integrator gives up is repeated recording every communication point (the
-/// same integration; only the recording differs), so that a deflection that had already blown
-/// up before the failure ([`BLOWN_UP_DELTA`]) is seen and the run counted as diverged.
-pub fn run_sample(run: &Run, law: &BacksteppingLaw, h: Option<f64>) -> SampleOutcome {
-    let first = run_sample_with(run, law, h, continuous_tolerances(), false);
-    if first.verdict != Verdict::SolverFailed {
-        return first;
-    }
-    let second = match h {
-        None => run_sample_with(run, law, h, retry_tolerances(), false),
-        Some(_) => run_sample_with(run, law, h, continuous_tolerances(), true),
-    };
-    SampleOutcome { retried: true, first_error: first.error, ..second }
+/// How one attempt at a sample is integrated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Continuous, the pitch loop in w = Δ − v*(z) (Radau IIA): [`simulate_pitch_w`] for a
+    /// constant Θc, [`simulate_tracking_w`] for the pitch program. Needs τa > 0.
+    W(Tolerances),
+    /// Continuous, the full closed loop in Δ ([`ClosedLoop`] + [`simulate`], Radau IIA).
+    Delta(Tolerances),
+    /// Δc held over h; `every_step` records every communication point (else every [`DT_OUT`]).
+    Held { h: f64, every_step: bool },
 }
 
-/// [`run_sample`] without the retry, at tolerances `tol` for the continuous loop; `every_step`:
-/// the held loop records every communication point (else every [`DT_OUT`]).
-pub fn run_sample_with(
-    run: &Run,
-    law: &BacksteppingLaw,
-    h: Option<f64>,
-    tol: Tolerances,
-    every_step: bool,
-) -> SampleOutcome {
-    let traj = match h {
-        Some(h) => {
+/// The attempts [`run_sample`] makes, in order, until one does not end in a solver failure.
+///
+/// Continuous: the w form at rtol 1e-9 (the case study's tolerance), the w form at rtol 1e-11,
+/// the Δ form at rtol 1e-11 (measured on I4 with s·κ_paper, s ~ 1e-4 … 1e-30: Radau IIA's
+/// Newton iteration fails on the Δ form with steps of ~1e-15 s — the round-off of Δ − v*(z)
+/// amplified by κ — even at rtol 1e-11 for some samples; the w form does not have that
+/// difference). Held: the run recording every [`DT_OUT`], then the same run recording every
+/// communication point (only the recording differs), so that a deflection that had already
+/// blown up before the failure ([`BLOWN_UP_DELTA`]) is seen and the run counted as diverged.
+pub fn attempts(run: &Run, h: Option<f64>) -> Vec<Method> {
+    match h {
+        Some(h) => vec![Method::Held { h, every_step: false }, Method::Held { h, every_step: true }],
+        None if run.plant.tau_a > 0.0 => {
+            vec![Method::W(continuous_tolerances()), Method::W(retry_tolerances()), Method::Delta(retry_tolerances())]
+        }
+        None => vec![Method::Delta(continuous_tolerances()), Method::Delta(retry_tolerances())],
+    }
+}
+
+/// Runs one sample with `law`: continuous (`h = None`) or sampled-and-held with step `h`,
+/// through [`attempts`] until one does not end in a solver failure (`attempts`, `first_error`
+/// in the outcome say so; a failure of the last attempt stays a solver failure).
+pub fn run_sample(run: &Run, law: &BacksteppingLaw, h: Option<f64>) -> SampleOutcome {
+    let mut first_error = None;
+    let mut last = None;
+    for (k, m) in attempts(run, h).into_iter().enumerate() {
+        let o = run_sample_with(run, law, m);
+        let failed = o.verdict == Verdict::SolverFailed;
+        if k == 0 && failed {
+            first_error = o.error.clone();
+        }
+        let o = SampleOutcome { attempts: k + 1, retried: k > 0, first_error: first_error.clone(), ..o };
+        if !failed {
+            return o;
+        }
+        last = Some(o);
+    }
+    last.unwrap_or_else(|| outcome(run, &Trajectory::default()))
+}
+
+/// One attempt at a sample.
+pub fn run_sample_with(run: &Run, law: &BacksteppingLaw, method: Method) -> SampleOutcome {
+    let traj = match method {
+        Method::Held { h, every_step } => {
             let bs = Backstepping { law: law.clone() };
             let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
             let every = if every_step { 1 } else { (DT_OUT / h).round().max(1.0) as usize };
             let (mut a, mut b) = (Dopri5::new(sampled_tolerances()), Dopri5::new(sampled_tolerances()));
             simulate_sampled_every(&lp, &run.x0, run.t_end, h, every, &mut a, &mut b)
         }
-        None => match run.command {
-            // Constant Θc: the w form (G may vary with time, the w form reads g_of_t).
-            Command::Constant(theta_c) if run.plant.tau_a > 0.0 => {
-                let mut r = Radau5::new(tol);
-                simulate_pitch_w(run.plant, law, theta_c, &run.x0, run.t_end, DT_OUT, &mut r)
+        Method::W(tol) => {
+            let mut r = Radau5::new(tol);
+            match run.command {
+                Command::Constant(theta_c) => {
+                    simulate_pitch_w(run.plant, law, theta_c, &run.x0, run.t_end, DT_OUT, &mut r)
+                }
+                Command::Program(_) => {
+                    simulate_tracking_w(run.plant, law, run.command, &run.x0, run.t_end, DT_OUT, &mut r)
+                }
             }
-            _ => {
-                let bs = Backstepping { law: law.clone() };
-                let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
-                simulate(&lp, &run.x0, run.t_end, DT_OUT, &mut Radau5::new(tol))
-            }
-        },
+        }
+        Method::Delta(tol) => {
+            let bs = Backstepping { law: law.clone() };
+            let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
+            simulate(&lp, &run.x0, run.t_end, DT_OUT, &mut Radau5::new(tol))
+        }
     };
     outcome(run, &traj)
 }
@@ -272,6 +307,7 @@ pub fn outcome(run: &Run, traj: &Trajectory) -> SampleOutcome {
         max_abs_delta: s.max_abs_delta,
         error: traj.error.as_ref().map(|e| e.to_string()),
         retried: false,
+        attempts: 1,
         first_error: None,
     }
 }
