@@ -295,9 +295,9 @@ pub fn footnote_section(study: &Study) -> String {
     let _ = writeln!(
         s,
         "\nRetries: {retried} of {runs} runs stopped with the integrator giving up and were run again — \
-         continuous: Radau IIA at rtol 1e-11, atol 1e-14 instead of 1e-9 (its Newton iteration fails with steps \
-         of ~1e-15 s on the Δ form at large κ); held: the same run recording every step, to see whether |Δ| had \
-         passed {:e} rad (then counted as diverged) before Dormand–Prince failed.",
+         continuous: the w form at rtol 1e-11 (atol 1e-14) instead of 1e-9, then the Δ form at rtol 1e-11; \
+         held: the same run recording every step, to see whether |Δ| had passed {:e} rad (then counted as \
+         diverged) before Dormand–Prince failed (`lv_reference::gain_study::attempts`).",
         lv_reference::gain_study::BLOWN_UP_DELTA
     );
     if failures.is_empty() {
@@ -324,8 +324,9 @@ pub fn report(study: &Study) -> String {
     let sets: Vec<&str> = study.sets.iter().map(|x| x.name()).collect();
     let _ = writeln!(
         s,
-        "Sets {} ({} samples each, seed {}; I3 = Fig 6: constant G, Θc = 0, 60 s, w form; I4 = Fig 7: Eq 56, \
-         the pitch program, 575 s, Δ form), loops {}, kp = {}, kd = {}. Continuous runs: Radau IIA, rtol 1e-9; \
+        "Sets {} ({} samples each, seed {}; I3 = Fig 6: constant G, Θc = 0, 60 s; I4 = Fig 7: Eq 56, the \
+         pitch program, 575 s), loops {}, kp = {}, kd = {}. Continuous runs: the pitch loop in w = Δ − v*(z) \
+         (I3 `simulate_pitch_w`, I4 `simulate_tracking_w`, Θ̃' = Q − Θ̇c), Radau IIA, rtol 1e-9; \
          held runs: Δc held over h, the plant integrated with Dormand–Prince at rtol 1e-12 inside each step. \
          {} searches, {} gains evaluated, {:.1} s wall on {} threads.\n",
         sets.join(", "),
