@@ -12,10 +12,10 @@ use nalgebra::DMatrix;
 
 use crate::autopilot::BacksteppingLaw;
 use crate::guidance::Command;
-use crate::integrate::{Integrator, OdeSystem, SolveError};
+use crate::integrate::{Integrator, OdeSystem};
 use crate::nonlin::{sat, sigma, sigma_prime};
 use crate::plant::{Plant, PlantState};
-use crate::sim::{Record, Row, Trajectory};
+use crate::sim::{record_on_grid, Record, Row, Trajectory};
 
 /// The tracking pitch loop in w.
 pub struct WTrackingLoop<'a> {
@@ -89,7 +89,7 @@ pub fn simulate_tracking_w(
 ) -> Trajectory {
     let lp = WTrackingLoop { plant, law, command };
     let th0 = x0.theta - command.theta_c(0.0);
-    let mut x = [th0, x0.q, x0.delta - lp.v_star(th0, x0.q).0];
+    let x = [th0, x0.q, x0.delta - lp.v_star(th0, x0.q).0];
     let row = |t: f64, x: &[f64; 3]| -> Row {
         let delta = x[2] + lp.v_star(x[0], x[1]).0;
         let n2 = 1.0 + x[0] * x[0] + x[1] * x[1];
@@ -109,24 +109,7 @@ pub fn simulate_tracking_w(
         }
         .row()
     };
-    let mut traj = Trajectory::default();
-    let mut t = 0.0;
-    traj.rows.push(row(t, &x));
-    let steps = (t_end / dt_out).round().max(1.0) as usize;
-    for k in 1..=steps {
-        let t_next = if k == steps { t_end } else { k as f64 * dt_out };
-        if let Err(e) = integrator.advance(&lp, &mut t, &mut x, t_next) {
-            traj.error = Some(e);
-            break;
-        }
-        if x.iter().any(|v| !v.is_finite()) {
-            traj.error = Some(SolveError::NonFinite { t });
-            break;
-        }
-        traj.rows.push(row(t, &x));
-    }
-    traj.stats = integrator.stats();
-    traj
+    record_on_grid(&lp, x, t_end, dt_out, integrator, row)
 }
 
 #[cfg(test)]

@@ -120,21 +120,35 @@ pub fn simulate(
     }
     let m0 = lp.measurement(0.0, &x);
     lp.autopilot.init_states(&m0, &mut x[N_PLANT..]);
+    record_on_grid(lp, x, t_end, dt_out, integrator, |t, x| record(lp, t, x))
+}
+
+/// Integrates `sys` from `t = 0` with `integrator`, recording `row(t, x)` at t = 0, every
+/// `dt_out` and at `t_end` (the common output loop of the `simulate*` functions): a solver error
+/// or a non-finite state ends the run with the error recorded and the rows so far kept.
+pub(crate) fn record_on_grid<X: AsRef<[f64]> + AsMut<[f64]>>(
+    sys: &dyn OdeSystem,
+    mut x: X,
+    t_end: f64,
+    dt_out: f64,
+    integrator: &mut dyn Integrator,
+    row: impl Fn(f64, &X) -> Row,
+) -> Trajectory {
     let mut traj = Trajectory::default();
     let mut t = 0.0;
-    traj.rows.push(record(lp, t, &x));
+    traj.rows.push(row(t, &x));
     let steps = (t_end / dt_out).round().max(1.0) as usize;
     for k in 1..=steps {
         let t_next = if k == steps { t_end } else { k as f64 * dt_out };
-        if let Err(e) = integrator.advance(lp, &mut t, &mut x, t_next) {
+        if let Err(e) = integrator.advance(sys, &mut t, x.as_mut(), t_next) {
             traj.error = Some(e);
             break;
         }
-        if x.iter().any(|v| !v.is_finite()) {
+        if x.as_ref().iter().any(|v| !v.is_finite()) {
             traj.error = Some(SolveError::NonFinite { t });
             break;
         }
-        traj.rows.push(record(lp, t, &x));
+        traj.rows.push(row(t, &x));
     }
     traj.stats = integrator.stats();
     traj

@@ -25,10 +25,10 @@
 
 use nalgebra::DMatrix;
 
-use super::{Record, Row, Trajectory};
+use super::{record_on_grid, Record, Row, Trajectory};
 use crate::autopilot::BacksteppingLaw;
 use crate::guidance::Command;
-use crate::integrate::{Integrator, OdeSystem, SolveError};
+use crate::integrate::{Integrator, OdeSystem};
 use crate::nonlin::{sat, sigma, sigma_prime};
 use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
 use std::f64::consts::PI;
@@ -311,7 +311,7 @@ pub fn simulate_w(
     integrator: &mut dyn Integrator,
 ) -> Trajectory {
     let lp = WClosedLoop { plant, law, command: ThetaCommand::Guidance(command) };
-    let mut x = lp.to_w(0.0, &x0.to_array());
+    let x = lp.to_w(0.0, &x0.to_array());
     let row = |t: f64, x: &[f64; N_PLANT]| -> Row {
         let pt = lp.eval(t, x);
         Record {
@@ -329,24 +329,7 @@ pub fn simulate_w(
         }
         .row()
     };
-    let mut traj = Trajectory::default();
-    let mut t = 0.0;
-    traj.rows.push(row(t, &x));
-    let steps = (t_end / dt_out).round().max(1.0) as usize;
-    for k in 1..=steps {
-        let t_next = if k == steps { t_end } else { k as f64 * dt_out };
-        if let Err(e) = integrator.advance(&lp, &mut t, &mut x, t_next) {
-            traj.error = Some(e);
-            break;
-        }
-        if x.iter().any(|v| !v.is_finite()) {
-            traj.error = Some(SolveError::NonFinite { t });
-            break;
-        }
-        traj.rows.push(row(t, &x));
-    }
-    traj.stats = integrator.stats();
-    traj
+    record_on_grid(&lp, x, t_end, dt_out, integrator, row)
 }
 
 #[cfg(test)]

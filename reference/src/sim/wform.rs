@@ -11,9 +11,9 @@
 
 use nalgebra::DMatrix;
 
-use super::{Record, Row, Trajectory};
+use super::{record_on_grid, Record, Row, Trajectory};
 use crate::autopilot::BacksteppingLaw;
-use crate::integrate::{Integrator, OdeSystem, SolveError};
+use crate::integrate::{Integrator, OdeSystem};
 use crate::nonlin::{sat, sigma, sigma_prime};
 use crate::plant::{Plant, PlantState};
 
@@ -104,7 +104,7 @@ pub fn simulate_pitch_w(
     integrator: &mut dyn Integrator,
 ) -> Trajectory {
     let lp = WPitchLoop { plant, law };
-    let mut x = lp.to_w(&[x0.theta - theta_c, x0.q, x0.delta]);
+    let x = lp.to_w(&[x0.theta - theta_c, x0.q, x0.delta]);
     let row = |t: f64, x: &[f64; 3]| -> Row {
         let d = lp.to_delta(x);
         let n2 = 1.0 + x[0] * x[0] + x[1] * x[1];
@@ -123,24 +123,7 @@ pub fn simulate_pitch_w(
         }
         .row()
     };
-    let mut traj = Trajectory::default();
-    let mut t = 0.0;
-    traj.rows.push(row(t, &x));
-    let steps = (t_end / dt_out).round().max(1.0) as usize;
-    for k in 1..=steps {
-        let t_next = if k == steps { t_end } else { k as f64 * dt_out };
-        if let Err(e) = integrator.advance(&lp, &mut t, &mut x, t_next) {
-            traj.error = Some(e);
-            break;
-        }
-        if x.iter().any(|v| !v.is_finite()) {
-            traj.error = Some(SolveError::NonFinite { t });
-            break;
-        }
-        traj.rows.push(row(t, &x));
-    }
-    traj.stats = integrator.stats();
-    traj
+    record_on_grid(&lp, x, t_end, dt_out, integrator, row)
 }
 
 #[cfg(test)]
