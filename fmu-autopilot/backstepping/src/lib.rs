@@ -557,7 +557,14 @@ impl BacksteppingFmu {
         let (g, tau) = design_box(&p)?;
         let specs = PdSpecs { zeta_min: p.zeta_min, omega_min: p.omega_min };
         let d = Design::new(&specs, g, tau, p.delta_max, p.theta_err_max).map_err(ModelError::Message)?;
-        let s = &sampled_design(&p, d.kp, d.kd, g, tau, H_PROVISIONAL);
+        // `Design::new` already holds the memory-less set for H_PROVISIONAL (18 ms a design).
+        let scheduled;
+        let s = if p.gain_set == 2 {
+            scheduled = design_scheduled(d.kp, d.kd, g, tau, H_PROVISIONAL, SAMPLED_MARGIN);
+            &scheduled
+        } else {
+            &d.sampled
+        };
         self.log.push((
             LOG_INFO,
             format!(
