@@ -288,6 +288,21 @@ macro_rules! __lv_variables {
                 $( values.write::<$rty>($vr, self.$field)?; )*
                 ::std::result::Result::Ok(())
             }
+
+            /// Reads every field back from `values` in declaration order, each checked against
+            /// its table entry (finite, and its rule): what [`Self::write`] stored, or the error
+            /// that names the first value a restored FMU state got wrong.
+            #[allow(dead_code)]
+            pub fn read(values: &$crate::Values) -> ::std::result::Result<Self, $crate::ModelError> {
+                ::std::result::Result::Ok($Name { $( $field: values.read_checked::<$rty>($vr)?, )* })
+            }
+
+            /// Whether every field of `self` and `other` is the same value bit for bit (so that
+            /// writing one over the other changes nothing, not even the sign of a zero).
+            #[allow(dead_code)]
+            pub fn same_bits(&self, other: &Self) -> bool {
+                true $( && $crate::Scalar::to_f64(self.$field).to_bits() == $crate::Scalar::to_f64(other.$field).to_bits() )*
+            }
         }
     };
 }

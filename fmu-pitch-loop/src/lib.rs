@@ -505,24 +505,6 @@ fn positive_at(p: &Plant, t: f64) -> Result<(), ModelError> {
     Ok(())
 }
 
-fn read_calc(v: &Values) -> Result<Calc, ModelError> {
-    let r = |vr| v.real(vr);
-    Ok(Calc {
-        kp: r(vr::KP)?,
-        kd: r(vr::KD)?,
-        kappa_1: r(vr::KAPPA_1)?,
-        kappa_2: r(vr::KAPPA_2)?,
-        kappa_3: r(vr::KAPPA_3)?,
-        kappa_4: r(vr::KAPPA_4)?,
-        kappa_5: r(vr::KAPPA_5)?,
-        kappa_6: r(vr::KAPPA_6)?,
-        kappa_7: r(vr::KAPPA_7)?,
-        kappa_8: r(vr::KAPPA_8)?,
-        kappa_9: r(vr::KAPPA_9)?,
-        kappa_10: r(vr::KAPPA_10)?,
-    })
-}
-
 fn calc_of(kp: f64, kd: f64, k: [f64; 10]) -> Calc {
     Calc {
         kp,
@@ -593,7 +575,7 @@ fn design(p: &Params) -> Result<(Calc, Option<String>), ModelError> {
 /// The law of the gains in effect (the calculated parameters) and the plant.
 fn law_and_plant(v: &Values) -> Result<(BacksteppingLaw, Plant), ModelError> {
     let p = Params::read(v)?;
-    let c = read_calc(v)?;
+    let c = Calc::read(v)?;
     let kappa =
         [c.kappa_1, c.kappa_2, c.kappa_3, c.kappa_4, c.kappa_5, c.kappa_6, c.kappa_7, c.kappa_8, c.kappa_9, c.kappa_10];
     if kappa.iter().all(|k| *k == 0.0) {

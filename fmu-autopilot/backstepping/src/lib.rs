@@ -458,28 +458,31 @@ pub struct BacksteppingFmu {
     log: Vec<(&'static str, String)>,
     params: ParamCache<Params>,
     calc: ParamCache<Calc>,
+    outputs: Evaluated,
 }
 
-fn read_calc(v: &Values) -> Result<Calc, ModelError> {
-    let r = |vr| v.real(vr);
-    Ok(Calc {
-        kp: r(vr::KP)?,
-        kd: r(vr::KD)?,
-        kappa_sampled_1: r(vr::KAPPA_SAMPLED_1)?,
-        kappa_1: r(vr::KAPPA_1)?,
-        kappa_2: r(vr::KAPPA_2)?,
-        kappa_3: r(vr::KAPPA_3)?,
-        kappa_4: r(vr::KAPPA_4)?,
-        kappa_5: r(vr::KAPPA_5)?,
-        kappa_6: r(vr::KAPPA_6)?,
-        kappa_7: r(vr::KAPPA_7)?,
-        kappa_8: r(vr::KAPPA_8)?,
-        kappa_9: r(vr::KAPPA_9)?,
-        kappa_10: r(vr::KAPPA_10)?,
-        h_design: r(vr::H_DESIGN)?,
-        sampled_rule: v.read_checked::<i32>(vr::SAMPLED_RULE)?,
-        rho_sampled: r(vr::RHO_SAMPLED)?,
-    })
+/// What the outputs in the values were last computed from: the parameter generation (so the
+/// parameters and the gains in effect) and the inputs, bit for bit. The law is memory-less, so
+/// outputs computed from the same key are the same numbers: [`BacksteppingFmu::compute_with`]
+/// skips the evaluation (fmi2DoStep after a getter on unchanged inputs, the usual master loop).
+/// Not part of the model's state: always equal, and a clone forgets (the next call evaluates).
+#[derive(Debug, Default)]
+struct Evaluated(Option<(u64, [u64; 4])>);
+
+impl Clone for Evaluated {
+    fn clone(&self) -> Self {
+        Evaluated(None)
+    }
+}
+
+impl PartialEq for Evaluated {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+fn input_bits(i: &Inputs) -> [u64; 4] {
+    [i.theta.to_bits(), i.q.to_bits(), i.delta.to_bits(), i.theta_c.to_bits()]
 }
 
 /// Manual mode: the gains in effect are the manual parameters.
@@ -512,7 +515,7 @@ impl BacksteppingFmu {
 
     /// The calculated parameters (cached per parameter generation).
     fn calc(&self, v: &Values) -> Result<Calc, ModelError> {
-        self.calc.get(v, read_calc)
+        self.calc.get(v, Calc::read)
     }
 
     /// The law of the gains in effect and the current `gain_set`.
@@ -526,11 +529,31 @@ impl BacksteppingFmu {
         Outputs { delta_c, y }.write(v)
     }
 
-    /// [`BacksteppingFmu::compute`] with the parameters and gains in `values` given.
-    fn compute_with(v: &mut Values, p: &Params, c: &Calc) -> Result<(), ModelError> {
+    /// [`BacksteppingFmu::compute`] with the parameters and gains in `values` given; nothing to
+    /// do when the outputs were computed from the same parameter generation and inputs.
+    fn compute_with(&mut self, v: &mut Values, p: &Params, c: &Calc) -> Result<(), ModelError> {
+        let inputs = Inputs::read(v)?;
+        let key = (v.parameter_generation(), input_bits(&inputs));
+        if self.outputs.0 == Some(key) {
+            return Ok(());
+        }
+        self.outputs.0 = None;
         let (l, gain_set) = law_from(p, c)?;
-        let (delta_c, y) = evaluate(&l, gain_set, &Inputs::read(v)?)?;
-        Outputs { delta_c, y }.write(v)
+        let (delta_c, y) = evaluate(&l, gain_set, &inputs)?;
+        Outputs { delta_c, y }.write(v)?;
+        self.outputs.0 = Some(key);
+        Ok(())
+    }
+
+    /// Manual mode: the manual gains written as the calculated parameters, unless they already
+    /// are, bit for bit (the write would change nothing; this saves its lookups at every call).
+    fn write_manual(&self, v: &mut Values, p: &Params) -> Result<Calc, ModelError> {
+        let c = manual(p);
+        match self.calc(v) {
+            Ok(kept) if kept.same_bits(&c) => {}
+            _ => c.write(v)?,
+        }
+        Ok(c)
     }
 
     /// The law [`BacksteppingFmu::update_outputs`] would use, without changing anything: the
@@ -601,8 +624,7 @@ impl BacksteppingFmu {
     fn step_design(&mut self, v: &mut Values, h: f64) -> Result<(Params, Calc), ModelError> {
         let p = self.params(v)?;
         if p.gains == 1 {
-            let c = manual(&p);
-            c.write(v)?;
+            let c = self.write_manual(v, &p)?;
             return Ok((p, c));
         }
         let mut c = self.calc(v)?;
@@ -729,20 +751,18 @@ impl Model for BacksteppingFmu {
     }
     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
         let (p, c) = self.step_design(v, h)?;
-        Self::compute_with(v, &p, &c)
+        self.compute_with(v, &p, &c)
     }
     fn update_outputs(&mut self, v: &mut Values, _t: f64) -> Result<(), ModelError> {
         let p = self.params(v)?;
         let c = if p.gains == 1 {
-            let c = manual(&p);
-            c.write(v)?;
-            c
+            self.write_manual(v, &p)?
         } else {
             let c = self.calc(v)?;
             self.rule_design(v, &p, c)?
         };
         // The law of the gains just written (what `compute` would read back).
-        Self::compute_with(v, &p, &c)
+        self.compute_with(v, &p, &c)
     }
     fn take_log(&mut self) -> Vec<(&'static str, String)> {
         std::mem::take(&mut self.log)

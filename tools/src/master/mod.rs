@@ -166,8 +166,9 @@ pub struct CoSimResult {
     /// Communication steps taken.
     pub steps: usize,
     /// Time inside FMI calls (doStep, get, set, initialization) of both FMUs: initialization call
-    /// by call, each communication step's calls (two doSteps and the coupling) as one block; the
-    /// reads of the recorded rows are not counted.
+    /// by call, the loop of communication steps as one block — so it also counts the master's
+    /// own work in the loop (step arithmetic, θc(t), the recorded rows; less than 2 % of
+    /// the loop's CPU in an I4 Monte Carlo, measured with perf).
     pub fmu_time: Duration,
     /// Wall time of the whole run, loading included.
     pub wall: Duration,
@@ -343,10 +344,11 @@ impl Master {
         let t0 = Instant::now();
         let mut traj = Trajectory::default();
         let mut steps = 0usize;
-        let mut loop_calls = Duration::ZERO;
         self.plant.timing = false;
         self.autopilot.timing = false;
-        let error = self.run_inner(t_end, opts, &mut traj, &mut steps, &mut loop_calls).err().map(|e| format!("{e:#}"));
+        let c0 = Instant::now();
+        let error = self.run_inner(t_end, opts, &mut traj, &mut steps).err().map(|e| format!("{e:#}"));
+        let loop_calls = c0.elapsed();
         self.plant.timing = true;
         self.autopilot.timing = true;
         traj.stats.accepted = steps;
@@ -354,16 +356,8 @@ impl Master {
         CoSimResult { traj, error, steps, fmu_time, wall: t0.elapsed() }
     }
 
-    /// The loop; `calls` gets the time of each communication step's FMI calls (the two doSteps
-    /// and the coupling that follows), timed as one block.
-    fn run_inner(
-        &mut self,
-        t_end: f64,
-        opts: &MasterOptions,
-        traj: &mut Trajectory,
-        steps: &mut usize,
-        calls: &mut Duration,
-    ) -> Result<()> {
+    /// The loop of communication steps (timed as one block by [`Master::run`]).
+    fn run_inner(&mut self, t_end: f64, opts: &MasterOptions, traj: &mut Trajectory, steps: &mut usize) -> Result<()> {
         let dt_out = opts.output_step;
         let eps = 1e-6 * opts.steps.min_step().min(dt_out);
         let n_out = ((t_end / dt_out) - 1e-9).ceil().max(1.0) as usize; // output points 1..n_out (the last = t_end)
@@ -389,13 +383,11 @@ impl Master {
                 t_next = target;
             }
             let h = t_next - t;
-            let c0 = Instant::now();
             self.autopilot.do_step(t, h)?;
             self.plant.do_step(t, h)?;
             *steps += 1;
             t = t_next;
             let dc = self.couple(t)?;
-            *calls += c0.elapsed();
             k_fixed = match opts.steps {
                 // The last grid point k·h at or before t (an output point between grid points
                 // must not round up: the next step would be longer than h).

@@ -90,9 +90,9 @@ pub struct Slave {
     pub can_variable_step: bool,
     /// Time inside this instance's FMI calls while [`Slave::timing`] is on.
     pub calls: Duration,
-    /// Whether each FMI call is timed into [`Slave::calls`] (on by default; the master's loop
-    /// turns it off and times each communication step's block of calls at once, which saves
-    /// two clock reads per call).
+    /// Whether each FMI call is timed into [`Slave::calls`] (on by default; the master turns it off
+    /// and times its whole loop of communication steps at once: two clock reads per step were 3 %
+    /// of the CPU of an I4 Monte Carlo, measured with perf).
     pub timing: bool,
     // Dropped after `fmu` (field order): holds the unpacked FMU.
     unpacked: Arc<Unpacked>,
