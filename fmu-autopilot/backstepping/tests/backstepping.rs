@@ -260,3 +260,58 @@ fn state_round_trip() {
     assert_eq!(g.all_reals(), before);
     g.free_state(st);
 }
+
+/// The outputs are never stale: the FMU skips re-evaluating the law when neither the inputs nor
+/// the parameters changed since the last evaluation (and skips re-writing unchanged manual gains),
+/// so every way of changing one of them — an input, a tunable gain set between two steps without
+/// a getter in between, a restored FMU state, a signed zero — must show in the next outputs.
+#[test]
+fn outputs_follow_every_change_of_inputs_and_gains() {
+    let g = Gains::case_study(Variant::Paper);
+    let law = sampled_law(&g);
+    let f = manual();
+    let a = (0.3, -0.02, 0.01, 0.25);
+    let set_inputs = |(th, q, d, tc): (f64, f64, f64, f64)| {
+        for (n, x) in [("theta", th), ("q", q), ("delta", d), ("theta_c", tc)] {
+            f.set_ok(n, x);
+        }
+    };
+    let expect = |l: &BacksteppingLaw, (th, q, d, tc): (f64, f64, f64, f64)| l.delta_c(th - tc, q, d);
+    set_inputs(a);
+    assert_eq!(f.real("delta_c"), expect(&law, a));
+    assert_eq!(f.step(0.0, 0.01), OK);
+    assert_eq!(f.real("delta_c"), expect(&law, a));
+    // The same value set again: still the same outputs.
+    f.set_ok("theta", a.0);
+    assert_eq!(f.real("delta_c"), expect(&law, a));
+    // A new input, read only after a doStep.
+    let b = (-0.4, 0.05, -0.02, 0.25);
+    set_inputs(b);
+    assert_eq!(f.step(0.01, 0.01), OK);
+    assert_eq!(f.real("delta_c"), expect(&law, b));
+    let st = f.get_state();
+    // A tunable gain between two steps, no getter in between: the step's outputs use it.
+    f.set_ok("kappa_sampled_manual_1", 1.5);
+    assert_eq!(f.step(0.02, 0.01), OK);
+    let mut k = law.kappa;
+    k[0] = 1.5;
+    let law15 = BacksteppingLaw { kappa: k, ..law };
+    assert_eq!(f.real("kappa_sampled_1"), 1.5);
+    assert_eq!(f.real("delta_c"), expect(&law15, b));
+    assert_ne!(expect(&law15, b), expect(&law, b));
+    // Back to the state saved with the old gain and inputs b, then inputs a: the old gain again.
+    set_inputs(a);
+    assert_eq!(f.real("delta_c"), expect(&law15, a));
+    assert_eq!(f.set_state(st), OK, "{}", f.last_error());
+    assert_eq!((f.real("kappa_sampled_1"), f.real("delta_c")), (law.kappa[0], expect(&law, b)));
+    set_inputs(a);
+    assert_eq!(f.step(0.02, 0.01), OK);
+    assert_eq!(f.real("delta_c"), expect(&law, a));
+    f.free_state(st);
+    // A manual κ_i of −0.0 after 0.0 reaches the calculated κ_i with its sign (bit for bit).
+    f.set_ok("kappa_manual_3", 0.0);
+    assert_eq!(f.real("kappa_3").to_bits(), 0.0f64.to_bits());
+    f.set_ok("kappa_manual_3", -0.0);
+    assert_eq!(f.step(0.03, 0.01), OK);
+    assert_eq!(f.real("kappa_3").to_bits(), (-0.0f64).to_bits());
+}
