@@ -108,13 +108,22 @@ pub fn stable_region(path: &Path, study: &Study) -> Result<()> {
                 .draw_series(LineSeries::new(lows[k].clone(), c.stroke_width(2)))
                 .map_err(err)?
                 .label(format!("{} held: κ1 min(h)", set.name()))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (20, 0)], c.stroke_width(2))
+                        + Circle::new((10, 0), 4, c.filled())
+                });
             chart.draw_series(lows[k].iter().map(|&p| Circle::new(p, 5, c.filled()))).map_err(err)?;
             chart
                 .draw_series(DashedLineSeries::new(highs[k].clone(), 8, 6, c.stroke_width(2)))
                 .map_err(err)?
                 .label(format!("{} held: κ1 max(h)", set.name()))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y), (x + 12, y), (x + 20, y)], c));
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (7, 0)], c.stroke_width(2))
+                        + PathElement::new(vec![(13, 0), (20, 0)], c.stroke_width(2))
+                        + TriangleMarker::new((10, 0), 5, c.filled())
+                });
             chart.draw_series(highs[k].iter().map(|&p| TriangleMarker::new(p, 7, c.filled()))).map_err(err)?;
         }
         if let Some(v) = cont[k] {
@@ -122,7 +131,12 @@ pub fn stable_region(path: &Path, study: &Study) -> Result<()> {
                 .draw_series(DashedLineSeries::new(vec![(x0, v), (x1, v)], 3, 5, c.stroke_width(1)))
                 .map_err(err)?
                 .label(format!("{} continuous: κ1 min = {v:.2e}", set.name()))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (3, 0)], c)
+                        + PathElement::new(vec![(8, 0), (11, 0)], c)
+                        + PathElement::new(vec![(16, 0), (19, 0)], c)
+                });
         }
     }
     let fmu: Vec<(f64, f64)> = study.fmu_sampled.iter().map(|f| (f.h, f.kappa_1)).collect();
@@ -131,7 +145,11 @@ pub fn stable_region(path: &Path, study: &Study) -> Result<()> {
             .draw_series(LineSeries::new(fmu.clone(), BLACK.stroke_width(1)))
             .map_err(err)?
             .label("FMUs' sampled κ1 (design_sampled, margin 0.8)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            .legend(|(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (20, 0)], BLACK)
+                    + Cross::new((10, 0), 5, BLACK.stroke_width(2))
+            });
         chart.draw_series(fmu.iter().map(|&p| Cross::new(p, 6, BLACK.stroke_width(2)))).map_err(err)?;
     }
     chart
