@@ -5,7 +5,7 @@ use serde_json::{json, Value};
 use lv_reference::case_study::{Gains, SAMPLED_DESIGN_MARGIN, SAMPLED_DESIGN_STEP};
 use lv_reference::design::backstepping::{departures, KappaDesign, Variant, KAPPA_PRINTED};
 use lv_reference::design::pd::PdSpecs;
-use lv_reference::design::sampled::design_sampled;
+use lv_reference::design::sampled::{design_sampled, design_scheduled};
 use lv_reference::design::verify::{verify, Obligation};
 use lv_reference::design::{design_box, BoxDesign, DesignBox};
 use lv_reference::params::{UncertaintyBox, G_PRINTED};
@@ -94,6 +94,11 @@ pub fn design_json(variant: Variant, seed: u64) -> Value {
             "h_10ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.01, SAMPLED_DESIGN_MARGIN),
             "h_1ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, SAMPLED_DESIGN_MARGIN),
         },
+        // lv_backstepping's gain_set = 2: Δc = −κ1·(Δ − v*(z)), safe from any attitude error.
+        "backstepping_scheduled": {
+            "h_10ms": design_scheduled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.01, SAMPLED_DESIGN_MARGIN),
+            "h_1ms": design_scheduled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, SAMPLED_DESIGN_MARGIN),
+        },
         "adaptive_pd": {
             "zeta_m": g.adaptive.zeta_m,
             "omega_m": g.adaptive.omega_m,
@@ -122,7 +127,14 @@ pub fn box_json(d: &BoxDesign, check: &[Obligation]) -> Value {
         },
         "backstepping": kappa_json(&d.kappa, check, false),
         "backstepping_sampled": d.sampled,
+        // lv_backstepping's gain_set = 2 on the same box and step.
+        "backstepping_scheduled": scheduled_on(d),
     })
+}
+
+/// The scheduled sampled set (lv_backstepping's gain_set = 2) for a box design's box and step.
+fn scheduled_on(d: &BoxDesign) -> lv_reference::design::sampled::SampledDesign {
+    design_scheduled(d.pd.kp, d.pd.kd, d.design_box.g, d.design_box.tau_a, d.h, SAMPLED_DESIGN_MARGIN)
 }
 
 fn obligations_json(obs: &[Obligation]) -> Value {
@@ -252,6 +264,19 @@ fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
         )
         .kappa[0]
     );
+    println!(
+        "Scheduled sampled set (gain_set = 2, Δc = −κ1·(Δ − v*(z)), h = {} s): κ1 = {:.6}",
+        SAMPLED_DESIGN_STEP,
+        design_scheduled(
+            g.pd.kp,
+            g.pd.kd,
+            g.kappa.inputs.g,
+            g.kappa.inputs.tau_a,
+            SAMPLED_DESIGN_STEP,
+            SAMPLED_DESIGN_MARGIN
+        )
+        .kappa[0]
+    );
     for (v, obs) in &verified {
         print_obligations(*v, obs);
     }
@@ -306,6 +331,12 @@ fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
     println!("Sampled-loop set for the box and h = {h} s:");
     let sampled = serde_json::to_value(d.sampled)?;
     if let Value::Object(m) = sampled {
+        for (k, v) in m {
+            println!("  {k} = {v}");
+        }
+    }
+    println!("Scheduled sampled set (gain_set = 2) for the box and h = {h} s:");
+    if let Value::Object(m) = serde_json::to_value(scheduled_on(&d))? {
         for (k, v) in m {
             println!("  {k} = {v}");
         }

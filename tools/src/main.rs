@@ -28,7 +28,8 @@ enum Cmd {
     /// κ compared with the printed ones.
     Design {
         /// Print JSON: {"pd": {...}, "backstepping": {"kappa": [...], "proof_check": [...], ...},
-        /// "backstepping_sampled": ...}; with --box also "box" and "step".
+        /// "backstepping_sampled": ..., "backstepping_scheduled": ...} (the sampled sets of
+        /// lv_backstepping's gain_set 0 and 2); with --box also "box" and "step".
         #[arg(long)]
         json: bool,
         /// Reading of the printed formulas: paper (default; reproduces the printed κ),

@@ -74,6 +74,16 @@ fn design_on_a_box() {
     assert_eq!(s["h"].as_f64(), Some(0.001));
     assert!(s["kappa"][0].as_f64().is_some_and(|k1| k1 > 0.0), "{s}");
     assert!(s["spectral_radius_z0"].as_f64().is_some_and(|r| r < 1.0), "{s}");
+    // The scheduled set (lv_backstepping's gain_set = 2) for the same box and step: what
+    // lv-reference designs from the document's own kp, kd and box.
+    let sch = &doc["backstepping_scheduled"];
+    assert_eq!((sch["h"].as_f64(), sch["scheduled"].as_bool()), (Some(0.001), Some(true)), "{sch}");
+    let (kp, kd) = (doc["pd"]["kp"].as_f64().unwrap_or(0.0), doc["pd"]["kd"].as_f64().unwrap_or(0.0));
+    let g = lv_reference::params::Interval { lo: 1.5, hi: 3.5 };
+    let tau = lv_reference::params::Interval { lo: 0.05, hi: 0.15 };
+    let want = lv_reference::design::sampled::design_scheduled(kp, kd, g, tau, 0.001, 0.8).kappa_1;
+    assert_eq!(sch["kappa_1"].as_f64(), Some(want), "{sch}");
+    assert!(want > s["kappa_1"].as_f64().unwrap_or(f64::INFINITY), "scheduled κ1 {want} vs {s}");
     // A different box gives different gains (nothing is the case study's by accident).
     let other = json_of(&["design", "--json", "--box", "1.13,4.05,2.25,2.75"]);
     assert_ne!(other["backstepping"]["kappa"], doc["backstepping"]["kappa"]);
