@@ -23,6 +23,13 @@
 //! `fixed(start, description)`, `calculated(description)`. A description is a `&'static str`
 //! or a `String` (then leaked: tables are built once).
 //!
+//! **Shared declarations.** A variable that several FMUs have (the plant's parameters in the
+//! plant and in the closed loop) is declared once, as a function returning a [`Shared`], and
+//! each FMU's entry is `name: type = vr => shared(module)` or `shared(module, args…)`: it calls
+//! `module::name(name, vr, args…)` (the function's name is the variable's name). The entry
+//! compiles only in the section of the function's return type (`Shared<parameters::Parameter>`
+//! among the parameters); the builder methods may follow it as after any constructor.
+//!
 //! ```
 //! lv_fmi2::variables! {
 //!     /// The table of the demo FMU.
@@ -62,6 +69,42 @@
 //! ```
 
 //!
+//! A shared declaration (in practice in a crate both FMUs depend on), used by two tables:
+//!
+//! ```
+//! mod decl {
+//!     use lv_fmi2::variables::parameters::{fixed, Parameter};
+//!     use lv_fmi2::variables::Shared;
+//!     /// The gain k; `what` is the part the FMUs word differently.
+//!     pub fn k(name: &'static str, vr: u32, what: &str) -> Shared<Parameter> {
+//!         Shared::new(fixed(name, vr, 2.0, format!("Gain {what}, > 0")).check(|x| x > 0.0, "{name} > 0"))
+//!     }
+//! }
+//! mod a {
+//!     lv_fmi2::variables! {
+//!         pub fn variables() {}
+//!         parameters Params {
+//!             k: f64 = 3 => shared(super::decl, "of a"),
+//!         }
+//!     }
+//! }
+//! mod b {
+//!     lv_fmi2::variables! {
+//!         pub fn variables() {}
+//!         parameters Params {
+//!             n: i32 = 1 => fixed(1.0, "Sub-steps"),
+//!             k: f64 = 3 => shared(super::decl, "of b").unit("1/s"),
+//!         }
+//!     }
+//! }
+//! fn main() {
+//!     let (ka, kb) = (&a::variables()[0], &b::variables()[1]);
+//!     assert_eq!((ka.name, ka.vr, ka.start, ka.description), ("k", 3, Some(2.0), "Gain of a, > 0"));
+//!     assert_eq!((kb.name, kb.rule, kb.unit), ("k", ka.rule, Some("1/s")));
+//!     assert_eq!(a::Params { k: 1.0 }.k, b::Params { n: 1, k: 1.0 }.k);
+//! }
+//! ```
+//!
 //! A constructor outside its section does not compile (here an output among the inputs):
 //!
 //! ```compile_fail
@@ -72,8 +115,29 @@
 //!     }
 //! }
 //! ```
+//!
+//! Nor does a shared declaration outside its section (here a parameter among the outputs):
+//!
+//! ```compile_fail
+//! mod decl {
+//!     use lv_fmi2::variables::{parameters::{fixed, Parameter}, Shared};
+//!     pub fn k(name: &'static str, vr: u32) -> Shared<Parameter> {
+//!         Shared::new(fixed(name, vr, 2.0, "Gain"))
+//!     }
+//! }
+//! lv_fmi2::variables! {
+//!     fn variables() {}
+//!     outputs Outputs {
+//!         k: f64 = 1 => shared(decl),
+//!     }
+//! }
+//! fn main() {
+//!     let _ = variables();
+//! }
+//! ```
 
 use lv_model_description::{leak_str, VarDef};
+use std::marker::PhantomData;
 
 /// A description: `&'static str`, or a `String` built at run time (leaked: tables are built
 /// once).
@@ -93,9 +157,46 @@ impl Text for String {
     }
 }
 
+/// A variable declared once for the tables of several FMUs, for the section `S` (the marker
+/// type of a section module: [`independent::Independent`], [`inputs::Input`],
+/// [`outputs::Output`], [`locals::Local`], [`parameters::Parameter`],
+/// [`calculated::Calculated`]).
+///
+/// A `shared(module, args…)` entry named `x` calls `module::x(name, vr, args…)`, a function
+/// returning `Shared<S>`: the function's name is the variable's name, the entry gives its value
+/// reference and type, and the entry compiles only in the section `S` of the function's
+/// signature. The function builds the whole [`VarDef`] (start, unit, range, rule, description)
+/// with the section's constructors; a legitimate difference between the FMUs is one of its
+/// arguments.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shared<S> {
+    def: VarDef,
+    section: PhantomData<fn() -> S>,
+}
+
+impl<S> Shared<S> {
+    /// The declaration `def`, for the section named by the return type (e.g.
+    /// `Shared<parameters::Parameter>`): built with that section's constructors.
+    pub fn new(def: VarDef) -> Self {
+        Shared { def, section: PhantomData }
+    }
+
+    /// The declaration (what a `shared` entry puts in the table).
+    pub fn def(self) -> VarDef {
+        self.def
+    }
+}
+
 /// Constructors allowed in the `independent` section.
 pub mod independent {
-    use super::{Text, VarDef};
+    use super::{Shared, Text, VarDef};
+    /// The marker of the `independent` section for [`Shared`] declarations.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Independent {}
+    /// A declaration shared by several FMUs (the `shared(module, …)` entry).
+    pub fn shared(decl: Shared<Independent>) -> VarDef {
+        decl.def()
+    }
     pub fn independent(name: &'static str, vr: u32, description: impl Text) -> VarDef {
         VarDef::independent(name, vr, description.into_static())
     }
@@ -103,7 +204,14 @@ pub mod independent {
 
 /// Constructors allowed in the `inputs` section.
 pub mod inputs {
-    use super::{Text, VarDef};
+    use super::{Shared, Text, VarDef};
+    /// The marker of the `inputs` section for [`Shared`] declarations.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Input {}
+    /// A declaration shared by several FMUs (the `shared(module, …)` entry).
+    pub fn shared(decl: Shared<Input>) -> VarDef {
+        decl.def()
+    }
     pub fn input(name: &'static str, vr: u32, start: f64, description: impl Text) -> VarDef {
         VarDef::input(name, vr, start, description.into_static())
     }
@@ -111,7 +219,14 @@ pub mod inputs {
 
 /// Constructors allowed in the `outputs` section.
 pub mod outputs {
-    use super::{Text, VarDef};
+    use super::{Shared, Text, VarDef};
+    /// The marker of the `outputs` section for [`Shared`] declarations.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Output {}
+    /// A declaration shared by several FMUs (the `shared(module, …)` entry).
+    pub fn shared(decl: Shared<Output>) -> VarDef {
+        decl.def()
+    }
     pub fn output(name: &'static str, vr: u32, description: impl Text) -> VarDef {
         VarDef::output(name, vr, description.into_static())
     }
@@ -120,7 +235,14 @@ pub mod outputs {
 /// Constructors allowed in the `locals` section: continuous locals computed by the model, and
 /// derivatives of continuous states (Model Exchange).
 pub mod locals {
-    use super::{Text, VarDef};
+    use super::{Shared, Text, VarDef};
+    /// The marker of the `locals` section for [`Shared`] declarations.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Local {}
+    /// A declaration shared by several FMUs (the `shared(module, …)` entry).
+    pub fn shared(decl: Shared<Local>) -> VarDef {
+        decl.def()
+    }
     pub fn local(name: &'static str, vr: u32, description: impl Text) -> VarDef {
         VarDef::local(name, vr, description.into_static())
     }
@@ -132,7 +254,14 @@ pub mod locals {
 
 /// Constructors allowed in the `parameters` section.
 pub mod parameters {
-    use super::{Text, VarDef};
+    use super::{Shared, Text, VarDef};
+    /// The marker of the `parameters` section for [`Shared`] declarations.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Parameter {}
+    /// A declaration shared by several FMUs (the `shared(module, …)` entry).
+    pub fn shared(decl: Shared<Parameter>) -> VarDef {
+        decl.def()
+    }
     pub fn tunable(name: &'static str, vr: u32, start: f64, description: impl Text) -> VarDef {
         VarDef::tunable(name, vr, start, description.into_static())
     }
@@ -143,7 +272,14 @@ pub mod parameters {
 
 /// Constructors allowed in the `calculated` section.
 pub mod calculated {
-    use super::{Text, VarDef};
+    use super::{Shared, Text, VarDef};
+    /// The marker of the `calculated` section for [`Shared`] declarations.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Calculated {}
+    /// A declaration shared by several FMUs (the `shared(module, …)` entry).
+    pub fn shared(decl: Shared<Calculated>) -> VarDef {
+        decl.def()
+    }
     pub fn calculated(name: &'static str, vr: u32, description: impl Text) -> VarDef {
         VarDef::calculated(name, vr, description.into_static())
     }
@@ -214,7 +350,7 @@ macro_rules! __lv_variables {
     // One constant per entry, in `mod vr` (u32) or `mod names` (&str).
     (@consts $what:ident; $(
         $(#[$m:meta])* $field:ident $([$k:ident])? : $rty:ty = $vr:literal
-        => $kind:ident ( $($arg:expr),* $(,)? ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
+        => $kind:ident ( $($arg:tt)* ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
     ),* $(,)?) => {
         $( $crate::__lv_variables!(@const $what; $(#[$m])* $field $([$k])? = $vr); )*
     };
@@ -240,19 +376,27 @@ macro_rules! __lv_variables {
     // The table entries of a section, as an array.
     (@defs $section:ident; $(
         $(#[$m:meta])* $field:ident $([$k:ident])? : $rty:ty = $vr:literal
-        => $kind:ident ( $($arg:expr),* $(,)? ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
+        => $kind:ident ( $($arg:tt)* ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
     ),* $(,)?) => {
         [$(
-            $crate::variables::$section::$kind(stringify!($field), $vr, $($arg),*)
+            $crate::__lv_variables!(@def $section, $field, $vr, $kind, ($($arg)*))
                 .of_type(<$rty as $crate::Scalar>::TYPE)
                 $(.$meth($($marg),*))*
         ),*]
+    };
+    // A declaration shared by several FMUs: the function `$field` of the module `$m`, with the
+    // name and value reference of the entry and the entry's arguments.
+    (@def $section:ident, $field:ident, $vr:literal, shared, ($($m:ident)::+ $(, $a:expr)* $(,)?)) => {
+        $crate::variables::$section::shared($($m)::+ :: $field(stringify!($field), $vr $(, $a)*))
+    };
+    (@def $section:ident, $field:ident, $vr:literal, $kind:ident, ($($arg:tt)*)) => {
+        $crate::variables::$section::$kind(stringify!($field), $vr, $($arg)*)
     };
 
     // A struct of the values a model reads (inputs, parameters).
     (@read $Name:ident, $what:literal; $(
         $(#[$m:meta])* $field:ident $([$k:ident])? : $rty:ty = $vr:literal
-        => $kind:ident ( $($arg:expr),* $(,)? ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
+        => $kind:ident ( $($arg:tt)* ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
     ),* $(,)?) => {
         #[doc = concat!($what, " of the model, one field per variable (generated by `lv_fmi2::variables!`).")]
         #[allow(non_snake_case)]
@@ -273,7 +417,7 @@ macro_rules! __lv_variables {
     // A struct of the values a model writes (outputs, calculated parameters).
     (@write $Name:ident, $what:literal; $(
         $(#[$m:meta])* $field:ident $([$k:ident])? : $rty:ty = $vr:literal
-        => $kind:ident ( $($arg:expr),* $(,)? ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
+        => $kind:ident ( $($arg:tt)* ) $(. $meth:ident ( $($marg:expr),* $(,)? ))*
     ),* $(,)?) => {
         #[doc = concat!($what, " of the model, one field per variable (generated by `lv_fmi2::variables!`).")]
         #[allow(non_snake_case)]

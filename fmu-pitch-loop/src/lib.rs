@@ -77,9 +77,10 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
-use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef};
+use lv_fmu_decl::backstepping::BoxDomain;
+use lv_fmu_decl::plant::Actuator;
+use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef, Variability};
 use lv_reference::autopilot::BacksteppingLaw;
-use lv_reference::case_study::Gains;
 use lv_reference::design::backstepping::KappaInputs;
 use lv_reference::design::pd::{design_pd, PdSpecs};
 use lv_reference::design::{synthesize, Variant};
@@ -87,7 +88,6 @@ use lv_reference::integrate::{Integrator, Radau5, Tolerances};
 use lv_reference::params::{Interval, VehicleData};
 use lv_reference::plant::{Plant, IQ, ITHETA, IU, IW, N_PLANT};
 use lv_reference::sim::{ThetaCommand, WClosedLoop, IWD, K_THETA_C, K_THETA_C_DOT};
-use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
 /// Radau IIA tolerances inside `fmi2DoStep`.
@@ -116,17 +116,6 @@ static UNITS: [UnitDef; 12] = [
     units::PER_S2,
 ];
 
-/// The case study's gains (the defaults of the manual gains).
-fn case_study() -> &'static Gains {
-    static G: OnceLock<Gains> = OnceLock::new();
-    G.get_or_init(|| Gains::case_study(Variant::Paper))
-}
-
-fn kappa_manual_doc(i: usize) -> String {
-    let k = case_study().kappa.kappa[i - 1];
-    format!("κ{i} of Eq 54 taken as given when gains = 1, ≥ 0; default: the paper's (case study) κ{i} = {k:.6e}")
-}
-
 fn kappa_doc(i: usize) -> String {
     format!(
         "κ{i} of Eq 54 in effect: kappa_manual_{i} (gains = 1, default) or the κ synthesis of section 4.3 / \
@@ -135,20 +124,16 @@ fn kappa_doc(i: usize) -> String {
 }
 
 lv_fmi2::variables! {
-    /// The closed loop's variables (plant start values from [`VehicleData::case_study`], gains
-    /// from [`Gains::case_study`]).
-    fn variables() {
-        let v = VehicleData::case_study();
-        let tau = v.tau_nominal;
-        let cs = case_study();
-        let bx = cs.kappa.inputs;
-        let specs = PdSpecs::case_study();
-    }
+    /// The closed loop's variables: the plant's declared once in [`lv_fmu_decl::plant`] (shared
+    /// with `lv_plant`), the command, box and manual gains in [`lv_fmu_decl::backstepping`]
+    /// (shared with `lv_backstepping`); start values from `VehicleData::case_study` and
+    /// `Gains::case_study`.
+    fn variables() {}
     independent {
-        time: f64 = 0 => independent("Simulation time t, s (Eq 56 is evaluated at it: t = 0 is ignition)").unit("s"),
+        time: f64 = 0 => shared(lv_fmu_decl::plant),
     }
     inputs Inputs {
-        theta_c: f64 = 1 => input(0.0, "Commanded pitch angle Θc (Θ̃ = Θ − Θc)").unit("rad").display("deg"),
+        theta_c: f64 = 1 => shared(lv_fmu_decl::backstepping),
         theta_c_dot: f64 = 2 => input(
             0.0,
             "dΘc/dt, enters w' = Δ' − dv*/dt; give it with a moving command for the exact loop (left at 0 the \
@@ -159,22 +144,14 @@ lv_fmi2::variables! {
         .display("deg/s"),
     }
     outputs Outputs {
-        theta: f64 = 10 => output("Pitch angle Θ (Eq 4), measured from the local vertical")
-            .unit("rad")
-            .display("deg")
-            .nominal(1.0),
-        q: f64 = 11 => output("Pitch rate Q (Eq 3)").unit("rad/s").display("deg/s").nominal(0.1),
-        delta: f64 = 12 => output("Engine deflection Δ = w + v*(z) (the actuator state of Eq 6)")
-            .unit("rad")
-            .display("deg"),
-        u: f64 = 13 => output("Axial velocity U (Eq 1)").unit("m/s").nominal(100.0),
-        w: f64 = 14 => output("Normal velocity W (Eq 2)").unit("m/s").nominal(10.0),
-        delta_sat: f64 = 15 => output("Applied deflection sat(Δ) = clamp(Δ, −delta_max, delta_max) (Eq 5)")
-            .unit("rad")
-            .display("deg"),
-        G: f64 = 16 => output("Control effectiveness G(t) = lc(t)·Tc/I(t) (Eq 7 with Eq 56): Q̇ = G·sin(sat Δ)")
-            .unit("1/s2"),
-        mass: f64 = 17 => output("Vehicle mass m(t) = m0 + m_rate·t (Eq 56)").unit("kg"),
+        theta: f64 = 10 => shared(lv_fmu_decl::plant),
+        q: f64 = 11 => shared(lv_fmu_decl::plant),
+        delta: f64 = 12 => shared(lv_fmu_decl::plant, "Engine deflection Δ = w + v*(z) (the actuator state of Eq 6)"),
+        u: f64 = 13 => shared(lv_fmu_decl::plant),
+        w: f64 = 14 => shared(lv_fmu_decl::plant),
+        delta_sat: f64 = 15 => shared(lv_fmu_decl::plant),
+        G: f64 = 16 => shared(lv_fmu_decl::plant),
+        mass: f64 = 17 => shared(lv_fmu_decl::plant),
         delta_c: f64 = 18 => output("Commanded deflection Δc = −κ(y) (Eq 54)").unit("rad").display("deg"),
         y: f64 = 19 => output("y = (1 + Θ̃² + Q²)²·(Δ − v*(z)) = delta_dev/β*(z) (Eq 47, Eq 55)"),
     }
@@ -185,10 +162,10 @@ lv_fmi2::variables! {
         )
         .unit("rad")
         .nominal(1e-8),
-        der_u: f64 = 40 => derivative(vr::U, "dU/dt (Eq 1)").unit("m/s2"),
-        der_w: f64 = 41 => derivative(vr::W, "dW/dt (Eq 2)").unit("m/s2"),
-        der_q: f64 = 42 => derivative(vr::Q, "dQ/dt (Eq 3), rad/s2"),
-        der_theta: f64 = 43 => derivative(vr::THETA, "dΘ/dt = Q (Eq 4)").unit("rad/s"),
+        der_u: f64 = 40 => shared(lv_fmu_decl::plant, vr::U),
+        der_w: f64 = 41 => shared(lv_fmu_decl::plant, vr::W),
+        der_q: f64 = 42 => shared(lv_fmu_decl::plant, vr::Q),
+        der_theta: f64 = 43 => shared(lv_fmu_decl::plant, vr::THETA),
         der_delta_dev: f64 = 44 => derivative(
             vr::DELTA_DEV,
             "dw/dt = (Δc − Δ)/τa − v*'(r)·(kp (Q − Θc') + kd Q') (Eq 6 minus dv*/dt)",
@@ -196,80 +173,24 @@ lv_fmi2::variables! {
         .unit("rad/s"),
     }
     parameters Params {
-        lc0: f64 = 20 => fixed(
-            v.lc0,
-            format!(
-                "lci: distance from the centre of mass to the engine hinge at t = 0 (Eq 56), > 0; section 5: {} \
-                 (constant G: lc0 = 1, lc_rate = 0, I0 = thrust/G, I_rate = 0, m_rate = 0)",
-                v.lc0
-            ),
-        )
-        .unit("m")
-        .check(|x| x > 0.0, "{name} > 0 m"),
-        lc_rate: f64 = 21 => fixed(
-            v.lc_rate,
-            format!("l̇c (Eq 56), finite; lc(t) must stay > 0 over the run; section 5: {}", v.lc_rate),
-        )
-        .unit("m/s"),
-        I0: f64 = 22 => fixed(v.i0, format!("Ii: pitch moment of inertia at t = 0 (Eq 56), > 0; section 5: {}", v.i0))
-            .unit("kg.m2")
-            .check(|x| x > 0.0, "{name} > 0 kg.m2"),
-        I_rate: f64 = 23 => fixed(
-            v.i_rate,
-            format!("İ (Eq 56), finite; I(t) must stay > 0 over the run; section 5: {}", v.i_rate),
-        )
-        .unit("kg.m2/s"),
-        m0: f64 = 24 => fixed(v.m0, format!("mi: mass at t = 0 (Eq 56), > 0; section 5: {}", v.m0))
-            .unit("kg")
-            .check(|x| x > 0.0, "{name} > 0 kg"),
-        m_rate: f64 = 25 => fixed(
-            v.m_rate,
-            format!("ṁ (Eq 56), finite; m(t) must stay > 0 over the run; section 5: {}", v.m_rate),
-        )
-        .unit("kg/s"),
-        thrust: f64 = 26 => fixed(
-            v.thrust_nominal,
-            format!("Thrust Tc (constant during the flight), > 0; section 5 nominal: {}", v.thrust_nominal),
-        )
-        .min(0.0)
-        .unit("N")
-        .check(|x| x > 0.0, "{name} > 0 N"),
-        delta_max: f64 = 27 => fixed(
-            v.delta_max,
-            "Deflection limit Δ̄ of the saturation (Eq 5) and of σ (Eq 35), 0 < delta_max < π/2 (both ends \
-             excluded); section 5: 10 deg",
-        )
-        .range(0.0, FRAC_PI_2)
-        .unit("rad")
-        .display("deg")
-        .check(|x| x > 0.0 && x < FRAC_PI_2, "0 < {name} < pi/2 rad (both ends excluded)"),
-        tau_a: f64 = 28 => fixed(
-            tau,
-            format!(
-                "Actuator time constant τa (Eq 6), > 0 (the backstepping law is designed for the lag; lv_plant's \
-                 ideal actuator τa = 0 has no w form); section 5.2 nominal: {tau}"
-            ),
-        )
-        .min(0.0)
-        .unit("s")
-        .check(|x| x > 0.0, "{name} > 0 s (the backstepping law needs an actuator lag)"),
-        g [G_ACC]: f64 = 29 => fixed(
-            v.g,
-            "Gravitational acceleration in Eqs 1-2 (standard gravity; it does not enter Eqs 3-4), ≥ 0",
-        )
-        .min(0.0)
-        .unit("m/s2")
-        .check(|x| x >= 0.0, "{name} >= 0 m/s2"),
-        theta0: f64 = 30 => fixed(0.0, "Θ(start time)").unit("rad").display("deg"),
-        q0: f64 = 31 => fixed(0.0, "Q(start time)").unit("rad/s").display("deg/s"),
-        delta0: f64 = 32 => fixed(
-            0.0,
-            "Δ(start time), the actuator state; the state delta_dev starts at Δ0 − v*(Θ0 − Θc, Q0)",
-        )
-        .unit("rad")
-        .display("deg"),
-        u0: f64 = 33 => fixed(0.0, "U(start time)").unit("m/s"),
-        w0: f64 = 34 => fixed(0.0, "W(start time)").unit("m/s"),
+        lc0: f64 = 20 => shared(lv_fmu_decl::plant),
+        lc_rate: f64 = 21 => shared(lv_fmu_decl::plant),
+        I0: f64 = 22 => shared(lv_fmu_decl::plant),
+        I_rate: f64 = 23 => shared(lv_fmu_decl::plant),
+        m0: f64 = 24 => shared(lv_fmu_decl::plant),
+        m_rate: f64 = 25 => shared(lv_fmu_decl::plant),
+        thrust: f64 = 26 => shared(lv_fmu_decl::plant),
+        delta_max: f64 = 27 => shared(lv_fmu_decl::plant, "of the saturation (Eq 5) and of σ (Eq 35)"),
+        tau_a: f64 = 28 => shared(lv_fmu_decl::plant, Actuator::LagRequired),
+        g [G_ACC]: f64 = 29 => shared(lv_fmu_decl::plant),
+        theta0: f64 = 30 => shared(lv_fmu_decl::plant),
+        q0: f64 = 31 => shared(lv_fmu_decl::plant),
+        delta0: f64 = 32 => shared(
+            lv_fmu_decl::plant,
+            "; the state delta_dev starts at Δ0 − v*(Θ0 − Θc, Q0)",
+        ),
+        u0: f64 = 33 => shared(lv_fmu_decl::plant),
+        w0: f64 = 34 => shared(lv_fmu_decl::plant),
         start_on_manifold: i32 = 57 => fixed(
             1.0,
             "1 (default): start on the slow manifold — delta_dev(t0) is the root of its derivative at Θ0, Q0 (the end \
@@ -280,42 +201,12 @@ lv_fmi2::variables! {
         )
         .range(0.0, 1.0)
         .check(|x| x == 0.0 || x == 1.0, "0 (exact delta0) or 1 (slow manifold)"),
-        G_min [G_MIN]: f64 = 50 => fixed(
-            bx.g.lo,
-            "Smallest control effectiveness G of the design box, s⁻², > 0, ≤ G_max (gains = 0: Eq 59 and the κ \
-             synthesis); default: the paper's 1.13",
-        )
-        .unit("1/s2")
-        .min(0.0)
-        .check(|x| x > 0.0, "{name} > 0 1/s2"),
-        G_max [G_MAX]: f64 = 51 => fixed(bx.g.hi, "Largest G of the design box, s⁻², ≥ G_min; default: the paper's 4.05")
-            .unit("1/s2")
-            .min(0.0)
-            .check(|x| x > 0.0, "{name} > 0 1/s2"),
-        tau_a_min: f64 = 52 => fixed(
-            bx.tau_a.lo,
-            "Smallest actuator time constant of the design box, s, > 0, ≤ tau_a_max; default: the paper's 2.25 s",
-        )
-        .unit("s")
-        .min(0.0)
-        .check(|x| x > 0.0, "{name} > 0 s"),
-        tau_a_max: f64 = 53 => fixed(
-            bx.tau_a.hi,
-            "Largest actuator time constant of the design box, s, ≥ tau_a_min; default: the paper's 2.75 s",
-        )
-        .unit("s")
-        .min(0.0)
-        .check(|x| x > 0.0, "{name} > 0 s"),
-        zeta_min: f64 = 54 => fixed(specs.zeta_min, "Specification of Eq 59: minimum damping ratio ζ̲ > 0; default 0.8")
-            .min(0.0)
-            .check(|x| x > 0.0, "{name} > 0"),
-        omega_min: f64 = 55 => fixed(
-            specs.omega_min,
-            "Specification of Eq 59: minimum natural frequency ω̲n > 0, rad/s; default 0.7",
-        )
-        .unit("rad/s")
-        .min(0.0)
-        .check(|x| x > 0.0, "{name} > 0 rad/s"),
+        G_min [G_MIN]: f64 = 50 => shared(lv_fmu_decl::backstepping, BoxDomain::Positive),
+        G_max [G_MAX]: f64 = 51 => shared(lv_fmu_decl::backstepping, BoxDomain::Positive),
+        tau_a_min: f64 = 52 => shared(lv_fmu_decl::backstepping, BoxDomain::Positive),
+        tau_a_max: f64 = 53 => shared(lv_fmu_decl::backstepping, BoxDomain::Positive),
+        zeta_min: f64 = 54 => shared(lv_fmu_decl::backstepping),
+        omega_min: f64 = 55 => shared(lv_fmu_decl::backstepping),
         gains: i32 = 56 => fixed(
             1.0,
             "1 = manual (default): kp, kd, kappa_i are kp_manual, kd_manual, kappa_manual_i, whose defaults are the \
@@ -324,23 +215,18 @@ lv_fmi2::variables! {
         )
         .range(0.0, 1.0)
         .check(|x| x == 0.0 || x == 1.0, "0 (designed) or 1 (manual)"),
-        kp_manual: f64 = 60 => fixed(cs.pd.kp, format!("kp taken as given when gains = 1, > 0; default: the paper's {}", cs.pd.kp))
-            .min(0.0)
-            .check(|x| x > 0.0, "{name} > 0"),
-        kd_manual: f64 = 61 => fixed(cs.pd.kd, format!("kd taken as given when gains = 1, > 0 s; default: the paper's {}", cs.pd.kd))
-            .min(0.0)
-            .unit("s")
-            .check(|x| x > 0.0, "{name} > 0 s"),
-        kappa_manual_1: f64 = 71 => fixed(cs.kappa.kappa[0], kappa_manual_doc(1)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_2: f64 = 72 => fixed(cs.kappa.kappa[1], kappa_manual_doc(2)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_3: f64 = 73 => fixed(cs.kappa.kappa[2], kappa_manual_doc(3)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_4: f64 = 74 => fixed(cs.kappa.kappa[3], kappa_manual_doc(4)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_5: f64 = 75 => fixed(cs.kappa.kappa[4], kappa_manual_doc(5)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_6: f64 = 76 => fixed(cs.kappa.kappa[5], kappa_manual_doc(6)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_7: f64 = 77 => fixed(cs.kappa.kappa[6], kappa_manual_doc(7)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_8: f64 = 78 => fixed(cs.kappa.kappa[7], kappa_manual_doc(8)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_9: f64 = 79 => fixed(cs.kappa.kappa[8], kappa_manual_doc(9)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_10: f64 = 80 => fixed(cs.kappa.kappa[9], kappa_manual_doc(10)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kp_manual: f64 = 60 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kd_manual: f64 = 61 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_1: f64 = 71 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_2: f64 = 72 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_3: f64 = 73 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_4: f64 = 74 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_5: f64 = 75 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_6: f64 = 76 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_7: f64 = 77 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_8: f64 = 78 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_9: f64 = 79 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
+        kappa_manual_10: f64 = 80 => shared(lv_fmu_decl::backstepping, Variability::Fixed),
     }
     calculated Calc {
         kp: f64 = 90 => calculated("kp of v* (Eq 34) in effect: kp_manual (gains = 1) or Eq 59 on the box (gains = 0)"),
@@ -816,6 +702,7 @@ lv_fmi2::export_fmi2!(PitchLoopFmu);
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lv_fmu_decl::backstepping::case_study;
 
     #[test]
     fn defaults_are_the_papers_gains_and_pass_their_rules() {

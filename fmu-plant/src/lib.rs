@@ -22,13 +22,13 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
+use lv_fmu_decl::plant::Actuator;
 use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
 use lv_reference::nonlin::sat;
 use lv_reference::params::VehicleData;
 use lv_reference::plant::{Plant, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
 use lv_reference::sim::HeldPlant;
-use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
 /// Default largest accepted |delta_c|, rad (the parameter `delta_c_max`). The deflection
@@ -64,13 +64,11 @@ static UNITS: [UnitDef; 12] = [
 ];
 
 lv_fmi2::variables! {
-    /// The plant's variables (start values from [`VehicleData::case_study`]).
-    fn variables() {
-        let v = VehicleData::case_study();
-        let tau = v.tau_nominal;
-    }
+    /// The plant's variables (declared once in [`lv_fmu_decl::plant`], shared with
+    /// `lv_pitch_loop`; start values from [`VehicleData::case_study`]).
+    fn variables() {}
     independent {
-        time: f64 = 0 => independent("Simulation time t, s (Eq 56 is evaluated at it: t = 0 is ignition)").unit("s"),
+        time: f64 = 0 => shared(lv_fmu_decl::plant),
     }
     inputs Inputs {
         delta_c: f64 = 1 => input(
@@ -83,25 +81,18 @@ lv_fmi2::variables! {
         .display("deg"),
     }
     outputs Outputs {
-        theta: f64 = 10 => output("Pitch angle Θ (Eq 4), measured from the local vertical")
-            .unit("rad")
-            .display("deg")
-            .nominal(1.0),
-        q: f64 = 11 => output("Pitch rate Q (Eq 3)").unit("rad/s").display("deg/s").nominal(0.1),
-        delta: f64 = 12 => output(
+        theta: f64 = 10 => shared(lv_fmu_decl::plant),
+        q: f64 = 11 => shared(lv_fmu_decl::plant),
+        delta: f64 = 12 => shared(
+            lv_fmu_decl::plant,
             "Engine deflection Δ: the actuator state of Eq 6, or Δc itself when tau_a = 0 \
              (then a direct feedthrough of delta_c)",
-        )
-        .unit("rad")
-        .display("deg"),
-        u: f64 = 13 => output("Axial velocity U (Eq 1)").unit("m/s").nominal(100.0),
-        w: f64 = 14 => output("Normal velocity W (Eq 2)").unit("m/s").nominal(10.0),
-        delta_sat: f64 = 15 => output("Applied deflection sat(Δ) = clamp(Δ, −delta_max, delta_max) (Eq 5)")
-            .unit("rad")
-            .display("deg"),
-        G: f64 = 16 => output("Control effectiveness G(t) = lc(t)·Tc/I(t) (Eq 7 with Eq 56): Q̇ = G·sin(sat Δ)")
-            .unit("1/s2"),
-        mass: f64 = 17 => output("Vehicle mass m(t) = m0 + m_rate·t (Eq 56)").unit("kg"),
+        ),
+        u: f64 = 13 => shared(lv_fmu_decl::plant),
+        w: f64 = 14 => shared(lv_fmu_decl::plant),
+        delta_sat: f64 = 15 => shared(lv_fmu_decl::plant),
+        G: f64 = 16 => shared(lv_fmu_decl::plant),
+        mass: f64 = 17 => shared(lv_fmu_decl::plant),
     }
     locals Locals {
         delta_state: f64 = 18 => local(
@@ -111,81 +102,29 @@ lv_fmi2::variables! {
         .unit("rad")
         .display("deg")
         .nominal(0.1),
-        der_u: f64 = 40 => derivative(vr::U, "dU/dt (Eq 1)").unit("m/s2"),
-        der_w: f64 = 41 => derivative(vr::W, "dW/dt (Eq 2)").unit("m/s2"),
-        der_q: f64 = 42 => derivative(vr::Q, "dQ/dt (Eq 3), rad/s2"),
-        der_theta: f64 = 43 => derivative(vr::THETA, "dΘ/dt = Q (Eq 4)").unit("rad/s"),
+        der_u: f64 = 40 => shared(lv_fmu_decl::plant, vr::U),
+        der_w: f64 = 41 => shared(lv_fmu_decl::plant, vr::W),
+        der_q: f64 = 42 => shared(lv_fmu_decl::plant, vr::Q),
+        der_theta: f64 = 43 => shared(lv_fmu_decl::plant, vr::THETA),
         der_delta_state: f64 = 44 => derivative(vr::DELTA_STATE, "dΔ/dt = (Δc − Δ)/τa (Eq 6); 0 when tau_a = 0")
             .unit("rad/s"),
     }
     parameters Params {
-        lc0: f64 = 20 => fixed(
-            v.lc0,
-            format!(
-                "lci: distance from the centre of mass to the engine hinge at t = 0 (Eq 56), > 0; section 5: {}",
-                v.lc0
-            ),
-        )
-        .unit("m")
-        .check(|x| x > 0.0, "{name} > 0 m"),
-        lc_rate: f64 = 21 => fixed(
-            v.lc_rate,
-            format!("l̇c (Eq 56), finite; lc(t) must stay > 0 over the run; section 5: {}", v.lc_rate),
-        )
-        .unit("m/s"),
-        I0: f64 = 22 => fixed(v.i0, format!("Ii: pitch moment of inertia at t = 0 (Eq 56), > 0; section 5: {}", v.i0))
-            .unit("kg.m2")
-            .check(|x| x > 0.0, "{name} > 0 kg.m2"),
-        I_rate: f64 = 23 => fixed(
-            v.i_rate,
-            format!("İ (Eq 56), finite; I(t) must stay > 0 over the run; section 5: {}", v.i_rate),
-        )
-        .unit("kg.m2/s"),
-        m0: f64 = 24 => fixed(v.m0, format!("mi: mass at t = 0 (Eq 56), > 0; section 5: {}", v.m0))
-            .unit("kg")
-            .check(|x| x > 0.0, "{name} > 0 kg"),
-        m_rate: f64 = 25 => fixed(
-            v.m_rate,
-            format!("ṁ (Eq 56), finite; m(t) must stay > 0 over the run; section 5: {}", v.m_rate),
-        )
-        .unit("kg/s"),
-        thrust: f64 = 26 => fixed(
-            v.thrust_nominal,
-            format!("Thrust Tc (constant during the flight), > 0; section 5 nominal: {}", v.thrust_nominal),
-        )
-        .min(0.0)
-        .unit("N")
-        .check(|x| x > 0.0, "{name} > 0 N"),
-        delta_max: f64 = 27 => fixed(
-            v.delta_max,
-            "Deflection limit Δ̄ of the saturation (Eq 5), 0 < delta_max < π/2 (both ends excluded); \
-             section 5: 10 deg",
-        )
-        .range(0.0, FRAC_PI_2)
-        .unit("rad")
-        .display("deg")
-        .check(|x| x > 0.0 && x < FRAC_PI_2, "0 < {name} < pi/2 rad (both ends excluded)"),
-        tau_a: f64 = 28 => fixed(
-            tau,
-            format!("Actuator time constant τa (Eq 6), ≥ 0; 0 = ideal actuator (Δ = Δc); section 5.2 nominal: {tau}"),
-        )
-        .min(0.0)
-        .unit("s")
-        .check(|x| x >= 0.0, "{name} >= 0 s (0 = ideal actuator)"),
-        g [G_ACC]: f64 = 29 => fixed(
-            v.g,
-            "Gravitational acceleration in Eqs 1-2 (standard gravity; it does not enter Eqs 3-4), ≥ 0",
-        )
-        .min(0.0)
-        .unit("m/s2")
-        .check(|x| x >= 0.0, "{name} >= 0 m/s2"),
-        theta0: f64 = 30 => fixed(0.0, "Θ(start time)").unit("rad").display("deg"),
-        q0: f64 = 31 => fixed(0.0, "Q(start time)").unit("rad/s").display("deg/s"),
-        delta0: f64 = 32 => fixed(0.0, "Δ(start time), the actuator state (ignored when tau_a = 0: Δ = Δc)")
-            .unit("rad")
-            .display("deg"),
-        u0: f64 = 33 => fixed(0.0, "U(start time)").unit("m/s"),
-        w0: f64 = 34 => fixed(0.0, "W(start time)").unit("m/s"),
+        lc0: f64 = 20 => shared(lv_fmu_decl::plant),
+        lc_rate: f64 = 21 => shared(lv_fmu_decl::plant),
+        I0: f64 = 22 => shared(lv_fmu_decl::plant),
+        I_rate: f64 = 23 => shared(lv_fmu_decl::plant),
+        m0: f64 = 24 => shared(lv_fmu_decl::plant),
+        m_rate: f64 = 25 => shared(lv_fmu_decl::plant),
+        thrust: f64 = 26 => shared(lv_fmu_decl::plant),
+        delta_max: f64 = 27 => shared(lv_fmu_decl::plant, "of the saturation (Eq 5)"),
+        tau_a: f64 = 28 => shared(lv_fmu_decl::plant, Actuator::IdealAllowed),
+        g [G_ACC]: f64 = 29 => shared(lv_fmu_decl::plant),
+        theta0: f64 = 30 => shared(lv_fmu_decl::plant),
+        q0: f64 = 31 => shared(lv_fmu_decl::plant),
+        delta0: f64 = 32 => shared(lv_fmu_decl::plant, " (ignored when tau_a = 0: Δ = Δc)"),
+        u0: f64 = 33 => shared(lv_fmu_decl::plant),
+        w0: f64 = 34 => shared(lv_fmu_decl::plant),
         delta_c_max: f64 = 35 => fixed(
             DELTA_C_LIMIT,
             "Largest accepted |delta_c|, rad, > 0 (fmi2SetReal refuses a larger command). Default 1e6: under a \
@@ -642,7 +581,7 @@ mod tests {
         let refuse = |vr, x| m.check_set(vr, x, &v).map_err(|e| e.to_string()).err();
         assert_eq!(refuse(vr::LC0, 1.0), None);
         assert_eq!(refuse(vr::LC0, 0.0).as_deref(), Some("parameter `lc0` = 0 is not allowed: expected lc0 > 0 m"));
-        let e = refuse(vr::DELTA_MAX, FRAC_PI_2).unwrap_or_default();
+        let e = refuse(vr::DELTA_MAX, std::f64::consts::FRAC_PI_2).unwrap_or_default();
         assert!(e.ends_with("expected 0 < delta_max < pi/2 rad (both ends excluded)"), "{e}");
         let e = refuse(vr::TAU_A, -1.0).unwrap_or_default();
         assert_eq!(e, "parameter `tau_a` = -1 is not allowed: expected tau_a >= 0 s (0 = ideal actuator)");

@@ -38,6 +38,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
+use lv_fmu_decl::backstepping::BoxDomain;
 use lv_model_description::{units, LogCategory, ModelInfo, Variability, STANDARD_LOG_CATEGORIES};
 use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::Gains;
@@ -47,7 +48,7 @@ use lv_reference::design::sampled::{check_domain, design_sampled_for, design_sch
 use lv_reference::design::{synthesize, Variant};
 use lv_reference::nonlin::{sigma, sigma_prime};
 use lv_reference::params::Interval;
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::PI;
 use std::sync::OnceLock;
 
 /// The communication step of the provisional sampled set (before the first `fmi2DoStep`) and of
@@ -84,7 +85,8 @@ pub struct Defaults {
 pub fn defaults() -> &'static Defaults {
     static D: OnceLock<Defaults> = OnceLock::new();
     D.get_or_init(|| {
-        let gains = Gains::case_study(Variant::Paper);
+        // The table's (lv_fmu_decl), not designed a second time.
+        let gains = lv_fmu_decl::backstepping::case_study().clone();
         let i = gains.kappa.inputs;
         let specs = PdSpecs::case_study();
         let designed = Design::new(&specs, i.g, i.tau_a, i.delta_max, PI).unwrap_or_else(|_| Design::nan());
@@ -135,13 +137,10 @@ fn kappa_doc(i: usize) -> String {
     )
 }
 
-fn kappa_manual_doc(i: usize) -> String {
-    let k = defaults().gains.kappa.kappa[i - 1];
-    format!("κ{i} taken as given when gains = 1 (manual), ≥ 0; default: the case study's κ{i} = {k:.6e}")
-}
-
 lv_fmi2::variables! {
-    /// The backstepping autopilot's variables (every start value computed).
+    /// The backstepping autopilot's variables (every start value computed; the command, the box
+    /// and the manual gains declared once in [`lv_fmu_decl::backstepping`], shared with
+    /// `lv_pitch_loop`).
     fn variables() {
         let d = defaults();
         let s = &d.designed.sampled;
@@ -154,7 +153,7 @@ lv_fmi2::variables! {
         theta: f64 = 1 => input(0.0, "Measured pitch angle Θ").unit("rad").display("deg"),
         q: f64 = 2 => input(0.0, "Measured pitch rate Q").unit("rad/s").display("deg/s"),
         delta: f64 = 3 => input(0.0, "Measured engine deflection Δ (the actuator's output)").unit("rad").display("deg"),
-        theta_c: f64 = 4 => input(0.0, "Commanded pitch angle Θc (Θ̃ = Θ − Θc)").unit("rad").display("deg"),
+        theta_c: f64 = 4 => shared(lv_fmu_decl::backstepping),
     }
     outputs Outputs {
         delta_c: f64 = 10 => output(
@@ -166,15 +165,10 @@ lv_fmi2::variables! {
         y: f64 = 11 => output("y = (1 + Θ̃² + Q²)²·(Δ + arcsin σ(kp Θ̃ + kd Q)) (Eq 55; = (Δ − v*)/β* of Eqs 34, 47)"),
     }
     parameters Params {
-        delta_max: f64 = 22 => fixed(
-            d.delta_max,
-            "Deflection limit Δ̄ entering σ (Eq 35) and the κ synthesis, 0 < delta_max < π/2 (both ends excluded); \
-             must be the plant's delta_max; section 5: 10 deg",
-        )
-        .range(0.0, FRAC_PI_2)
-        .unit("rad")
-        .display("deg")
-        .check(|x| x > 0.0 && x < FRAC_PI_2, "0 < {name} < pi/2 rad (both ends excluded)"),
+        delta_max: f64 = 22 => shared(
+            lv_fmu_decl::plant,
+            "entering σ (Eq 35) and the κ synthesis (must be the plant's delta_max)",
+        ),
         gain_set: i32 = 23 => tunable(
             0.0,
             "Which κ the law uses: 0 = sampled set (κ(y) = kappa_sampled_1·y, designed for the communication step \
@@ -185,38 +179,12 @@ lv_fmi2::variables! {
         )
         .range(0.0, 2.0)
         .check(|x| x == 0.0 || x == 1.0 || x == 2.0, "0 (sampled set), 1 (paper kappa) or 2 (scheduled sampled set)"),
-        G_min [G_MIN]: f64 = 50 => fixed(
-            d.g.lo,
-            "Smallest control effectiveness G = lc·Tc/I of the box, s⁻², in [0.1, 20], ≤ G_max; Eq 59 designs kp, kd \
-             for it; default: the paper's 1.13",
-        )
-        .unit("1/s2")
-        .min(0.0),
-        G_max [G_MAX]: f64 = 51 => fixed(d.g.hi, "Largest G of the box, s⁻², in [0.1, 20], ≥ G_min; default: the paper's 4.05")
-            .unit("1/s2")
-            .min(0.0),
-        tau_a_min: f64 = 52 => fixed(
-            d.tau_a.lo,
-            "Smallest actuator time constant τa of the box, s, in [0.02, 5], ≤ tau_a_max; default: the paper's 2.25 s",
-        )
-        .unit("s")
-        .min(0.0),
-        tau_a_max: f64 = 53 => fixed(
-            d.tau_a.hi,
-            "Largest actuator time constant τa of the box, s, in [0.02, 5], ≥ tau_a_min; default: the paper's 2.75 s",
-        )
-        .unit("s")
-        .min(0.0),
-        zeta_min: f64 = 54 => fixed(d.specs.zeta_min, "Specification of Eq 59: minimum damping ratio ζ̲ > 0; default 0.8")
-            .min(0.0)
-            .check(|x| x > 0.0, "{name} > 0"),
-        omega_min: f64 = 55 => fixed(
-            d.specs.omega_min,
-            "Specification of Eq 59: minimum natural frequency ω̲n > 0, rad/s; default 0.7",
-        )
-        .unit("rad/s")
-        .min(0.0)
-        .check(|x| x > 0.0, "{name} > 0 rad/s"),
+        G_min [G_MIN]: f64 = 50 => shared(lv_fmu_decl::backstepping, BoxDomain::Sampled),
+        G_max [G_MAX]: f64 = 51 => shared(lv_fmu_decl::backstepping, BoxDomain::Sampled),
+        tau_a_min: f64 = 52 => shared(lv_fmu_decl::backstepping, BoxDomain::Sampled),
+        tau_a_max: f64 = 53 => shared(lv_fmu_decl::backstepping, BoxDomain::Sampled),
+        zeta_min: f64 = 54 => shared(lv_fmu_decl::backstepping),
+        omega_min: f64 = 55 => shared(lv_fmu_decl::backstepping),
         theta_err_max: f64 = 57 => fixed(
             PI,
             "Largest attitude error |Θ − Θc| the sampled set must be safe from, rad, in (0, π]: B̄ = (1 + \
@@ -234,13 +202,8 @@ lv_fmi2::variables! {
         )
         .range(0.0, 1.0)
         .check(|x| x == 0.0 || x == 1.0, "0 (designed) or 1 (manual)"),
-        kp_manual: f64 = 60 => tunable(cs.pd.kp, format!("kp taken as given when gains = 1, > 0; default: the paper's {}", cs.pd.kp))
-            .min(0.0)
-            .check(|x| x > 0.0, "{name} > 0"),
-        kd_manual: f64 = 61 => tunable(cs.pd.kd, format!("kd taken as given when gains = 1, > 0 s; default: the paper's {}", cs.pd.kd))
-            .min(0.0)
-            .unit("s")
-            .check(|x| x > 0.0, "{name} > 0 s"),
+        kp_manual: f64 = 60 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kd_manual: f64 = 61 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
         kappa_sampled_manual_1: f64 = 62 => tunable(
             cs.sampled.kappa[0],
             format!(
@@ -251,16 +214,16 @@ lv_fmi2::variables! {
         )
         .min(0.0)
         .check(|x| x > 0.0, "{name} > 0"),
-        kappa_manual_1: f64 = 71 => tunable(cs.kappa.kappa[0], kappa_manual_doc(1)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_2: f64 = 72 => tunable(cs.kappa.kappa[1], kappa_manual_doc(2)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_3: f64 = 73 => tunable(cs.kappa.kappa[2], kappa_manual_doc(3)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_4: f64 = 74 => tunable(cs.kappa.kappa[3], kappa_manual_doc(4)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_5: f64 = 75 => tunable(cs.kappa.kappa[4], kappa_manual_doc(5)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_6: f64 = 76 => tunable(cs.kappa.kappa[5], kappa_manual_doc(6)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_7: f64 = 77 => tunable(cs.kappa.kappa[6], kappa_manual_doc(7)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_8: f64 = 78 => tunable(cs.kappa.kappa[7], kappa_manual_doc(8)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_9: f64 = 79 => tunable(cs.kappa.kappa[8], kappa_manual_doc(9)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
-        kappa_manual_10: f64 = 80 => tunable(cs.kappa.kappa[9], kappa_manual_doc(10)).min(0.0).check(|x| x >= 0.0, "{name} >= 0"),
+        kappa_manual_1: f64 = 71 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_2: f64 = 72 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_3: f64 = 73 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_4: f64 = 74 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_5: f64 = 75 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_6: f64 = 76 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_7: f64 = 77 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_8: f64 = 78 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_9: f64 = 79 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
+        kappa_manual_10: f64 = 80 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
     }
     calculated Calc {
         kp: f64 = 20 => calculated(format!(
