@@ -10,6 +10,7 @@ use lv_fmi2::variables::outputs::{output, Output};
 use lv_fmi2::variables::parameters::{fixed, Parameter};
 use lv_fmi2::variables::Shared;
 use lv_reference::params::VehicleData;
+use lv_reference::plant::{Plant, PlantState};
 use std::f64::consts::FRAC_PI_2;
 
 /// What an FMU allows for the actuator time constant `tau_a`.
@@ -257,4 +258,29 @@ pub fn u0(name: &'static str, vr: u32) -> Shared<Parameter> {
 
 pub fn w0(name: &'static str, vr: u32) -> Shared<Parameter> {
     Shared::new(fixed(name, vr, 0.0, "W(start time)").unit("m/s"))
+}
+
+/// The values of the plant parameters of this module (by name: the functions' names) that make
+/// an FMU the given reference plant and initial state (for constant-G plants, the lc0, lc_rate,
+/// I0, I_rate, m_rate that `Plant::constant_g` set): what a master sets to co-simulate a
+/// scenario run with `lv_plant` or `lv_pitch_loop`.
+pub fn parameters_for(p: &Plant, x0: &PlantState) -> Vec<(&'static str, f64)> {
+    let v = &p.vehicle;
+    vec![
+        ("lc0", v.lc0),
+        ("lc_rate", v.lc_rate),
+        ("I0", v.i0),
+        ("I_rate", v.i_rate),
+        ("m0", v.m0),
+        ("m_rate", v.m_rate),
+        ("thrust", p.thrust),
+        ("delta_max", v.delta_max),
+        ("tau_a", p.tau_a),
+        ("g", v.g),
+        ("theta0", x0.theta),
+        ("q0", x0.q),
+        ("delta0", x0.delta),
+        ("u0", x0.u),
+        ("w0", x0.w),
+    ]
 }

@@ -328,30 +328,14 @@ pub fn documentation_html() -> String {
 }
 
 /// The values of this FMU's parameters that make it the given reference plant and initial
-/// state (as `lv_plant::parameters_for`: for constant-G plants the lc0, lc_rate, I0, I_rate,
-/// m_rate of `Plant::constant_g`); the gains stay the defaults (the paper's).
+/// state (those of `lv_plant::parameters_for`, [`lv_fmu_decl::plant::parameters_for`]: for
+/// constant-G plants the lc0, lc_rate, I0, I_rate, m_rate of `Plant::constant_g`); the gains
+/// stay the defaults (the paper's).
 pub fn parameters_for(
     p: &lv_reference::plant::Plant,
     x0: &lv_reference::plant::PlantState,
 ) -> Vec<(&'static str, f64)> {
-    let v = &p.vehicle;
-    vec![
-        (names::LC0, v.lc0),
-        (names::LC_RATE, v.lc_rate),
-        (names::I0, v.i0),
-        (names::I_RATE, v.i_rate),
-        (names::M0, v.m0),
-        (names::M_RATE, v.m_rate),
-        (names::THRUST, p.thrust),
-        (names::DELTA_MAX, v.delta_max),
-        (names::TAU_A, p.tau_a),
-        (names::G_ACC, v.g),
-        (names::THETA0, x0.theta),
-        (names::Q0, x0.q),
-        (names::DELTA0, x0.delta),
-        (names::U0, x0.u),
-        (names::W0, x0.w),
-    ]
+    lv_fmu_decl::plant::parameters_for(p, x0)
 }
 
 /// The plant parameters as the reference crate's [`Plant`].

@@ -7,7 +7,8 @@
 //! have in common is listed as a different variable. A copied declaration that drifts, a new
 //! common variable declared twice, or a listed difference that is gone fails here.
 
-use lv_model_description::{ModelInfo, VarDef};
+use lv_model_description::{Causality, ModelInfo, VarDef};
+use lv_reference::plant::{Plant, PlantState};
 use std::collections::BTreeSet;
 
 /// A field that may differ between the two FMUs' entries of a shared variable.
@@ -99,6 +100,32 @@ fn the_plant_variables_are_lv_plants() {
     // The plant's input Δc (vr 1) is the loop's output Δc = −κ(y) (vr 18).
     let n = compare(lv_pitch_loop::model_info(), lv_plant::model_info(), shared, &["delta_c"]);
     assert_eq!(n, 28);
+}
+
+/// The names `parameters_for` sets (one list for both FMUs) are shared parameters of both
+/// tables, and every plant parameter of lv_plant but `delta_c_max`.
+#[test]
+fn parameters_for_sets_the_shared_plant_parameters() {
+    let p = Plant::constant_g(2.0, 0.5);
+    let set: Vec<&str> =
+        lv_fmu_decl::plant::parameters_for(&p, &PlantState::default()).iter().map(|(n, _)| *n).collect();
+    for info in [lv_pitch_loop::model_info(), lv_plant::model_info()] {
+        for n in &set {
+            let v = info.var_by_name(n).unwrap_or_else(|| panic!("`{n}` missing in {}", info.model_identifier));
+            assert_eq!(v.causality, Causality::Parameter, "{n}");
+        }
+    }
+    let plant_params: Vec<&str> = lv_plant::model_info()
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter && v.name != "delta_c_max")
+        .map(|v| v.name)
+        .collect();
+    assert_eq!(set, plant_params);
+    assert_eq!(
+        lv_plant::parameters_for(&p, &PlantState::default()),
+        lv_pitch_loop::parameters_for(&p, &PlantState::default())
+    );
 }
 
 #[test]
