@@ -185,10 +185,7 @@ lv_fmi2::variables! {
         g [G_ACC]: f64 = 29 => shared(lv_fmu_decl::plant),
         theta0: f64 = 30 => shared(lv_fmu_decl::plant),
         q0: f64 = 31 => shared(lv_fmu_decl::plant),
-        delta0: f64 = 32 => shared(
-            lv_fmu_decl::plant,
-            "; the state delta_dev starts at Δ0 − v*(Θ0 − Θc, Q0)",
-        ),
+        delta0: f64 = 32 => shared(lv_fmu_decl::plant, "; the state delta_dev starts at Δ0 − v*(Θ0 − Θc, Q0)"),
         u0: f64 = 33 => shared(lv_fmu_decl::plant),
         w0: f64 = 34 => shared(lv_fmu_decl::plant),
         start_on_manifold: i32 = 57 => fixed(
