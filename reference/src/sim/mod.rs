@@ -12,6 +12,7 @@ use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
 mod convergence;
 mod pitch_loop_w;
 mod trajectory;
+pub(crate) mod wcore;
 mod wform;
 
 pub use convergence::{summarize, Convergence, RunSummary};
@@ -19,6 +20,7 @@ pub use pitch_loop_w::{
     simulate_w, ThetaCommand, WClosedLoop, WPartials, WPoint, IWD, K_THETA_C, K_THETA_C_DOT, N_KNOWN,
 };
 pub use trajectory::{Column, Record, Row, Trajectory, COLUMNS, N_COLUMNS};
+pub use wcore::{v_star_r, WPitch};
 pub use wform::{simulate_pitch_w, WPitchLoop};
 
 /// Plant + autopilot + command as one ODE: state `[U, W, Q, Θ, Δ, autopilot states…]`.

@@ -25,13 +25,13 @@
 
 use nalgebra::DMatrix;
 
+use super::wcore::WPitch;
 use super::{record_on_grid, Record, Row, Trajectory};
 use crate::autopilot::BacksteppingLaw;
 use crate::guidance::Command;
 use crate::integrate::{Integrator, OdeSystem};
-use crate::nonlin::{sat, sigma, sigma_prime};
+use crate::nonlin::sat;
 use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
-use std::f64::consts::PI;
 
 /// Index of w = Δ − v*(z) in the state (where the plant has Δ).
 pub const IWD: usize = IDELTA;
@@ -104,24 +104,11 @@ pub struct WClosedLoop<'a> {
     pub command: ThetaCommand,
 }
 
-/// v*(r), dv*/dr, d²v*/dr² for σ of Eq 35 with limit Δ̄.
-fn v_star_r(r: f64, delta_max: f64) -> (f64, f64, f64) {
-    let s = sigma(r, delta_max);
-    let sp = sigma_prime(r, delta_max);
-    let c = PI / (2.0 * delta_max.sin());
-    let x = c * r;
-    let spp = -2.0 * c * x / ((1.0 + x * x) * (1.0 + x * x));
-    let one = 1.0 - s * s;
-    let root = one.sqrt();
-    (-s.asin(), -sp / root, -(spp / root + sp * sp * s / (one * root)))
-}
-
 impl WClosedLoop<'_> {
     /// v*(z) at (t, Θ, Q).
     pub fn v_star(&self, t: f64, theta: f64, q: f64) -> f64 {
         let (tc, _) = self.command.at(t);
-        let l = self.law;
-        v_star_r(l.kp * (theta - tc) + l.kd * q, l.delta_max).0
+        self.law.v_star(theta - tc, q)
     }
 
     /// The w-form state of a Δ-form state `[U, W, Q, Θ, Δ]` at t (the consistent start
@@ -192,27 +179,23 @@ impl WClosedLoop<'_> {
         let (theta_c, theta_c_dot) = self.command.at(t);
         let (u, wv, q, theta, w) = (x[IU], x[IW], x[IQ], x[ITHETA], x[IWD]);
         let e = theta - theta_c;
-        let (vs, dv, _) = v_star_r(l.kp * e + l.kd * q, l.delta_max);
-        let delta = w + vs;
-        let n2 = 1.0 + e * e + q * q;
-        let y = n2 * n2 * w;
-        let delta_c = -l.kappa_of(y);
-        let ds = sat(delta, v.delta_max);
+        let z = WPitch::at(l, e, q, w);
+        let delta_c = z.delta_c(l);
+        let ds = sat(z.delta, v.delta_max);
         let (sd, cd) = ds.sin_cos();
         let (st, ct) = theta.sin_cos();
         let mass = v.mass(t);
         let a = p.thrust / mass;
         let g = p.g_of_t(t);
         let qdot = g * sd;
-        let ddelta = (delta_c - delta) / p.tau_a;
         let dx = [
             -v.g * ct + a * cd - q * wv,
             -v.g * st + a * sd + q * u,
             qdot,
             q,
-            ddelta - dv * (l.kp * (q - theta_c_dot) + l.kd * qdot),
+            z.w_dot(l, delta_c, p.tau_a, q - theta_c_dot, qdot),
         ];
-        WPoint { theta_c, theta_c_dot, v_star: vs, delta, delta_sat: ds, y, delta_c, g, mass, dx }
+        WPoint { theta_c, theta_c_dot, v_star: z.v_star, delta: z.delta, delta_sat: ds, y: z.y, delta_c, g, mass, dx }
     }
 
     /// The exact partial derivatives at (t, x) w.r.t. the states and Θc, Θc' ([`WPartials`]).
@@ -223,12 +206,9 @@ impl WClosedLoop<'_> {
         let (theta_c, theta_c_dot) = self.command.at(t);
         let (u, wv, q, theta, w) = (x[IU], x[IW], x[IQ], x[ITHETA], x[IWD]);
         let e = theta - theta_c;
-        let (vs, dv, d2v) = v_star_r(l.kp * e + l.kd * q, l.delta_max);
-        let delta = w + vs;
-        let n2 = 1.0 + e * e + q * q;
-        let b = n2 * n2;
-        let y = b * w;
-        let kprime = l.kappa_prime(y);
+        let z = WPitch::at(l, e, q, w);
+        let (delta, dv, n2, b) = (z.delta, z.dv, z.n2, z.b);
+        let kprime = l.kappa_prime(z.y);
         let slope = if delta.abs() < v.delta_max { 1.0 } else { 0.0 };
         let ds = sat(delta, v.delta_max);
         let (sd, cd) = ds.sin_cos();
@@ -258,7 +238,7 @@ impl WClosedLoop<'_> {
             y: [0.0; N_KNOWN],
             delta_c: [0.0; N_KNOWN],
         };
-        let pterm = l.kp * (q - theta_c_dot) + l.kd * qdot;
+        let r_dot = WPitch::r_dot(l, q - theta_c_dot, qdot);
         for k in 0..N_KNOWN {
             let dd = d_w[k] + dv * r_[k];
             let dsat = slope * dd;
@@ -273,8 +253,7 @@ impl WClosedLoop<'_> {
             out.dx[IW][k] = -v.g * ct * d_theta[k] + a * cd * dsat + u * d_q[k] + q * unit(IU)[k];
             out.dx[IQ][k] = dqdot;
             out.dx[ITHETA][k] = d_q[k];
-            let dpterm = l.kp * (d_q[k] - d_tcd[k]) + l.kd * dqdot;
-            out.dx[IWD][k] = (ddc - dd) / tau - d2v * r_[k] * pterm - dv * dpterm;
+            out.dx[IWD][k] = z.w_dot_partial(l, tau, ddc, dd, d_q[k] - d_tcd[k], dqdot, Some((r_[k], r_dot)));
         }
         out
     }
@@ -342,6 +321,7 @@ mod tests {
     use crate::integrate::{Radau5, Tolerances};
     use crate::scenario::Figure;
     use crate::sim::{simulate, ClosedLoop, Column};
+    use std::f64::consts::PI;
 
     fn law() -> BacksteppingLaw {
         Gains::case_study(Variant::Paper).backstepping_law()

@@ -7,14 +7,15 @@
 //!
 //! Equations: Δ = w + v*(Θ̃, Q), Θ̃' = Q, Q' = G sin(sat Δ), Δ' = (−κ(y) − Δ)/τa with
 //! y = (1 + Θ̃² + Q²)² w, and w' = Δ' − ∂v*/∂Θ̃·Θ̃' − ∂v*/∂Q·Q'. A consistent start is
-//! w0 = Δ0 − v*(z0).
+//! w0 = Δ0 − v*(z0). The right-hand side, the Jacobian and the recorded row are those of
+//! `sim::wcore` ([`super::WPitch`]; shared with [`crate::gain_study::WTrackingLoop`], Θ̇c = 0 here).
 
 use nalgebra::DMatrix;
 
-use super::{record_on_grid, Record, Row, Trajectory};
+use super::wcore::WPitch3;
+use super::Trajectory;
 use crate::autopilot::BacksteppingLaw;
 use crate::integrate::{Integrator, OdeSystem};
-use crate::nonlin::{sat, sigma, sigma_prime};
 use crate::plant::{Plant, PlantState};
 
 /// [`super::PitchLoop`] + backstepping in the w coordinates.
@@ -24,20 +25,17 @@ pub struct WPitchLoop<'a> {
 }
 
 impl WPitchLoop<'_> {
-    /// v*(Θ̃, Q) and dv*/dr, r = kp Θ̃ + kd Q.
-    fn v_star(&self, th: f64, q: f64) -> (f64, f64) {
-        let l = self.law;
-        let r = l.kp * th + l.kd * q;
-        let s = sigma(r, l.delta_max);
-        (-s.asin(), -sigma_prime(r, l.delta_max) / (1.0 - s * s).sqrt())
+    #[inline]
+    fn core(&self) -> WPitch3<'_> {
+        WPitch3 { plant: &self.plant, law: self.law }
     }
     /// The w state of a Δ-form state `[Θ̃, Q, Δ]`.
     pub fn to_w(&self, x: &[f64; 3]) -> [f64; 3] {
-        [x[0], x[1], x[2] - self.v_star(x[0], x[1]).0]
+        self.core().to_w(x)
     }
     /// The Δ-form state `[Θ̃, Q, Δ]` of a w state.
     pub fn to_delta(&self, x: &[f64; 3]) -> [f64; 3] {
-        [x[0], x[1], x[2] + self.v_star(x[0], x[1]).0]
+        self.core().to_delta(x)
     }
 }
 
@@ -46,46 +44,11 @@ impl OdeSystem for WPitchLoop<'_> {
         3
     }
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        let (th, q, w) = (x[0], x[1], x[2]);
-        let (v, dv) = self.v_star(th, q);
-        let delta = w + v;
-        let n2 = 1.0 + th * th + q * q;
-        let y = n2 * n2 * w;
-        let dc = -self.law.kappa_of(y);
-        let tau = self.plant.tau_a;
-        let qdot = self.plant.g_of_t(t) * sat(delta, self.plant.vehicle.delta_max).sin();
-        let ddelta = (dc - delta) / tau;
-        dx[0] = q;
-        dx[1] = qdot;
-        dx[2] = ddelta - dv * (self.law.kp * q + self.law.kd * qdot);
+        self.core().rhs(t, x, 0.0, dx);
     }
+    /// The approximate Jacobian of `sim::wcore` (the curvature of v* left out).
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut DMatrix<f64>) -> bool {
-        // The dominant terms exactly (the fast κ'(y)·β⁻¹/τa direction and the plant); the
-        // curvature terms of v* (d²v*/dr²) are left out — Radau IIA's Newton iteration only needs
-        // an approximate Jacobian, and its error control sees the exact right-hand side.
-        let (th, q, w) = (x[0], x[1], x[2]);
-        let (v, dv) = self.v_star(th, q);
-        let delta = w + v;
-        let n2 = 1.0 + th * th + q * q;
-        let b = n2 * n2;
-        let y = b * w;
-        let kp_ = self.law.kappa_prime(y);
-        let tau = self.plant.tau_a;
-        let g = self.plant.g_of_t(t);
-        let slope = if delta.abs() < self.plant.vehicle.delta_max { g * delta.cos() } else { 0.0 };
-        let (kp, kd) = (self.law.kp, self.law.kd);
-        // ∂Δ/∂(Θ̃, Q, w) = (dv·kp, dv·kd, 1); ∂y/∂(Θ̃, Q, w) = (4 n2 Θ̃ w, 4 n2 Q w, b).
-        let dd = [dv * kp, dv * kd, 1.0];
-        let dy = [4.0 * n2 * th * w, 4.0 * n2 * q * w, b];
-        jac.fill(0.0);
-        jac[(0, 1)] = 1.0;
-        for j in 0..3 {
-            let dqdot = slope * dd[j];
-            jac[(1, j)] = dqdot;
-            let dddelta = (-kp_ * dy[j] - dd[j]) / tau;
-            let dq = if j == 1 { 1.0 } else { 0.0 };
-            jac[(2, j)] = dddelta - dv * (kp * dq + kd * dqdot);
-        }
+        self.core().jacobian(t, x, jac);
         true
     }
 }
@@ -104,26 +67,8 @@ pub fn simulate_pitch_w(
     integrator: &mut dyn Integrator,
 ) -> Trajectory {
     let lp = WPitchLoop { plant, law };
-    let x = lp.to_w(&[x0.theta - theta_c, x0.q, x0.delta]);
-    let row = |t: f64, x: &[f64; 3]| -> Row {
-        let d = lp.to_delta(x);
-        let n2 = 1.0 + x[0] * x[0] + x[1] * x[1];
-        Record {
-            time: t,
-            theta: d[0] + theta_c,
-            q: d[1],
-            delta: d[2],
-            delta_sat: sat(d[2], plant.vehicle.delta_max),
-            delta_c: -law.kappa_of(n2 * n2 * x[2]),
-            theta_c,
-            u: 0.0,
-            w: 0.0,
-            g: plant.g_of_t(t),
-            mass: plant.vehicle.mass(t),
-        }
-        .row()
-    };
-    record_on_grid(&lp, x, t_end, dt_out, integrator, row)
+    let x0 = [x0.theta - theta_c, x0.q, x0.delta];
+    lp.core().simulate(&lp, &x0, |_| theta_c, t_end, dt_out, integrator)
 }
 
 #[cfg(test)]
