@@ -66,39 +66,15 @@ pub fn simulate_tracking_w(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::case_study::{execute, EngineOptions, Gains};
-    use crate::design::backstepping::Variant;
-    use crate::integrate::Radau5;
     use crate::scenario::Figure;
-    use crate::sim::{summarize, Column};
+    use crate::sim::wcore::tests::assert_w_runs_match_the_case_study;
 
     /// On samples of I4 (pitch program, Eq 56) with the paper's κ, the w-form run and the case
     /// study's Δ-form run of the full plant give the same Θ, Δ and the same verdict.
     #[test]
     fn tracking_w_form_matches_the_case_study_runs() {
-        let gains = Gains::case_study(Variant::Paper);
-        let law = gains.backstepping_law();
-        let opts = EngineOptions::default();
-        for run in Figure::Fig7.runs(3, 2) {
-            let (td, sd) = execute(&run, &gains, &opts);
-            assert!(sd.completed, "{}", run.id);
-            let tw = simulate_tracking_w(
-                run.plant,
-                &law,
-                run.command,
-                &run.x0,
-                run.t_end,
-                opts.dt_out,
-                &mut Radau5::new(opts.tol),
-            );
-            let sw = summarize(&tw, &run.command, run.t_end, &run.convergence);
-            assert_eq!(td.rows.len(), tw.rows.len());
-            assert_eq!(sd.converged, sw.converged, "{}", run.id);
-            for (a, b) in td.rows.iter().zip(&tw.rows) {
-                assert!((a[Column::Theta] - b[Column::Theta]).abs() < 1e-6, "{}: {a:?} vs {b:?}", run.id);
-                assert!((a[Column::Delta] - b[Column::Delta]).abs() < 1e-6, "{}: {a:?} vs {b:?}", run.id);
-                assert_eq!(a[Column::ThetaC], b[Column::ThetaC]);
-            }
-        }
+        assert_w_runs_match_the_case_study(&Figure::Fig7.runs(3, 2), |run, law, dt_out, integrator| {
+            simulate_tracking_w(run.plant, law, run.command, &run.x0, run.t_end, dt_out, integrator)
+        });
     }
 }

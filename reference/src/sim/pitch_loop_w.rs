@@ -96,6 +96,26 @@ pub struct WPartials {
     pub delta_c: [f64; N_KNOWN],
 }
 
+/// The quantities shared by [`WClosedLoop::eval`] and [`WClosedLoop::partials`] at one (t, x).
+struct At {
+    theta_c: f64,
+    theta_c_dot: f64,
+    /// Θ̃ = Θ − Θc.
+    e: f64,
+    z: WPitch,
+    /// sat Δ, its sine and cosine; sin Θ, cos Θ.
+    ds: f64,
+    sd: f64,
+    cd: f64,
+    st: f64,
+    ct: f64,
+    /// m(t), Tc/m, G(t), Q' = G sin(sat Δ).
+    mass: f64,
+    a: f64,
+    g: f64,
+    qdot: f64,
+}
+
 /// Plant + actuator + backstepping + command in the w coordinates (module doc).
 #[derive(Debug, Clone)]
 pub struct WClosedLoop<'a> {
@@ -172,22 +192,31 @@ impl WClosedLoop<'_> {
         o
     }
 
-    /// Every quantity of the loop at (t, x).
-    pub fn eval(&self, t: f64, x: &[f64]) -> WPoint {
+    /// What [`WClosedLoop::eval`] and [`WClosedLoop::partials`] both need at (t, x).
+    #[inline(always)]
+    fn at(&self, t: f64, x: &[f64]) -> At {
         let (p, l) = (&self.plant, self.law);
         let v = &p.vehicle;
         let (theta_c, theta_c_dot) = self.command.at(t);
-        let (u, wv, q, theta, w) = (x[IU], x[IW], x[IQ], x[ITHETA], x[IWD]);
+        let (q, theta) = (x[IQ], x[ITHETA]);
         let e = theta - theta_c;
-        let z = WPitch::at(l, e, q, w);
-        let delta_c = z.delta_c(l);
+        let z = WPitch::at(l, e, q, x[IWD]);
         let ds = sat(z.delta, v.delta_max);
         let (sd, cd) = ds.sin_cos();
         let (st, ct) = theta.sin_cos();
         let mass = v.mass(t);
         let a = p.thrust / mass;
         let g = p.g_of_t(t);
-        let qdot = g * sd;
+        At { theta_c, theta_c_dot, e, z, ds, sd, cd, st, ct, mass, a, g, qdot: g * sd }
+    }
+
+    /// Every quantity of the loop at (t, x).
+    pub fn eval(&self, t: f64, x: &[f64]) -> WPoint {
+        let (p, l) = (&self.plant, self.law);
+        let v = &p.vehicle;
+        let (u, wv, q) = (x[IU], x[IW], x[IQ]);
+        let At { theta_c, theta_c_dot, z, ds, sd, cd, st, ct, mass, a, g, qdot, .. } = self.at(t, x);
+        let delta_c = z.delta_c(l);
         let dx = [
             -v.g * ct + a * cd - q * wv,
             -v.g * st + a * sd + q * u,
@@ -203,19 +232,11 @@ impl WClosedLoop<'_> {
     pub fn partials(&self, t: f64, x: &[f64]) -> WPartials {
         let (p, l) = (&self.plant, self.law);
         let v = &p.vehicle;
-        let (theta_c, theta_c_dot) = self.command.at(t);
-        let (u, wv, q, theta, w) = (x[IU], x[IW], x[IQ], x[ITHETA], x[IWD]);
-        let e = theta - theta_c;
-        let z = WPitch::at(l, e, q, w);
+        let (u, wv, q, w) = (x[IU], x[IW], x[IQ], x[IWD]);
+        let At { theta_c_dot, e, z, sd, cd, st, ct, a, g, qdot, .. } = self.at(t, x);
         let (delta, dv, n2, b) = (z.delta, z.dv, z.n2, z.b);
         let kprime = l.kappa_prime(z.y);
         let slope = if delta.abs() < v.delta_max { 1.0 } else { 0.0 };
-        let ds = sat(delta, v.delta_max);
-        let (sd, cd) = ds.sin_cos();
-        let (st, ct) = theta.sin_cos();
-        let a = p.thrust / v.mass(t);
-        let g = p.g_of_t(t);
-        let qdot = g * sd;
         let tau = p.tau_a;
         // Unit vectors of the knowns [U, W, Q, Θ, w, Θc, Θc'].
         let unit = |k: usize| {

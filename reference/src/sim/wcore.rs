@@ -202,10 +202,39 @@ impl WPitch3<'_> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
-    use crate::case_study::Gains;
+    use crate::case_study::{execute, EngineOptions, Gains};
     use crate::design::backstepping::Variant;
+    use crate::integrate::Radau5;
+    use crate::scenario::Run;
+    use crate::sim::{summarize, Column};
+
+    /// For each run, the w-form run `run_w(run, law, dt_out, integrator)` (paper κ, the case
+    /// study's tolerances) against the case study's Δ-form run of the full plant: both complete,
+    /// the same number of rows, the same verdict, Θ and Δ within 1e-6 rad, the same Θc.
+    pub(crate) fn assert_w_runs_match_the_case_study(
+        runs: &[Run],
+        run_w: impl Fn(&Run, &BacksteppingLaw, f64, &mut dyn Integrator) -> Trajectory,
+    ) {
+        let gains = Gains::case_study(Variant::Paper);
+        let law = gains.backstepping_law();
+        let opts = EngineOptions::default();
+        assert!(!runs.is_empty());
+        for run in runs {
+            let (td, sd) = execute(run, &gains, &opts);
+            let tw = run_w(run, &law, opts.dt_out, &mut Radau5::new(opts.tol));
+            let sw = summarize(&tw, &run.command, run.t_end, &run.convergence);
+            assert!(sd.completed && sw.completed, "{}", run.id);
+            assert_eq!(td.rows.len(), tw.rows.len(), "{}", run.id);
+            assert_eq!(sd.converged, sw.converged, "{}", run.id);
+            for (a, b) in td.rows.iter().zip(&tw.rows) {
+                assert!((a[Column::Theta] - b[Column::Theta]).abs() < 1e-6, "{}: {a:?} vs {b:?}", run.id);
+                assert!((a[Column::Delta] - b[Column::Delta]).abs() < 1e-6, "{}: {a:?} vs {b:?}", run.id);
+                assert_eq!(a[Column::ThetaC], b[Column::ThetaC], "{}", run.id);
+            }
+        }
+    }
 
     fn law() -> BacksteppingLaw {
         Gains::case_study(Variant::Paper).backstepping_law()

@@ -76,31 +76,19 @@ mod tests {
     use super::*;
     use crate::autopilot::Backstepping;
     use crate::case_study::Gains;
-    use crate::case_study::{execute, EngineOptions};
     use crate::design::backstepping::Variant;
     use crate::integrate::{Integrator, Radau5, Tolerances};
     use crate::scenario::Figure;
-    use crate::sim::{summarize, Column, PitchLoop};
+    use crate::sim::wcore::tests::assert_w_runs_match_the_case_study;
+    use crate::sim::PitchLoop;
 
     /// On samples of I3 the w-form run and the case study's Δ-form run (full closed loop,
     /// Radau IIA) give the same Θ, Δ and the same verdict.
     #[test]
     fn w_form_runs_match_the_case_study_runs() {
-        let gains = Gains::case_study(Variant::Paper);
-        let law = gains.backstepping_law();
-        let opts = EngineOptions::default();
-        for run in Figure::Fig6.runs(4, 5) {
-            let (td, sd) = execute(&run, &gains, &opts);
-            let tw =
-                simulate_pitch_w(run.plant, &law, 0.0, &run.x0, run.t_end, opts.dt_out, &mut Radau5::new(opts.tol));
-            let sw = summarize(&tw, &run.command, run.t_end, &run.convergence);
-            assert_eq!(td.rows.len(), tw.rows.len());
-            assert_eq!(sd.converged, sw.converged);
-            for (a, b) in td.rows.iter().zip(&tw.rows) {
-                assert!((a[Column::Theta] - b[Column::Theta]).abs() < 1e-6, "{}: {a:?} vs {b:?}", run.id);
-                assert!((a[Column::Delta] - b[Column::Delta]).abs() < 1e-6, "{}: {a:?} vs {b:?}", run.id);
-            }
-        }
+        assert_w_runs_match_the_case_study(&Figure::Fig6.runs(4, 5), |run, law, dt_out, integrator| {
+            simulate_pitch_w(run.plant, law, 0.0, &run.x0, run.t_end, dt_out, integrator)
+        });
     }
 
     /// The w form and the Δ form (the check) integrate the same loop: the paper's κ at a
