@@ -263,6 +263,7 @@ impl WClosedLoop<'_> {
         for k in 0..N_KNOWN {
             let dd = d_w[k] + dv * r_[k];
             let dsat = slope * dd;
+            // (rounded unlike the 3-state loops' approximate Jacobian: see `sim::wcore`)
             let dy = b * d_w[k] + 4.0 * n2 * w * (e * e_[k] + q * d_q[k]);
             let ddc = -kprime * dy;
             let dqdot = g * cd * dsat;

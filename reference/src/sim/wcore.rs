@@ -10,7 +10,7 @@
 //! Δ      = w + v*(z)
 //! y      = β*(z)⁻¹·w = (1 + Θ̃² + Q²)² w                  (Eq 47; Eq 55 with Δ − v* = w)
 //! Δc     = −κ(y)                                          (Eq 54)
-//! Δ'     = (Δc − Δ)/τa                                    (Eq 6)
+//! Δ'     = (Δc − Δ)/τa                                    (Eq 6, Eq 15)
 //! w'     = Δ' − dv*/dr·(kp Θ̃' + kd Q')                   (w' = Δ' − dv*/dt)
 //! ∂w'    = (∂Δc − ∂Δ)/τa − d²v*/dr²·∂r·(kp Θ̃' + kd Q') − dv*/dr·(kp ∂Θ̃' + kd ∂Q')
 //! ```
@@ -110,8 +110,8 @@ impl WPitch {
 }
 
 /// The 3-state loop `[Θ̃, Q, w]` of [`super::WPitchLoop`] and [`crate::gain_study::WTrackingLoop`]
-/// (U and W left out: Eq 13-Eq 15, they do not feed back): Θ̃' = Q − Θ̇c, Q' = G(t) sin(sat Δ)
-/// (Eq 3, Eq 9), w' of [`WPitch::w_dot`]. Needs τa > 0.
+/// (U and W left out: Eq 13-Eq 15, they do not feed back): Θ̃' = Q − Θ̇c (Eq 13 with a moving
+/// command), Q' = G(t) sin(sat Δ) (Eq 14, Eq 3), w' of [`WPitch::w_dot`] (Eq 15 in w). Needs τa > 0.
 #[derive(Debug, Clone)]
 pub(crate) struct WPitch3<'a> {
     pub plant: &'a Plant,
@@ -155,6 +155,9 @@ impl WPitch3<'_> {
         let slope = if p.delta.abs() < self.plant.vehicle.delta_max { g * p.delta.cos() } else { 0.0 };
         let (kp, kd, dv, n2, b) = (self.law.kp, self.law.kd, p.dv, p.n2, p.b);
         // ∂Δ/∂(Θ̃, Q, w) = (dv·kp, dv·kd, 1); ∂y/∂(Θ̃, Q, w) = (4 n2 Θ̃ w, 4 n2 Q w, β*⁻¹).
+        // ∂y is rounded as (4 n2 Θ̃)·w here and as (4 n2 w)·(Θ̃ ∂Θ̃ + Q ∂Q) in
+        // `WClosedLoop::partials`: the same value; one grouping for both moves the gain study's
+        // I4 tracking errors by up to 9e-12 (relative), so each keeps its own.
         let dd = [dv * kp, dv * kd, 1.0];
         let dy = [4.0 * n2 * th * w, 4.0 * n2 * q * w, b];
         jac.fill(0.0);
