@@ -13,8 +13,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use clap::Parser;
-use lvfmu::master::MasterCache;
-use lvfmu::monte_carlo::{run_parallel, MonteCarloArgs, Setup};
+use lvfmu::monte_carlo::{run_parallel, MonteCarloArgs, Setup, WorkerCache};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -102,10 +101,10 @@ fn main() {
     let runs = f.runs(n(12), 1);
     let t0 = Instant::now();
     for (i, r) in runs.iter().enumerate() {
-        f.sample_with(i, r, &mut MasterCache::new()).unwrap_or_else(|e| panic!("{e:#}"));
+        f.sample_with(i, r, &mut WorkerCache::new()).unwrap_or_else(|e| panic!("{e:#}"));
     }
     let fresh = t0.elapsed().as_secs_f64() / runs.len() as f64;
-    let mut cache = MasterCache::new();
+    let mut cache = WorkerCache::new();
     let t0 = Instant::now();
     for (i, r) in runs.iter().enumerate() {
         f.sample_with(i, r, &mut cache).unwrap_or_else(|e| panic!("{e:#}"));
@@ -117,7 +116,7 @@ fn main() {
         runs.len(),
         fresh,
         reused,
-        cache.loads,
+        cache.loads(),
         load()
     );
 }

@@ -137,17 +137,7 @@ impl BoxArgs {
     }
 }
 
-/// `--engine`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Engine {
-    /// Co-simulation of the packaged FMUs (Gauss-Seidel master).
-    Fmu,
-    /// The reference crate's own integrators.
-    Reference,
-}
-
-/// `--engine` of `lvfmu simulate` and `lvfmu case-study`: [`Engine`]'s two plus the coupled
-/// Model Exchange master (`lvfmu monte-carlo` keeps [`Engine`]).
+/// `--engine` of `lvfmu simulate`, `lvfmu case-study` and `lvfmu monte-carlo`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum RunEngine {
     /// Co-simulation of the packaged FMUs (Gauss-Seidel master).
@@ -157,6 +147,17 @@ pub enum RunEngine {
     /// The packaged FMUs as separate Model Exchange FMUs, states stacked, integrated by the
     /// reference crate's Radau IIA with a Jacobian from their directional derivatives.
     FmuMe,
+}
+
+impl RunEngine {
+    /// The command-line spelling (also the `engine` of summary.json and worst_search.json).
+    pub fn name(self) -> &'static str {
+        match self {
+            RunEngine::Fmu => "fmu",
+            RunEngine::Reference => "reference",
+            RunEngine::FmuMe => "fmu-me",
+        }
+    }
 }
 
 /// `lvfmu simulate`.
@@ -279,11 +280,13 @@ mod tests {
         assert_eq!(parse::<AutopilotArg>("adaptive-pd").0, AutopilotKind::AdaptivePd);
         assert_eq!(parse::<GainSetArg>("paper").0, GainSet::Paper);
         assert_eq!(parse::<GainSetArg>("sampled").0, GainSet::Sampled);
-        assert_eq!(parse::<Engine>("fmu"), Engine::Fmu);
-        assert_eq!(parse::<Engine>("reference"), Engine::Reference);
-        assert_eq!(parse::<RunEngine>("fmu-me"), RunEngine::FmuMe);
         assert_eq!(parse::<RunEngine>("fmu"), RunEngine::Fmu);
-        assert!(Engine::from_str("fmu-me", false).is_err());
+        assert_eq!(parse::<RunEngine>("reference"), RunEngine::Reference);
+        assert_eq!(parse::<RunEngine>("fmu-me"), RunEngine::FmuMe);
+        assert!(RunEngine::from_str("me", false).is_err());
+        for e in RunEngine::value_variants() {
+            assert_eq!(parse::<RunEngine>(e.name()), *e);
+        }
         for (n, f) in (2..=10).zip(Figure::ALL) {
             assert_eq!(parse::<FigureArg>(&format!("fig{n}")).0, f);
         }

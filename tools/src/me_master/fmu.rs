@@ -181,6 +181,18 @@ impl MeFmu {
         }
     }
 
+    /// fmi2Reset: back to the instantiated state with every variable at its start value; the
+    /// kept log lines and the FMI call time and count are cleared too (the saved FMU state is
+    /// kept, overwritten by the next [`MeFmu::save_state`]).
+    pub fn reset(&self) -> Result<()> {
+        let s = self.timed(|f| f.reset());
+        self.check(&|| "fmi2Reset".into(), s)?;
+        self.log.clear();
+        self.calls.set(Duration::ZERO);
+        self.n_calls.set(0);
+        Ok(())
+    }
+
     /// fmi2SetupExperiment(tolerance, 0, t_end) and fmi2EnterInitializationMode.
     pub fn enter_init(&self, tolerance: f64, t_end: f64) -> Result<()> {
         let s = self.timed(|f| f.setupExperiment(Some(tolerance), 0.0, Some(t_end)));

@@ -50,9 +50,9 @@ pub use fmu::{EventResult, MeFmu};
 use anyhow::{bail, Context, Result};
 use lv_reference::case_study::{EngineOptions, GainSet, Gains};
 use lv_reference::integrate::{Integrator, Radau5, SolveError, Stats, Tolerances};
-use lv_reference::scenario::Run;
+use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::{Record, Trajectory};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use crate::master::{autopilot_parameters, fmu_paths};
@@ -108,20 +108,44 @@ pub const DELTA_C_MAX: &str = "delta_c_max";
 
 /// Loads the run's FMUs from `fmu_dir` and initializes them (module docs).
 pub fn load(fmu_dir: &Path, run: &Run, gains: &Gains, opts: &MeOptions) -> Result<Loaded> {
-    let (pp, ap) = fmu_paths(fmu_dir, run.autopilot)?;
+    let l = load_fmus(fmu_dir, run.autopilot)?;
+    initialize(&l, run, gains, opts)?;
+    Ok(l)
+}
+
+/// Instantiates the plant's and the autopilot's ME FMUs from `fmu_dir` (not initialized:
+/// [`initialize`]).
+pub fn load_fmus(fmu_dir: &Path, kind: AutopilotKind) -> Result<Loaded> {
+    let (pp, ap) = fmu_paths(fmu_dir, kind)?;
     let plant = MeFmu::load(&pp, "plant")?;
     let autopilot = MeFmu::load(&ap, "autopilot")?;
+    for f in [&plant, &autopilot] {
+        if !f.can_get_and_set_state {
+            bail!("{}: canGetAndSetFMUstate is false; the Model Exchange master needs it (module docs)", f.id);
+        }
+    }
+    Ok(Loaded { plant, autopilot })
+}
+
+impl Loaded {
+    /// fmi2Reset on both instances (every variable back to its start value; the kept log lines
+    /// and the FMI call time and count cleared), ready for [`initialize`].
+    pub fn reset(&self) -> Result<()> {
+        self.plant.reset()?;
+        self.autopilot.reset()
+    }
+}
+
+/// Sets the run's parameters on instantiated (or reset) FMUs, initializes them and enters
+/// continuous-time mode (module docs).
+pub fn initialize(l: &Loaded, run: &Run, gains: &Gains, opts: &MeOptions) -> Result<()> {
+    let Loaded { plant, autopilot } = l;
     if autopilot.has_input("delta") && run.plant.tau_a <= 0.0 {
         bail!(
             "{}: reads `delta`, which the plant makes equal to `delta_c` when tau_a = 0: an algebraic loop the \
              Model Exchange master does not solve (use tau_a > 0)",
             autopilot.id
         );
-    }
-    for f in [&plant, &autopilot] {
-        if !f.can_get_and_set_state {
-            bail!("{}: canGetAndSetFMUstate is false; the Model Exchange master needs it (module docs)", f.id);
-        }
     }
     plant.enter_init(opts.tol.rtol, run.t_end)?;
     autopilot.enter_init(opts.tol.rtol, run.t_end)?;
@@ -150,11 +174,59 @@ pub fn load(fmu_dir: &Path, run: &Run, gains: &Gains, opts: &MeOptions) -> Resul
         autopilot.set_reals(&[autopilot.vr("theta_c")?], &[run.command.theta_c(0.0)])?;
     }
     autopilot.exit_init()?;
-    for f in [&plant, &autopilot] {
+    for f in [plant, autopilot] {
         f.event_iteration()?;
         f.save_state()?;
     }
-    Ok(Loaded { plant, autopilot })
+    Ok(())
+}
+
+/// The ME FMU pair a worker thread reuses from sample to sample (the Model Exchange
+/// counterpart of [`crate::master::MasterCache`]): the first run loads it, the next ones reset
+/// it (fmi2Reset) and initialize it with their own parameters — so a Monte Carlo on T threads
+/// unpacks and instantiates the FMUs T times instead of once per sample. A reused pair gives the
+/// same numbers, bit for bit, as a fresh one (tools/tests/monte_carlo_me.rs). Not `Send`: an FMU
+/// instance stays on the thread that created it.
+#[derive(Default)]
+pub struct MeCache {
+    loaded: Option<(PathBuf, PathBuf, Loaded)>,
+    /// How many pairs this cache has loaded (1 unless a run failed or the FMUs changed).
+    pub loads: usize,
+}
+
+impl MeCache {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// [`simulate`] on the cached pair (loaded on first use, or when `fmu_dir` or the autopilot
+    /// gives other files). A pair whose initialization or run failed is dropped, not reused.
+    pub fn simulate(&mut self, fmu_dir: &Path, run: &Run, gains: &Gains, opts: &MeOptions) -> Result<MeResult> {
+        let t0 = Instant::now();
+        let (p, a) = fmu_paths(fmu_dir, run.autopilot)?;
+        let reuse = self.loaded.take().filter(|(lp, la, _)| same_file(lp, &p) && same_file(la, &a));
+        let l = match reuse {
+            Some((_, _, l)) => {
+                l.reset()?;
+                l
+            }
+            None => {
+                self.loads += 1;
+                load_fmus(fmu_dir, run.autopilot)?
+            }
+        };
+        initialize(&l, run, gains, opts)?;
+        let mut r = run_loaded(&l, run, opts);
+        r.wall = t0.elapsed();
+        if r.error.is_none() {
+            self.loaded = Some((p, a, l));
+        }
+        Ok(r)
+    }
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    a == b || matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
 }
 
 /// The recorded row at the point the FMUs hold (after [`Coupled::set_point`]).

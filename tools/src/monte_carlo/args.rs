@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use lv_reference::scenario::Figure;
 
-use crate::args::{AutopilotArg, BoxArgs, Engine};
+use crate::args::{AutopilotArg, BoxArgs, RunEngine};
 
 /// A sample set of section 5.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -100,18 +100,25 @@ pub struct MonteCarloArgs {
     /// Autopilot (default: the set's own — I1, I2 pd; I3, I4 backstepping).
     #[arg(long)]
     pub autopilot: Option<AutopilotArg>,
-    /// Engine: reference (default) or fmu (the packaged FMUs, Gauss-Seidel master).
+    /// Engine: reference (default: lv-reference's integrators), fmu (the packaged FMUs as
+    /// Co-Simulation FMUs, Gauss-Seidel master, communication step --step), or fmu-me (the
+    /// packaged FMUs as separate Model Exchange FMUs, states stacked, lv-reference's Radau IIA at
+    /// the reference engine's tolerances, Jacobian from their directional derivatives (finite
+    /// differences with lv_pd, which has none): the continuous loop, so the paper's κ fly through the FMUs; every autopilot, except
+    /// backstepping on I1, I2 where τa = 0 makes an algebraic loop). Engines fmu and fmu-me keep
+    /// one loaded FMU pair per worker thread, reset (fmi2Reset) between samples.
     #[arg(long, default_value = "reference")]
-    pub engine: Engine,
-    /// Gains: paper (default on the reference engine), sampled (default on the FMUs: gain_set 0),
-    /// or box (designed on --box).
+    pub engine: RunEngine,
+    /// Gains: paper (default on the reference engine and on fmu-me), sampled (default on fmu:
+    /// gain_set 0), or box (designed on --box; on fmu-me flown as manual gains, as on the reference
+    /// engine).
     #[arg(long, value_enum)]
     pub gains: Option<GainsArg>,
     /// The box of --gains box.
     #[command(flatten)]
     pub design_box: BoxArgs,
     /// Communication step, s: engine fmu (default 0.01), or on the reference engine the sampled
-    /// loop at this step (default: the continuous loop).
+    /// loop at this step (default: the continuous loop). Not with fmu-me (continuous).
     #[arg(long, value_name = "H")]
     pub step: Option<f64>,
     /// Interval of the recorded points the metrics are computed on, s.
@@ -123,7 +130,7 @@ pub struct MonteCarloArgs {
     /// Run only the samples i with i mod K = k (0 <= k < K), for a cluster (python/lvfmu_dask).
     #[arg(long, value_name = "k/K")]
     pub shard: Option<Shard>,
-    /// Engine fmu: directory of the .fmu files (default: <workspace>/target/fmu).
+    /// Engines fmu, fmu-me: directory of the .fmu files (default: <workspace>/target/fmu).
     #[arg(long, value_name = "DIR")]
     pub fmu_dir: Option<PathBuf>,
     /// Do not simulate: recompute summary.json and the figures from DIR/runs.csv (e.g. after
@@ -132,7 +139,8 @@ pub struct MonteCarloArgs {
     pub summarize_only: bool,
     /// Do not simulate the set: from the worst samples of DIR/runs.csv, a bounded Nelder-Mead over
     /// the box for the largest value of this metric; the worst point is run again with the other
-    /// engine. Writes DIR/worst_search.json.
+    /// engines (fmu-me ↔ the reference's continuous loop on the same gains and integrator; fmu ↔
+    /// the reference's sampled loop). Writes DIR/worst_search.json.
     #[arg(long, value_enum, value_name = "METRIC")]
     pub worst_search: Option<MetricArg>,
     /// --worst-search: how many worst samples to start from.

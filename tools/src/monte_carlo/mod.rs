@@ -37,8 +37,9 @@ use lv_reference::plant::Plant;
 use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::{simulate_pitch_w, summarize, RunSummary, Trajectory};
 
-use crate::args::Engine;
+use crate::args::RunEngine as Engine;
 use crate::master::{self, MasterCache, MasterOptions, StepPolicy};
+use crate::me_master::{MeCache, MeOptions};
 
 /// Everything one sample needs, resolved from the arguments.
 #[derive(Clone)]
@@ -75,13 +76,27 @@ impl Setup {
         if let Some(h) = a.step {
             ensure!(h.is_finite() && (1e-5..=0.1).contains(&h), "--step {h}: expected 1e-5 <= h <= 0.1 s");
         }
+        ensure!(
+            !(a.engine == Engine::FmuMe && a.step.is_some()),
+            "--step with --engine fmu-me: the Model Exchange master integrates the continuous loop (no \
+             communication step; --output-step sets the recorded points)"
+        );
+        ensure!(
+            !(a.engine == Engine::FmuMe
+                && autopilot == AutopilotKind::Backstepping
+                && matches!(a.set, SetArg::I1 | SetArg::I2)),
+            "--engine fmu-me with backstepping on {}: tau_a = 0 there, so lv_backstepping's input `delta` equals its \
+             output `delta_c` (an algebraic loop the Model Exchange master does not solve); use I3 or I4",
+            a.set.name()
+        );
         let step = match a.engine {
             Engine::Fmu => Some(a.step.unwrap_or(SAMPLED_DESIGN_STEP)),
             Engine::Reference => a.step,
+            Engine::FmuMe => None,
         };
         let gains_arg = a.gains.unwrap_or(match a.engine {
             Engine::Fmu => GainsArg::Sampled,
-            Engine::Reference => GainsArg::Paper,
+            Engine::Reference | Engine::FmuMe => GainsArg::Paper,
         });
         let mut gains = Gains::case_study(Variant::Paper);
         let bx = a.design_box.design_box()?;
@@ -133,7 +148,7 @@ impl Setup {
             if a.w_form { "w-form" } else { "delta-form" }
         );
         let fmu_dir = match a.engine {
-            Engine::Fmu => {
+            Engine::Fmu | Engine::FmuMe => {
                 let d = crate::args::fmu_dir_or_default(a.fmu_dir.clone())?;
                 master::fmu_paths(&d, autopilot)?;
                 Some(d)
@@ -157,7 +172,7 @@ impl Setup {
         })
     }
 
-    /// What the FMU engine sets on the autopilot after the registry's parameters: with
+    /// What the FMU engine (co-simulation) sets on the autopilot after the registry's parameters: with
     /// `--gains box` on lv_backstepping, `gains` = 0 (designed) and the box's design parameters,
     /// so that the FMU designs kp, kd, κ1..κ10 and the sampled κ1 itself (the registry's manual
     /// gains, also the box's design, are then unused). Nothing otherwise (lv_pd flies the box's
@@ -197,14 +212,15 @@ impl Setup {
     }
 
     /// Simulates one run: its trajectory and summary (the FMU error, if any, in the trajectory's
-    /// completion: a stopped co-simulation is not completed). Engine fmu: fresh FMU instances.
+    /// completion: a stopped co-simulation or ME run is not completed). Engines fmu, fmu-me:
+    /// fresh FMU instances.
     pub fn simulate(&self, run: &Run) -> Result<(Trajectory, RunSummary)> {
-        self.simulate_with(run, &mut MasterCache::new())
+        self.simulate_with(run, &mut WorkerCache::new())
     }
 
-    /// [`Setup::simulate`], engine fmu on the master of `cache` (a worker thread's, reused from
-    /// sample to sample).
-    pub fn simulate_with(&self, run: &Run, cache: &mut MasterCache) -> Result<(Trajectory, RunSummary)> {
+    /// [`Setup::simulate`], engines fmu and fmu-me on the FMUs of `cache` (a worker thread's,
+    /// reused from sample to sample).
+    pub fn simulate_with(&self, run: &Run, cache: &mut WorkerCache) -> Result<(Trajectory, RunSummary)> {
         match self.engine {
             Engine::Reference if self.w_form => {
                 let law = self.gains.backstepping_law_with(self.gain_set);
@@ -238,20 +254,27 @@ impl Setup {
                     output_step: self.output_step,
                     gain_set: self.gain_set,
                 };
-                let r = cache.simulate(dir, run, &self.gains, &opts, &self.fmu_overrides())?;
+                let r = cache.cosim.simulate(dir, run, &self.gains, &opts, &self.fmu_overrides())?;
+                let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+                Ok((r.traj, s))
+            }
+            Engine::FmuMe => {
+                let Some(dir) = &self.fmu_dir else { bail!("engine fmu-me without an FMU directory") };
+                let opts = MeOptions { tol: self.tol, output_step: self.output_step, gain_set: self.gain_set };
+                let r = cache.me.simulate(dir, run, &self.gains, &opts)?;
                 let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
                 Ok((r.traj, s))
             }
         }
     }
 
-    /// One sample: simulated, measured, timed (engine fmu: fresh FMU instances).
+    /// One sample: simulated, measured, timed (engines fmu, fmu-me: fresh FMU instances).
     pub fn sample(&self, index: usize, run: &Run) -> Result<Row> {
-        self.sample_with(index, run, &mut MasterCache::new())
+        self.sample_with(index, run, &mut WorkerCache::new())
     }
 
-    /// [`Setup::sample`] on a worker thread's reused master.
-    pub fn sample_with(&self, index: usize, run: &Run, cache: &mut MasterCache) -> Result<Row> {
+    /// [`Setup::sample`] on a worker thread's reused FMUs.
+    pub fn sample_with(&self, index: usize, run: &Run, cache: &mut WorkerCache) -> Result<Row> {
         let t0 = Instant::now();
         let (traj, s) = self.simulate_with(run, cache)?;
         Ok(Row {
@@ -272,6 +295,26 @@ impl Setup {
     /// The names of the set's parameters (runs.csv's columns after `id`).
     pub fn param_names(&self) -> Vec<&'static str> {
         self.set.figure().runs(1, 0)[0].sample.iter().map(|p| p.0).collect()
+    }
+}
+
+/// What a worker thread keeps from sample to sample: the co-simulation master (engine fmu) and
+/// the Model Exchange FMU pair (engine fmu-me), each loaded on first use and then reset
+/// (fmi2Reset) for the next sample. Not `Send`: FMU instances stay on their thread.
+#[derive(Default)]
+pub struct WorkerCache {
+    pub cosim: MasterCache,
+    pub me: MeCache,
+}
+
+impl WorkerCache {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// FMU pairs loaded so far (co-simulation and Model Exchange).
+    pub fn loads(&self) -> usize {
+        self.cosim.loads + self.me.loads
     }
 }
 
@@ -318,8 +361,9 @@ pub fn command(a: MonteCarloArgs) -> Result<()> {
     finish(&a, &setup, &rows, Some((wall, threads)))
 }
 
-/// Runs `samples` (index, run) on `threads` worker threads, each with its own master (engine
-/// fmu: FMU instances stay on their thread and are reused from sample to sample), taking the
+/// Runs `samples` (index, run) on `threads` worker threads, each with its own [`WorkerCache`]
+/// (engines fmu, fmu-me: FMU instances stay on their thread and are reused from sample to
+/// sample), taking the
 /// next sample from a shared counter; `on_row` gets each finished row (the CSV writer, the
 /// progress bar). The rows are returned sorted by index. The first failing sample stops the
 /// others at their next sample and is the error.
@@ -330,7 +374,7 @@ pub fn run_parallel(
     on_row: impl Fn(&Row) -> Result<()> + Sync,
 ) -> Result<Vec<Row>> {
     let next = AtomicUsize::new(0);
-    let work = |cache: &mut MasterCache| -> Result<Vec<Row>> {
+    let work = |cache: &mut WorkerCache| -> Result<Vec<Row>> {
         let mut done = Vec::new();
         while let Some(&(i, run)) = samples.get(next.fetch_add(1, Ordering::Relaxed)) {
             let row = setup.sample_with(i, run, cache).with_context(|| format!("sample {i} ({})", run.id))?;
@@ -343,7 +387,7 @@ pub fn run_parallel(
         let handles: Vec<_> = (0..threads.max(1))
             .map(|_| {
                 s.spawn(|| {
-                    let r = work(&mut MasterCache::new());
+                    let r = work(&mut WorkerCache::new());
                     if r.is_err() {
                         next.store(usize::MAX / 2, Ordering::Relaxed);
                     }
@@ -397,12 +441,29 @@ pub fn rows_sorted(path: &Path, n_params: usize) -> Result<Vec<Row>> {
     Ok(r)
 }
 
-/// The same point with the other engine: FMU ↔ the reference's sampled loop at the same step and
-/// gains (the same loop: expected bit for bit); for the continuous reference loop, Radau IIA at
-/// rtol 1e-10 instead of 1e-9, and the FMUs with their own (sampled) gain set at 10 ms.
+/// The same point with the other engines: FMU co-simulation ↔ the reference's sampled loop at
+/// the same step and gains (the same loop: expected bit for bit); fmu-me ↔ the reference's
+/// continuous loop on the same gains, Δ form with the same Radau IIA and tolerances (and the w
+/// form, the reference engine's default, where it applies); for the continuous reference loop,
+/// Radau IIA at rtol 1e-10 instead of 1e-9, the Model Exchange FMUs on the same gains (where the
+/// ME master applies: not backstepping on I1, I2), and the co-simulated FMUs with their own
+/// (sampled) gain set at 10 ms.
 fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
     let mut v = Vec::new();
     match (setup.engine, setup.step) {
+        (Engine::FmuMe, _) => {
+            let reference = Setup { engine: Engine::Reference, fmu_dir: None, step: None, ..setup.clone() };
+            v.push((
+                "reference continuous loop, Δ form, Radau IIA at the same tolerances, same gains".to_string(),
+                Setup { w_form: false, solver: Solver::Radau5, ..reference.clone() },
+            ));
+            if setup.autopilot == AutopilotKind::Backstepping && setup.set == SetArg::I3 {
+                v.push((
+                    "reference continuous loop, w form (the reference engine's default on I3), same gains".to_string(),
+                    Setup { w_form: true, ..reference },
+                ));
+            }
+        }
         (Engine::Fmu, Some(h)) => v.push((
             format!("reference sampled loop, h = {h} s, same gains"),
             Setup { engine: Engine::Reference, fmu_dir: None, ..setup.clone() },
@@ -425,7 +486,16 @@ fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
                 },
             ));
             let d = crate::args::fmu_dir_or_default(None)?;
-            if setup.autopilot != AutopilotKind::AdaptivePd && master::fmu_paths(&d, setup.autopilot).is_ok() {
+            let have_fmus = master::fmu_paths(&d, setup.autopilot).is_ok();
+            let me_applies =
+                setup.autopilot != AutopilotKind::Backstepping || matches!(setup.set, SetArg::I3 | SetArg::I4);
+            if have_fmus && me_applies {
+                v.push((
+                    "FMU Model Exchange (fmu-me), Radau IIA at the run's tolerances, same gains".to_string(),
+                    Setup { engine: Engine::FmuMe, fmu_dir: Some(d.clone()), w_form: false, ..setup.clone() },
+                ));
+            }
+            if setup.autopilot != AutopilotKind::AdaptivePd && have_fmus {
                 v.push((
                     format!("FMU co-simulation, h = {SAMPLED_DESIGN_STEP} s, the FMUs' sampled gain set (not the same gains)"),
                     Setup { engine: Engine::Fmu, fmu_dir: Some(d), step: Some(SAMPLED_DESIGN_STEP), gain_set: GainSet::Sampled, ..setup.clone() },
@@ -455,7 +525,7 @@ fn worst_search(a: &MonteCarloArgs, setup: &Setup, rows: &[Row], metric: usize) 
     let names = setup.param_names();
     let doc = serde_json::json!({
         "set": setup.set.name(),
-        "engine": match setup.engine { Engine::Fmu => "fmu", Engine::Reference => "reference" },
+        "engine": setup.engine.name(),
         "gains": setup.gains_name,
         "step": setup.step,
         "metric": summary::METRICS[metric],

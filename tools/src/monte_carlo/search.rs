@@ -14,8 +14,7 @@ use lv_reference::scenario::{Run, SampleSets};
 
 use super::csv::Row;
 use super::summary::{worst_rows, METRICS};
-use super::{SetArg, Setup};
-use crate::master::MasterCache;
+use super::{SetArg, Setup, WorkerCache};
 
 /// Maximizes `f` over the unit box from `x0` with at most `max_evals` evaluations; returns the
 /// best point, its value and the evaluations used.
@@ -141,8 +140,8 @@ pub fn search(
         .par_iter()
         .map(|start| -> Result<Found> {
             let mut failure: Option<anyhow::Error> = None;
-            // One master per start, reused by its evaluations (engine fmu).
-            let mut cache = MasterCache::new();
+            // One master (engine fmu) or ME FMU pair (fmu-me) per start, reused by its evaluations.
+            let mut cache = WorkerCache::new();
             let mut f = |u: &[f64]| -> f64 {
                 let run = setup.run_at(template, &from_unit(u));
                 match setup.sample_with(start.index, &run, &mut cache) {

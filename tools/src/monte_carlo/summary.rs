@@ -114,10 +114,7 @@ impl Summary {
             set: setup.set.name(),
             figure: setup.set.figure().name(),
             autopilot: setup.autopilot.name(),
-            engine: match setup.engine {
-                crate::args::Engine::Fmu => "fmu",
-                crate::args::Engine::Reference => "reference",
-            },
+            engine: setup.engine.name(),
             gains: setup.gains_name,
             step: setup.step,
             w_form: setup.w_form,
