@@ -447,8 +447,8 @@ pub fn rows_sorted(path: &Path, n_params: usize) -> Result<Vec<Row>> {
 /// form, the reference engine's default, where it applies); for the continuous reference loop,
 /// Radau IIA at rtol 1e-10 instead of 1e-9, the Model Exchange FMUs on the same gains (where the
 /// ME master applies: not backstepping on I1, I2), and the co-simulated FMUs with their own
-/// (sampled) gain set at 10 ms.
-fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
+/// (sampled) gain set at 10 ms. The FMUs: from `fmu_dir` (`--fmu-dir`) or the default directory.
+fn other_engines(setup: &Setup, fmu_dir: Option<PathBuf>) -> Result<Vec<(String, Setup)>> {
     let mut v = Vec::new();
     match (setup.engine, setup.step) {
         (Engine::FmuMe, _) => {
@@ -469,7 +469,7 @@ fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
             Setup { engine: Engine::Reference, fmu_dir: None, ..setup.clone() },
         )),
         (Engine::Reference, Some(h)) => {
-            let d = crate::args::fmu_dir_or_default(None)?;
+            let d = crate::args::fmu_dir_or_default(fmu_dir)?;
             v.push((
                 format!("FMU co-simulation, h = {h} s, same gains"),
                 Setup { engine: Engine::Fmu, fmu_dir: Some(d), ..setup.clone() },
@@ -485,7 +485,7 @@ fn other_engines(setup: &Setup) -> Result<Vec<(String, Setup)>> {
                     ..setup.clone()
                 },
             ));
-            let d = crate::args::fmu_dir_or_default(None)?;
+            let d = crate::args::fmu_dir_or_default(fmu_dir)?;
             let have_fmus = master::fmu_paths(&d, setup.autopilot).is_ok();
             let me_applies =
                 setup.autopilot != AutopilotKind::Backstepping || matches!(setup.set, SetArg::I3 | SetArg::I4);
@@ -518,7 +518,7 @@ fn worst_search(a: &MonteCarloArgs, setup: &Setup, rows: &[Row], metric: usize) 
         found.iter().max_by(|x, y| x.value.total_cmp(&y.value)).ok_or_else(|| anyhow::anyhow!("no search started"))?;
     let run = setup.run_at(&template, &best.params);
     let mut checks = Vec::new();
-    for (label, other) in other_engines(setup)? {
+    for (label, other) in other_engines(setup, a.fmu_dir.clone())? {
         let r = other.sample(best.start_index, &run)?;
         checks.push(serde_json::json!({ "engine": label, "value": r.metric(metric), "row": r }));
     }
