@@ -1,6 +1,7 @@
 //! The Monte Carlo targets of issue 12, item 4, measured (never asserted): 10⁴ paper-gain
 //! samples of I3 (60 s, reference engine) ≤ 60 s on 2 cores, and 10⁴ FMU co-simulations of I4
-//! (575 s, h = 10 ms) ≤ 5 min on 2 cores. Runs a few hundred samples of each on 2 threads
+//! (575 s, h = 10 ms) ≤ 5 min on 2 cores; and, with no target, the paper-gain I3 samples through
+//! the Model Exchange FMUs (`--engine fmu-me`). Runs a few hundred samples of each on 2 threads
 //! through `lvfmu::monte_carlo::run_parallel` (what `lvfmu monte-carlo` runs) and prints the
 //! rate, the CPU time per sample, the projected time of 10⁴ samples (at the measured wall rate,
 //! and on 2 otherwise idle cores from the CPU time) and the ratio to the target. The machine may
@@ -94,6 +95,10 @@ fn main() {
         return;
     };
     let dir = dir.to_string_lossy().to_string();
+    // No target: I3, the paper's κ through the Model Exchange FMUs (fmu-me), against the
+    // reference engine's w form (its default) and Δ form above.
+    let me = setup(&["--set", "I3", "--engine", "fmu-me", "--fmu-dir", &dir]);
+    measure("I3 paper κ, fmu-me (ME FMUs, Radau IIA; pair reused per thread)", &me, n(100), threads, 60.0);
     let f = setup(&["--set", "I4", "--engine", "fmu", "--fmu-dir", &dir]);
     measure("I4 sampled set, FMU co-simulation (instances reused per thread)", &f, n(200), threads, 300.0);
     // The same samples with fresh FMU instances each (unpacked, loaded and instantiated per

@@ -14,6 +14,16 @@ use super::fmu::MeFmu;
 /// the same name when the autopilot has it); θc(t) goes to `theta_c`; `delta_c` back.
 pub const PLANT_TO_AUTOPILOT: [&str; 3] = ["theta", "q", "delta"];
 
+/// The value references of [`Coupled::assemble`]: the plant's unknowns (derivatives, then the
+/// outputs the autopilot reads) and knowns (states, then `delta_c`), the autopilot's unknowns
+/// (derivatives, then `delta_c`) and knowns (states, then its inputs from the plant).
+struct JacVrs {
+    pu: Vec<u32>,
+    pk: Vec<u32>,
+    au: Vec<u32>,
+    ak: Vec<u32>,
+}
+
 /// Plant + autopilot + guidance as one [`OdeSystem`].
 ///
 /// Every evaluation at (t, x) sets the time and both FMUs' states, then follows the connections
@@ -42,7 +52,12 @@ pub struct Coupled<'a> {
     dc_in: u32,
     /// Jacobian from directional derivatives (both FMUs provide them) or finite differences.
     pub analytic: bool,
-    cache: RefCell<Option<(f64, Vec<f64>)>>,
+    /// The (t, x) the FMUs hold, if known (the buffer is reused: no allocation per point).
+    cache: RefCell<(bool, f64, Vec<f64>)>,
+    /// The unknowns and knowns of [`Coupled::assemble`] (fixed by the connections) and its
+    /// column buffers (reused from Jacobian to Jacobian).
+    jac_vrs: JacVrs,
+    jac_cols: RefCell<(Vec<f64>, Vec<f64>)>,
     refused: Cell<usize>,
     last_refusal: RefCell<Option<String>>,
     fatal: RefCell<Option<String>>,
@@ -63,6 +78,15 @@ impl<'a> Coupled<'a> {
             bail!("{}: none of the inputs {PLANT_TO_AUTOPILOT:?}: not an autopilot of this plant", autopilot.id);
         }
         let theta_c_in = if autopilot.has_input("theta_c") { Some(autopilot.vr("theta_c")?) } else { None };
+        let (dc_out, dc_in) = (autopilot.vr("delta_c")?, plant.vr("delta_c")?);
+        let jac_vrs = JacVrs {
+            pu: plant.derivative_vrs.iter().chain(&plant_out).copied().collect(),
+            pk: plant.state_vrs.iter().copied().chain([dc_in]).collect(),
+            au: autopilot.derivative_vrs.iter().copied().chain([dc_out]).collect(),
+            ak: autopilot.state_vrs.iter().chain(&ap_in).copied().collect(),
+        };
+        let (np, na, m) = (plant.n_states(), autopilot.n_states(), plant_out.len());
+        let jac_cols = RefCell::new((vec![0.0; (np + m) * (np + 1)], vec![0.0; (na + 1) * (na + m)]));
         Ok(Coupled {
             plant,
             autopilot,
@@ -70,10 +94,12 @@ impl<'a> Coupled<'a> {
             plant_out,
             ap_in,
             theta_c_in,
-            dc_out: autopilot.vr("delta_c")?,
-            dc_in: plant.vr("delta_c")?,
+            dc_out,
+            dc_in,
             analytic: plant.provides_directional_derivative && autopilot.provides_directional_derivative,
-            cache: RefCell::new(None),
+            cache: RefCell::new((false, 0.0, Vec::with_capacity(np + na))),
+            jac_vrs,
+            jac_cols,
             refused: Cell::new(0),
             last_refusal: RefCell::new(None),
             fatal: RefCell::new(None),
@@ -128,18 +154,24 @@ impl<'a> Coupled<'a> {
 
     /// [`Coupled::set_point`] unless the FMUs hold (t, x) already.
     fn ensure_point(&self, t: f64, x: &[f64]) -> Result<()> {
-        let hit = self.cache.borrow().as_ref().is_some_and(|(tc, xc)| *tc == t && xc.as_slice() == x);
+        let hit = {
+            let c = self.cache.borrow();
+            c.0 && c.1 == t && c.2.as_slice() == x
+        };
         if !hit {
-            *self.cache.borrow_mut() = None;
+            self.invalidate();
             self.set_point(t, x)?;
-            *self.cache.borrow_mut() = Some((t, x.to_vec()));
+            let mut c = self.cache.borrow_mut();
+            c.2.clear();
+            c.2.extend_from_slice(x);
+            (c.0, c.1) = (true, t);
         }
         Ok(())
     }
 
     /// Forgets the cached point (after anything that changed the FMUs behind the cache's back).
     pub fn invalidate(&self) {
-        *self.cache.borrow_mut() = None;
+        self.cache.borrow_mut().0 = false;
     }
 
     fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<()> {
@@ -184,34 +216,33 @@ impl<'a> Coupled<'a> {
     fn assemble(&self, t: f64, x: &[f64], jac: &mut DMatrix<f64>) -> Result<()> {
         self.ensure_point(t, x)?;
         let (np, na, m) = (self.np(), self.autopilot.n_states(), self.plant_out.len());
+        let JacVrs { pu, pk, au, ak } = &self.jac_vrs;
+        let mut cols = self.jac_cols.borrow_mut();
+        let (pflat, aflat) = &mut *cols;
         // Plant: columns [xp…, Δc] of [ders (np); y (m)].
-        let pu: Vec<u32> = self.plant.derivative_vrs.iter().chain(&self.plant_out).copied().collect();
-        let pk: Vec<u32> = self.plant.state_vrs.iter().copied().chain([self.dc_in]).collect();
-        let mut pcol = vec![vec![0.0; np + m]; np + 1];
-        for (k, col) in pk.iter().zip(pcol.iter_mut()) {
-            self.plant.directional_derivative(&pu, &[*k], &[1.0], col)?;
+        for (k, col) in pk.iter().zip(pflat.chunks_exact_mut(np + m)) {
+            self.plant.directional_derivative(pu, &[*k], &[1.0], col)?;
         }
         // Autopilot: columns [xa…, inputs from the plant…] of [ders (na); Δc].
-        let au: Vec<u32> = self.autopilot.derivative_vrs.iter().copied().chain([self.dc_out]).collect();
-        let ak: Vec<u32> = self.autopilot.state_vrs.iter().chain(&self.ap_in).copied().collect();
-        let mut acol = vec![vec![0.0; na + 1]; na + m];
-        for (k, col) in ak.iter().zip(acol.iter_mut()) {
-            self.autopilot.directional_derivative(&au, &[*k], &[1.0], col)?;
+        for (k, col) in ak.iter().zip(aflat.chunks_exact_mut(na + 1)) {
+            self.autopilot.directional_derivative(au, &[*k], &[1.0], col)?;
         }
+        let pcol = |j: usize, i: usize| pflat[j * (np + m) + i];
+        let acol = |j: usize, i: usize| aflat[j * (na + 1) + i];
         // ∂y/∂xp (m × np) and dΔc/dx (np + na).
-        let dy = |i: usize, j: usize| pcol[j][np + i];
+        let dy = |i: usize, j: usize| pcol(j, np + i);
         let mut ddc = vec![0.0; np + na];
         for (j, d) in ddc.iter_mut().enumerate().take(np) {
-            *d = (0..m).map(|i| acol[na + i][na] * dy(i, j)).sum();
+            *d = (0..m).map(|i| acol(na + i, na) * dy(i, j)).sum();
         }
         for j in 0..na {
-            ddc[np + j] = acol[j][na];
+            ddc[np + j] = acol(j, na);
         }
         jac.fill(0.0);
         for r in 0..np {
-            let b = pcol[np][r]; // ∂ẋp_r/∂Δc
+            let b = pcol(np, r); // ∂ẋp_r/∂Δc
             for j in 0..np {
-                jac[(r, j)] = pcol[j][r] + b * ddc[j];
+                jac[(r, j)] = pcol(j, r) + b * ddc[j];
             }
             for j in 0..na {
                 jac[(r, np + j)] = b * ddc[np + j];
@@ -219,10 +250,10 @@ impl<'a> Coupled<'a> {
         }
         for r in 0..na {
             for j in 0..np {
-                jac[(np + r, j)] = (0..m).map(|i| acol[na + i][r] * dy(i, j)).sum();
+                jac[(np + r, j)] = (0..m).map(|i| acol(na + i, r) * dy(i, j)).sum();
             }
             for j in 0..na {
-                jac[(np + r, np + j)] = acol[j][r];
+                jac[(np + r, np + j)] = acol(j, r);
             }
         }
         Ok(())

@@ -42,6 +42,9 @@ pub struct MeFmu {
     pub completed_step_needed: bool,
     calls: Cell<Duration>,
     n_calls: Cell<usize>,
+    /// Whether each call is timed (two clock reads a call: about 15 % of a Monte Carlo sample's
+    /// CPU, measured with perf; [`MeFmu::set_timing`]).
+    timing: Cell<bool>,
     /// The state saved by [`MeFmu::save_state`], for [`MeFmu::restore_state`].
     saved: Cell<fmi2FMUstate>,
     // Dropped after `fmu` (field order): holds the unpacked FMU.
@@ -106,6 +109,7 @@ impl MeFmu {
             derivative_vrs,
             calls: Cell::new(Duration::ZERO),
             n_calls: Cell::new(0),
+            timing: Cell::new(true),
             saved: Cell::new(std::ptr::null_mut()),
             _builder: b,
         })
@@ -115,7 +119,13 @@ impl MeFmu {
         self.state_vrs.len()
     }
 
-    /// Time spent in this FMU's calls so far.
+    /// Times every FMI call (the default) or none: with `false`, [`MeFmu::fmi_time`] stays
+    /// where it is (calls are still counted).
+    pub fn set_timing(&self, on: bool) {
+        self.timing.set(on);
+    }
+
+    /// Time spent in this FMU's timed calls so far.
     pub fn fmi_time(&self) -> Duration {
         self.calls.get()
     }
@@ -150,10 +160,13 @@ impl MeFmu {
     }
 
     fn timed<T>(&self, f: impl FnOnce(&FMU2<ME>) -> T) -> T {
+        self.n_calls.set(self.n_calls.get() + 1);
+        if !self.timing.get() {
+            return f(&self.fmu);
+        }
         let t0 = Instant::now();
         let r = f(&self.fmu);
         self.calls.set(self.calls.get() + t0.elapsed());
-        self.n_calls.set(self.n_calls.get() + 1);
         r
     }
 

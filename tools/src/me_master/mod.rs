@@ -89,7 +89,8 @@ pub struct MeResult {
     pub events: usize,
     /// Whether the Jacobian came from directional derivatives (else finite differences).
     pub analytic_jacobian: bool,
-    /// Time inside FMI calls of both FMUs, and their number (initialization included).
+    /// Time inside FMI calls of both FMUs, and their number (initialization included). The
+    /// time is zero on a [`MeCache`]'s pair, which does not time its calls (for speed).
     pub fmu_time: Duration,
     pub fmi_calls: usize,
     /// Wall time of the whole run, loading included.
@@ -185,8 +186,9 @@ pub fn initialize(l: &Loaded, run: &Run, gains: &Gains, opts: &MeOptions) -> Res
 /// counterpart of [`crate::master::MasterCache`]): the first run loads it, the next ones reset
 /// it (fmi2Reset) and initialize it with their own parameters — so a Monte Carlo on T threads
 /// unpacks and instantiates the FMUs T times instead of once per sample. A reused pair gives the
-/// same numbers, bit for bit, as a fresh one (tools/tests/monte_carlo_me.rs). Not `Send`: an FMU
-/// instance stays on the thread that created it.
+/// same numbers, bit for bit, as a fresh one (tools/tests/monte_carlo_me.rs). Its FMI calls are
+/// not timed ([`MeResult::fmu_time`] is zero: the clock reads cost about 15 % of a sample). Not
+/// `Send`: an FMU instance stays on the thread that created it.
 #[derive(Default)]
 pub struct MeCache {
     loaded: Option<(PathBuf, PathBuf, Loaded)>,
@@ -212,7 +214,10 @@ impl MeCache {
             }
             None => {
                 self.loads += 1;
-                load_fmus(fmu_dir, run.autopilot)?
+                let l = load_fmus(fmu_dir, run.autopilot)?;
+                l.plant.set_timing(false);
+                l.autopilot.set_timing(false);
+                l
             }
         };
         initialize(&l, run, gains, opts)?;
