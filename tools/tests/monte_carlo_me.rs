@@ -78,8 +78,11 @@ fn diffs(a: &[Row], b: &[Row], f: impl Fn(&Row) -> f64) -> (f64, f64) {
     })
 }
 
+/// A metric of a row.
+type Metric = fn(&Row) -> f64;
+
 /// The metrics other than the verdicts and the settling time, by name.
-const METRICS: [(&str, fn(&Row) -> f64); 4] = [
+const METRICS: [(&str, Metric); 4] = [
     ("overshoot", |r| r.overshoot),
     ("max_abs_delta", |r| r.max_abs_delta),
     ("final_error", |r| r.final_error),

@@ -35,6 +35,13 @@
 //! The solver is not stopped at the corners (as in the reference engine): the right-hand side
 //! is continuous there.
 //!
+//! # Reuse (Monte Carlo)
+//!
+//! [`MeCache`] keeps a loaded pair from run to run: fmi2Reset on both, then the initialization
+//! above with the next run's parameters ([`load_fmus`], [`initialize`]; `lvfmu monte-carlo
+//! --engine fmu-me`, one pair per worker thread). A reused pair gives the rows of fresh FMUs
+//! (tools/tests/monte_carlo_me.rs).
+//!
 //! # Recording
 //!
 //! The rows of [`lv_reference::sim::COLUMNS`] at t = 0 and every output point, from the plant's
