@@ -145,7 +145,8 @@ pub enum RunEngine {
     /// The reference crate's own integrators.
     Reference,
     /// The packaged FMUs as separate Model Exchange FMUs, states stacked, integrated by the
-    /// reference crate's Radau IIA with a Jacobian from their directional derivatives.
+    /// reference crate's Radau IIA with a Jacobian from their directional derivatives (finite
+    /// differences where an FMU has none: lv_pd).
     FmuMe,
 }
 

@@ -148,7 +148,9 @@ fn fmu_me_rows_on_i3_are_the_reference_engines_whatever_the_threads_and_shards()
     // on these 8 samples (printed): relative differences ≤ 3e-9 against the w form (overshoot;
     // ≤ 1e-9 on the rest), ≤ 3e-13 against the Δ form. The bound, 1e-6 relative, leaves 2.5
     // decades above the w form's and is far below what another loop gives (another gain set,
-    // a lost connection: differences of order 1).
+    // a lost connection: differences of order 1). On 1000 samples (seed 1, 2 threads) the
+    // largest differences were: overshoot 4.3e-10 rad (2.9e-7 relative) against the w form,
+    // 2.2e-13 rad against the Δ form; max |Δ| 1.5e-11 rad; no verdict or settling time differed.
     assert_agree("fmu-me vs reference w form", &r1, &numbers(&w, 4), 1e-6);
     assert_agree("fmu-me vs reference Δ form", &r1, &numbers(&d, 4), 1e-6);
     assert!(r1.iter().filter(|r| r.converged).count() >= 6, "{r1:?}");
