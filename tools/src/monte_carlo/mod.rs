@@ -7,6 +7,12 @@
 //! seed S is `fig6-s<i>` of `lvfmu case-study --seed S`), so the numbers depend on the seed
 //! only, never on the thread count or the shard: `--shard k/K` runs the samples i with
 //! i mod K = k, and the shards' rows together are the rows of the whole run.
+//!
+//! Engines (`--engine`): `reference` (lv-reference's integrators; the w form where it applies),
+//! `fmu` (co-simulation of the packaged FMUs, [`crate::master`]) and `fmu-me` (the packaged FMUs
+//! as Model Exchange FMUs under lv-reference's Radau IIA, [`crate::me_master`]: the continuous
+//! loop, the paper's κ by default). On the FMU engines each worker thread keeps one loaded pair
+//! ([`WorkerCache`]), reset between samples.
 
 mod args;
 mod csv;
