@@ -1,6 +1,7 @@
 //! The Monte Carlo targets of issue 12, item 4, measured (never asserted): 10⁴ paper-gain
 //! samples of I3 (60 s, reference engine) ≤ 60 s on 2 cores, and 10⁴ FMU co-simulations of I4
-//! (575 s, h = 10 ms) ≤ 5 min on 2 cores. Runs a few hundred samples of each on 2 threads
+//! (575 s, h = 10 ms) ≤ 5 min on 2 cores; and, with no target, the paper-gain I3 samples through
+//! the Model Exchange FMUs (`--engine fmu-me`). Runs a few hundred samples of each on 2 threads
 //! through `lvfmu::monte_carlo::run_parallel` (what `lvfmu monte-carlo` runs) and prints the
 //! rate, the CPU time per sample, the projected time of 10⁴ samples (at the measured wall rate,
 //! and on 2 otherwise idle cores from the CPU time) and the ratio to the target. The machine may
@@ -13,8 +14,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use clap::Parser;
-use lvfmu::master::MasterCache;
-use lvfmu::monte_carlo::{run_parallel, MonteCarloArgs, Setup};
+use lvfmu::monte_carlo::{run_parallel, MonteCarloArgs, Setup, WorkerCache};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -95,6 +95,10 @@ fn main() {
         return;
     };
     let dir = dir.to_string_lossy().to_string();
+    // No target: I3, the paper's κ through the Model Exchange FMUs (fmu-me), against the
+    // reference engine's w form (its default) and Δ form above.
+    let me = setup(&["--set", "I3", "--engine", "fmu-me", "--fmu-dir", &dir]);
+    measure("I3 paper κ, fmu-me (ME FMUs, Radau IIA; pair reused per thread)", &me, n(100), threads, 60.0);
     let f = setup(&["--set", "I4", "--engine", "fmu", "--fmu-dir", &dir]);
     measure("I4 sampled set, FMU co-simulation (instances reused per thread)", &f, n(200), threads, 300.0);
     // The same samples with fresh FMU instances each (unpacked, loaded and instantiated per
@@ -102,10 +106,10 @@ fn main() {
     let runs = f.runs(n(12), 1);
     let t0 = Instant::now();
     for (i, r) in runs.iter().enumerate() {
-        f.sample_with(i, r, &mut MasterCache::new()).unwrap_or_else(|e| panic!("{e:#}"));
+        f.sample_with(i, r, &mut WorkerCache::new()).unwrap_or_else(|e| panic!("{e:#}"));
     }
     let fresh = t0.elapsed().as_secs_f64() / runs.len() as f64;
-    let mut cache = MasterCache::new();
+    let mut cache = WorkerCache::new();
     let t0 = Instant::now();
     for (i, r) in runs.iter().enumerate() {
         f.sample_with(i, r, &mut cache).unwrap_or_else(|e| panic!("{e:#}"));
@@ -117,7 +121,7 @@ fn main() {
         runs.len(),
         fresh,
         reused,
-        cache.loads,
+        cache.loads(),
         load()
     );
 }
