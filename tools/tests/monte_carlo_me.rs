@@ -81,20 +81,24 @@ fn diffs(a: &[Row], b: &[Row], f: impl Fn(&Row) -> f64) -> (f64, f64) {
 /// A metric of a row.
 type Metric = fn(&Row) -> f64;
 
-/// The metrics other than the verdicts and the settling time, by name.
-const METRICS: [(&str, Metric); 4] = [
-    ("overshoot", |r| r.overshoot),
-    ("max_abs_delta", |r| r.max_abs_delta),
-    ("final_error", |r| r.final_error),
-    ("tracking_error", |r| r.tracking_error),
+/// The metrics other than the verdicts and the settling time: name, value, absolute floor of
+/// the agreement bound (rad). Both engines integrate with rtol 1e-9, atol 1e-12: on the angles
+/// of the transient (overshoot, max |Δ|: up to π rad) rtol 1e-9 times their 1 rad scale,
+/// 1e-9 rad; on the final errors (1e-13 rad and below: states near zero, where atol rules),
+/// 1e-12 rad.
+const METRICS: [(&str, Metric, f64); 4] = [
+    ("overshoot", |r| r.overshoot, 1e-9),
+    ("max_abs_delta", |r| r.max_abs_delta, 1e-9),
+    ("final_error", |r| r.final_error, 1e-12),
+    ("tracking_error", |r| r.tracking_error, 1e-12),
 ];
 
 /// fmu-me against a reference-engine run of the same samples: the same samples, verdicts and
-/// settling times, and every other metric within |a − b| ≤ rel·|b| + 1e-12 rad (the differences
-/// are printed first).
+/// settling times, and every other metric within |a − b| ≤ rel·|b| + floor ([`METRICS`]; the
+/// differences are printed first).
 fn assert_agree(label: &str, me: &[Row], reference: &[Row], rel: f64) {
     assert_eq!(me.len(), reference.len());
-    for (name, f) in METRICS {
+    for (name, f, _) in METRICS {
         let (abs, r) = diffs(me, reference, f);
         println!("{label}: {name}: max |diff| {abs:.3e}, max relative {r:.3e}");
     }
@@ -102,9 +106,9 @@ fn assert_agree(label: &str, me: &[Row], reference: &[Row], rel: f64) {
         assert_eq!((m.index, &m.id, &m.params), (r.index, &r.id, &r.params), "{label}: not the same samples");
         assert_eq!((m.converged, m.completed), (r.converged, r.completed), "{label}: {} verdicts differ", m.id);
         assert_eq!(m.settling_time, r.settling_time, "{label}: {} settling times differ", m.id);
-        for (name, f) in METRICS {
+        for (name, f, floor) in METRICS {
             let (a, b) = (f(m), f(r));
-            assert!((a - b).abs() <= rel * b.abs() + 1e-12, "{label}: {} {name}: fmu-me {a:e}, reference {b:e}", m.id);
+            assert!((a - b).abs() <= rel * b.abs() + floor, "{label}: {} {name}: fmu-me {a:e}, reference {b:e}", m.id);
         }
     }
 }
@@ -146,11 +150,12 @@ fn fmu_me_rows_on_i3_are_the_reference_engines_whatever_the_threads_and_shards()
     // rtol 1e-9, atol 1e-12 (fmu-me in the FMUs' Δ coordinates, the default reference run in
     // w = Δ − v*(z)): the rows differ by the integrators' errors accumulated over 60 s. Measured
     // on these 8 samples (printed): relative differences ≤ 3e-9 against the w form (overshoot;
-    // ≤ 1e-9 on the rest), ≤ 3e-13 against the Δ form. The bound, 1e-6 relative, leaves 2.5
-    // decades above the w form's and is far below what another loop gives (another gain set,
-    // a lost connection: differences of order 1). On 1000 samples (seed 1, 2 threads) the
-    // largest differences were: overshoot 4.3e-10 rad (2.9e-7 relative) against the w form,
-    // 2.2e-13 rad against the Δ form; max |Δ| 1.5e-11 rad; no verdict or settling time differed.
+    // ≤ 1e-9 on the rest), ≤ 3e-13 against the Δ form. On 10⁴ samples (seed 1, the README's
+    // run) against the w form: no verdict or settling time differed; overshoot ≤ 6.0e-10 rad
+    // (1.8e-6 relative on one small overshoot, within the 1e-9 rad floor), max |Δ| ≤ 3.9e-11
+    // rad, final errors ≤ 4e-22 rad. The bound (1e-6 relative + the floors of METRICS) holds
+    // there too, and is far below what another loop gives (another gain set, a lost
+    // connection: differences of order 1).
     assert_agree("fmu-me vs reference w form", &r1, &numbers(&w, 4), 1e-6);
     assert_agree("fmu-me vs reference Δ form", &r1, &numbers(&d, 4), 1e-6);
     assert!(r1.iter().filter(|r| r.converged).count() >= 6, "{r1:?}");
@@ -222,8 +227,9 @@ fn pd_and_adaptive_pd_on_i1_agree_with_the_reference_engine() {
         // (printed): pd ≤ 4e-8 relative; adaptive-pd ≤ 1.3e-6 relative on overshoot and max |Δ|
         // (64-85 rad on the samples near Θ̃0 = ±180 deg: the adaptation's transient) and on the
         // errors that have not decayed (fig3-s05), ≤ 1e-14 rad absolute on those within 1e-14 of
-        // zero (the printed "relative" there divides integrator noise by noise). Bounds: 25 and
-        // 40 times the measured, the 1e-12 rad absolute floor 1e9 times below the 1e-3 rad band.
+        // zero (the printed "relative" there divides integrator noise by noise). Bounds: 1e-6
+        // (pd) and 5e-5 (adaptive-pd) relative, 25 and 40 times the measured, plus the floors
+        // of METRICS.
         let rel = if ap == "pd" { 1e-6 } else { 5e-5 };
         assert_agree(&format!("{ap} on I1: fmu-me vs reference"), &rm, &rr, rel);
         for x in [m, r] {
