@@ -48,8 +48,9 @@ fn setup(args: &[&str]) -> Setup {
     Setup::from_args(&cli.mc).unwrap_or_else(|e| panic!("{e:#}"))
 }
 
-/// Runs `n` samples on `threads` threads; prints and returns (wall s per sample, CPU s per sample).
-fn measure(label: &str, s: &Setup, n: usize, threads: usize, target_s: f64) {
+/// Runs `n` samples on `threads` threads; prints the rate, the CPU time per sample, the
+/// projected time of 10⁴ samples and (with a target) their ratio to it.
+fn measure(label: &str, s: &Setup, n: usize, threads: usize, target_s: Option<f64>) {
     let runs = s.runs(n, 1);
     let mine: Vec<(usize, &lv_reference::scenario::Run)> = runs.iter().enumerate().collect();
     let (c0, t0, l0) = (cpu_s(), Instant::now(), load());
@@ -60,13 +61,14 @@ fn measure(label: &str, s: &Setup, n: usize, threads: usize, target_s: f64) {
     let rate = n as f64 / wall;
     let proj = 1e4 / rate;
     let proj_idle = 1e4 * cpu / n as f64 / threads as f64;
+    let ratio = |x: f64| target_s.map_or(String::new(), |t| format!(" (ratio to the {t:.0} s target {:.2})", x / t));
     println!(
         "{label}: {n} samples ({conv} converged) on {threads} threads in {wall:.2} s: {rate:.1} samples/s, \
-         {:.2} ms CPU per sample; 10^4 samples: {proj:.0} s at this rate (ratio to the {target_s:.0} s target \
-         {:.2}), {proj_idle:.0} s on {threads} idle cores from the CPU time (ratio {:.2}); load average {l0} -> {}",
+         {:.2} ms CPU per sample; 10^4 samples: {proj:.0} s at this rate{}, {proj_idle:.0} s on {threads} idle \
+         cores from the CPU time{}; load average {l0} -> {}",
         1e3 * cpu / n as f64,
-        proj / target_s,
-        proj_idle / target_s,
+        ratio(proj),
+        ratio(proj_idle),
         load()
     );
 }
@@ -83,9 +85,9 @@ fn main() {
     // Target 2: I3, backstepping with the paper's κ, reference engine (continuous loop).
     let w = setup(&["--set", "I3"]);
     assert!(w.w_form, "the w form is the default on I3 with the paper's κ");
-    measure("I3 paper κ, reference engine, w form (default)", &w, n(1000), threads, 60.0);
+    measure("I3 paper κ, reference engine, w form (default)", &w, n(1000), threads, Some(60.0));
     let d = setup(&["--set", "I3", "--delta-form"]);
-    measure("I3 paper κ, reference engine, Δ form (--delta-form, the check)", &d, n(100), threads, 60.0);
+    measure("I3 paper κ, reference engine, Δ form (--delta-form, the check)", &d, n(100), threads, Some(60.0));
     // Target 3: I4, backstepping with the FMUs' sampled set, FMU co-simulation at h = 10 ms.
     let Some(dir) = fmu_dir() else {
         println!(
@@ -98,9 +100,9 @@ fn main() {
     // No target: I3, the paper's κ through the Model Exchange FMUs (fmu-me), against the
     // reference engine's w form (its default) and Δ form above.
     let me = setup(&["--set", "I3", "--engine", "fmu-me", "--fmu-dir", &dir]);
-    measure("I3 paper κ, fmu-me (ME FMUs, Radau IIA; pair reused per thread)", &me, n(100), threads, 60.0);
+    measure("I3 paper κ, fmu-me (ME FMUs, Radau IIA; pair reused per thread)", &me, n(100), threads, None);
     let f = setup(&["--set", "I4", "--engine", "fmu", "--fmu-dir", &dir]);
-    measure("I4 sampled set, FMU co-simulation (instances reused per thread)", &f, n(200), threads, 300.0);
+    measure("I4 sampled set, FMU co-simulation (instances reused per thread)", &f, n(200), threads, Some(300.0));
     // The same samples with fresh FMU instances each (unpacked, loaded and instantiated per
     // sample: the master before the reuse), one thread.
     let runs = f.runs(n(12), 1);
