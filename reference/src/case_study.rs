@@ -1,10 +1,12 @@
 //! The case study's gains (computed, never typed in) and the execution of one scenario run with
 //! the reference engine.
 
-use crate::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, Pd};
+use crate::autopilot::{
+    AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, Pd, ScheduledBackstepping,
+};
 use crate::design::backstepping::{synthesize, KappaDesign, KappaInputs, Variant};
 use crate::design::pd::{design_pd, PdDesign, PdSpecs};
-use crate::design::sampled::{design_sampled, SampledDesign};
+use crate::design::sampled::{design_sampled, design_scheduled, SampledDesign};
 use crate::integrate::{Dopri5, Integrator, Radau5, Tolerances};
 use crate::params::{Interval, UncertaintyBox};
 use crate::scenario::{AutopilotKind, Run};
@@ -26,6 +28,9 @@ pub struct Gains {
     pub kappa: KappaDesign,
     /// The backstepping gain set for a sampled loop (communication step 10 ms, margin 0.8).
     pub sampled: SampledDesign,
+    /// The scheduled sampled set Δc = −κ1·(Δ − v*(z)) (lv_backstepping's gain_set = 2; a named
+    /// departure from Eq 54's memory-less κ(y)), same box, step and margin as `sampled`.
+    pub scheduled: SampledDesign,
     pub adaptive: AdaptivePdDesign,
 }
 
@@ -36,15 +41,27 @@ pub enum GainSet {
     Paper,
     /// κ1 of [`design_sampled`], for a loop sampled at ≤ 10 ms.
     Sampled,
+    /// κ1 of [`design_scheduled`] in Δc = −κ1·(Δ − v*(z)) (lv_backstepping's gain_set = 2).
+    Scheduled,
 }
 
 impl GainSet {
-    pub const ALL: [GainSet; 2] = [GainSet::Paper, GainSet::Sampled];
-    /// `paper` or `sampled`.
+    pub const ALL: [GainSet; 3] = [GainSet::Paper, GainSet::Sampled, GainSet::Scheduled];
+    /// `paper`, `sampled` or `scheduled`.
     pub const fn name(self) -> &'static str {
         match self {
             GainSet::Paper => "paper",
             GainSet::Sampled => "sampled",
+            GainSet::Scheduled => "scheduled",
+        }
+    }
+
+    /// lv_backstepping's `gain_set` parameter for this set: 0 sampled, 1 the paper's κ, 2 scheduled.
+    pub const fn fmu_gain_set(self) -> i32 {
+        match self {
+            GainSet::Sampled => 0,
+            GainSet::Paper => 1,
+            GainSet::Scheduled => 2,
         }
     }
 }
@@ -69,7 +86,21 @@ impl Gains {
         };
         let kappa = synthesize(&inputs, variant);
         let sampled = design_sampled(pd.kp, pd.kd, inputs.g, inputs.tau_a, SAMPLED_DESIGN_STEP, SAMPLED_DESIGN_MARGIN);
-        Self { pd_exact, pd, kappa, sampled, adaptive: AdaptivePdDesign::case_study() }
+        let scheduled =
+            design_scheduled(pd.kp, pd.kd, inputs.g, inputs.tau_a, SAMPLED_DESIGN_STEP, SAMPLED_DESIGN_MARGIN);
+        Self { pd_exact, pd, kappa, sampled, scheduled, adaptive: AdaptivePdDesign::case_study() }
+    }
+
+    /// The same gains with both sampled sets designed for the communication step `h` instead of
+    /// 10 ms (the κ synthesis' box and kp, kd, margin 0.8): what lv_backstepping designs for its
+    /// step on that box. `h` = 10 ms gives `self`'s sets, bit for bit.
+    pub fn with_sampled_step(&self, h: f64) -> Self {
+        let (kp, kd, g, tau) = (self.pd.kp, self.pd.kd, self.kappa.inputs.g, self.kappa.inputs.tau_a);
+        Self {
+            sampled: design_sampled(kp, kd, g, tau, h, SAMPLED_DESIGN_MARGIN),
+            scheduled: design_scheduled(kp, kd, g, tau, h, SAMPLED_DESIGN_MARGIN),
+            ..self.clone()
+        }
     }
 
     /// The backstepping law with the paper's (synthesized) κ.
@@ -85,6 +116,7 @@ impl Gains {
             kappa: match set {
                 GainSet::Paper => self.kappa.kappa,
                 GainSet::Sampled => self.sampled.kappa,
+                GainSet::Scheduled => self.scheduled.kappa,
             },
             delta_max: self.kappa.inputs.delta_max,
         }
@@ -99,6 +131,9 @@ impl Gains {
     pub fn autopilot_with(&self, kind: AutopilotKind, set: GainSet) -> Box<dyn Autopilot> {
         match kind {
             AutopilotKind::Pd => Box::new(self.pd),
+            AutopilotKind::Backstepping if set == GainSet::Scheduled => {
+                Box::new(ScheduledBackstepping { law: self.backstepping_law_with(set) })
+            }
             AutopilotKind::Backstepping => Box::new(Backstepping { law: self.backstepping_law_with(set) }),
             AutopilotKind::AdaptivePd => Box::new(AdaptivePd::new(self.adaptive)),
         }

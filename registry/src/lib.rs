@@ -49,9 +49,12 @@ macro_rules! fmu_list {
                         ("gains", 1.0),
                         ("kp_manual", gains.pd.kp),
                         ("kd_manual", gains.pd.kd),
-                        ("kappa_sampled_manual_1", gains.sampled.kappa[0]),
+                        (
+                            "kappa_sampled_manual_1",
+                            if gain_set == GainSet::Scheduled { gains.scheduled.kappa[0] } else { gains.sampled.kappa[0] },
+                        ),
                         ("delta_max", run.plant.vehicle.delta_max),
-                        ("gain_set", if gain_set == GainSet::Sampled { 0.0 } else { 1.0 }),
+                        ("gain_set", f64::from(gain_set.fmu_gain_set())),
                     ];
                     p.extend($crate::KAPPA_MANUAL.iter().copied().zip(gains.kappa.kappa));
                     p

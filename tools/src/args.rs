@@ -53,7 +53,7 @@ value_enum!(
     AutopilotKind::ALL
 );
 value_enum!(
-    /// `--gain-set`: paper, sampled.
+    /// `--gain-set`: paper, sampled, scheduled.
     GainSetArg(GainSet),
     GainSet::ALL
 );
@@ -204,8 +204,10 @@ pub struct SimulateArgs {
     /// step --step (Δc held over each step), as the FMUs are run.
     #[arg(long)]
     pub sampled: bool,
-    /// Backstepping gain set: paper (default for the continuous loop) or sampled (default
-    /// with --sampled and with --engine fmu, where it is the FMU's gain_set 0).
+    /// Backstepping gain set: paper (default for the continuous loop), sampled (default with
+    /// --sampled and with --engine fmu, where it is the FMU's gain_set 0) or scheduled
+    /// (Δc = −κ1·(Δ − v*(z)), the FMU's gain_set 2); both sampled sets are the case study's,
+    /// designed for 10 ms whatever --step (`lvfmu monte-carlo` designs them for its --step).
     #[arg(long)]
     pub gain_set: Option<GainSetArg>,
     /// Interval of the recorded rows, s (default: --step).
@@ -281,6 +283,7 @@ mod tests {
         assert_eq!(parse::<AutopilotArg>("adaptive-pd").0, AutopilotKind::AdaptivePd);
         assert_eq!(parse::<GainSetArg>("paper").0, GainSet::Paper);
         assert_eq!(parse::<GainSetArg>("sampled").0, GainSet::Sampled);
+        assert_eq!(parse::<GainSetArg>("scheduled").0, GainSet::Scheduled);
         assert_eq!(parse::<RunEngine>("fmu"), RunEngine::Fmu);
         assert_eq!(parse::<RunEngine>("reference"), RunEngine::Reference);
         assert_eq!(parse::<RunEngine>("fmu-me"), RunEngine::FmuMe);

@@ -314,3 +314,46 @@ fn gains_box_on_the_fmus_is_the_reference_sampled_loop_with_the_box_design() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn the_scheduled_set_on_the_fmus_is_the_reference_sampled_loop_and_sets_follow_the_step() {
+    // `--gains scheduled` sets lv_backstepping's gain_set = 2 with the scheduled κ1; the reference
+    // engine's sampled loop flies lv-reference's ScheduledBackstepping with the same κ1: the same loop.
+    let fmus = fmu_dir().to_string_lossy().to_string();
+    let (f, r, s) = (tmp("sched-fmu"), tmp("sched-ref"), tmp("sched-sampled"));
+    let base = ["monte-carlo", "--set", "I4", "--samples", "4", "--seed", "3", "--no-plots", "--threads", "2"];
+    let run = |dir: &Path, extra: &[&str]| {
+        let mut v: Vec<&str> = base.to_vec();
+        v.extend_from_slice(extra);
+        let d = dir.to_string_lossy().to_string();
+        v.extend_from_slice(&["--out", &d]);
+        ok(&v);
+    };
+    run(&f, &["--engine", "fmu", "--fmu-dir", &fmus, "--gains", "scheduled"]);
+    run(&r, &["--engine", "reference", "--step", "0.01", "--gains", "scheduled"]);
+    run(&s, &["--engine", "fmu", "--fmu-dir", &fmus]);
+    let (rf, rr, rs) = (numbers(&f, 4), numbers(&r, 4), numbers(&s, 4));
+    assert_eq!(rf.len(), 4);
+    assert_eq!(rf, rr, "FMU gain_set 2 vs the reference sampled loop with the scheduled law");
+    assert_ne!(rf, rs, "--gains scheduled gave the numbers of the memory-less sampled set");
+    // The κ1 flown, as designed by lv-reference for the case study's box (kp, kd, G, τa of
+    // section 5) at the step: 10 ms here, 20 ms below.
+    let g = lv_reference::params::Interval { lo: 1.13, hi: 4.05 };
+    let tau = lv_reference::params::Interval { lo: 2.25, hi: 2.75 };
+    let k1 = |dir: &Path| summary(dir)["kappa_1"].as_f64();
+    let scheduled_10 = lv_reference::design::sampled::design_scheduled(0.43, 0.99, g, tau, 0.01, 0.8).kappa_1;
+    assert_eq!((k1(&f), k1(&r)), (Some(scheduled_10), Some(scheduled_10)));
+    let t = tmp("sampled-20ms");
+    run(&t, &["--engine", "fmu", "--fmu-dir", &fmus, "--step", "0.02"]);
+    let sampled_20 = lv_reference::design::sampled::design_sampled(0.43, 0.99, g, tau, 0.02, 0.8).kappa_1;
+    let sampled_10 = lv_reference::design::sampled::design_sampled(0.43, 0.99, g, tau, 0.01, 0.8).kappa_1;
+    assert_ne!(sampled_20, sampled_10);
+    assert_eq!((k1(&t), k1(&s)), (Some(sampled_20), Some(sampled_10)));
+    // Outside the design's step domain: refused, naming --step and the range.
+    let o = lvfmu(&["monte-carlo", "--set", "I4", "--samples", "1", "--engine", "fmu", "--step", "0.1", "--out", "x"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("--step 0.1") && err.contains("0.05 s"), "{err}");
+    for d in [f, r, s, t] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -51,8 +51,12 @@ impl SetArg {
 pub enum GainsArg {
     /// The paper's κ (section 4.3) and kp, kd of Eq 59 rounded (section 5.1).
     Paper,
-    /// The sampled-loop set (κ(y) = κ1·y, designed for the step).
+    /// The sampled-loop set (κ(y) = κ1·y, designed on the case study's box for the loop's step,
+    /// 1e-4 ≤ h ≤ 0.05 s; for 10 ms on a continuous loop; lv_backstepping's gain_set = 0).
     Sampled,
+    /// The scheduled sampled set (Δc = −κ1·(Δ − v*(z)), a named departure from Eq 54's κ(y),
+    /// designed as `sampled`; lv_backstepping's gain_set = 2).
+    Scheduled,
     /// Every gain designed on --box (Eq 59 on G_min, κ of Appendices A-D, the sampled set).
     Box,
 }
@@ -110,7 +114,7 @@ pub struct MonteCarloArgs {
     #[arg(long, default_value = "reference")]
     pub engine: RunEngine,
     /// Gains: paper (default on the reference engine and on fmu-me), sampled (default on fmu:
-    /// gain_set 0), or box (designed on --box; on fmu-me flown as manual gains, as on the reference
+    /// gain_set 0), scheduled (gain_set 2), or box (designed on --box; on fmu-me flown as manual gains, as on the reference
     /// engine).
     #[arg(long, value_enum)]
     pub gains: Option<GainsArg>,

@@ -37,6 +37,7 @@ use std::time::Instant;
 use lv_reference::autopilot::Pd;
 use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains, Solver, SAMPLED_DESIGN_STEP};
 use lv_reference::design::backstepping::Variant;
+use lv_reference::design::sampled::H_DOMAIN;
 use lv_reference::design::{design_box, DesignBox};
 use lv_reference::integrate::{Radau5, Tolerances};
 use lv_reference::plant::Plant;
@@ -110,9 +111,22 @@ impl Setup {
             bx.is_none() || gains_arg == GainsArg::Box,
             "--box needs --gains box (the box the gains are designed on)"
         );
+        if let (GainsArg::Sampled | GainsArg::Scheduled, Some(h)) = (gains_arg, step) {
+            // The sampled sets are designed for the step the loop is sampled at (at 10 ms, and on
+            // a continuous loop: Gains::case_study's own sets, bit for bit).
+            ensure!(
+                H_DOMAIN.contains(h),
+                "--step {h}: the {} gain set is designed for {} s <= h <= {} s (lv-reference design::sampled)",
+                if gains_arg == GainsArg::Scheduled { "scheduled" } else { "sampled" },
+                H_DOMAIN.lo,
+                H_DOMAIN.hi
+            );
+            gains = gains.with_sampled_step(h);
+        }
         let gain_set = match gains_arg {
             GainsArg::Paper => GainSet::Paper,
             GainsArg::Sampled => GainSet::Sampled,
+            GainsArg::Scheduled => GainSet::Scheduled,
             GainsArg::Box => {
                 let Some(bx) = bx else { bail!("--gains box needs --box G_min,G_max,tau_a_min,tau_a_max") };
                 ensure!(autopilot != AutopilotKind::AdaptivePd, "--gains box: the adaptive PD has no box design");
@@ -140,12 +154,14 @@ impl Setup {
         let gains_name = match gains_arg {
             GainsArg::Paper => "paper",
             GainsArg::Sampled => "sampled",
+            GainsArg::Scheduled => "scheduled",
             GainsArg::Box => "box",
         };
         // The w form applies to the continuous backstepping loop under a constant command; there
         // it is the default (same verdicts as the Δ form on 10⁴ samples of I3, far faster).
         let w_applies = a.engine == Engine::Reference
             && step.is_none()
+            && gain_set != GainSet::Scheduled
             && autopilot == AutopilotKind::Backstepping
             && matches!(a.set, SetArg::I1 | SetArg::I3);
         ensure!(

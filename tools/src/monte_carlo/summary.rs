@@ -109,6 +109,7 @@ impl Summary {
         let kappa_1 = match setup.gain_set {
             lv_reference::case_study::GainSet::Paper => setup.gains.kappa.kappa[0],
             lv_reference::case_study::GainSet::Sampled => setup.gains.sampled.kappa[0],
+            lv_reference::case_study::GainSet::Scheduled => setup.gains.scheduled.kappa[0],
         };
         Self {
             set: setup.set.name(),
