@@ -91,12 +91,12 @@ pub fn design_json(variant: Variant, seed: u64) -> Value {
         },
         "backstepping": bs,
         "backstepping_sampled": {
-            "h_10ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.01, SAMPLED_DESIGN_MARGIN),
+            "h_10ms": g.sampled,
             "h_1ms": design_sampled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, SAMPLED_DESIGN_MARGIN),
         },
         // lv_backstepping's gain_set = 2: Δc = −κ1·(Δ − v*(z)), safe from any attitude error.
         "backstepping_scheduled": {
-            "h_10ms": design_scheduled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.01, SAMPLED_DESIGN_MARGIN),
+            "h_10ms": g.scheduled,
             "h_1ms": design_scheduled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, SAMPLED_DESIGN_MARGIN),
         },
         "adaptive_pd": {
@@ -251,32 +251,13 @@ fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
         let bad = if bad.is_empty() { "none".to_string() } else { bad.join(", ") };
         println!("  {:<18} {}   violated: {bad}", v.name(), rs.join(" "));
     }
-    println!(
-        "Sampled-loop set (h = {} s): κ1 = {:.6}",
-        SAMPLED_DESIGN_STEP,
-        design_sampled(
-            g.pd.kp,
-            g.pd.kd,
-            g.kappa.inputs.g,
-            g.kappa.inputs.tau_a,
-            SAMPLED_DESIGN_STEP,
-            SAMPLED_DESIGN_MARGIN
-        )
-        .kappa[0]
-    );
-    println!(
-        "Scheduled sampled set (gain_set = 2, Δc = −κ1·(Δ − v*(z)), h = {} s): κ1 = {:.6}",
-        SAMPLED_DESIGN_STEP,
-        design_scheduled(
-            g.pd.kp,
-            g.pd.kd,
-            g.kappa.inputs.g,
-            g.kappa.inputs.tau_a,
-            SAMPLED_DESIGN_STEP,
-            SAMPLED_DESIGN_MARGIN
-        )
-        .kappa[0]
-    );
+    let sets = [
+        ("Sampled-loop set", g.sampled.kappa_1),
+        ("Scheduled sampled set, gain_set = 2, Δc = −κ1·(Δ − v*(z))", g.scheduled.kappa_1),
+    ];
+    for (label, k1) in sets {
+        println!("{label} (h = {SAMPLED_DESIGN_STEP} s): κ1 = {k1:.6}");
+    }
     for (v, obs) in &verified {
         print_obligations(*v, obs);
     }

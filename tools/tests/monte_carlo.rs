@@ -276,6 +276,15 @@ fn the_worst_case_search_finds_at_least_the_monte_carlo_worst_and_cross_checks_i
 }
 
 /// `lvfmu build --out <tmp>/lvfmu-fmus-mc`, once per test process.
+/// `lvfmu monte-carlo --set I4 --samples 4 --seed SEED --no-plots --threads 2 EXTRA… --out DIR`.
+fn run_i4(seed: &str, dir: &Path, extra: &[&str]) {
+    let mut v = vec!["monte-carlo", "--set", "I4", "--samples", "4", "--seed", seed, "--no-plots", "--threads", "2"];
+    v.extend_from_slice(extra);
+    let d = dir.to_string_lossy().to_string();
+    v.extend_from_slice(&["--out", &d]);
+    ok(&v);
+}
+
 fn fmu_dir() -> &'static Path {
     static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     DIR.get_or_init(|| {
@@ -292,14 +301,7 @@ fn gains_box_on_the_fmus_is_the_reference_sampled_loop_with_the_box_design() {
     // sampled loop flies lv-reference's design_box for the same box and step: the same loop.
     let fmus = fmu_dir().to_string_lossy().to_string();
     let (f, r, s) = (tmp("box-fmu"), tmp("box-ref"), tmp("box-sampled"));
-    let base = ["monte-carlo", "--set", "I4", "--samples", "4", "--seed", "5", "--no-plots", "--threads", "2"];
-    let run = |dir: &Path, extra: &[&str]| {
-        let mut v: Vec<&str> = base.to_vec();
-        v.extend_from_slice(extra);
-        let d = dir.to_string_lossy().to_string();
-        v.extend_from_slice(&["--out", &d]);
-        ok(&v);
-    };
+    let run = |dir: &Path, extra: &[&str]| run_i4("5", dir, extra);
     let bx = ["--gains", "box", "--box", "1.13,4.05,2.25,2.75"];
     run(&f, &[&["--engine", "fmu", "--fmu-dir", &fmus][..], &bx[..]].concat());
     run(&r, &[&["--engine", "reference", "--step", "0.01"][..], &bx[..]].concat());
@@ -321,14 +323,7 @@ fn the_scheduled_set_on_the_fmus_is_the_reference_sampled_loop_and_sets_follow_t
     // engine's sampled loop flies lv-reference's ScheduledBackstepping with the same κ1: the same loop.
     let fmus = fmu_dir().to_string_lossy().to_string();
     let (f, r, s) = (tmp("sched-fmu"), tmp("sched-ref"), tmp("sched-sampled"));
-    let base = ["monte-carlo", "--set", "I4", "--samples", "4", "--seed", "3", "--no-plots", "--threads", "2"];
-    let run = |dir: &Path, extra: &[&str]| {
-        let mut v: Vec<&str> = base.to_vec();
-        v.extend_from_slice(extra);
-        let d = dir.to_string_lossy().to_string();
-        v.extend_from_slice(&["--out", &d]);
-        ok(&v);
-    };
+    let run = |dir: &Path, extra: &[&str]| run_i4("3", dir, extra);
     run(&f, &["--engine", "fmu", "--fmu-dir", &fmus, "--gains", "scheduled"]);
     run(&r, &["--engine", "reference", "--step", "0.01", "--gains", "scheduled"]);
     run(&s, &["--engine", "fmu", "--fmu-dir", &fmus]);
