@@ -8,11 +8,12 @@ use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
 
-/// The font family every text of the figures uses.
-const FONT: &str = "sans-serif";
+/// The font family every text of the figures uses (this module's, the Monte Carlo's and the
+/// gain study's).
+pub(crate) const FONT: &str = "sans-serif";
 
 /// Registers DejaVu Sans as [`FONT`] (once per process).
-fn register_font() -> anyhow::Result<()> {
+pub(crate) fn register_font() -> anyhow::Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED
         .get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok());

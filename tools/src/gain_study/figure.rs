@@ -11,15 +11,7 @@ use lv_reference::gain_study::GainForm;
 
 use super::Study;
 
-const FONT: &str = "sans-serif";
-
-fn register_font() -> Result<()> {
-    static OK: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let ok =
-        *OK.get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok());
-    anyhow::ensure!(ok, "the embedded DejaVu Sans font could not be loaded");
-    Ok(())
-}
+use crate::plot::{register_font, FONT};
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("drawing stable_region.png: {e}")
