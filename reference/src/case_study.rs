@@ -2,10 +2,14 @@
 //! the reference engine.
 
 use crate::autopilot::{
-    AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, Pd, ScheduledBackstepping,
+    AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, LimitedBackstepping, Pd,
 };
 use crate::design::backstepping::{synthesize, KappaDesign, KappaInputs, Variant};
+use crate::design::held_check::{
+    check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw, THETA_ERR_DEFAULT,
+};
 use crate::design::pd::{design_pd, PdDesign, PdSpecs};
+use crate::design::sampled::H_DOMAIN;
 use crate::design::sampled::{design_sampled, design_scheduled, SampledDesign};
 use crate::integrate::{Dopri5, Integrator, Radau5, Tolerances};
 use crate::params::{Interval, UncertaintyBox};
@@ -39,9 +43,11 @@ pub struct Gains {
 pub enum GainSet {
     /// The synthesized κ of section 4.3 (continuous time only).
     Paper,
-    /// κ1 of [`design_sampled`], for a loop sampled at ≤ 10 ms.
+    /// κ1 of [`design_sampled`] in Δc = sat_Δ̄(−κ1·y), for a sampled loop (lv_backstepping's
+    /// gain_set = 0; the limit: [`LimitedBackstepping`]).
     Sampled,
-    /// κ1 of [`design_scheduled`] in Δc = −κ1·(Δ − v*(z)) (lv_backstepping's gain_set = 2).
+    /// κ1 of [`design_scheduled`] in Δc = sat_Δ̄(−κ1·(Δ − v*(z))) (lv_backstepping's gain_set = 2,
+    /// its default).
     Scheduled,
 }
 
@@ -103,6 +109,38 @@ impl Gains {
         }
     }
 
+    /// The step rule of lv_backstepping (design::held_check) for the sampled set `set` of these
+    /// gains designed for step `h` (see [`Gains::with_sampled_step`]), on the κ synthesis' box
+    /// from |Θ̃0| = 190 deg with the command limit: the check, or the refusal naming the longest
+    /// certified step. `GainSet::Paper` has no step rule (continuous time only): `Ok(None)`.
+    pub fn certify_sampled(&self, set: GainSet, h: f64) -> Result<Option<HeldCheck>, String> {
+        if set == GainSet::Paper {
+            return Ok(None);
+        }
+        let (g, tau) = (self.kappa.inputs.g, self.kappa.inputs.tau_a);
+        let law_for = |h: f64| SampledLaw {
+            law: self.with_sampled_step(h).backstepping_law_with(set),
+            scheduled: set == GainSet::Scheduled,
+            limit: true,
+        };
+        let check = check_held(&law_for(h), g, tau, h, THETA_ERR_DEFAULT);
+        if check.certified {
+            return Ok(Some(check));
+        }
+        let longest = longest_certified_step(law_for, g, tau, THETA_ERR_DEFAULT, H_DOMAIN.lo, h);
+        Err(format!(
+            "step {h} s: the {} set is not certified on the box G in [{}, {}] s^-2, tau_a in [{}, {}] s from 190 deg: \
+             {}; {}",
+            set.name(),
+            g.lo,
+            g.hi,
+            tau.lo,
+            tau.hi,
+            check.describe(),
+            longest_step_text(longest, H_DOMAIN.lo, h, "use the scheduled set")
+        ))
+    }
+
     /// The backstepping law with the paper's (synthesized) κ.
     pub fn backstepping_law(&self) -> BacksteppingLaw {
         self.backstepping_law_with(GainSet::Paper)
@@ -131,10 +169,15 @@ impl Gains {
     pub fn autopilot_with(&self, kind: AutopilotKind, set: GainSet) -> Box<dyn Autopilot> {
         match kind {
             AutopilotKind::Pd => Box::new(self.pd),
-            AutopilotKind::Backstepping if set == GainSet::Scheduled => {
-                Box::new(ScheduledBackstepping { law: self.backstepping_law_with(set) })
+            AutopilotKind::Backstepping if set == GainSet::Paper => {
+                Box::new(Backstepping { law: self.backstepping_law_with(set) })
             }
-            AutopilotKind::Backstepping => Box::new(Backstepping { law: self.backstepping_law_with(set) }),
+            // The sampled sets with their command limit |Δc| ≤ Δ̄ (lv_backstepping's default
+            // delta_c_limit = 1; a named departure from Eq 54, see LimitedBackstepping).
+            AutopilotKind::Backstepping => Box::new(LimitedBackstepping {
+                law: self.backstepping_law_with(set),
+                scheduled: set == GainSet::Scheduled,
+            }),
             AutopilotKind::AdaptivePd => Box::new(AdaptivePd::new(self.adaptive)),
         }
     }

@@ -112,6 +112,10 @@ pub struct BoxArgs {
     /// With --box: minimum natural frequency of Eq 59, rad/s (default 0.7).
     #[arg(long, value_name = "OMEGA", allow_hyphen_values = true)]
     pub omega_min: Option<f64>,
+    /// With --box: largest attitude error |Θ − Θc| the step is certified from, rad,
+    /// 0 < X <= 2 pi (default 190 deg = 3.3161 rad, lv_backstepping's theta_err_max).
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    pub theta_err_max: Option<f64>,
 }
 
 impl BoxArgs {
@@ -119,8 +123,11 @@ impl BoxArgs {
     pub fn design_box(&self) -> anyhow::Result<Option<DesignBox>> {
         let Some(b) = self.design_box else {
             anyhow::ensure!(
-                self.delta_max.is_none() && self.zeta_min.is_none() && self.omega_min.is_none(),
-                "--delta-max, --zeta-min and --omega-min need --box"
+                self.delta_max.is_none()
+                    && self.zeta_min.is_none()
+                    && self.omega_min.is_none()
+                    && self.theta_err_max.is_none(),
+                "--delta-max, --zeta-min, --omega-min and --theta-err-max need --box"
             );
             return Ok(None);
         };
@@ -133,6 +140,7 @@ impl BoxArgs {
                 zeta_min: self.zeta_min.unwrap_or(specs.zeta_min),
                 omega_min: self.omega_min.unwrap_or(specs.omega_min),
             },
+            theta_err_max: self.theta_err_max.unwrap_or(lv_reference::design::held_check::THETA_ERR_DEFAULT),
         }))
     }
 }

@@ -7,7 +7,7 @@ use lv_reference::design::backstepping::{departures, KappaDesign, Variant, KAPPA
 use lv_reference::design::pd::PdSpecs;
 use lv_reference::design::sampled::{design_sampled, design_scheduled};
 use lv_reference::design::verify::{verify, Obligation};
-use lv_reference::design::{design_box, BoxDesign, DesignBox};
+use lv_reference::design::{design_box, BoxDesign, DesignBox, DEFAULT_SET_REASON};
 use lv_reference::params::{UncertaintyBox, G_PRINTED};
 
 /// Samples of the proof check `lvfmu design` always runs on the chosen variant.
@@ -127,14 +127,11 @@ pub fn box_json(d: &BoxDesign, check: &[Obligation]) -> Value {
         },
         "backstepping": kappa_json(&d.kappa, check, false),
         "backstepping_sampled": d.sampled,
-        // lv_backstepping's gain_set = 2 on the same box and step.
-        "backstepping_scheduled": scheduled_on(d),
+        // lv_backstepping's gain_set = 2 on the same box and step: its default, certified here.
+        "backstepping_scheduled": d.scheduled,
+        "default_gain_set": {"gain_set": 2, "delta_c_limit": 1, "why": DEFAULT_SET_REASON},
+        "certificate": d.check,
     })
-}
-
-/// The scheduled sampled set (lv_backstepping's gain_set = 2) for a box design's box and step.
-fn scheduled_on(d: &BoxDesign) -> lv_reference::design::sampled::SampledDesign {
-    design_scheduled(d.pd.kp, d.pd.kd, d.design_box.g, d.design_box.tau_a, d.h, SAMPLED_DESIGN_MARGIN)
 }
 
 fn obligations_json(obs: &[Obligation]) -> Value {
@@ -258,6 +255,7 @@ fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
     for (label, k1) in sets {
         println!("{label} (h = {SAMPLED_DESIGN_STEP} s): κ1 = {k1:.6}");
     }
+    println!("Default gain set: {DEFAULT_SET_REASON}.");
     for (v, obs) in &verified {
         print_obligations(*v, obs);
     }
@@ -317,11 +315,13 @@ fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
         }
     }
     println!("Scheduled sampled set (gain_set = 2) for the box and h = {h} s:");
-    if let Value::Object(m) = serde_json::to_value(scheduled_on(&d))? {
+    if let Value::Object(m) = serde_json::to_value(d.scheduled)? {
         for (k, v) in m {
             println!("  {k} = {v}");
         }
     }
+    println!("Default gain set: {DEFAULT_SET_REASON}.");
+    println!("Step rule (lv-reference design::held_check) at h = {h} s: {}", d.check.describe());
     for (v, obs) in &verified {
         print_obligations(*v, obs);
     }

@@ -15,6 +15,11 @@
 //!   `delta_c` at the start time);
 //! - at the **first `fmi2DoStep`**: the sampled-loop set ([`design_sampled_for`]) for the
 //!   communication step h actually used → `kappa_sampled_1`, `h_design`, `rho_sampled`;
+//! - **the step rule**: the set designed for h must pass lv-reference's held-loop check
+//!   ([`check_held`]: the held loop of the design model from every corner of the box and of
+//!   |Θ̃0| = `theta_err_max`, |Q0| = 0.1 rad/s settles by 50 s of 60 s with |Δ| ≤ Δ̄); otherwise
+//!   the step is refused with fmi2Error naming the step, the box and the longest step certified
+//!   there. Memoized per process;
 //! - **step-change policy**: a later step h ≤ `h_design` keeps the set (a set designed for a
 //!   step stays safe for shorter ones: κ̄ = coth(h/(2τ̲a))/B̄ grows as h shrinks); a later step
 //!   h > `h_design` (by more than 1e-9 relative) re-designs for it (logged). A step outside
@@ -24,14 +29,18 @@
 //! With `gains` = 1 (manual) they are copied from `kp_manual`, `kd_manual`, `kappa_manual_i`,
 //! `kappa_sampled_manual_1` (tunable) instead, and no design runs.
 //!
-//! Three gain sets, selected by the Integer parameter `gain_set`: 0 (default), the **sampled**
+//! Three gain sets, selected by the Integer parameter `gain_set`: 0, the memory-less **sampled**
 //! set κ(y) = κ1·y; 1, the **paper** κ1..κ10 (up to 1e98), which need continuous time: with Δc
 //! held over a step the loop blows up, κ(y) is about 1e96 already at |y| = 1 and overflows beyond
 //! |y| ≈ 1e21 — a non-finite Δc is refused (fmi2Error) rather than returned; 2, the **scheduled
 //! sampled** set Δc = −κ1·(Δ − v*(z)) = −κ1·β*(z)·y ([`design_scheduled`]: a named departure
 //! from Eq 54's memory-less κ(y); its held inner loop does not depend on z, so κ1 may be about
 //! 124 times larger, safe from any attitude error — fast for fast actuators: τa ∈ [0.05, 0.15] s
-//! at 10 ms, κ1 = 8.03 against 0.065). `sampled_rule` records which of 0 / 2 the sampled set in
+//! at 10 ms, κ1 = 8.03 against 0.065) — **the default**, certified on the paper's box at every
+//! step up to 0.05 s (the memory-less set only up to 10.2 ms). Both sampled sets fly with the
+//! **command limit** |Δc| ≤ Δ̄ (`delta_c_limit` = 1, default; a named departure from Eq 54,
+//! [`lv_reference::autopilot::LimitedBackstepping`]: the actuator state then stays within Δ̄ at
+//! all times, where Eq 54's held command let it reach 17.7 deg at the I4 corner). `sampled_rule` records which of 0 / 2 the sampled set in
 //! effect was designed for; changing `gain_set` between them re-designs at the next evaluation.
 //!
 //! Build the FMU binary with `--features export`.
@@ -40,9 +49,10 @@
 use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_fmu_decl::backstepping::BoxDomain;
 use lv_model_description::{units, LogCategory, ModelInfo, Variability, STANDARD_LOG_CATEGORIES};
-use lv_reference::autopilot::BacksteppingLaw;
+use lv_reference::autopilot::{limit_command, BacksteppingLaw};
 use lv_reference::case_study::Gains;
 use lv_reference::design::backstepping::KappaInputs;
+use lv_reference::design::held_check::{check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw};
 use lv_reference::design::pd::{design_pd, PdSpecs};
 use lv_reference::design::sampled::{check_domain, design_sampled_for, design_scheduled, SampledDesign, H_DOMAIN};
 use lv_reference::design::{synthesize, Variant};
@@ -51,6 +61,8 @@ use lv_reference::params::Interval;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
+/// Default of `theta_err_max`, rad: 190 deg (I4: |Θ0 − Θc(0)| ≤ 180 + 10 deg).
+pub const THETA_ERR_MAX_DEFAULT: f64 = lv_reference::design::held_check::THETA_ERR_DEFAULT;
 /// The communication step of the provisional sampled set (before the first `fmi2DoStep`) and of
 /// the DefaultExperiment, s.
 pub const H_PROVISIONAL: f64 = 0.01;
@@ -89,7 +101,8 @@ pub fn defaults() -> &'static Defaults {
         let gains = lv_fmu_decl::backstepping::case_study().clone();
         let i = gains.kappa.inputs;
         let specs = PdSpecs::case_study();
-        let designed = Design::new(&specs, i.g, i.tau_a, i.delta_max, PI).unwrap_or_else(|_| Design::nan());
+        let designed = Design::new(&specs, i.g, i.tau_a, i.delta_max, THETA_ERR_MAX_DEFAULT, DEFAULT_GAIN_SET)
+            .unwrap_or_else(|_| Design::nan());
         Defaults { specs, g: i.g, tau_a: i.tau_a, delta_max: i.delta_max, designed, gains }
     })
 }
@@ -100,13 +113,24 @@ pub struct Design {
     pub kp: f64,
     pub kd: f64,
     pub kappa: [f64; 10],
-    /// The sampled set for [`H_PROVISIONAL`].
+    /// The sampled set of the gain set for [`H_PROVISIONAL`].
     pub sampled: SampledDesign,
 }
 
+/// The default `gain_set`: the scheduled sampled set (see the parameter's description).
+pub const DEFAULT_GAIN_SET: i32 = 2;
+
 impl Design {
-    /// Eq 59, the κ synthesis (variant `paper`) and the provisional sampled set.
-    pub fn new(specs: &PdSpecs, g: Interval, tau_a: Interval, delta_max: f64, theta_max: f64) -> Result<Self, String> {
+    /// Eq 59, the κ synthesis (variant `paper`) and the provisional sampled set of `gain_set`
+    /// (2: scheduled; otherwise memory-less).
+    pub fn new(
+        specs: &PdSpecs,
+        g: Interval,
+        tau_a: Interval,
+        delta_max: f64,
+        theta_max: f64,
+        gain_set: i32,
+    ) -> Result<Self, String> {
         let pd = design_pd(specs, g);
         let k = synthesize(&KappaInputs { kp: pd.kp, kd: pd.kd, g, tau_a, delta_max }, Variant::Paper);
         if let Some(i) = k.kappa.iter().position(|x| !x.is_finite() || *x < 0.0) {
@@ -116,7 +140,7 @@ impl Design {
                 k.kappa[i]
             ));
         }
-        let sampled = design_sampled_for(pd.kp, pd.kd, g, tau_a, H_PROVISIONAL, SAMPLED_MARGIN, theta_max);
+        let sampled = sampled_rule(gain_set, pd.kp, pd.kd, g, tau_a, H_PROVISIONAL, theta_max);
         Ok(Design { kp: pd.kp, kd: pd.kd, kappa: k.kappa, sampled })
     }
     fn nan() -> Self {
@@ -170,12 +194,14 @@ lv_fmi2::variables! {
             "entering σ (Eq 35) and the κ synthesis (must be the plant's delta_max)",
         ),
         gain_set: i32 = 23 => tunable(
-            0.0,
-            "Which κ the law uses: 0 = sampled set (κ(y) = kappa_sampled_1·y, designed for the communication step \
-             of the first fmi2DoStep; default), 1 = κ1..κ10 (kappa_1..kappa_10: continuous time only — with Δc \
-             held over a communication step they blow up), 2 = scheduled sampled set (Δc = −kappa_sampled_1·(Δ − \
-             v*(z)) = −κ1·β*(z)·y, a departure from Eq 54: safe from any attitude error with a larger κ1, fast \
-             for fast actuators)",
+            2.0,
+            "Which κ the law uses: 0 = memory-less sampled set (κ(y) = kappa_sampled_1·y, designed for the \
+             communication step of the first fmi2DoStep), 1 = κ1..κ10 (kappa_1..kappa_10: continuous time only — \
+             with Δc held over a communication step they blow up), 2 = scheduled sampled set (Δc = \
+             −kappa_sampled_1·(Δ − v*(z)) = −κ1·β*(z)·y, a departure from Eq 54; the default: its held inner loop \
+             does not depend on the attitude error, so κ1 may be about 124 times larger — on the paper's box it is \
+             certified at every step up to 0.05 s, the memory-less set only up to 10.2 ms). Sets 0 and 2 fly \
+             with the command limit delta_c_limit",
         )
         .range(0.0, 2.0)
         .check(|x| x == 0.0 || x == 1.0 || x == 2.0, "0 (sampled set), 1 (paper kappa) or 2 (scheduled sampled set)"),
@@ -186,15 +212,25 @@ lv_fmi2::variables! {
         zeta_min: f64 = 54 => shared(lv_fmu_decl::backstepping),
         omega_min: f64 = 55 => shared(lv_fmu_decl::backstepping),
         theta_err_max: f64 = 57 => fixed(
-            PI,
-            "Largest attitude error |Θ − Θc| the sampled set must be safe from, rad, in (0, π]: B̄ = (1 + \
-             theta_err_max² + 0.5²)² bounds 1/β*. Smaller values allow a larger, faster κ1, but the held loop may \
-             then diverge from larger errors; default π (180 deg)",
+            THETA_ERR_MAX_DEFAULT,
+            "Largest attitude error |Θ − Θc| the sampled set must be safe from, rad, in (0, 2π]: the initial \
+             error of the corners the step is certified from (lv-reference design::held_check), and for gain_set = \
+             0 the bound B̄ = (1 + theta_err_max² + 0.5²)² on 1/β* in κ1's cap. Default 190 deg: the case study's \
+             I4 starts at |Θ0 − Θc(0)| ≤ 180 + 10 deg",
         )
-        .range(0.0, PI)
+        .range(0.0, 2.0 * PI)
         .unit("rad")
         .display("deg")
-        .check(|x| x > 0.0 && x <= PI, "0 < {name} <= pi rad"),
+        .check(|x| x > 0.0 && x <= 2.0 * PI, "0 < {name} <= 2 pi rad"),
+        delta_c_limit: i32 = 58 => tunable(
+            1.0,
+            "1 (default): the sampled sets (gain_set 0, 2) fly Δc clipped to [−delta_max, delta_max] — a named \
+             departure from Eq 54 that keeps the actuator state |Δ| ≤ Δ̄ at all times (Δ moves between its value \
+             and the held Δc); 0: Δc as Eq 54 (the actuator state then reaches 17.7 deg at the I4 corner; with gains \
+             = 0 no step is certified). Not applied to gain_set = 1",
+        )
+        .range(0.0, 1.0)
+        .check(|x| x == 0.0 || x == 1.0, "0 (no limit) or 1 (|delta_c| <= delta_max)"),
         gains: i32 = 56 => fixed(
             0.0,
             "0 = designed (default): kp, kd, kappa_i, kappa_sampled_1 are computed from the box; 1 = manual: they \
@@ -244,7 +280,7 @@ lv_fmi2::variables! {
              spectral radius of the linearised held loop, capped at margin·coth(h/(2τ̲a))/B̄ (margin \
              {SAMPLED_MARGIN}; B̄ = (1 + theta_err_max² + 0.5²)² for gain_set = 0, 1 for the scheduled set \
              gain_set = 2; lv-reference design::sampled), designed at the first fmi2DoStep for its step (before it: \
-             for h = {H_PROVISIONAL} s; default box at 10 ms, gain_set = 0: {:.5}, worst spectral radius {:.6}); \
+             for h = {H_PROVISIONAL} s; default box at 10 ms, gain_set = 2: {:.5}, worst spectral radius {:.6}); \
              gains = 1: kappa_sampled_manual_1",
             s.kappa_1, s.spectral_radius_z0
         ))
@@ -329,7 +365,12 @@ pub fn documentation_html() -> String {
         logged in category <code>logInfo</code>. <code>gains</code> = 1 (manual) takes <code>kp_manual</code>, \
         <code>kd_manual</code>, <code>kappa_manual_i</code>, <code>kappa_sampled_manual_1</code> as given \
         instead (defaults: the case study's 0.43, 0.99, the paper κ and κ1 = {:.4}).</p>\
-        <p><b>The sampled set.</b> <code>gain_set</code> = 0 (default) uses κ(y) = κ1·y. With Δc held over a \
+        <p><b>The sampled sets.</b> <code>gain_set</code> = 2 (default, below) or 0, both with the command \
+        limit |Δc| ≤ Δ̄ (<code>delta_c_limit</code> = 1, a departure from Eq 54 that keeps the actuator state \
+        within Δ̄ at all times). A step is accepted only when the set designed for it passes the held-loop check \
+        on the box: from every corner (G̲, mid, Ḡ; τ̲a, τ̄a; |Θ̃0| = <code>theta_err_max</code>, default 190 deg; \
+        |Q0| = 0.1 rad/s) the held loop settles to 1e-3 by 50 s with |Δ| ≤ Δ̄; a longer step is refused, naming \
+        the longest certified one. <code>gain_set</code> = 0 uses κ(y) = κ1·y. With Δc held over a \
         communication step h the inner loop multiplies Δ − v* by e^(−h/τa) − (1 − e^(−h/τa))·κ1/β* every step; \
         1/β* = (1 + ‖z‖²)² reaches B̄ = (1 + theta_err_max² + 0.5²)² (123.6 for 180 deg), so κ1 is capped at \
         0.8·coth(h/(2τ̲a))/B̄ (stable inner loop in the whole set) and otherwise chosen to minimise the worst \
@@ -346,7 +387,8 @@ pub fn documentation_html() -> String {
         <p>Refused (fmi2Error, naming the parameter): a value outside its <i>accepted</i> column in the \
         variable table below; at initialization a box outside the supported domain, G_min > G_max, \
         tau_a_min > tau_a_max, all κi = 0 with gain_set = 1; a communication step outside [1e-4, 0.05] s with \
-        the designed sampled set; non-finite values, a non-finite Δc.</p>",
+        the designed sampled set, or one its set is not certified for on the box; non-finite values, a \
+        non-finite Δc.</p>",
         d.kp, d.kd, d.sampled.kappa_1
     );
     let eqs = "<div class=\"eq\">(35) σ(r) = (2 sin Δ̄/π)·arctan(π r/(2 sin Δ̄))</div>\
@@ -366,13 +408,18 @@ fn design_box(p: &Params) -> Result<(Interval, Interval), ModelError> {
     Ok((g, tau))
 }
 
-/// The sampled set of the rule of `gain_set` (2: scheduled; otherwise the memory-less set).
-fn sampled_design(p: &Params, kp: f64, kd: f64, g: Interval, tau: Interval, h: f64) -> SampledDesign {
-    if p.gain_set == 2 {
+/// The sampled set of the rule of `gain_set` (2: scheduled; otherwise the memory-less set for
+/// |Θ̃| ≤ `theta_max`).
+fn sampled_rule(gain_set: i32, kp: f64, kd: f64, g: Interval, tau: Interval, h: f64, theta_max: f64) -> SampledDesign {
+    if gain_set == 2 {
         design_scheduled(kp, kd, g, tau, h, SAMPLED_MARGIN)
     } else {
-        design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, p.theta_err_max)
+        design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, theta_max)
     }
+}
+
+fn sampled_design(p: &Params, kp: f64, kd: f64, g: Interval, tau: Interval, h: f64) -> SampledDesign {
+    sampled_rule(p.gain_set, kp, kd, g, tau, h, p.theta_err_max)
 }
 
 fn sampled_for(p: &Params, kp: f64, kd: f64, h: f64) -> Result<SampledDesign, ModelError> {
@@ -385,6 +432,110 @@ fn sampled_for(p: &Params, kp: f64, kd: f64, h: f64) -> Result<SampledDesign, Mo
         ))
     })?;
     Ok(sampled_design(p, kp, kd, g, tau, h))
+}
+
+/// The sampled law a design `s` gives with the parameters `p` (gain_set, Δ̄, delta_c_limit).
+fn sampled_law(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> SampledLaw {
+    let mut kappa = [0.0; 10];
+    kappa[0] = s.kappa_1;
+    SampledLaw {
+        law: BacksteppingLaw { kp, kd, kappa, delta_max: p.delta_max },
+        scheduled: s.scheduled,
+        limit: p.delta_c_limit == 1,
+    }
+}
+
+/// The step rule: the set `s` designed for step `s.h` must pass lv-reference's held-loop check on
+/// the box from |Θ̃0| = theta_err_max (design::held_check; memoized per process). Otherwise the
+/// step is refused, naming it, the box and the longest step that is certified there.
+fn certify(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Result<HeldCheck, ModelError> {
+    let law = sampled_law(p, kp, kd, s);
+    let check = memo::check(&law, s.g, s.tau_a, s.h, p.theta_err_max);
+    if check.certified {
+        return Ok(check);
+    }
+    let law_for = |h: f64| sampled_law(p, kp, kd, &sampled_rule(p.gain_set, kp, kd, s.g, s.tau_a, h, p.theta_err_max));
+    let longest = longest_certified_step(law_for, s.g, s.tau_a, p.theta_err_max, H_DOMAIN.lo, s.h);
+    let hint = format!(
+        "a narrower box, a smaller theta_err_max{}, or gains = 1 with your own gains",
+        if p.delta_c_limit == 1 { "" } else { ", delta_c_limit = 1" }
+    );
+    let longest = longest_step_text(longest, H_DOMAIN.lo, s.h, &hint);
+    Err(ModelError::Message(format!(
+        "communication step h = {} s is not certified for gain_set = {} on the box G in [{}, {}] s^-2, tau_a in \
+         [{}, {}] s (delta_max = {} rad, |theta - theta_c| <= theta_err_max = {} rad): {}; {longest}",
+        s.h,
+        p.gain_set,
+        s.g.lo,
+        s.g.hi,
+        s.tau_a.lo,
+        s.tau_a.hi,
+        p.delta_max,
+        p.theta_err_max,
+        check.describe()
+    )))
+}
+
+/// Why the default gain set is the default (logged at initialization).
+fn gain_set_message(p: &Params) -> String {
+    let which = match p.gain_set {
+        0 => "memory-less sampled set (gain_set = 0)",
+        1 => "paper kappa (gain_set = 1, continuous time only)",
+        _ => "scheduled sampled set (gain_set = 2)",
+    };
+    format!(
+        "gain set in effect: {which}{}; the default is gain_set = {DEFAULT_GAIN_SET} with delta_c_limit = 1 because \
+         it is the set certified over the widest range of steps (paper's box: every step up to 0.05 s from 190 deg, \
+         the memory-less set only up to 10.2 ms) and the limit keeps |delta| <= delta_max at all times",
+        if p.gain_set != 1 && p.delta_c_limit == 1 {
+            ", command limit |delta_c| <= delta_max"
+        } else {
+            ", no command limit"
+        }
+    )
+}
+
+/// A process-wide memo of held-loop checks (a Monte Carlo re-initializes the same FMU thousands
+/// of times with the same parameters): key = the bits of every input of the check.
+mod memo {
+    use super::{check_held, HeldCheck, Interval, SampledLaw};
+    use std::sync::Mutex;
+
+    type Key = [u64; 11];
+    static MEMO: Mutex<Vec<(Key, HeldCheck)>> = Mutex::new(Vec::new());
+    const CAPACITY: usize = 32;
+
+    pub fn check(law: &SampledLaw, g: Interval, tau: Interval, h: f64, theta0: f64) -> HeldCheck {
+        let l = &law.law;
+        let flags = u64::from(law.scheduled) | (u64::from(law.limit) << 1);
+        let key: Key = [
+            l.kp.to_bits(),
+            l.kd.to_bits(),
+            l.kappa[0].to_bits(),
+            l.delta_max.to_bits(),
+            g.lo.to_bits(),
+            g.hi.to_bits(),
+            tau.lo.to_bits(),
+            tau.hi.to_bits(),
+            h.to_bits(),
+            theta0.to_bits(),
+            flags,
+        ];
+        let found = {
+            let memo = MEMO.lock().unwrap_or_else(|e| e.into_inner());
+            memo.iter().find(|(k, _)| *k == key).map(|(_, c)| c.clone())
+        };
+        if let Some(c) = found {
+            return c;
+        }
+        let c = check_held(law, g, tau, h, theta0);
+        let mut memo = MEMO.lock().unwrap_or_else(|e| e.into_inner());
+        if memo.len() >= CAPACITY {
+            memo.remove(0);
+        }
+        memo.push((key, c.clone()));
+        c
+    }
 }
 
 fn design_message(what: &str, s: &SampledDesign) -> String {
@@ -481,14 +632,13 @@ impl BacksteppingFmu {
         self.calc.get(v, Calc::read)
     }
 
-    /// The law of the gains in effect and the current `gain_set`.
-    fn law(&self, v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
+    /// The law of the gains in effect, the current `gain_set` and `delta_c_limit`.
+    fn law(&self, v: &Values) -> Result<Law, ModelError> {
         law_from(&self.params(v)?, &self.calc(v)?)
     }
 
     fn compute(&self, v: &mut Values) -> Result<(), ModelError> {
-        let (l, gain_set) = self.law(v)?;
-        let (delta_c, y) = evaluate(&l, gain_set, &Inputs::read(v)?)?;
+        let (delta_c, y) = evaluate(&self.law(v)?, &Inputs::read(v)?)?;
         Outputs { delta_c, y }.write(v)
     }
 
@@ -501,8 +651,7 @@ impl BacksteppingFmu {
             return Ok(());
         }
         self.outputs.0 = None;
-        let (l, gain_set) = law_from(p, c)?;
-        let (delta_c, y) = evaluate(&l, gain_set, &inputs)?;
+        let (delta_c, y) = evaluate(&law_from(p, c)?, &inputs)?;
         Outputs { delta_c, y }.write(v)?;
         self.outputs.0 = Some(key);
         Ok(())
@@ -522,7 +671,7 @@ impl BacksteppingFmu {
     /// The law [`BacksteppingFmu::update_outputs`] would use, without changing anything: the
     /// manual gains with `gains` = 1; with `gains` = 0 the calculated ones, the sampled κ1
     /// re-designed (on a copy) when `gain_set` changed between 0 and 2 since it was designed.
-    fn law_in_effect(&self, v: &Values) -> Result<(BacksteppingLaw, i32), ModelError> {
+    fn law_in_effect(&self, v: &Values) -> Result<Law, ModelError> {
         let p = self.params(v)?;
         if p.gains == 1 {
             return law_from(&p, &manual(&p));
@@ -542,15 +691,9 @@ impl BacksteppingFmu {
         }
         let (g, tau) = design_box(&p)?;
         let specs = PdSpecs { zeta_min: p.zeta_min, omega_min: p.omega_min };
-        let d = Design::new(&specs, g, tau, p.delta_max, p.theta_err_max).map_err(ModelError::Message)?;
-        // `Design::new` already holds the memory-less set for H_PROVISIONAL (18 ms a design).
-        let scheduled;
-        let s = if p.gain_set == 2 {
-            scheduled = design_scheduled(d.kp, d.kd, g, tau, H_PROVISIONAL, SAMPLED_MARGIN);
-            &scheduled
-        } else {
-            &d.sampled
-        };
+        let set = if p.gain_set == 1 { 0 } else { p.gain_set };
+        let d = Design::new(&specs, g, tau, p.delta_max, p.theta_err_max, set).map_err(ModelError::Message)?;
+        let s = &d.sampled;
         self.log.push((
             LOG_INFO,
             format!(
@@ -560,6 +703,7 @@ impl BacksteppingFmu {
             ),
         ));
         self.log.push((LOG_INFO, design_message("provisional (until the first fmi2DoStep)", s)));
+        self.log.push((LOG_INFO, gain_set_message(&p)));
         let k = d.kappa;
         Calc {
             kp: d.kp,
@@ -601,6 +745,8 @@ impl BacksteppingFmu {
             return Ok((p, c));
         }
         let s = sampled_for(&p, c.kp, c.kd, h)?;
+        let check = certify(&p, c.kp, c.kd, &s)?;
+        self.log.push((LOG_INFO, format!("certified at h = {h} s on the box: {}", check.describe())));
         let what = if provisional {
             "design at the first fmi2DoStep".to_string()
         } else {
@@ -634,8 +780,17 @@ impl BacksteppingFmu {
     }
 }
 
-/// The law of gains `c` and the `gain_set` of `p`.
-fn law_from(p: &Params, c: &Calc) -> Result<(BacksteppingLaw, i32), ModelError> {
+/// The law in effect: gains, `gain_set` and whether the command limit applies.
+#[derive(Debug, Clone, PartialEq)]
+struct Law {
+    law: BacksteppingLaw,
+    gain_set: i32,
+    /// |Δc| ≤ Δ̄ (`delta_c_limit` = 1 with a sampled set, gain_set 0 or 2).
+    limit: bool,
+}
+
+/// The law of gains `c` and the `gain_set`, `delta_c_limit` of `p`.
+fn law_from(p: &Params, c: &Calc) -> Result<Law, ModelError> {
     let mut kappa = [0.0; 10];
     if p.gain_set == 1 {
         kappa = [
@@ -655,14 +810,20 @@ fn law_from(p: &Params, c: &Calc) -> Result<(BacksteppingLaw, i32), ModelError> 
     } else {
         kappa[0] = c.kappa_sampled_1;
     }
-    Ok((BacksteppingLaw { kp: c.kp, kd: c.kd, kappa, delta_max: p.delta_max }, p.gain_set))
+    Ok(Law {
+        law: BacksteppingLaw { kp: c.kp, kd: c.kd, kappa, delta_max: p.delta_max },
+        gain_set: p.gain_set,
+        limit: p.gain_set != 1 && p.delta_c_limit == 1,
+    })
 }
 
 /// Δc and y at the inputs, refused when not finite.
-fn evaluate(l: &BacksteppingLaw, gain_set: i32, i: &Inputs) -> Result<(f64, f64), ModelError> {
+fn evaluate(law: &Law, i: &Inputs) -> Result<(f64, f64), ModelError> {
     let Inputs { theta, q, delta, theta_c } = *i;
+    let (l, gain_set) = (&law.law, law.gain_set);
     let y = l.y(theta - theta_c, q, delta);
     let dc = if gain_set == 2 { l.delta_c_scheduled(theta - theta_c, q, delta) } else { -l.kappa_of(y) };
+    let dc = if law.limit { limit_command(dc, l.delta_max) } else { dc };
     if !(y.is_finite() && dc.is_finite()) {
         return Err(format!(
             "delta_c = −κ(y) = {dc} is not finite (y = {y:e}; theta = {theta}, q = {q}, delta = {delta}, \
@@ -683,15 +844,21 @@ fn evaluate(l: &BacksteppingLaw, gain_set: i32, i: &Inputs) -> Result<(f64, f64)
 /// θc column is minus the θ column. y = (1 + Θ̃² + Q²)²·(Δ − v*(z)) (Eq 55) with its gradient
 /// from [`BacksteppingLaw::y_and_gradient`]; Δc = −κ(y), ∂Δc = −κ′(y)·∂y (gain_set 0 and 1);
 /// the scheduled set (gain_set 2) Δc = −κ(e), e = Δ − v*(z), ∂e = (kp·a, kd·a, 1) with
-/// a = σ′(r)/√(1 − σ(r)²), r = kp Θ̃ + kd Q.
-pub fn partials(l: &BacksteppingLaw, gain_set: i32, i: &Inputs) -> [[f64; 4]; 2] {
+/// a = σ′(r)/√(1 − σ(r)²), r = kp Θ̃ + kd Q. With the command limit (`limit`) the Δc row is 0
+/// where the unclipped command is beyond ±Δ̄ (the one-sided derivative at |Δc| = Δ̄ exactly is
+/// the unclipped law's).
+pub fn partials(l: &BacksteppingLaw, gain_set: i32, limit: bool, i: &Inputs) -> [[f64; 4]; 2] {
     let e = i.theta - i.theta_c;
     let (y, gy) = l.y_and_gradient(e, i.q, i.delta);
-    let gd = if gain_set == 2 {
+    let e_sched = i.delta - l.v_star(e, i.q);
+    let raw = if gain_set == 2 { -l.kappa_of(e_sched) } else { -l.kappa_of(y) };
+    let gd = if limit && raw.abs() > l.delta_max {
+        [0.0; 3]
+    } else if gain_set == 2 {
         let r = l.kp * e + l.kd * i.q;
         let s = sigma(r, l.delta_max);
         let a = sigma_prime(r, l.delta_max) / (1.0 - s * s).sqrt();
-        let k = -l.kappa_prime(i.delta - l.v_star(e, i.q));
+        let k = -l.kappa_prime(e_sched);
         [k * l.kp * a, k * l.kd * a, k]
     } else {
         let k = -l.kappa_prime(y);
@@ -733,10 +900,11 @@ impl Model for BacksteppingFmu {
     /// ∂(delta_c, y)/∂(theta, q, delta, theta_c) ([`partials`]); refused (like the outputs)
     /// where Δc or y is not finite, and where a partial is not (κ′ overflows before κ does).
     fn jacobian(&self, v: &Values, _t: f64) -> Result<Option<Jacobian>, ModelError> {
-        let (l, gain_set) = self.law_in_effect(v)?;
+        let law = self.law_in_effect(v)?;
+        let (l, gain_set) = (&law.law, law.gain_set);
         let i = Inputs::read(v)?;
-        evaluate(&l, gain_set, &i)?;
-        let d = partials(&l, gain_set, &i);
+        evaluate(&law, &i)?;
+        let d = partials(l, gain_set, law.limit, &i);
         let knowns = [vr::THETA, vr::Q, vr::DELTA, vr::THETA_C];
         let mut j = Jacobian::new(vec![vr::DELTA_C, vr::Y], knowns.to_vec());
         for (row, u) in d.iter().zip([vr::DELTA_C, vr::Y]) {
@@ -792,7 +960,10 @@ mod tests {
         assert!(e.ends_with("0 (designed) or 1 (manual)"), "{e}");
         assert_eq!(refuse(vr::GAIN_SET, 1.0), None);
         let p = Params::read(&v).map_err(|e| e.to_string());
-        assert_eq!(p.map(|p| (p.gain_set, p.gains, p.kappa_manual_10)), Ok((0, 0, defaults().gains.kappa.kappa[9])));
+        assert_eq!(
+            p.map(|p| (p.gain_set, p.gains, p.delta_c_limit, p.kappa_manual_10)),
+            Ok((DEFAULT_GAIN_SET, 0, 1, defaults().gains.kappa.kappa[9]))
+        );
     }
 
     /// The parameter caches follow every change through the glue: a tunable set in stepComplete
@@ -807,7 +978,7 @@ mod tests {
             f.set_int(names::GAINS, 1);
             f.set_ok(names::KP_MANUAL, kp);
             f.init(0.0, None);
-            for (n, x) in [(names::THETA, 0.3), (names::Q, 0.1), (names::DELTA, -0.02), (names::THETA_C, 0.05)] {
+            for (n, x) in [(names::THETA, 0.03), (names::Q, 0.01), (names::DELTA, -0.002), (names::THETA_C, 0.005)] {
                 f.set_ok(n, x);
             }
             f
@@ -833,13 +1004,13 @@ mod tests {
         assert_eq!(a.set_state(st0), lv_fmu_tests::glue::OK);
         assert_eq!(a.real(names::KP_MANUAL), kp0);
         assert_eq!(a.real(names::DELTA_C).to_bits(), d0.to_bits());
-        a.set_ok(names::THETA, 0.3);
+        a.set_ok(names::THETA, 0.03);
         assert_eq!(a.real(names::DELTA_C).to_bits(), d0.to_bits());
         let st2 = a.deserialize(&bytes1);
         assert_eq!(a.set_state(st2), lv_fmu_tests::glue::OK);
         assert_eq!(a.all_reals(), b.all_reals());
-        a.set_ok(names::THETA, 0.2);
-        b.set_ok(names::THETA, 0.2);
+        a.set_ok(names::THETA, 0.02);
+        b.set_ok(names::THETA, 0.02);
         assert_eq!((a.step(0.01, 0.01), b.step(0.01, 0.01)), (lv_fmu_tests::glue::OK, lv_fmu_tests::glue::OK));
         assert_eq!(a.all_reals(), b.all_reals());
         for st in [st0, st1, st2] {

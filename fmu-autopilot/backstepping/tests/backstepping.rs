@@ -2,12 +2,12 @@
 //! The backstepping FMU through lv-fmi2's generic glue functions (its closed loops with the
 //! plant FMU are in lv-fmu-tests, `tests/closed_loop.rs`).
 
-use lv_backstepping::{documentation_html, model_info, BacksteppingFmu};
+use lv_backstepping::{documentation_html, model_info, BacksteppingFmu, DEFAULT_GAIN_SET, THETA_ERR_MAX_DEFAULT};
 use lv_fmu_tests::glue::*;
-use lv_reference::autopilot::BacksteppingLaw;
+use lv_reference::autopilot::{BacksteppingLaw, LimitedBackstepping};
 use lv_reference::case_study::Gains;
 use lv_reference::design::backstepping::KappaInputs;
-use lv_reference::design::sampled::design_sampled;
+use lv_reference::design::sampled::{design_sampled, design_scheduled};
 use lv_reference::design::{synthesize, Variant};
 
 type F = Fmu<BacksteppingFmu>;
@@ -27,10 +27,17 @@ fn sampled_law(g: &Gains) -> BacksteppingLaw {
     BacksteppingLaw { kappa: s.kappa, ..g.backstepping_law() }
 }
 
-/// An instance with the case study's gains (`gains` = 1), initialized.
+/// The memory-less law with the command limit (what `gain_set` = 0 flies by default).
+fn limited(l: &BacksteppingLaw) -> LimitedBackstepping {
+    LimitedBackstepping { law: l.clone(), scheduled: false }
+}
+
+/// An instance with the case study's gains (`gains` = 1) and the memory-less set (`gain_set`
+/// = 0), initialized.
 fn manual() -> F {
     let f = F::new();
     assert_eq!(f.set_int("gains", 1), OK);
+    assert_eq!(f.set_int("gain_set", 0), OK);
     f.init(0.0, None);
     f
 }
@@ -55,8 +62,10 @@ fn defaults_are_the_paper_box_and_the_case_study_gains() {
     assert_eq!((start("kp_manual"), start("kd_manual")), (0.43, 0.99));
     assert_eq!(start("delta_max"), 10f64.to_radians());
     assert_eq!((start("G_min"), start("G_max"), start("tau_a_min"), start("tau_a_max")), (1.13, 4.05, 2.25, 2.75));
-    assert_eq!((start("zeta_min"), start("omega_min"), start("theta_err_max")), (0.8, 0.7, std::f64::consts::PI));
-    assert_eq!((start("gain_set"), start("gains")), (0.0, 0.0));
+    assert_eq!((start("zeta_min"), start("omega_min"), start("theta_err_max")), (0.8, 0.7, THETA_ERR_MAX_DEFAULT));
+    assert_eq!(THETA_ERR_MAX_DEFAULT, 190f64.to_radians());
+    assert_eq!((start("gain_set"), start("gains"), start("delta_c_limit")), (f64::from(DEFAULT_GAIN_SET), 0.0, 1.0));
+    assert_eq!(DEFAULT_GAIN_SET, 2);
     // The gains in effect are calculated parameters: no start value, not settable.
     for n in KAPPA.iter().copied().chain(["kp", "kd", "kappa_sampled_1", "h_design", "rho_sampled"]) {
         let v = model_info().var_by_name(n).unwrap();
@@ -97,32 +106,41 @@ fn designed_gains_on_the_default_box_and_the_first_step() {
     }
     // Provisional sampled set (10 ms), then the first step's (1 ms).
     let box_ = (g.kappa.inputs.g, g.kappa.inputs.tau_a);
-    let s10 = design_sampled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.01, 0.8);
+    let s10 = design_scheduled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.01, 0.8);
     assert_eq!((f.real("kappa_sampled_1"), f.real("h_design")), (s10.kappa_1, -0.01));
     let lines = info_lines(&f);
-    assert_eq!(lines.len(), 2, "{lines:?}");
+    assert_eq!(lines.len(), 3, "{lines:?}");
     assert!(lines[0].contains("kp = 0.43362") && lines[0].contains("variant paper"), "{lines:?}");
     assert!(lines[1].contains("provisional") && lines[1].contains(&format!("{:.6}", s10.kappa_1)), "{lines:?}");
+    assert!(
+        lines[2].contains("scheduled sampled set (gain_set = 2)") && lines[2].contains("the default is"),
+        "{lines:?}"
+    );
     assert_eq!(f.step(0.0, 0.001), OK);
-    let s1 = design_sampled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.001, 0.8);
+    let s1 = design_scheduled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.001, 0.8);
     assert_eq!((f.real("kappa_sampled_1"), f.real("h_design")), (s1.kappa_1, 0.001));
     assert_eq!(f.real("rho_sampled"), s1.spectral_radius_z0);
     let lines = info_lines(&f);
-    assert_eq!(lines.len(), 3, "{lines:?}");
-    assert!(lines[2].contains("first fmi2DoStep") && lines[2].contains("worst spectral radius"), "{lines:?}");
+    assert_eq!(lines.len(), 5, "{lines:?}");
+    assert!(lines[3].contains("certified at h = 0.001 s") && lines[3].contains("12 of 12 corners pass"), "{lines:?}");
+    assert!(lines[4].contains("first fmi2DoStep") && lines[4].contains("worst spectral radius"), "{lines:?}");
     // Shorter steps keep the set; a longer one re-designs (logged).
     assert_eq!(f.step(0.001, 0.0005), OK);
     assert_eq!(f.real("h_design"), 0.001);
     assert_eq!(f.step(0.0015, 0.002), OK);
-    let s2 = design_sampled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.002, 0.8);
+    let s2 = design_scheduled(f.real("kp"), f.real("kd"), box_.0, box_.1, 0.002, 0.8);
     assert_eq!((f.real("kappa_sampled_1"), f.real("h_design")), (s2.kappa_1, 0.002));
     assert!(info_lines(&f).last().unwrap().contains("re-design"), "{:?}", info_lines(&f));
-    // The law uses them.
-    for (n, x) in [("theta", 0.3), ("q", -0.02), ("delta", 0.01), ("theta_c", 0.25)] {
-        f.set_ok(n, x);
-    }
+    // The law uses them: the scheduled set with the command limit (inside it, then clipped).
     let law = BacksteppingLaw { kp: f.real("kp"), kd: f.real("kd"), kappa: s2.kappa, delta_max: 10f64.to_radians() };
-    assert_eq!(f.real("delta_c"), law.delta_c(0.3 - 0.25, -0.02, 0.01));
+    for (th, clipped) in [(0.2502, false), (0.3, true)] {
+        for (n, x) in [("theta", th), ("q", -0.0002), ("delta", 0.0001), ("theta_c", 0.25)] {
+            f.set_ok(n, x);
+        }
+        let raw = law.delta_c_scheduled(th - 0.25, -0.0002, 0.0001);
+        assert_eq!(raw.abs() > 10f64.to_radians(), clipped, "{raw}");
+        assert_eq!(f.real("delta_c"), raw.clamp(-10f64.to_radians(), 10f64.to_radians()));
+    }
     // A step outside the domain is refused, naming it.
     assert_eq!(f.step(0.0035, 0.06), ERROR);
     f.assert_error(&["communication step h = 0.06", "[0.0001, 0.05]"]);
@@ -148,7 +166,7 @@ fn bad_boxes_are_refused_naming_the_parameter() {
         assert_eq!(f.exit_init(), ERROR, "{set:?}");
         f.assert_error(needles);
     }
-    // Refused when set: G_min < 0 (range), delta_max outside (0, π/2), theta_err_max > π.
+    // Refused when set: G_min < 0 (range), delta_max outside (0, π/2), theta_err_max > 2π.
     let f = F::new();
     assert_eq!(f.set("G_min", -1.0), ERROR);
     f.assert_error(&["G_min", "range"]);
@@ -158,7 +176,7 @@ fn bad_boxes_are_refused_naming_the_parameter() {
         let e = f.last_error();
         assert!(e.contains("pi/2") || e.contains("range [0, 1.57"), "{e}");
     }
-    assert_eq!(f.set("theta_err_max", 4.0), ERROR);
+    assert_eq!(f.set("theta_err_max", 6.3), ERROR);
     f.assert_error(&["theta_err_max"]);
     // With manual gains, no design runs: a box outside the domain is not looked at.
     let f = F::new();
@@ -178,12 +196,13 @@ fn law_and_gain_sets() {
         f.set_ok(n, x);
     }
     let s = sampled_law(&g);
-    assert_eq!(f.real("delta_c"), s.delta_c(th - tc, q, d));
+    assert_eq!(f.real("delta_c"), limited(&s).delta_c(th - tc, q, d));
+    assert_eq!(s.delta_c(th - tc, q, d), limited(&s).delta_c(th - tc, q, d), "inside the limit");
     assert_eq!(f.real("y"), s.y(th - tc, q, d));
     // Manual gains are tunable: a new kp_manual reaches kp and the law at once.
     f.set_ok("kp_manual", 0.5);
     assert_eq!(f.real("kp"), 0.5);
-    assert_eq!(f.real("delta_c"), BacksteppingLaw { kp: 0.5, ..s }.delta_c(th - tc, q, d));
+    assert_eq!(f.real("delta_c"), limited(&BacksteppingLaw { kp: 0.5, ..s.clone() }).delta_c(th - tc, q, d));
     f.set_ok("kp_manual", 0.43);
     // The paper κ at a tiny y.
     assert_eq!(f.set_int("gain_set", 1), OK);
@@ -276,7 +295,7 @@ fn outputs_follow_every_change_of_inputs_and_gains() {
             f.set_ok(n, x);
         }
     };
-    let expect = |l: &BacksteppingLaw, (th, q, d, tc): (f64, f64, f64, f64)| l.delta_c(th - tc, q, d);
+    let expect = |l: &BacksteppingLaw, (th, q, d, tc): (f64, f64, f64, f64)| limited(l).delta_c(th - tc, q, d);
     set_inputs(a);
     assert_eq!(f.real("delta_c"), expect(&law, a));
     assert_eq!(f.step(0.0, 0.01), OK);
@@ -285,7 +304,7 @@ fn outputs_follow_every_change_of_inputs_and_gains() {
     f.set_ok("theta", a.0);
     assert_eq!(f.real("delta_c"), expect(&law, a));
     // A new input, read only after a doStep.
-    let b = (-0.4, 0.05, -0.02, 0.25);
+    let b = (0.2, 0.01, -0.02, 0.25);
     set_inputs(b);
     assert_eq!(f.step(0.01, 0.01), OK);
     assert_eq!(f.real("delta_c"), expect(&law, b));
@@ -295,7 +314,7 @@ fn outputs_follow_every_change_of_inputs_and_gains() {
     assert_eq!(f.step(0.02, 0.01), OK);
     let mut k = law.kappa;
     k[0] = 1.5;
-    let law15 = BacksteppingLaw { kappa: k, ..law };
+    let law15 = BacksteppingLaw { kappa: k, ..law.clone() };
     assert_eq!(f.real("kappa_sampled_1"), 1.5);
     assert_eq!(f.real("delta_c"), expect(&law15, b));
     assert_ne!(expect(&law15, b), expect(&law, b));
@@ -314,4 +333,49 @@ fn outputs_follow_every_change_of_inputs_and_gains() {
     f.set_ok("kappa_manual_3", -0.0);
     assert_eq!(f.step(0.03, 0.01), OK);
     assert_eq!(f.real("kappa_3").to_bits(), (-0.0f64).to_bits());
+}
+
+/// The step rule: a step the set designed for it is not certified at on the box is refused with
+/// fmi2Error naming the step, the box and the longest certified step — which is then accepted.
+/// Paper's box, memory-less set (gain_set = 0): certified up to about 10.2 ms (lv-reference
+/// design::held_check); the default scheduled set at 0.05 s.
+#[test]
+fn a_step_beyond_the_certified_one_is_refused_naming_the_longest() {
+    let f = F::new();
+    assert_eq!(f.set_int("gain_set", 0), OK);
+    f.init(0.0, None);
+    assert_eq!(f.step(0.0, 0.02), ERROR);
+    f.assert_error(&[
+        "communication step h = 0.02 s is not certified for gain_set = 0",
+        "G in [1.13, 4.05] s^-2, tau_a in [2.25, 2.75] s",
+        "theta_err_max = 3.316",
+        "the longest step certified there is",
+    ]);
+    let e = f.last_error();
+    let longest: f64 = e
+        .split("the longest step certified there is ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("no longest step in {e}"));
+    assert!(longest > 0.005 && longest < 0.02, "{longest}");
+    // The longest step (printed to 5 digits, rounded down) is accepted by a new instance.
+    let g = F::new();
+    assert_eq!(g.set_int("gain_set", 0), OK);
+    g.init(0.0, None);
+    assert_eq!(g.step(0.0, longest * (1.0 - 1e-4)), OK, "{}", g.last_error());
+    // The default set is certified at the longest step of the domain.
+    let d = F::new();
+    d.init(0.0, None);
+    assert_eq!(d.step(0.0, 0.05), OK, "{}", d.last_error());
+    // Without the command limit no step is certified (|Δ| leaves Δ̄ at the corners).
+    let u = F::new();
+    assert_eq!(u.set_int("delta_c_limit", 0), OK);
+    u.init(0.0, None);
+    assert_eq!(u.step(0.0, 0.01), ERROR);
+    u.assert_error(&[
+        "not certified for gain_set = 2",
+        "no step in [0.0001, 0.01] s is certified",
+        "delta_c_limit = 1",
+    ]);
 }

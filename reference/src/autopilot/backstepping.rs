@@ -105,6 +105,67 @@ impl Autopilot for ScheduledBackstepping {
     }
 }
 
+/// The **command limit** of the sampled sets — a named departure from Eq 54 (the paper's κ and
+/// its continuous law stay as printed in [`Backstepping`]): Δc = sat_Δ̄(law), i.e. the command
+/// of the memory-less (Eq 54, Eq 55) or scheduled law clipped to [−Δ̄, Δ̄].
+///
+/// Why: with Δc held over a communication step, the actuator τa·Δ̇ = Δc − Δ moves Δ along
+/// Δ(t) = Δc + (Δ_k − Δc)·e^(−(t − t_k)/τa), a convex combination of Δ_k and Δc. So |Δc| ≤ Δ̄
+/// and |Δ(0)| ≤ Δ̄ give |Δ(t)| ≤ Δ̄ **at all times**, by induction over the steps, for any τa,
+/// step and gain. Without it the held loop lets the actuator state reach 17.7 deg at the I4
+/// corner (Θ0 = −180 deg, Q0 = −0.1 rad/s, Tc = 10 400 N, τa = 2.25 s; Δ̄ = 10 deg).
+///
+/// Why the structure of section 4's argument survives: (i) the limit is inactive on the set
+/// |law| ≤ Δ̄, which contains a neighbourhood of z = 0, Δ = 0, so the linearised held loop (the
+/// spectral radius the sampled design minimises, `design::sampled`) is unchanged; (ii) |v*(z)| <
+/// Δ̄ (Eq 34, Eq 35), so where the limit acts the clipped command lies between the unclipped one
+/// and v*: the next deviation Δ_{k+1} − v* is a convex combination of the unclipped law's and
+/// of e^(−h/τa)·(Δ_k − v*), never larger in magnitude than the larger of the two — the inner
+/// (y) loop contracts at least as fast as the unclipped law's or as the open actuator. The
+/// outer loop sees a slower Δ where the limit acts (measured on the paper's box: the I3 corners
+/// settle in 34 s instead of 21 s); global convergence on a box is then *measured*
+/// (`design::held_check`, `lvfmu certify`), not proved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitedBackstepping {
+    pub law: BacksteppingLaw,
+    /// `false`: Δc = sat(−κ(y)) (memory-less); `true`: Δc = sat(−κ(Δ − v*(z))) (scheduled).
+    pub scheduled: bool,
+}
+
+/// sat_Δ̄(Δc): the command limit of [`LimitedBackstepping`] (NaN stays NaN).
+pub fn limit_command(delta_c: f64, delta_max: f64) -> f64 {
+    if delta_c.abs() > delta_max {
+        delta_max.copysign(delta_c)
+    } else {
+        delta_c
+    }
+}
+
+impl LimitedBackstepping {
+    /// The clipped command at Θ̃, Q, Δ.
+    pub fn delta_c(&self, theta_err: f64, q: f64, delta: f64) -> f64 {
+        let dc = if self.scheduled {
+            self.law.delta_c_scheduled(theta_err, q, delta)
+        } else {
+            self.law.delta_c(theta_err, q, delta)
+        };
+        limit_command(dc, self.law.delta_max)
+    }
+}
+
+impl Autopilot for LimitedBackstepping {
+    fn name(&self) -> &'static str {
+        if self.scheduled {
+            "backstepping-scheduled-limited"
+        } else {
+            "backstepping-limited"
+        }
+    }
+    fn command(&self, m: &Measurement, _xs: &[f64]) -> f64 {
+        self.delta_c(m.theta - m.theta_c, m.q, m.delta)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,6 +223,34 @@ mod tests {
         let (e, q, d): (f64, f64, f64) = (1.2, 0.08, -0.03);
         let eq55 = (1.0 + e * e + q * q).powi(2) * (d + sigma(0.43 * e + 0.99 * q, l.delta_max).asin());
         assert!((l.y(e, q, d) - eq55).abs() < 1e-14);
+    }
+
+    #[test]
+    fn limited_law_clips_to_the_deflection_limit_and_is_the_law_inside() {
+        let mut l = law();
+        l.kappa = [0.0; 10];
+        l.kappa[0] = 50.0;
+        let dm = l.delta_max;
+        for scheduled in [false, true] {
+            let lim = LimitedBackstepping { law: l.clone(), scheduled };
+            let mut inside = 0;
+            for i in -20..=20 {
+                for j in -5..=5 {
+                    let (e, q, d) = (i as f64 * 0.2, j as f64 * 0.02, (i - j) as f64 * 0.005);
+                    let raw = if scheduled { l.delta_c_scheduled(e, q, d) } else { l.delta_c(e, q, d) };
+                    let c = lim.delta_c(e, q, d);
+                    assert!(c.abs() <= dm, "{c}");
+                    if raw.abs() <= dm {
+                        inside += 1;
+                        assert_eq!(c.to_bits(), raw.to_bits());
+                    } else {
+                        assert_eq!(c, dm.copysign(raw));
+                    }
+                }
+            }
+            assert!(inside > 0 && inside < 41 * 11, "{inside}");
+        }
+        assert!(limit_command(f64::NAN, dm).is_nan());
     }
 
     #[test]

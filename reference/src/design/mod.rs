@@ -3,6 +3,7 @@
 //! [`design_box`] runs all of them on a user's box (G, τa, Δ̄) and communication step.
 
 pub mod backstepping;
+pub mod held_check;
 pub mod pd;
 pub mod sampled;
 pub mod verify;
@@ -12,14 +13,16 @@ use serde::Serialize;
 pub use backstepping::{synthesize, KappaDesign, Variant};
 pub use pd::{design_pd, step_metrics, PdDesign, PdSpecs};
 
+use crate::autopilot::BacksteppingLaw;
 use crate::params::{check, Interval, ParamError};
 use backstepping::KappaInputs;
-use sampled::{design_sampled, SampledDesign};
+use held_check::{check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw, THETA_ERR_DEFAULT};
+use sampled::{design_sampled_for, design_scheduled, SampledDesign, H_DOMAIN};
 
 /// The communication steps a box design accepts, s.
 pub const STEP_RANGE: Interval = Interval::new(1e-4, 0.05);
 
-/// Safety factor passed to [`design_sampled`] by [`design_box`].
+/// Safety factor of the sampled sets of [`design_box`].
 pub const BOX_SAMPLED_MARGIN: f64 = 0.8;
 
 /// What a user's vehicle is designed for: the G and τa intervals, the deflection limit and the
@@ -34,6 +37,9 @@ pub struct DesignBox {
     pub delta_max: f64,
     /// ζ̲ and ω̲n of Eq 59.
     pub specs: PdSpecs,
+    /// Largest attitude error |Θ − Θc| the step is certified from, rad (lv_backstepping's
+    /// `theta_err_max`; default [`THETA_ERR_DEFAULT`] = 190 deg).
+    pub theta_err_max: f64,
 }
 
 impl DesignBox {
@@ -45,6 +51,7 @@ impl DesignBox {
             tau_a: crate::params::UncertaintyBox::case_study().tau_a,
             delta_max: crate::params::VehicleData::case_study().delta_max,
             specs: PdSpecs::case_study(),
+            theta_err_max: THETA_ERR_DEFAULT,
         }
     }
 
@@ -67,6 +74,12 @@ impl DesignBox {
         )?;
         check("zeta_min", self.specs.zeta_min, self.specs.zeta_min > 0.0, "zeta_min > 0")?;
         check("omega_min", self.specs.omega_min, self.specs.omega_min > 0.0, "omega_min > 0 rad/s")?;
+        check(
+            "theta_err_max",
+            self.theta_err_max,
+            self.theta_err_max > 0.0 && self.theta_err_max <= 2.0 * std::f64::consts::PI,
+            "0 < theta_err_max <= 2 pi rad",
+        )?;
         Ok(())
     }
 }
@@ -81,8 +94,29 @@ pub struct BoxDesign {
     pub pd: PdDesign,
     /// κ1..κ10 of Appendices A-D from that kp, kd and the box.
     pub kappa: KappaDesign,
-    /// The sampled-loop gain set for the box and h.
+    /// The memory-less sampled set for the box and h (lv_backstepping's gain_set = 0; B̄ from
+    /// `theta_err_max`).
     pub sampled: SampledDesign,
+    /// The scheduled sampled set (gain_set = 2, the FMU's default) and its certificate on the box
+    /// at h with the command limit ([`held_check`]): [`design_box`] refuses a step it fails.
+    pub scheduled: SampledDesign,
+    pub check: HeldCheck,
+}
+
+/// The default gain set and why (printed by `lvfmu design`, logged by lv_backstepping).
+pub const DEFAULT_SET_REASON: &str = "the scheduled sampled set with the command limit |delta_c| <= delta_max \
+     (lv_backstepping gain_set = 2, delta_c_limit = 1): the limit keeps the actuator state within delta_max at all \
+     times, and on the paper's box the set is certified at every step up to 0.05 s from 190 deg (the memory-less \
+     set only up to 10.2 ms)";
+
+/// The law the FMU flies with sampled design `s` on a box with Δ̄ = `delta_max` (the command
+/// limit on).
+pub fn limited_law(s: &SampledDesign, delta_max: f64) -> SampledLaw {
+    SampledLaw {
+        law: BacksteppingLaw { kp: s.kp, kd: s.kd, kappa: s.kappa, delta_max },
+        scheduled: s.scheduled,
+        limit: true,
+    }
 }
 
 /// Why [`design_box`] refused.
@@ -91,6 +125,21 @@ pub enum DesignError {
     /// A parameter of the box or the step is out of range.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// The default set designed for the step does not pass the held-loop check on the box.
+    #[error(
+        "step {h} s is not certified on the box G in [{g_lo}, {g_hi}] s^-2, tau_a in [{tau_lo}, {tau_hi}] s \
+         from |theta - theta_c| <= {theta_err_max} rad: {why}; {longest}"
+    )]
+    NotCertified {
+        h: f64,
+        g_lo: f64,
+        g_hi: f64,
+        tau_lo: f64,
+        tau_hi: f64,
+        theta_err_max: f64,
+        why: String,
+        longest: String,
+    },
     /// The synthesis overflowed: the box is too wide (κ grow like powers of Ḡ/G̲ and 1/τ̲a).
     #[error(
         "the κ synthesis overflows on this box ({which} = {value:e}): G in [{g_lo}, {g_hi}] s^-2, \
@@ -118,8 +167,30 @@ pub fn design_box(bx: &DesignBox, h: f64, variant: Variant) -> Result<BoxDesign,
             tau_hi: bx.tau_a.hi,
         });
     }
-    let sampled = design_sampled(pd.kp, pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN);
-    Ok(BoxDesign { design_box: *bx, h, pd, kappa, sampled })
+    let sampled = design_sampled_for(pd.kp, pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN, bx.theta_err_max);
+    let scheduled_for = |h: f64| design_scheduled(pd.kp, pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN);
+    let scheduled = scheduled_for(h);
+    let check = check_held(&limited_law(&scheduled, bx.delta_max), bx.g, bx.tau_a, h, bx.theta_err_max);
+    if !check.certified {
+        let law_for = |h: f64| limited_law(&scheduled_for(h), bx.delta_max);
+        let longest = longest_step_text(
+            longest_certified_step(law_for, bx.g, bx.tau_a, bx.theta_err_max, H_DOMAIN.lo, h),
+            H_DOMAIN.lo,
+            h,
+            "narrow the box or theta_err_max",
+        );
+        return Err(DesignError::NotCertified {
+            h,
+            g_lo: bx.g.lo,
+            g_hi: bx.g.hi,
+            tau_lo: bx.tau_a.lo,
+            tau_hi: bx.tau_a.hi,
+            theta_err_max: bx.theta_err_max,
+            why: check.describe(),
+            longest,
+        });
+    }
+    Ok(BoxDesign { design_box: *bx, h, pd, kappa, sampled, scheduled, check })
 }
 
 #[cfg(test)]

@@ -145,6 +145,7 @@ pub fn backstepping_box_parameters(b: &DesignBox) -> Vec<(&'static str, f64)> {
         ("delta_max", b.delta_max),
         ("zeta_min", b.specs.zeta_min),
         ("omega_min", b.specs.omega_min),
+        ("theta_err_max", b.theta_err_max),
     ]
 }
 

@@ -122,6 +122,8 @@ impl Setup {
                 H_DOMAIN.hi
             );
             gains = gains.with_sampled_step(h);
+            let set = if gains_arg == GainsArg::Scheduled { GainSet::Scheduled } else { GainSet::Sampled };
+            gains.certify_sampled(set, h).map_err(anyhow::Error::msg)?;
         }
         let gain_set = match gains_arg {
             GainsArg::Paper => GainSet::Paper,
@@ -136,11 +138,13 @@ impl Setup {
                     pd: Pd { kp: d.pd.kp, kd: d.pd.kd },
                     kappa: d.kappa,
                     sampled: d.sampled,
+                    scheduled: d.scheduled,
                     ..gains
                 };
-                // The sampled set on a sampled loop, the continuous κ otherwise.
+                // lv_backstepping's default (scheduled, limited) set on a sampled loop, certified
+                // by design_box at the step; the continuous κ otherwise.
                 if step.is_some() {
-                    GainSet::Sampled
+                    GainSet::Scheduled
                 } else {
                     GainSet::Paper
                 }
