@@ -66,22 +66,38 @@ def _summary(c, r, k1, rho, label):
     return ok, dmax
 
 
-def test_vehicle_box_alone_is_safe_from_180_deg_but_too_slow_at_10_ms(vehicle_fmu):
+def test_memoryless_set_on_the_vehicle_box_is_refused_at_10_ms_naming_the_step():
+    """Measured before the step rule (issue 18): the memory-less set designed safe from 180 deg
+    (κ1 = 0.8·coth(h/(2τa))/B̄ = 0.13) never diverged but did not converge within 60 s. Now the FMU
+    refuses the step it cannot certify, naming the step, the box and the longest certified one."""
+    f = Logged(AUTOPILOT_FMU["backstepping"])
+    f.set(VEHICLE_BOX | {"gain_set": 0, "theta_err_max": math.pi})
+    f.fmu.enterInitializationMode()
+    f.fmu.exitInitializationMode()
+    # κ1 = 0.8·coth(h/(2τa))/B̄, B̄ = (1 + π² + 0.5²)², designed at the first step
+    with pytest.raises(Exception):
+        f.fmu.doStep(0.0, cosim.H)
+    errors = f.errors()
+    for needle in ["communication step h = 0.01 s is not certified for gain_set = 0", f"G in [{G}, {G}]",
+                   f"tau_a in [{TAU}, {TAU}]", "theta_err_max = 3.14159"]:
+        assert needle in errors, errors
+    assert "the longest step certified there is" in errors or "no step in [0.0001, 0.01] s" in errors, errors
+    REPORT.append(f"vehicle box, memory-less set at 10 ms: {errors}")
+    f.fmu.freeInstance()
+
+
+def test_vehicle_box_defaults_converge_within_60_s_with_the_bound(vehicle_fmu):
+    """The defaults (gain_set = 2, delta_c_limit = 1) on the vehicle box alone."""
     c, r, k1, h_design, rho = fly(vehicle_fmu, VEHICLE_BOX)
     assert r.failed_at is None, r.reason
-    assert h_design == cosim.H
-    # κ1 = 0.8·coth(h/(2τa))/B̄, B̄ = (1 + π² + 0.5²)²
-    b = (1 + math.pi ** 2 + 0.25) ** 2
-    assert k1 == pytest.approx(0.8 / math.tanh(cosim.H / (2 * TAU)) / b, rel=1e-12)
-    ok, dmax = _summary(c, r, k1, rho, "box only (safe from 180 deg)")
-    assert np.all(np.isfinite(r.theta)) and np.all(np.isfinite(r.delta))
-    assert dmax <= DMAX
-    assert not ok, "converged within 60 s: update the documented limitation"
-    assert abs(r.theta[-1]) < abs(r.theta[0]) / 10  # it does move towards 0
+    assert k1 == pytest.approx(0.8 / math.tanh(cosim.H / (2 * TAU)), rel=1e-12)
+    ok, _ = _summary(c, r, k1, rho, "defaults, box only")
+    assert ok
+    assert float(np.max(np.abs(r.delta))) <= DMAX
 
 
 def test_vehicle_box_with_theta_err_max_120_deg_converges_within_60_s(vehicle_fmu):
-    c, r, k1, h_design, rho = fly(vehicle_fmu, VEHICLE_BOX | {"theta_err_max": math.radians(120.0)})
+    c, r, k1, h_design, rho = fly(vehicle_fmu, VEHICLE_BOX | {"gain_set": 0, "theta_err_max": math.radians(120.0)})
     assert r.failed_at is None, r.reason
     b = (1 + (2 * math.pi / 3) ** 2 + 0.25) ** 2
     assert k1 == pytest.approx(0.8 / math.tanh(cosim.H / (2 * TAU)) / b, rel=1e-12)
@@ -156,7 +172,9 @@ def test_design_is_logged_and_readable():
     f.fmu.doStep(0.0, 0.001)
     assert f.get("h_design") == 0.001
     info = f.info()
-    assert len(info) == 3, info
+    assert len(info) == 5, info
+    assert "gain set in effect: scheduled sampled set (gain_set = 2)" in info[2] and "the default is" in info[2]
+    assert "certified at h = 0.001 s" in info[3] and "12 of 12 corners pass" in info[3], info
     assert "Eq 59" in info[0] and "variant paper" in info[0]
     last = info[-1]
     assert "first fmi2DoStep" in last and f"kappa_sampled_1 = {f.get('kappa_sampled_1'):.6f}" in last, last
@@ -196,3 +214,24 @@ def test_bad_boxes_are_refused_naming_the_parameter(ap, values, where, needle):
     else:
         assert "fmi2DoStep" in errors, errors
     f.fmu.freeInstance()
+
+
+def test_i4_corner_with_the_fmu_defaults_keeps_the_deflection_bound_and_converges():
+    """Issue 18: the I4 corner Θ0 = −180 deg, Q0 = −0.1 rad/s, Tc = 10 400 N, τa = 2.25 s with the
+    pitch program, lv_backstepping with every parameter at its default (gain_set = 2, the paper's
+    box, delta_c_limit = 1), h = 10 ms, through fmpy: measured 17.75 deg with the old defaults."""
+    plant = {"thrust": 10400.0, "tau_a": 2.25, "theta0": -math.pi, "q0": -0.1}
+    c = cosim.Case("i4-corner", "backstepping", plant, True, cosim.T_FINAL)
+    p, a = cosim.make_pair(c)
+    r = cosim.closed_loop(c, p, a)
+    gain_set, = a.fmu.getInteger([a.vr["gain_set"]])
+    p.free()
+    a.free()
+    assert r.failed_at is None, r.reason
+    ok, err, _ = cosim.converged(c, r)
+    dmax = float(np.max(np.abs(r.delta)))
+    REPORT.append(f"I4 corner, lv_backstepping defaults (gain_set {gain_set}): max |delta| over every communication "
+                  f"point {math.degrees(dmax):.3f} deg (bound 10), converged {ok}, final window error "
+                  f"{math.degrees(err):.3g} deg")
+    assert dmax <= DMAX
+    assert ok
