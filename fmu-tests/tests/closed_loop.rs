@@ -101,7 +101,7 @@ mod backstepping {
     use lv_fmu_tests::glue::*;
     use lv_fmus::lv_backstepping::BacksteppingFmu;
     use lv_fmus::lv_plant::{self, PlantFmu};
-    use lv_reference::autopilot::{Backstepping, BacksteppingLaw};
+    use lv_reference::autopilot::{BacksteppingLaw, LimitedBackstepping};
     use lv_reference::case_study::Gains;
     use lv_reference::design::sampled::design_sampled;
     use lv_reference::design::Variant;
@@ -129,10 +129,12 @@ mod backstepping {
         plant.set_ok("q0", q0);
         plant.init(0.0, Some(t_end));
         // Manual gains: the case study's (kp 0.43, kd 0.99, the sampled set of `Gains` at 10 ms).
+        // The memory-less set (gain_set = 0) with the command limit (delta_c_limit = 1, default).
         assert_eq!(bs.set_int("gains", 1), OK);
+        assert_eq!(bs.set_int("gain_set", 0), OK);
         bs.init(0.0, Some(t_end));
         let law = sampled_law(&g);
-        let ap = Backstepping { law };
+        let ap = LimitedBackstepping { law, scheduled: false };
         let lp = lv_reference::sim::ClosedLoop { plant: Plant::time_varying(1.15e4, tau), autopilot: &ap, command };
         let x0 = PlantState { theta: theta0, q: q0, ..Default::default() };
         let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
@@ -170,12 +172,11 @@ mod backstepping {
     }
 
     /// gain_set = 2 (the scheduled sampled set, designed by the FMU on the fast-actuator box for the
-    /// step it is given) against `simulate_sampled` with `ScheduledBackstepping` and the reference
+    /// step it is given; command limit on) against `simulate_sampled` with `LimitedBackstepping` and the reference
     /// crate's designs: to 1e-12 like the memory-less set's test above (measured 1.8e-14, that one
     /// 1.2e-14: not bit for bit, the same small difference in both).
     #[test]
     fn scheduled_set_with_the_plant_matches_simulate_sampled() {
-        use lv_reference::autopilot::ScheduledBackstepping;
         use lv_reference::design::pd::{design_pd, PdSpecs};
         use lv_reference::design::sampled::design_scheduled;
         use lv_reference::params::Interval;
@@ -198,7 +199,7 @@ mod backstepping {
         let pd = design_pd(&PdSpecs::case_study(), gb);
         let s = design_scheduled(pd.kp, pd.kd, gb, tb, h, 0.8);
         let law = BacksteppingLaw { kp: pd.kp, kd: pd.kd, kappa: s.kappa, delta_max: 10f64.to_radians() };
-        let ap = ScheduledBackstepping { law };
+        let ap = LimitedBackstepping { law, scheduled: true };
         let lp = lv_reference::sim::ClosedLoop { plant: p, autopilot: &ap, command };
         let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
         let mut ai = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);

@@ -199,26 +199,34 @@ fn designed_sampled_set_is_safe_and_fast_on_the_paper_box_and_the_fast_box() {
     }
 }
 
+/// Measured before the step rule: the memory-less set on the fast box at 10 ms was safe (no NaN,
+/// |Δ| ≤ Δ̄) but too slow (the corners needed minutes). Now lv_backstepping refuses that step,
+/// naming the longest step it certifies there (about 1.1 ms), which it then accepts.
 #[test]
-fn fast_box_at_10_ms_is_safe_but_slow() {
+fn fast_box_at_10_ms_memoryless_is_refused_naming_the_longest_step() {
     let (g, tau) = FAST;
-    let t = run_box("fast box", g, tau, 0.01, 0);
-    // Safe everywhere: no NaN, |Δ| ≤ Δ̄ after the first second.
-    assert_eq!(t.nan, 0, "{:?}", t.failures);
-    assert!(t.max_delta <= DELTA_MAX, "max |Δ| after 1 s = {} deg", t.max_delta.to_degrees());
-    // Not fast: the requirement (all converge within 60 s) does not hold.
-    assert!(t.converged < t.n, "all converged: update the documentation of the 10 ms limitation");
-    // κ1 = 0.8·coth(0.01/(2·0.05))/B̄.
-    let b = (1.0 + std::f64::consts::PI.powi(2) + 0.25f64).powi(2);
-    assert!((t.kappa_1 - 0.8 / (0.1f64).tanh() / b).abs() < 1e-12, "{}", t.kappa_1);
-    // It does converge, given ten times longer (the worst corners).
-    let mut worst = 0.0f64;
-    for c in cases(g, tau, 9).into_iter().take(16) {
-        let o = fly(g, tau, c, 0.01, 600.0, 0);
-        assert!(o.converged && !o.nan, "{c:?}: {o:?}");
-        worst = worst.max(o.settling);
-    }
-    println!("fast box, h = 0.01 s, corners over 600 s: all converged, worst settling {worst:.1} s");
+    let start = || {
+        let bs = Fmu::<BacksteppingFmu>::new();
+        for (n, x) in [("G_min", g.lo), ("G_max", g.hi), ("tau_a_min", tau.lo), ("tau_a_max", tau.hi)] {
+            bs.set_ok(n, x);
+        }
+        assert_eq!(bs.set_int("gain_set", 0), OK);
+        bs.init(0.0, Some(1.0));
+        bs
+    };
+    let bs = start();
+    assert_eq!(bs.step(0.0, 0.01), ERROR);
+    bs.assert_error(&["communication step h = 0.01 s is not certified for gain_set = 0", "G in [1.5, 3.5]"]);
+    let e = bs.last_error();
+    let longest: f64 = e
+        .split("the longest step certified there is ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("no longest step in {e}"));
+    println!("fast box, memory-less set: longest certified step {longest} s");
+    assert!(longest > 1e-4 && longest < 0.01, "{longest}");
+    assert_eq!(start().step(0.0, longest * (1.0 - 1e-4)), OK);
 }
 
 /// The scheduled sampled set (gain_set = 2, Δc = −κ1·(Δ − v*(z))): the requirement holds on both
@@ -244,25 +252,38 @@ fn scheduled_sampled_set_meets_the_requirement_on_both_boxes_at_both_steps() {
 #[test]
 fn switching_between_the_sampled_sets_re_designs() {
     use lv_reference::design::pd::{design_pd, PdSpecs};
-    use lv_reference::design::sampled::{design_sampled, design_scheduled};
-    let (g, tau) = FAST;
+    use lv_reference::design::sampled::{design_sampled_for, design_scheduled};
+    // At 1 ms: the memory-less set is certified on the fast box up to about 1.1 ms from 190 deg
+    // (design::held_check), the scheduled one (the default) up to 0.05 s.
+    let (g, tau, h) = (FAST.0, FAST.1, 0.001);
     let pd = design_pd(&PdSpecs::case_study(), g);
+    let x = lv_reference::design::held_check::THETA_ERR_DEFAULT;
     let (memoryless, scheduled) =
-        (design_sampled(pd.kp, pd.kd, g, tau, 0.01, 0.8), design_scheduled(pd.kp, pd.kd, g, tau, 0.01, 0.8));
+        (design_sampled_for(pd.kp, pd.kd, g, tau, h, 0.8, x), design_scheduled(pd.kp, pd.kd, g, tau, h, 0.8));
+    let bs = Fmu::<BacksteppingFmu>::new();
+    for (n, x) in [("G_min", g.lo), ("G_max", g.hi), ("tau_a_min", tau.lo), ("tau_a_max", tau.hi)] {
+        bs.set_ok(n, x);
+    }
+    bs.init(0.0, Some(1.0));
+    assert_eq!(bs.step(0.0, h), OK, "{}", bs.last_error());
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (scheduled.kappa_1, 2));
+    assert_eq!(bs.set_int("gain_set", 0), OK);
+    bs.set_ok("theta", 1.0);
+    assert!(bs.real("delta_c").is_finite());
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (memoryless.kappa_1, 0));
+    assert_eq!(bs.real("h_design"), h);
+    assert_eq!(bs.step(h, h), OK, "{}", bs.last_error());
+    assert_eq!(bs.set_int("gain_set", 2), OK);
+    assert_eq!(bs.step(2.0 * h, h), OK);
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (scheduled.kappa_1, 2));
+    // At 10 ms the memory-less set is not certified there: switching to it is refused at the step.
     let bs = Fmu::<BacksteppingFmu>::new();
     for (n, x) in [("G_min", g.lo), ("G_max", g.hi), ("tau_a_min", tau.lo), ("tau_a_max", tau.hi)] {
         bs.set_ok(n, x);
     }
     bs.init(0.0, Some(1.0));
     assert_eq!(bs.step(0.0, 0.01), OK);
-    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (memoryless.kappa_1, 0));
-    assert_eq!(bs.set_int("gain_set", 2), OK);
-    bs.set_ok("theta", 1.0);
-    assert!(bs.real("delta_c").is_finite());
-    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (scheduled.kappa_1, 2));
-    assert_eq!(bs.real("h_design"), 0.01);
-    assert_eq!(bs.step(0.01, 0.01), OK);
     assert_eq!(bs.set_int("gain_set", 0), OK);
-    assert_eq!(bs.step(0.02, 0.01), OK);
-    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (memoryless.kappa_1, 0));
+    assert_eq!(bs.step(0.01, 0.01), ERROR);
+    bs.assert_error(&["not certified for gain_set = 0", "the longest step certified there is"]);
 }

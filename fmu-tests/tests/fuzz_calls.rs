@@ -32,8 +32,11 @@ use std::ffi::CString;
 use std::time::{Duration, Instant};
 
 const MAX_CALLS: usize = 40;
-/// Upper bound of any one call (generous for a loaded CI machine; typical calls take µs).
-const MAX_CALL: Duration = Duration::from_secs(1);
+/// Upper bound of any one call (generous for a loaded CI machine; typical calls take µs). The
+/// longest are lv_backstepping's first fmi2DoStep at a tiny step, which certifies the step
+/// (lv-reference design::held_check: 0.5 s at h = 1e-4 s on an idle core) and, when it refuses,
+/// searches the longest certified step (a few such checks).
+const MAX_CALL: Duration = Duration::from_secs(15);
 
 /// SplitMix64.
 /// The sequence of the seeded SplitMix64 sampler of lv-reference (the same numbers as before).

@@ -69,13 +69,14 @@ fn start(fmu: &Fmu, name: &str) -> Result<f64> {
 }
 
 /// The autopilot an FMU flies with its defaults: `gains` = 0 (designed), so Eq 59 on its default
-/// box (exact, not rounded as the case study's 0.43, 0.99) and, for backstepping with `gain_set`
-/// 0, the sampled set designed for the communication step [`STEP`] — computed here with
-/// lv-reference's design functions from the table's start values of the design parameters.
+/// box (exact, not rounded as the case study's 0.43, 0.99) and, for backstepping, the sampled set
+/// of its default `gain_set` (2: scheduled; 0: memory-less for `theta_err_max`) designed for the
+/// communication step [`STEP`], with the command limit when `delta_c_limit` = 1 — computed here
+/// with lv-reference's design functions from the table's start values of the design parameters.
 fn designed_autopilot(fmu: &Fmu, kind: AutopilotKind, gains: &Gains) -> Result<Box<dyn Autopilot>> {
-    use lv_reference::autopilot::{Backstepping, Pd};
+    use lv_reference::autopilot::{Backstepping, LimitedBackstepping, Pd, ScheduledBackstepping};
     use lv_reference::design::pd::{design_pd, PdSpecs};
-    use lv_reference::design::sampled::design_sampled_for;
+    use lv_reference::design::sampled::{design_sampled_for, design_scheduled};
     use lv_reference::params::Interval;
     if kind == AutopilotKind::AdaptivePd {
         return Ok(gains.autopilot(kind));
@@ -87,20 +88,23 @@ fn designed_autopilot(fmu: &Fmu, kind: AutopilotKind, gains: &Gains) -> Result<B
     if kind == AutopilotKind::Pd {
         return Ok(Box::new(Pd { kp: pd.kp, kd: pd.kd }));
     }
-    ensure!(start(fmu, "gain_set")? == 0.0, "{}: the cross-check expects gain_set = 0 by default", fmu.id);
+    let gain_set = start(fmu, "gain_set")?;
+    ensure!(gain_set == 0.0 || gain_set == 2.0, "{}: the cross-check expects gain_set = 0 or 2 by default", fmu.id);
+    let scheduled = gain_set == 2.0;
     let tau = Interval::new(start(fmu, "tau_a_min")?, start(fmu, "tau_a_max")?);
     let delta_max = start(fmu, "delta_max")?;
-    let sampled = design_sampled_for(
-        pd.kp,
-        pd.kd,
-        g,
-        tau,
-        STEP,
-        lv_fmus::lv_backstepping::SAMPLED_MARGIN,
-        start(fmu, "theta_err_max")?,
-    );
+    let margin = lv_fmus::lv_backstepping::SAMPLED_MARGIN;
+    let sampled = if scheduled {
+        design_scheduled(pd.kp, pd.kd, g, tau, STEP, margin)
+    } else {
+        design_sampled_for(pd.kp, pd.kd, g, tau, STEP, margin, start(fmu, "theta_err_max")?)
+    };
     let law = BacksteppingLaw { kp: pd.kp, kd: pd.kd, kappa: sampled.kappa, delta_max };
-    Ok(Box::new(Backstepping { law }))
+    Ok(match (start(fmu, "delta_c_limit")? == 1.0, scheduled) {
+        (true, _) => Box::new(LimitedBackstepping { law, scheduled }),
+        (false, true) => Box::new(ScheduledBackstepping { law }),
+        (false, false) => Box::new(Backstepping { law }),
+    })
 }
 
 /// Reference outputs (columns, rows) of one FMU with its defaults and the input signals.

@@ -130,18 +130,20 @@ fn simulate_with_a_box_designs_the_gains_on_it() {
     let out = dir.join("fig6.csv");
     let out_s = out.to_string_lossy().to_string();
     // The plant is fig6's first sample (G in [1.13, 4.05], τa in [2.25, 2.75]); the box contains it.
-    let o = lvfmu(&[
-        "simulate",
-        "--scenario",
-        "fig6",
-        "--box",
-        "1.0,4.5,2.0,3.0",
-        "--sampled",
-        "--step",
-        "0.01",
-        "--out",
-        &out_s,
-    ]);
+    // From 190 deg (the default theta_err_max) the box is not certified at any step: its corner
+    // G = 4.5, τa = 3 s settles in 55 s (design::held_check). From 2.5 rad it is, at 10 ms.
+    let args = |x: &'static str| {
+        ["simulate", "--scenario", "fig6", "--box", "1.0,4.5,2.0,3.0", "--sampled", "--step", "0.01", "--out", &out_s]
+            .into_iter()
+            .map(str::to_string)
+            .chain(if x.is_empty() { vec![] } else { vec!["--theta-err-max".to_string(), x.to_string()] })
+            .collect::<Vec<_>>()
+    };
+    let refused = lvfmu(&args("").iter().map(String::as_str).collect::<Vec<_>>());
+    let e = String::from_utf8_lossy(&refused.stderr).to_string();
+    assert!(!refused.status.success(), "{e}");
+    assert!(e.contains("step 0.01 s is not certified on the box G in [1, 4.5]") && e.contains("no step in"), "{e}");
+    let o = lvfmu(&args("2.5").iter().map(String::as_str).collect::<Vec<_>>());
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert!(o.status.success(), "{err}");
     // Eq 59 on G_min = 1: kp = 0.49, kd = 1.12 (the case study flies 0.43, 0.99).

@@ -296,7 +296,8 @@ fn gains_box_the_backstepping_fmu_designs_what_lv_reference_designs() {
         let mut run = run_of("fig7", 2);
         run.t_end = 0.1;
         // Output points on the step grid: every step is h (a longer one would re-design the set).
-        let opts = fixed(h, h);
+        // The FMU's default set (scheduled, command limit), as `monte-carlo --gains box` flies it.
+        let opts = master::MasterOptions { gain_set: GainSet::Scheduled, ..fixed(h, h) };
         m.initialize(&run, &gains, &opts, &master::backstepping_box_parameters(&bx)).unwrap();
         let r = m.run(run.t_end, &opts);
         assert!(r.error.is_none(), "{:?}", r.error);
@@ -308,7 +309,8 @@ fn gains_box_the_backstepping_fmu_designs_what_lv_reference_designs() {
         for (i, k) in d.kappa.kappa.iter().enumerate() {
             assert_eq!(got(ap, &format!("kappa_{}", i + 1)), *k, "{bx:?}: kappa_{}", i + 1);
         }
-        assert_eq!(got(ap, "kappa_sampled_1"), d.sampled.kappa[0], "{bx:?}, h = {h}: kappa_sampled_1");
+        assert_eq!(got(ap, "kappa_sampled_1"), d.scheduled.kappa[0], "{bx:?}, h = {h}: kappa_sampled_1");
+        assert_eq!(ap.get_integer("sampled_rule").unwrap(), 2);
         assert_eq!(got(ap, "h_design"), h);
         // Not the case study's flown gains (kp rounded to 0.43, the manual values the registry set).
         assert_ne!(got(ap, "kp"), gains.pd.kp);
@@ -321,7 +323,7 @@ fn gains_box_the_backstepping_fmu_designs_what_lv_reference_designs() {
             d.pd.kp,
             d.pd.kd,
             d.kappa.kappa[0],
-            d.sampled.kappa[0]
+            d.scheduled.kappa[0]
         );
     }
 }

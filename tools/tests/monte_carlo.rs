@@ -320,7 +320,7 @@ fn gains_box_on_the_fmus_is_the_reference_sampled_loop_with_the_box_design() {
 #[test]
 fn the_scheduled_set_on_the_fmus_is_the_reference_sampled_loop_and_sets_follow_the_step() {
     // `--gains scheduled` sets lv_backstepping's gain_set = 2 with the scheduled κ1; the reference
-    // engine's sampled loop flies lv-reference's ScheduledBackstepping with the same κ1: the same loop.
+    // engine's sampled loop flies lv-reference's LimitedBackstepping (scheduled) with the same κ1: the same loop.
     let fmus = fmu_dir().to_string_lossy().to_string();
     let (f, r, s) = (tmp("sched-fmu"), tmp("sched-ref"), tmp("sched-sampled"));
     let run = |dir: &Path, extra: &[&str]| run_i4("3", dir, extra);
@@ -338,12 +338,20 @@ fn the_scheduled_set_on_the_fmus_is_the_reference_sampled_loop_and_sets_follow_t
     let k1 = |dir: &Path| summary(dir)["kappa_1"].as_f64();
     let scheduled_10 = lv_reference::design::sampled::design_scheduled(0.43, 0.99, g, tau, 0.01, 0.8).kappa_1;
     assert_eq!((k1(&f), k1(&r)), (Some(scheduled_10), Some(scheduled_10)));
-    let t = tmp("sampled-20ms");
-    run(&t, &["--engine", "fmu", "--fmu-dir", &fmus, "--step", "0.02"]);
-    let sampled_20 = lv_reference::design::sampled::design_sampled(0.43, 0.99, g, tau, 0.02, 0.8).kappa_1;
+    let t = tmp("sampled-5ms");
+    run(&t, &["--engine", "fmu", "--fmu-dir", &fmus, "--step", "0.005"]);
+    let sampled_5 = lv_reference::design::sampled::design_sampled(0.43, 0.99, g, tau, 0.005, 0.8).kappa_1;
     let sampled_10 = lv_reference::design::sampled::design_sampled(0.43, 0.99, g, tau, 0.01, 0.8).kappa_1;
-    assert_ne!(sampled_20, sampled_10);
-    assert_eq!((k1(&t), k1(&s)), (Some(sampled_20), Some(sampled_10)));
+    assert_ne!(sampled_5, sampled_10);
+    assert_eq!((k1(&t), k1(&s)), (Some(sampled_5), Some(sampled_10)));
+    // The memory-less set is certified on the case study's box up to about 12.7 ms: 20 ms is
+    // refused, naming the longest certified step; the scheduled set is certified there.
+    let o = lvfmu(&["monte-carlo", "--set", "I4", "--samples", "1", "--engine", "fmu", "--step", "0.02", "--out", "x"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("not certified") && err.contains("the longest step certified"),
+        "{err}"
+    );
     // Outside the design's step domain: refused, naming --step and the range.
     let o = lvfmu(&["monte-carlo", "--set", "I4", "--samples", "1", "--engine", "fmu", "--step", "0.1", "--out", "x"]);
     let err = String::from_utf8_lossy(&o.stderr);

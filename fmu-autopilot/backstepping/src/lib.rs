@@ -769,6 +769,12 @@ impl BacksteppingFmu {
             return Ok(c);
         }
         let s = sampled_for(p, c.kp, c.kd, c.h_design.abs())?;
+        if c.h_design > 0.0 {
+            // The step in use: the new set must be certified for it (a provisional set is
+            // certified at the first step).
+            let check = certify(p, c.kp, c.kd, &s)?;
+            self.log.push((LOG_INFO, format!("certified at h = {} s on the box: {}", s.h, check.describe())));
+        }
         let what = format!("re-design: gain_set changed from {} to {}", c.sampled_rule, p.gain_set);
         self.log.push((LOG_INFO, design_message(&what, &s)));
         c.kappa_sampled_1 = s.kappa_1;

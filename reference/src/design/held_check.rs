@@ -214,8 +214,8 @@ fn held_step(x: [f64; 3], dc: f64, g: f64, dm: f64, sub: &SubSteps) -> (f64, f64
 }
 
 /// The longest step in [`lo`, `hi`] at which `law_for(h)` (the set designed for h) passes
-/// [`check_held`] on the box, by bisection on ln h (24 halvings: relative resolution 2e-7 of
-/// ln(hi/lo)); `None` when it fails already at `lo`. Assumes a set designed for a shorter step
+/// [`check_held`] on the box, by bisection on ln h (12 halvings: resolution 2.4e-4 of
+/// ln(hi/lo), 0.15 % of h on [1e-4, 0.05]); `None` when it fails already at `lo`. Assumes a set designed for a shorter step
 /// is not worse (true of the measured cases; the FMU re-checks the step it is given).
 pub fn longest_certified_step(
     law_for: impl Fn(f64) -> SampledLaw,
@@ -233,7 +233,7 @@ pub fn longest_certified_step(
         return None;
     }
     let (mut a, mut b) = (lo.ln(), hi.ln());
-    for _ in 0..24 {
+    for _ in 0..12 {
         let m = 0.5 * (a + b);
         if ok(m.exp()) {
             a = m;
