@@ -14,7 +14,7 @@ mod pd {
     use lv_reference::guidance::{Command, PitchProgram};
     use lv_reference::integrate::{Dopri5, Tolerances};
     use lv_reference::plant::{Plant, PlantState};
-    use lv_reference::sim::{simulate_sampled, ClosedLoop, Trajectory};
+    use lv_reference::sim::{simulate_sampled, ClosedLoop, Convergence, Trajectory};
 
     type F = Fmu<PdFmu>;
 
@@ -76,7 +76,7 @@ mod pd {
             let x0 = PlantState { theta: theta0, ..Default::default() };
             let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
             let mut ai = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
-            let reference = simulate_sampled(&lp, &x0, t_end, h, &mut pi, &mut ai);
+            let reference = simulate_sampled(&lp, &x0, t_end, &Convergence::regulation(), h, &mut pi, &mut ai);
             assert!(reference.error.is_none());
             let d = max_diff(&fmu, &reference);
             assert!(d <= 1e-12, "tau_a = {tau}: max difference {d:e}");
@@ -88,7 +88,7 @@ mod pd {
             let tol = Tolerances { rtol: lv_plant::RTOL, atol: lv_plant::ATOL, ..Tolerances::default() };
             let mut p2 = Dopri5::new(tol);
             let mut a2 = Dopri5::new(tol);
-            let kept = simulate_sampled(&lp, &x0, t_end, h, &mut p2, &mut a2);
+            let kept = simulate_sampled(&lp, &x0, t_end, &Convergence::regulation(), h, &mut p2, &mut a2);
             println!(
                 "tau_a = {tau}: FMU vs simulate_sampled(fresh Dopri5 per step) {d:e}; vs one Dopri5 kept across steps {:e}",
                 max_diff(&fmu, &kept)
@@ -107,7 +107,7 @@ mod backstepping {
     use lv_reference::design::Variant;
     use lv_reference::guidance::Command;
     use lv_reference::plant::{Plant, PlantState};
-    use lv_reference::sim::simulate_sampled;
+    use lv_reference::sim::{simulate_sampled, Convergence};
 
     type F = Fmu<BacksteppingFmu>;
 
@@ -137,7 +137,7 @@ mod backstepping {
         let x0 = PlantState { theta: theta0, q: q0, ..Default::default() };
         let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
         let mut ai = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
-        let reference = simulate_sampled(&lp, &x0, t_end, h, &mut pi, &mut ai);
+        let reference = simulate_sampled(&lp, &x0, t_end, &Convergence::regulation(), h, &mut pi, &mut ai);
         assert!(reference.error.is_none());
         let steps = (t_end / h).round() as usize;
         assert_eq!(reference.rows.len(), steps + 1);
@@ -202,7 +202,7 @@ mod backstepping {
         let lp = lv_reference::sim::ClosedLoop { plant: p, autopilot: &ap, command };
         let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
         let mut ai = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
-        let reference = simulate_sampled(&lp, &x0, t_end, h, &mut pi, &mut ai);
+        let reference = simulate_sampled(&lp, &x0, t_end, &Convergence::regulation(), h, &mut pi, &mut ai);
         assert!(reference.error.is_none());
         let steps = (t_end / h).round() as usize;
         let mut worst: f64 = 0.0;
@@ -314,7 +314,7 @@ mod adaptive_pd {
     use lv_reference::autopilot::{AdaptivePd, AdaptivePdDesign};
     use lv_reference::guidance::{Command, PitchProgram};
     use lv_reference::plant::{Plant, PlantState};
-    use lv_reference::sim::{simulate_sampled, ClosedLoop};
+    use lv_reference::sim::{simulate_sampled, ClosedLoop, Convergence};
 
     type F = Fmu<AdaptivePdFmu>;
 
@@ -332,7 +332,8 @@ mod adaptive_pd {
             let lp = ClosedLoop { plant: Plant::time_varying(1.15e4, tau), autopilot: &law, command };
             let mut pi = fresh_dopri5(lv_plant::RTOL, lv_plant::ATOL);
             let mut ai = fresh_dopri5(lv_adaptive_pd::RTOL, lv_adaptive_pd::ATOL);
-            let reference = simulate_sampled(&lp, &PlantState::default(), t_end, h, &mut pi, &mut ai);
+            let reference =
+                simulate_sampled(&lp, &PlantState::default(), t_end, &Convergence::regulation(), h, &mut pi, &mut ai);
             assert!(reference.error.is_none());
             let steps = (t_end / h).round() as usize;
             assert_eq!(reference.rows.len(), steps + 1);

@@ -20,11 +20,10 @@
 use lv_fmu_tests::glue::*;
 use lv_fmus::lv_backstepping::BacksteppingFmu;
 use lv_fmus::lv_plant::{self, PlantFmu};
-use lv_reference::guidance::Command;
 use lv_reference::params::Interval;
 use lv_reference::plant::{Plant, PlantState};
 use lv_reference::rng::Sampler;
-use lv_reference::sim::{summarize, Convergence, Trajectory};
+use lv_reference::sim::{summarize, Convergence, RunPoint, Trajectory};
 
 const DELTA_MAX: f64 = 0.17453292519943295; // 10 deg, the plant's and the FMU's default
 
@@ -64,7 +63,7 @@ fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64, gain_set
     bs.init(0.0, Some(t_end));
     let steps = (t_end / h).round() as usize;
     let every = ((0.01 / h).round() as usize).max(1);
-    let mut traj = Trajectory::default();
+    let mut traj = Trajectory::watching(t_end, &Convergence::regulation());
     let (mut settling, mut max_d, mut nan) = (0.0f64, 0.0f64, false);
     let (mut kappa_1, mut rho) = (f64::NAN, f64::NAN);
     let mut t = 0.0;
@@ -85,6 +84,7 @@ fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64, gain_set
         bs.set_ok("delta", delta);
         bs.set_ok("theta_c", 0.0);
         let dc = bs.real("delta_c");
+        traj.extremes.observe(&RunPoint { t, theta, q, delta, theta_c: 0.0, theta_c_dot: 0.0 });
         if k % every == 0 || k == steps {
             let r = |n: &str| plant.real(n);
             traj.rows.push([t, theta, q, delta, r("delta_sat"), dc, 0.0, r("u"), r("w"), r("G"), r("mass")]);
@@ -104,7 +104,7 @@ fn fly(g_box: Interval, tau_box: Interval, c: Case, h: f64, t_end: f64, gain_set
         }
         t = (k + 1) as f64 * h;
     }
-    let s = summarize(&traj, &Command::Constant(0.0), t_end, &Convergence::regulation());
+    let s = summarize(&traj);
     Outcome { converged: s.converged && !nan, settling, max_delta_after_1s: max_d, nan, kappa_1, rho }
 }
 

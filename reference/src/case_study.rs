@@ -183,9 +183,17 @@ pub fn execute(run: &Run, gains: &Gains, opts: &EngineOptions) -> (Trajectory, R
     if let Some(h) = opts.sampled {
         let tight = Tolerances { rtol: 1e-12, atol: 1e-14, ..Tolerances::default() };
         let every = (opts.dt_out / h).round().max(1.0) as usize;
-        let traj =
-            simulate_sampled_every(&lp, &run.x0, run.t_end, h, every, &mut Dopri5::new(tight), &mut Dopri5::new(tight));
-        let summary = summarize(&traj, &run.command, run.t_end, &run.convergence);
+        let traj = simulate_sampled_every(
+            &lp,
+            &run.x0,
+            run.t_end,
+            &run.convergence,
+            h,
+            every,
+            &mut Dopri5::new(tight),
+            &mut Dopri5::new(tight),
+        );
+        let summary = summarize(&traj);
         return (traj, summary);
     }
     let stiff = match opts.solver {
@@ -195,8 +203,8 @@ pub fn execute(run: &Run, gains: &Gains, opts: &EngineOptions) -> (Trajectory, R
     };
     let mut integ: Box<dyn Integrator> =
         if stiff { Box::new(Radau5::new(opts.tol)) } else { Box::new(Dopri5::new(opts.tol)) };
-    let traj = simulate(&lp, &run.x0, run.t_end, opts.dt_out, integ.as_mut());
-    let summary = summarize(&traj, &run.command, run.t_end, &run.convergence);
+    let traj = simulate(&lp, &run.x0, run.t_end, &run.convergence, opts.dt_out, integ.as_mut());
+    let summary = summarize(&traj);
     (traj, summary)
 }
 

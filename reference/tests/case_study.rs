@@ -97,7 +97,7 @@ fn pd_lyapunov_function_never_increases() {
         let g = run.plant.g_of_t(0.0);
         let lp = ClosedLoop { plant: run.plant, autopilot: &pd, command: run.command };
         let mut integ = Dopri5::new(Tolerances { rtol: 1e-11, atol: 1e-13, ..Tolerances::default() });
-        let traj = simulate(&lp, &run.x0, 40.0, 0.01, &mut integ);
+        let traj = simulate(&lp, &run.x0, 40.0, &run.convergence, 0.01, &mut integ);
         assert!(traj.error.is_none());
         let dm = run.plant.vehicle.delta_max;
         let v: Vec<f64> = traj.rows.iter().map(|r| lyapunov_eq10(pd.kp, pd.kd, g, dm, r[C::Theta], r[C::Q])).collect();
@@ -154,8 +154,8 @@ fn fig5_pd_with_slow_actuator_diverges_and_matches_the_linear_boundary() {
             let x0 = PlantState { theta: 0.01, ..Default::default() };
             let mut integ = Dopri5::new(Tolerances::default());
             let t_end = 600.0;
-            let traj = simulate(&lp, &x0, t_end, 0.1, &mut integ);
-            let s = summarize(&traj, &lp.command, t_end, &Convergence::regulation());
+            let traj = simulate(&lp, &x0, t_end, &Convergence::regulation(), 0.1, &mut integ);
+            let s = summarize(&traj);
             assert_eq!(s.converged, stable, "G = {g}, τa = {tau}: {s:?}");
         }
     }
@@ -186,7 +186,7 @@ fn stiff_corner_reaches_1e_9_rad_with_the_synthesized_kappa() {
     let lp = ClosedLoop { plant: Plant::constant_g(1.13, 2.75), autopilot: &bs, command: Command::Constant(0.0) };
     let x0 = PlantState { theta: std::f64::consts::PI, q: 0.1, ..Default::default() };
     let tol = Tolerances { rtol: 1e-6, atol: 1e-12, ..Tolerances::default() };
-    let traj = simulate(&lp, &x0, 60.0, 60.0, &mut Radau5::new(tol));
+    let traj = simulate(&lp, &x0, 60.0, &Convergence::regulation(), 60.0, &mut Radau5::new(tol));
     assert!(traj.error.is_none(), "{:?}", traj.error);
     let end = traj.rows.last().unwrap();
     assert!(end[C::Theta].abs() < 1e-9, "|Θ̃(60)| = {:e}", end[C::Theta]);

@@ -26,10 +26,17 @@ fn sampled_gain_set_converges_on_i3_and_i4_at_10_and_1_ms() {
         for fig in ["fig6", "fig7"] {
             for run in scenario::runs(fig, 20, 1).unwrap() {
                 let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
-                let traj =
-                    simulate_sampled(&lp, &run.x0, run.t_end, h, &mut Dopri5::new(tol()), &mut Dopri5::new(tol()));
                 let crit = if fig == "fig6" { Convergence::regulation() } else { Convergence::tracking() };
-                let s = summarize(&traj, &run.command, run.t_end, &crit);
+                let traj = simulate_sampled(
+                    &lp,
+                    &run.x0,
+                    run.t_end,
+                    &crit,
+                    h,
+                    &mut Dopri5::new(tol()),
+                    &mut Dopri5::new(tol()),
+                );
+                let s = summarize(&traj);
                 assert!(s.converged, "h = {h}, {}: {s:?}", run.id);
                 // |Δ| ≤ Δ̄ after the first second (the held inner loop rings for a few steps from
                 // large Θ̃0: its multiplier at B̄ is about −0.6).
@@ -52,7 +59,8 @@ fn paper_kappa_blow_up_when_sampled() {
     let bs = Backstepping { law: gains.backstepping_law() };
     let run = &scenario::runs("fig6", 1, 1).unwrap()[0];
     let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
-    let traj = simulate_sampled(&lp, &run.x0, 10.0, 0.01, &mut Dopri5::new(tol()), &mut Dopri5::new(tol()));
-    let s = summarize(&traj, &run.command, 10.0, &Convergence::regulation());
+    let crit = Convergence::regulation();
+    let traj = simulate_sampled(&lp, &run.x0, 10.0, &crit, 0.01, &mut Dopri5::new(tol()), &mut Dopri5::new(tol()));
+    let s = summarize(&traj);
     assert!(!s.completed || s.max_abs_delta > 1e3, "{s:?}");
 }

@@ -23,7 +23,7 @@ use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
 use lv_reference::params::VehicleData;
 use lv_reference::plant::{Plant, PlantState, IDELTA, IQ, ITHETA};
 use lv_reference::scenario::AutopilotKind;
-use lv_reference::sim::{HeldAutopilot, HeldPlant};
+use lv_reference::sim::{Convergence, HeldAutopilot, HeldPlant};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -196,7 +196,7 @@ fn reference(fmu: &Fmu, inputs: &[&'static str]) -> Result<(Vec<&'static str>, V
             // v*(z0) here (Eq 34; the manifold to O(1/κ1), the rest of the layer lasts ~1e-12 s).
             let x0 = PlantState { delta: bs.law.v_star(x0.theta - theta_c, x0.q), ..x0 };
             let tight = Tolerances { rtol: 1e-12, atol: 1e-15, ..Tolerances::default() };
-            let traj = simulate(&lp, &x0, STOP, STEP, &mut Radau5::new(tight));
+            let traj = simulate(&lp, &x0, STOP, &Convergence::regulation(), STEP, &mut Radau5::new(tight));
             if let Some(e) = traj.error {
                 bail!("reference closed loop: {e}");
             }

@@ -108,7 +108,7 @@ fn simulate_fmu(a: &SimulateArgs, run: &Run, gains: &Gains, gain_set: GainSet, d
     let r = master::simulate(&dir, run, gains, &opts)?;
     let out = &a.out;
     std::fs::write(out, r.traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
-    let summary = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+    let summary = summarize(&r.traj);
     eprintln!(
         "{}: {} via FMUs ({}), converged = {}, tracking error {:.3e} deg, max |delta| {:.3} deg, {} communication \
          steps, {:.2} s ({:.2} s in FMU calls)",
@@ -139,7 +139,7 @@ fn simulate_fmu_me(a: &SimulateArgs, run: &Run, gains: &Gains, gain_set: GainSet
     let r = me_master::simulate(&dir, run, gains, &opts)?;
     let out = &a.out;
     std::fs::write(out, r.traj.to_csv()).with_context(|| format!("cannot write {}", out.display()))?;
-    let summary = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+    let summary = summarize(&r.traj);
     let s = r.stats;
     eprintln!(
         "{}: {} via Model Exchange FMUs ({}), converged = {}, tracking error {:.3e} deg, max |delta| {:.3} deg; \

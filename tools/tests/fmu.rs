@@ -20,7 +20,7 @@ use lv_reference::design::backstepping::Variant;
 use lv_reference::guidance::Command;
 use lv_reference::integrate::{Dopri5, Tolerances};
 use lv_reference::scenario::{self, AutopilotKind as Ap, Run};
-use lv_reference::sim::{simulate_sampled, summarize, ClosedLoop, Trajectory};
+use lv_reference::sim::{simulate_sampled, summarize, ClosedLoop, Convergence, Trajectory};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
@@ -250,6 +250,8 @@ struct Loop {
     /// The autopilot has an input `delta` (the actuator state).
     reads_delta: bool,
     command: Command,
+    /// The run's criterion (what [`Loop::run`] measures its extremes against).
+    crit: Convergence,
     h: f64,
     /// Index of the next communication point: t = k·h.
     k: usize,
@@ -273,7 +275,8 @@ impl Loop {
             ap.set_param(n, x);
         }
         plant.exit_init();
-        let lp = Loop { plant, ap, reads_delta: reads_delta(kind), command: run.command, h, k: 0 };
+        let lp =
+            Loop { plant, ap, reads_delta: reads_delta(kind), command: run.command, crit: run.convergence, h, k: 0 };
         lp.feed_autopilot(0.0);
         lp.ap.exit_init();
         lp
@@ -326,14 +329,15 @@ impl Loop {
 
     /// `n` steps, then the row of the point reached (Δc computed there, not applied).
     fn run(&mut self, n: usize) -> Trajectory {
-        let mut traj = Trajectory::default();
+        let mut traj = Trajectory::watching(self.t() + n as f64 * self.h, &self.crit);
         for _ in 0..n {
-            traj.rows.push(self.step());
+            let t = self.t();
+            traj.push_observed(self.step(), self.command.theta_c_dot(t));
         }
         self.feed_autopilot(self.t());
         let dc = self.ap.get("delta_c");
         self.plant.set("delta_c", dc);
-        traj.rows.push(self.row(dc));
+        traj.push_observed(self.row(dc), self.command.theta_c_dot(self.t()));
         traj
     }
 }
@@ -349,7 +353,7 @@ fn reference_sampled(run: &Run, kind: Ap, h: f64, t_end: f64) -> Trajectory {
     let tol = Tolerances { rtol: 1e-12, atol: 1e-14, ..Tolerances::default() };
     let mut pi = Dopri5::new(tol);
     let mut ai = Dopri5::new(tol);
-    simulate_sampled(&lp, &run.x0, t_end, h, &mut pi, &mut ai)
+    simulate_sampled(&lp, &run.x0, t_end, &run.convergence, h, &mut pi, &mut ai)
 }
 
 /// The sampled PD loop as the plant FMU integrates it: a new Dormand–Prince per communication
@@ -413,7 +417,7 @@ fn pd_fig4_matches_the_reference_sampled_loop() {
     let dtheta = max_diff(&fmu, &reference, 1).to_degrees();
     let dq = max_diff(&fmu, &reference, 2).to_degrees();
     let ddc = max_diff(&fmu, &reference, 5).to_degrees();
-    let s = summarize(&fmu, &run.command, t_end, &run.convergence);
+    let s = summarize(&fmu);
     let per_step = reference_per_step(&run, h, t_end);
     let dtheta_per_step = max_diff(&fmu, &per_step, 1).to_degrees();
     eprintln!(
@@ -443,7 +447,7 @@ fn backstepping_sampled_gains_converge_on_an_i4_sample() {
     let t_end = run.t_end;
     let n = (t_end / h).round() as usize;
     let fmu = Loop::new(&run, Ap::Backstepping, h, t_end).run(n);
-    let s = summarize(&fmu, &run.command, t_end, &run.convergence);
+    let s = summarize(&fmu);
     eprintln!(
         "backstepping gain_set 0, fig7 s00 (theta0 {:.2} deg, thrust {:.0} N, tau_a {:.3} s), h = {h} s: converged {}, \
          tracking error {:.3e} deg, rate error {:.3e} deg/s, max |delta| {:.3} deg",
@@ -468,7 +472,7 @@ fn adaptive_pd_fig8_tracks() {
     let t_end = run.t_end;
     let n = (t_end / h).round() as usize;
     let fmu = Loop::new(&run, Ap::AdaptivePd, h, t_end).run(n);
-    let s = summarize(&fmu, &run.command, t_end, &run.convergence);
+    let s = summarize(&fmu);
     let reference = reference_sampled(&run, Ap::AdaptivePd, h, t_end);
     let dtheta = max_diff(&fmu, &reference, 1).to_degrees();
     eprintln!(
@@ -499,6 +503,7 @@ fn state_roundtrip(kind: Ap, figure: &str, index: usize, h: f64, n1: usize, n2: 
         ap: Slave::new(autopilot_id(kind), "autopilot2"),
         reads_delta: reads_delta(kind),
         command: run.command,
+        crit: run.convergence,
         h,
         k,
     };

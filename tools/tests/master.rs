@@ -73,7 +73,7 @@ fn pd_fig4_closed_loop_matches_the_reference_sampled_loop() {
     let opts = EngineOptions { dt_out: h, sampled: Some(h), gain_set: GainSet::Sampled, ..EngineOptions::default() };
     let (reference, _) = execute(&run, &gains, &opts);
     let d = max_dtheta_deg(&r.traj, &reference);
-    let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+    let s = summarize(&r.traj);
     eprintln!(
         "master pd fig4 s00, h = {h} s, 575 s: max |dTheta| FMU vs reference sampled = {d:.3e} deg; converged {}; {:.2?} ({:.2?} in FMU calls)",
         s.converged, wall, r.fmu_time
@@ -113,7 +113,7 @@ fn variable_communication_steps_work_and_converge() {
     for (j, r) in v.traj.rows.iter().enumerate() {
         assert!((r[0] - j as f64 * 0.05).abs() < 1e-9, "row {j} at t = {}", r[0]);
     }
-    let s = summarize(&v.traj, &run.command, run.t_end, &run.convergence);
+    let s = summarize(&v.traj);
     assert!(s.converged, "{s:?}");
     // Same loop with a fixed 1 ms step: the variable-step run converges towards it.
     let f = master::simulate(fmu_dir(), &run, &gains, &fixed(0.001, 0.05)).unwrap();
@@ -127,7 +127,7 @@ fn variable_communication_steps_work_and_converge() {
     let opts = MasterOptions { steps: sched, output_step: 0.05, gain_set: GainSet::Sampled };
     let v = master::simulate(fmu_dir(), &run, &gains, &opts).unwrap();
     assert!(v.error.is_none(), "{:?}", v.error);
-    let s = summarize(&v.traj, &run.command, run.t_end, &run.convergence);
+    let s = summarize(&v.traj);
     eprintln!(
         "variable steps, backstepping fig6 s00: {} steps, converged {}, tracking error {:.2e} deg",
         v.steps,
@@ -298,7 +298,7 @@ fn gains_box_the_backstepping_fmu_designs_what_lv_reference_designs() {
         // Output points on the step grid: every step is h (a longer one would re-design the set).
         let opts = fixed(h, h);
         m.initialize(&run, &gains, &opts, &master::backstepping_box_parameters(&bx)).unwrap();
-        let r = m.run(run.t_end, &opts);
+        let r = m.run(run.t_end, &run.convergence, &opts);
         assert!(r.error.is_none(), "{:?}", r.error);
         let ap = &mut m.autopilot;
         let got = |ap: &mut master::Slave, n: &str| ap.get(n).unwrap();

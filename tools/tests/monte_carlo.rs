@@ -352,3 +352,82 @@ fn the_scheduled_set_on_the_fmus_is_the_reference_sampled_loop_and_sets_follow_t
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// Every metric of runs.csv is the extreme over every communication point, not over the
+/// recorded rows: the same I4 samples on the FMUs with `--output-step 0.05` and `0.01` (every
+/// communication point recorded) give the same rows, and each max |Δ| and max-based metric is
+/// the one of the reference sampled loop's rows at every communication point (computed here
+/// from its rows, not from the metrics code).
+#[test]
+fn fmu_metrics_do_not_depend_on_the_output_step() {
+    use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
+    use lv_reference::design::backstepping::Variant;
+    use lv_reference::scenario::Figure;
+    use lv_reference::sim::Column as C;
+    let fd = fmu_dir().to_string_lossy().to_string();
+    let (a, b) = (tmp("grid-005"), tmp("grid-001"));
+    run_i4("8", &a, &["--engine", "fmu", "--fmu-dir", &fd, "--output-step", "0.05"]);
+    run_i4("8", &b, &["--engine", "fmu", "--fmu-dir", &fd, "--output-step", "0.01"]);
+    let (ra, rb) = (numbers(&a, 4), numbers(&b, 4));
+    assert_eq!(ra, rb);
+    let gains = Gains::case_study(Variant::Paper).with_sampled_step(0.01);
+    let opts =
+        EngineOptions { dt_out: 0.01, sampled: Some(0.01), gain_set: GainSet::Sampled, ..EngineOptions::default() };
+    let mut understated = 0;
+    for (row, run) in rb.iter().zip(Figure::Fig7.runs(4, 8)) {
+        assert_eq!(row.id, run.id);
+        let (traj, _) = execute(&run, &gains, &opts);
+        let e = |r: &[f64; 11]| r[C::Theta] - r[C::ThetaC];
+        let max_delta = traj.rows.iter().map(|r| r[C::Delta].abs()).fold(0.0, f64::max);
+        let e0 = e(&traj.rows[0]);
+        let over = traj.rows.iter().map(|r| (-e0.signum() * e(r)).max(0.0)).fold(0.0, f64::max);
+        let tol = run.convergence.theta_tol;
+        let settle = traj.rows.iter().rev().find(|r| e(r).abs() > tol).map_or(0.0, |r| r[C::Time]);
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(1e-9);
+        assert!(close(row.max_abs_delta, max_delta), "{}: {} vs {max_delta}", row.id, row.max_abs_delta);
+        assert!(close(row.overshoot, over), "{}: {} vs {over}", row.id, row.overshoot);
+        assert!((row.settling_time - settle).abs() < 1e-9, "{}: {} vs {settle}", row.id, row.settling_time);
+        let coarse = traj.rows.iter().step_by(5).map(|r| r[C::Delta].abs()).fold(0.0, f64::max);
+        understated += usize::from(coarse < max_delta);
+    }
+    // The 0.05 s rows miss the peak of at least one sample (what the old metric reported).
+    assert!(understated > 0);
+    let _ = std::fs::remove_dir_all(a);
+    let _ = std::fs::remove_dir_all(b);
+}
+
+/// The worst-case search on the FMUs evaluates the 16 corners of I4's box, and reports at least
+/// the worst of them (and of the Monte Carlo); the issue-18 corner (Θ0 = −180 deg, Q0 = −0.1
+/// rad/s, Tc = 10 400 N, τa = 2.25 s) is among them, its max |Δ| the reference sampled loop's.
+#[test]
+fn the_worst_case_search_evaluates_every_corner() {
+    use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
+    use lv_reference::plant::{Plant, PlantState};
+    use lv_reference::scenario::Figure;
+    let fd = fmu_dir().to_string_lossy().to_string();
+    let dir = tmp("corners");
+    run_i4("8", &dir, &["--engine", "fmu", "--fmu-dir", &fd]);
+    let d = dir.to_string_lossy().to_string();
+    let args = ["--worst-search", "max-abs-delta", "--search-starts", "1", "--search-evals", "4"];
+    run_i4("8", &dir, &[&["--engine", "fmu", "--fmu-dir", &fd][..], &args].concat());
+    let text = std::fs::read_to_string(dir.join("worst_search.json")).unwrap_or_default();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    let searches = v["searches"].as_array().cloned().unwrap_or_default();
+    let corners: Vec<_> = searches.iter().filter(|s| s["corner"] == true).collect();
+    assert_eq!(corners.len(), 16, "{d}");
+    let worst_corner = corners.iter().map(|s| s["value"].as_f64().unwrap_or(f64::NAN)).fold(0.0, f64::max);
+    let found = v["worst_found"]["value"].as_f64().unwrap_or(f64::NAN);
+    let mc = numbers(&dir, 4).iter().map(|r| r.max_abs_delta).fold(0.0, f64::max);
+    assert!(found >= worst_corner && found >= mc, "found {found}, corners {worst_corner}, Monte Carlo {mc}");
+    assert_eq!(v["corners_worst"].as_f64(), Some(worst_corner));
+    let mut run = Figure::Fig7.runs(1, 8).remove(0);
+    run.plant = Plant::time_varying(10_400.0, 2.25);
+    run.x0 = PlantState { theta: -std::f64::consts::PI, q: -0.1, ..PlantState::default() };
+    let gains = Gains::case_study(lv_reference::design::backstepping::Variant::Paper).with_sampled_step(0.01);
+    let opts =
+        EngineOptions { dt_out: 0.01, sampled: Some(0.01), gain_set: GainSet::Sampled, ..EngineOptions::default() };
+    let (traj, _) = execute(&run, &gains, &opts);
+    let corner = traj.rows.iter().map(|r| r[lv_reference::sim::Column::Delta].abs()).fold(0.0, f64::max);
+    assert!(worst_corner >= corner * (1.0 - 1e-9), "corners {worst_corner} < issue-18 corner {corner}");
+    let _ = std::fs::remove_dir_all(dir);
+}

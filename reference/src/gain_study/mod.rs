@@ -50,7 +50,7 @@ use crate::autopilot::{Backstepping, BacksteppingLaw};
 use crate::guidance::Command;
 use crate::integrate::{Dopri5, Radau5, SolveError, Tolerances};
 use crate::scenario::{Figure, Run};
-use crate::sim::{simulate, simulate_pitch_w, simulate_sampled_every, summarize, ClosedLoop, Column, Trajectory};
+use crate::sim::{simulate, simulate_pitch_w, simulate_sampled_every, summarize, ClosedLoop, Trajectory};
 
 /// Which family of κ.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -254,23 +254,30 @@ pub fn run_sample_with(run: &Run, law: &BacksteppingLaw, method: Method) -> Samp
             let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
             let every = if every_step { 1 } else { (DT_OUT / h).round().max(1.0) as usize };
             let (mut a, mut b) = (Dopri5::new(sampled_tolerances()), Dopri5::new(sampled_tolerances()));
-            simulate_sampled_every(&lp, &run.x0, run.t_end, h, every, &mut a, &mut b)
+            simulate_sampled_every(&lp, &run.x0, run.t_end, &run.convergence, h, every, &mut a, &mut b)
         }
         Method::W(tol) => {
             let mut r = Radau5::new(tol);
             match run.command {
                 Command::Constant(theta_c) => {
-                    simulate_pitch_w(run.plant, law, theta_c, &run.x0, run.t_end, DT_OUT, &mut r)
+                    simulate_pitch_w(run.plant, law, theta_c, &run.x0, run.t_end, &run.convergence, DT_OUT, &mut r)
                 }
-                Command::Program(_) => {
-                    simulate_tracking_w(run.plant, law, run.command, &run.x0, run.t_end, DT_OUT, &mut r)
-                }
+                Command::Program(_) => simulate_tracking_w(
+                    run.plant,
+                    law,
+                    run.command,
+                    &run.x0,
+                    run.t_end,
+                    &run.convergence,
+                    DT_OUT,
+                    &mut r,
+                ),
             }
         }
         Method::Delta(tol) => {
             let bs = Backstepping { law: law.clone() };
             let lp = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
-            simulate(&lp, &run.x0, run.t_end, DT_OUT, &mut Radau5::new(tol))
+            simulate(&lp, &run.x0, run.t_end, &run.convergence, DT_OUT, &mut Radau5::new(tol))
         }
     };
     outcome(run, &traj)
@@ -278,7 +285,7 @@ pub fn run_sample_with(run: &Run, law: &BacksteppingLaw, method: Method) -> Samp
 
 /// The outcome of a finished trajectory of `run`.
 pub fn outcome(run: &Run, traj: &Trajectory) -> SampleOutcome {
-    let s = summarize(traj, &run.command, run.t_end, &run.convergence);
+    let s = summarize(traj);
     let verdict = match &traj.error {
         Some(SolveError::NonFinite { .. }) => Verdict::Diverged,
         // The integrator stopped after the deflection had already blown up (the held inner loop
@@ -289,20 +296,10 @@ pub fn outcome(run: &Run, traj: &Trajectory) -> SampleOutcome {
         None if s.converged => Verdict::Converged,
         None => Verdict::NotConverged,
     };
-    let tol = run.convergence.theta_tol;
-    let settling_time = if s.completed {
-        traj.rows
-            .iter()
-            .rev()
-            .find(|r| (r[Column::Theta] - r[Column::ThetaC]).abs() > tol)
-            .map_or(0.0, |r| r[Column::Time])
-    } else {
-        f64::INFINITY
-    };
     SampleOutcome {
         id: run.id.clone(),
         verdict,
-        settling_time,
+        settling_time: s.settling_time,
         tracking_error: s.tracking_error,
         max_abs_delta: s.max_abs_delta,
         error: traj.error.as_ref().map(|e| e.to_string()),

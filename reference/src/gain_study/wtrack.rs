@@ -17,7 +17,7 @@ use crate::guidance::Command;
 use crate::integrate::{Integrator, OdeSystem};
 use crate::plant::{Plant, PlantState};
 use crate::sim::wcore::WPitch3;
-use crate::sim::Trajectory;
+use crate::sim::{Convergence, Trajectory};
 
 /// The tracking pitch loop in w.
 pub struct WTrackingLoop<'a> {
@@ -48,19 +48,21 @@ impl OdeSystem for WTrackingLoop<'_> {
 }
 
 /// A backstepping run with any command integrated in w, recorded every `dt_out` like
-/// [`crate::sim::simulate`] (U, W columns 0).
+/// [`crate::sim::simulate`] (U, W columns 0; extremes against `crit` at every accepted step).
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_tracking_w(
     plant: Plant,
     law: &BacksteppingLaw,
     command: Command,
     x0: &PlantState,
     t_end: f64,
+    crit: &Convergence,
     dt_out: f64,
     integrator: &mut dyn Integrator,
 ) -> Trajectory {
     let lp = WTrackingLoop { plant, law, command };
     let x0 = [x0.theta - command.theta_c(0.0), x0.q, x0.delta];
-    lp.core().simulate(&lp, &x0, |t| command.theta_c(t), t_end, dt_out, integrator)
+    lp.core().simulate(&lp, &x0, &command, (t_end, crit), dt_out, integrator)
 }
 
 #[cfg(test)]
@@ -74,7 +76,7 @@ mod tests {
     #[test]
     fn tracking_w_form_matches_the_case_study_runs() {
         assert_w_runs_match_the_case_study(&Figure::Fig7.runs(3, 2), |run, law, dt_out, integrator| {
-            simulate_tracking_w(run.plant, law, run.command, &run.x0, run.t_end, dt_out, integrator)
+            simulate_tracking_w(run.plant, law, run.command, &run.x0, run.t_end, &run.convergence, dt_out, integrator)
         });
     }
 }

@@ -157,7 +157,14 @@ pub(crate) fn initial_step(
 }
 
 impl Integrator for Dopri5 {
-    fn advance(&mut self, sys: &dyn OdeSystem, t: &mut f64, x: &mut [f64], t_end: f64) -> Result<(), SolveError> {
+    fn advance_observed(
+        &mut self,
+        sys: &dyn OdeSystem,
+        t: &mut f64,
+        x: &mut [f64],
+        t_end: f64,
+        on_step: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<(), SolveError> {
         let n = x.len();
         self.ensure(n);
         let span = t_end - *t;
@@ -250,6 +257,7 @@ impl Integrator for Dopri5 {
                 self.stats.accepted += 1;
                 x.copy_from_slice(&self.x1);
                 *t = t_new;
+                on_step(*t, x);
                 self.k.swap(0, 6);
                 let fac = if err == 0.0 {
                     FAC_MAX

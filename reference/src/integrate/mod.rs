@@ -78,7 +78,20 @@ pub enum SolveError {
 /// simulation can be advanced interval by interval — an output grid, or a co-simulation step.
 pub trait Integrator {
     /// Advances `x` from `*t` to `t_end` (exactly), updating `*t`.
-    fn advance(&mut self, sys: &dyn OdeSystem, t: &mut f64, x: &mut [f64], t_end: f64) -> Result<(), SolveError>;
+    fn advance(&mut self, sys: &dyn OdeSystem, t: &mut f64, x: &mut [f64], t_end: f64) -> Result<(), SolveError> {
+        self.advance_observed(sys, t, x, t_end, &mut |_, _| {})
+    }
+    /// [`Integrator::advance`], calling `on_step(t, x)` after every accepted step with the new
+    /// time and state (the last call at `t_end`): what a run's extremes are measured on
+    /// ([`crate::sim::RunExtremes`]), independently of the intervals `advance` is called for.
+    fn advance_observed(
+        &mut self,
+        sys: &dyn OdeSystem,
+        t: &mut f64,
+        x: &mut [f64],
+        t_end: f64,
+        on_step: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<(), SolveError>;
     /// Work done so far.
     fn stats(&self) -> Stats;
     /// Forgets the step-size history (e.g. after a discontinuity).

@@ -743,7 +743,14 @@ impl Radau5 {
 }
 
 impl Integrator for Radau5 {
-    fn advance(&mut self, sys: &dyn OdeSystem, t: &mut f64, x: &mut [f64], t_end: f64) -> Result<(), SolveError> {
+    fn advance_observed(
+        &mut self,
+        sys: &dyn OdeSystem,
+        t: &mut f64,
+        x: &mut [f64],
+        t_end: f64,
+        on_step: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<(), SolveError> {
         let n = x.len();
         self.ensure(n);
         let span = t_end - *t;
@@ -904,6 +911,7 @@ impl Integrator for Radau5 {
                 h = h_new.min(h_max).min(self.h_newton);
                 x.copy_from_slice(&w.x1);
                 *t = t_new;
+                on_step(*t, x);
                 w.f0.copy_from_slice(&self.last_f);
                 self.last_z.copy_from_slice(&w.z);
                 self.last_hd = hd;

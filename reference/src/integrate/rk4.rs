@@ -69,7 +69,14 @@ impl Rk4 {
 }
 
 impl Integrator for Rk4 {
-    fn advance(&mut self, sys: &dyn OdeSystem, t: &mut f64, x: &mut [f64], t_end: f64) -> Result<(), SolveError> {
+    fn advance_observed(
+        &mut self,
+        sys: &dyn OdeSystem,
+        t: &mut f64,
+        x: &mut [f64],
+        t_end: f64,
+        on_step: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<(), SolveError> {
         let n = x.len();
         self.ensure(n);
         let span = t_end - *t;
@@ -102,6 +109,7 @@ impl Integrator for Rk4 {
             x.copy_from_slice(&self.x_new);
             self.stats.accepted += 1;
             *t = t_next;
+            on_step(*t, x);
         }
         *t = t_end;
         Ok(())

@@ -1,10 +1,10 @@
 //! The convergence criterion used everywhere in the case study, and what a run measured against it.
 
-use super::trajectory::{Column, Trajectory};
-use crate::guidance::Command;
+use super::trajectory::Trajectory;
 
 /// The convergence criterion used everywhere: a run *converges* when, over the final
-/// `window` seconds, |Θ − Θc| ≤ `theta_tol` and |Q − Θ̇c| ≤ `q_tol` at every recorded point, and the
+/// `window` seconds, |Θ − Θc| ≤ `theta_tol` and |Q − Θ̇c| ≤ `q_tol` at every point of the run (every
+/// accepted step, every communication point: [`super::RunExtremes`]), and the
 /// integration reached the end with finite values.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Convergence {
@@ -45,39 +45,34 @@ pub struct RunSummary {
     pub max_abs_delta: f64,
     /// max |Θ − Θc| over the whole run, rad.
     pub max_error: f64,
+    /// The last time |Θ − Θc| > the criterion's `theta_tol`, s (0 if never; ∞ if incomplete).
+    pub settling_time: f64,
+    /// The largest excursion of Θ − Θc past zero on the side opposite to the initial error, rad
+    /// ([`super::RunExtremes::overshoot`]).
+    pub overshoot: f64,
 }
 
-/// Applies [`Convergence`] to a trajectory.
-pub fn summarize(traj: &Trajectory, command: &Command, t_end: f64, crit: &Convergence) -> RunSummary {
-    use Column::{Delta, Theta, ThetaC, Time, Q};
-    let completed = traj.error.is_none()
-        && traj.rows.last().is_some_and(|r| (r[Time] - t_end).abs() < 1e-9)
-        && traj.rows.iter().all(|r| r.iter().all(|v| v.is_finite()));
-    let mut tracking: f64 = 0.0;
-    let mut rate: f64 = 0.0;
-    let mut max_delta: f64 = 0.0;
-    let mut max_err: f64 = 0.0;
-    for r in &traj.rows {
-        let e = (r[Theta] - r[ThetaC]).abs();
-        max_delta = max_delta.max(r[Delta].abs());
-        max_err = max_err.max(e);
-        if r[Time] >= t_end - crit.window - 1e-9 {
-            tracking = tracking.max(e);
-            rate = rate.max((r[Q] - command.theta_c_dot(r[Time])).abs());
-        }
-    }
-    let final_error = traj.rows.last().map_or(f64::INFINITY, |r| (r[Theta] - r[ThetaC]).abs());
-    if !completed {
-        tracking = f64::INFINITY;
-        rate = f64::INFINITY;
-    }
+/// Applies the trajectory's own [`Convergence`] criterion to its extremes
+/// ([`super::RunExtremes`]: every accepted step or communication point, not only the recorded
+/// rows): converged when the run completed (no solver error, reached t_end, finite values at every
+/// observed point and row) and max |Θ − Θc|, max |Q − Θ̇c| over the final window are within
+/// the criterion's bounds.
+pub fn summarize(traj: &Trajectory) -> RunSummary {
+    let x = &traj.extremes;
+    let crit = &x.crit;
+    let completed =
+        traj.error.is_none() && x.reached_end() && traj.rows.iter().all(|r| r.iter().all(|v| v.is_finite()));
+    let (tracking, rate) =
+        if completed { (x.window_error, x.window_rate_error) } else { (f64::INFINITY, f64::INFINITY) };
     RunSummary {
         converged: completed && tracking <= crit.theta_tol && rate <= crit.q_tol,
         completed,
         tracking_error: tracking,
         rate_error: rate,
-        final_error,
-        max_abs_delta: max_delta,
-        max_error: max_err,
+        final_error: x.final_error,
+        max_abs_delta: x.max_abs_delta,
+        max_error: x.max_error,
+        settling_time: if completed { x.last_exceedance } else { f64::INFINITY },
+        overshoot: x.overshoot(),
     }
 }

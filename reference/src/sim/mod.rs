@@ -10,12 +10,14 @@ use crate::nonlin::sat;
 use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
 
 mod convergence;
+mod extremes;
 mod pitch_loop_w;
 mod trajectory;
 pub(crate) mod wcore;
 mod wform;
 
 pub use convergence::{summarize, Convergence, RunSummary};
+pub use extremes::{RunExtremes, RunPoint, SETTLE_BAND};
 pub use pitch_loop_w::{
     simulate_w, ThetaCommand, WClosedLoop, WPartials, WPoint, IWD, K_THETA_C, K_THETA_C_DOT, N_KNOWN,
 };
@@ -106,11 +108,13 @@ pub struct InitialState {
     pub plant: PlantState,
 }
 
-/// Simulates the closed loop from `t = 0` to `t_end`, recording every `dt_out`.
+/// Simulates the closed loop from `t = 0` to `t_end`, recording every `dt_out`; the extremes
+/// ([`Trajectory::extremes`], measured against `crit`) at every accepted integrator step.
 pub fn simulate(
     lp: &ClosedLoop<'_>,
     x0: &PlantState,
     t_end: f64,
+    crit: &Convergence,
     dt_out: f64,
     integrator: &mut dyn Integrator,
 ) -> Trajectory {
@@ -122,27 +126,32 @@ pub fn simulate(
     }
     let m0 = lp.measurement(0.0, &x);
     lp.autopilot.init_states(&m0, &mut x[N_PLANT..]);
-    record_on_grid(lp, x, t_end, dt_out, integrator, |t, x| record(lp, t, x))
+    record_on_grid(lp, x, (t_end, crit), dt_out, integrator, |t, x| record(lp, t, x), |t| lp.command.theta_c_dot(t))
 }
 
-/// Integrates `sys` from `t = 0` with `integrator`, recording `row(t, x)` at t = 0, every
-/// `dt_out` and at `t_end` (the common output loop of the `simulate*` functions): a solver error
-/// or a non-finite state ends the run with the error recorded and the rows so far kept.
+/// Integrates `sys` from `t = 0` to `t_end` with `integrator`, recording `row(t, x)` at t = 0,
+/// every `dt_out` and at `t_end` (the common output loop of the `simulate*` functions), and
+/// observing `row(t, x)` (with Θ̇c = `theta_c_dot(t)`) at every accepted step for the extremes
+/// against `crit`: a solver error or a non-finite state ends the run with the error recorded
+/// and the rows so far kept.
 pub(crate) fn record_on_grid<X: AsRef<[f64]> + AsMut<[f64]>>(
     sys: &dyn OdeSystem,
     mut x: X,
-    t_end: f64,
+    (t_end, crit): (f64, &Convergence),
     dt_out: f64,
     integrator: &mut dyn Integrator,
-    row: impl Fn(f64, &X) -> Row,
+    row: impl Fn(f64, &[f64]) -> Row,
+    theta_c_dot: impl Fn(f64) -> f64,
 ) -> Trajectory {
-    let mut traj = Trajectory::default();
+    let mut traj = Trajectory::watching(t_end, crit);
     let mut t = 0.0;
-    traj.rows.push(row(t, &x));
+    traj.push_observed(row(t, x.as_ref()), theta_c_dot(t));
     let steps = (t_end / dt_out).round().max(1.0) as usize;
     for k in 1..=steps {
         let t_next = if k == steps { t_end } else { k as f64 * dt_out };
-        if let Err(e) = integrator.advance(sys, &mut t, x.as_mut(), t_next) {
+        let extremes = &mut traj.extremes;
+        let mut on_step = |ts: f64, xs: &[f64]| extremes.observe_row(&row(ts, xs), theta_c_dot(ts));
+        if let Err(e) = integrator.advance_observed(sys, &mut t, x.as_mut(), t_next, &mut on_step) {
             traj.error = Some(e);
             break;
         }
@@ -150,7 +159,8 @@ pub(crate) fn record_on_grid<X: AsRef<[f64]> + AsMut<[f64]>>(
             traj.error = Some(SolveError::NonFinite { t });
             break;
         }
-        traj.rows.push(row(t, &x));
+        // Observed already as the last accepted step; observing it again changes no extreme.
+        traj.push_observed(row(t, x.as_ref()), theta_c_dot(t));
     }
     traj.stats = integrator.stats();
     traj
@@ -219,18 +229,24 @@ pub fn simulate_sampled(
     lp: &ClosedLoop<'_>,
     x0: &PlantState,
     t_end: f64,
+    crit: &Convergence,
     h: f64,
     plant_integrator: &mut dyn Integrator,
     autopilot_integrator: &mut dyn Integrator,
 ) -> Trajectory {
-    simulate_sampled_every(lp, x0, t_end, h, 1, plant_integrator, autopilot_integrator)
+    simulate_sampled_every(lp, x0, t_end, crit, h, 1, plant_integrator, autopilot_integrator)
 }
 
-/// [`simulate_sampled`] recording only every `every`-th communication point (and the last).
+/// [`simulate_sampled`] recording only every `every`-th communication point (and the last); the
+/// extremes ([`Trajectory::extremes`], against `crit`) are observed at every communication
+/// point, recorded or not. Between two points Δ is monotone (the held-loop argument in
+/// [`RunExtremes`]'s module), so max |Δ| over the points is max |Δ| over the run.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_sampled_every(
     lp: &ClosedLoop<'_>,
     x0: &PlantState,
     t_end: f64,
+    crit: &Convergence,
     h: f64,
     every: usize,
     plant_integrator: &mut dyn Integrator,
@@ -244,14 +260,16 @@ pub fn simulate_sampled_every(
     }
     let m0 = lp.measurement(0.0, &x);
     lp.autopilot.init_states(&m0, &mut x[N_PLANT..]);
-    let mut traj = Trajectory::default();
+    let mut traj = Trajectory::watching(t_end, crit);
     let steps = (t_end / h).round().max(1.0) as usize;
     let mut t = 0.0;
     for k in 0..steps {
         let m = lp.measurement(t, &x);
         let dc = lp.autopilot.command(&m, &x[N_PLANT..]);
+        let row = record_with(lp, t, &x, dc, m.theta_c);
+        traj.extremes.observe_row(&row, lp.command.theta_c_dot(t));
         if k % every == 0 {
-            traj.rows.push(record_with(lp, t, &x, dc, m.theta_c));
+            traj.rows.push(row);
         }
         let t_next = if k + 1 == steps { t_end } else { (k + 1) as f64 * h };
         let held = HeldPlant { plant: lp.plant, delta_c: dc };
@@ -281,7 +299,7 @@ pub fn simulate_sampled_every(
         }
     }
     if traj.error.is_none() {
-        traj.rows.push(record(lp, t, &x));
+        traj.push_observed(record(lp, t, &x), lp.command.theta_c_dot(t));
     }
     traj.stats = plant_integrator.stats();
     traj

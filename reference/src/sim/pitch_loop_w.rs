@@ -26,7 +26,7 @@
 use nalgebra::DMatrix;
 
 use super::wcore::WPitch;
-use super::{record_on_grid, Record, Row, Trajectory};
+use super::{record_on_grid, Convergence, Record, Row, Trajectory};
 use crate::autopilot::BacksteppingLaw;
 use crate::guidance::Command;
 use crate::integrate::{Integrator, OdeSystem};
@@ -301,19 +301,22 @@ impl OdeSystem for WClosedLoop<'_> {
 
 /// A backstepping run of the case study (any plant: constant or Eq 56 G; any command)
 /// integrated in the w form from the Δ-form start `x0` (w0 = Δ0 − v*(z0)), recorded every
-/// `dt_out` like [`super::simulate`] (all columns, U and W included).
+/// `dt_out` like [`super::simulate`] (all columns, U and W included; extremes against `crit` at
+/// every accepted step).
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_w(
     plant: Plant,
     law: &BacksteppingLaw,
     command: Command,
     x0: &PlantState,
     t_end: f64,
+    crit: &Convergence,
     dt_out: f64,
     integrator: &mut dyn Integrator,
 ) -> Trajectory {
     let lp = WClosedLoop { plant, law, command: ThetaCommand::Guidance(command) };
     let x = lp.to_w(0.0, &x0.to_array());
-    let row = |t: f64, x: &[f64; N_PLANT]| -> Row {
+    let row = |t: f64, x: &[f64]| -> Row {
         let pt = lp.eval(t, x);
         Record {
             time: t,
@@ -330,7 +333,7 @@ pub fn simulate_w(
         }
         .row()
     };
-    record_on_grid(&lp, x, t_end, dt_out, integrator, row)
+    record_on_grid(&lp, x, (t_end, crit), dt_out, integrator, row, |t| command.theta_c_dot(t))
 }
 
 #[cfg(test)]
@@ -454,8 +457,17 @@ mod tests {
         let (mut work_w, mut work_d) = ((0, 0, 0), (0, 0, 0));
         for run in &runs {
             let dl = ClosedLoop { plant: run.plant, autopilot: &bs, command: run.command };
-            let td = simulate(&dl, &run.x0, run.t_end, 0.5, &mut Radau5::new(tol));
-            let tw = simulate_w(run.plant, &law, run.command, &run.x0, run.t_end, 0.5, &mut Radau5::new(tol));
+            let td = simulate(&dl, &run.x0, run.t_end, &run.convergence, 0.5, &mut Radau5::new(tol));
+            let tw = simulate_w(
+                run.plant,
+                &law,
+                run.command,
+                &run.x0,
+                run.t_end,
+                &run.convergence,
+                0.5,
+                &mut Radau5::new(tol),
+            );
             assert!(td.error.is_none() && tw.error.is_none(), "{}: {:?} {:?}", run.id, td.error, tw.error);
             assert_eq!(td.rows.len(), tw.rows.len());
             for (a, b) in td.rows.iter().zip(&tw.rows) {

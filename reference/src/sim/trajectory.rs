@@ -1,5 +1,7 @@
 //! What a run records: named columns, rows, the trajectory and its CSV.
 
+use super::convergence::Convergence;
+use super::extremes::RunExtremes;
 use crate::integrate::{SolveError, Stats};
 
 /// A recorded column of a [`Trajectory`] (angles in rad): `r[Column::Theta]` on a [`Row`].
@@ -117,16 +119,29 @@ impl Record {
     }
 }
 
-/// One recorded run: rows of [`COLUMNS`] (angles in rad).
+/// One recorded run: rows of [`COLUMNS`] (angles in rad) on the output grid, and the run's
+/// extremes over every point the engine computed (the metrics are read from those, not from
+/// the rows).
 #[derive(Debug, Clone, Default)]
 pub struct Trajectory {
     pub rows: Vec<Row>,
+    /// The extremes over every accepted step / communication point, recorded or not.
+    pub extremes: RunExtremes,
     pub stats: Stats,
     /// Set when the integration stopped early (the rows then end where it stopped).
     pub error: Option<SolveError>,
 }
 
 impl Trajectory {
+    /// No rows yet, extremes to be measured for a run to `t_end` against `crit`.
+    pub fn watching(t_end: f64, crit: &Convergence) -> Self {
+        Self { extremes: RunExtremes::new(t_end, crit), ..Self::default() }
+    }
+    /// Records `row` and observes it (Θ̇c at its time: `theta_c_dot`).
+    pub fn push_observed(&mut self, row: Row, theta_c_dot: f64) {
+        self.extremes.observe_row(&row, theta_c_dot);
+        self.rows.push(row);
+    }
     /// The values of one column, one per row.
     pub fn column(&self, c: Column) -> Vec<f64> {
         self.rows.iter().map(|r| r[c]).collect()

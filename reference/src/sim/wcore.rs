@@ -20,8 +20,9 @@
 
 use nalgebra::DMatrix;
 
-use super::{record_on_grid, Record, Row, Trajectory};
+use super::{record_on_grid, Convergence, Record, Row, Trajectory};
 use crate::autopilot::BacksteppingLaw;
+use crate::guidance::Command;
 use crate::integrate::{Integrator, OdeSystem};
 use crate::nonlin::{sat, sigma, sigma_prime};
 use crate::plant::Plant;
@@ -171,7 +172,7 @@ impl WPitch3<'_> {
     }
     /// The recorded row at (t, x) for Θc(t) = `theta_c` (U, W columns 0: not integrated).
     #[inline]
-    pub fn row(&self, t: f64, x: &[f64; 3], theta_c: f64) -> Row {
+    pub fn row(&self, t: f64, x: &[f64], theta_c: f64) -> Row {
         let p = WPitch::at(self.law, x[0], x[1], x[2]);
         let plant = self.plant;
         Record {
@@ -190,17 +191,19 @@ impl WPitch3<'_> {
         .row()
     }
     /// Integrates `sys` (a loop built on this one) from the Δ-form start `x0` = `[Θ̃0, Q0, Δ0]`
-    /// (w0 = Δ0 − v*(z0)), recording [`WPitch3::row`] with Θc(t) = `theta_c(t)` every `dt_out`.
+    /// (w0 = Δ0 − v*(z0)), recording [`WPitch3::row`] with Θc(t) = `command.theta_c(t)` every
+    /// `dt_out`, its extremes against `crit` at every accepted step (Θ̇c from `command`).
     pub fn simulate(
         &self,
         sys: &dyn OdeSystem,
         x0: &[f64; 3],
-        theta_c: impl Fn(f64) -> f64,
-        t_end: f64,
+        command: &Command,
+        (t_end, crit): (f64, &Convergence),
         dt_out: f64,
         integrator: &mut dyn Integrator,
     ) -> Trajectory {
-        record_on_grid(sys, self.to_w(x0), t_end, dt_out, integrator, |t, x| self.row(t, x, theta_c(t)))
+        let row = |t, x: &[f64]| self.row(t, x, command.theta_c(t));
+        record_on_grid(sys, self.to_w(x0), (t_end, crit), dt_out, integrator, row, |t| command.theta_c_dot(t))
     }
 }
 
@@ -227,7 +230,7 @@ pub(crate) mod tests {
         for run in runs {
             let (td, sd) = execute(run, &gains, &opts);
             let tw = run_w(run, &law, opts.dt_out, &mut Radau5::new(opts.tol));
-            let sw = summarize(&tw, &run.command, run.t_end, &run.convergence);
+            let sw = summarize(&tw);
             assert!(sd.completed && sw.completed, "{}", run.id);
             assert_eq!(td.rows.len(), tw.rows.len(), "{}", run.id);
             assert_eq!(sd.converged, sw.converged, "{}", run.id);

@@ -13,8 +13,9 @@
 use nalgebra::DMatrix;
 
 use super::wcore::WPitch3;
-use super::Trajectory;
+use super::{Convergence, Trajectory};
 use crate::autopilot::BacksteppingLaw;
+use crate::guidance::Command;
 use crate::integrate::{Integrator, OdeSystem};
 use crate::plant::{Plant, PlantState};
 
@@ -54,21 +55,23 @@ impl OdeSystem for WPitchLoop<'_> {
 }
 
 /// A constant-command backstepping run (Figs 6, the set I3) integrated in the w form, recorded
-/// every `dt_out` like [`super::simulate`]. U and W are not integrated (Eq 13-Eq 15: they do not
+/// every `dt_out` like [`super::simulate`] (extremes against `crit` at every accepted step). U and W are not integrated (Eq 13-Eq 15: they do not
 /// feed back into the pitch loop): their columns hold 0, so use this for Θ, Q, Δ, Δc and the
 /// summaries, not for U, W.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_pitch_w(
     plant: Plant,
     law: &BacksteppingLaw,
     theta_c: f64,
     x0: &PlantState,
     t_end: f64,
+    crit: &Convergence,
     dt_out: f64,
     integrator: &mut dyn Integrator,
 ) -> Trajectory {
     let lp = WPitchLoop { plant, law };
     let x0 = [x0.theta - theta_c, x0.q, x0.delta];
-    lp.core().simulate(&lp, &x0, |_| theta_c, t_end, dt_out, integrator)
+    lp.core().simulate(&lp, &x0, &Command::Constant(theta_c), (t_end, crit), dt_out, integrator)
 }
 
 #[cfg(test)]
@@ -87,7 +90,7 @@ mod tests {
     #[test]
     fn w_form_runs_match_the_case_study_runs() {
         assert_w_runs_match_the_case_study(&Figure::Fig6.runs(4, 5), |run, law, dt_out, integrator| {
-            simulate_pitch_w(run.plant, law, 0.0, &run.x0, run.t_end, dt_out, integrator)
+            simulate_pitch_w(run.plant, law, 0.0, &run.x0, run.t_end, &run.convergence, dt_out, integrator)
         });
     }
 

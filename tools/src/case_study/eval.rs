@@ -184,25 +184,15 @@ fn comparison(fig: Figure, done: &[Done], claim: &'static str) -> FigEval {
 }
 
 /// Overshoot beyond the command during the initial capture (Θ0 = 0 < Θc): max(Θ − Θc) after the
-/// first crossing, deg; and the time after which |Θ − Θc| stays below 0.5 deg.
+/// first crossing, deg; and the time after which |Θ − Θc| stays below 0.5 deg
+/// ([`lv_reference::sim::SETTLE_BAND`]). Both over every point the engine computed (accepted
+/// steps, communication points: [`Trajectory::extremes`]), not over the recorded rows.
 pub fn transient(traj: &Trajectory) -> (f64, f64) {
-    let mut crossed = false;
-    let mut over: f64 = 0.0;
-    let mut settle = 0.0;
-    let sign0 = traj.rows.first().map_or(1.0, |r| (r[C::ThetaC] - r[C::Theta]).signum());
-    for r in &traj.rows {
-        let e = (r[C::Theta] - r[C::ThetaC]) * sign0; // positive beyond the command
-        if e >= 0.0 {
-            crossed = true;
-        }
-        if crossed {
-            over = over.max(e);
-        }
-        if (r[C::Theta] - r[C::ThetaC]).abs() > 0.5f64.to_radians() {
-            settle = r[C::Time];
-        }
-    }
-    (over.to_degrees(), settle)
+    let x = &traj.extremes;
+    // Θ − Θc never crosses zero before it changes sign: the excursion past zero on the side
+    // opposite to the initial error (from a zero error: the excursion above the command).
+    let over = if x.e0 == 0.0 { x.e_max.max(0.0) } else { x.overshoot() };
+    (over.to_degrees(), x.last_above_band)
 }
 
 /// Fig 2 (no engine: the closed form of Eq 58).

@@ -184,7 +184,7 @@ fn simulate_figure(s: &Setup<'_>, fig: Figure) -> anyhow::Result<Vec<Trio>> {
 /// One run: the FMUs, the reference's sampled loop (and continuous loop), their difference.
 fn simulate_one(s: &Setup<'_>, fig: Figure, run: &Run) -> anyhow::Result<Trio> {
     let r = master::simulate(&s.o.fmu_dir, run, &s.gains, &s.master)?;
-    let summary = lv_reference::sim::summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+    let summary = lv_reference::sim::summarize(&r.traj);
     let fmu = Done {
         run: run.clone(),
         traj: r.traj,

@@ -40,7 +40,7 @@ pub struct MeRun {
 pub fn run_me(fmu_dir: &Path, run: &Run, gains: &Gains, output_step: f64, continuous: &Done) -> anyhow::Result<MeRun> {
     let opts = MeOptions { output_step, gain_set: GainSet::Paper, ..MeOptions::default() };
     let r = me_master::simulate(fmu_dir, run, gains, &opts)?;
-    let summary = lv_reference::sim::summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+    let summary = lv_reference::sim::summarize(&r.traj);
     let (a, b) = (&r.traj.rows, &continuous.traj.rows);
     let same_grid = a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x[0] == y[0]);
     let dtheta_rad =

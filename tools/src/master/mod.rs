@@ -48,6 +48,14 @@
 //! (so `delta_c` is the one applied from that point on). The result is a
 //! [`Trajectory`], so `summarize()`, the CSV writer and the report code are shared with the
 //! reference engine.
+//!
+//! # Extremes
+//!
+//! Θ, Q, Δ (read with step 1) and θc(t_k) are observed at **every** communication point, recorded
+//! or not ([`Trajectory::extremes`]): the metrics do not depend on the output step. Between two
+//! points the plant integrates τa·Δ̇ = Δc − Δ with Δc held, so Δ(t) = Δc + (Δ_k − Δc)·e^(−(t−t_k)/τa)
+//! is monotone on the step (τa = 0: Δ = Δc): max |Δ| over the communication points is max |Δ|
+//! over the run (`lv_reference::sim::RunExtremes`; tested in tools/tests/extremes.rs).
 
 mod slave;
 mod steps;
@@ -61,7 +69,7 @@ use lv_reference::case_study::{GainSet, Gains};
 use lv_reference::design::DesignBox;
 use lv_reference::guidance::Command;
 use lv_reference::scenario::{AutopilotKind, Run};
-use lv_reference::sim::Trajectory;
+use lv_reference::sim::{Convergence, RunPoint, Trajectory};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -186,6 +194,9 @@ pub struct Master {
     ap_in: Vec<u32>,
     /// Index into the batch of plant outputs for each connection, or None for guidance.
     conn_src: Vec<Option<usize>>,
+    /// Indices of theta, q, delta in the batch of plant outputs (read at every communication
+    /// point for the extremes).
+    obs_src: [usize; 3],
     fb: (u32, u32),
     row_vr: [u32; 8],
     /// Buffers of the coupling (no allocation per communication step).
@@ -237,6 +248,13 @@ impl Master {
                 Source::Guidance => None,
             });
         }
+        let mut obs_src = [0usize; 3];
+        for (o, n) in obs_src.iter_mut().zip(["theta", "q", "delta"]) {
+            *o = plant_names.iter().position(|x| x == n).unwrap_or_else(|| {
+                plant_names.push(n.to_string());
+                plant_names.len() - 1
+            });
+        }
         let plant_out = plant_names.iter().map(|n| plant.vr(n)).collect::<Result<Vec<_>>>()?;
         let feedback = ("delta_c".to_string(), "delta_c".to_string());
         let fb = (autopilot.vr(&feedback.0)?, plant.vr(&feedback.1)?);
@@ -255,6 +273,7 @@ impl Master {
             plant_out,
             ap_in,
             conn_src,
+            obs_src,
             fb,
             row_vr,
             initialized: false,
@@ -331,6 +350,19 @@ impl Master {
         Ok(dc[0])
     }
 
+    /// The point of the run at t as step 1 read it (plant outputs of t, θc(t), Θ̇c(t)).
+    fn point(&self, t: f64) -> RunPoint {
+        let [i_theta, i_q, i_delta] = self.obs_src;
+        RunPoint {
+            t,
+            theta: self.y_buf[i_theta],
+            q: self.y_buf[i_q],
+            delta: self.y_buf[i_delta],
+            theta_c: self.command.theta_c(t),
+            theta_c_dot: self.command.theta_c_dot(t),
+        }
+    }
+
     fn row(&mut self, t: f64, dc: f64) -> Result<[f64; 11]> {
         let mut y = [0.0; 8];
         let vrs = self.row_vr;
@@ -338,11 +370,12 @@ impl Master {
         Ok([t, y[0], y[1], y[2], y[3], dc, self.command.theta_c(t), y[4], y[5], y[6], y[7]])
     }
 
-    /// Runs from 0 to `t_end`. A failing FMU call ends the run: the rows so far are kept and
-    /// the error (with the FMU's log) is returned in [`CoSimResult::error`].
-    pub fn run(&mut self, t_end: f64, opts: &MasterOptions) -> CoSimResult {
+    /// Runs from 0 to `t_end`, the extremes measured against `crit` at every communication
+    /// point. A failing FMU call ends the run: the rows so far are kept and the error (with the
+    /// FMU's log) is returned in [`CoSimResult::error`].
+    pub fn run(&mut self, t_end: f64, crit: &Convergence, opts: &MasterOptions) -> CoSimResult {
         let t0 = Instant::now();
-        let mut traj = Trajectory::default();
+        let mut traj = Trajectory::watching(t_end, crit);
         let mut steps = 0usize;
         self.plant.timing = false;
         self.autopilot.timing = false;
@@ -367,6 +400,7 @@ impl Master {
         let mut j = 1usize; // next output point
         let mut k_fixed = 0usize;
         let dc = self.couple(t)?;
+        traj.extremes.observe(&self.point(t));
         traj.rows.push(self.row(t, dc)?);
         while t < t_end - eps {
             let target = out_time(j);
@@ -388,6 +422,7 @@ impl Master {
             *steps += 1;
             t = t_next;
             let dc = self.couple(t)?;
+            traj.extremes.observe(&self.point(t));
             k_fixed = match opts.steps {
                 // The last grid point k·h at or before t (an output point between grid points
                 // must not round up: the next step would be longer than h).
@@ -447,7 +482,7 @@ impl MasterCache {
             }
         };
         m.initialize(run, gains, opts, overrides)?;
-        let mut r = m.run(run.t_end, opts);
+        let mut r = m.run(run.t_end, &run.convergence, opts);
         r.wall = t0.elapsed();
         if r.error.is_none() {
             self.master = Some(m);
@@ -465,7 +500,7 @@ pub fn simulate(fmu_dir: &Path, run: &Run, gains: &Gains, opts: &MasterOptions) 
     let t0 = Instant::now();
     let (p, a) = fmu_paths(fmu_dir, run.autopilot)?;
     let mut m = Master::new(&p, &a, run, gains, opts)?;
-    let mut r = m.run(run.t_end, opts);
+    let mut r = m.run(run.t_end, &run.convergence, opts);
     r.wall = t0.elapsed();
     Ok(r)
 }

@@ -5,6 +5,7 @@
 use anyhow::{bail, Result};
 use lv_reference::guidance::Command;
 use lv_reference::integrate::OdeSystem;
+use lv_reference::sim::RunPoint;
 use nalgebra::DMatrix;
 use std::cell::{Cell, RefCell};
 
@@ -50,6 +51,8 @@ pub struct Coupled<'a> {
     theta_c_in: Option<u32>,
     dc_out: u32,
     dc_in: u32,
+    /// The plant's theta, q, delta (read at every accepted step: [`Coupled::observe`]).
+    obs_vrs: [u32; 3],
     /// Jacobian from directional derivatives (both FMUs provide them) or finite differences.
     pub analytic: bool,
     /// The (t, x) the FMUs hold, if known (the buffer is reused: no allocation per point).
@@ -96,6 +99,7 @@ impl<'a> Coupled<'a> {
             theta_c_in,
             dc_out,
             dc_in,
+            obs_vrs: [plant.vr("theta")?, plant.vr("q")?, plant.vr("delta")?],
             analytic: plant.provides_directional_derivative && autopilot.provides_directional_derivative,
             cache: RefCell::new((false, 0.0, Vec::with_capacity(np + na))),
             jac_vrs,
@@ -150,6 +154,17 @@ impl<'a> Coupled<'a> {
         self.autopilot.get_reals(&[self.dc_out], &mut dc)?;
         self.plant.set_reals(&[self.dc_in], &dc)?;
         Ok(dc[0])
+    }
+
+    /// The run's point at (t, x) for its extremes: Θ, Q, Δ as the plant outputs them there (Δ = Δc
+    /// with τa = 0), θc(t), Θ̇c(t). Sets (t, x) unless the FMUs hold it already (after an accepted
+    /// step they do: the solver evaluated the derivatives there).
+    pub fn observe(&self, t: f64, x: &[f64]) -> Result<RunPoint> {
+        self.ensure_point(t, x)?;
+        let mut y = [0.0; 3];
+        self.plant.get_reals(&self.obs_vrs, &mut y)?;
+        let [theta, q, delta] = y;
+        Ok(RunPoint { t, theta, q, delta, theta_c: self.command.theta_c(t), theta_c_dot: self.command.theta_c_dot(t) })
     }
 
     /// [`Coupled::set_point`] unless the FMUs hold (t, x) already.

@@ -265,7 +265,7 @@ fn indicator_signs(fmus: &[&MeFmu]) -> Result<Vec<bool>> {
 /// Runs from 0 to `run.t_end` on loaded FMUs.
 pub fn run_loaded(l: &Loaded, run: &Run, opts: &MeOptions) -> MeResult {
     let t0 = Instant::now();
-    let mut traj = Trajectory::default();
+    let mut traj = Trajectory::watching(run.t_end, &run.convergence);
     let mut solver = Radau5::new(opts.tol);
     let mut events = 0usize;
     let sys = Coupled::new(&l.plant, &l.autopilot, run.command);
@@ -317,16 +317,24 @@ fn integrate(
     let fmus = [sys.plant, sys.autopilot];
     let mut t = 0.0;
     let dc = sys.set_point(t, &x)?;
-    traj.rows.push(row(sys, t, dc, &vrs)?);
+    traj.push_observed(row(sys, t, dc, &vrs)?, run.command.theta_c_dot(t));
     let mut signs = indicator_signs(&fmus)?;
     let dt_out = opts.output_step;
     let steps = (run.t_end / dt_out).round().max(1.0) as usize;
     for k in 1..=steps {
         let t_next = if k == steps { run.t_end } else { k as f64 * dt_out };
-        let r = solver.advance(sys, &mut t, &mut x, t_next);
+        // Every accepted step is observed for the extremes (the FMUs read at the step's point).
+        let mut observed: Result<()> = Ok(());
+        let extremes = &mut traj.extremes;
+        let r = solver.advance_observed(sys, &mut t, &mut x, t_next, &mut |ts, xs| {
+            if observed.is_ok() {
+                observed = sys.observe(ts, xs).map(|p| extremes.observe(&p));
+            }
+        });
         if let Some(e) = sys.fatal() {
             bail!("{e}");
         }
+        observed?;
         if let Err(e) = r {
             traj.error = Some(e.clone());
             return Err(e).context(format!("Radau IIA stopped at t = {t} s"));
@@ -364,7 +372,7 @@ fn integrate(
         } else {
             signs = now;
         }
-        traj.rows.push(row(sys, t, dc, &vrs)?);
+        traj.push_observed(row(sys, t, dc, &vrs)?, run.command.theta_c_dot(t));
     }
     Ok(())
 }

@@ -253,10 +253,11 @@ impl Setup {
                     theta_c,
                     &run.x0,
                     run.t_end,
+                    &run.convergence,
                     self.output_step,
                     &mut Radau5::new(self.tol),
                 );
-                let s = summarize(&traj, &run.command, run.t_end, &run.convergence);
+                let s = summarize(&traj);
                 Ok((traj, s))
             }
             Engine::Reference => {
@@ -277,14 +278,14 @@ impl Setup {
                     gain_set: self.gain_set,
                 };
                 let r = cache.cosim.simulate(dir, run, &self.gains, &opts, &self.fmu_overrides())?;
-                let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+                let s = summarize(&r.traj);
                 Ok((r.traj, s))
             }
             Engine::FmuMe => {
                 let Some(dir) = &self.fmu_dir else { bail!("engine fmu-me without an FMU directory") };
                 let opts = MeOptions { tol: self.tol, output_step: self.output_step, gain_set: self.gain_set };
                 let r = cache.me.simulate(dir, run, &self.gains, &opts)?;
-                let s = summarize(&r.traj, &run.command, run.t_end, &run.convergence);
+                let s = summarize(&r.traj);
                 Ok((r.traj, s))
             }
         }
@@ -298,15 +299,15 @@ impl Setup {
     /// [`Setup::sample`] on a worker thread's reused FMUs.
     pub fn sample_with(&self, index: usize, run: &Run, cache: &mut WorkerCache) -> Result<Row> {
         let t0 = Instant::now();
-        let (traj, s) = self.simulate_with(run, cache)?;
+        let (_, s) = self.simulate_with(run, cache)?;
         Ok(Row {
             index,
             id: run.id.clone(),
             params: run.sample.iter().map(|p| p.1).collect(),
             converged: s.converged,
             completed: s.completed,
-            settling_time: settling_time(&traj, run),
-            overshoot: overshoot(&traj),
+            settling_time: s.settling_time,
+            overshoot: s.overshoot,
             max_abs_delta: s.max_abs_delta,
             final_error: s.final_error,
             tracking_error: s.tracking_error,
@@ -551,22 +552,26 @@ fn worst_search(a: &MonteCarloArgs, setup: &Setup, rows: &[Row], metric: usize) 
         "gains": setup.gains_name,
         "step": setup.step,
         "metric": summary::METRICS[metric],
-        "method": "Nelder-Mead on the box scaled to [0,1]^d, trial points clamped to the box, from the worst Monte Carlo samples",
+        "method": "the 2^d corners of the box, then Nelder-Mead on the box scaled to [0,1]^d, trial points clamped to the box, from the worst Monte Carlo samples and the worst corner; the worst of everything evaluated",
         "parameters": names,
         "monte_carlo_worst": rows.iter().map(|r| r.metric(metric)).fold(f64::NEG_INFINITY, f64::max),
-        "worst_found": { "value": best.value, "params": names.iter().zip(&best.params).map(|(n, x)| (n.to_string(), serde_json::json!(x))).collect::<serde_json::Map<_, _>>(), "row": best.row },
+        "corners_worst": found.iter().filter(|f| f.corner).map(|f| f.value).fold(f64::NEG_INFINITY, f64::max),
+        "worst_found": { "value": best.value, "corner": best.corner, "params": names.iter().zip(&best.params).map(|(n, x)| (n.to_string(), serde_json::json!(x))).collect::<serde_json::Map<_, _>>(), "row": best.row },
         "cross_check": checks,
         "searches": found,
         "wall_s": t0.elapsed().as_secs_f64(),
     });
     search::write(&a.out, &doc)?;
     eprintln!(
-        "worst-case search ({}): Monte Carlo worst {:.6e}, found {:.6e} at {:?} ({} searches, {:.1} s); cross-check: {}",
+        "worst-case search ({}): Monte Carlo worst {:.6e}, corners worst {:.6e}, found {:.6e} at {:?}{} ({} corners, {} searches, {:.1} s); cross-check: {}",
         summary::METRICS[metric],
         doc["monte_carlo_worst"].as_f64().unwrap_or(f64::NAN),
+        doc["corners_worst"].as_f64().unwrap_or(f64::NAN),
         best.value,
         best.params,
-        found.len(),
+        if best.corner { " (a corner)" } else { "" },
+        found.iter().filter(|f| f.corner).count(),
+        found.iter().filter(|f| !f.corner).count(),
         t0.elapsed().as_secs_f64(),
         doc["cross_check"].as_array().map_or(String::new(), |c| c.iter().map(|x| format!("{} -> {}", x["engine"], x["value"])).collect::<Vec<_>>().join("; "))
     );

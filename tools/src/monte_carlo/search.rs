@@ -1,6 +1,7 @@
-//! Worst-case search: from the worst Monte Carlo samples, a bounded Nelder-Mead over the set's
-//! box for the largest settling time, max |Δ| or final error; the worst point found is run
-//! again with the other engine.
+//! Worst-case search: the 2^d corners of the set's box, then a bounded Nelder-Mead over the box
+//! from the worst Monte Carlo samples and from the worst corner, for the largest settling time,
+//! overshoot, max |Δ| or final error; the worst point of everything evaluated (a corner or a
+//! Nelder-Mead point: [`Found::corner`]) is run again with the other engine.
 //!
 //! Nelder-Mead (reflection 1, expansion 2, contraction 1/2, shrink 1/2) on coordinates scaled
 //! to [0, 1]^d, every trial point clamped to the box (a projection: the search stays feasible).
@@ -120,9 +121,47 @@ pub struct Found {
     pub params: Vec<f64>,
     pub evals: usize,
     pub row: Row,
+    /// A corner of the box (`start_index` is then the corner's number k: parameter i at its
+    /// upper bound where bit i of k is set), not a Nelder-Mead result.
+    pub corner: bool,
 }
 
-/// Searches from the `starts` worst rows of metric `metric` (index into [`METRICS`]).
+/// The 2^d corners of `bx`, corner k with parameter i at its upper bound where bit i of k is set.
+pub fn box_corners(bx: &[Interval]) -> Vec<Vec<f64>> {
+    (0..1usize << bx.len())
+        .map(|k| bx.iter().enumerate().map(|(i, b)| if k >> i & 1 == 1 { b.hi } else { b.lo }).collect())
+        .collect()
+}
+
+/// Evaluates metric `metric` at every corner of the set's box (in parallel; one
+/// [`WorkerCache`] per rayon job).
+pub fn corners(setup: &Setup, template: &Run, metric: usize) -> Result<Vec<Found>> {
+    use rayon::prelude::*;
+    box_corners(&set_box(setup.set))
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, params)| -> Result<Found> {
+            let row = setup
+                .sample_with(k, &setup.run_at(template, &params), &mut WorkerCache::new())
+                .with_context(|| format!("corner {k} {params:?}"))?;
+            let value = row.metric(metric);
+            Ok(Found {
+                metric: METRICS[metric],
+                start_index: k,
+                start_value: value,
+                value,
+                params,
+                evals: 1,
+                row,
+                corner: true,
+            })
+        })
+        .collect()
+}
+
+/// Evaluates the box's corners ([`corners`]), then searches from the `starts` worst rows of
+/// metric `metric` (index into [`METRICS`]) and from the worst corner; returns the corners and
+/// the searches (the worst point is the worst of them all).
 pub fn search(
     setup: &Setup,
     template: &Run,
@@ -135,8 +174,12 @@ pub fn search(
     let bx = set_box(setup.set);
     let to_unit = |p: &[f64]| -> Vec<f64> { p.iter().zip(&bx).map(|(x, b)| (x - b.lo) / (b.hi - b.lo)).collect() };
     let from_unit = |u: &[f64]| -> Vec<f64> { u.iter().zip(&bx).map(|(x, b)| b.lo + x * (b.hi - b.lo)).collect() };
-    let begin = worst_rows(rows, metric, starts);
-    begin
+    let corners = corners(setup, template, metric)?;
+    let mut begin = worst_rows(rows, metric, starts);
+    if let Some(c) = corners.iter().max_by(|a, b| a.value.total_cmp(&b.value)) {
+        begin.push(&c.row);
+    }
+    let searched = begin
         .par_iter()
         .map(|start| -> Result<Found> {
             let mut failure: Option<anyhow::Error> = None;
@@ -166,9 +209,11 @@ pub fn search(
                 params,
                 evals,
                 row,
+                corner: false,
             })
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()?;
+    Ok(corners.into_iter().chain(searched).collect())
 }
 
 /// Writes `worst_search.json` in `dir`.
