@@ -183,13 +183,16 @@ fn the_default_w_form_gives_the_verdicts_of_the_delta_form() {
     assert!(rw.iter().all(|r| r.converged), "{rw:?}");
     for (a, b) in rw.iter().zip(&rd) {
         assert_eq!((a.index, a.converged, a.completed), (b.index, b.converged, b.completed));
-        assert_eq!(a.settling_time, b.settling_time, "sample {}", a.index);
+        // The metrics are extremes over each form's own accepted steps, which differ between the
+        // two integrations: the peaks agree to what those steps resolve, not to 1e-7 as on a
+        // common output grid.
+        assert!((a.settling_time - b.settling_time).abs() <= 0.1, "sample {}", a.index);
         for (x, y, what) in [
             (a.overshoot, b.overshoot, "overshoot"),
             (a.max_abs_delta, b.max_abs_delta, "max |delta|"),
             (a.final_error, b.final_error, "final error"),
         ] {
-            assert!((x - y).abs() <= 1e-7, "sample {} {what}: w {x} vs delta {y}", a.index);
+            assert!((x - y).abs() <= 1e-5, "sample {} {what}: w {x} vs delta {y}", a.index);
         }
     }
     assert_ne!(rw, rd, "the two forms are different integrations: they cannot agree to the last bit");

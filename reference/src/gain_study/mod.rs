@@ -152,7 +152,7 @@ pub enum Verdict {
 pub struct SampleOutcome {
     pub id: String,
     pub verdict: Verdict,
-    /// The time of the last recorded point with |Θ − Θc| above the criterion's bound, s
+    /// The time of the last point (every step: `sim::RunExtremes`) with |Θ − Θc| above the criterion's bound, s
     /// (0 if never above; ∞ unless completed).
     pub settling_time: f64,
     /// max |Θ − Θc| over the criterion's final window, rad (∞ unless completed).

@@ -125,7 +125,7 @@ pub struct MonteCarloArgs {
     /// loop at this step (default: the continuous loop). Not with fmu-me (continuous).
     #[arg(long, value_name = "H")]
     pub step: Option<f64>,
-    /// Interval of the recorded points the metrics are computed on, s.
+    /// Interval of the recorded rows, s (the metrics are extremes over every step, whatever it is).
     #[arg(long, default_value_t = 0.05)]
     pub output_step: f64,
     /// Worker threads (default: every core).

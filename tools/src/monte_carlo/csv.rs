@@ -23,9 +23,9 @@ pub fn header(params: &[&str]) -> String {
     h.join(",")
 }
 
-/// One sample's result. Angles in rad, times in s; `settling_time` is the time of the last
-/// recorded point where |Θ − Θc| exceeds the set's convergence bound (0 if never, inf if the
-/// run did not complete).
+/// One sample's result, every metric over every step of the run (`RunExtremes`). Angles in rad,
+/// times in s; `settling_time` is the time of the last point where |Θ − Θc| exceeds the set's
+/// convergence bound (0 if never, inf if the run did not complete).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Row {
     pub index: usize,
