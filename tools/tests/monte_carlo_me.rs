@@ -82,15 +82,18 @@ fn diffs(a: &[Row], b: &[Row], f: impl Fn(&Row) -> f64) -> (f64, f64) {
 type Metric = fn(&Row) -> f64;
 
 /// The metrics other than the verdicts and the settling time: name, value, absolute floor of
-/// the agreement bound (rad). Both engines integrate with rtol 1e-9, atol 1e-12: on the angles
-/// of the transient (overshoot, max |Δ|: up to π rad) rtol 1e-9 times their 1 rad scale,
-/// 1e-9 rad; on the final errors (1e-13 rad and below: states near zero, where atol rules),
-/// 1e-12 rad.
-const METRICS: [(&str, Metric, f64); 4] = [
-    ("overshoot", |r| r.overshoot, 1e-9),
-    ("max_abs_delta", |r| r.max_abs_delta, 1e-9),
-    ("final_error", |r| r.final_error, 1e-12),
-    ("tracking_error", |r| r.tracking_error, 1e-12),
+/// the agreement bound (rad), relative bound of a transient extreme. Both engines integrate with
+/// rtol 1e-9, atol 1e-12: on the angles of the transient (overshoot, max |Δ|: up to π rad) rtol
+/// 1e-9 times their 1 rad scale, 1e-9 rad; on the final errors (1e-13 rad and below: states near
+/// zero, where atol rules), 1e-12 rad. The transient extremes are the maxima over each engine's
+/// own accepted steps (`RunExtremes`): the two step sequences differ, so a peak between two
+/// steps is caught to O(h²) of each — measured up to 3.9e-4 relative (max |Δ| of the adaptive
+/// PD on I1, a 4.9 rad command peak) and 2.5e-5 (an I3 overshoot): bound 1e-3.
+const METRICS: [(&str, Metric, f64, f64); 4] = [
+    ("overshoot", |r| r.overshoot, 1e-9, 1e-3),
+    ("max_abs_delta", |r| r.max_abs_delta, 1e-9, 1e-3),
+    ("final_error", |r| r.final_error, 1e-12, 0.0),
+    ("tracking_error", |r| r.tracking_error, 1e-12, 0.0),
 ];
 
 /// fmu-me against a reference-engine run of the same samples: the same samples, verdicts and
@@ -98,17 +101,26 @@ const METRICS: [(&str, Metric, f64); 4] = [
 /// differences are printed first).
 fn assert_agree(label: &str, me: &[Row], reference: &[Row], rel: f64) {
     assert_eq!(me.len(), reference.len());
-    for (name, f, _) in METRICS {
+    for (name, f, _, _) in METRICS {
         let (abs, r) = diffs(me, reference, f);
         println!("{label}: {name}: max |diff| {abs:.3e}, max relative {r:.3e}");
     }
+    let (abs, _) = diffs(me, reference, |r| if r.settling_time.is_finite() { r.settling_time } else { 0.0 });
+    println!("{label}: settling_time: max |diff| {abs:.3e} s");
     for (m, r) in me.iter().zip(reference) {
         assert_eq!((m.index, &m.id, &m.params), (r.index, &r.id, &r.params), "{label}: not the same samples");
         assert_eq!((m.converged, m.completed), (r.converged, r.completed), "{label}: {} verdicts differ", m.id);
-        assert_eq!(m.settling_time, r.settling_time, "{label}: {} settling times differ", m.id);
-        for (name, f, floor) in METRICS {
+        // The last accepted step with |Θ − Θc| above the bound, on each engine's own steps: within
+        // one step of the crossing each (steps there are a few ms to tens of ms): bound 0.1 s.
+        let (ta, tb) = (m.settling_time, r.settling_time);
+        assert!(ta == tb || (ta - tb).abs() <= 0.1, "{label}: {} settling times differ: {ta} vs {tb}", m.id);
+        for (name, f, floor, rel_extreme) in METRICS {
             let (a, b) = (f(m), f(r));
-            assert!((a - b).abs() <= rel * b.abs() + floor, "{label}: {} {name}: fmu-me {a:e}, reference {b:e}", m.id);
+            assert!(
+                (a - b).abs() <= rel.max(rel_extreme) * b.abs() + floor,
+                "{label}: {} {name}: fmu-me {a:e}, reference {b:e}",
+                m.id
+            );
         }
     }
 }
