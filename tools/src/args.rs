@@ -319,3 +319,97 @@ mod box_tests {
         assert!(e.contains("G_max"), "{e}");
     }
 }
+
+/// `--autopilot` of `lvfmu certify`: the autopilots with a box design.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CertifyAutopilotArg {
+    Backstepping,
+    Pd,
+}
+
+/// `--gain-set` of `lvfmu certify`: the sampled sets (the paper's κ need continuous time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CertifyGainSetArg {
+    /// The memory-less set κ(y) = κ1·y (lv_backstepping gain_set = 0).
+    Sampled,
+    /// The scheduled set Δc = −κ1·(Δ − v*(z)) (gain_set = 2).
+    Scheduled,
+}
+
+/// `lvfmu certify`.
+#[derive(Debug, Clone, Args)]
+pub struct CertifyArgs {
+    /// The vehicle's box: `G_min,G_max,tau_a_min,tau_a_max` (s^-2, s^-2, s, s), e.g.
+    /// `--box 1.13,4.05,2.25,2.75` (the paper's).
+    #[arg(long = "box", value_name = "G_MIN,G_MAX,TAU_A_MIN,TAU_A_MAX", allow_hyphen_values = true)]
+    pub design_box: BoxSpec,
+    /// Communication step of the co-simulation the gains are designed and certified for, s.
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
+    pub step: f64,
+    /// Deflection limit Δ̄, rad, 0 < D < pi/2 (default: the case study's 10 deg = 0.17453 rad).
+    #[arg(long, value_name = "D", allow_hyphen_values = true)]
+    pub delta_max: Option<f64>,
+    /// Largest initial attitude error |Θ0 − Θc(0)| sampled (and passed to lv_backstepping's
+    /// `theta_err_max`), rad, 0 < X <= 2 pi (default 190 deg = 3.31613 rad: the case study's I4).
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    pub theta_err_max: Option<f64>,
+    #[arg(long, value_enum, default_value = "backstepping")]
+    pub autopilot: CertifyAutopilotArg,
+    /// Backstepping gain set (default: scheduled, the one whose held inner loop is stable from
+    /// every attitude error).
+    #[arg(long, value_enum)]
+    pub gain_set: Option<CertifyGainSetArg>,
+    /// Manual gains (experts): lv_backstepping `gains` = 1 with `kappa_sampled_manual_1` = K > 0,
+    /// kp and kd from the box design.
+    #[arg(long = "kappa-1", value_name = "K", allow_hyphen_values = true)]
+    pub kappa_1: Option<f64>,
+    /// Monte Carlo samples per command (constant command and pitch program).
+    #[arg(long, default_value_t = 10_000)]
+    pub samples: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worst-case search: starts per command and metric (the worst runs of that metric).
+    #[arg(long, default_value_t = 2)]
+    pub search_starts: usize,
+    /// Worst-case search: Nelder-Mead evaluations per start.
+    #[arg(long, default_value_t = 40)]
+    pub search_evals: usize,
+    /// Worker threads (default: every core).
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Directory of the .fmu files (default: <workspace>/target/fmu).
+    #[arg(long, value_name = "DIR")]
+    pub fmu_dir: Option<PathBuf>,
+    /// Output directory: runs.csv, certificate.json, certificate.md, figures/*.png.
+    #[arg(long, default_value = "out/certify")]
+    pub out: PathBuf,
+}
+
+impl CertifyArgs {
+    /// The plain configuration (the clap types stop here).
+    pub fn config(self) -> crate::certify::CertifyConfig {
+        crate::certify::CertifyConfig {
+            g: self.design_box.g,
+            tau_a: self.design_box.tau_a,
+            step: self.step,
+            delta_max: self.delta_max.unwrap_or(VehicleData::case_study().delta_max),
+            theta_err_max: self.theta_err_max.unwrap_or(crate::certify::THETA_ERR_MAX_DEFAULT),
+            autopilot: match self.autopilot {
+                CertifyAutopilotArg::Backstepping => AutopilotKind::Backstepping,
+                CertifyAutopilotArg::Pd => AutopilotKind::Pd,
+            },
+            gain_set: self.gain_set.map(|g| match g {
+                CertifyGainSetArg::Sampled => GainSet::Sampled,
+                CertifyGainSetArg::Scheduled => GainSet::Scheduled,
+            }),
+            kappa_1: self.kappa_1,
+            samples: self.samples,
+            seed: self.seed,
+            search_starts: self.search_starts,
+            search_evals: self.search_evals,
+            threads: self.threads,
+            fmu_dir: self.fmu_dir,
+            out: self.out,
+        }
+    }
+}

@@ -5,6 +5,7 @@
 pub mod args;
 pub mod binary;
 pub mod case_study;
+pub mod certify;
 pub mod cross_check;
 pub mod design_cmd;
 pub mod fmu_build;

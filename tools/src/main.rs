@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use lvfmu::args::{BoxArgs, CaseStudyArgs, SimulateArgs, VariantArg};
+use lvfmu::args::{BoxArgs, CaseStudyArgs, CertifyArgs, SimulateArgs, VariantArg};
 use lvfmu::{case_study, cross_check, design_cmd, fmu_build, list, simulate_cmd, ssp, validate};
 
 #[derive(Parser)]
@@ -151,6 +151,15 @@ enum Cmd {
     /// DIR/gain_study.json (every evaluated gain: converged count, worst settling time, the
     /// failing samples), DIR/report.md and DIR/figures/stable_region.png (κ1 against h).
     GainStudy(lvfmu::gain_study::GainStudyArgs),
+    /// Certify the FMUs on a vehicle box and communication step: design the gains, then a Monte
+    /// Carlo through the FMUs (constant command 60 s and the pitch program 575 s), the 2^4
+    /// corners, the worst-case search with each worst point re-run on the reference engine.
+    ///
+    /// Writes DIR/runs.csv (streamed), DIR/certificate.json, DIR/certificate.md and
+    /// DIR/figures/*.png. Requirements: R1 max |Δ| <= Δ̄ on every run, R2 every run converged,
+    /// R3 the search found no violation, R4 FMU and reference agree at the worst points. Exit
+    /// status 0 only when all hold, 2 when one is violated (named on stderr), 1 on an error.
+    Certify(CertifyArgs),
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
     /// One tab-separated line per FMU (`id package role autopilot`, `-` for the plant), or with
@@ -163,8 +172,29 @@ enum Cmd {
     },
 }
 
-fn run() -> anyhow::Result<()> {
+/// `lvfmu certify`: exit 0 when every requirement holds, 2 (each violation on stderr) otherwise.
+fn certify(a: CertifyArgs) -> anyhow::Result<ExitCode> {
+    let out = a.out.clone();
+    let cert = lvfmu::certify::command(&a.config())?;
+    let v = cert.violations();
+    for line in &v {
+        eprintln!("certify: {line}");
+    }
+    eprintln!(
+        "certify: {} ({} runs, {} converged, max |Δ| {:.4} deg against Δ̄ {:.4} deg; {})",
+        if cert.passed { "PASSED" } else { "FAILED" },
+        cert.runs,
+        cert.converged,
+        cert.max_abs_delta_deg,
+        cert.delta_max_deg,
+        out.join("certificate.md").display()
+    );
+    Ok(if v.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(2) })
+}
+
+fn run() -> anyhow::Result<ExitCode> {
     match Cli::parse().cmd {
+        Cmd::Certify(a) => return certify(a),
         Cmd::Design { json, variant, design_box, step, verify, seed } => {
             design_cmd::design(design_cmd::DesignRequest {
                 json,
@@ -193,11 +223,12 @@ fn run() -> anyhow::Result<()> {
             Ok(())
         }
     }
+    .map(|()| ExitCode::SUCCESS)
 }
 
 fn main() -> ExitCode {
     match run() {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

@@ -124,3 +124,72 @@ pub fn draw(path: &Path, title: &str, x_label: &str, x_max: f64, panels: &[Panel
     root.present().with_context(ctx)?;
     Ok(())
 }
+
+/// A histogram of the finite `values` (40 bins) on `area`: x labelled `x_label` (with its unit),
+/// y the count of samples on integer ticks; `marker` = (x, label) draws a red vertical line (a
+/// limit, e.g. Δ̄) with its label in the legend. Non-finite values are left out (the caller
+/// counts them).
+pub fn histogram<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    values: &[f64],
+    x_label: &str,
+    marker: Option<(f64, &str)>,
+) -> anyhow::Result<()> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e}");
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    let (mut lo, mut hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    if let Some((m, _)) = marker {
+        (lo, hi) = (lo.min(m), hi.max(m));
+    }
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        let pad = 0.02 * (hi - lo);
+        (lo - pad, hi + pad)
+    } else if lo.is_finite() {
+        (lo - 0.5, lo + 0.5)
+    } else {
+        (0.0, 1.0)
+    };
+    const BINS: usize = 40;
+    let w = (hi - lo) / BINS as f64;
+    let mut counts = [0u32; BINS];
+    for x in &v {
+        counts[(((x - lo) / w) as usize).min(BINS - 1)] += 1;
+    }
+    let max = counts.iter().copied().max().unwrap_or(0);
+    let top = max + (max / 20).max(1);
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(lo..hi, 0u32..top)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc("samples")
+        .y_labels((top as usize + 1).min(10))
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+            let x0 = lo + i as f64 * w;
+            Rectangle::new([(x0, 0), (x0 + w, c)], RGBColor(31, 119, 180).filled())
+        }))
+        .map_err(err)?;
+    if let Some((m, label)) = marker {
+        chart
+            .draw_series(LineSeries::new([(m, 0), (m, top)], COMMAND.stroke_width(2)))
+            .map_err(err)?
+            .label(label)
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COMMAND.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font((FONT, 14))
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}

@@ -109,3 +109,33 @@ pub fn read_rows(path: &Path, n_params: usize) -> Result<Vec<Row>> {
     }
     Ok(out)
 }
+
+/// A runs.csv being written: the header at creation, then one flushed line per [`RowSink::push`]
+/// (so a killed run leaves complete rows only); shared by the worker threads.
+pub struct RowSink {
+    path: std::path::PathBuf,
+    w: std::sync::Mutex<std::io::BufWriter<std::fs::File>>,
+}
+
+impl RowSink {
+    /// Creates (truncates) `path` and writes the header for the parameters `params`.
+    pub fn create(path: &Path, params: &[&str]) -> Result<Self> {
+        use std::io::Write as _;
+        let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut w = std::io::BufWriter::new(file);
+        writeln!(w, "{}", header(params))
+            .and_then(|()| w.flush())
+            .with_context(|| format!("writing {}", path.display()))?;
+        Ok(Self { path: path.to_path_buf(), w: std::sync::Mutex::new(w) })
+    }
+
+    /// Appends the row and flushes.
+    pub fn push(&self, row: &Row) -> Result<()> {
+        use std::io::Write as _;
+        let line = row.to_csv();
+        let mut w = self.w.lock().map_err(|_| anyhow::anyhow!("{} writer poisoned", self.path.display()))?;
+        w.write_all(line.as_bytes())
+            .and_then(|()| w.flush())
+            .with_context(|| format!("writing {}", self.path.display()))
+    }
+}

@@ -19,19 +19,19 @@ mod csv;
 mod metrics;
 mod plots;
 pub mod search;
+mod space;
 mod summary;
 
 pub use args::{GainsArg, MetricArg, MonteCarloArgs, SetArg, Shard};
 
-pub use csv::{read_rows, Row, CSV_HEADER};
+pub use csv::{read_rows, Row, RowSink, CSV_HEADER};
 pub use metrics::{overshoot, settling_time};
-pub use summary::{wilson95, Summary};
+pub use space::{Space, SPACE_PARAMS};
+pub use summary::{wilson95, worst_rows, Summary, METRICS};
 
 use anyhow::{bail, ensure, Context, Result};
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use std::time::Instant;
 
 use lv_reference::autopilot::Pd;
@@ -70,6 +70,12 @@ pub struct Setup {
     /// `--gains box`: the box the gains were designed on (on the FMUs, lv_backstepping designs
     /// its own gains from it: [`Setup::fmu_overrides`]).
     pub design_box: Option<DesignBox>,
+    /// Set on the autopilot FMU after [`Setup::fmu_overrides`]' box parameters (e.g.
+    /// `theta_err_max`, by `lvfmu certify`); empty for `lvfmu monte-carlo`.
+    pub fmu_params: Vec<(&'static str, f64)>,
+    /// A sample space of its own instead of the set's (`lvfmu certify`): its box, runs and
+    /// parameter names replace the set's.
+    pub space: Option<Space>,
 }
 
 impl Setup {
@@ -191,6 +197,8 @@ impl Setup {
             tol: EngineOptions::default().tol,
             w_form: w_applies && !a.delta_form,
             design_box: if gains_arg == GainsArg::Box { bx } else { None },
+            fmu_params: Vec::new(),
+            space: None,
         })
     }
 
@@ -198,25 +206,40 @@ impl Setup {
     /// `--gains box` on lv_backstepping, `gains` = 0 (designed) and the box's design parameters,
     /// so that the FMU designs kp, kd, κ1..κ10 and the sampled κ1 itself (the registry's manual
     /// gains, also the box's design, are then unused). Nothing otherwise (lv_pd flies the box's
-    /// kp, kd as manual gains).
+    /// kp, kd as manual gains). Then [`Setup::fmu_params`].
     pub fn fmu_overrides(&self) -> Vec<(&'static str, f64)> {
-        match (&self.design_box, self.autopilot) {
+        let mut v = match (&self.design_box, self.autopilot) {
             (Some(b), AutopilotKind::Backstepping) => master::backstepping_box_parameters(b),
             _ => Vec::new(),
-        }
+        };
+        v.extend_from_slice(&self.fmu_params);
+        v
     }
 
-    /// The set's runs (the seed's samples), with this setup's autopilot.
+    /// The set's runs (the seed's samples; those of [`Setup::space`] if any), with this setup's
+    /// autopilot.
     pub fn runs(&self, samples: usize, seed: u64) -> Vec<Run> {
-        let mut runs = self.set.figure().runs(samples, seed);
+        let mut runs = match &self.space {
+            Some(s) => s.runs(samples, seed),
+            None => self.set.figure().runs(samples, seed),
+        };
         for r in &mut runs {
             r.autopilot = self.autopilot;
         }
         runs
     }
 
-    /// A run of the set at a point of its box (the sample's parameter names, in the set's order).
+    /// The box the samples are drawn from, in the order of [`Setup::param_names`].
+    pub fn sample_box(&self) -> Vec<lv_reference::params::Interval> {
+        self.space.as_ref().map_or_else(|| search::set_box(self.set), |s| s.bounds.to_vec())
+    }
+
+    /// A run of the set at a point of its box (the sample's parameter names, in the set's order;
+    /// with a [`Setup::space`], its run at that point, named as `template`).
     pub fn run_at(&self, template: &Run, params: &[f64]) -> Run {
+        if let Some(s) = &self.space {
+            return Run { autopilot: self.autopilot, ..s.run_at(params, template.id.clone()) };
+        }
         let mut r = template.clone();
         let tau = params.get(3).copied().unwrap_or(0.0);
         r.x0.theta = params[0];
@@ -316,6 +339,9 @@ impl Setup {
 
     /// The names of the set's parameters (runs.csv's columns after `id`).
     pub fn param_names(&self) -> Vec<&'static str> {
+        if self.space.is_some() {
+            return SPACE_PARAMS.to_vec();
+        }
         self.set.figure().runs(1, 0)[0].sample.iter().map(|p| p.0).collect()
     }
 }
@@ -360,27 +386,29 @@ pub fn command(a: MonteCarloArgs) -> Result<()> {
     let runs = setup.runs(a.samples, a.seed);
     let mine: Vec<(usize, &Run)> =
         runs.iter().enumerate().filter(|(i, _)| a.shard.is_none_or(|s| i % s.of == s.k)).collect();
-    let file = std::fs::File::create(&csv_path).with_context(|| format!("cannot create {}", csv_path.display()))?;
-    let writer = Mutex::new(std::io::BufWriter::new(file));
-    {
-        let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
-        writeln!(w, "{}", csv::header(&names))?;
-        w.flush()?;
-    }
+    let sink = RowSink::create(&csv_path, &names)?;
     let bar = progress_bar(mine.len() as u64);
     let t0 = Instant::now();
-    let rows = run_parallel(&setup, &mine, threads, |row| {
-        let line = row.to_csv();
-        let mut w = writer.lock().map_err(|_| anyhow::anyhow!("runs.csv writer poisoned"))?;
-        w.write_all(line.as_bytes())?;
-        w.flush()?;
-        bar.inc(1);
-        Ok(())
-    });
+    let rows = run_streamed(&setup, &mine, threads, &sink, &bar);
     bar.finish_and_clear();
     let rows = rows?;
     let wall = t0.elapsed().as_secs_f64();
     finish(&a, &setup, &rows, Some((wall, threads)))
+}
+
+/// [`run_parallel`] with each finished row appended to `sink` (flushed) and ticked on `bar`.
+pub fn run_streamed(
+    setup: &Setup,
+    samples: &[(usize, &Run)],
+    threads: usize,
+    sink: &RowSink,
+    bar: &indicatif::ProgressBar,
+) -> Result<Vec<Row>> {
+    run_parallel(setup, samples, threads, |row| {
+        sink.push(row)?;
+        bar.inc(1);
+        Ok(())
+    })
 }
 
 /// Runs `samples` (index, run) on `threads` worker threads, each with its own [`WorkerCache`]
@@ -442,7 +470,7 @@ fn finish(a: &MonteCarloArgs, setup: &Setup, rows: &[Row], timing: Option<(f64, 
 }
 
 /// An indicatif bar with rate and ETA on a terminal; hidden otherwise.
-fn progress_bar(n: u64) -> indicatif::ProgressBar {
+pub(crate) fn progress_bar(n: u64) -> indicatif::ProgressBar {
     use std::io::IsTerminal as _;
     if !std::io::stderr().is_terminal() {
         return indicatif::ProgressBar::hidden();

@@ -9,7 +9,7 @@ use super::csv::Row;
 use super::summary::{worst_rows, Summary, METRICS};
 use super::Setup;
 
-use crate::plot::{register_font, FONT};
+use crate::plot::{histogram, register_font, FONT};
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow::anyhow!("{e}")
@@ -41,29 +41,8 @@ fn histograms(path: &Path, rows: &[Row], s: &Summary) -> Result<()> {
     let root = root.titled(&title, (FONT, 22)).map_err(err)?;
     let labels = ["settling time, s", "overshoot, deg", "max |delta|, deg", "final |theta - theta_c|, deg"];
     for (k, area) in root.split_evenly((2, 2)).iter().enumerate() {
-        let v: Vec<f64> = rows.iter().map(|r| scaled(k, r.metric(k))).filter(|x| x.is_finite()).collect();
-        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-        let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (lo.min(0.0), lo.max(0.0) + 1.0) };
-        const BINS: usize = 40;
-        let w = (hi - lo) / BINS as f64;
-        let mut counts = [0usize; BINS];
-        for x in &v {
-            counts[(((x - lo) / w) as usize).min(BINS - 1)] += 1;
-        }
-        let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.05;
-        let mut chart = ChartBuilder::on(area)
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(lo..hi, 0.0..top)
-            .map_err(err)?;
-        chart.configure_mesh().x_desc(labels[k]).y_desc("samples").label_style((FONT, 14)).draw().map_err(err)?;
-        chart
-            .draw_series(counts.iter().enumerate().map(|(i, &c)| {
-                let x0 = lo + i as f64 * w;
-                Rectangle::new([(x0, 0.0), (x0 + w, c as f64)], RGBColor(31, 119, 180).filled())
-            }))
-            .map_err(err)?;
+        let v: Vec<f64> = rows.iter().map(|r| scaled(k, r.metric(k))).collect();
+        histogram(area, &v, labels[k], None)?;
         let _ = METRICS[k];
     }
     root.present().map_err(err)?;

@@ -132,7 +132,7 @@ pub fn search(
     max_evals: usize,
 ) -> Result<Vec<Found>> {
     use rayon::prelude::*;
-    let bx = set_box(setup.set);
+    let bx = setup.sample_box();
     let to_unit = |p: &[f64]| -> Vec<f64> { p.iter().zip(&bx).map(|(x, b)| (x - b.lo) / (b.hi - b.lo)).collect() };
     let from_unit = |u: &[f64]| -> Vec<f64> { u.iter().zip(&bx).map(|(x, b)| b.lo + x * (b.hi - b.lo)).collect() };
     let begin = worst_rows(rows, metric, starts);

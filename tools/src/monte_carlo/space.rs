@@ -1,0 +1,127 @@
+//! A sample space of its own instead of a case-study set (`lvfmu certify`): a box over
+//! [Θ̃0, Q0, G, τa] on the constant-G plant (`Plant::constant_g(G, τa)`), flown with any command
+//! (a constant Θc, the pitch program). Θ̃0 is the initial attitude error: Θ0 = Θc(0) + Θ̃0.
+
+use lv_reference::params::Interval;
+use lv_reference::plant::{Plant, PlantState};
+use lv_reference::scenario::{Run, Sampler};
+
+/// The parameters of a [`Space`], in order (runs.csv's columns after `id`).
+pub const SPACE_PARAMS: [&str; 4] = ["theta_err0", "q0", "G", "tau_a"];
+
+/// A box over [Θ̃0 (rad), Q0 (rad/s), G (s⁻²), τa (s)] and the run every point is made from.
+#[derive(Debug, Clone)]
+pub struct Space {
+    /// The command, duration, criterion, autopilot and vehicle (its Δ̄) of every run; its id is
+    /// the prefix of the runs' ids (`<id>-s<i>` for samples, `<id>-c<k>` for corners).
+    pub template: Run,
+    /// The box, in the order of [`SPACE_PARAMS`].
+    pub bounds: [Interval; 4],
+}
+
+impl Space {
+    /// The run at `params` ([`SPACE_PARAMS`] order), named `id`.
+    pub fn run_at(&self, params: &[f64], id: String) -> Run {
+        let t = &self.template;
+        let mut plant = Plant::constant_g(params[2], params[3]);
+        plant.vehicle.delta_max = t.plant.vehicle.delta_max;
+        Run {
+            id,
+            plant,
+            x0: PlantState { theta: t.command.theta_c(0.0) + params[0], q: params[1], ..Default::default() },
+            sample: SPACE_PARAMS.iter().copied().zip(params.iter().copied()).collect(),
+            ..t.clone()
+        }
+    }
+
+    /// `n` points drawn uniformly in the box by lv-reference's seeded sampler, each parameter in
+    /// [`SPACE_PARAMS`] order: the same seed gives the same points whatever the template, so two
+    /// spaces over the same box fly the same vehicles and initial states.
+    pub fn points(bounds: &[Interval; 4], n: usize, seed: u64) -> Vec<[f64; 4]> {
+        let mut rng = Sampler::new(seed);
+        (0..n).map(|_| bounds.map(|b| rng.in_interval(b))).collect()
+    }
+
+    /// The runs at [`Space::points`].
+    pub fn runs(&self, n: usize, seed: u64) -> Vec<Run> {
+        let id = &self.template.id;
+        Self::points(&self.bounds, n, seed)
+            .iter()
+            .enumerate()
+            .map(|(i, p)| self.run_at(p, format!("{id}-s{i}")))
+            .collect()
+    }
+
+    /// The 2^4 corners of the box (corner k takes the upper bound of parameter j where bit j of
+    /// k is set).
+    pub fn corners(&self) -> Vec<Run> {
+        let id = &self.template.id;
+        (0..1usize << self.bounds.len())
+            .map(|k| {
+                let p: Vec<f64> =
+                    self.bounds.iter().enumerate().map(|(j, b)| if k >> j & 1 == 1 { b.hi } else { b.lo }).collect();
+                self.run_at(&p, format!("{id}-c{k:02}"))
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lv_reference::guidance::{Command, PitchProgram};
+    use lv_reference::scenario::{AutopilotKind, T_REGULATION};
+    use lv_reference::sim::Convergence;
+
+    fn space(command: Command) -> Space {
+        let mut plant = Plant::constant_g(2.0, 2.5);
+        plant.vehicle.delta_max = 0.1;
+        Space {
+            template: Run {
+                id: "x".into(),
+                autopilot: AutopilotKind::Backstepping,
+                plant,
+                command,
+                x0: PlantState::default(),
+                t_end: T_REGULATION,
+                convergence: Convergence::regulation(),
+                sample: Vec::new(),
+            },
+            bounds: [
+                Interval::new(-3.0, 3.0),
+                Interval::new(-0.1, 0.1),
+                Interval::new(1.0, 4.0),
+                Interval::new(2.0, 3.0),
+            ],
+        }
+    }
+
+    /// Points inside the box and reproducible; corners on it, all distinct; Θ0 = Θc(0) + Θ̃0;
+    /// the template's Δ̄ kept.
+    #[test]
+    fn points_corners_and_initial_attitude() {
+        let s = space(Command::Program(PitchProgram::default()));
+        let a = s.runs(50, 3);
+        assert_eq!(a, s.runs(50, 3));
+        for r in &a {
+            for ((_, x), b) in r.sample.iter().zip(&s.bounds) {
+                assert!(b.contains(*x), "{x} outside {b:?}");
+            }
+            assert!((r.x0.theta - (10f64.to_radians() + r.sample[0].1)).abs() < 1e-15);
+            assert_eq!(r.plant.vehicle.delta_max, 0.1);
+            assert_eq!(r.plant.tau_a, r.sample[3].1);
+        }
+        let c = s.corners();
+        assert_eq!(c.len(), 16);
+        for (k, r) in c.iter().enumerate() {
+            for (j, ((_, x), b)) in r.sample.iter().zip(&s.bounds).enumerate() {
+                assert_eq!(*x, if k >> j & 1 == 1 { b.hi } else { b.lo });
+            }
+        }
+        let constant = space(Command::Constant(0.0)).runs(50, 3);
+        for (p, q) in a.iter().zip(&constant) {
+            assert_eq!(p.sample, q.sample);
+            assert_eq!(q.x0.theta, q.sample[0].1);
+        }
+    }
+}
