@@ -11,6 +11,12 @@
 //! `target/fmu`: `./target/release/lvfmu build --out target/fmu`; skipped with a message
 //! otherwise). `LVFMU_BENCH_SCALE=0.2` runs a fifth of the samples. The third target (the stiff
 //! corner ≤ 2 ms, with the ratio to scipy) is `cargo bench -p lv-reference --bench stiff`.
+//!
+//! And `lvfmu certify` (issue 18): 10⁴ samples per command on the paper's box at 10 ms ≤ 10 min on
+//! 2 cores — the CPU time per sample of each command (constant command 60 s, pitch program 575 s,
+//! through the FMUs), the fixed part (corners, worst-case search, reference re-runs) from one
+//! whole small certify run, the projected wall time and its ratio to the target.
+//! `LVFMU_BENCH_ONLY=certify` runs only that part.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use clap::Parser;
@@ -82,6 +88,14 @@ fn main() {
     let scale: f64 = std::env::var("LVFMU_BENCH_SCALE").ok().and_then(|s| s.parse().ok()).unwrap_or(1.0);
     let n = |k: usize| ((k as f64 * scale).round() as usize).max(4);
     let threads = 2;
+    let only_certify = std::env::var("LVFMU_BENCH_ONLY").is_ok_and(|s| s == "certify");
+    if only_certify {
+        match fmu_dir() {
+            Some(dir) => certify(&dir, n(100), threads),
+            None => println!("certify: skipped, target/fmu has no lv_plant.fmu / lv_backstepping.fmu"),
+        }
+        return;
+    }
     // Target 2: I3, backstepping with the paper's κ, reference engine (continuous loop).
     let w = setup(&["--set", "I3"]);
     assert!(w.w_form, "the w form is the default on I3 with the paper's κ");
@@ -96,6 +110,7 @@ fn main() {
         );
         return;
     };
+    certify(&dir, n(100), threads);
     let dir = dir.to_string_lossy().to_string();
     // No target: I3, the paper's κ through the Model Exchange FMUs (fmu-me), against the
     // reference engine's w form (its default) and Δ form above.
@@ -124,6 +139,65 @@ fn main() {
         fresh,
         reused,
         cache.loads(),
+        load()
+    );
+}
+
+/// `lvfmu certify` on the paper's box at 10 ms: per-sample CPU of each command on `n` samples,
+/// the fixed part from a whole certify run with 4 samples, the projected 10⁴-sample wall time.
+fn certify(dir: &Path, n: usize, threads: usize) {
+    use lv_reference::params::Interval;
+    use lvfmu::certify::{self, run::Plan, CertifyConfig};
+    let mut cfg = CertifyConfig {
+        g: Interval::new(1.13, 4.05),
+        tau_a: Interval::new(2.25, 2.75),
+        step: 0.01,
+        delta_max: lv_reference::params::VehicleData::case_study().delta_max,
+        theta_err_max: certify::THETA_ERR_MAX_DEFAULT,
+        autopilot: lv_reference::scenario::AutopilotKind::Backstepping,
+        gain_set: None,
+        kappa_1: None,
+        samples: 4,
+        seed: 1,
+        search_starts: certify::SEARCH_STARTS_DEFAULT,
+        search_evals: certify::SEARCH_EVALS_DEFAULT,
+        threads: Some(threads),
+        fmu_dir: Some(dir.to_path_buf()),
+        out: std::env::temp_dir().join("lvfmu-bench-certify"),
+    };
+    let plan = Plan::new(&cfg).unwrap_or_else(|e| {
+        println!("certify: {e:#}\n  -> measured with theta_err_max = pi instead");
+        cfg.theta_err_max = std::f64::consts::PI;
+        Plan::new(&cfg).unwrap_or_else(|e| panic!("{e:#}"))
+    });
+    let mut per_sample = 0.0;
+    for cs in &plan.commands {
+        let runs = cs.fmu.runs(n, 1);
+        let mine: Vec<(usize, &lv_reference::scenario::Run)> = runs.iter().enumerate().collect();
+        let (c0, t0) = (cpu_s(), Instant::now());
+        run_parallel(&cs.fmu, &mine, threads, |_| Ok(())).unwrap_or_else(|e| panic!("{e:#}"));
+        let (cpu, wall) = (cpu_s() - c0, t0.elapsed().as_secs_f64());
+        per_sample += cpu / n as f64;
+        println!(
+            "certify, {} command: {n} samples on {threads} threads in {wall:.2} s, {:.1} ms CPU per sample",
+            cs.name,
+            1e3 * cpu / n as f64
+        );
+    }
+    let (c0, t0) = (cpu_s(), Instant::now());
+    let cert = certify::command(&cfg).unwrap_or_else(|e| panic!("{e:#}"));
+    let (cpu, wall) = (cpu_s() - c0, t0.elapsed().as_secs_f64());
+    let fixed = (cpu - cfg.samples as f64 * per_sample).max(0.0);
+    let proj = (1e4 * per_sample + fixed) / threads as f64;
+    println!(
+        "certify, whole run with {} samples per command ({} runs + searches + reference re-runs): {wall:.1} s wall, \
+         {cpu:.1} s CPU, of which {fixed:.1} s fixed (corners, search, re-runs); per sample (both commands) \
+         {:.1} ms CPU; 10^4 samples per command on {threads} idle cores: {proj:.0} s (ratio to the 600 s target \
+         {:.2}); load average {}",
+        cfg.samples,
+        cert.runs,
+        1e3 * per_sample,
+        proj / 600.0,
         load()
     );
 }

@@ -369,10 +369,10 @@ pub struct CertifyArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Worst-case search: starts per command and metric (the worst runs of that metric).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = crate::certify::SEARCH_STARTS_DEFAULT)]
     pub search_starts: usize,
     /// Worst-case search: Nelder-Mead evaluations per start.
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = crate::certify::SEARCH_EVALS_DEFAULT)]
     pub search_evals: usize,
     /// Worker threads (default: every core).
     #[arg(long, value_name = "T")]

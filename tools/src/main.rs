@@ -158,7 +158,8 @@ enum Cmd {
     /// Writes DIR/runs.csv (streamed), DIR/certificate.json, DIR/certificate.md and
     /// DIR/figures/*.png. Requirements: R1 max |Δ| <= Δ̄ on every run, R2 every run converged,
     /// R3 the search found no violation, R4 FMU and reference agree at the worst points. Exit
-    /// status 0 only when all hold, 2 when one is violated (named on stderr), 1 on an error.
+    /// status 0 only when all hold, 3 when one is violated (named on stderr), 1 on an error
+    /// (2: a command-line usage error).
     Certify(CertifyArgs),
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
@@ -172,7 +173,7 @@ enum Cmd {
     },
 }
 
-/// `lvfmu certify`: exit 0 when every requirement holds, 2 (each violation on stderr) otherwise.
+/// `lvfmu certify`: exit 0 when every requirement holds, 3 (each violation on stderr) otherwise.
 fn certify(a: CertifyArgs) -> anyhow::Result<ExitCode> {
     let out = a.out.clone();
     let cert = lvfmu::certify::command(&a.config())?;
@@ -189,7 +190,7 @@ fn certify(a: CertifyArgs) -> anyhow::Result<ExitCode> {
         cert.delta_max_deg,
         out.join("certificate.md").display()
     );
-    Ok(if v.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(2) })
+    Ok(if v.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(lvfmu::certify::EXIT_VIOLATED) })
 }
 
 fn run() -> anyhow::Result<ExitCode> {

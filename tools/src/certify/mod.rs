@@ -40,6 +40,12 @@ pub use report::{Certificate, Requirement};
 pub const THETA_ERR_MAX_DEFAULT: f64 = 190.0 * PI / 180.0;
 /// The largest accepted `theta_err_max`, rad.
 pub const THETA_ERR_MAX_LIMIT: f64 = 2.0 * PI;
+/// The exit status of `lvfmu certify` when a requirement is violated (1: an error, 2: clap's
+/// usage errors).
+pub const EXIT_VIOLATED: u8 = 3;
+/// Worst-case search defaults: starts per command and metric, Nelder-Mead evaluations per start.
+pub const SEARCH_STARTS_DEFAULT: usize = 2;
+pub const SEARCH_EVALS_DEFAULT: usize = 40;
 /// Q0 is sampled in [−Q0_MAX, Q0_MAX], rad/s (the case study's sets).
 pub const Q0_MAX: f64 = 0.1;
 

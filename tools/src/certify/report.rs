@@ -112,14 +112,37 @@ fn argmax<'a>(rows: impl Iterator<Item = &'a Row>, f: impl Fn(&Row) -> f64) -> O
     rows.max_by(|a, b| worse(f(a)).total_cmp(&worse(f(b))))
 }
 
-/// Whether the FMU and the reference agree at a worst point: the same convergence verdict and
-/// every metric within [`AGREE_REL`] relative plus [`AGREE_ABS_RAD`] (angles) or one step
-/// (settling time, a time on the step grid) absolute; both infinite counts as agreeing.
+/// Whether the FMU and the reference agree at a worst point: the same convergence and completion
+/// verdicts and, where both completed, every metric within [`AGREE_REL`] relative plus
+/// [`AGREE_ABS_RAD`] (angles) or one step (settling time, a time on the step grid) absolute. Two
+/// runs that both diverge agree whatever their metrics: the FMUs stop at the first refused value
+/// (the plant's |Δc| bound, a non-finite Δc), the reference integrates on towards overflow.
 pub fn agree(w: &WorstPoint, h: f64) -> bool {
     let close = |a: f64, b: f64, abs: f64| a == b || (a - b).abs() <= AGREE_REL * a.abs().max(b.abs()) + abs;
-    w.fmu.converged == w.reference.converged
-        && (0..METRICS.len())
-            .all(|k| close(w.fmu.metric(k), w.reference.metric(k), if k == 0 { h } else { AGREE_ABS_RAD }))
+    let (f, r) = (&w.fmu, &w.reference);
+    f.converged == r.converged
+        && f.completed == r.completed
+        && (!f.completed
+            || (0..METRICS.len()).all(|k| close(f.metric(k), r.metric(k), if k == 0 { h } else { AGREE_ABS_RAD })))
+}
+
+/// The largest |FMU − reference| over the metrics where both completed (0 if neither did, ∞ if
+/// only one did).
+fn gap(w: &WorstPoint) -> f64 {
+    let (f, r) = (&w.fmu, &w.reference);
+    if !(f.completed && r.completed) {
+        return if f.completed == r.completed { 0.0 } else { f64::INFINITY };
+    }
+    (0..METRICS.len()).map(|k| (f.metric(k) - r.metric(k)).abs()).fold(0.0, f64::max)
+}
+
+/// A number for a message: fixed notation in [1e-3, 1e6), exponent notation outside.
+pub fn num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.6e}")
+    }
 }
 
 /// The verdicts, from the rows.
@@ -137,9 +160,6 @@ pub fn requirements(delta_max: f64, h: f64, commands: &[CommandResult]) -> Vec<R
         .or_else(|| argmax(found().map(|f| &f.row), |r| r.max_abs_delta));
     let points = || commands.iter().flat_map(|c| c.worst.iter());
     let disagree: Vec<&WorstPoint> = points().filter(|w| !agree(w, h)).collect();
-    let gap = |w: &WorstPoint| {
-        (0..METRICS.len()).map(|k| (w.fmu.metric(k) - w.reference.metric(k)).abs()).fold(0.0, f64::max)
-    };
     let w4 = disagree.first().copied().or_else(|| points().max_by(|a, b| worse(gap(a)).total_cmp(&worse(gap(b)))));
     let at = |r: Option<&Row>| r.map_or_else(|| "-".to_string(), params);
     vec![
@@ -188,7 +208,7 @@ pub fn requirements(delta_max: f64, h: f64, commands: &[CommandResult]) -> Vec<R
             ),
             holds: disagree.is_empty() && points().count() > 0,
             worst: w4.map_or(f64::NAN, gap),
-            unit: "largest |FMU − reference| over the metrics (rad or s)",
+            unit: "largest |FMU − reference| over the metrics where both completed (rad or s)",
             at: at(w4.map(|w| &w.fmu)),
             detail: format!("{} of {} worst points disagree", disagree.len(), points().count()),
         },
@@ -283,7 +303,7 @@ impl Certificate {
             .iter()
             .filter(|r| !r.holds)
             .map(|r| {
-                format!("{} violated: {} — worst {:.6} {} at {}; {}", r.id, r.text, r.worst, r.unit, r.at, r.detail)
+                format!("{} violated: {} — worst {} {} at {}; {}", r.id, r.text, num(r.worst), r.unit, r.at, r.detail)
             })
             .collect()
     }
@@ -298,9 +318,17 @@ pub fn write(dir: &Path, c: &Certificate) -> Result<()> {
     std::fs::write(&p, markdown(c)).with_context(|| format!("cannot write {}", p.display()))
 }
 
+/// A JSON string without its quotes, anything else as JSON.
+fn text(v: &Value) -> String {
+    v.as_str().map_or_else(|| v.to_string(), str::to_string)
+}
+
 /// A markdown table.
 fn table(s: &mut String, header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) {
-    let line = |cells: &[String]| format!("| {} |\n", cells.join(" | "));
+    let line = |cells: &[String]| {
+        let cells: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
+        format!("| {} |\n", cells.join(" | "))
+    };
     s.push_str(&line(&header.iter().map(|h| h.to_string()).collect::<Vec<_>>()));
     s.push_str(&line(&vec!["---".to_string(); header.len()]));
     for r in rows {
@@ -323,7 +351,7 @@ fn markdown(c: &Certificate) -> String {
             vec![
                 format!("{} {}", r.id, r.text),
                 (if r.holds { "holds" } else { "**violated**" }).to_string(),
-                format!("{:.6} {}", r.worst, r.unit),
+                format!("{} {}", num(r.worst), r.unit),
                 r.at.clone(),
                 r.detail.clone(),
             ]
@@ -346,9 +374,9 @@ fn markdown(c: &Certificate) -> String {
         c.theta_err_max_deg,
         c.q0_max,
         c.seed,
-        g["mode"],
-        g["gain_set"],
-        g["why"],
+        text(&g["mode"]),
+        text(&g["gain_set"]),
+        text(&g["why"]),
         f["kp"],
         f["kd"],
         f["kappa_sampled_1"],
@@ -357,7 +385,7 @@ fn markdown(c: &Certificate) -> String {
         rd["kp"],
         rd["kd"],
         rd["kappa_sampled_1"],
-        rd["limited_by"],
+        text(&rd["limited_by"]),
         rd["rho"]
     );
     table(
