@@ -86,7 +86,8 @@ pub fn default_gain_set() -> (GainSet, &'static str) {
         GainSet::Scheduled,
         "default: the scheduled set Δc = −κ1·(Δ − v*(z)) has a held inner multiplier independent of the attitude \
          error (B̄ = 1, lv-reference design_scheduled), so its κ1 is safe from every initial error; the memory-less \
-         set's κ1 is bounded by (1 + theta_err_max² + 0.5²)⁻², slower and not Δ-safe at the I4 corners (issue 18)",
+         set's κ1 is bounded by coth(h/(2τ̲a))/(1 + theta_err_max² + 0.5²)², 124 times smaller on the paper's box at \
+         10 ms (2.91 against 360 with theta_err_max = pi), so it settles more slowly",
     )
 }
 

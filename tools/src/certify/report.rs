@@ -63,6 +63,8 @@ pub struct Certificate {
     pub theta_err_max_rad: f64,
     pub theta_err_max_deg: f64,
     pub q0_max: f64,
+    /// The sampled parameters (every row's `params`, in this order) and their units.
+    pub parameters: Value,
     pub autopilot: &'static str,
     pub seed: u64,
     pub gains: Value,
@@ -282,6 +284,11 @@ impl Certificate {
             theta_err_max_rad: cfg.theta_err_max,
             theta_err_max_deg: cfg.theta_err_max.to_degrees(),
             q0_max: super::Q0_MAX,
+            parameters: json!(SPACE_PARAMS
+                .iter()
+                .zip(["rad", "rad/s", "s^-2", "s"])
+                .map(|(n, u)| json!({ "name": n, "unit": u }))
+                .collect::<Vec<_>>()),
             autopilot: cfg.autopilot.name(),
             seed: cfg.seed,
             gains: gains(cfg, plan),

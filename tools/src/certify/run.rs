@@ -272,36 +272,49 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
     let wall_runs_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    // Every (command, metric) search at once (each with its starts in parallel), so that the
+    // threads stay busy when one search converges early.
     let mut commands = Vec::new();
     for (cs, (samples, corners)) in plan.commands.iter().zip(runs_done) {
-        let pool_rows: Vec<Row> = samples.iter().chain(&corners).cloned().collect();
         let Some(space) = &cs.fmu.space else { bail!("command {} without a sample space", cs.name) };
+        let pool_rows: Vec<Row> = samples.iter().chain(&corners).cloned().collect();
         let template = space.run_at(&pool_rows[0].params, format!("{}-search", cs.name));
-        let mut searches = Vec::new();
-        let mut worst = Vec::new();
-        for (k, metric) in METRICS.iter().enumerate() {
-            let found = pool
-                .install(|| search::search(&cs.fmu, &template, &pool_rows, k, cfg.search_starts, cfg.search_evals))?;
-            bar.inc(1);
-            let mut candidates: Vec<Row> = pool_rows.clone();
-            candidates.extend(found.iter().map(|f| f.row.clone()));
-            let Some(w) = worst_rows(&candidates, k, 1).first().map(|r| (*r).clone()) else { bail!("no runs") };
-            let source = if w.id.ends_with("-search") {
-                Source::Search
-            } else if corners.iter().any(|r| r.id == w.id) {
-                Source::Corner
-            } else {
-                Source::Sample
-            };
-            let run = cs.fmu.run_at(&Run { id: w.id.clone(), ..template.clone() }, &w.params);
-            let reference =
-                cs.reference.sample(w.index, &run).with_context(|| format!("reference re-run of {}", w.id))?;
-            worst.push(WorstPoint { metric, source, fmu: w, reference });
-            searches.push(found);
-        }
-        let (convergence, t_end) = (space.template.convergence, space.template.t_end);
-        commands.push(CommandResult { name: cs.name, samples, corners, searches, worst, convergence, t_end });
+        commands.push((cs, samples, corners, pool_rows, template));
     }
+    let jobs: Vec<(usize, usize)> = (0..commands.len()).flat_map(|c| (0..METRICS.len()).map(move |k| (c, k))).collect();
+    let done: Vec<(Vec<Found>, WorstPoint)> = pool.install(|| {
+        use rayon::prelude::*;
+        jobs.par_iter()
+            .map(|&(c, k)| -> Result<(Vec<Found>, WorstPoint)> {
+                let (cs, _, corners, pool_rows, template) = &commands[c];
+                let found = search::search(&cs.fmu, template, pool_rows, k, cfg.search_starts, cfg.search_evals)?;
+                let mut candidates: Vec<Row> = pool_rows.clone();
+                candidates.extend(found.iter().map(|f| f.row.clone()));
+                let Some(w) = worst_rows(&candidates, k, 1).first().map(|r| (*r).clone()) else { bail!("no runs") };
+                let source = if w.id.ends_with("-search") {
+                    Source::Search
+                } else if corners.iter().any(|r| r.id == w.id) {
+                    Source::Corner
+                } else {
+                    Source::Sample
+                };
+                let run = cs.fmu.run_at(&Run { id: w.id.clone(), ..template.clone() }, &w.params);
+                let reference =
+                    cs.reference.sample(w.index, &run).with_context(|| format!("reference re-run of {}", w.id))?;
+                bar.inc(1);
+                Ok((found, WorstPoint { metric: METRICS[k], source, fmu: w, reference }))
+            })
+            .collect::<Result<Vec<_>>>()
+    })?;
+    let mut done = done.into_iter();
+    let commands = commands
+        .into_iter()
+        .map(|(cs, samples, corners, _, template)| {
+            let (searches, worst) = done.by_ref().take(METRICS.len()).unzip();
+            let (convergence, t_end) = (template.convergence, template.t_end);
+            CommandResult { name: cs.name, samples, corners, searches, worst, convergence, t_end }
+        })
+        .collect();
     bar.finish_and_clear();
     Ok(Results {
         commands,
