@@ -130,7 +130,12 @@ fn check_certificate(dir: &Path, o: &Output, samples: usize) -> Value {
         .iter()
         .flat_map(|k| k["searches"].as_object().unwrap().values().flat_map(|v| v.as_array().unwrap()))
         .collect();
-    assert_eq!(searches.len(), 2 * 4);
+    // Per command and metric: the 2^4 corners of the box, then the Nelder-Mead searches (from
+    // the worst rows and the worst corner).
+    let (at_corners, searched): (Vec<&Value>, Vec<&Value>) =
+        searches.iter().partition(|f| f["corner"].as_bool().unwrap());
+    assert_eq!(at_corners.len(), 2 * 4 * 16);
+    assert!(searched.len() >= 2 * 4, "{}", searched.len());
     let r3 = searches.iter().all(|f| f["row"]["converged"].as_bool().unwrap() && num(&f["row"]["max_abs_delta"]) <= dm);
     let agree = |w: &Value| {
         let (f, r) = (&w["fmu"], &w["reference"]);
@@ -182,26 +187,25 @@ fn paper_box_certificate_is_computed_from_its_rows() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// κ1 = 50 with the memory-less set at 10 ms on the paper's box: far above its inner-loop limit
-/// coth(h/(2τ̲a))/B̄ ≈ 3.6 (B̄ = (1 + 3.1² + 0.5²)²), so the held loop diverges from large attitude
-/// errors (measured: 32 of 38 runs diverge at every corner). The certificate fails with exit
-/// status 2 and names the violated requirements (checked against the rows above).
+/// A manual κ1 = 0.05 (the scheduled set's law, 10 ms, paper's box): the held Δ reaches only
+/// κ1/(1 + κ1) ≈ 5 % of v* near z = 0, so the loop is far too slow for the case study's criteria.
+/// The certificate fails with exit status 3 and names the violated requirement (R2, checked
+/// against the rows above); the command limit still holds |Δ| ≤ Δ̄ (R1). The issue's example,
+/// κ1 = 50 with the memory-less set, fails no requirement any more since the command limit:
+/// measured in the closing note of issue 18.
 #[test]
 fn a_bad_manual_gain_fails_and_names_the_violated_requirements() {
     let dir = tmp("bad");
-    let o = certify(&dir, &["--kappa-1", "50", "--gain-set", "sampled"]);
+    let o = certify(&dir, &["--kappa-1", "0.05"]);
     let c = check_certificate(&dir, &o, 3);
     assert_eq!(c["passed"].as_bool(), Some(false));
     assert_eq!(o.status.code(), Some(i32::from(EXIT_VIOLATED)));
-    assert!(!verdict(&c, "R1") && !verdict(&c, "R2"), "{c}");
+    assert!(verdict(&c, "R1") && !verdict(&c, "R2"), "{c}");
     assert_eq!(c["gains"]["mode"].as_str(), Some("manual"));
-    assert_eq!(num(&c["gains"]["fmu"]["kappa_sampled_1"]), 50.0);
+    assert_eq!(num(&c["gains"]["fmu"]["kappa_sampled_1"]), 0.05);
     assert_eq!(c["gains"]["fmu"]["gains"].as_i64(), Some(1));
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        stderr.contains("R1 violated") && stderr.contains(" deg at ") && stderr.contains("theta_err0 = "),
-        "{stderr}"
-    );
+    assert!(stderr.contains("R2 violated") && !stderr.contains("R1 violated"), "{stderr}");
     let _ = std::fs::remove_dir_all(dir);
 }
 

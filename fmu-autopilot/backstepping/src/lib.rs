@@ -411,11 +411,25 @@ fn design_box(p: &Params) -> Result<(Interval, Interval), ModelError> {
 /// The sampled set of the rule of `gain_set` (2: scheduled; otherwise the memory-less set for
 /// |Θ̃| ≤ `theta_max`).
 fn sampled_rule(gain_set: i32, kp: f64, kd: f64, g: Interval, tau: Interval, h: f64, theta_max: f64) -> SampledDesign {
-    if gain_set == 2 {
-        design_scheduled(kp, kd, g, tau, h, SAMPLED_MARGIN)
-    } else {
-        design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, theta_max)
-    }
+    let scheduled = gain_set == 2;
+    let key = [
+        f64::from(u8::from(scheduled)),
+        kp,
+        kd,
+        g.lo,
+        g.hi,
+        tau.lo,
+        tau.hi,
+        h,
+        if scheduled { 0.0 } else { theta_max },
+    ];
+    SAMPLED.get_or(&key, || {
+        if scheduled {
+            design_scheduled(kp, kd, g, tau, h, SAMPLED_MARGIN)
+        } else {
+            design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, theta_max)
+        }
+    })
 }
 
 fn sampled_design(p: &Params, kp: f64, kd: f64, g: Interval, tau: Interval, h: f64) -> SampledDesign {
@@ -450,7 +464,7 @@ fn sampled_law(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> SampledLaw {
 /// step is refused, naming it, the box and the longest step that is certified there.
 fn certify(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Result<HeldCheck, ModelError> {
     let law = sampled_law(p, kp, kd, s);
-    let check = memo::check(&law, s.g, s.tau_a, s.h, p.theta_err_max);
+    let check = check_memo(&law, s.g, s.tau_a, s.h, p.theta_err_max);
     if check.certified {
         return Ok(check);
     }
@@ -495,47 +509,67 @@ fn gain_set_message(p: &Params) -> String {
     )
 }
 
-/// A process-wide memo of held-loop checks (a Monte Carlo re-initializes the same FMU thousands
-/// of times with the same parameters): key = the bits of every input of the check.
+/// Process-wide memos of the designs and checks (a Monte Carlo re-initializes the same FMU
+/// thousands of times with the same parameters; a design costs about 18 ms, a check 17 ms at
+/// 10 ms): the key is the bits of every input, so a hit returns what the computation would.
 mod memo {
-    use super::{check_held, HeldCheck, Interval, SampledLaw};
     use std::sync::Mutex;
 
-    type Key = [u64; 11];
-    static MEMO: Mutex<Vec<(Key, HeldCheck)>> = Mutex::new(Vec::new());
+    /// A small memo (the last [`CAPACITY`] keys).
+    pub struct Memo<V> {
+        items: Mutex<Vec<(Vec<u64>, V)>>,
+    }
+
     const CAPACITY: usize = 32;
 
-    pub fn check(law: &SampledLaw, g: Interval, tau: Interval, h: f64, theta0: f64) -> HeldCheck {
-        let l = &law.law;
-        let flags = u64::from(law.scheduled) | (u64::from(law.limit) << 1);
-        let key: Key = [
-            l.kp.to_bits(),
-            l.kd.to_bits(),
-            l.kappa[0].to_bits(),
-            l.delta_max.to_bits(),
-            g.lo.to_bits(),
-            g.hi.to_bits(),
-            tau.lo.to_bits(),
-            tau.hi.to_bits(),
-            h.to_bits(),
-            theta0.to_bits(),
-            flags,
-        ];
-        let found = {
-            let memo = MEMO.lock().unwrap_or_else(|e| e.into_inner());
-            memo.iter().find(|(k, _)| *k == key).map(|(_, c)| c.clone())
-        };
-        if let Some(c) = found {
-            return c;
+    impl<V: Clone> Memo<V> {
+        pub const fn new() -> Self {
+            Memo { items: Mutex::new(Vec::new()) }
         }
-        let c = check_held(law, g, tau, h, theta0);
-        let mut memo = MEMO.lock().unwrap_or_else(|e| e.into_inner());
-        if memo.len() >= CAPACITY {
-            memo.remove(0);
+
+        /// The value for `key`, computed by `f` on a miss (outside the lock).
+        pub fn get_or(&self, key: &[f64], f: impl FnOnce() -> V) -> V {
+            let key: Vec<u64> = key.iter().map(|x| x.to_bits()).collect();
+            let found = {
+                let items = self.items.lock().unwrap_or_else(|e| e.into_inner());
+                items.iter().find(|(k, _)| *k == key).map(|(_, v)| v.clone())
+            };
+            if let Some(v) = found {
+                return v;
+            }
+            let v = f();
+            let mut items = self.items.lock().unwrap_or_else(|e| e.into_inner());
+            if items.len() >= CAPACITY {
+                items.remove(0);
+            }
+            items.push((key, v.clone()));
+            v
         }
-        memo.push((key, c.clone()));
-        c
     }
+}
+
+static CHECKS: memo::Memo<HeldCheck> = memo::Memo::new();
+static SAMPLED: memo::Memo<SampledDesign> = memo::Memo::new();
+static DESIGNS: memo::Memo<Result<Design, String>> = memo::Memo::new();
+
+/// [`check_held`], memoized.
+fn check_memo(law: &SampledLaw, g: Interval, tau: Interval, h: f64, theta0: f64) -> HeldCheck {
+    let l = &law.law;
+    let key = [
+        l.kp,
+        l.kd,
+        l.kappa[0],
+        l.delta_max,
+        g.lo,
+        g.hi,
+        tau.lo,
+        tau.hi,
+        h,
+        theta0,
+        f64::from(u8::from(law.scheduled)),
+        f64::from(u8::from(law.limit)),
+    ];
+    CHECKS.get_or(&key, || check_held(law, g, tau, h, theta0))
 }
 
 fn design_message(what: &str, s: &SampledDesign) -> String {
@@ -692,7 +726,11 @@ impl BacksteppingFmu {
         let (g, tau) = design_box(&p)?;
         let specs = PdSpecs { zeta_min: p.zeta_min, omega_min: p.omega_min };
         let set = if p.gain_set == 1 { 0 } else { p.gain_set };
-        let d = Design::new(&specs, g, tau, p.delta_max, p.theta_err_max, set).map_err(ModelError::Message)?;
+        let key =
+            [specs.zeta_min, specs.omega_min, g.lo, g.hi, tau.lo, tau.hi, p.delta_max, p.theta_err_max, f64::from(set)];
+        let d = DESIGNS
+            .get_or(&key, || Design::new(&specs, g, tau, p.delta_max, p.theta_err_max, set))
+            .map_err(ModelError::Message)?;
         let s = &d.sampled;
         self.log.push((
             LOG_INFO,

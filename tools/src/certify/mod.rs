@@ -36,8 +36,8 @@ use lv_reference::scenario::AutopilotKind;
 pub use report::{Certificate, Requirement};
 
 /// Default largest initial attitude error |Θ0 − Θc(0)|: 190 deg, rad (the case study's I4 starts
-/// up to 190 deg from the program's 10 deg).
-pub const THETA_ERR_MAX_DEFAULT: f64 = 190.0 * PI / 180.0;
+/// up to 190 deg from the program's 10 deg): lv_backstepping's `theta_err_max` default.
+pub const THETA_ERR_MAX_DEFAULT: f64 = lv_reference::design::held_check::THETA_ERR_DEFAULT;
 /// The largest accepted `theta_err_max`, rad.
 pub const THETA_ERR_MAX_LIMIT: f64 = 2.0 * PI;
 /// The exit status of `lvfmu certify` when a requirement is violated (1: an error, 2: clap's
@@ -46,8 +46,8 @@ pub const EXIT_VIOLATED: u8 = 3;
 /// Worst-case search defaults: starts per command and metric, Nelder-Mead evaluations per start.
 pub const SEARCH_STARTS_DEFAULT: usize = 2;
 pub const SEARCH_EVALS_DEFAULT: usize = 40;
-/// Q0 is sampled in [−Q0_MAX, Q0_MAX], rad/s (the case study's sets).
-pub const Q0_MAX: f64 = 0.1;
+/// Q0 is sampled in [−Q0_MAX, Q0_MAX], rad/s (the case study's sets; the step rule's corners).
+pub use lv_reference::design::held_check::Q0_MAX;
 
 /// What `lvfmu certify` certifies, in plain values (the command line converts into it:
 /// `crate::args::CertifyArgs::config`).
@@ -80,21 +80,22 @@ pub struct CertifyConfig {
     pub out: PathBuf,
 }
 
-/// The backstepping gain set certify flies without `--gain-set`, and why.
+/// The backstepping gain set certify flies without `--gain-set`, and why: lv_backstepping's
+/// default ([`lv_reference::design::DEFAULT_SET_REASON`]).
 pub fn default_gain_set() -> (GainSet, &'static str) {
-    (
-        GainSet::Scheduled,
-        "default: the scheduled set Δc = −κ1·(Δ − v*(z)) has a held inner multiplier independent of the attitude \
-         error (B̄ = 1, lv-reference design_scheduled), so its κ1 is safe from every initial error; the memory-less \
-         set's κ1 is bounded by coth(h/(2τ̲a))/(1 + theta_err_max² + 0.5²)², 124 times smaller on the paper's box at \
-         10 ms (2.91 against 360 with theta_err_max = pi), so it settles more slowly",
-    )
+    (GainSet::Scheduled, lv_reference::design::DEFAULT_SET_REASON)
 }
 
 impl CertifyConfig {
     /// The design box (ζ̲, ω̲n of the case study).
     pub fn design_box(&self) -> DesignBox {
-        DesignBox { g: self.g, tau_a: self.tau_a, delta_max: self.delta_max, specs: PdSpecs::case_study() }
+        DesignBox {
+            g: self.g,
+            tau_a: self.tau_a,
+            delta_max: self.delta_max,
+            specs: PdSpecs::case_study(),
+            theta_err_max: self.theta_err_max,
+        }
     }
 
     /// The gain set flown and why.

@@ -185,13 +185,12 @@ fn read_fmu_design(setup: &Setup, run: &Run) -> Result<FmuDesign> {
     let what = || {
         format!(
             "the autopilot FMU {} refused the parameters of the certificate (the box, the step, gain_set and \
-             theta_err_max from --box, --step, --gain-set, --theta-err-max; an FMU built before issue 18 accepts \
-             theta_err_max <= pi rad only)",
+             theta_err_max from --box, --step, --gain-set, --theta-err-max)",
             a.display()
         )
     };
     m.initialize(run, &setup.gains, &opts, &setup.fmu_overrides()).with_context(what)?;
-    if let Some(e) = m.run(h, &opts).error {
+    if let Some(e) = m.run(h, &run.convergence, &opts).error {
         return Err(anyhow::anyhow!("{e}")).with_context(what);
     }
     let ap = &mut m.autopilot;

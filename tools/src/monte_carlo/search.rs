@@ -133,11 +133,11 @@ pub fn box_corners(bx: &[Interval]) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Evaluates metric `metric` at every corner of the set's box (in parallel; one
-/// [`WorkerCache`] per rayon job).
+/// Evaluates metric `metric` at every corner of the setup's sample box ([`Setup::sample_box`]:
+/// the set's, or certify's own space; in parallel, one [`WorkerCache`] per rayon job).
 pub fn corners(setup: &Setup, template: &Run, metric: usize) -> Result<Vec<Found>> {
     use rayon::prelude::*;
-    box_corners(&set_box(setup.set))
+    box_corners(&setup.sample_box())
         .into_par_iter()
         .enumerate()
         .map(|(k, params)| -> Result<Found> {
