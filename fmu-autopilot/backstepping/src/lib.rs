@@ -222,12 +222,12 @@ lv_fmi2::variables! {
         .unit("rad")
         .display("deg")
         .check(|x| x > 0.0 && x <= 2.0 * PI, "0 < {name} <= 2 pi rad"),
-        delta_c_limit: i32 = 58 => tunable(
+        delta_c_limit: i32 = 58 => fixed(
             1.0,
             "1 (default): the sampled sets (gain_set 0, 2) fly Δc clipped to [−delta_max, delta_max] — a named \
              departure from Eq 54 that keeps the actuator state |Δ| ≤ Δ̄ at all times (Δ moves between its value \
              and the held Δc); 0: Δc as Eq 54 (the actuator state then reaches 17.7 deg at the I4 corner; with gains \
-             = 0 no step is certified). Not applied to gain_set = 1",
+             = 0 no step is certified). Not applied to gain_set = 1. Fixed: the step is certified with it",
         )
         .range(0.0, 1.0)
         .check(|x| x == 0.0 || x == 1.0, "0 (no limit) or 1 (|delta_c| <= delta_max)"),
@@ -573,8 +573,13 @@ fn check_memo(law: &SampledLaw, g: Interval, tau: Interval, h: f64, theta0: f64)
 }
 
 fn design_message(what: &str, s: &SampledDesign) -> String {
+    let safe_from = if s.scheduled {
+        "inner loop independent of the attitude error".to_string()
+    } else {
+        format!("|theta - theta_c| <= {:.4} rad", s.theta_max)
+    };
     format!(
-        "{what}: {} for h = {} s on G in [{}, {}] s^-2, tau_a in [{}, {}] s, |theta - theta_c| <= {:.4} rad: \
+        "{what}: {} for h = {} s on G in [{}, {}] s^-2, tau_a in [{}, {}] s, {safe_from}: \
          kappa_sampled_1 = {:.6} ({}), worst spectral radius {:.6} at G = {:.4}, tau_a = {:.4} s (decay {:.4}/s, \
          about {:.1} s from {:.3} rad to 1e-3), inner multiplier at B = {:.2}: {:.4}",
         if s.scheduled { "scheduled sampled set (gain_set = 2)" } else { "sampled set" },
@@ -583,7 +588,6 @@ fn design_message(what: &str, s: &SampledDesign) -> String {
         s.g.hi,
         s.tau_a.lo,
         s.tau_a.hi,
-        s.theta_max,
         s.kappa_1,
         s.limited_by,
         s.spectral_radius_z0,

@@ -437,10 +437,16 @@ fn markdown(c: &Certificate) -> String {
             })
         }),
     );
+    let t = |k: &str| c.timing[k].as_f64().unwrap_or(f64::NAN);
     let _ = writeln!(
         s,
-        "\nFigures: `figures/max_abs_delta.png`, `figures/settling_time.png`. Rows: `runs.csv`. Timing: {}",
-        c.timing
+        "\nFigures: `figures/max_abs_delta.png`, `figures/settling_time.png`. Rows: `runs.csv`. Time: {:.1} s wall \
+         ({:.1} s the runs, {:.1} s the searches and re-runs) on {} threads, {:.1} ms per run.",
+        t("wall_s"),
+        t("wall_runs_s"),
+        t("wall_search_s"),
+        c.timing["threads"],
+        1e3 * t("per_run_s")
     );
     s
 }

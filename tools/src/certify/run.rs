@@ -133,8 +133,10 @@ impl Plan {
             gain_set,
             gains_name: if manual { "manual" } else { "box" },
             step: Some(h),
-            // Every communication step recorded: the metrics see every point the loop passes.
-            output_step: h,
+            // The metrics are the extremes over every communication step (RunExtremes), whatever
+            // is recorded; rows every ~0.05 s, a multiple of h (an output point between two
+            // communication points would shorten a step).
+            output_step: h * (0.05 / h).round().max(1.0),
             fmu_dir: Some(fmu_dir),
             solver: Solver::Auto,
             w_form: false,
