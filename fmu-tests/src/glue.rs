@@ -46,6 +46,17 @@ impl<M: Model> Fmu<M> {
         self.log.0.lock().unwrap().iter().rev().find(|e| e.status >= 3).map(|e| e.message.clone()).unwrap_or_default()
     }
 
+    /// The step named by the last error's "the longest step certified there is H s" (the step
+    /// rule's refusal of lv_backstepping); panics when the error does not name one.
+    pub fn longest_certified_step(&self) -> f64 {
+        let e = self.last_error();
+        e.split("the longest step certified there is ")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("no longest certified step in {e}"))
+    }
+
     pub fn assert_error(&self, needles: &[&str]) {
         let m = self.last_error();
         for n in needles {

@@ -217,13 +217,7 @@ fn fast_box_at_10_ms_memoryless_is_refused_naming_the_longest_step() {
     let bs = start();
     assert_eq!(bs.step(0.0, 0.01), ERROR);
     bs.assert_error(&["communication step h = 0.01 s is not certified for gain_set = 0", "G in [1.5, 3.5]"]);
-    let e = bs.last_error();
-    let longest: f64 = e
-        .split("the longest step certified there is ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|x| x.parse().ok())
-        .unwrap_or_else(|| panic!("no longest step in {e}"));
+    let longest = bs.longest_certified_step();
     println!("fast box, memory-less set: longest certified step {longest} s");
     assert!(longest > 1e-4 && longest < 0.01, "{longest}");
     assert_eq!(start().step(0.0, longest * (1.0 - 1e-4)), OK);

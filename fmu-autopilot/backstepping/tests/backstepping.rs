@@ -351,13 +351,7 @@ fn a_step_beyond_the_certified_one_is_refused_naming_the_longest() {
         "theta_err_max = 3.316",
         "the longest step certified there is",
     ]);
-    let e = f.last_error();
-    let longest: f64 = e
-        .split("the longest step certified there is ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|x| x.parse().ok())
-        .unwrap_or_else(|| panic!("no longest step in {e}"));
+    let longest = f.longest_certified_step();
     assert!(longest > 0.005 && longest < 0.02, "{longest}");
     // The longest step (printed to 5 digits, rounded down) is accepted by a new instance.
     let g = F::new();
