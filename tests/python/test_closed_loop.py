@@ -17,8 +17,9 @@ PD, Fig 10's adaptive PD). Over the whole of these runs both engines must give t
 (converges or not). Fig 9's adaptive PD (a burst of growing oscillation around t ≈ 300-400 s,
 then recovery) is compared over the whole run.
 
-The backstepping autopilot runs with its default gain set (`gain_set` = 0, sampled: κ(y) = κ1·y
-with κ1 = 1.45, designed for a loop sampled at 10 ms), which converges slower than the paper's κ:
+The backstepping autopilot runs with the case study's memory-less sampled set (`gain_set` = 0:
+κ(y) = κ1·y with the case study's κ1 for 10 ms and the command limit |Δc| ≤ Δ̄, as the reference's
+sampled loop; the FMU's default is gain_set = 2), which converges slower than the paper's κ:
 the constant-command runs of Fig 6 are therefore run for 120 s here (the paper's and the
 reference's 60 s runs are compared over their 60 s) and the criterion's last 10 s are
 [110, 120] s.
