@@ -288,7 +288,17 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
         jobs.par_iter()
             .map(|&(c, k)| -> Result<(Vec<Found>, WorstPoint)> {
                 let (cs, _, corners, pool_rows, template) = &commands[c];
-                let found = search::search(&cs.fmu, template, pool_rows, k, cfg.search_starts, cfg.search_evals)?;
+                // The corners were run with the samples (row k at corner k of search::box_corners).
+                let at_corners = search::corners_found(corners, k);
+                let found = search::search_from_corners(
+                    &cs.fmu,
+                    template,
+                    pool_rows,
+                    at_corners,
+                    k,
+                    cfg.search_starts,
+                    cfg.search_evals,
+                )?;
                 let mut candidates: Vec<Row> = pool_rows.clone();
                 candidates.extend(found.iter().map(|f| f.row.clone()));
                 let Some(w) = worst_rows(&candidates, k, 1).first().map(|r| (*r).clone()) else { bail!("no runs") };

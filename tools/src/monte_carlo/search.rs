@@ -137,24 +137,35 @@ pub fn box_corners(bx: &[Interval]) -> Vec<Vec<f64>> {
 /// the set's, or certify's own space; in parallel, one [`WorkerCache`] per rayon job).
 pub fn corners(setup: &Setup, template: &Run, metric: usize) -> Result<Vec<Found>> {
     use rayon::prelude::*;
-    box_corners(&setup.sample_box())
+    let rows = box_corners(&setup.sample_box())
         .into_par_iter()
         .enumerate()
-        .map(|(k, params)| -> Result<Found> {
-            let row = setup
+        .map(|(k, params)| -> Result<Row> {
+            setup
                 .sample_with(k, &setup.run_at(template, &params), &mut WorkerCache::new())
-                .with_context(|| format!("corner {k} {params:?}"))?;
+                .with_context(|| format!("corner {k} {params:?}"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(corners_found(&rows, metric))
+}
+
+/// The corners' [`Found`]s for metric `metric` from rows already run there: row k at corner k of
+/// [`box_corners`] (what [`corners`] evaluates, and `lvfmu certify`'s corner runs).
+pub fn corners_found(rows: &[Row], metric: usize) -> Vec<Found> {
+    rows.iter()
+        .enumerate()
+        .map(|(k, row)| {
             let value = row.metric(metric);
-            Ok(Found {
+            Found {
                 metric: METRICS[metric],
                 start_index: k,
                 start_value: value,
                 value,
-                params,
+                params: row.params.clone(),
                 evals: 1,
-                row,
+                row: row.clone(),
                 corner: true,
-            })
+            }
         })
         .collect()
 }
@@ -170,11 +181,25 @@ pub fn search(
     starts: usize,
     max_evals: usize,
 ) -> Result<Vec<Found>> {
+    let corners = corners(setup, template, metric)?;
+    search_from_corners(setup, template, rows, corners, metric, starts, max_evals)
+}
+
+/// [`search`] with the corners already evaluated (`corners`, e.g. [`corners_found`] of rows
+/// run there): Nelder–Mead from the `starts` worst rows and from the worst corner.
+pub fn search_from_corners(
+    setup: &Setup,
+    template: &Run,
+    rows: &[Row],
+    corners: Vec<Found>,
+    metric: usize,
+    starts: usize,
+    max_evals: usize,
+) -> Result<Vec<Found>> {
     use rayon::prelude::*;
     let bx = setup.sample_box();
     let to_unit = |p: &[f64]| -> Vec<f64> { p.iter().zip(&bx).map(|(x, b)| (x - b.lo) / (b.hi - b.lo)).collect() };
     let from_unit = |u: &[f64]| -> Vec<f64> { u.iter().zip(&bx).map(|(x, b)| b.lo + x * (b.hi - b.lo)).collect() };
-    let corners = corners(setup, template, metric)?;
     let mut begin = worst_rows(rows, metric, starts);
     if let Some(c) = corners.iter().max_by(|a, b| a.value.total_cmp(&b.value)) {
         begin.push(&c.row);

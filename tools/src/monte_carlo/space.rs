@@ -56,12 +56,10 @@ impl Space {
     /// k is set).
     pub fn corners(&self) -> Vec<Run> {
         let id = &self.template.id;
-        (0..1usize << self.bounds.len())
-            .map(|k| {
-                let p: Vec<f64> =
-                    self.bounds.iter().enumerate().map(|(j, b)| if k >> j & 1 == 1 { b.hi } else { b.lo }).collect();
-                self.run_at(&p, format!("{id}-c{k:02}"))
-            })
+        super::search::box_corners(&self.bounds)
+            .into_iter()
+            .enumerate()
+            .map(|(k, p)| self.run_at(&p, format!("{id}-c{k:02}")))
             .collect()
     }
 }
