@@ -1,23 +1,11 @@
-//! The library behind the `lvfmu` command: gain design output, FMU packaging and validation,
-//! the co-simulation master, the case study and its figures. `src/main.rs` is the command line
-//! over these modules; the integration tests in `tests/` use them directly.
+//! The `lvfmu` command line: its arguments ([`args`], clap types that stop here, each converted
+//! into a library's plain configuration) and its commands ([`commands`], [`design_cmd`],
+//! [`simulate_cmd`], [`list`]: options resolved, a library called, the outcome printed). The work
+//! is done by lv-cosim (tools/cosim), lv-studies (tools/studies) and lv-package
+//! (tools/package); `src/main.rs` is the command tree.
 
 pub mod args;
-pub mod binary;
-pub mod case_study;
-pub mod certify;
-pub mod cross_check;
+pub mod commands;
 pub mod design_cmd;
-pub mod docs;
-pub mod fmi_version;
-pub mod fmu_build;
-pub mod gain_study;
 pub mod list;
-pub mod master;
-pub mod me_master;
-pub mod monte_carlo;
-pub mod platform;
-pub mod plot;
 pub mod simulate_cmd;
-pub mod ssp;
-pub mod validate;

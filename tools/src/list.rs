@@ -1,7 +1,7 @@
 //! `lvfmu list [--json]`: the registry of FMUs (`lv_fmus::FMUS`) for the shell scripts and the
 //! Python tests, which read it instead of keeping their own lists of identifiers.
 
-use crate::fmi_version::FmiVersion;
+use lv_cosim::fmi_version::FmiVersion;
 use serde_json::{json, Value};
 
 /// One object per FMU, in build order:

@@ -4,8 +4,10 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use lvfmu::args::{BoxArgs, CaseStudyArgs, CertifyArgs, SimulateArgs, VariantArg};
-use lvfmu::{case_study, cross_check, design_cmd, fmu_build, list, simulate_cmd, ssp, validate};
+use lv_cosim::fmi_version::FmiVersions;
+use lv_package::{binary::GlibcVersion, fmu_build, validate};
+use lvfmu::args::{BoxArgs, CaseStudyArgs, CertifyArgs, GainStudyArgs, MonteCarloArgs, SimulateArgs, VariantArg};
+use lvfmu::{commands, design_cmd, list, simulate_cmd};
 
 #[derive(Parser)]
 #[command(
@@ -80,7 +82,7 @@ enum Cmd {
         out3: Option<PathBuf>,
         /// The FMI versions to build: 2, 3 or both (same file names, one directory each).
         #[arg(long, value_name = "2|3|both", default_value = "both")]
-        fmi_version: lvfmu::fmi_version::FmiVersions,
+        fmi_version: FmiVersions,
         /// Build the linux64 binaries for glibc 2.17 (x86_64-unknown-linux-gnu.2.17) with
         /// cargo-zigbuild, into target/fmu-portable: they load on every Linux with glibc ≥ 2.17
         /// (RHEL 7+, Ubuntu 14.04+). Needs `pip install cargo-zigbuild==0.24.0 ziglang==0.17.0`
@@ -114,7 +116,7 @@ enum Cmd {
         /// Fail any ELF binary that needs a glibc symbol version above this (`2.17` for the
         /// FMUs of `lvfmu build --portable`).
         #[arg(long, value_name = "X.Y")]
-        max_glibc: Option<lvfmu::binary::GlibcVersion>,
+        max_glibc: Option<GlibcVersion>,
         /// The .fmu files.
         #[arg(required = true, value_name = "FMU")]
         fmus: Vec<PathBuf>,
@@ -153,7 +155,7 @@ enum Cmd {
     ///
     /// Same seed, same numbers, whatever --threads or --shard. Samples are the case study's
     /// (sample i of I3 = fig6-s<i> of `lvfmu case-study` with the same seed).
-    MonteCarlo(lvfmu::monte_carlo::MonteCarloArgs),
+    MonteCarlo(MonteCarloArgs),
     /// The paper's open question (footnote 2): the smallest backstepping gains that still converge
     /// on every sample of I3 / I4, for κ = s·κ_paper and for κ(y) = κ1·y, in continuous time and
     /// with Δc sampled and held over h (where the held inner loop also bounds κ1 from above).
@@ -161,7 +163,7 @@ enum Cmd {
     /// A log grid of gains, then a bisection of every pass/fail transition; writes
     /// DIR/gain_study.json (every evaluated gain: converged count, worst settling time, the
     /// failing samples), DIR/report.md and DIR/figures/stable_region.png (κ1 against h).
-    GainStudy(lvfmu::gain_study::GainStudyArgs),
+    GainStudy(GainStudyArgs),
     /// Certify the FMUs on a vehicle box and communication step: design the gains, then a Monte
     /// Carlo through the FMUs (constant command 60 s and the pitch program 575 s), the 2^4
     /// corners, the worst-case search with each worst point re-run on the reference engine.
@@ -200,45 +202,10 @@ enum Cmd {
     },
 }
 
-/// `lvfmu docs`: exit 1 when `--check` finds a page out of date (each on stderr).
-fn docs(out: Option<PathBuf>, check: bool) -> anyhow::Result<ExitCode> {
-    let shown = out.clone();
-    let m = lvfmu::docs::command(out, check)?;
-    for line in &m {
-        eprintln!("docs: {line}");
-    }
-    if m.is_empty() {
-        return Ok(ExitCode::SUCCESS);
-    }
-    let dir = shown.map_or_else(|| "docs/fmus".to_string(), |d| d.display().to_string());
-    eprintln!("docs: {} page(s) of {dir} out of date; run `lvfmu docs` to regenerate them", m.len());
-    Ok(ExitCode::FAILURE)
-}
-
-/// `lvfmu certify`: exit 0 when every requirement holds, 3 (each violation on stderr) otherwise.
-fn certify(a: CertifyArgs) -> anyhow::Result<ExitCode> {
-    let out = a.out.clone();
-    let cert = lvfmu::certify::command(&a.config())?;
-    let v = cert.violations();
-    for line in &v {
-        eprintln!("certify: {line}");
-    }
-    eprintln!(
-        "certify: {} ({} runs, {} converged, max |Δ| {:.4} deg against Δ̄ {:.4} deg; {})",
-        if cert.passed { "PASSED" } else { "FAILED" },
-        cert.runs,
-        cert.converged,
-        cert.max_abs_delta_deg,
-        cert.delta_max_deg,
-        out.join("certificate.md").display()
-    );
-    Ok(if v.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(lvfmu::certify::EXIT_VIOLATED) })
-}
-
 fn run() -> anyhow::Result<ExitCode> {
     match Cli::parse().cmd {
-        Cmd::Certify(a) => return certify(a),
-        Cmd::Docs { out, check } => return docs(out, check),
+        Cmd::Certify(a) => return commands::certify(a),
+        Cmd::Docs { out, check } => return commands::docs(out, check),
         Cmd::Design { json, variant, design_box, step, verify, seed } => {
             design_cmd::design(design_cmd::DesignRequest {
                 json,
@@ -250,7 +217,7 @@ fn run() -> anyhow::Result<ExitCode> {
             })
         }
         Cmd::Simulate(a) => simulate_cmd::simulate(a),
-        Cmd::CaseStudy(a) => case_study::command(a),
+        Cmd::CaseStudy(a) => commands::case_study(a),
         Cmd::Build { out, out3, fmi_version, portable, only, platform_binary } => {
             fmu_build::build_with(&fmu_build::BuildOptions {
                 out,
@@ -265,10 +232,10 @@ fn run() -> anyhow::Result<ExitCode> {
         Cmd::Validate { max_glibc, fmus } => {
             validate::run(&fmus, &validate::Options { max_glibc }).map_err(anyhow::Error::msg)
         }
-        Cmd::Ssp { out, fmu_dir } => ssp::write::command(out, fmu_dir).map(|_| ()),
-        Cmd::CrossCheck { out, fmu_dir } => cross_check::command(out, fmu_dir),
-        Cmd::MonteCarlo(a) => lvfmu::monte_carlo::command(a),
-        Cmd::GainStudy(a) => lvfmu::gain_study::command(a),
+        Cmd::Ssp { out, fmu_dir } => commands::ssp_write(out, fmu_dir),
+        Cmd::CrossCheck { out, fmu_dir } => commands::cross_check(out, fmu_dir),
+        Cmd::MonteCarlo(a) => lv_studies::monte_carlo::command(a.config()?),
+        Cmd::GainStudy(a) => lv_studies::gain_study::command(a.config()),
         Cmd::List { json } => {
             list::print(json);
             Ok(())

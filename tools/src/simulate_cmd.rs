@@ -8,15 +8,16 @@ use lv_reference::design::design_box;
 use lv_reference::scenario::{AutopilotKind, Run};
 use lv_reference::sim::summarize;
 
-use crate::args::{fmu_dir_for, RunEngine, SimulateArgs};
-use crate::{master, me_master};
+use crate::args::{fmu_dir_for, SimulateArgs};
+use lv_cosim::{master, me_master};
+use lv_studies::Engine;
 
 /// `lvfmu simulate`.
 pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     let step = a.step;
     ensure!(step.is_finite() && step > 0.0, "--step {step}: expected a step > 0 s");
     if a.ssp.ssp.is_some() {
-        return crate::ssp::run::command(&a.ssp, step, &a.out);
+        return crate::commands::ssp_simulate(&a.ssp, step, &a.out);
     }
     let Some(scenario) = a.scenario.map(|s| s.0) else { bail!("--scenario or --ssp is required") };
     let runs = scenario.runs(a.samples, a.seed);
@@ -36,13 +37,13 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     );
     let gain_set = match a.gain_set {
         Some(g) => g.0,
-        None if a.sampled || a.engine == RunEngine::Fmu => GainSet::Sampled,
+        None if a.sampled || a.engine.0 == Engine::Fmu => GainSet::Sampled,
         None => GainSet::Paper,
     };
     let mut gains = Gains::case_study(a.variant.0);
     if let Some(bx) = a.design_box.design_box()? {
         ensure!(
-            a.engine == RunEngine::Reference,
+            a.engine.0 == Engine::Reference,
             "--box needs --engine reference: the FMU master sets only kp, kd on the autopilot FMU, so the \
              FMU's κ would stay the case study's"
         );
@@ -71,10 +72,10 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
     }
     let dt_out = a.output_step.unwrap_or(step);
     ensure!(dt_out.is_finite() && dt_out > 0.0, "--output-step {dt_out}: expected an interval > 0 s");
-    match a.engine {
-        RunEngine::Fmu => return simulate_fmu(&a, &run, &gains, gain_set, dt_out),
-        RunEngine::FmuMe => return simulate_fmu_me(&a, &run, &gains, gain_set, dt_out),
-        RunEngine::Reference => {}
+    match a.engine.0 {
+        Engine::Fmu => return simulate_fmu(&a, &run, &gains, gain_set, dt_out),
+        Engine::FmuMe => return simulate_fmu_me(&a, &run, &gains, gain_set, dt_out),
+        Engine::Reference => {}
     }
     ensure!(a.step_schedule.is_none(), "--step-schedule needs --engine fmu");
     let out = &a.out;

@@ -10,8 +10,8 @@ use std::sync::OnceLock;
 use lv_reference::design::pd::{design_pd, PdSpecs};
 use lv_reference::design::sampled::design_scheduled;
 use lv_reference::params::Interval;
-use lvfmu::certify::EXIT_VIOLATED;
-use lvfmu::monte_carlo::{read_rows, wilson95, Row, SPACE_PARAMS};
+use lv_studies::certify::EXIT_VIOLATED;
+use lv_studies::monte_carlo::{read_rows, wilson95, Row, SPACE_PARAMS};
 use serde_json::Value;
 
 const PAPER_BOX: &str = "1.13,4.05,2.25,2.75";

@@ -7,7 +7,7 @@ use std::fs;
 use std::path::PathBuf;
 use std::process::Command;
 
-use lvfmu::docs::{check_dir, first_difference, pages, write_dir, Mismatch};
+use lv_package::docs::{check_dir, first_difference, pages, write_dir, Mismatch};
 
 fn checked_in_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("docs").join("fmus")

@@ -9,9 +9,9 @@
 //! modelDescription.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lvfmu::fmu_build;
-use lvfmu::master;
-use lvfmu::validate;
+use lv_cosim::master;
+use lv_package::fmu_build;
+use lv_package::validate;
 
 use fmi_rs::fmi2::builder::FMU2Builder;
 use lv_reference::autopilot::Autopilot;
@@ -174,8 +174,8 @@ fn fmu3_path(id: &str) -> PathBuf {
 
 #[test]
 fn fmi3_binaries_export_exactly_the_fmi3_functions() {
-    use lvfmu::fmi_version::FmiVersion;
-    let host = lvfmu::platform::Platform::host().unwrap();
+    use lv_cosim::fmi_version::FmiVersion;
+    let host = lv_cosim::platform::Platform::host().unwrap();
     for id in ids() {
         let mut z = zip::ZipArchive::new(std::fs::File::open(fmu3_path(id)).unwrap()).unwrap();
         assert!(z.by_name(&FmiVersion::V2.entry(host, id)).is_err(), "{id}: an FMI 2.0 folder in the FMI 3.0 FMU");
@@ -184,7 +184,7 @@ fn fmi3_binaries_export_exactly_the_fmi3_functions() {
         std::io::Read::read_to_end(&mut f, &mut so).unwrap();
         let exported = validate::exported_symbols(&so).unwrap();
         let want: std::collections::BTreeSet<String> = lv_fmi3::FMI3_FUNCTIONS.iter().map(|s| s.to_string()).collect();
-        assert_eq!(exported, want, "{id}: {:?}", lvfmu::binary::symbol_diff_in(&exported, FmiVersion::V3));
+        assert_eq!(exported, want, "{id}: {:?}", lv_package::binary::symbol_diff_in(&exported, FmiVersion::V3));
     }
     assert!(lv_fmi3::FMI3_FUNCTIONS.len() > 60, "{}", lv_fmi3::FMI3_FUNCTIONS.len());
 }

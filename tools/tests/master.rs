@@ -3,7 +3,7 @@
 //! FMU's log, and `lvfmu case-study` end to end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lvfmu::master;
+use lv_cosim::master;
 
 use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
 use lv_reference::design::backstepping::Variant;

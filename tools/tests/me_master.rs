@@ -5,6 +5,7 @@
 //! differences of the stacked right-hand side.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use lv_cosim::me_master::{self, Coupled, MeOptions};
 use lv_reference::case_study::{execute, EngineOptions, Gains};
 use lv_reference::design::backstepping::Variant;
 use lv_reference::guidance::Command;
@@ -12,7 +13,6 @@ use lv_reference::integrate::OdeSystem;
 use lv_reference::plant::{Plant, PlantState, IDELTA, IQ, ITHETA};
 use lv_reference::scenario::{AutopilotKind, Figure, Run, T_REGULATION};
 use lv_reference::sim::{ClosedLoop, Convergence, Trajectory};
-use lvfmu::me_master::{self, Coupled, MeOptions};
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};

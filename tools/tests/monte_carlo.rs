@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use lvfmu::monte_carlo::{rows_sorted, Row};
+use lv_studies::monte_carlo::{rows_sorted, Row};
 
 fn lvfmu(args: &[&str]) -> Output {
     match Command::new(env!("CARGO_BIN_EXE_lvfmu")).args(args).output() {

@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-use lvfmu::monte_carlo::{rows_sorted, MonteCarloArgs, Row, Setup, WorkerCache};
+use lv_studies::monte_carlo::{rows_sorted, Row, Setup, WorkerCache};
+use lvfmu::args::MonteCarloArgs;
 
 fn lvfmu(args: &[&str]) -> Output {
     match Command::new(env!("CARGO_BIN_EXE_lvfmu")).args(args).output() {
@@ -196,7 +197,7 @@ fn setup(args: &[&str]) -> Setup {
     v.extend_from_slice(args);
     v.extend_from_slice(&["--out", "unused"]);
     let cli = Cli::try_parse_from(&v).unwrap_or_else(|e| panic!("{e}"));
-    Setup::from_args(&cli.mc).unwrap_or_else(|e| panic!("{e:#}"))
+    Setup::from_config(&cli.mc.config().unwrap_or_else(|e| panic!("{e:#}"))).unwrap_or_else(|e| panic!("{e:#}"))
 }
 
 /// One worker's cache flies I3 samples, then I4 samples (another plant: G(t), the pitch

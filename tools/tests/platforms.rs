@@ -9,9 +9,9 @@
 //! linux32 ELF); nothing binary is checked in.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lvfmu::binary::{self, GlibcVersion};
-use lvfmu::platform::Platform;
-use lvfmu::validate;
+use lv_cosim::platform::Platform;
+use lv_package::binary::{self, GlibcVersion};
+use lv_package::validate;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -470,7 +470,8 @@ fn without_zig_the_portable_build_says_what_to_install() {
 #[test]
 #[ignore = "needs zig (pip install ziglang==0.17.0): run by tests/run-all.sh"]
 fn fmi3_binaries_of_other_platforms_go_into_the_fmi3_fmus() {
-    use lvfmu::fmi_version::FmiVersion;
+    use lv_cosim::fmi_version::FmiVersion;
+    use lv_package::fmu_build::VersionBuild;
     let id = pd();
     let dir = tmp("merge3");
     let (d2, d3) = (dir.join("win-fmi2"), dir.join("win-fmi3"));

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use lv_reference::design::backstepping::departures;
-use lvfmu::case_study::markdown::repo_paths;
+use lv_studies::case_study::markdown::repo_paths;
 
 #[test]
 fn report_md_opens_with_verdicts_names_existing_paths_and_lists_departures_once() {

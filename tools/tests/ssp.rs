@@ -2,12 +2,12 @@
 //! with the Gauss-Seidel scheme they equal the case-study master, and the reader's refusals.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use lv_cosim::master::{self, MasterOptions, StepPolicy};
+use lv_cosim::ssp::read::{self, Value};
+use lv_cosim::ssp::run::{self, Clock, Scheme, SspOptions};
+use lv_cosim::ssp::write;
 use lv_reference::case_study::{GainSet, Gains};
 use lv_reference::design::backstepping::Variant;
-use lvfmu::master::{self, MasterOptions, StepPolicy};
-use lvfmu::ssp::read::{self, Value};
-use lvfmu::ssp::run::{self, Clock, Scheme, SspOptions};
-use lvfmu::ssp::write;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 use std::sync::OnceLock;
