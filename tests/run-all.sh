@@ -52,7 +52,7 @@ fi
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
 # zig for `lvfmu build --portable` (cargo-zigbuild runs `python3 -m ziglang`) and for the stub
-# binaries of tools/tests/platforms.rs.
+# binaries of tools/tests/platforms_zig.rs.
 .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-portable.txt
 export PATH="$root/.venv/bin:$PATH"
 
@@ -133,9 +133,9 @@ grep -q "fmu-portable/fmi3, bit-identical" "$out/portable-so3.log" \
   || { echo "the FMI 3.0 threads test did not run on the portable binaries" >&2; exit 1; }
 stage "platform merges (zig-built foreign binaries), portable vs plain"
 # Several platforms in one FMU (zig-built PE / Mach-O / aarch64 / i386 stubs), the portable
-# FMUs against the plain ones (tools/tests/platforms.rs, its zig-dependent tests).
+# FMUs against the plain ones (tools/tests/platforms_zig.rs).
 # (--workspace, as `cargo test --workspace` above: the same feature set, nothing rebuilt.)
-cargo test --workspace --release --test platforms -- --ignored
+cargo test --workspace --release --test platforms_zig -- --ignored
 
 stage "Python: modelDescription and glue checks, pytest (fmpy, libcosimpy, ecospy) on the portable FMUs"
 python modelDescription/tests/validate_xml.py

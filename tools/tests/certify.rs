@@ -3,9 +3,11 @@
 //! refusals, and a killed run leaving complete rows.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+use common::fmus;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 
 use lv_reference::design::pd::{design_pd, PdSpecs};
 use lv_reference::design::sampled::design_scheduled;
@@ -26,18 +28,6 @@ fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("lvfmu-certify-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-/// The packaged FMUs: `lvfmu build --out <tmp>/lvfmu-fmus-certify`, once per test process.
-fn fmus() -> String {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    let dir = DIR.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-certify");
-        let o = lvfmu(&["build", "--out", &dir.to_string_lossy()]);
-        assert!(o.status.success(), "lvfmu build: {}", String::from_utf8_lossy(&o.stderr));
-        dir
-    });
-    dir.to_string_lossy().to_string()
 }
 
 /// `lvfmu certify --box PAPER_BOX --step 0.01 --samples 3` with a short search and `extra`.

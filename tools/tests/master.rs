@@ -3,6 +3,9 @@
 //! FMU's log, and `lvfmu case-study` end to end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+use common::{fmu3_dir, fmu_dir};
+
 use lv_cosim::master;
 
 use lv_reference::case_study::{execute, EngineOptions, GainSet, Gains};
@@ -12,25 +15,6 @@ use lv_reference::sim::{summarize, Trajectory};
 use master::{MasterOptions, StepPolicy};
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
-use std::sync::OnceLock;
-
-/// `lvfmu build --out <tmp>/lvfmu-fmus-master`, once per test process.
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-master");
-        let out = Process::new(env!("CARGO_BIN_EXE_lvfmu")).arg("build").arg("--out").arg(&dir).output().unwrap();
-        assert!(out.status.success(), "lvfmu build failed:\n{}", String::from_utf8_lossy(&out.stderr));
-        dir
-    })
-}
-
-/// The FMI 3.0 FMUs of the same `lvfmu build` (both versions by default): `<dir>3`.
-fn fmu3_dir() -> PathBuf {
-    let d = fmu_dir().with_file_name("lvfmu-fmus-master3");
-    assert!(d.join("lv_plant.fmu").is_file(), "lvfmu build wrote no FMI 3.0 FMUs to {}", d.display());
-    d
-}
 
 fn max_dtheta_deg(a: &Trajectory, b: &Trajectory) -> f64 {
     assert_eq!(a.rows.len(), b.rows.len());
@@ -344,7 +328,7 @@ fn fmi3_fmus_give_the_fmi2_numbers_bit_for_bit() {
     for (fig, i) in [("fig4", 0), ("fig7", 1), ("fig6", 3), ("fig9", 0)] {
         for run in scenario::runs(fig, 20, 1).unwrap().into_iter().skip(i).take(if fig == "fig9" { 2 } else { 1 }) {
             let r2 = master::simulate(fmu_dir(), &run, &gains, &opts).unwrap();
-            let r3 = master::simulate(&fmu3_dir(), &run, &gains, &opts).unwrap();
+            let r3 = master::simulate(fmu3_dir(), &run, &gains, &opts).unwrap();
             assert_bit_identical(&format!("{} FMI 3.0 vs FMI 2.0", run.id), &r2, &r3);
         }
     }
@@ -352,8 +336,8 @@ fn fmi3_fmus_give_the_fmi2_numbers_bit_for_bit() {
     let mut cache = master::MasterCache::new();
     let (a, c) = (run_of("fig7", 0), run_of("fig6", 3));
     let fresh = master::simulate(fmu_dir(), &a, &gains, &opts).unwrap();
-    cache.simulate(&fmu3_dir(), &c, &gains, &opts, &[]).unwrap();
-    let reused = cache.simulate(&fmu3_dir(), &a, &gains, &opts, &[]).unwrap();
+    cache.simulate(fmu3_dir(), &c, &gains, &opts, &[]).unwrap();
+    let reused = cache.simulate(fmu3_dir(), &a, &gains, &opts, &[]).unwrap();
     assert_eq!(cache.loads, 1);
     assert_bit_identical("fig7-s00 FMI 2.0 fresh vs FMI 3.0 reused", &fresh, &reused);
 }
@@ -362,7 +346,7 @@ fn fmi3_fmus_give_the_fmi2_numbers_bit_for_bit() {
 fn an_fmi3_error_carries_the_fmu_message() {
     let mut bad = run_of("fig7", 0);
     bad.plant.tau_a = -1.0;
-    let e = master::simulate(&fmu3_dir(), &bad, &Gains::case_study(Variant::Paper), &fixed(0.01, 0.05))
+    let e = master::simulate(fmu3_dir(), &bad, &Gains::case_study(Variant::Paper), &fixed(0.01, 0.05))
         .err()
         .map(|e| format!("{e:#}"))
         .unwrap_or_default();
@@ -384,7 +368,7 @@ fn case_study_through_fmi3_equals_fmi2() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         out
     };
-    let (a, b) = (run("2", fmu_dir()), run("3", &fmu3_dir()));
+    let (a, b) = (run("2", fmu_dir()), run("3", fmu3_dir()));
     // Every CSV the same bytes; report.json the same but for the wall times.
     let mut n = 0;
     for sub in ["csv", "csv/reference"] {

@@ -5,6 +5,9 @@
 //! differences of the stacked right-hand side.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+use common::{fmu3_dir, fmu_dir};
+
 use lv_cosim::me_master::{self, Coupled, MeOptions};
 use lv_reference::case_study::{execute, EngineOptions, Gains};
 use lv_reference::design::backstepping::Variant;
@@ -15,21 +18,9 @@ use lv_reference::scenario::{AutopilotKind, Figure, Run, T_REGULATION};
 use lv_reference::sim::{ClosedLoop, Convergence, Trajectory};
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command as Process;
-use std::sync::OnceLock;
 use std::time::Instant;
-
-/// `lvfmu build --out <tmp>/lvfmu-fmus-me`, once per test process.
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-me");
-        let out = Process::new(env!("CARGO_BIN_EXE_lvfmu")).arg("build").arg("--out").arg(&dir).output().unwrap();
-        assert!(out.status.success(), "lvfmu build failed:\n{}", String::from_utf8_lossy(&out.stderr));
-        dir
-    })
-}
 
 /// Θ̃0 = 180 deg, Q0 = 0.1 rad/s, G = 1.13 constant, τa = 2.75 s, 60 s.
 fn stiff_corner() -> Run {
@@ -274,7 +265,7 @@ fn case_study_fmu_me_end_to_end() {
 #[test]
 fn fmi3_model_exchange_gives_the_fmi2_numbers_bit_for_bit() {
     // The FMI 3.0 FMUs of the same `lvfmu build` (both versions by default): `<dir>3`.
-    let dir3 = fmu_dir().with_file_name("lvfmu-fmus-me3");
+    let dir3 = fmu3_dir();
     let gains = Gains::case_study(Variant::Paper);
     let opts = MeOptions::default();
     let mut runs = vec![stiff_corner()];
@@ -285,7 +276,7 @@ fn fmi3_model_exchange_gives_the_fmi2_numbers_bit_for_bit() {
     }));
     for run in &runs {
         let a = me_master::simulate(fmu_dir(), run, &gains, &opts).unwrap();
-        let b = me_master::simulate(&dir3, run, &gains, &opts).unwrap();
+        let b = me_master::simulate(dir3, run, &gains, &opts).unwrap();
         assert!(a.error.is_none() && b.error.is_none(), "{}: {:?} {:?}", run.id, a.error, b.error);
         assert_eq!(a.analytic_jacobian, b.analytic_jacobian, "{}", run.id);
         assert_eq!((a.stats.accepted, a.stats.rhs_evals), (b.stats.accepted, b.stats.rhs_evals), "{}", run.id);

@@ -3,6 +3,9 @@
 //! is a function of the rows.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+use common::fmu_dir;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -278,7 +281,6 @@ fn the_worst_case_search_finds_at_least_the_monte_carlo_worst_and_cross_checks_i
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// `lvfmu build --out <tmp>/lvfmu-fmus-mc`, once per test process.
 /// `lvfmu monte-carlo --set I4 --samples 4 --seed SEED --no-plots --threads 2 EXTRA… --out DIR`.
 fn run_i4(seed: &str, dir: &Path, extra: &[&str]) {
     let mut v = vec!["monte-carlo", "--set", "I4", "--samples", "4", "--seed", seed, "--no-plots", "--threads", "2"];
@@ -286,16 +288,6 @@ fn run_i4(seed: &str, dir: &Path, extra: &[&str]) {
     let d = dir.to_string_lossy().to_string();
     v.extend_from_slice(&["--out", &d]);
     ok(&v);
-}
-
-fn fmu_dir() -> &'static Path {
-    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-mc");
-        let d = dir.to_string_lossy().to_string();
-        ok(&["build", "--out", &d]);
-        dir
-    })
 }
 
 #[test]

@@ -4,13 +4,15 @@
 //! --threads or --shard, a worker's reused (fmi2Reset) FMU pair gives the rows of fresh ones, and
 //! the worst-case search cross-checks fmu-me and the reference engine both ways.
 //!
-//! The FMUs: `lvfmu build --out <tmp>/lvfmu-fmus-mcme`, once per test process.
+//! The FMUs: tests/common (one `lvfmu build` per test process, or the test command's).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+use common::fmus;
 
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 
 use lv_studies::monte_carlo::{rows_sorted, Row, Setup, WorkerCache};
 use lvfmu::args::MonteCarloArgs;
@@ -32,21 +34,6 @@ fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("lvfmu-mcme-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-/// `lvfmu build --out <tmp>/lvfmu-fmus-mcme`, once per test process.
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-mcme");
-        let d = dir.to_string_lossy().to_string();
-        ok(&["build", "--out", &d]);
-        dir
-    })
-}
-
-fn fmus() -> String {
-    fmu_dir().to_string_lossy().to_string()
 }
 
 /// `lvfmu monte-carlo --no-plots <base> <extra> --out <dir>`.

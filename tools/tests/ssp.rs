@@ -2,6 +2,9 @@
 //! with the Gauss-Seidel scheme they equal the case-study master, and the reader's refusals.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+use common::fmu_dir;
+
 use lv_cosim::master::{self, MasterOptions, StepPolicy};
 use lv_cosim::ssp::read::{self, Value};
 use lv_cosim::ssp::run::{self, Clock, Scheme, SspOptions};
@@ -9,18 +12,7 @@ use lv_cosim::ssp::write;
 use lv_reference::case_study::{GainSet, Gains};
 use lv_reference::design::backstepping::Variant;
 use std::path::{Path, PathBuf};
-use std::process::Command as Process;
 use std::sync::OnceLock;
-
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lvfmu-fmus-ssp");
-        let out = Process::new(env!("CARGO_BIN_EXE_lvfmu")).arg("build").arg("--out").arg(&dir).output().unwrap();
-        assert!(out.status.success(), "lvfmu build failed:\n{}", String::from_utf8_lossy(&out.stderr));
-        dir
-    })
-}
 
 fn ssp_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();

@@ -1,5 +1,5 @@
 //! The two FMI versions every FMU of the registry comes in, and what differs between them for
-//! importing (and, in `lv_package::fmu_build::VersionBuild`, for building: the cargo feature, the C
+//! importing (and, in `lv_package::version::VersionBuild`, for building: the cargo feature, the C
 //! functions a binary must export, the modelDescription writer): the `fmiVersion` attribute, the
 //! token attribute, the platform folder names, the default output directory.
 //!

@@ -11,7 +11,7 @@ use object::{Object, ObjectKind, ObjectSymbol, SymbolKind, SymbolScope};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
-use crate::fmu_build::VersionBuild;
+use crate::version::VersionBuild;
 use lv_cosim::fmi_version::FmiVersion;
 /// All 44 functions of the FMI 2.0 C API (one list for the whole project: lv-fmi2).
 pub use lv_fmi2::FMI2_FUNCTIONS;

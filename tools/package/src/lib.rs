@@ -12,3 +12,4 @@ pub mod cross_check;
 pub mod docs;
 pub mod fmu_build;
 pub mod validate;
+pub mod version;

@@ -11,7 +11,7 @@
 
 use super::KnownFmu;
 use crate::binary::GlibcVersion;
-use crate::fmu_build::VersionBuild;
+use crate::version::VersionBuild;
 use anyhow::{bail, Context, Result};
 use lv_cosim::fmi_version::FmiVersion;
 use lv_cosim::platform::Platform;

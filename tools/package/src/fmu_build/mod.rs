@@ -19,11 +19,10 @@
 
 pub mod cargo;
 pub mod extra;
-pub mod version;
 
+pub use crate::version::VersionBuild;
 pub use cargo::{Flavor, PORTABLE_TARGET};
 pub use extra::PlatformBinaryArg;
-pub use version::VersionBuild;
 
 use crate::binary;
 use anyhow::{bail, Context, Result};

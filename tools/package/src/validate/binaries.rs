@@ -3,7 +3,7 @@
 
 use super::{read_entry, Options, Report};
 use crate::binary;
-use crate::fmu_build::VersionBuild;
+use crate::version::VersionBuild;
 use lv_cosim::fmi_version::FmiVersion;
 use std::collections::BTreeSet;
 

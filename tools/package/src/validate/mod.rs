@@ -25,8 +25,8 @@
 mod binaries;
 
 use crate::binary::{self, GlibcVersion};
-use crate::fmu_build::VersionBuild;
 use crate::fmu_build::{known, DOCUMENTATION, MODEL_DESCRIPTION};
+use crate::version::VersionBuild;
 use lv_cosim::archive::{read_entry, read_head};
 use lv_cosim::fmi_version::FmiVersion;
 use lv_cosim::platform::Format;

@@ -8,6 +8,7 @@ use lv_reference::design::pd::{step_metrics, StepMetrics};
 use lv_reference::scenario::{self, AutopilotKind, Figure};
 use lv_reference::sim::{Column as C, RunSummary, Trajectory};
 
+pub use super::report::transient;
 use super::report::{Fig2Report, FigureBody, FigureReport, Range, SetReport};
 use super::Done;
 
@@ -181,18 +182,6 @@ fn comparison(fig: Figure, done: &[Done], claim: &'static str) -> FigEval {
         _ => false,
     };
     FigEval { report: FigureReport { body: FigureBody::ByAutopilot(by_autopilot), engine: None }, claim, measured, ok }
-}
-
-/// Overshoot beyond the command during the initial capture (Θ0 = 0 < Θc): max(Θ − Θc) after the
-/// first crossing, deg; and the time after which |Θ − Θc| stays below 0.5 deg
-/// ([`lv_reference::sim::SETTLE_BAND`]). Both over every point the engine computed (accepted
-/// steps, communication points: [`Trajectory::extremes`]), not over the recorded rows.
-pub fn transient(traj: &Trajectory) -> (f64, f64) {
-    let x = &traj.extremes;
-    // Θ − Θc never crosses zero before it changes sign: the excursion past zero on the side
-    // opposite to the initial error (from a zero error: the excursion above the command).
-    let over = if x.e0 == 0.0 { x.e_max.max(0.0) } else { x.overshoot() };
-    (over.to_degrees(), x.last_above_band)
 }
 
 /// Fig 2 (no engine: the closed form of Eq 58).

@@ -18,9 +18,9 @@ use lv_reference::scenario::{Figure, Run};
 use lv_reference::sim::Column;
 
 use super::eval::{self, dtheta_onset, max_abs_dtheta_deg, FigEval};
-use super::fmu_me::{self, MeRun, MeSection};
+use super::fmu_me::{self, MeRun};
 use super::markdown::{self, cell, converged, verdict};
-use super::report::{self, FigureBody, FigureReport, Figures, FmuMeta, FmuReport, ReferenceSection};
+use super::report::{self, FigureBody, FigureReport, Figures, FmuMeta, FmuReport, MeSection, ReferenceSection};
 use super::{create_dirs, figures, runner, write_csvs, Done};
 use lv_cosim::master::{self, MasterOptions, StepPolicy};
 

@@ -11,8 +11,8 @@ use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::case_study::{GainSet, Gains};
 use lv_reference::integrate::Stats;
 use lv_reference::scenario::{AutopilotKind, Figure, Run};
-use serde::Serialize;
 
+use super::report::{MeFigureReport, MeRunReport, MeSection};
 use super::{eval, markdown, Done};
 use lv_cosim::me_master::{self, MeOptions};
 
@@ -61,69 +61,6 @@ pub fn run_me(fmu_dir: &Path, run: &Run, gains: &Gains, output_step: f64, contin
         refused: r.refused,
         events: r.events,
     })
-}
-
-/// One run of report.json's `model_exchange` section.
-#[derive(Debug, Clone, Serialize)]
-pub struct MeRunReport {
-    pub id: String,
-    pub converged: bool,
-    pub reference_converged: bool,
-    pub max_abs_dtheta_rad: f64,
-    pub wall_s: f64,
-    pub fmu_calls_s: f64,
-    pub reference_wall_s: f64,
-    pub steps: usize,
-    pub rejected: usize,
-    pub rhs_evals: usize,
-    pub jac_evals: usize,
-    pub lu_decomps: usize,
-    pub reference_steps: usize,
-    pub reference_rhs_evals: usize,
-    pub reference_jac_evals: usize,
-    pub refused_trial_points: usize,
-    pub events: usize,
-    pub error: Option<String>,
-}
-
-/// One figure of the `model_exchange` section.
-#[derive(Debug, Clone, Serialize)]
-pub struct MeFigureReport {
-    /// The paper's claim evaluated with the backstepping runs through the ME FMUs (the other
-    /// runs of the figure, Fig 10's adaptive PD, from the continuous reference).
-    pub claim_holds: bool,
-    pub measured: String,
-    /// The same claim on the continuous reference alone.
-    pub reference_claim_holds: bool,
-    pub runs: usize,
-    pub max_abs_dtheta_rad: f64,
-    pub wall_s: f64,
-    pub fmu_calls_s: f64,
-    pub reference_wall_s: f64,
-    pub steps: usize,
-    pub rhs_evals: usize,
-    pub jac_evals: usize,
-    pub reference_steps: usize,
-    pub reference_rhs_evals: usize,
-    pub reference_jac_evals: usize,
-    pub refused_trial_points: usize,
-    pub per_run: Vec<MeRunReport>,
-}
-
-/// report.json's `model_exchange` section.
-#[derive(Debug, Clone, Serialize)]
-pub struct MeSection {
-    pub engine: &'static str,
-    pub coupling: &'static str,
-    pub solver: &'static str,
-    pub rtol: f64,
-    pub atol: f64,
-    pub gain_set: &'static str,
-    pub figures: BTreeMap<&'static str, MeFigureReport>,
-    /// Over all figures.
-    pub max_abs_dtheta_rad: f64,
-    pub wall_s: f64,
-    pub reference_wall_s: f64,
 }
 
 impl MeSection {

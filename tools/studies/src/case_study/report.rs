@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::Done;
-use crate::case_study::eval::transient;
+use lv_reference::sim::Trajectory;
 
 /// One run.
 #[derive(Debug, Clone, Serialize)]
@@ -198,7 +198,7 @@ pub struct FmuReport {
     pub reference_continuous: Figures,
     /// `--engine fmu-me`: the paper-κ backstepping runs through the Model Exchange FMUs.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub model_exchange: Option<super::fmu_me::MeSection>,
+    pub model_exchange: Option<MeSection>,
     pub meta: FmuMeta,
 }
 
@@ -244,6 +244,81 @@ pub fn write(out: &Path, report: &impl Serialize, md: &str) -> anyhow::Result<()
     std::fs::write(&json_path, serde_json::to_string_pretty(&value)?)
         .with_context(|| format!("cannot write {}", json_path.display()))?;
     std::fs::write(out.join("report.md"), md).context("cannot write report.md")
+}
+
+/// Overshoot beyond the command during the initial capture (Θ0 = 0 < Θc): max(Θ − Θc) after the
+/// first crossing, deg; and the time after which |Θ − Θc| stays below 0.5 deg
+/// ([`lv_reference::sim::SETTLE_BAND`]). Both over every point the engine computed (accepted
+/// steps, communication points: [`Trajectory::extremes`]), not over the recorded rows.
+pub fn transient(traj: &Trajectory) -> (f64, f64) {
+    let x = &traj.extremes;
+    // Θ − Θc never crosses zero before it changes sign: the excursion past zero on the side
+    // opposite to the initial error (from a zero error: the excursion above the command).
+    let over = if x.e0 == 0.0 { x.e_max.max(0.0) } else { x.overshoot() };
+    (over.to_degrees(), x.last_above_band)
+}
+
+/// One run of report.json's `model_exchange` section.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeRunReport {
+    pub id: String,
+    pub converged: bool,
+    pub reference_converged: bool,
+    pub max_abs_dtheta_rad: f64,
+    pub wall_s: f64,
+    pub fmu_calls_s: f64,
+    pub reference_wall_s: f64,
+    pub steps: usize,
+    pub rejected: usize,
+    pub rhs_evals: usize,
+    pub jac_evals: usize,
+    pub lu_decomps: usize,
+    pub reference_steps: usize,
+    pub reference_rhs_evals: usize,
+    pub reference_jac_evals: usize,
+    pub refused_trial_points: usize,
+    pub events: usize,
+    pub error: Option<String>,
+}
+
+/// One figure of the `model_exchange` section.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeFigureReport {
+    /// The paper's claim evaluated with the backstepping runs through the ME FMUs (the other
+    /// runs of the figure, Fig 10's adaptive PD, from the continuous reference).
+    pub claim_holds: bool,
+    pub measured: String,
+    /// The same claim on the continuous reference alone.
+    pub reference_claim_holds: bool,
+    pub runs: usize,
+    pub max_abs_dtheta_rad: f64,
+    pub wall_s: f64,
+    pub fmu_calls_s: f64,
+    pub reference_wall_s: f64,
+    pub steps: usize,
+    pub rhs_evals: usize,
+    pub jac_evals: usize,
+    pub reference_steps: usize,
+    pub reference_rhs_evals: usize,
+    pub reference_jac_evals: usize,
+    pub refused_trial_points: usize,
+    pub per_run: Vec<MeRunReport>,
+}
+
+/// report.json's `model_exchange` section.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeSection {
+    pub engine: &'static str,
+    pub coupling: &'static str,
+    pub solver: &'static str,
+    pub rtol: f64,
+    pub atol: f64,
+    pub gain_set: &'static str,
+    pub figures: BTreeMap<&'static str, MeFigureReport>,
+    /// Over all figures.
+    pub max_abs_dtheta_rad: f64,
+    pub wall_s: f64,
+    pub reference_wall_s: f64,
 }
 
 #[cfg(test)]
