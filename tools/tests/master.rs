@@ -1,4 +1,4 @@
-//! The co-simulation master (`tools/src/master.rs`) on the packaged FMUs: closed loops against
+//! The co-simulation master (`tools/cosim/src/master/`) on the packaged FMUs: closed loops against
 //! the reference engine's sampled loop, variable communication steps, FMU errors carrying the
 //! FMU's log, and `lvfmu case-study` end to end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]

@@ -1,4 +1,4 @@
-//! The coupled Model Exchange master (`tools/src/me_master/`, `--engine fmu-me`) on the packaged
+//! The coupled Model Exchange master (`tools/cosim/src/me_master/`, `--engine fmu-me`) on the packaged
 //! FMUs: the paper's κ through separate lv_plant + lv_backstepping ME FMUs against the reference
 //! engine's continuous loop (same Radau IIA, same tolerances) on the stiff corner and on the 20
 //! samples of I3, and the Jacobian assembled from directional derivatives against central

@@ -1,4 +1,4 @@
-//! `lvfmu ssp` and `lvfmu simulate --ssp` (tools/src/ssp/): the written systems read back, run
+//! `lvfmu ssp` and `lvfmu simulate --ssp` (tools/cosim/src/ssp/): the written systems read back, run
 //! with the Gauss-Seidel scheme they equal the case-study master, and the reader's refusals.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 

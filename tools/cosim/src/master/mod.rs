@@ -55,7 +55,7 @@
 //! or not ([`Trajectory::extremes`]): the metrics do not depend on the output step. Between two
 //! points the plant integrates τa·Δ̇ = Δc − Δ with Δc held, so Δ(t) = Δc + (Δ_k − Δc)·e^(−(t−t_k)/τa)
 //! is monotone on the step (τa = 0: Δ = Δc): max |Δ| over the communication points is max |Δ|
-//! over the run (`lv_reference::sim::RunExtremes`; tested in tools/tests/extremes.rs).
+//! over the run (`lv_reference::sim::RunExtremes`; tested in reference/tests/extremes.rs).
 
 mod cache;
 mod recorder;

@@ -437,7 +437,7 @@ fn markdown_report(s: &Setup<'_>, fig2: &eval::Fig2, c: &Collected, wall: f64) -
     writeln!(
         md,
         "Every closed-loop run is a co-simulation of the packaged FMUs (`lv_plant` + one autopilot, loaded with \
-         fmi-rs from `{}`) by the Gauss-Seidel master of `lvfmu` (`tools/src/master/`): at each communication \
+         fmi-rs from `{}`) by the Gauss-Seidel master of `lvfmu` (`tools/cosim/src/master/`): at each communication \
          point t_k the plant's outputs (theta, q, delta) and θc(t_k) are set on the autopilot, its `delta_c` is set \
          on the plant and held, then both do a step of h = {h} s. Backstepping uses the FMU's sampled gain set \
          (`gain_set` = 0, κ1 = {:.3}). Beside each run, the reference engine runs the same sampled loop \

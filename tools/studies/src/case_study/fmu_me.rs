@@ -156,7 +156,7 @@ impl MeSection {
             "The backstepping runs of Figs 6, 7 and 10 with the paper's κ (gain_set = 1, κ1 … κ10 up to 1e98), \
              through `lv_plant` and `lv_backstepping` as separate Model Exchange FMUs: their states stacked and \
              integrated by lv-reference's Radau IIA (rtol {:e}, atol {:e}) with the Jacobian assembled from \
-             fmi2GetDirectionalDerivative and the connections (`tools/src/me_master/`). Beside each, the reference \
+             fmi2GetDirectionalDerivative and the connections (`tools/cosim/src/me_master/`). Beside each, the reference \
              engine's continuous loop (the same Radau, tolerances and output grid).\n",
             self.rtol, self.atol
         )?;

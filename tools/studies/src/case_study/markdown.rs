@@ -267,9 +267,9 @@ mod tests {
 
     #[test]
     fn repo_paths_finds_paths_and_skips_units_and_outputs() {
-        let md = "see docs/kappa-readings.md. (`tools/src/master/`), `tools/src/x.rs`; rad/s, kd/kp, h/(2τa), \
+        let md = "see docs/kappa-readings.md. (`tools/cosim/src/master/`), `tools/src/x.rs`; rad/s, kd/kp, h/(2τa), \
                   z2/, DIR/report.md, csv/fig3-1.csv, figures/fig2.png";
-        assert_eq!(repo_paths(md), ["docs/kappa-readings.md", "tools/src/master/", "tools/src/x.rs"]);
+        assert_eq!(repo_paths(md), ["docs/kappa-readings.md", "tools/cosim/src/master/", "tools/src/x.rs"]);
     }
 
     /// Every path the report-writing code can print exists: the prose of both engines, not only
@@ -290,7 +290,7 @@ mod tests {
             sources.iter().flat_map(|s| repo_paths(s)).filter(|p| !workspace().join(p).exists()).collect();
         assert!(missing.is_empty(), "the report code names paths that do not exist: {missing:?}");
         let named: Vec<&str> = sources.iter().flat_map(|s| repo_paths(s)).collect();
-        for p in ["tools/src/master/", "tools/src/me_master/", "docs/kappa-readings.md"] {
+        for p in ["tools/cosim/src/master/", "tools/cosim/src/me_master/", "docs/kappa-readings.md"] {
             assert!(named.contains(&p), "{p} not found in {named:?}");
         }
     }
