@@ -74,6 +74,9 @@ fi
 stage "FMU packaging (FMI 2.0 and 3.0)"
 ./target/release/lvfmu build --out target/fmu
 stage "cargo test (every Rust test)"
+# The tools suites share the FMUs just packaged (tools/tests/common) instead of running their
+# own `lvfmu build` per test file.
+export LVFMU_TEST_FMU_DIR="$root/target/fmu"
 cargo test --workspace --release
 stage "clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
