@@ -71,7 +71,7 @@ fn measure(label: &str, s: &Setup, n: usize, threads: usize, target_s: Option<f6
 }
 
 fn fmu_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu");
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu");
     ["lv_plant.fmu", "lv_backstepping.fmu"].iter().all(|f| d.join(f).is_file()).then_some(d)
 }
 

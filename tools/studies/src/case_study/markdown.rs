@@ -261,8 +261,10 @@ mod tests {
     use super::*;
     use std::path::Path;
 
+    /// The workspace root: two levels above this crate (tools/studies).
     fn workspace() -> &'static Path {
-        Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap_or(Path::new("."))
+        let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+        here.parent().and_then(Path::parent).unwrap_or(Path::new("."))
     }
 
     #[test]
