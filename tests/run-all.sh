@@ -27,40 +27,53 @@ report_timings() {
 }
 trap report_timings EXIT
 
-stage "setup: system packages, the Python venv, cargo-zigbuild"
+stage "setup: system packages, the Python venv (in the background), cargo fetch"
 
-# System packages, for the tests only (the lvfmu command itself needs none: its figures use a
-# font from the crates.io `dejavu` crate): libtbb12 for the ecospy co-simulation master,
-# valgrind for the lifecycle leak check.
-need=()
-for p in libtbb12 valgrind; do
-  dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
-done
-if [ ${#need[@]} -gt 0 ]; then
-  if [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}"
-  else
-    echo "missing system packages: ${need[*]} (install them with apt-get as root)" >&2
-    exit 1
+# System packages and the Python venv are installed in the background while cargo fetches and
+# builds (they are needed from the cargo test stage on: the venv's cargo-zigbuild and zig, fmpy);
+# their output goes to $setup_log, printed when the script waits for them.
+setup_log=$(mktemp)
+setup_system_and_python() {
+  # System packages, for the tests only (the lvfmu command itself needs none: its figures use a
+  # font from the crates.io `dejavu` crate): libtbb12 for the ecospy co-simulation master,
+  # valgrind for the lifecycle leak check.
+  local need=() p
+  for p in libtbb12 valgrind; do
+    dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
+  done
+  if [ ${#need[@]} -gt 0 ]; then
+    if [ "$(id -u)" = 0 ]; then
+      apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}"
+    else
+      echo "missing system packages: ${need[*]} (install them with apt-get as root)" >&2
+      return 1
+    fi
   fi
-fi
-
-# Python venv with the pinned test dependencies.
-if [ ! -x .venv/bin/python ]; then
-  python3 -m venv .venv
-fi
-.venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
-.venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
-# zig for `lvfmu build --portable` (cargo-zigbuild runs `python3 -m ziglang`) and for the stub
-# binaries of tools/tests/platforms_zig.rs.
-.venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-portable.txt
-export PATH="$root/.venv/bin:$PATH"
-
-# cargo-zigbuild (the portable FMUs: x86_64-unknown-linux-gnu.2.17) comes with
-# tests/requirements-portable.txt: PyPI's wheel carries the binary (seconds, where
-# `cargo install` compiles it for about 2 min); .venv/bin is on PATH, where cargo finds it.
-command -v cargo-zigbuild >/dev/null || { echo "cargo-zigbuild not on PATH after the pip install" >&2; exit 1; }
-echo "$(cargo-zigbuild --version) from $(command -v cargo-zigbuild)"
+  # Python venv with the pinned test dependencies.
+  if [ ! -x .venv/bin/python ]; then
+    python3 -m venv .venv
+  fi
+  .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
+  .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
+  # zig for `lvfmu build --portable` (cargo-zigbuild runs `python3 -m ziglang`) and for the stub
+  # binaries of tools/tests/platforms_zig.rs; cargo-zigbuild itself (the portable FMUs:
+  # x86_64-unknown-linux-gnu.2.17): PyPI's wheel carries the binary (seconds, where
+  # `cargo install` compiles it for about 2 min).
+  .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-portable.txt
+}
+setup_system_and_python > "$setup_log" 2>&1 &
+setup_pid=$!
+wait_for_setup() {
+  local rc=0
+  wait "$setup_pid" || rc=$?
+  cat "$setup_log"
+  [ "$rc" = 0 ] || { echo "setup (system packages, venv) failed with status $rc" >&2; exit 1; }
+  export PATH="$root/.venv/bin:$PATH"
+  # .venv/bin is on PATH, where cargo finds cargo-zigbuild.
+  command -v cargo-zigbuild >/dev/null || { echo "cargo-zigbuild not on PATH after the pip install" >&2; exit 1; }
+  echo "$(cargo-zigbuild --version) from $(command -v cargo-zigbuild)"
+}
+cargo fetch --locked -q
 
 stage "cargo fmt, cargo build"
 cargo fmt --all --check
@@ -73,6 +86,8 @@ fi
 # packaged binaries (target/fmu-build/release: FMI 2.0, target/fmu-build/fmi3: FMI 3.0).
 stage "FMU packaging (FMI 2.0 and 3.0)"
 ./target/release/lvfmu build --out target/fmu
+stage "waiting for the background setup"
+wait_for_setup
 stage "cargo test (every Rust test)"
 # The tools suites share the FMUs just packaged (tools/tests/common) instead of running their
 # own `lvfmu build` per test file.
@@ -110,7 +125,7 @@ for id in $ids; do
 done
 
 stage "valgrind: 1,000 instantiate/run/free cycles per FMI version, 0 bytes lost"
-bash tests/valgrind.sh
+bash tests/valgrind.sh --prebuilt
 
 stage "portable FMUs (glibc 2.17, cargo-zigbuild): build, glibc baseline"
 # The FMUs handed to users: binaries/linux64 built for x86_64-unknown-linux-gnu.2.17.

@@ -6,7 +6,12 @@
 # FMI 3.0 with `<pkg>/export3` first, its cdylibs copied to target/fmu-build/fmi3, then FMI 2.0
 # with `<pkg>/export` into target/fmu-build/release, and the driver example of lv-fmu-tests) in
 # the workspace target dirs. About 10 s of valgrind time plus the builds.
+# `--prebuilt` (first argument): the caller has just run `lvfmu build`, which leaves exactly those
+# cdylibs in target/fmu-build/fmi3 and target/fmu-build/release (tests/run-all.sh does): they are
+# checked to exist, not rebuilt.
 set -euo pipefail
+prebuilt=0
+if [ "${1:-}" = --prebuilt ]; then prebuilt=1; shift; fi
 cd "$(dirname "$0")/.."
 command -v valgrind >/dev/null || { echo "valgrind.sh: valgrind not installed" >&2; exit 1; }
 cargo build --release --quiet -p lvfmu
@@ -14,12 +19,20 @@ cargo build --release --quiet -p lvfmu
 mapfile -t pkgs < <(target/release/lvfmu list | cut -f2)
 [ ${#pkgs[@]} -gt 0 ] || { echo "valgrind.sh: lvfmu list gave no FMU" >&2; exit 1; }
 mapfile -t ids < <(target/release/lvfmu list | cut -f1)
-features3=$(printf '%s/export3,' "${pkgs[@]}")
-cargo build --release --quiet --target-dir target/fmu-build "${pkgs[@]/#/-p}" --features "${features3%,}"
-mkdir -p target/fmu-build/fmi3
-for id in "${ids[@]}"; do cp "target/fmu-build/release/lib$id.so" target/fmu-build/fmi3/; done
-features=$(printf '%s/export,' "${pkgs[@]}")
-cargo build --release --quiet --target-dir target/fmu-build "${pkgs[@]/#/-p}" --features "${features%,}"
+if [ $prebuilt = 1 ]; then
+  for id in "${ids[@]}"; do
+    for so in "target/fmu-build/fmi3/lib$id.so" "target/fmu-build/release/lib$id.so"; do
+      [ -f "$so" ] || { echo "valgrind.sh --prebuilt: $so missing (run lvfmu build first)" >&2; exit 1; }
+    done
+  done
+else
+  features3=$(printf '%s/export3,' "${pkgs[@]}")
+  cargo build --release --quiet --target-dir target/fmu-build "${pkgs[@]/#/-p}" --features "${features3%,}"
+  mkdir -p target/fmu-build/fmi3
+  for id in "${ids[@]}"; do cp "target/fmu-build/release/lib$id.so" target/fmu-build/fmi3/; done
+  features=$(printf '%s/export,' "${pkgs[@]}")
+  cargo build --release --quiet --target-dir target/fmu-build "${pkgs[@]/#/-p}" --features "${features%,}"
+fi
 cargo build --release --quiet -p lv-fmu-tests --example lifecycle_so
 SECONDS=0
 LVFMU_SO_DIR=target/fmu-build/release valgrind --leak-check=full --errors-for-leak-kinds=definite,indirect \
