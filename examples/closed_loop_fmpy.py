@@ -1,8 +1,10 @@
 """The closed loop lv_guidance -> autopilot -> lv_plant through fmpy's FMU2Slave, step by step.
 
-    python examples/closed_loop_fmpy.py [--fmu-dir target/fmu] [--autopilot lv_pd] [--tau-a 0.0]
+    python examples/closed_loop_fmpy.py [--fmu-dir DIR] [--autopilot lv_pd] [--tau-a 0.0]
 
-Copy this to drive our FMUs from your own Python code. Build the FMUs first (`lvfmu build`).
+Copy this to drive our FMUs from your own Python code. The FMUs come from the installed wheel
+(`pip install lvfmu-*.whl`, then `lvfmu.fmu("lv_plant")`), or with --fmu-dir from a directory of
+.fmu files (a checkout's `lvfmu build` writes target/fmu).
 Coupling (Gauss-Seidel, the case-study master's): at each communication point t_k, read the
 plant's outputs and the guidance command, set them on the autopilot, read its delta_c (a direct
 feedthrough of its inputs), set it on the plant, then doStep every FMU from t_k to t_k + h.
@@ -14,6 +16,15 @@ import shutil
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
+
+
+def our_fmu(model_id, fmu_dir=None):
+    """The path of our FMU `model_id`: in `fmu_dir`, or from the installed wheel."""
+    if fmu_dir is not None:
+        return pathlib.Path(fmu_dir) / f"{model_id}.fmu"
+    import lvfmu  # the wheel: pip install lvfmu-*.whl
+
+    return lvfmu.fmu(model_id)
 
 
 class Fmu:
@@ -45,16 +56,16 @@ class Fmu:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--fmu-dir", default="target/fmu", type=pathlib.Path)
+    ap.add_argument("--fmu-dir", type=pathlib.Path, help="directory of the .fmu files (default: the installed wheel's)")
     ap.add_argument("--autopilot", default="lv_pd", help="lv_pd, lv_backstepping or lv_adaptive_pd")
     ap.add_argument("--tau-a", type=float, default=0.0, help="actuator lag of the plant, s (backstepping: > 0)")
     ap.add_argument("--stop-time", type=float, default=60.0)
     ap.add_argument("--step", type=float, default=0.01)
     a = ap.parse_args()
 
-    plant = Fmu(a.fmu_dir / "lv_plant.fmu", "plant")
-    autopilot = Fmu(a.fmu_dir / f"{a.autopilot}.fmu", "autopilot")
-    guidance = Fmu(a.fmu_dir / "lv_guidance.fmu", "guidance")  # default: the case study's pitch program
+    plant = Fmu(our_fmu("lv_plant", a.fmu_dir), "plant")
+    autopilot = Fmu(our_fmu(a.autopilot, a.fmu_dir), "autopilot")
+    guidance = Fmu(our_fmu("lv_guidance", a.fmu_dir), "guidance")  # default: the case study's pitch program
     fmus = [guidance, autopilot, plant]
 
     for f in fmus:

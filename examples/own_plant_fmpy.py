@@ -1,13 +1,14 @@
 """Pair one of our autopilot FMUs with your own plant FMU (any FMI 2.0 Co-Simulation FMU).
 
-    python examples/own_plant_fmpy.py my_plant.fmu [--autopilot target/fmu/lv_pd.fmu]
+    python examples/own_plant_fmpy.py my_plant.fmu [--autopilot FILE.fmu]
         [--theta theta --q q --delta-c delta_c] [--param G=2.0 --param tau_a=0.05] [--theta-c 0.0]
 
 Your plant needs an input for the commanded deflection (rad) and outputs for the pitch angle
 (rad) and rate (rad/s); tell the script their names if they differ from ours. The autopilot's
 gains keep their defaults (the case study's design: lv_pd kp = 0.43, kd = 0.99); set
 `--ap-param kp=...` to change them. The command θc is held constant (`--theta-c`). The loop is
-Gauss-Seidel: the autopilot sees the plant's outputs of the same communication point.
+Gauss-Seidel: the autopilot sees the plant's outputs of the same communication point. Without
+--autopilot: the installed wheel's lv_pd (`lvfmu.fmu("lv_pd")`).
 """
 import argparse
 import math
@@ -41,7 +42,7 @@ def pairs(items):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("plant")
-    ap.add_argument("--autopilot", default="target/fmu/lv_pd.fmu")
+    ap.add_argument("--autopilot", help="the autopilot .fmu (default: the installed wheel's lv_pd)")
     ap.add_argument("--theta", default="theta", help="plant output: pitch angle, rad")
     ap.add_argument("--q", default="q", help="plant output: pitch rate, rad/s")
     ap.add_argument("--delta-c", default="delta_c", help="plant input: commanded deflection, rad")
@@ -54,6 +55,10 @@ def main():
 
     # validate=False: some generators' modelDescriptions (e.g. pythonfmu's) fail fmpy's checks.
     plant, pv = load(a.plant, "plant", pairs(a.param), validate=False)
+    if a.autopilot is None:
+        import lvfmu  # the wheel: pip install lvfmu-*.whl
+
+        a.autopilot = str(lvfmu.fmu("lv_pd"))
     auto, av = load(a.autopilot, "autopilot", pairs(a.ap_param) | {"theta_c": a.theta_c})
 
     n = int(round(a.stop_time / a.step))

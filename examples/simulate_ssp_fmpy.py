@@ -1,7 +1,9 @@
 """Run one of our closed loops as an SSP file with fmpy's own SSP master.
 
-    lvfmu build && lvfmu ssp                      # writes target/ssp/{pd,backstepping,adaptive_pd}.ssp
-    python examples/simulate_ssp_fmpy.py [target/ssp/backstepping.ssp]
+    python examples/simulate_ssp_fmpy.py [FILE.ssp]
+
+Without FILE.ssp: the installed wheel's backstepping loop (`lvfmu.ssp("backstepping")`); in a
+checkout, `lvfmu build && lvfmu ssp` writes target/ssp/{pd,backstepping,adaptive_pd}.ssp.
 
 The .ssp holds the three FMUs (guidance, autopilot, plant), their connections and the
 parameter values of the case study's run, bound to each component. fmpy's `simulate_ssp`
@@ -30,7 +32,12 @@ def parameters(ssp):
 
 
 def main():
-    ssp = sys.argv[1] if len(sys.argv) > 1 else "target/ssp/backstepping.ssp"
+    if len(sys.argv) > 1:
+        ssp = sys.argv[1]
+    else:
+        import lvfmu  # the wheel: pip install lvfmu-*.whl
+
+        ssp = str(lvfmu.ssp("backstepping"))
     # The .ssd's DefaultExperiment runs the whole 575 s pitch program; the first 60 s suffice here.
     result = simulate_ssp(ssp, stop_time=60.0, step_size=0.01, parameter_set=parameters(ssp))
     # Row k holds the time t_k at which a step starts and the values after it (at t_k + h):

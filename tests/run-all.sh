@@ -2,8 +2,10 @@
 # The one test command (README "The two commands"): installs what the tests need on a fresh
 # machine, then runs every test: Rust unit/integration tests, the CLI end to end, the FMU
 # packaging and validation, the portable (glibc 2.17) FMUs and the merge of foreign-platform
-# binaries, and the Python (fmpy, libcosimpy, ecospy) tests on the portable FMUs in a venv with
-# pinned packages.
+# binaries, the Python (fmpy, libcosimpy, ecospy) tests on the portable FMUs in a venv with
+# pinned packages, and the Python wheel (built, installed into a fresh venv without cargo, tested).
+# One-core stages run in the background of two-core ones (the apt/pip setup beside the build,
+# valgrind beside clippy, the Python suites beside the wheel's build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -61,13 +63,24 @@ setup_system_and_python() {
   # `cargo install` compiles it for about 2 min).
   .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-portable.txt
 }
-setup_system_and_python > "$setup_log" 2>&1 &
-setup_pid=$!
-wait_for_setup() {
+# A one-core stage in the background of a two-core one: `bg_start LOG cmd…` (its pid in $bg_pid),
+# `bg_wait PID LOG NAME` prints its output and fails the run if it failed.
+bg_start() {
+  local log=$1; shift
+  "$@" > "$log" 2>&1 &
+  bg_pid=$!
+}
+bg_wait() {
   local rc=0
-  wait "$setup_pid" || rc=$?
-  cat "$setup_log"
-  [ "$rc" = 0 ] || { echo "setup (system packages, venv) failed with status $rc" >&2; exit 1; }
+  wait "$1" || rc=$?
+  cat "$2"
+  [ "$rc" = 0 ] || { echo "$3 failed with status $rc" >&2; exit 1; }
+}
+
+bg_start "$setup_log" setup_system_and_python
+setup_pid=$bg_pid
+wait_for_setup() {
+  bg_wait "$setup_pid" "$setup_log" "setup (system packages, venv)"
   export PATH="$root/.venv/bin:$PATH"
   # .venv/bin is on PATH, where cargo finds cargo-zigbuild.
   command -v cargo-zigbuild >/dev/null || { echo "cargo-zigbuild not on PATH after the pip install" >&2; exit 1; }
@@ -93,7 +106,10 @@ stage "cargo test (every Rust test)"
 # own `lvfmu build` per test file.
 export LVFMU_TEST_FMU_DIR="$root/target/fmu"
 cargo test --workspace --release
-stage "clippy"
+stage "clippy; valgrind in the background (1,000 instantiate/run/free cycles per FMI version, 0 bytes lost)"
+valgrind_log=$(mktemp)
+bg_start "$valgrind_log" bash tests/valgrind.sh --prebuilt
+valgrind_pid=$bg_pid
 cargo clippy --workspace --all-targets --release -- -D warnings
 
 stage "lvfmu end to end"
@@ -124,8 +140,8 @@ for id in $ids; do
   done
 done
 
-stage "valgrind: 1,000 instantiate/run/free cycles per FMI version, 0 bytes lost"
-bash tests/valgrind.sh --prebuilt
+stage "waiting for valgrind"
+bg_wait "$valgrind_pid" "$valgrind_log" "tests/valgrind.sh"
 
 stage "portable FMUs (glibc 2.17, cargo-zigbuild): build, glibc baseline"
 # The FMUs handed to users: binaries/linux64 built for x86_64-unknown-linux-gnu.2.17.
@@ -155,10 +171,36 @@ stage "platform merges (zig-built foreign binaries), portable vs plain"
 # (--workspace, as `cargo test --workspace` above: the same feature set, nothing rebuilt.)
 cargo test --workspace --release --test platforms_zig -- --ignored
 
-stage "Python: modelDescription and glue checks, pytest (fmpy, libcosimpy, ecospy) on the portable FMUs"
-python modelDescription/tests/validate_xml.py
-python fmi2/tests/fmpy_e2e.py
-# The whole suite runs on the portable FMUs only (the binaries users receive); the plain ones
-# are covered by the Rust suites above (fmi-rs, dlopen conformance, threads, valgrind).
-LVFMU_FMU_DIR="$root/target/fmu-portable-fmus" LVFMU_FMU3_DIR="$root/target/fmu-portable-fmus3" \
-  python -m pytest -q tests/python
+stage "Python wheel: lvfmu wheel (maturin, glibc 2.17); pytest on the portable FMUs in the background"
+# The Python suites (modelDescription and glue checks, pytest with fmpy, libcosimpy, ecospy) run
+# on the portable FMUs only (the binaries users receive; the plain ones are covered by the Rust
+# suites above: fmi-rs, dlopen conformance, threads, valgrind), beside the wheel's build.
+python_suites() {
+  python modelDescription/tests/validate_xml.py
+  python fmi2/tests/fmpy_e2e.py
+  LVFMU_FMU_DIR="$root/target/fmu-portable-fmus" LVFMU_FMU3_DIR="$root/target/fmu-portable-fmus3" \
+    python -m pytest -q tests/python
+}
+python_log=$(mktemp)
+bg_start "$python_log" python_suites
+python_pid=$bg_pid
+# The wheel of python/pyproject.toml: the lvfmu command, the portable FMUs (both versions), the
+# SSP files, the lvfmu module. Installed with its dask extra into a fresh venv and tested there
+# with nothing of the checkout on PATH (tests/wheel/test_wheel.py).
+rm -rf target/wheels
+./target/release/lvfmu wheel --out target/wheels
+stage "waiting for the Python suites"
+bg_wait "$python_pid" "$python_log" "the Python suites"
+stage "the wheel: auditwheel, a fresh venv without cargo, tests/wheel"
+whl=$(ls target/wheels/lvfmu-*.whl)
+echo "wheel: $whl ($(du -k "$whl" | cut -f1) KiB)"
+auditwheel show "$whl" | tee "$out/auditwheel.txt"
+grep -q "manylinux_2_17_x86_64" "$out/auditwheel.txt" \
+  || { echo "auditwheel: the wheel is not manylinux_2_17_x86_64" >&2; exit 1; }
+rm -rf target/wheel-venv
+python3 -m venv target/wheel-venv
+target/wheel-venv/bin/pip install -q --disable-pip-version-check "$whl[dask]" -r tests/wheel/requirements.txt
+env -i HOME="$HOME" LANG=C.UTF-8 PATH="$root/target/wheel-venv/bin:/usr/bin:/bin" \
+  LVFMU_PLAIN_FMU_DIR="$root/target/fmu" LVFMU_WORKSPACE_BIN="$root/target/release/lvfmu" \
+  LVFMU_EXPECTED_IDS="$ids" LVFMU_EXAMPLES="$root/examples" \
+  target/wheel-venv/bin/python -m pytest -q -s -p no:cacheprovider tests/wheel

@@ -13,7 +13,7 @@ use lv_studies::{certify, Engine};
 use crate::args::{fmu_dir_for, fmu_dir_or_default, CaseStudyArgs, CertifyArgs, SspSimArgs};
 
 /// `lvfmu case-study`: checks the arguments, builds the FMUs (engines fmu, fmu-me, unless
-/// --no-build) and runs the engine's case study.
+/// --no-build; an installed lvfmu runs its installed FMUs) and runs the engine's case study.
 pub fn case_study(a: CaseStudyArgs) -> Result<()> {
     ensure!(a.samples > 0, "--samples 0: expected at least 1");
     let output_step = a.output_step;
@@ -26,7 +26,11 @@ pub fn case_study(a: CaseStudyArgs) -> Result<()> {
             ensure!(h.is_finite() && h > 0.0, "--step {h}: expected a communication step > 0 s");
             let t0 = std::time::Instant::now();
             let v = a.fmi_version.0;
-            let fmu_dir = if a.no_build {
+            let installed = lv_package::home::installed_share();
+            let fmu_dir = if a.no_build || (installed.is_some() && a.fmu_dir.is_none()) {
+                if let (false, Some(share)) = (a.no_build, &installed) {
+                    eprintln!("case study: the installed FMUs of {} (an installed lvfmu builds none)", share.display());
+                }
                 fmu_dir_for(a.fmu_dir, v)?
             } else {
                 eprintln!("case study: building the {v} FMUs (lvfmu build --fmi-version {})", v.number());
@@ -135,4 +139,9 @@ pub fn certify(a: CertifyArgs) -> Result<ExitCode> {
         cfg.out.join("certificate.md").display()
     );
     Ok(if v.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(certify::EXIT_VIOLATED) })
+}
+
+/// `lvfmu wheel [--out DIR]`.
+pub fn wheel(out: &Path) -> Result<()> {
+    lv_package::wheel::build_wheel(out).map(|_| ())
 }

@@ -174,6 +174,17 @@ enum Cmd {
     /// status 0 only when all hold, 3 when one is violated (named on stderr), 1 on an error
     /// (2: a command-line usage error).
     Certify(CertifyArgs),
+    /// Build the Python wheel (python/pyproject.toml, maturin): the lvfmu command for glibc 2.17,
+    /// the portable FMUs of both FMI versions and the SSP files, the `lvfmu` Python module.
+    ///
+    /// Needs `pip install maturin==1.16.0 ziglang==0.17.0 cargo-zigbuild==0.24.0`. The FMUs and
+    /// SSP files are installed under <prefix>/share/lvfmu, where the installed lvfmu and
+    /// `lvfmu.fmu(id)` find them. Prints the wheel's path and size.
+    Wheel {
+        /// Output directory of the wheel.
+        #[arg(long, value_name = "DIR", default_value = "dist")]
+        out: PathBuf,
+    },
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
     /// One tab-separated line per FMU (`id package role autopilot`, `-` for the plant), or with
@@ -236,6 +247,7 @@ fn run() -> anyhow::Result<ExitCode> {
         Cmd::CrossCheck { out, fmu_dir } => commands::cross_check(out, fmu_dir),
         Cmd::MonteCarlo(a) => lv_studies::monte_carlo::command(a.config()?),
         Cmd::GainStudy(a) => lv_studies::gain_study::command(a.config()),
+        Cmd::Wheel { out } => commands::wheel(&out),
         Cmd::List { json } => {
             list::print(json);
             Ok(())

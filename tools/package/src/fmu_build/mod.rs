@@ -51,36 +51,7 @@ pub fn binary_entry(id: &str) -> String {
 
 pub use lv_cosim::archive::{DOCUMENTATION, MODEL_DESCRIPTION};
 
-fn is_workspace_root(dir: &Path) -> bool {
-    fs::read_to_string(dir.join("Cargo.toml")).is_ok_and(|t| t.lines().any(|l| l.trim() == "[workspace]"))
-}
-
-/// `dir`, or where `lvfmu build` writes the FMUs of FMI version `v` (`<workspace>/target/fmu`,
-/// `<workspace>/target/fmu3`): the default `--fmu-dir` of every command that runs FMUs.
-pub fn fmu_dir_or_default(dir: Option<PathBuf>, v: FmiVersion) -> Result<PathBuf> {
-    match dir {
-        Some(d) => Ok(d),
-        None => Ok(workspace_root()?.join("target").join(v.default_dir())),
-    }
-}
-
-/// The workspace root: the first directory above this crate's manifest directory at compile
-/// time (`tools/package`) whose Cargo.toml has a `[workspace]` section, when it is still there,
-/// else the first such directory above the current one.
-pub fn workspace_root() -> Result<PathBuf> {
-    let compiled = Path::new(env!("CARGO_MANIFEST_DIR"));
-    if let Some(p) = compiled.ancestors().skip(1).find(|d| is_workspace_root(d)) {
-        return Ok(p.to_path_buf());
-    }
-    let cwd = std::env::current_dir().context("cannot read the current directory")?;
-    cwd.ancestors().find(|d| is_workspace_root(d)).map(Path::to_path_buf).ok_or_else(|| {
-        anyhow::anyhow!(
-            "no Cargo workspace found: neither above {} nor above {} is a Cargo.toml with [workspace]",
-            compiled.display(),
-            cwd.display()
-        )
-    })
-}
+pub use crate::home::{fmu_dir_or_default, workspace_root};
 
 /// ISO 8601 UTC, seconds resolution (`2024-05-01T12:34:56Z`), of a time since the Unix epoch.
 pub fn iso8601_utc(secs_since_epoch: u64) -> String {

@@ -1,0 +1,1 @@
+../lvfmu_dask/lvfmu_dask/__init__.py

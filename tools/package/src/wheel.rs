@@ -1,0 +1,103 @@
+//! `lvfmu wheel [--out DIR]`: the Python wheel of `python/pyproject.toml` (maturin, `bindings =
+//! "bin"`): the `lvfmu` command built for glibc 2.17 (`maturin build --zig --compatibility
+//! manylinux2014`), the `lvfmu` Python module (python/lvfmu), and as wheel data — installed
+//! under `<prefix>/share/lvfmu/` — the portable FMUs of both FMI versions (`fmu/`, `fmu3/`, the
+//! binaries of `lvfmu build --portable`) and the case study's SSP files made from them (`ssp/`).
+//!
+//! The data directory is laid out first, in `target/wheel/lvfmu.data/data/share/lvfmu` (the
+//! `data` of pyproject.toml), then maturin runs in `python/` with its own cargo target directory,
+//! `target/wheel-build`: maturin's zig linker settings differ from cargo-zigbuild's, so sharing
+//! `target/fmu-portable` would rebuild every dependency of the portable FMUs at each switch
+//! (measured: 32 crates).
+
+use anyhow::{bail, ensure, Context, Result};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::fmu_build::{build_with, cargo, BuildOptions};
+use crate::home::workspace_root;
+use lv_cosim::fmi_version::FmiVersions;
+
+/// The pip requirement of maturin (the version measured to work here).
+pub const MATURIN_REQUIREMENT: &str = "maturin==1.16.0";
+
+/// `target/wheel/lvfmu.data/data/share/lvfmu`: what the wheel installs under `<prefix>/share/lvfmu`.
+pub fn data_share(root: &Path) -> PathBuf {
+    root.join("target").join("wheel").join("lvfmu.data").join("data").join("share").join("lvfmu")
+}
+
+fn python() -> String {
+    std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// The version line of `python3 -m maturin --version`, or what to install.
+fn probe_maturin() -> Result<String> {
+    let py = python();
+    let o = Command::new(&py).args(["-m", "maturin", "--version"]).output();
+    match o {
+        Ok(o) if o.status.success() => Ok(String::from_utf8_lossy(&o.stdout).trim().to_string()),
+        _ => bail!(
+            "`{py} -m maturin` is not available: `pip install {MATURIN_REQUIREMENT} {} {}` (tests/requirements-portable.txt)",
+            cargo::ZIGLANG_REQUIREMENT,
+            cargo::CARGO_ZIGBUILD_WHEEL
+        ),
+    }
+}
+
+/// Builds the wheel into `out`; returns its path.
+pub fn build_wheel(out: &Path) -> Result<PathBuf> {
+    let root = workspace_root()?;
+    let maturin = probe_maturin()?;
+    let share = data_share(&root);
+    if share.exists() {
+        std::fs::remove_dir_all(&share).with_context(|| format!("cannot remove {}", share.display()))?;
+    }
+    let (fmu2, fmu3, ssp) = (share.join("fmu"), share.join("fmu3"), share.join("ssp"));
+    build_with(&BuildOptions {
+        out: Some(fmu2.clone()),
+        out3: Some(fmu3.clone()),
+        versions: FmiVersions::Both,
+        portable: true,
+        ..BuildOptions::default()
+    })?;
+    lv_cosim::ssp::write::write_all(&ssp, &fmu2)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let out = out.canonicalize().with_context(|| format!("cannot resolve {}", out.display()))?;
+    let before: Vec<PathBuf> = wheels(&out);
+    let py = python();
+    let mut cmd = Command::new(&py);
+    cmd.current_dir(root.join("python"))
+        .args(["-m", "maturin", "build", "--release", "--zig", "--compatibility", "manylinux2014"])
+        .args(["--target", cargo::PORTABLE_RUST_TARGET, "--out"])
+        .arg(&out)
+        .env("CARGO_TARGET_DIR", root.join("target").join("wheel-build"));
+    let shown = format!("{cmd:?}");
+    eprintln!("wheel: {maturin}: running {shown}");
+    let status = cmd.status().with_context(|| format!("cannot run {py}"))?;
+    ensure!(status.success(), "{shown} failed ({status})");
+    let mut new: Vec<PathBuf> = wheels(&out).into_iter().filter(|w| !before.contains(w)).collect();
+    if new.is_empty() {
+        // Rebuilt under the same name: the newest wheel.
+        new = wheels(&out);
+        new.sort_by_key(|w| std::fs::metadata(w).and_then(|m| m.modified()).ok());
+        new.reverse();
+    }
+    let wheel = new.into_iter().next().context("maturin wrote no lvfmu wheel")?;
+    let size = std::fs::metadata(&wheel).map_or(0, |m| m.len());
+    println!("{} ({:.1} MiB)", wheel.display(), size as f64 / (1024.0 * 1024.0));
+    Ok(wheel)
+}
+
+/// The `lvfmu-*.whl` files in `dir`.
+fn wheels(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .map(|r| {
+            r.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.extension().is_some_and(|x| x == "whl")
+                        && p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("lvfmu-"))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
