@@ -188,7 +188,7 @@ python_pid=$bg_pid
 # SSP files, the lvfmu module. Installed with its dask extra into a fresh venv and tested there
 # with nothing of the checkout on PATH (tests/wheel/test_wheel.py).
 rm -rf target/wheels
-./target/release/lvfmu wheel --out target/wheels
+./target/release/lvfmu wheel --out target/wheels --from-fmus target/fmu-portable-fmus
 stage "waiting for the Python suites"
 bg_wait "$python_pid" "$python_log" "the Python suites"
 stage "the wheel: auditwheel, a fresh venv without cargo, tests/wheel"

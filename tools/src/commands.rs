@@ -141,7 +141,7 @@ pub fn certify(a: CertifyArgs) -> Result<ExitCode> {
     Ok(if v.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(certify::EXIT_VIOLATED) })
 }
 
-/// `lvfmu wheel [--out DIR]`.
-pub fn wheel(out: &Path) -> Result<()> {
-    lv_package::wheel::build_wheel(out).map(|_| ())
+/// `lvfmu wheel [--out DIR] [--from-fmus DIR]`.
+pub fn wheel(out: &Path, from_fmus: Option<&Path>) -> Result<()> {
+    lv_package::wheel::build_wheel(out, from_fmus).map(|_| ())
 }

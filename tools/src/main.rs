@@ -184,6 +184,11 @@ enum Cmd {
         /// Output directory of the wheel.
         #[arg(long, value_name = "DIR", default_value = "dist")]
         out: PathBuf,
+        /// Take the FMUs from DIR (FMI 2.0) and DIR3 (FMI 3.0), as `lvfmu build --portable --out
+        /// DIR` wrote them (foreign platforms merged with --platform-binary included), instead of
+        /// building them; each must pass `lvfmu validate --max-glibc 2.17`.
+        #[arg(long, value_name = "DIR")]
+        from_fmus: Option<PathBuf>,
     },
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
@@ -247,7 +252,7 @@ fn run() -> anyhow::Result<ExitCode> {
         Cmd::CrossCheck { out, fmu_dir } => commands::cross_check(out, fmu_dir),
         Cmd::MonteCarlo(a) => lv_studies::monte_carlo::command(a.config()?),
         Cmd::GainStudy(a) => lv_studies::gain_study::command(a.config()),
-        Cmd::Wheel { out } => commands::wheel(&out),
+        Cmd::Wheel { out, from_fmus } => commands::wheel(&out, from_fmus.as_deref()),
         Cmd::List { json } => {
             list::print(json);
             Ok(())

@@ -68,3 +68,21 @@ fn an_installed_lvfmu_runs_its_fmus_and_builds_none() {
     assert!(!out.join("b").exists());
     let _ = std::fs::remove_dir_all(s.parent().unwrap());
 }
+
+/// `lvfmu wheel --from-fmus DIR` packages only portable FMUs of this workspace: the plain build's
+/// (glibc above 2.17) is refused before maturin is looked for, naming the FMU and the symbols.
+#[test]
+fn the_wheel_refuses_fmus_that_are_not_portable() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("wheel-{}", std::process::id()));
+    let o = Command::new(env!("CARGO_BIN_EXE_lvfmu"))
+        .args(["wheel", "--out", out.to_str().unwrap(), "--from-fmus", fmu_dir().to_str().unwrap()])
+        .output()
+        .unwrap();
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    assert!(
+        t.contains("--from-fmus") && t.contains("is not a portable FMU") && t.contains("needs glibc above 2.17"),
+        "{t}"
+    );
+    assert!(!out.exists(), "{t}");
+}

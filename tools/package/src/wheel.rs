@@ -44,22 +44,54 @@ fn probe_maturin() -> Result<String> {
     }
 }
 
-/// Builds the wheel into `out`; returns its path.
-pub fn build_wheel(out: &Path) -> Result<PathBuf> {
+/// Copies every registry FMU of `from` (FMI 2.0) and `from3` (FMI 3.0) into `fmu2` / `fmu3`,
+/// after `lvfmu validate --max-glibc 2.17` finds no error in it.
+fn copy_checked(from: &Path, from3: &Path, fmu2: &Path, fmu3: &Path) -> Result<()> {
+    let opts = crate::validate::Options { max_glibc: Some(cargo::glibc_baseline()) };
+    for (src, dst) in [(from, fmu2), (from3, fmu3)] {
+        std::fs::create_dir_all(dst).with_context(|| format!("cannot create {}", dst.display()))?;
+        for f in crate::fmu_build::KNOWN {
+            let p = src.join(format!("{}.fmu", f.id));
+            ensure!(
+                p.is_file(),
+                "--from-fmus: {} missing (`lvfmu build --portable --out DIR` writes DIR and DIR3)",
+                p.display()
+            );
+            let rep = crate::validate::validate_fmu_with(&p, &opts);
+            ensure!(rep.errors() == 0, "--from-fmus: {} is not a portable FMU of this workspace:\n{rep}", p.display());
+            std::fs::copy(&p, dst.join(format!("{}.fmu", f.id)))
+                .with_context(|| format!("cannot copy {}", p.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Builds the wheel into `out`; returns its path. `from_fmus`: take the FMUs from DIR and DIR3
+/// (what `lvfmu build --portable --out DIR` wrote; each validated at glibc 2.17, so foreign
+/// platforms' binaries merged with --platform-binary come along) instead of building them.
+pub fn build_wheel(out: &Path, from_fmus: Option<&Path>) -> Result<PathBuf> {
     let root = workspace_root()?;
-    let maturin = probe_maturin()?;
     let share = data_share(&root);
     if share.exists() {
         std::fs::remove_dir_all(&share).with_context(|| format!("cannot remove {}", share.display()))?;
     }
     let (fmu2, fmu3, ssp) = (share.join("fmu"), share.join("fmu3"), share.join("ssp"));
-    build_with(&BuildOptions {
-        out: Some(fmu2.clone()),
-        out3: Some(fmu3.clone()),
-        versions: FmiVersions::Both,
-        portable: true,
-        ..BuildOptions::default()
-    })?;
+    // The given FMUs are checked before anything else is asked for (maturin, a build).
+    if let Some(d) = from_fmus {
+        let mut name = d.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+        name.push("3");
+        copy_checked(d, &d.with_file_name(name), &fmu2, &fmu3)?;
+    }
+    let maturin = probe_maturin()?;
+    if from_fmus.is_none() {
+        build_with(&BuildOptions {
+            out: Some(fmu2.clone()),
+            out3: Some(fmu3.clone()),
+            versions: FmiVersions::Both,
+            portable: true,
+            ..BuildOptions::default()
+        })?;
+    }
     lv_cosim::ssp::write::write_all(&ssp, &fmu2)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let out = out.canonicalize().with_context(|| format!("cannot resolve {}", out.display()))?;
