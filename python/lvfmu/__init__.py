@@ -192,10 +192,16 @@ def certify(
 ) -> Dict[str, Any]:
     """`lvfmu certify` on the wheel's FMUs: certificate.json as a dict.
 
-    The certificate's ``passed`` says whether every requirement holds (R1 max |Δ| ≤ Δ̄, R2 every
-    run converged, R3 the worst-case search found no violation, R4 FMU and reference agree); a
-    violated requirement is a result, not an error. out: the directory of runs.csv,
-    certificate.json, certificate.md and the figures (default: a temporary directory, removed).
+    box: (G_min, G_max, tau_a_min, tau_a_max), s⁻², s⁻², s, s; step: the communication step, s;
+    samples: Monte Carlo samples per command (constant command 60 s, pitch program 575 s);
+    autopilot: "backstepping" or "pd"; gain_set: "sampled" or "scheduled" (None: scheduled);
+    delta_max, theta_err_max: rad; kappa_1: manual κ1 (experts); search_starts, search_evals: the
+    worst-case search per metric (None: the command's 2 starts of 40 evaluations); threads: None
+    for every core. The certificate's ``passed`` says whether every requirement holds (R1 max |Δ|
+    ≤ Δ̄, R2 every run converged, R3 the worst-case search found no violation, R4 FMU and
+    reference agree); a violated requirement is a result, not an error. out: the directory of
+    runs.csv, certificate.json, certificate.md and the figures (default: a temporary directory,
+    removed).
     """
     counts = {"samples": (samples, 1), "seed": (seed, 0), "search_starts": (search_starts, 1),
               "search_evals": (search_evals, 1), "threads": (threads, 1)}

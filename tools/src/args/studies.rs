@@ -9,7 +9,7 @@ use lv_reference::case_study::GainSet;
 use lv_reference::params::VehicleData;
 use lv_reference::scenario::AutopilotKind;
 use lv_studies::monte_carlo::Shard;
-use lv_studies::{certify, gain_study, monte_carlo};
+use lv_studies::{certify, gain_study, monte_carlo, Engine};
 
 use super::{fmu_dir_for, AutopilotArg, BoxArgs, BoxSpec, EngineArg, FmiVersionArg, GainsArg, MetricArg, SetArg};
 
@@ -102,6 +102,10 @@ impl MonteCarloArgs {
     /// The plain configuration (the clap types stop here): the box checked for its options,
     /// the FMU directory resolved for the FMI version.
     pub fn config(self) -> anyhow::Result<monte_carlo::Config> {
+        // The reference engine's set needs no FMUs: a missing default is an error only where they run.
+        let fmu_dir = fmu_dir_for(self.fmu_dir, self.fmi_version.0);
+        let needs_fmus = self.engine.0 != Engine::Reference || self.worst_search.is_some();
+        let fmu_dir = if needs_fmus { Some(fmu_dir?) } else { fmu_dir.ok() };
         Ok(monte_carlo::Config {
             set: self.set.0,
             samples: self.samples,
@@ -114,7 +118,7 @@ impl MonteCarloArgs {
             output_step: self.output_step,
             threads: self.threads,
             shard: self.shard,
-            fmu_dir: fmu_dir_for(self.fmu_dir, self.fmi_version.0)?,
+            fmu_dir,
             summarize_only: self.summarize_only,
             worst_search: self.worst_search.map(|m| m.0),
             search_starts: self.search_starts,

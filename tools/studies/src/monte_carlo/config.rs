@@ -164,8 +164,9 @@ pub struct Config {
     pub threads: Option<usize>,
     pub shard: Option<Shard>,
     /// `--fmu-dir`: the packaged FMUs of engines fmu and fmu-me, and of the other engines'
-    /// cross-checks of the worst-case search.
-    pub fmu_dir: PathBuf,
+    /// cross-checks of the worst-case search (None: none known, which only the reference engine's
+    /// set accepts).
+    pub fmu_dir: Option<PathBuf>,
     /// `--summarize-only`: recompute summary.json and the figures from `out/runs.csv`.
     pub summarize_only: bool,
     /// `--worst-search`: the worst-case search instead of the set.
@@ -198,7 +199,7 @@ impl Config {
             output_step: 0.05,
             threads: None,
             shard: None,
-            fmu_dir,
+            fmu_dir: Some(fmu_dir),
             summarize_only: false,
             worst_search: None,
             search_starts: 3,

@@ -175,7 +175,12 @@ pub fn rows_sorted(path: &Path, n_params: usize) -> Result<Vec<Row>> {
 /// Radau IIA at rtol 1e-10 instead of 1e-9, the Model Exchange FMUs on the same gains (where the
 /// ME master applies: not backstepping on I1, I2), and the co-simulated FMUs with their own
 /// (sampled) gain set at 10 ms. The FMUs: from `fmu_dir` (`--fmu-dir`) or the default directory.
-fn other_engines(setup: &Setup, fmu_dir: &Path) -> Result<Vec<(String, Setup)>> {
+fn other_engines(setup: &Setup, fmu_dir: Option<&Path>) -> Result<Vec<(String, Setup)>> {
+    let need_dir = || {
+        fmu_dir
+            .map(Path::to_path_buf)
+            .context("the worst-case search's FMU cross-check needs the FMUs' directory (--fmu-dir)")
+    };
     let mut v = Vec::new();
     match (setup.engine, setup.step) {
         (Engine::FmuMe, _) => {
@@ -196,7 +201,7 @@ fn other_engines(setup: &Setup, fmu_dir: &Path) -> Result<Vec<(String, Setup)>> 
             Setup { engine: Engine::Reference, fmu_dir: None, ..setup.clone() },
         )),
         (Engine::Reference, Some(h)) => {
-            let d = fmu_dir.to_path_buf();
+            let d = need_dir()?;
             v.push((
                 format!("FMU co-simulation, h = {h} s, same gains"),
                 Setup { engine: Engine::Fmu, fmu_dir: Some(d), ..setup.clone() },
@@ -212,7 +217,7 @@ fn other_engines(setup: &Setup, fmu_dir: &Path) -> Result<Vec<(String, Setup)>> 
                     ..setup.clone()
                 },
             ));
-            let d = fmu_dir.to_path_buf();
+            let d = need_dir()?;
             let have_fmus = master::fmu_paths(&d, setup.autopilot).is_ok();
             let me_applies =
                 setup.autopilot != AutopilotKind::Backstepping || matches!(setup.set, SampleSet::I3 | SampleSet::I4);
@@ -245,7 +250,7 @@ fn worst_search(a: &Config, setup: &Setup, rows: &[Row], metric: usize) -> Resul
         found.iter().max_by(|x, y| x.value.total_cmp(&y.value)).ok_or_else(|| anyhow::anyhow!("no search started"))?;
     let run = setup.run_at(&template, &best.params);
     let mut checks = Vec::new();
-    for (label, other) in other_engines(setup, &a.fmu_dir)? {
+    for (label, other) in other_engines(setup, a.fmu_dir.as_deref())? {
         let r = other.sample(best.start_index, &run)?;
         checks.push(serde_json::json!({ "engine": label, "value": r.metric(metric), "row": r }));
     }

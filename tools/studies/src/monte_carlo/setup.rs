@@ -2,7 +2,7 @@
 //! from the arguments, and how one sample is simulated and measured on each engine;
 //! [`WorkerCache`]: what a worker thread reuses from sample to sample.
 
-use anyhow::{bail, ensure, Result};
+use anyhow::{bail, ensure, Context, Result};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -155,7 +155,7 @@ impl Setup {
         );
         let fmu_dir = match a.engine {
             Engine::Fmu | Engine::FmuMe => {
-                let d = a.fmu_dir.clone();
+                let d = a.fmu_dir.clone().context("engines fmu and fmu-me need the FMUs' directory (--fmu-dir)")?;
                 master::fmu_paths(&d, autopilot)?;
                 Some(d)
             }
