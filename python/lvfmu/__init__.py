@@ -165,7 +165,7 @@ def design(
     step: the communication step the sampled sets are designed for, s (needs a box);
     delta_max, theta_err_max (rad), zeta_min, omega_min (rad/s): the design options of a box.
     Returns the command's JSON ({"pd": ..., "backstepping": ..., "backstepping_sampled": ...,
-    "backstepping_scheduled": ..., "box": ..., "step": ...}).
+    "backstepping_scheduled": ...}, with a box also "box" and "step").
     """
     args = ["design", "--json", "--variant", str(variant)]
     if box is not None:
