@@ -5,7 +5,8 @@
 # binaries, the Python (fmpy, libcosimpy, ecospy) tests on the portable FMUs in a venv with
 # pinned packages, and the Python wheel (built, installed into a fresh venv without cargo, tested).
 # One-core stages run in the background of two-core ones (the apt/pip setup beside the build,
-# valgrind beside clippy, the Python suites beside the wheel's build).
+# the wheel's compile beside cargo test, valgrind beside clippy, the Python suites beside the
+# portable stages and the wheel).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -101,7 +102,12 @@ stage "FMU packaging (FMI 2.0 and 3.0)"
 ./target/release/lvfmu build --out target/fmu
 stage "waiting for the background setup"
 wait_for_setup
-stage "cargo test (every Rust test)"
+stage "cargo test (every Rust test); the wheel's lvfmu compiles in the background"
+# The wheel's glibc-2.17 lvfmu (maturin, target/wheel-build) compiles beside the tests, which
+# leave a core idle much of the time; `lvfmu wheel` below then only packages.
+wheel_compile_log=$(mktemp)
+bg_start "$wheel_compile_log" ./target/release/lvfmu wheel --compile-only
+wheel_compile_pid=$bg_pid
 # The tools suites share the FMUs just packaged (tools/tests/common) instead of running their
 # own `lvfmu build` per test file.
 export LVFMU_TEST_FMU_DIR="$root/target/fmu"
@@ -148,6 +154,19 @@ stage "portable FMUs (glibc 2.17, cargo-zigbuild): build, glibc baseline"
 ./target/release/lvfmu build --portable --out target/fmu-portable-fmus
 # Every binary's highest GLIBC symbol version (printed), none above 2.17.
 ./target/release/lvfmu validate --max-glibc 2.17 target/fmu-portable-fmus/*.fmu target/fmu-portable-fmus3/*.fmu
+# The Python suites (modelDescription and glue checks, pytest with fmpy, libcosimpy, ecospy) run
+# on the portable FMUs only (the binaries users receive; the plain ones are covered by the Rust
+# suites above: fmi-rs, dlopen conformance, threads, valgrind), in the background of the stages
+# below (the dlopen suites, the platform merges, the wheel).
+python_suites() {
+  python modelDescription/tests/validate_xml.py
+  python fmi2/tests/fmpy_e2e.py
+  LVFMU_FMU_DIR="$root/target/fmu-portable-fmus" LVFMU_FMU3_DIR="$root/target/fmu-portable-fmus3" \
+    python -m pytest -q tests/python
+}
+python_log=$(mktemp)
+bg_start "$python_log" python_suites
+python_pid=$bg_pid
 stage "dlopen suites on the portable binaries (FMI 2.0 and 3.0)"
 # The dlopen suites on the portable binaries (the plain ones ran in cargo test above).
 portable_so="$root/target/fmu-portable/x86_64-unknown-linux-gnu/release"
@@ -171,26 +190,13 @@ stage "platform merges (zig-built foreign binaries), portable vs plain"
 # (--workspace, as `cargo test --workspace` above: the same feature set, nothing rebuilt.)
 cargo test --workspace --release --test platforms_zig -- --ignored
 
-stage "Python wheel: lvfmu wheel (maturin, glibc 2.17); pytest on the portable FMUs in the background"
-# The Python suites (modelDescription and glue checks, pytest with fmpy, libcosimpy, ecospy) run
-# on the portable FMUs only (the binaries users receive; the plain ones are covered by the Rust
-# suites above: fmi-rs, dlopen conformance, threads, valgrind), beside the wheel's build.
-python_suites() {
-  python modelDescription/tests/validate_xml.py
-  python fmi2/tests/fmpy_e2e.py
-  LVFMU_FMU_DIR="$root/target/fmu-portable-fmus" LVFMU_FMU3_DIR="$root/target/fmu-portable-fmus3" \
-    python -m pytest -q tests/python
-}
-python_log=$(mktemp)
-bg_start "$python_log" python_suites
-python_pid=$bg_pid
+stage "Python wheel: lvfmu wheel (packaging; compiled beside the tests)"
 # The wheel of python/pyproject.toml: the lvfmu command, the portable FMUs (both versions), the
 # SSP files, the lvfmu module. Installed with its dask extra into a fresh venv and tested there
 # with nothing of the checkout on PATH (tests/wheel/test_wheel.py).
 rm -rf target/wheels
+bg_wait "$wheel_compile_pid" "$wheel_compile_log" "lvfmu wheel --compile-only"
 ./target/release/lvfmu wheel --out target/wheels --from-fmus target/fmu-portable-fmus
-stage "waiting for the Python suites"
-bg_wait "$python_pid" "$python_log" "the Python suites"
 stage "the wheel: auditwheel, a fresh venv without cargo, tests/wheel"
 whl=$(ls target/wheels/lvfmu-*.whl)
 echo "wheel: $whl ($(du -k "$whl" | cut -f1) KiB)"
@@ -204,3 +210,5 @@ env -i HOME="$HOME" LANG=C.UTF-8 PATH="$root/target/wheel-venv/bin:/usr/bin:/bin
   LVFMU_PLAIN_FMU_DIR="$root/target/fmu" LVFMU_WORKSPACE_BIN="$root/target/release/lvfmu" \
   LVFMU_EXPECTED_IDS="$ids" LVFMU_EXAMPLES="$root/examples" \
   target/wheel-venv/bin/python -m pytest -q -s -p no:cacheprovider tests/wheel
+stage "waiting for the Python suites"
+bg_wait "$python_pid" "$python_log" "the Python suites"

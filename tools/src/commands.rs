@@ -141,7 +141,11 @@ pub fn certify(a: CertifyArgs) -> Result<ExitCode> {
     Ok(if v.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(certify::EXIT_VIOLATED) })
 }
 
-/// `lvfmu wheel [--out DIR] [--from-fmus DIR]`.
-pub fn wheel(out: &Path, from_fmus: Option<&Path>) -> Result<()> {
+/// `lvfmu wheel [--out DIR] [--from-fmus DIR] [--compile-only]`.
+pub fn wheel(out: &Path, from_fmus: Option<&Path>, compile_only: bool) -> Result<()> {
+    if compile_only {
+        ensure!(from_fmus.is_none(), "--compile-only packages no FMUs: drop --from-fmus");
+        return lv_package::wheel::compile_only();
+    }
     lv_package::wheel::build_wheel(out, from_fmus).map(|_| ())
 }

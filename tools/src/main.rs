@@ -189,6 +189,10 @@ enum Cmd {
         /// building them; each must pass `lvfmu validate --max-glibc 2.17`.
         #[arg(long, value_name = "DIR")]
         from_fmus: Option<PathBuf>,
+        /// Only compile the wheel's lvfmu (maturin, into target/wheel-build), write no wheel: a
+        /// later `lvfmu wheel` then only packages (the test command compiles it beside its tests).
+        #[arg(long)]
+        compile_only: bool,
     },
     /// List the workspace's FMUs (the registry, lv-fmus): identifier, package, role, autopilot.
     ///
@@ -252,7 +256,7 @@ fn run() -> anyhow::Result<ExitCode> {
         Cmd::CrossCheck { out, fmu_dir } => commands::cross_check(out, fmu_dir),
         Cmd::MonteCarlo(a) => lv_studies::monte_carlo::command(a.config()?),
         Cmd::GainStudy(a) => lv_studies::gain_study::command(a.config()),
-        Cmd::Wheel { out, from_fmus } => commands::wheel(&out, from_fmus.as_deref()),
+        Cmd::Wheel { out, from_fmus, compile_only } => commands::wheel(&out, from_fmus.as_deref(), compile_only),
         Cmd::List { json } => {
             list::print(json);
             Ok(())

@@ -44,12 +44,12 @@ fn probe_maturin() -> Result<String> {
     }
 }
 
-/// Copies every registry FMU of `from` (FMI 2.0) and `from3` (FMI 3.0) into `fmu2` / `fmu3`,
-/// after `lvfmu validate --max-glibc 2.17` finds no error in it.
-fn copy_checked(from: &Path, from3: &Path, fmu2: &Path, fmu3: &Path) -> Result<()> {
+/// Every registry FMU of `from` (FMI 2.0) and `from3` (FMI 3.0), after `lvfmu validate
+/// --max-glibc 2.17` finds no error in it: (source, FMI 3.0?) pairs. Writes nothing.
+fn checked_fmus(from: &Path, from3: &Path) -> Result<Vec<(PathBuf, bool)>> {
     let opts = crate::validate::Options { max_glibc: Some(cargo::glibc_baseline()) };
-    for (src, dst) in [(from, fmu2), (from3, fmu3)] {
-        std::fs::create_dir_all(dst).with_context(|| format!("cannot create {}", dst.display()))?;
+    let mut all = Vec::new();
+    for (src, v3) in [(from, false), (from3, true)] {
         for f in crate::fmu_build::KNOWN {
             let p = src.join(format!("{}.fmu", f.id));
             ensure!(
@@ -59,11 +59,44 @@ fn copy_checked(from: &Path, from3: &Path, fmu2: &Path, fmu3: &Path) -> Result<(
             );
             let rep = crate::validate::validate_fmu_with(&p, &opts);
             ensure!(rep.errors() == 0, "--from-fmus: {} is not a portable FMU of this workspace:\n{rep}", p.display());
-            std::fs::copy(&p, dst.join(format!("{}.fmu", f.id)))
-                .with_context(|| format!("cannot copy {}", p.display()))?;
+            all.push((p, v3));
         }
     }
+    Ok(all)
+}
+
+/// `python3 -m maturin build --release --zig --compatibility manylinux2014 --target … --out OUT`
+/// in python/, with the wheel's own target directory.
+fn maturin(root: &Path, out: &Path) -> Command {
+    let mut cmd = Command::new(python());
+    cmd.current_dir(root.join("python"))
+        .args(["-m", "maturin", "build", "--release", "--zig", "--compatibility", "manylinux2014"])
+        .args(["--target", cargo::PORTABLE_RUST_TARGET, "--out"])
+        .arg(out)
+        .env("CARGO_TARGET_DIR", root.join("target").join("wheel-build"));
+    cmd
+}
+
+fn run(mut cmd: Command, what: &str) -> Result<()> {
+    let shown = format!("{cmd:?}");
+    eprintln!("wheel: {what}: running {shown}");
+    let status = cmd.status().with_context(|| format!("cannot run {shown}"))?;
+    ensure!(status.success(), "{shown} failed ({status})");
     Ok(())
+}
+
+/// `lvfmu wheel --compile-only`: compiles the wheel's lvfmu (maturin into target/wheel-build)
+/// and writes no wheel, so that a later `lvfmu wheel` only packages; the data directory is created
+/// empty when missing, never emptied. For a test command that compiles it beside other work.
+pub fn compile_only() -> Result<()> {
+    let root = workspace_root()?;
+    let maturin_version = probe_maturin()?;
+    let share = data_share(&root);
+    std::fs::create_dir_all(&share).with_context(|| format!("cannot create {}", share.display()))?;
+    let tmp = root.join("target").join("wheel").join(format!("compile-only-{}", std::process::id()));
+    let r = run(maturin(&root, &tmp), &maturin_version);
+    let _ = std::fs::remove_dir_all(&tmp);
+    r
 }
 
 /// Builds the wheel into `out`; returns its path. `from_fmus`: take the FMUs from DIR and DIR3
@@ -71,42 +104,47 @@ fn copy_checked(from: &Path, from3: &Path, fmu2: &Path, fmu3: &Path) -> Result<(
 /// platforms' binaries merged with --platform-binary come along) instead of building them.
 pub fn build_wheel(out: &Path, from_fmus: Option<&Path>) -> Result<PathBuf> {
     let root = workspace_root()?;
+    // The given FMUs are checked before anything is written or asked for (maturin, a build).
+    let given = match from_fmus {
+        Some(d) => {
+            let mut name = d.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+            name.push("3");
+            Some(checked_fmus(d, &d.with_file_name(name))?)
+        }
+        None => None,
+    };
+    let maturin_version = probe_maturin()?;
     let share = data_share(&root);
     if share.exists() {
         std::fs::remove_dir_all(&share).with_context(|| format!("cannot remove {}", share.display()))?;
     }
     let (fmu2, fmu3, ssp) = (share.join("fmu"), share.join("fmu3"), share.join("ssp"));
-    // The given FMUs are checked before anything else is asked for (maturin, a build).
-    if let Some(d) = from_fmus {
-        let mut name = d.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-        name.push("3");
-        copy_checked(d, &d.with_file_name(name), &fmu2, &fmu3)?;
-    }
-    let maturin = probe_maturin()?;
-    if from_fmus.is_none() {
-        build_with(&BuildOptions {
-            out: Some(fmu2.clone()),
-            out3: Some(fmu3.clone()),
-            versions: FmiVersions::Both,
-            portable: true,
-            ..BuildOptions::default()
-        })?;
+    match given {
+        Some(fmus) => {
+            for d in [&fmu2, &fmu3] {
+                std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+            }
+            for (p, v3) in fmus {
+                let dst = if v3 { &fmu3 } else { &fmu2 };
+                let name = p.file_name().context("an FMU path without a file name")?;
+                std::fs::copy(&p, dst.join(name)).with_context(|| format!("cannot copy {}", p.display()))?;
+            }
+        }
+        None => {
+            build_with(&BuildOptions {
+                out: Some(fmu2.clone()),
+                out3: Some(fmu3.clone()),
+                versions: FmiVersions::Both,
+                portable: true,
+                ..BuildOptions::default()
+            })?;
+        }
     }
     lv_cosim::ssp::write::write_all(&ssp, &fmu2)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let out = out.canonicalize().with_context(|| format!("cannot resolve {}", out.display()))?;
     let before: Vec<PathBuf> = wheels(&out);
-    let py = python();
-    let mut cmd = Command::new(&py);
-    cmd.current_dir(root.join("python"))
-        .args(["-m", "maturin", "build", "--release", "--zig", "--compatibility", "manylinux2014"])
-        .args(["--target", cargo::PORTABLE_RUST_TARGET, "--out"])
-        .arg(&out)
-        .env("CARGO_TARGET_DIR", root.join("target").join("wheel-build"));
-    let shown = format!("{cmd:?}");
-    eprintln!("wheel: {maturin}: running {shown}");
-    let status = cmd.status().with_context(|| format!("cannot run {py}"))?;
-    ensure!(status.success(), "{shown} failed ({status})");
+    run(maturin(&root, &out), &maturin_version)?;
     let mut new: Vec<PathBuf> = wheels(&out).into_iter().filter(|w| !before.contains(w)).collect();
     if new.is_empty() {
         // Rebuilt under the same name: the newest wheel.
