@@ -10,7 +10,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
-use common::fmu_dir;
+use common::{autopilot_id, fmu_dir, fmu_path, plant_id};
 
 use lv_cosim::master;
 use lv_reference::autopilot::Autopilot;
@@ -21,19 +21,6 @@ use lv_reference::integrate::{Dopri5, Tolerances};
 use lv_reference::scenario::{self, AutopilotKind as Ap, Run};
 use lv_reference::sim::{simulate_sampled, summarize, ClosedLoop, Convergence, Trajectory};
 use std::cell::RefCell;
-use std::path::PathBuf;
-
-fn plant_id() -> &'static str {
-    lv_fmus::plant().id
-}
-
-fn autopilot_id(kind: Ap) -> &'static str {
-    lv_fmus::autopilot(kind).unwrap().id
-}
-
-fn fmu_path(id: &str) -> PathBuf {
-    fmu_dir().join(format!("{id}.fmu"))
-}
 
 // ---------------------------------------------------------------------------------------------
 // A slave with names

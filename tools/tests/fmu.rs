@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
-use common::{fmu3_dir, fmu_dir};
+use common::{autopilot_id, fmu3_dir, fmu_path, plant_id};
 
 use lv_package::fmu_build;
 use lv_package::validate;
@@ -17,19 +17,6 @@ use std::process::Command as Process;
 /// The registered FMUs' identifiers.
 fn ids() -> Vec<&'static str> {
     lv_fmus::FMUS.iter().map(|f| f.id).collect()
-}
-
-/// The plant's and one autopilot's identifiers (from the registry).
-fn plant_id() -> &'static str {
-    lv_fmus::plant().id
-}
-
-fn autopilot_id(kind: Ap) -> &'static str {
-    lv_fmus::autopilot(kind).unwrap().id
-}
-
-fn fmu_path(id: &str) -> PathBuf {
-    fmu_dir().join(format!("{id}.fmu"))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -74,3 +74,21 @@ pub fn fmu3_dir() -> &'static Path {
 pub fn fmus() -> String {
     fmu_dir().to_string_lossy().into_owned()
 }
+
+/// The FMI 2.0 `.fmu` of model identifier `id`.
+pub fn fmu_path(id: &str) -> PathBuf {
+    fmu_dir().join(format!("{id}.fmu"))
+}
+
+/// The plant's identifier (from the registry).
+pub fn plant_id() -> &'static str {
+    lv_fmus::plant().id
+}
+
+/// The identifier of the autopilot FMU of `kind` (from the registry).
+pub fn autopilot_id(kind: lv_reference::scenario::AutopilotKind) -> &'static str {
+    match lv_fmus::autopilot(kind) {
+        Some(f) => f.id,
+        None => panic!("no autopilot FMU of kind {kind:?} in the registry"),
+    }
+}
