@@ -2,8 +2,10 @@
 //! the reference engine.
 
 use crate::autopilot::{
-    AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, LimitedBackstepping, Pd,
+    AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, BrakingBackstepping, LimitedBackstepping,
+    Pd,
 };
+use crate::design::braking::design_braking;
 use crate::design::backstepping::{synthesize, KappaDesign, KappaInputs, Variant};
 use crate::design::held_check::{
     check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw, THETA_ERR_DEFAULT,
@@ -35,6 +37,9 @@ pub struct Gains {
     /// The scheduled sampled set Δc = −κ1·(Δ − v*(z)) (lv_backstepping's gain_set = 2; a named
     /// departure from Eq 54's memory-less κ(y)), same box, step and margin as `sampled`.
     pub scheduled: SampledDesign,
+    /// The lag-aware braking set (lv_backstepping's gain_set = 3, its default; `design::braking`),
+    /// same box and step, from |Θ̃| ≤ 190 deg.
+    pub braking: SampledDesign,
     pub adaptive: AdaptivePdDesign,
 }
 
@@ -46,28 +51,33 @@ pub enum GainSet {
     /// κ1 of [`design_sampled`] in Δc = sat_Δ̄(−κ1·y), for a sampled loop (lv_backstepping's
     /// gain_set = 0; the limit: [`LimitedBackstepping`]).
     Sampled,
-    /// κ1 of [`design_scheduled`] in Δc = sat_Δ̄(−κ1·(Δ − v*(z))) (lv_backstepping's gain_set = 2,
-    /// its default).
+    /// κ1 of [`design_scheduled`] in Δc = sat_Δ̄(−κ1·(Δ − v*(z))) (lv_backstepping's gain_set = 2).
     Scheduled,
+    /// The lag-aware braking set of [`design_braking`]: Δc = sat_Δ̄(v*_b − κ1·(Δ − v*_b))
+    /// (lv_backstepping's gain_set = 3, its default).
+    Braking,
 }
 
 impl GainSet {
-    pub const ALL: [GainSet; 3] = [GainSet::Paper, GainSet::Sampled, GainSet::Scheduled];
-    /// `paper`, `sampled` or `scheduled`.
+    pub const ALL: [GainSet; 4] = [GainSet::Paper, GainSet::Sampled, GainSet::Scheduled, GainSet::Braking];
+    /// `paper`, `sampled`, `scheduled` or `braking`.
     pub const fn name(self) -> &'static str {
         match self {
             GainSet::Paper => "paper",
             GainSet::Sampled => "sampled",
             GainSet::Scheduled => "scheduled",
+            GainSet::Braking => "braking",
         }
     }
 
-    /// lv_backstepping's `gain_set` parameter for this set: 0 sampled, 1 the paper's κ, 2 scheduled.
+    /// lv_backstepping's `gain_set` parameter for this set: 0 sampled, 1 the paper's κ, 2 scheduled,
+    /// 3 braking.
     pub const fn fmu_gain_set(self) -> i32 {
         match self {
             GainSet::Sampled => 0,
             GainSet::Paper => 1,
             GainSet::Scheduled => 2,
+            GainSet::Braking => 3,
         }
     }
 }
@@ -94,7 +104,16 @@ impl Gains {
         let sampled = design_sampled(pd.kp, pd.kd, inputs.g, inputs.tau_a, SAMPLED_DESIGN_STEP, SAMPLED_DESIGN_MARGIN);
         let scheduled =
             design_scheduled(pd.kp, pd.kd, inputs.g, inputs.tau_a, SAMPLED_DESIGN_STEP, SAMPLED_DESIGN_MARGIN);
-        Self { pd_exact, pd, kappa, sampled, scheduled, adaptive: AdaptivePdDesign::case_study() }
+        let braking = design_braking(
+            pd.kp,
+            pd.kd,
+            inputs.g,
+            inputs.tau_a,
+            SAMPLED_DESIGN_STEP,
+            inputs.delta_max,
+            THETA_ERR_DEFAULT,
+        );
+        Self { pd_exact, pd, kappa, sampled, scheduled, braking, adaptive: AdaptivePdDesign::case_study() }
     }
 
     /// The same gains with both sampled sets designed for the communication step `h` instead of
@@ -105,6 +124,7 @@ impl Gains {
         Self {
             sampled: design_sampled(kp, kd, g, tau, h, SAMPLED_DESIGN_MARGIN),
             scheduled: design_scheduled(kp, kd, g, tau, h, SAMPLED_DESIGN_MARGIN),
+            braking: design_braking(kp, kd, g, tau, h, self.kappa.inputs.delta_max, THETA_ERR_DEFAULT),
             ..self.clone()
         }
     }
@@ -118,10 +138,14 @@ impl Gains {
             return Ok(None);
         }
         let (g, tau) = (self.kappa.inputs.g, self.kappa.inputs.tau_a);
-        let law_for = |h: f64| SampledLaw {
-            law: self.with_sampled_step(h).backstepping_law_with(set),
-            scheduled: set == GainSet::Scheduled,
-            limit: true,
+        let law_for = |h: f64| {
+            let at = self.with_sampled_step(h);
+            SampledLaw {
+                law: at.backstepping_law_with(set),
+                scheduled: set == GainSet::Scheduled,
+                limit: true,
+                brake: if set == GainSet::Braking { at.braking.brake.map(|b| b.accel) } else { None },
+            }
         };
         let check = check_held(&law_for(h), g, tau, h, THETA_ERR_DEFAULT);
         if check.certified {
@@ -155,6 +179,7 @@ impl Gains {
                 GainSet::Paper => self.kappa.kappa,
                 GainSet::Sampled => self.sampled.kappa,
                 GainSet::Scheduled => self.scheduled.kappa,
+                GainSet::Braking => self.braking.kappa,
             },
             delta_max: self.kappa.inputs.delta_max,
         }
@@ -172,6 +197,10 @@ impl Gains {
             AutopilotKind::Backstepping if set == GainSet::Paper => {
                 Box::new(Backstepping { law: self.backstepping_law_with(set) })
             }
+            AutopilotKind::Backstepping if set == GainSet::Braking => Box::new(BrakingBackstepping {
+                law: self.backstepping_law_with(set),
+                accel: self.braking.brake.map_or(f64::NAN, |b| b.accel),
+            }),
             // The sampled sets with their command limit |Δc| ≤ Δ̄ (lv_backstepping's default
             // delta_c_limit = 1; a named departure from Eq 54, see LimitedBackstepping).
             AutopilotKind::Backstepping => Box::new(LimitedBackstepping {

@@ -75,6 +75,7 @@ pub(crate) fn sampled_law(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Sa
         law: BacksteppingLaw { kp, kd, kappa, delta_max: p.delta_max },
         scheduled: s.scheduled,
         limit: p.delta_c_limit == 1,
+        brake: s.brake.map(|b| b.accel),
     }
 }
 

@@ -52,6 +52,51 @@ impl BacksteppingLaw {
     pub fn delta_c_scheduled(&self, theta_err: f64, q: f64, delta: f64) -> f64 {
         -self.kappa_of(delta - self.v_star(theta_err, q))
     }
+    /// The braking curve of the lag-aware set (`design::braking`, lv_backstepping's gain_set = 3):
+    /// the pitch rate the stage may have at attitude error Θ̃ and still stop at Θc decelerating at
+    /// `accel` (rad/s²) once the lag is through, Q_ref(Θ̃) = −sgn(Θ̃)·(√(2A|Θ̃| + c²) − c) with
+    /// c = A·kd/kp: slope −kp/kd at Θ̃ = 0 (so the law is Eq 34's there), A·(1 − c/√(…)) ≤ A of
+    /// deceleration along it, and Q_ref²/(2A) + Q_ref·kd/kp = |Θ̃| (the stopping distance with a
+    /// lead of kd/kp seconds).
+    pub fn braking_rate(&self, theta_err: f64, accel: f64) -> f64 {
+        let c = accel * self.kd / self.kp;
+        -((2.0 * accel * theta_err.abs() + c * c).sqrt() - c).copysign(theta_err)
+    }
+    /// The virtual control of the lag-aware set: Eq 34 with kp Θ̃ + kd Q replaced by
+    /// r_b = kd·(Q − Q_ref(Θ̃)) (Q_ref of [`BacksteppingLaw::braking_rate`]), v*_b(z) =
+    /// −arcsin σ(r_b) (Eq 35: |v*_b| < Δ̄); r_b = kp Θ̃ + kd Q + O(Θ̃²) near z = 0.
+    pub fn v_star_braking(&self, theta_err: f64, q: f64, accel: f64) -> f64 {
+        -sigma(self.braking_arg(theta_err, q, accel), self.delta_max).asin()
+    }
+    /// r_b = kd·(Q − Q_ref(Θ̃)), the argument of σ in [`BacksteppingLaw::v_star_braking`].
+    pub fn braking_arg(&self, theta_err: f64, q: f64, accel: f64) -> f64 {
+        self.kd * (q - self.braking_rate(theta_err, accel))
+    }
+    /// The lag-aware braking set (a named departure from Eq 54, `design::braking`): the
+    /// backstepping step for the actuator τa·Δ̇ = Δc − Δ with Δ − v*_b driven down at the rate
+    /// (1 + κ1)/τa (v̇*_b omitted): Δc = sat_Δ̄(v*_b − κ1·(Δ − v*_b)), κ1 = `kappa[0]`, `accel`
+    /// the braking deceleration A of the box.
+    pub fn delta_c_braking(&self, theta_err: f64, q: f64, delta: f64, accel: f64) -> f64 {
+        let v = self.v_star_braking(theta_err, q, accel);
+        limit_command(v - self.kappa[0] * (delta - v), self.delta_max)
+    }
+    /// ∂Δc/∂(Θ̃, Q, Δ) of [`BacksteppingLaw::delta_c_braking`] (0 where the limit acts; the
+    /// unclipped law's at |Δc| = Δ̄ exactly).
+    pub fn delta_c_braking_gradient(&self, theta_err: f64, q: f64, delta: f64, accel: f64) -> [f64; 3] {
+        let r = self.braking_arg(theta_err, q, accel);
+        let s = sigma(r, self.delta_max);
+        let v = -s.asin();
+        let k = self.kappa[0];
+        if (v - k * (delta - v)).abs() > self.delta_max {
+            return [0.0; 3];
+        }
+        // dv/dr = −σ'(r)/√(1 − σ²); dr/dΘ̃ = −kd·Q_ref'(Θ̃) = kd·A/√(2A|Θ̃| + c²); dr/dQ = kd.
+        let dv = -sigma_prime(r, self.delta_max) / (1.0 - s * s).sqrt();
+        let c = accel * self.kd / self.kp;
+        let dr_de = self.kd * accel / (2.0 * accel * theta_err.abs() + c * c).sqrt();
+        let dc_dv = 1.0 + k;
+        [dc_dv * dv * dr_de, dc_dv * dv * self.kd, -k]
+    }
     /// ∂y/∂(Θ̃, Q, Δ).
     pub fn y_gradient(&self, theta_err: f64, q: f64, delta: f64) -> [f64; 3] {
         self.y_and_gradient(theta_err, q, delta).1
@@ -163,6 +208,25 @@ impl Autopilot for LimitedBackstepping {
     }
     fn command(&self, m: &Measurement, _xs: &[f64]) -> f64 {
         self.delta_c(m.theta - m.theta_c, m.q, m.delta)
+    }
+}
+
+/// The lag-aware braking set (`design::braking`; lv_backstepping's gain_set = 3, its default):
+/// Δc = sat_Δ̄(v*_b − κ1·(Δ − v*_b)) ([`BacksteppingLaw::delta_c_braking`]), a named departure
+/// from Eq 54.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BrakingBackstepping {
+    pub law: BacksteppingLaw,
+    /// The braking deceleration A of the box, rad/s².
+    pub accel: f64,
+}
+
+impl Autopilot for BrakingBackstepping {
+    fn name(&self) -> &'static str {
+        "backstepping-braking"
+    }
+    fn command(&self, m: &Measurement, _xs: &[f64]) -> f64 {
+        self.law.delta_c_braking(m.theta - m.theta_c, m.q, m.delta, self.accel)
     }
 }
 

@@ -9,7 +9,9 @@ mod backstepping;
 mod pd;
 
 pub use adaptive_pd::{AdaptivePd, AdaptivePdDesign};
-pub use backstepping::{limit_command, Backstepping, BacksteppingLaw, LimitedBackstepping, ScheduledBackstepping};
+pub use backstepping::{
+    limit_command, Backstepping, BacksteppingLaw, BrakingBackstepping, LimitedBackstepping, ScheduledBackstepping,
+};
 pub use pd::{lyapunov_eq10, Pd};
 
 /// What the autopilot measures at one instant.

@@ -49,11 +49,18 @@ pub struct SampledLaw {
     pub scheduled: bool,
     /// The command limit |Δc| ≤ Δ̄ ([`crate::autopilot::LimitedBackstepping`]).
     pub limit: bool,
+    /// The lag-aware braking set (`design::braking`) with this deceleration A, rad/s²: Δc =
+    /// sat_Δ̄(v*_b − κ1·(Δ − v*_b)) (always limited). Its corners are also run with Δc one step
+    /// late ([`CornerRun::late`]).
+    pub brake: Option<f64>,
 }
 
 impl SampledLaw {
     /// Δc at Θ̃, Q, Δ.
     pub fn delta_c(&self, theta_err: f64, q: f64, delta: f64) -> f64 {
+        if let Some(a) = self.brake {
+            return self.law.delta_c_braking(theta_err, q, delta, a);
+        }
         let dc = if self.scheduled {
             self.law.delta_c_scheduled(theta_err, q, delta)
         } else {
@@ -74,6 +81,8 @@ pub struct CornerRun {
     pub tau_a: f64,
     pub theta0: f64,
     pub q0: f64,
+    /// Δc reached the plant one step late (the Jacobi masters libcosim and Ecos).
+    pub late: bool,
     /// Last communication time with |Θ̃| > [`TOL`] or |Q| > [`TOL`], s (∞: failed).
     pub settling_time: f64,
     /// max |Δ| at the communication points (= over the run, see the module doc), rad.
@@ -124,7 +133,10 @@ pub fn check_held(law: &SampledLaw, g: Interval, tau: Interval, h: f64, theta0_m
     for gi in [g.lo, 0.5 * (g.lo + g.hi), g.hi] {
         for ti in [tau.lo, tau.hi] {
             for q0 in [Q0_MAX, -Q0_MAX] {
-                runs.push(corner_run(law, gi, ti, h, theta0_max, q0));
+                runs.push(corner_run(law, gi, ti, h, theta0_max, q0, false));
+                if law.brake.is_some() {
+                    runs.push(corner_run(law, gi, ti, h, theta0_max, q0, true));
+                }
             }
         }
     }
@@ -139,6 +151,7 @@ pub fn check_held(law: &SampledLaw, g: Interval, tau: Interval, h: f64, theta0_m
             tau_a: tau.lo,
             theta0: theta0_max,
             q0: Q0_MAX,
+            late: false,
             settling_time: f64::INFINITY,
             max_abs_delta: f64::NAN,
             passed: false,
@@ -146,7 +159,7 @@ pub fn check_held(law: &SampledLaw, g: Interval, tau: Interval, h: f64, theta0_m
     HeldCheck { h, theta0_max, q0_max: Q0_MAX, delta_max: law.law.delta_max, runs, certified, worst }
 }
 
-fn corner_run(law: &SampledLaw, g: f64, tau: f64, h: f64, theta0: f64, q0: f64) -> CornerRun {
+fn corner_run(law: &SampledLaw, g: f64, tau: f64, h: f64, theta0: f64, q0: f64, late: bool) -> CornerRun {
     let dm = law.law.delta_max;
     let steps = (T_RUN / h).round().max(1.0) as usize;
     let sub = SubSteps::new(h, tau, (h / (0.25 * tau)).ceil().max(1.0) as usize);
@@ -154,6 +167,8 @@ fn corner_run(law: &SampledLaw, g: f64, tau: f64, h: f64, theta0: f64, q0: f64) 
     let mut max_d = 0.0f64;
     let mut settle = 0.0;
     let mut failed = false;
+    // The command the plant receives: this step's, or (late) the previous step's.
+    let mut held = law.delta_c(th, q, d);
     for k in 0..steps {
         let t = k as f64 * h;
         if th.abs() > TOL || q.abs() > TOL {
@@ -162,7 +177,8 @@ fn corner_run(law: &SampledLaw, g: f64, tau: f64, h: f64, theta0: f64, q0: f64) 
         if th.abs() < 1e-9 && q.abs() < 1e-9 && d.abs() < 1e-9 {
             break;
         }
-        let dc = law.delta_c(th, q, d);
+        let now = law.delta_c(th, q, d);
+        let dc = if late { std::mem::replace(&mut held, now) } else { now };
         if !dc.is_finite() {
             failed = true;
             break;
@@ -176,7 +192,7 @@ fn corner_run(law: &SampledLaw, g: f64, tau: f64, h: f64, theta0: f64, q0: f64) 
     }
     let settling_time = if failed { f64::INFINITY } else { settle };
     let passed = !failed && settling_time <= T_RUN - WINDOW && max_d <= dm * (1.0 + 1e-12);
-    CornerRun { g, tau_a: tau, theta0, q0, settling_time, max_abs_delta: max_d, passed }
+    CornerRun { g, tau_a: tau, theta0, q0, late, settling_time, max_abs_delta: max_d, passed }
 }
 
 /// `n` sub-steps of a held step h with actuator lag τa.
@@ -268,6 +284,7 @@ mod tests {
             law: BacksteppingLaw { kp: 0.43, kd: 0.99, kappa, delta_max: 10f64.to_radians() },
             scheduled,
             limit,
+            brake: None,
         }
     }
 

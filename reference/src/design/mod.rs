@@ -3,7 +3,9 @@
 //! [`design_box`] runs all of them on a user's box (G, τa, Δ̄) and communication step.
 
 pub mod backstepping;
+pub mod braking;
 pub mod held_check;
+pub mod margins;
 pub mod pd;
 pub mod sampled;
 pub mod verify;
@@ -116,6 +118,7 @@ pub fn limited_law(s: &SampledDesign, delta_max: f64) -> SampledLaw {
         law: BacksteppingLaw { kp: s.kp, kd: s.kd, kappa: s.kappa, delta_max },
         scheduled: s.scheduled,
         limit: true,
+        brake: s.brake.map(|b| b.accel),
     }
 }
 

@@ -125,6 +125,9 @@ pub struct SampledDesign {
     /// Gain margin of κ1 at z = 0: the factor by which κ1 can grow before the sampled loop at
     /// z = 0 loses stability somewhere in the box.
     pub gain_margin_z0: f64,
+    /// The lag-aware braking set's own numbers (`design::braking`, gain_set = 3); None for the
+    /// memory-less and scheduled sets.
+    pub brake: Option<super::braking::BrakeDesign>,
 }
 
 /// Refuses a box or a step outside the supported domain (or an empty box), naming the
@@ -356,6 +359,7 @@ fn design_for_bound(
         slowest_pole: slowest,
         inner_multiplier_at_b_max: a - one_minus_a * k1 * b_max,
         gain_margin_z0: lo,
+        brake: None,
     }
 }
 

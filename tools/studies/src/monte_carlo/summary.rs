@@ -110,6 +110,7 @@ impl Summary {
             lv_reference::case_study::GainSet::Paper => setup.gains.kappa.kappa[0],
             lv_reference::case_study::GainSet::Sampled => setup.gains.sampled.kappa[0],
             lv_reference::case_study::GainSet::Scheduled => setup.gains.scheduled.kappa[0],
+            lv_reference::case_study::GainSet::Braking => setup.gains.braking.kappa[0],
         };
         Self {
             set: setup.set.name(),
