@@ -99,6 +99,11 @@ pub fn design_json(variant: Variant, seed: u64) -> Value {
             "h_10ms": g.scheduled,
             "h_1ms": design_scheduled(g.pd.kp, g.pd.kd, g.kappa.inputs.g, g.kappa.inputs.tau_a, 0.001, SAMPLED_DESIGN_MARGIN),
         },
+        // lv_backstepping's gain_set = 3, its default: the lag-aware braking set.
+        "backstepping_braking": {
+            "h_10ms": g.braking,
+            "margins_10ms": margins_json(&g.braking),
+        },
         "adaptive_pd": {
             "zeta_m": g.adaptive.zeta_m,
             "omega_m": g.adaptive.omega_m,
@@ -127,11 +132,44 @@ pub fn box_json(d: &BoxDesign, check: &[Obligation]) -> Value {
         },
         "backstepping": kappa_json(&d.kappa, check, false),
         "backstepping_sampled": d.sampled,
-        // lv_backstepping's gain_set = 2 on the same box and step: its default, certified here.
         "backstepping_scheduled": d.scheduled,
-        "default_gain_set": {"gain_set": 2, "delta_c_limit": 1, "why": DEFAULT_SET_REASON},
+        // lv_backstepping's gain_set = 3 on the same box and step: its default, certified here.
+        "backstepping_braking": d.braking,
+        "braking_margins": margins_json(&d.braking),
+        "default_gain_set": {"gain_set": 3, "why": DEFAULT_SET_REASON},
         "certificate": d.check,
     })
+}
+
+/// The worst margins of the braking set `s` over its box (lv-reference design::margins on a
+/// 5 × 5 grid, Δc in its step and one step late).
+fn margins_json(s: &lv_reference::design::sampled::SampledDesign) -> Value {
+    use lv_reference::design::braking::linear_gains;
+    use lv_reference::design::margins::margins;
+    let k = linear_gains(s.kp, s.kd, s.kappa_1);
+    let mut out = serde_json::Map::new();
+    for late in [false, true] {
+        let mut worst: Option<lv_reference::design::margins::LoopMargins> = None;
+        let (mut gm, mut pm, mut dm) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        for i in 0..5 {
+            for j in 0..5 {
+                let g = s.g.lerp(i as f64 / 4.0);
+                let t = s.tau_a.lo * (s.tau_a.hi / s.tau_a.lo).powf(j as f64 / 4.0);
+                let m = margins(g, t, s.h, k, late);
+                gm = gm.min(m.gain_margin_db());
+                dm = dm.min(m.delay_margin_steps);
+                if m.phase_margin_deg < pm {
+                    pm = m.phase_margin_deg;
+                    worst = Some(m);
+                }
+            }
+        }
+        out.insert(
+            (if late { "one_step_late" } else { "in_step" }).to_string(),
+            json!({"gain_margin_db": gm, "phase_margin_deg": pm, "delay_margin_steps": dm, "worst_phase_point": worst}),
+        );
+    }
+    Value::Object(out)
 }
 
 fn obligations_json(obs: &[Obligation]) -> Value {
@@ -251,6 +289,7 @@ fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
     let sets = [
         ("Sampled-loop set", g.sampled.kappa_1),
         ("Scheduled sampled set, gain_set = 2, Δc = −κ1·(Δ − v*(z))", g.scheduled.kappa_1),
+        ("Lag-aware braking set, gain_set = 3, Δc = sat(v*_b − κ1·(Δ − v*_b)) (the default)", g.braking.kappa_1),
     ];
     for (label, k1) in sets {
         println!("{label} (h = {SAMPLED_DESIGN_STEP} s): κ1 = {k1:.6}");
@@ -320,6 +359,13 @@ fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
             println!("  {k} = {v}");
         }
     }
+    println!("Lag-aware braking set (gain_set = 3, the default) for the box and h = {h} s:");
+    if let Value::Object(m) = serde_json::to_value(d.braking)? {
+        for (k, v) in m {
+            println!("  {k} = {v}");
+        }
+    }
+    println!("  margins = {}", margins_json(&d.braking));
     println!("Default gain set: {DEFAULT_SET_REASON}.");
     println!("Step rule (lv-reference design::held_check) at h = {h} s: {}", d.check.describe());
     for (v, obs) in &verified {

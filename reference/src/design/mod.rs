@@ -19,6 +19,7 @@ use crate::autopilot::BacksteppingLaw;
 use crate::params::{check, Interval, ParamError};
 use backstepping::KappaInputs;
 use held_check::{check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw, THETA_ERR_DEFAULT};
+use braking::design_braking;
 use sampled::{design_sampled_for, design_scheduled, SampledDesign, H_DOMAIN};
 
 /// The communication steps a box design accepts, s.
@@ -99,17 +100,21 @@ pub struct BoxDesign {
     /// The memory-less sampled set for the box and h (lv_backstepping's gain_set = 0; B̄ from
     /// `theta_err_max`).
     pub sampled: SampledDesign,
-    /// The scheduled sampled set (gain_set = 2, the FMU's default) and its certificate on the box
-    /// at h with the command limit ([`held_check`]): [`design_box`] refuses a step it fails.
+    /// The scheduled sampled set (gain_set = 2).
     pub scheduled: SampledDesign,
+    /// The lag-aware braking set (gain_set = 3, the FMU's default; [`braking`]) and its
+    /// certificate on the box at h ([`held_check`], every corner also with Δc one step late):
+    /// [`design_box`] refuses a step it fails.
+    pub braking: SampledDesign,
     pub check: HeldCheck,
 }
 
 /// The default gain set and why (printed by `lvfmu design`, logged by lv_backstepping).
-pub const DEFAULT_SET_REASON: &str = "the scheduled sampled set with the command limit |delta_c| <= delta_max \
-     (lv_backstepping gain_set = 2, delta_c_limit = 1): the limit keeps the actuator state within delta_max at all \
-     times, and on the paper's box the set is certified at every step up to 0.05 s from 190 deg (the memory-less \
-     set only up to 10.2 ms)";
+pub const DEFAULT_SET_REASON: &str = "the lag-aware braking set (lv_backstepping gain_set = 3): |delta_c| <= \
+     delta_max by construction, so |delta| <= delta_max in every master (one step late included); its inner gain \
+     per step is at most 0.25, so the held loop stays smooth when delta_c arrives one step late (libcosim, Ecos), \
+     and its square-root braking curve keeps a lag budget, so the stage stops at theta_c instead of swinging past \
+     it (paper's box, 10 ms: every corner of I3 and I4 within 0.5 deg after at most 20 s)";
 
 /// The law the FMU flies with sampled design `s` on a box with Δ̄ = `delta_max` (the command
 /// limit on).
@@ -171,11 +176,12 @@ pub fn design_box(bx: &DesignBox, h: f64, variant: Variant) -> Result<BoxDesign,
         });
     }
     let sampled = design_sampled_for(pd.kp, pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN, bx.theta_err_max);
-    let scheduled_for = |h: f64| design_scheduled(pd.kp, pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN);
-    let scheduled = scheduled_for(h);
-    let check = check_held(&limited_law(&scheduled, bx.delta_max), bx.g, bx.tau_a, h, bx.theta_err_max);
+    let scheduled = design_scheduled(pd.kp, pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN);
+    let braking_for = |h: f64| design_braking(pd.kp, pd.kd, bx.g, bx.tau_a, h, bx.delta_max, bx.theta_err_max);
+    let braking = braking_for(h);
+    let check = check_held(&limited_law(&braking, bx.delta_max), bx.g, bx.tau_a, h, bx.theta_err_max);
     if !check.certified {
-        let law_for = |h: f64| limited_law(&scheduled_for(h), bx.delta_max);
+        let law_for = |h: f64| limited_law(&braking_for(h), bx.delta_max);
         let longest = longest_step_text(
             longest_certified_step(law_for, bx.g, bx.tau_a, bx.theta_err_max, H_DOMAIN.lo, h),
             H_DOMAIN.lo,
@@ -193,7 +199,7 @@ pub fn design_box(bx: &DesignBox, h: f64, variant: Variant) -> Result<BoxDesign,
             longest,
         });
     }
-    Ok(BoxDesign { design_box: *bx, h, pd, kappa, sampled, scheduled, check })
+    Ok(BoxDesign { design_box: *bx, h, pd, kappa, sampled, scheduled, braking, check })
 }
 
 #[cfg(test)]

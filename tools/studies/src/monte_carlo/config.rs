@@ -55,11 +55,23 @@ pub enum GainChoice {
     Paper,
     Sampled,
     Scheduled,
+    Braking,
     Box,
+    /// The FMU as a user drops it in: lv_backstepping designs its own gains (`gains` = 0) on its
+    /// default box with its default gain set (the braking set, gain_set = 3) — `--engine fmu`'s
+    /// default.
+    Default,
 }
 
 impl GainChoice {
-    pub const ALL: [GainChoice; 4] = [GainChoice::Paper, GainChoice::Sampled, GainChoice::Scheduled, GainChoice::Box];
+    pub const ALL: [GainChoice; 6] = [
+        GainChoice::Default,
+        GainChoice::Paper,
+        GainChoice::Sampled,
+        GainChoice::Scheduled,
+        GainChoice::Braking,
+        GainChoice::Box,
+    ];
 
     /// The spelling of summary.json's `gains` and of `--gains`.
     pub fn name(self) -> &'static str {
@@ -67,7 +79,9 @@ impl GainChoice {
             GainChoice::Paper => "paper",
             GainChoice::Sampled => "sampled",
             GainChoice::Scheduled => "scheduled",
+            GainChoice::Braking => "braking",
             GainChoice::Box => "box",
+            GainChoice::Default => "default",
         }
     }
 
@@ -82,7 +96,20 @@ impl GainChoice {
                 "The scheduled sampled set (Δc = −κ1·(Δ − v*(z)), a named departure from Eq 54's κ(y), \
                  designed as `sampled`; lv_backstepping's gain_set = 2)"
             }
-            GainChoice::Box => "Every gain designed on --box (Eq 59 on G_min, κ of Appendices A-D, the sampled set)",
+            GainChoice::Braking => {
+                "The lag-aware braking set (Δc = sat(v*_b − κ1·(Δ − v*_b)), square-root braking curve; lv-reference \
+                 design::braking) on the case study's gains (kp = 0.43, kd = 0.99) for the loop's step; lv_backstepping's \
+                 gain_set = 3"
+            }
+            GainChoice::Box => {
+                "Every gain designed on --box (Eq 59 on G_min, κ of Appendices A-D, the braking set: lv_backstepping's \
+                 default gain set, designed by the FMU itself)"
+            }
+            GainChoice::Default => {
+                "The FMUs as dropped in (--engine fmu's default): lv_backstepping designs its gains on its default box \
+                 (the paper's) with its default gain set (braking, gain_set = 3); the reference engine flies the same \
+                 design (lv-reference design_box)"
+            }
         }
     }
 }

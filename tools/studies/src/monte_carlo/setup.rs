@@ -82,34 +82,45 @@ impl Setup {
             Engine::FmuMe => None,
         };
         let gains_arg = a.gains.unwrap_or(match a.engine {
-            Engine::Fmu => GainChoice::Sampled,
+            Engine::Fmu => GainChoice::Default,
             Engine::Reference | Engine::FmuMe => GainChoice::Paper,
         });
         let mut gains = Gains::case_study(Variant::Paper);
-        let bx = a.design_box;
         ensure!(
-            bx.is_none() || gains_arg == GainChoice::Box,
+            !(gains_arg == GainChoice::Default && a.engine != Engine::Fmu && a.step.is_none()),
+            "--gains default: the FMUs' default gain set is a sampled-loop design; give --step (reference engine) \
+             or use --engine fmu"
+        );
+        // `default`: the FMU's own design on its default box (= `box` on the paper's box).
+        let bx = if gains_arg == GainChoice::Default { Some(DesignBox::case_study()) } else { a.design_box };
+        ensure!(
+            a.design_box.is_none() || gains_arg == GainChoice::Box,
             "--box needs --gains box (the box the gains are designed on)"
         );
-        if let (GainChoice::Sampled | GainChoice::Scheduled, Some(h)) = (gains_arg, step) {
+        if let (GainChoice::Sampled | GainChoice::Scheduled | GainChoice::Braking, Some(h)) = (gains_arg, step) {
             // The sampled sets are designed for the step the loop is sampled at (at 10 ms, and on
             // a continuous loop: Gains::case_study's own sets, bit for bit).
             ensure!(
                 H_DOMAIN.contains(h),
                 "--step {h}: the {} gain set is designed for {} s <= h <= {} s (lv-reference design::sampled)",
-                if gains_arg == GainChoice::Scheduled { "scheduled" } else { "sampled" },
+                gains_arg.name(),
                 H_DOMAIN.lo,
                 H_DOMAIN.hi
             );
             gains = gains.with_sampled_step(h);
-            let set = if gains_arg == GainChoice::Scheduled { GainSet::Scheduled } else { GainSet::Sampled };
+            let set = match gains_arg {
+                GainChoice::Scheduled => GainSet::Scheduled,
+                GainChoice::Braking => GainSet::Braking,
+                _ => GainSet::Sampled,
+            };
             gains.certify_sampled(set, h).map_err(anyhow::Error::msg)?;
         }
         let gain_set = match gains_arg {
             GainChoice::Paper => GainSet::Paper,
             GainChoice::Sampled => GainSet::Sampled,
             GainChoice::Scheduled => GainSet::Scheduled,
-            GainChoice::Box => {
+            GainChoice::Braking => GainSet::Braking,
+            GainChoice::Box | GainChoice::Default => {
                 let Some(bx) = bx else { bail!("--gains box needs --box G_min,G_max,tau_a_min,tau_a_max") };
                 ensure!(autopilot != AutopilotKind::AdaptivePd, "--gains box: the adaptive PD has no box design");
                 let d = design_box(&bx, step.unwrap_or(SAMPLED_DESIGN_STEP), Variant::Paper)?;
@@ -119,12 +130,13 @@ impl Setup {
                     kappa: d.kappa,
                     sampled: d.sampled,
                     scheduled: d.scheduled,
+                    braking: d.braking,
                     ..gains
                 };
-                // lv_backstepping's default (scheduled, limited) set on a sampled loop, certified
-                // by design_box at the step; the continuous κ otherwise.
+                // lv_backstepping's default (braking) set on a sampled loop, certified by
+                // design_box at the step; the continuous κ otherwise.
                 if step.is_some() {
-                    GainSet::Scheduled
+                    GainSet::Braking
                 } else {
                     GainSet::Paper
                 }
@@ -135,17 +147,12 @@ impl Setup {
             "--gains paper with --engine fmu: the paper's κ (up to 1e98) blow up under a sample-and-hold master; \
              use the reference engine's continuous loop"
         );
-        let gains_name = match gains_arg {
-            GainChoice::Paper => "paper",
-            GainChoice::Sampled => "sampled",
-            GainChoice::Scheduled => "scheduled",
-            GainChoice::Box => "box",
-        };
+        let gains_name = gains_arg.name();
         // The w form applies to the continuous backstepping loop under a constant command; there
         // it is the default (same verdicts as the Δ form on 10⁴ samples of I3, far faster).
         let w_applies = a.engine == Engine::Reference
             && step.is_none()
-            && gain_set != GainSet::Scheduled
+            && !matches!(gain_set, GainSet::Scheduled | GainSet::Braking)
             && autopilot == AutopilotKind::Backstepping
             && matches!(a.set, SampleSet::I1 | SampleSet::I3);
         ensure!(
@@ -174,7 +181,7 @@ impl Setup {
             solver: Solver::Auto,
             tol: EngineOptions::default().tol,
             w_form: w_applies && !a.delta_form,
-            design_box: if gains_arg == GainChoice::Box { bx } else { None },
+            design_box: if matches!(gains_arg, GainChoice::Box | GainChoice::Default) { bx } else { None },
             fmu_params: Vec::new(),
             space: None,
         })
