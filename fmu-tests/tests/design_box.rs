@@ -241,14 +241,33 @@ fn scheduled_sampled_set_meets_the_requirement_on_both_boxes_at_both_steps() {
     }
 }
 
-/// `gain_set` is tunable: switching between 0 and 2 after a step re-designs the sampled set for
-/// the step in effect (`sampled_rule` follows), at the next evaluation of the outputs.
+/// The lag-aware braking set (gain_set = 3, the default): the requirement holds on both boxes at
+/// both steps, like the scheduled set.
+#[test]
+fn braking_set_meets_the_requirement_on_both_boxes_at_both_steps() {
+    let jobs =
+        [("paper box", PAPER, 0.01), ("paper box", PAPER, 0.001), ("fast box", FAST, 0.01), ("fast box", FAST, 0.001)];
+    let tallies: Vec<Tally> = std::thread::scope(|s| {
+        let hs: Vec<_> = jobs.iter().map(|(l, b, h)| s.spawn(move || run_box(l, b.0, b.1, *h, 3))).collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for t in &tallies {
+        assert_eq!(t.n, 66);
+        assert!(t.failures.is_empty(), "{}: {:?}", t.label, t.failures);
+        assert_eq!(t.converged, t.n, "{}", t.label);
+        assert!(t.rho < 1.0 && t.kappa_1 > 0.0, "{}", t.label);
+    }
+}
+
+/// `gain_set` is tunable: switching between 0, 2 and 3 after a step re-designs the sampled set
+/// for the step in effect (`sampled_rule` follows), at the next evaluation of the outputs.
 #[test]
 fn switching_between_the_sampled_sets_re_designs() {
+    use lv_reference::design::braking::design_braking;
     use lv_reference::design::pd::{design_pd, PdSpecs};
     use lv_reference::design::sampled::{design_sampled_for, design_scheduled};
     // At 1 ms: the memory-less set is certified on the fast box up to about 1.1 ms from 190 deg
-    // (design::held_check), the scheduled one (the default) up to 0.05 s.
+    // (design::held_check), the scheduled one up to 0.05 s.
     let (g, tau, h) = (FAST.0, FAST.1, 0.001);
     let pd = design_pd(&PdSpecs::case_study(), g);
     let x = lv_reference::design::held_check::THETA_ERR_DEFAULT;
@@ -258,6 +277,7 @@ fn switching_between_the_sampled_sets_re_designs() {
     for (n, x) in [("G_min", g.lo), ("G_max", g.hi), ("tau_a_min", tau.lo), ("tau_a_max", tau.hi)] {
         bs.set_ok(n, x);
     }
+    assert_eq!(bs.set_int("gain_set", 2), OK);
     bs.init(0.0, Some(1.0));
     assert_eq!(bs.step(0.0, h), OK, "{}", bs.last_error());
     assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (scheduled.kappa_1, 2));
@@ -270,11 +290,18 @@ fn switching_between_the_sampled_sets_re_designs() {
     assert_eq!(bs.set_int("gain_set", 2), OK);
     assert_eq!(bs.step(2.0 * h, h), OK);
     assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (scheduled.kappa_1, 2));
+    // The braking set (the default): re-designed for the step, certified at it, with its A.
+    let braking = design_braking(pd.kp, pd.kd, g, tau, h, 10f64.to_radians(), x);
+    assert_eq!(bs.set_int("gain_set", 3), OK);
+    assert_eq!(bs.step(3.0 * h, h), OK, "{}", bs.last_error());
+    assert_eq!((bs.real("kappa_sampled_1"), bs.int("sampled_rule")), (braking.kappa_1, 3));
+    assert_eq!(bs.real("brake_accel"), braking.brake.unwrap().accel);
     // At 10 ms the memory-less set is not certified there: switching to it is refused at the step.
     let bs = Fmu::<BacksteppingFmu>::new();
     for (n, x) in [("G_min", g.lo), ("G_max", g.hi), ("tau_a_min", tau.lo), ("tau_a_max", tau.hi)] {
         bs.set_ok(n, x);
     }
+    assert_eq!(bs.set_int("gain_set", 2), OK);
     bs.init(0.0, Some(1.0));
     assert_eq!(bs.step(0.0, 0.01), OK);
     assert_eq!(bs.set_int("gain_set", 0), OK);

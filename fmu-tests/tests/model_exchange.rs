@@ -17,7 +17,7 @@ use lv_fmus::lv_adaptive_pd::AdaptivePdFmu;
 use lv_fmus::lv_backstepping::BacksteppingFmu;
 use lv_fmus::lv_pitch_loop::PitchLoopFmu;
 use lv_fmus::lv_plant::PlantFmu;
-use lv_reference::case_study::Gains;
+use lv_reference::case_study::{GainSet, Gains};
 use lv_reference::design::Variant;
 
 /// (unknown vrs, known vrs) of an ME FMU: derivatives + outputs, states + inputs.
@@ -153,7 +153,7 @@ fn directional_derivatives_match_central_differences() {
 
 /// lv_backstepping (no states; Δc and y direct feedthrough of θ, q, Δ, θc): the paper's κ
 /// (gain_set 1) from the linear regime (|y| = 1e-12) to the start of the stiff corner (y ≈ 20,
-/// Δc ≈ −1e111), the sampled set (0) and the scheduled set (2).
+/// Δc ≈ −1e111), the sampled set (0), the scheduled set (2) and the lag-aware braking set (3).
 #[test]
 fn backstepping_directional_derivatives_match_central_differences() {
     let api = Glue::<BacksteppingFmu>::default();
@@ -193,8 +193,19 @@ fn backstepping_directional_derivatives_match_central_differences() {
         let inputs = [("theta", 0.7), ("q", -0.05), ("delta", 0.02), ("theta_c", 0.2)];
         n += check(&api, &p, &[], &inputs, 0.0);
     }
+    // The lag-aware braking set (3, the default): inside its limit (Δ near v*_b), on the braking
+    // curve's square-root part and near z = 0.
+    let accel = gains.braking.brake.unwrap().accel;
+    let p = [("gains", 1.0), ("gain_set", 3.0), ("kappa_sampled_manual_1", 10.0), ("brake_accel_manual", accel)];
+    let mut braking = gains.backstepping_law_with(GainSet::Braking);
+    braking.kappa[0] = 10.0;
+    for (theta, q, off, theta_c) in [(0.7, -0.05, 0.002, 0.2), (-2.5, 0.4, -0.003, 0.1), (0.01, 0.001, 1e-4, 0.0)] {
+        let delta = braking.v_star_braking(theta - theta_c, q, accel) + off;
+        let inputs = [("theta", theta), ("q", q), ("delta", delta), ("theta_c", theta_c)];
+        n += check(&api, &p, &[], &inputs, 0.0);
+    }
     println!("{n} partial derivatives of lv_backstepping checked (|y| from {lo:e} to {hi:e})");
-    assert_eq!(n, (8 + 2) * 4 * 2);
+    assert_eq!(n, (8 + 2 + 3) * 4 * 2);
 }
 
 /// lv_pitch_loop (the w form with the paper's κ): states [U, W, Q, Θ, w], inputs Θc, Θc', at

@@ -51,11 +51,19 @@ macro_rules! fmu_list {
                         ("kd_manual", gains.pd.kd),
                         (
                             "kappa_sampled_manual_1",
-                            if gain_set == GainSet::Scheduled { gains.scheduled.kappa[0] } else { gains.sampled.kappa[0] },
+                            match gain_set {
+                                GainSet::Paper | GainSet::Sampled => gains.sampled.kappa[0],
+                                GainSet::Scheduled => gains.scheduled.kappa[0],
+                                GainSet::Braking => gains.braking.kappa[0],
+                            },
                         ),
                         ("delta_max", run.plant.vehicle.delta_max),
                         ("gain_set", f64::from(gain_set.fmu_gain_set())),
                     ];
+                    // The braking set's deceleration A (only read with gain_set = 3).
+                    if let (GainSet::Braking, Some(b)) = (gain_set, gains.braking.brake) {
+                        p.push(("brake_accel_manual", b.accel));
+                    }
                     p.extend($crate::KAPPA_MANUAL.iter().copied().zip(gains.kappa.kappa));
                     p
                 };

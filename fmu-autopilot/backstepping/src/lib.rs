@@ -29,26 +29,33 @@
 //! With `gains` = 1 (manual) they are copied from `kp_manual`, `kd_manual`, `kappa_manual_i`,
 //! `kappa_sampled_manual_1` (tunable) instead, and no design runs.
 //!
-//! Three gain sets, selected by the Integer parameter `gain_set`: 0, the memory-less **sampled**
+//! Four gain sets, selected by the Integer parameter `gain_set`: 0, the memory-less **sampled**
 //! set κ(y) = κ1·y; 1, the **paper** κ1..κ10 (up to 1e98), which need continuous time: with Δc
 //! held over a step the loop blows up, κ(y) is about 1e96 already at |y| = 1 and overflows beyond
 //! |y| ≈ 1e21 — a non-finite Δc is refused (fmi2Error) rather than returned; 2, the **scheduled
 //! sampled** set Δc = −κ1·(Δ − v*(z)) = −κ1·β*(z)·y ([`design_scheduled`]: a named departure
 //! from Eq 54's memory-less κ(y); its held inner loop does not depend on z, so κ1 may be about
 //! 124 times larger, safe from any attitude error — fast for fast actuators: τa ∈ [0.05, 0.15] s
-//! at 10 ms, κ1 = 8.03 against 0.065) — **the default**, certified on the paper's box at every
-//! step up to 0.05 s (the memory-less set only up to 10.2 ms). Both sampled sets fly with the
-//! **command limit** |Δc| ≤ Δ̄ (`delta_c_limit` = 1, default; a named departure from Eq 54,
+//! at 10 ms, κ1 = 8.03 against 0.065), certified on the paper's box at every step up to 0.05 s
+//! (the memory-less set only up to 10.2 ms); 3, the **lag-aware braking set** — **the default**
+//! ([`lv_reference::design::braking::design_braking`], [`BacksteppingLaw::delta_c_braking`]: Δc = sat_Δ̄(v*_b − κ1·(Δ − v*_b)),
+//! v*_b = −arcsin σ(kd·(Q − Q_ref(Θ̃))) on a square-root braking curve of deceleration
+//! `brake_accel`, inner gain κ1 = `kappa_sampled_1` with a gain per step ≤ 0.25): |Δc| ≤ Δ̄ for
+//! every input, so |Δ| ≤ Δ̄ in every master, Δc one step late included (libcosim, Ecos: there
+//! the scheduled set's inner loop, gain per step ≈ 1.6, bangs ±Δ̄ at every step), and it brakes in
+//! time from 180 deg; its corners are certified in step and one step late. Sets 0 and 2 fly with
+//! the **command limit** |Δc| ≤ Δ̄ (`delta_c_limit` = 1, default; a named departure from Eq 54,
 //! [`lv_reference::autopilot::LimitedBackstepping`]: the actuator state then stays within Δ̄ at
-//! all times, where Eq 54's held command let it reach 17.7 deg at the I4 corner). `sampled_rule` records which of 0 / 2 the sampled set in
-//! effect was designed for; changing `gain_set` between them re-designs at the next evaluation.
+//! all times, where Eq 54's held command let it reach 17.7 deg at the I4 corner); set 3 is always
+//! limited. `sampled_rule` records which of 0 / 2 / 3 the sampled set in effect was designed for;
+//! changing `gain_set` between them re-designs at the next evaluation.
 //!
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_fmu_decl::backstepping::{BoxDomain, KAPPA};
-use lv_model_description::{units, LogCategory, ModelInfo, Variability, STANDARD_LOG_CATEGORIES};
+use lv_model_description::{units, LogCategory, ModelInfo, UnitDef, Variability, STANDARD_LOG_CATEGORIES};
 use lv_reference::autopilot::{limit_command, BacksteppingLaw};
 use lv_reference::case_study::Gains;
 use lv_reference::design::backstepping::KappaInputs;
@@ -119,12 +126,12 @@ pub struct Design {
     pub sampled: SampledDesign,
 }
 
-/// The default `gain_set`: the scheduled sampled set (see the parameter's description).
-pub const DEFAULT_GAIN_SET: i32 = 2;
+/// The default `gain_set`: the lag-aware braking set (see the parameter's description).
+pub const DEFAULT_GAIN_SET: i32 = 3;
 
 impl Design {
     /// Eq 59, the κ synthesis (variant `paper`) and the provisional sampled set of `gain_set`
-    /// (2: scheduled; otherwise memory-less).
+    /// (2: scheduled; 3: lag-aware braking; otherwise memory-less).
     pub fn new(
         specs: &PdSpecs,
         g: Interval,
@@ -142,7 +149,7 @@ impl Design {
                 k.kappa[i]
             ));
         }
-        let sampled = sampled_rule(gain_set, pd.kp, pd.kd, g, tau_a, H_PROVISIONAL, theta_max);
+        let sampled = sampled_rule(gain_set, pd.kp, pd.kd, (g, tau_a), H_PROVISIONAL, theta_max, delta_max);
         Ok(Design { kp: pd.kp, kd: pd.kd, kappa: k.kappa, sampled })
     }
     fn nan() -> Self {
@@ -151,7 +158,21 @@ impl Design {
     }
 }
 
-static UNITS: [lv_model_description::UnitDef; 4] = [units::RAD, units::RAD_PER_S, units::S, units::PER_S2];
+/// rad/s², the unit of the braking deceleration (not in lv_model_description's ready-made units).
+const RAD_PER_S2: UnitDef = UnitDef {
+    name: "rad/s2",
+    base: lv_model_description::units::BaseUnit { rad: 1, s: -2, ..lv_model_description::units::BaseUnit::NONE },
+    factor: 1.0,
+    offset: 0.0,
+    display_units: &[],
+};
+
+static UNITS: [UnitDef; 5] = [units::RAD, units::RAD_PER_S, units::S, units::PER_S2, RAD_PER_S2];
+
+/// A of the braking design `s` (0 for the other sets).
+fn brake_accel_of(s: &SampledDesign) -> f64 {
+    s.brake.map_or(0.0, |b| b.accel)
+}
 
 fn kappa_doc(i: usize) -> String {
     let d = &defaults().designed;
@@ -183,12 +204,18 @@ lv_fmi2::variables! {
     }
     outputs Outputs {
         delta_c: f64 = 10 => output(
-            "Commanded deflection Δc = −κ(y) (Eq 54); direct feedthrough of all four inputs; a non-finite value \
-             (κ(y) overflow with the paper κ) is refused with fmi2Error",
+            "Commanded deflection: Δc = −κ(y) (Eq 54; gain_set 0, 1), −κ1·(Δ − v*(z)) (gain_set 2), \
+             sat_Δ̄(v*_b − κ1·(Δ − v*_b)) (gain_set 3, |Δc| ≤ Δ̄ always); direct feedthrough of all four inputs; a \
+             non-finite value (κ(y) overflow with the paper κ) is refused with fmi2Error",
         )
         .unit("rad")
         .display("deg"),
-        y: f64 = 11 => output("y = (1 + Θ̃² + Q²)²·(Δ + arcsin σ(kp Θ̃ + kd Q)) (Eq 55; = (Δ − v*)/β* of Eqs 34, 47)"),
+        y: f64 = 11 => output(
+            "y = (1 + Θ̃² + Q²)²·(Δ + arcsin σ(kp Θ̃ + kd Q)) (Eq 55; = (Δ − v*)/β* of Eqs 34, 47) for gain_set 0-2; \
+             for gain_set 3 the braking set's error over β*: (1 + Θ̃² + Q²)²·(Δ − v*_b(z)), Eq 55 with v* replaced \
+             by the braking curve's v*_b (its law drives Δ − v*_b to 0); a non-finite y (|Θ̃| or |Q| beyond about \
+             1e77) is refused like Δc",
+        ),
     }
     parameters Params {
         delta_max: f64 = 22 => shared(
@@ -196,17 +223,28 @@ lv_fmi2::variables! {
             "entering σ (Eq 35) and the κ synthesis (must be the plant's delta_max)",
         ),
         gain_set: i32 = 23 => tunable(
-            2.0,
+            f64::from(DEFAULT_GAIN_SET),
             "Which κ the law uses: 0 = memory-less sampled set (κ(y) = kappa_sampled_1·y, designed for the \
              communication step of the first fmi2DoStep), 1 = κ1..κ10 (kappa_1..kappa_10: continuous time only — \
              with Δc held over a communication step they blow up), 2 = scheduled sampled set (Δc = \
-             −kappa_sampled_1·(Δ − v*(z)) = −κ1·β*(z)·y, a departure from Eq 54; the default: its held inner loop \
-             does not depend on the attitude error, so κ1 may be about 124 times larger — on the paper's box it is \
-             certified at every step up to 0.05 s, the memory-less set only up to 10.2 ms). Sets 0 and 2 fly \
-             with the command limit delta_c_limit",
+             −kappa_sampled_1·(Δ − v*(z)) = −κ1·β*(z)·y, a departure from Eq 54: its held inner loop does not \
+             depend on the attitude error, so κ1 may be about 124 times larger — on the paper's box it is certified \
+             at every step up to 0.05 s, the memory-less set only up to 10.2 ms), 3 = lag-aware braking set, the \
+             default (Δc = sat_Δ̄(v*_b − kappa_sampled_1·(Δ − v*_b)), v*_b = −arcsin σ(kd·(Q − Q_ref(Θ̃))) with the \
+             square-root braking curve Q_ref(Θ̃) = −sgn(Θ̃)·(√(2A|Θ̃| + c²) − c), c = A·kd/kp, A = brake_accel; a \
+             departure from Eq 54, lv-reference design::braking; the inner gain κ1 = kappa_sampled_1 keeps the \
+             inner loop's gain per step ≤ 0.25; designed for the communication step of the first fmi2DoStep like \
+             the other sampled sets). Set 3 is the default because |Δc| ≤ Δ̄ for every input, so |Δ| ≤ Δ̄ in every \
+             master, Δc one step late included (libcosim, Ecos: there the scheduled set bangs ±Δ̄ at every step), \
+             and it brakes in time from 180 deg (the straight switching line of Eq 34 overshoots by 56-113 deg on \
+             the paper's box); its corners are certified with Δc in its step and one step late. Sets 0 and 2 fly \
+             with the command limit delta_c_limit; set 3 is always limited",
         )
-        .range(0.0, 2.0)
-        .check(|x| x == 0.0 || x == 1.0 || x == 2.0, "0 (sampled set), 1 (paper kappa) or 2 (scheduled sampled set)"),
+        .range(0.0, 3.0)
+        .check(
+            |x| x == 0.0 || x == 1.0 || x == 2.0 || x == 3.0,
+            "0 (sampled set), 1 (paper kappa), 2 (scheduled sampled set) or 3 (lag-aware braking set)",
+        ),
         G_min [G_MIN]: f64 = 50 => shared(lv_fmu_decl::backstepping, BoxDomain::Sampled),
         G_max [G_MAX]: f64 = 51 => shared(lv_fmu_decl::backstepping, BoxDomain::Sampled),
         tau_a_min: f64 = 52 => shared(lv_fmu_decl::backstepping, BoxDomain::Sampled),
@@ -226,17 +264,19 @@ lv_fmi2::variables! {
         .check(|x| x > 0.0 && x <= 2.0 * PI, "0 < {name} <= 2 pi rad"),
         delta_c_limit: i32 = 58 => fixed(
             1.0,
-            "1 (default): the sampled sets (gain_set 0, 2) fly Δc clipped to [−delta_max, delta_max] — a named \
+            "1 (default): the sampled sets gain_set 0 and 2 fly Δc clipped to [−delta_max, delta_max] — a named \
              departure from Eq 54 that keeps the actuator state |Δ| ≤ Δ̄ at all times (Δ moves between its value \
              and the held Δc); 0: Δc as Eq 54 (the actuator state then reaches 17.7 deg at the I4 corner; with gains \
-             = 0 no step is certified). Not applied to gain_set = 1. Fixed: the step is certified with it",
+             = 0 no step is certified). Not applied to gain_set = 1; does not apply to gain_set = 3, whose Δc is \
+             always limited (0 changes nothing there). Fixed: the step is certified with it",
         )
         .range(0.0, 1.0)
         .check(|x| x == 0.0 || x == 1.0, "0 (no limit) or 1 (|delta_c| <= delta_max)"),
         gains: i32 = 56 => fixed(
             0.0,
-            "0 = designed (default): kp, kd, kappa_i, kappa_sampled_1 are computed from the box; 1 = manual: they \
-             are copied from kp_manual, kd_manual, kappa_manual_i, kappa_sampled_manual_1",
+            "0 = designed (default): kp, kd, kappa_i, kappa_sampled_1, brake_accel are computed from the box; 1 = \
+             manual: they are copied from kp_manual, kd_manual, kappa_manual_i, kappa_sampled_manual_1, \
+             brake_accel_manual (gain_set = 3)",
         )
         .range(0.0, 1.0)
         .check(|x| x == 0.0 || x == 1.0, "0 (designed) or 1 (manual)"),
@@ -245,12 +285,25 @@ lv_fmi2::variables! {
         kappa_sampled_manual_1: f64 = 62 => tunable(
             cs.sampled.kappa[0],
             format!(
-                "κ1 of the sampled set taken as given when gains = 1, > 0; default: the case study's sampled set at \
-                 10 ms, {}",
-                cs.sampled.kappa[0]
+                "κ1 of the sampled set taken as given when gains = 1, > 0 (for gain_set 3 the braking set's inner \
+                 gain); default: the case study's memory-less sampled set at 10 ms, {} (its scheduled set: {}, its \
+                 braking set: {})",
+                cs.sampled.kappa[0], cs.scheduled.kappa[0], cs.braking.kappa[0]
             ),
         )
         .min(0.0)
+        .check(|x| x > 0.0, "{name} > 0"),
+        brake_accel_manual: f64 = 63 => tunable(
+            brake_accel_of(&cs.braking),
+            format!(
+                "Deceleration A of the braking curve taken as given when gains = 1 and gain_set = 3, rad/s², > 0; \
+                 default: the case study's braking set (kp 0.43, kd 0.99, G in [1.13, 4.05] s⁻², τa in [2.25, 2.75] s, \
+                 10 ms, from 190 deg), {}",
+                brake_accel_of(&cs.braking)
+            ),
+        )
+        .min(0.0)
+        .unit("rad/s2")
         .check(|x| x > 0.0, "{name} > 0"),
         kappa_manual_1: f64 = 71 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
         kappa_manual_2: f64 = 72 => shared(lv_fmu_decl::backstepping, Variability::Tunable),
@@ -278,12 +331,14 @@ lv_fmi2::variables! {
         .unit("s")
         .variability(Variability::Tunable),
         kappa_sampled_1: f64 = 24 => calculated(format!(
-            "κ1 of the sampled set in effect (gain_set = 0 or 2): gains = 0: κ1 = min over the box of the worst \
-             spectral radius of the linearised held loop, capped at margin·coth(h/(2τ̲a))/B̄ (margin \
-             {SAMPLED_MARGIN}; B̄ = (1 + theta_err_max² + 0.5²)² for gain_set = 0, 1 for the scheduled set \
-             gain_set = 2; lv-reference design::sampled), designed at the first fmi2DoStep for its step (before it: \
-             for h = {H_PROVISIONAL} s; default box at 10 ms, gain_set = 2: {:.5}, worst spectral radius {:.6}); \
-             gains = 1: kappa_sampled_manual_1",
+            "κ1 of the sampled set in effect (gain_set = 0, 2 or 3): gains = 0: for gain_set 0 and 2 κ1 = min over \
+             the box of the worst spectral radius of the linearised held loop, capped at margin·coth(h/(2τ̲a))/B̄ \
+             (margin {SAMPLED_MARGIN}; B̄ = (1 + theta_err_max² + 0.5²)² for gain_set = 0, 1 for the scheduled set \
+             gain_set = 2; lv-reference design::sampled); for gain_set 3 the braking set's inner gain κ1 = min(10, \
+             0.25/(1 − e^(−h/τ̲a))) (design::braking: gain per step ≤ 0.25, so the inner loop stays damped with Δc \
+             one step late); designed at the first fmi2DoStep for its step (before it: for h = {H_PROVISIONAL} s; \
+             default box at 10 ms, gain_set = {DEFAULT_GAIN_SET}: {:.5}, worst spectral radius {:.6}); gains = 1: \
+             kappa_sampled_manual_1",
             s.kappa_1, s.spectral_radius_z0
         ))
         .variability(Variability::Tunable),
@@ -305,15 +360,25 @@ lv_fmi2::variables! {
         .unit("s")
         .variability(Variability::Tunable),
         sampled_rule: i32 = 93 => calculated(
-            "The gain_set kappa_sampled_1, h_design, rho_sampled were designed for: 0 (memory-less sampled set) or 2 \
-             (scheduled sampled set); a change of gain_set between 0 and 2 re-designs at the next evaluation; 0 with \
-             gains = 1",
+            "The gain_set kappa_sampled_1, h_design, rho_sampled, brake_accel were designed for: 0 (memory-less \
+             sampled set, also with gain_set = 1), 2 (scheduled sampled set) or 3 (lag-aware braking set); a change \
+             of gain_set between 0, 2 and 3 re-designs at the next evaluation; 0 with gains = 1",
         )
         .variability(Variability::Tunable),
         rho_sampled: f64 = 91 => calculated(
             "Worst spectral radius of the linearised held loop at z = 0 over the (G, τa) box for kappa_sampled_1 and \
-             h_design (< 1: stable; closer to 1: slower); NaN-free, 0 with gains = 1",
+             h_design (< 1: stable; closer to 1: slower); for gain_set 3 the worse of Δc in its step and Δc one \
+             step late; NaN-free, 0 with gains = 1",
         )
+        .variability(Variability::Tunable),
+        brake_accel: f64 = 94 => calculated(format!(
+            "Deceleration A of the braking curve in effect, rad/s² (gain_set = 3): gains = 0: A = α·G̲·sin Δ̄ with \
+             the lag budget α = 1/(1 + 1.5·τ̄a/T), T = √(theta_err_max/(G̲·sin Δ̄)) the half-turn time at full \
+             authority (lv-reference design::braking), designed with kappa_sampled_1 (default box at 10 ms: {:.6}); \
+             gains = 1: brake_accel_manual; NaN-free: 0 when the set in effect is not gain_set 3",
+            brake_accel_of(s)
+        ))
+        .unit("rad/s2")
         .variability(Variability::Tunable),
     }
 }
@@ -372,13 +437,27 @@ pub fn documentation() -> lv_model_description::Documentation {
         keeps the set (it stays safe for shorter steps); a longer one re-designs for it. Each design is \
         logged in category <code>logInfo</code>. <code>gains</code> = 1 (manual) takes <code>kp_manual</code>, \
         <code>kd_manual</code>, <code>kappa_manual_i</code>, <code>kappa_sampled_manual_1</code> as given \
-        instead (defaults: the case study's 0.43, 0.99, the paper κ and κ1 = {:.4}).</p>\
-        <p><b>The sampled sets.</b> <code>gain_set</code> = 2 (default, below) or 0, both with the command \
+        instead (defaults: the case study's 0.43, 0.99, the paper κ, κ1 = {:.4} and, for gain_set = 3, \
+        <code>brake_accel_manual</code>).</p>\
+        <p><b>The default: the lag-aware braking set</b> (<code>gain_set</code> = 3, a named departure from Eq 54, \
+        lv-reference <code>design::braking</code>). Δc = sat<sub>Δ̄</sub>(v*<sub>b</sub> − κ1·(Δ − v*<sub>b</sub>)), \
+        v*<sub>b</sub>(z) = −arcsin σ(kd·(Q − Q<sub>ref</sub>(Θ̃))), Q<sub>ref</sub>(Θ̃) = −sgn(Θ̃)·(√(2A|Θ̃| + c²) − c), \
+        c = A·kd/kp: Eq 34 near z = 0, and far from it the rate the stage can stop from at the deceleration \
+        A = <code>brake_accel</code> = α·G̲·sin Δ̄ (α = 1/(1 + 1.5·τ̄a/T), T = √(theta_err_max/(G̲·sin Δ̄)); on the \
+        default box {:.4} rad/s²), so it brakes in time from 180 deg where the straight switching line of Eq 34 \
+        overshoots by 56-113 deg. The inner gain κ1 = <code>kappa_sampled_1</code> = min(10, 0.25/(1 − e^(−h/τ̲a))) \
+        ({:.4} on the default box at 10 ms) keeps the inner loop's gain per step ≤ 0.25. |Δc| ≤ Δ̄ for every input \
+        (<code>delta_c_limit</code> does not apply), so |Δ| ≤ Δ̄ in every master, with Δc in its step, one step \
+        late (the Jacobi masters libcosim and Ecos, where the scheduled set's inner loop, gain per step ≈ 1.6, \
+        bangs ±Δ̄ at every step) or continuous (Model Exchange); its corners are certified in step and one step \
+        late. The output <code>y</code> is then Eq 55 with v* replaced by v*<sub>b</sub>.</p>\
+        <p><b>The other sampled sets.</b> <code>gain_set</code> = 2 or 0, both with the command \
         limit |Δc| ≤ Δ̄ (<code>delta_c_limit</code> = 1, a departure from Eq 54 that keeps the actuator state \
-        within Δ̄ at all times). A step is accepted only when the set designed for it passes the held-loop check \
-        on the box: from every corner (G̲, mid, Ḡ; τ̲a, τ̄a; |Θ̃0| = <code>theta_err_max</code>, default 190 deg; \
-        |Q0| = 0.1 rad/s) the held loop settles to 1e-3 by 50 s with |Δ| ≤ Δ̄; a longer step is refused, naming \
-        the longest certified one. <code>gain_set</code> = 0 uses κ(y) = κ1·y. With Δc held over a \
+        within Δ̄ at all times). For every sampled set a step is accepted only when the set designed for it passes \
+        the held-loop check on the box: from every corner (G̲, mid, Ḡ; τ̲a, τ̄a; |Θ̃0| = <code>theta_err_max</code>, \
+        default 190 deg; |Q0| = 0.1 rad/s) the held loop settles to 1e-3 by 50 s with |Δ| ≤ Δ̄ (gain_set 3: also \
+        with Δc one step late); a longer step is refused, naming the longest certified one. <code>gain_set</code> \
+        = 0 uses κ(y) = κ1·y. With Δc held over a \
         communication step h the inner loop multiplies Δ − v* by e^(−h/τa) − (1 − e^(−h/τa))·κ1/β* every step; \
         1/β* = (1 + ‖z‖²)² reaches B̄ = (1 + theta_err_max² + 0.5²)² (123.6 for 180 deg), so κ1 is capped at \
         0.8·coth(h/(2τ̲a))/B̄ (stable inner loop in the whole set) and otherwise chosen to minimise the worst \
@@ -397,14 +476,21 @@ pub fn documentation() -> lv_model_description::Documentation {
         tau_a_min > tau_a_max, all κi = 0 with gain_set = 1; a communication step outside [1e-4, 0.05] s with \
         the designed sampled set, or one its set is not certified for on the box; non-finite values, a \
         non-finite Δc.</p>",
-        d.kp, d.kd, d.sampled.kappa_1
+        d.kp,
+        d.kd,
+        defaults().gains.sampled.kappa_1,
+        brake_accel_of(&d.sampled),
+        d.sampled.kappa_1
     );
     let eqs = "<div class=\"eq\">(35) σ(r) = (2 sin Δ̄/π)·arctan(π r/(2 sin Δ̄))</div>\
         <div class=\"eq\">(34) v*(z) = −arcsin σ(kp Θ̃ + kd Q),  z = (Θ̃, Q),  Θ̃ = Θ − Θc</div>\
         <div class=\"eq\">(47) β*(z) = 1/(1 + ‖z‖²)²,  y = (Δ − v*(z))/β*(z)</div>\
         <div class=\"eq\">(55) y = (1 + Θ̃² + Q²)²·(Δ + arcsin σ(kp Θ̃ + kd Q))</div>\
         <div class=\"eq\">(54) Δc = −κ(y),  κ(y) = Σ<sub>i=1..10</sub> κi |y|<sup>i</sup> sgn y</div>\
-        <div class=\"eq\">(59) kp = ω̲n²/G̲,  kd = 2ζ̲ω̲n/G̲</div>";
+        <div class=\"eq\">(59) kp = ω̲n²/G̲,  kd = 2ζ̲ω̲n/G̲</div>\
+        <div class=\"eq\">(braking, gain_set 3) Δc = sat<sub>Δ̄</sub>(v*<sub>b</sub> − κ1·(Δ − v*<sub>b</sub>)),  \
+        v*<sub>b</sub> = −arcsin σ(kd·(Q − Q<sub>ref</sub>(Θ̃))),  Q<sub>ref</sub> = −sgn(Θ̃)·(√(2A|Θ̃| + c²) − c),  \
+        c = A·kd/kp</div>";
     lv_model_description::Documentation::new(intro, eqs)
 }
 
@@ -463,7 +549,17 @@ fn manual(p: &Params) -> Calc {
         h_design: 0.0,
         sampled_rule: 0,
         rho_sampled: 0.0,
+        brake_accel: if p.gain_set == 3 { p.brake_accel_manual } else { 0.0 },
     }
+}
+
+/// The sampled set `s`, designed for `gain_set`, as the gains in effect in `c` (`h_design` is
+/// the caller's: its sign marks a provisional set).
+fn set_sampled(c: &mut Calc, s: &SampledDesign, gain_set: i32) {
+    c.kappa_sampled_1 = s.kappa_1;
+    c.sampled_rule = gain_set;
+    c.rho_sampled = s.spectral_radius_z0;
+    c.brake_accel = brake_accel_of(s);
 }
 
 impl BacksteppingFmu {
@@ -514,8 +610,8 @@ impl BacksteppingFmu {
     }
 
     /// The law [`BacksteppingFmu::update_outputs`] would use, without changing anything: the
-    /// manual gains with `gains` = 1; with `gains` = 0 the calculated ones, the sampled κ1
-    /// re-designed (on a copy) when `gain_set` changed between 0 and 2 since it was designed.
+    /// manual gains with `gains` = 1; with `gains` = 0 the calculated ones, the sampled set
+    /// re-designed (on a copy) when `gain_set` changed between 0, 2 and 3 since it was designed.
     fn law_in_effect(&self, v: &Values) -> Result<Law, ModelError> {
         let p = self.params(v)?;
         if p.gains == 1 {
@@ -523,7 +619,8 @@ impl BacksteppingFmu {
         }
         let mut c = self.calc(v)?;
         if p.gain_set != 1 && p.gain_set != c.sampled_rule {
-            c.kappa_sampled_1 = sampled_for(&p, c.kp, c.kd, c.h_design.abs())?.kappa_1;
+            let s = sampled_for(&p, c.kp, c.kd, c.h_design.abs())?;
+            set_sampled(&mut c, &s, p.gain_set);
         }
         law_from(&p, &c)
     }
@@ -569,8 +666,9 @@ impl BacksteppingFmu {
             kappa_9: k[8],
             kappa_10: k[9],
             h_design: -s.h, // negative: provisional (re-designed at the first step)
-            sampled_rule: if s.scheduled { 2 } else { 0 },
+            sampled_rule: set,
             rho_sampled: s.spectral_radius_z0,
+            brake_accel: brake_accel_of(s),
         }
         .write(v)
     }
@@ -602,15 +700,13 @@ impl BacksteppingFmu {
             format!("re-design: the step grew from {} s to {h} s", c.h_design)
         };
         self.log.push((LOG_INFO, design_message(&what, &s)));
-        c.kappa_sampled_1 = s.kappa_1;
+        set_sampled(&mut c, &s, p.gain_set);
         c.h_design = s.h;
-        c.sampled_rule = p.gain_set;
-        c.rho_sampled = s.spectral_radius_z0;
         c.write(v)?;
         Ok((p, c))
     }
 
-    /// `gain_set` changed between 0 and 2 since the sampled set was designed: re-design it for the
+    /// `gain_set` changed between 0, 2 and 3 since the sampled set was designed: re-design it for the
     /// same step (kept provisional if it was). `p`, `c`: the current parameters and calculated
     /// parameters; returns the calculated parameters after it.
     fn rule_design(&mut self, v: &mut Values, p: &Params, mut c: Calc) -> Result<Calc, ModelError> {
@@ -626,22 +722,23 @@ impl BacksteppingFmu {
         }
         let what = format!("re-design: gain_set changed from {} to {}", c.sampled_rule, p.gain_set);
         self.log.push((LOG_INFO, design_message(&what, &s)));
-        c.kappa_sampled_1 = s.kappa_1;
+        set_sampled(&mut c, &s, p.gain_set);
         c.h_design = s.h.copysign(c.h_design);
-        c.sampled_rule = p.gain_set;
-        c.rho_sampled = s.spectral_radius_z0;
         c.write(v)?;
         Ok(c)
     }
 }
 
-/// The law in effect: gains, `gain_set` and whether the command limit applies.
+/// The law in effect: gains, `gain_set`, whether the command limit applies and the braking
+/// deceleration.
 #[derive(Debug, Clone, PartialEq)]
 struct Law {
     law: BacksteppingLaw,
     gain_set: i32,
-    /// |Δc| ≤ Δ̄ (`delta_c_limit` = 1 with a sampled set, gain_set 0 or 2).
+    /// |Δc| ≤ Δ̄ (`delta_c_limit` = 1 with gain_set 0 or 2; the braking set limits itself).
     limit: bool,
+    /// The lag-aware braking set (gain_set 3) with this deceleration A, rad/s².
+    brake: Option<f64>,
 }
 
 /// The law of gains `c` and the `gain_set`, `delta_c_limit` of `p`.
@@ -668,24 +765,42 @@ fn law_from(p: &Params, c: &Calc) -> Result<Law, ModelError> {
     Ok(Law {
         law: BacksteppingLaw { kp: c.kp, kd: c.kd, kappa, delta_max: p.delta_max },
         gain_set: p.gain_set,
-        limit: p.gain_set != 1 && p.delta_c_limit == 1,
+        limit: (p.gain_set == 0 || p.gain_set == 2) && p.delta_c_limit == 1,
+        brake: (p.gain_set == 3).then_some(c.brake_accel),
     })
+}
+
+/// y of the braking set and ∂y/∂(Θ̃, Q, Δ): Eq 55 with v* replaced by v*_b, y_b = w²·(Δ − v*_b(z)),
+/// w = 1 + Θ̃² + Q², ∂y_b = (4Θ̃·w·(Δ − v*_b) − w²·∂v*_b/∂Θ̃, 4Q·w·(Δ − v*_b) − w²·∂v*_b/∂Q, w²).
+/// ∂v*_b is [`BacksteppingLaw::delta_c_braking_gradient`] of the law with κ1 = 0 (Δc = v*_b,
+/// never beyond the limit since |v*_b| < Δ̄ by Eq 35).
+fn braking_y_and_gradient(l: &BacksteppingLaw, accel: f64, e: f64, q: f64, delta: f64) -> (f64, [f64; 3]) {
+    let w = 1.0 + e * e + q * q;
+    let err = delta - l.v_star_braking(e, q, accel);
+    let dv = BacksteppingLaw { kappa: [0.0; 10], ..l.clone() }.delta_c_braking_gradient(e, q, delta, accel);
+    (w * w * err, [4.0 * e * w * err - w * w * dv[0], 4.0 * q * w * err - w * w * dv[1], w * w])
 }
 
 /// Δc and y at the inputs, refused when not finite.
 fn evaluate(law: &Law, i: &Inputs) -> Result<(f64, f64), ModelError> {
     let Inputs { theta, q, delta, theta_c } = *i;
     let (l, gain_set) = (&law.law, law.gain_set);
-    let y = l.y(theta - theta_c, q, delta);
-    let dc = if gain_set == 2 { l.delta_c_scheduled(theta - theta_c, q, delta) } else { -l.kappa_of(y) };
-    let dc = if law.limit { limit_command(dc, l.delta_max) } else { dc };
+    let e = theta - theta_c;
+    let (dc, y) = match law.brake {
+        Some(a) => (l.delta_c_braking(e, q, delta, a), braking_y_and_gradient(l, a, e, q, delta).0),
+        None => {
+            let y = l.y(e, q, delta);
+            let dc = if gain_set == 2 { l.delta_c_scheduled(e, q, delta) } else { -l.kappa_of(y) };
+            (if law.limit { limit_command(dc, l.delta_max) } else { dc }, y)
+        }
+    };
     if !(y.is_finite() && dc.is_finite()) {
         return Err(format!(
-            "delta_c = −κ(y) = {dc} is not finite (y = {y:e}; theta = {theta}, q = {q}, delta = {delta}, \
-             theta_c = {theta_c}, gain_set = {gain_set}): {}",
+            "delta_c = {dc}, y = {y:e}: not finite (theta = {theta}, q = {q}, delta = {delta}, theta_c = {theta_c}, \
+             gain_set = {gain_set}): {}",
             if gain_set == 1 {
                 "the paper's κ (up to 1e98) overflow for |y| beyond about 1e21; they need continuous time — use \
-                 gain_set = 0 under a sample-and-hold master"
+                 gain_set = 3 under a sample-and-hold master"
             } else {
                 "the loop has diverged"
             }
@@ -701,9 +816,16 @@ fn evaluate(law: &Law, i: &Inputs) -> Result<(f64, f64), ModelError> {
 /// the scheduled set (gain_set 2) Δc = −κ(e), e = Δ − v*(z), ∂e = (kp·a, kd·a, 1) with
 /// a = σ′(r)/√(1 − σ(r)²), r = kp Θ̃ + kd Q. With the command limit (`limit`) the Δc row is 0
 /// where the unclipped command is beyond ±Δ̄ (the one-sided derivative at |Δc| = Δ̄ exactly is
-/// the unclipped law's).
-pub fn partials(l: &BacksteppingLaw, gain_set: i32, limit: bool, i: &Inputs) -> [[f64; 4]; 2] {
+/// the unclipped law's). The braking set (`brake` = Some(A), gain_set 3): the Δc row is
+/// [`BacksteppingLaw::delta_c_braking_gradient`] (0 where its limit acts), the y row that of
+/// y_b = (1 + Θ̃² + Q²)²·(Δ − v*_b(z)).
+pub fn partials(l: &BacksteppingLaw, gain_set: i32, limit: bool, brake: Option<f64>, i: &Inputs) -> [[f64; 4]; 2] {
     let e = i.theta - i.theta_c;
+    let rows = |gd: [f64; 3], gy: [f64; 3]| [[gd[0], gd[1], gd[2], -gd[0]], [gy[0], gy[1], gy[2], -gy[0]]];
+    if let Some(a) = brake {
+        let gd = l.delta_c_braking_gradient(e, i.q, i.delta, a);
+        return rows(gd, braking_y_and_gradient(l, a, e, i.q, i.delta).1);
+    }
     let (y, gy) = l.y_and_gradient(e, i.q, i.delta);
     let e_sched = i.delta - l.v_star(e, i.q);
     let raw = if gain_set == 2 { -l.kappa_of(e_sched) } else { -l.kappa_of(y) };
@@ -719,7 +841,7 @@ pub fn partials(l: &BacksteppingLaw, gain_set: i32, limit: bool, i: &Inputs) -> 
         let k = -l.kappa_prime(y);
         [k * gy[0], k * gy[1], k * gy[2]]
     };
-    [[gd[0], gd[1], gd[2], -gd[0]], [gy[0], gy[1], gy[2], -gy[0]]]
+    rows(gd, gy)
 }
 
 impl Model for BacksteppingFmu {
@@ -759,7 +881,7 @@ impl Model for BacksteppingFmu {
         let (l, gain_set) = (&law.law, law.gain_set);
         let i = Inputs::read(v)?;
         evaluate(&law, &i)?;
-        let d = partials(l, gain_set, law.limit, &i);
+        let d = partials(l, gain_set, law.limit, law.brake, &i);
         let knowns = [vr::THETA, vr::Q, vr::DELTA, vr::THETA_C];
         let mut j = Jacobian::new(vec![vr::DELTA_C, vr::Y], knowns.to_vec());
         for (row, u) in d.iter().zip([vr::DELTA_C, vr::Y]) {
@@ -804,11 +926,15 @@ mod tests {
         let e = refuse(vr::GAIN_SET, 0.5).unwrap_or_default();
         assert_eq!(
             e,
-            "parameter `gain_set` = 0.5 is not allowed: expected 0 (sampled set), 1 (paper kappa) or 2 (scheduled \
-             sampled set)"
+            "parameter `gain_set` = 0.5 is not allowed: expected 0 (sampled set), 1 (paper kappa), 2 (scheduled \
+             sampled set) or 3 (lag-aware braking set)"
         );
-        assert!(refuse(vr::GAIN_SET, 3.0).is_some());
+        assert!(refuse(vr::GAIN_SET, 4.0).is_some());
         assert_eq!(refuse(vr::GAIN_SET, 2.0), None);
+        assert_eq!(refuse(vr::GAIN_SET, 3.0), None);
+        assert_eq!((vr::BRAKE_ACCEL_MANUAL, vr::BRAKE_ACCEL), (63, 94));
+        let e = refuse(vr::BRAKE_ACCEL_MANUAL, 0.0).unwrap_or_default();
+        assert!(e.ends_with("brake_accel_manual > 0"), "{e}");
         let e = refuse(vr::KAPPA_MANUAL_1 + 2, -1.0).unwrap_or_default();
         assert_eq!(e, "parameter `kappa_manual_3` = -1 is not allowed: expected kappa_manual_3 >= 0");
         let e = refuse(vr::KAPPA_SAMPLED_MANUAL_1, 0.0).unwrap_or_default();
@@ -873,5 +999,56 @@ mod tests {
         for st in [st0, st1, st2] {
             a.free_state(st);
         }
+    }
+
+    /// The braking set's partials (gain_set 3) against central differences of [`evaluate`], inside
+    /// its limit (Δ near v*_b) at attitude errors from 1e-3 rad to 3 rad, and 0 where it limits.
+    #[test]
+    fn braking_partials_match_central_differences() {
+        let d = &defaults().designed;
+        let accel = brake_accel_of(&d.sampled);
+        let mut kappa = [0.0; 10];
+        kappa[0] = d.sampled.kappa_1;
+        let law = Law {
+            law: BacksteppingLaw { kp: d.kp, kd: d.kd, kappa, delta_max: defaults().delta_max },
+            gain_set: 3,
+            limit: false,
+            brake: Some(accel),
+        };
+        let l = &law.law;
+        let mut n = 0;
+        for (theta, q, off, theta_c) in [
+            (0.001, 0.0, 0.001, 0.0),
+            (0.3, -0.02, -0.002, 0.25),
+            (-1.0, 0.3, 0.003, 0.2),
+            (3.0, -0.5, 0.0, -0.1),
+            (0.7, -0.05, -0.004, 0.2),
+        ] {
+            let e: f64 = theta - theta_c;
+            let delta = l.v_star_braking(e, q, accel) + off;
+            let i = Inputs { theta, q, delta, theta_c };
+            let p = partials(l, 3, false, Some(accel), &i);
+            let h = 1e-6;
+            let at = |k: usize, x: f64| {
+                let mut u = [theta, q, delta, theta_c];
+                u[k] += x;
+                evaluate(&law, &Inputs { theta: u[0], q: u[1], delta: u[2], theta_c: u[3] })
+                    .unwrap_or((f64::NAN, f64::NAN))
+            };
+            for k in 0..4 {
+                let (a, b) = (at(k, h), at(k, -h));
+                let fd = [(a.0 - b.0) / (2.0 * h), (a.1 - b.1) / (2.0 * h)];
+                for (row, (pr, y)) in p.iter().zip(fd).enumerate() {
+                    let x = pr[k];
+                    assert!((x - y).abs() <= 1e-6 * (1.0 + y.abs()), "row {row} col {k} at {i:?}: {x} vs {y}");
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(n, 40);
+        // Where the limit acts the Δc row is 0 (and Δc is ±Δ̄).
+        let i = Inputs { theta: 2.0, q: 0.0, delta: 0.0, theta_c: 0.0 };
+        assert_eq!(partials(l, 3, false, Some(accel), &i)[0], [0.0; 4]);
+        assert_eq!(evaluate(&law, &i).map(|r| r.0).ok(), Some(-l.delta_max));
     }
 }

@@ -5,6 +5,7 @@
 
 use lv_fmi2::ModelError;
 use lv_reference::autopilot::BacksteppingLaw;
+use lv_reference::design::braking::design_braking;
 use lv_reference::design::held_check::{check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw};
 use lv_reference::design::sampled::{check_domain, design_sampled_for, design_scheduled, SampledDesign, H_DOMAIN};
 use lv_reference::params::Interval;
@@ -19,20 +20,27 @@ pub(crate) fn design_box(p: &Params) -> Result<(Interval, Interval), ModelError>
     Ok((g, tau))
 }
 
-/// The sampled set of the rule of `gain_set` (2: scheduled; otherwise the memory-less set for
-/// |Θ̃| ≤ `theta_max`).
+/// The sampled set of the rule of `gain_set` for the box `bx` = (G, τa) and step `h` (2:
+/// scheduled; 3: the lag-aware braking set for |Θ̃| ≤ `theta_max` and Δ̄ = `delta_max`;
+/// otherwise the memory-less set for |Θ̃| ≤ `theta_max`).
 pub(crate) fn sampled_rule(
     gain_set: i32,
     kp: f64,
     kd: f64,
-    g: Interval,
-    tau: Interval,
+    bx: (Interval, Interval),
     h: f64,
     theta_max: f64,
+    delta_max: f64,
 ) -> SampledDesign {
-    let scheduled = gain_set == 2;
+    let (g, tau) = bx;
+    let rule = match gain_set {
+        2 | 3 => gain_set,
+        _ => 0,
+    };
+    // Only the inputs the rule's design reads (the scheduled set reads neither bound, the
+    // memory-less set not Δ̄).
     let key = [
-        f64::from(u8::from(scheduled)),
+        f64::from(rule),
         kp,
         kd,
         g.lo,
@@ -40,28 +48,30 @@ pub(crate) fn sampled_rule(
         tau.lo,
         tau.hi,
         h,
-        if scheduled { 0.0 } else { theta_max },
+        if rule == 2 { 0.0 } else { theta_max },
+        if rule == 3 { delta_max } else { 0.0 },
     ];
-    SAMPLED.get_or(&key, || {
-        if scheduled {
-            design_scheduled(kp, kd, g, tau, h, SAMPLED_MARGIN)
-        } else {
-            design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, theta_max)
-        }
+    SAMPLED.get_or(&key, || match rule {
+        2 => design_scheduled(kp, kd, g, tau, h, SAMPLED_MARGIN),
+        3 => design_braking(kp, kd, g, tau, h, delta_max, theta_max),
+        _ => design_sampled_for(kp, kd, g, tau, h, SAMPLED_MARGIN, theta_max),
     })
 }
 
 pub(crate) fn sampled_design(p: &Params, kp: f64, kd: f64, g: Interval, tau: Interval, h: f64) -> SampledDesign {
-    sampled_rule(p.gain_set, kp, kd, g, tau, h, p.theta_err_max)
+    sampled_rule(p.gain_set, kp, kd, (g, tau), h, p.theta_err_max, p.delta_max)
 }
 
 pub(crate) fn sampled_for(p: &Params, kp: f64, kd: f64, h: f64) -> Result<SampledDesign, ModelError> {
     let (g, tau) = design_box(p)?;
     check_domain(g, tau, h).map_err(|e| {
         ModelError::Message(format!(
-            "communication step h = {h} s is outside the domain of the sampled-loop design [{}, {}] s (gain_set = 0, \
-             gains = 0): use a step in that range, or gains = 1 with kappa_sampled_manual_1 ({e})",
-            H_DOMAIN.lo, H_DOMAIN.hi
+            "communication step h = {h} s is outside the domain of the sampled-loop design [{}, {}] s (gain_set = {}, \
+             gains = 0): use a step in that range, or gains = 1 with kappa_sampled_manual_1{} ({e})",
+            H_DOMAIN.lo,
+            H_DOMAIN.hi,
+            p.gain_set,
+            if p.gain_set == 3 { " and brake_accel_manual" } else { "" }
         ))
     })?;
     Ok(sampled_design(p, kp, kd, g, tau, h))
@@ -74,7 +84,7 @@ pub(crate) fn sampled_law(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Sa
     SampledLaw {
         law: BacksteppingLaw { kp, kd, kappa, delta_max: p.delta_max },
         scheduled: s.scheduled,
-        limit: p.delta_c_limit == 1,
+        limit: p.delta_c_limit == 1 || s.brake.is_some(),
         brake: s.brake.map(|b| b.accel),
     }
 }
@@ -88,11 +98,11 @@ pub(crate) fn certify(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Result
     if check.certified {
         return Ok(check);
     }
-    let law_for = |h: f64| sampled_law(p, kp, kd, &sampled_rule(p.gain_set, kp, kd, s.g, s.tau_a, h, p.theta_err_max));
+    let law_for = |h: f64| sampled_law(p, kp, kd, &sampled_design(p, kp, kd, s.g, s.tau_a, h));
     let longest = longest_certified_step(law_for, s.g, s.tau_a, p.theta_err_max, H_DOMAIN.lo, s.h);
     let hint = format!(
         "a narrower box, a smaller theta_err_max{}, or gains = 1 with your own gains",
-        if p.delta_c_limit == 1 { "" } else { ", delta_c_limit = 1" }
+        if p.delta_c_limit == 1 || s.brake.is_some() { "" } else { ", delta_c_limit = 1" }
     );
     let longest = longest_step_text(longest, H_DOMAIN.lo, s.h, &hint);
     Err(ModelError::Message(format!(
@@ -115,17 +125,22 @@ pub(crate) fn gain_set_message(p: &Params) -> String {
     let which = match p.gain_set {
         0 => "memory-less sampled set (gain_set = 0)",
         1 => "paper kappa (gain_set = 1, continuous time only)",
-        _ => "scheduled sampled set (gain_set = 2)",
+        2 => "scheduled sampled set (gain_set = 2)",
+        _ => "lag-aware braking set (gain_set = 3)",
+    };
+    let limit = match p.gain_set {
+        3 => ", |delta_c| <= delta_max always",
+        1 => ", no command limit",
+        _ if p.delta_c_limit == 1 => ", command limit |delta_c| <= delta_max",
+        _ => ", no command limit",
     };
     format!(
-        "gain set in effect: {which}{}; the default is gain_set = {DEFAULT_GAIN_SET} with delta_c_limit = 1 because \
-         it is the set certified over the widest range of steps (paper's box: every step up to 0.05 s from 190 deg, \
-         the memory-less set only up to 10.2 ms) and the limit keeps |delta| <= delta_max at all times",
-        if p.gain_set != 1 && p.delta_c_limit == 1 {
-            ", command limit |delta_c| <= delta_max"
-        } else {
-            ", no command limit"
-        }
+        "gain set in effect: {which}{limit}; the default is gain_set = {DEFAULT_GAIN_SET} because it is the set that \
+         flies smoothly in every master: |delta_c| <= delta_max for every input, so |delta| <= delta_max also with \
+         delta_c one step late (libcosim, Ecos), where the scheduled set's inner loop (gain per step about 1.6) \
+         bangs +-delta_max at every step; and its square-root braking curve brakes in time from 180 deg, where the \
+         straight switching line of Eq 34 overshoots by 56-113 deg on the paper's box; certified at every step up \
+         to 0.05 s there, its corners also run with delta_c one step late"
     )
 }
 
@@ -188,21 +203,31 @@ pub(crate) fn check_memo(law: &SampledLaw, g: Interval, tau: Interval, h: f64, t
         theta0,
         f64::from(u8::from(law.scheduled)),
         f64::from(u8::from(law.limit)),
+        law.brake.unwrap_or(0.0),
     ];
     CHECKS.get_or(&key, || check_held(law, g, tau, h, theta0))
 }
 
 pub(crate) fn design_message(what: &str, s: &SampledDesign) -> String {
-    let safe_from = if s.scheduled {
-        "inner loop independent of the attitude error".to_string()
-    } else {
-        format!("|theta - theta_c| <= {:.4} rad", s.theta_max)
+    let (set, safe_from) = match (&s.brake, s.scheduled) {
+        (Some(b), _) => (
+            "lag-aware braking set (gain_set = 3)",
+            format!(
+                "|theta - theta_c| <= {:.4} rad, braking curve at brake_accel = {:.6} rad/s2 (alpha = {:.4} of \
+                 G_min sin(delta_max), half-turn time {:.3} s), |delta_c| <= delta_max always; linearised held loop: \
+                 worst radius {:.6} with delta_c in its step, {:.6} one step late",
+                s.theta_max, b.accel, b.alpha, b.turn_time, b.radius_in_step, b.radius_late
+            ),
+        ),
+        (None, true) => {
+            ("scheduled sampled set (gain_set = 2)", "inner loop independent of the attitude error".to_string())
+        }
+        (None, false) => ("sampled set", format!("|theta - theta_c| <= {:.4} rad", s.theta_max)),
     };
     format!(
-        "{what}: {} for h = {} s on G in [{}, {}] s^-2, tau_a in [{}, {}] s, {safe_from}: \
+        "{what}: {set} for h = {} s on G in [{}, {}] s^-2, tau_a in [{}, {}] s, {safe_from}: \
          kappa_sampled_1 = {:.6} ({}), worst spectral radius {:.6} at G = {:.4}, tau_a = {:.4} s (decay {:.4}/s, \
          about {:.1} s from {:.3} rad to 1e-3), inner multiplier at B = {:.2}: {:.4}",
-        if s.scheduled { "scheduled sampled set (gain_set = 2)" } else { "sampled set" },
         s.h,
         s.g.lo,
         s.g.hi,
