@@ -393,8 +393,8 @@ pub fn model_info() -> &'static ModelInfo {
         model_name: "lv_backstepping",
         model_identifier: "lv_backstepping",
         description:
-            "Robust backstepping pitch autopilot accounting for the actuator lag: Δc = −κ(y) (Eqs 34, 35, 47, 54, 55), \
-             gains designed for the user's box",
+            "Robust backstepping pitch autopilot accounting for the actuator lag: Δc = −κ(y) (Eqs 34, 35, 47, 54, 55); \
+             by default the lag-aware braking set (|Δc| ≤ Δ̄); gains designed for the user's box",
         author: "lvfmu",
         variables: variables(),
         outputs_depend_on: &DEPS,
