@@ -52,7 +52,7 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
-from conftest import AUTOPILOT_FMU, PLANT_ID
+from conftest import AUTOPILOT_FMU, PLANT_ID, REPORT
 
 try:
     import ecospy
@@ -87,33 +87,48 @@ def _clock_plain(n):
 
 CLOCKS = {"libcosim": _clock_libcosim, "ecos": _clock_ecos, "plain": _clock_plain}
 
-# name -> (autopilot FMU id, plant tau_a, stop time, autopilot inputs fed by the plant, extra start values)
-CASES = {
-    # τa = 0: ideal actuator; 0.3 s: within the PD's stability bound τa < kd/kp = 2.3 s
-    "pd-tau0": (AUTOPILOT_FMU["pd"], 0.0, 60.0, ["theta", "q"], {}),
-    "pd-tau0.3": (AUTOPILOT_FMU["pd"], 0.3, 60.0, ["theta", "q"], {}),
-    # the sampled gain set (gain_set = 0) is slow: 120 s
-    "backstepping-tau2.5": (AUTOPILOT_FMU["backstepping"], 2.5, 120.0, ["theta", "q", "delta"], {"gain_set": 0}),
-}
-
-
 def _plant_start(tau_a):
     return {"tau_a": tau_a, "theta0": 0.0, "thrust": 1.15e4}
 
 
+# name -> (autopilot FMU id, plant start values, stop time, autopilot inputs fed by the plant,
+# autopilot start values)
+CASES = {
+    # τa = 0: ideal actuator; 0.3 s: within the PD's stability bound τa < kd/kp = 2.3 s
+    "pd-tau0": (AUTOPILOT_FMU["pd"], _plant_start(0.0), 60.0, ["theta", "q"], {"theta_c": THETA_C}),
+    "pd-tau0.3": (AUTOPILOT_FMU["pd"], _plant_start(0.3), 60.0, ["theta", "q"], {"theta_c": THETA_C}),
+    # the sampled gain set (gain_set = 0) is slow: 120 s
+    "backstepping-tau2.5": (AUTOPILOT_FMU["backstepping"], _plant_start(2.5), 120.0, ["theta", "q", "delta"],
+                            {"theta_c": THETA_C, "gain_set": 0}),
+}
+
+# lv_backstepping with every default (no gain_set, no gains, theta_c = 0: the lag-aware braking
+# set designed by the FMU for the first step's h) turning the stage from -180 deg, -0.1 rad/s
+# with the slowest actuator of the paper's box (tau_a 2.25 s) and thrust 10 400 N.
+DEFAULT_CASES = {
+    "backstepping-defaults-180deg": (AUTOPILOT_FMU["backstepping"],
+                                     {"tau_a": 2.25, "theta0": -math.pi, "q0": -0.1, "thrust": 10400.0}, 60.0,
+                                     ["theta", "q", "delta"], {}),
+}
+ALL_CASES = {**CASES, **DEFAULT_CASES}
+DEFAULT_TOL_END = math.radians(0.5)  # |theta(T) - theta_c| of the default cases, rad
+DEFAULT_TV_MAX = 200.0  # total variation of delta_c over the run, deg
+DELTA_MAX = math.radians(10.0)  # the plant's (and the autopilot's) default delta_max
+
+
 def _connections(case):
     """(source instance, source variable, sink instance, sink variable)."""
-    _, _, _, fed, _ = CASES[case]
+    _, _, _, fed, _ = ALL_CASES[case]
     return [("plant", v, "ap", v) for v in fed] + [("ap", "delta_c", "plant", "delta_c")]
 
 
 def _start_values(case):
-    ap_id, tau_a, _, _, extra = CASES[case]
-    return {"plant": _plant_start(tau_a), "ap": {"theta_c": THETA_C, **extra}}
+    _, plant, _, _, ap = ALL_CASES[case]
+    return {"plant": plant, "ap": ap}
 
 
 def _steps(case):
-    return int(round(CASES[case][2] / H))
+    return int(round(ALL_CASES[case][2] / H))
 
 
 # ---------------------------------------------------------------- fmpy reference
@@ -222,14 +237,17 @@ def _reference(fmu_paths, case, scheme, clock):
 
 # ---------------------------------------------------------------- the masters
 
-def _libcosim_loop(fmu_paths, case):
-    """libcosim's fixed-step algorithm (h as int64 ns); theta at t_k, k = 1..N, from a
-    buffered time-series observer."""
+RECORD = (("plant", "theta"),)  # what the masters record by default: "inst::var" -> values
+
+
+def _libcosim_loop(fmu_paths, case, record=RECORD):
+    """libcosim's fixed-step algorithm (h as int64 ns); the `record` variables (theta by default)
+    at t_k, k = 1..N, from buffered time-series observers, as {"inst::var": array}."""
     # FMI Library logs "Start attribute is required ..." for the independent variable `time`
     # (an FMIL parser bug: modelon-community/fmi-library#21, fixed by PR #129; the FMI 2.0 spec
     # forbids a start there); only fatal messages are printed.
     log_output_level(CosimLogLevel.FATAL)
-    ap_id = CASES[case][0]
+    ap_id = ALL_CASES[case][0]
     ex = CosimExecution.from_step_size(int(round(H * 1e9)))
     idx = {"plant": ex.add_local_slave(CosimLocalSlave(str(fmu_paths[PLANT_ID]), "plant")),
            "ap": ex.add_local_slave(CosimLocalSlave(str(fmu_paths[ap_id]), "ap"))}
@@ -248,24 +266,28 @@ def _libcosim_loop(fmu_paths, case):
         assert rc == 0, (so, sv, si, svi)
     obs = CosimObserver.create_time_series(buffer_size=_steps(case) + 10)
     assert ex.add_observer(obs)
-    theta_vr = vars_["plant"]["theta"].reference
-    assert obs.start_time_series(idx["plant"], theta_vr, CosimVariableType.REAL)
+    for inst, name in record:
+        assert obs.start_time_series(idx[inst], vars_[inst][name].reference, CosimVariableType.REAL)
     n = _steps(case)
-    assert ex.simulate_until(int(round(CASES[case][2] * 1e9))), ex.status()
-    # from step 1: libcosimpy trims the sample arrays at step number 0
-    tp, steps, theta = obs.time_series_real_samples(idx["plant"], theta_vr, from_step=1, sample_count=n)
-    assert list(steps) == list(range(1, n + 1))
-    assert tp[-1] == n * int(round(H * 1e9))
-    return np.array(theta)
+    assert ex.simulate_until(int(round(ALL_CASES[case][2] * 1e9))), ex.status()
+    out = {}
+    for inst, name in record:
+        # from step 1: libcosimpy trims the sample arrays at step number 0
+        tp, steps, values = obs.time_series_real_samples(idx[inst], vars_[inst][name].reference, from_step=1,
+                                                         sample_count=n)
+        assert list(steps) == list(range(1, n + 1))
+        assert tp[-1] == n * int(round(H * 1e9))
+        out[f"{inst}::{name}"] = np.array(values)
+    return out
 
 
-def _ecos_loop(fmu_paths, case):
-    """Ecos's fixed_step_algorithm, stepped one communication step at a time from Python;
-    theta at t_k, k = 1..N."""
+def _ecos_loop(fmu_paths, case, record=RECORD):
+    """Ecos's fixed_step_algorithm, stepped one communication step at a time from Python; the
+    `record` variables (theta by default) at t_k, k = 1..N, as {"inst::var": array}."""
     ecospy.EcosLib.set_log_level("warn")
-    ap_id = CASES[case][0]
+    ap_id = ALL_CASES[case][0]
     n = _steps(case)
-    theta = np.empty(n)
+    out = {f"{inst}::{name}": np.empty(n) for inst, name in record}
     with ecospy.EcosSimulationStructure() as ss:
         ss.add_model("plant", str(fmu_paths[PLANT_ID]))
         ss.add_model("ap", str(fmu_paths[ap_id]))
@@ -282,10 +304,11 @@ def _ecos_loop(fmu_paths, case):
                     assert got == value, (inst, name, got, value)
             for k in range(n):
                 sim.step()
-                theta[k] = sim.get_real("plant::theta")
+                for key, values in out.items():
+                    values[k] = sim.get_real(key)
             assert math.isclose(sim.get_time(), n * H, rel_tol=1e-12), sim.get_time()
             sim.terminate()
-    return theta
+    return out
 
 
 MASTERS = {"libcosim": _libcosim_loop, "ecos": _ecos_loop}
@@ -294,7 +317,7 @@ MASTERS = {"libcosim": _libcosim_loop, "ecos": _ecos_loop}
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("master", MASTERS)
 def test_master_closed_loop_converges_and_agrees_with_fmpy(fmu_paths, master, case):
-    theta = MASTERS[master](fmu_paths, case)
+    theta = MASTERS[master](fmu_paths, case)["plant::theta"]
     assert theta.shape == (_steps(case),) and np.all(np.isfinite(theta)), master
     err_end = abs(theta[-1] - THETA_C)
     assert err_end < TOL_CONVERGED, f"{master} {case}: |theta(T) - theta_c| = {err_end:.3e} rad"
@@ -311,3 +334,31 @@ def test_master_closed_loop_converges_and_agrees_with_fmpy(fmu_paths, master, ca
     d_gs = float(np.max(np.abs(theta - gs)))
     print(f"{master} {case}: max|dtheta| vs fmpy Gauss-Seidel = {d_gs:.3e} rad")
     assert d_gs > 1e3 * TOL_AGREE, f"{master} {case}: Gauss-Seidel within {d_gs:.3e} rad, the check is blind"
+
+
+@pytest.mark.parametrize("case", DEFAULT_CASES)
+@pytest.mark.parametrize("master", MASTERS)
+def test_backstepping_defaults_turn_smoothly_one_step_late(fmu_paths, master, case):
+    """lv_backstepping with every default (the lag-aware braking set, gain_set = 3) under the
+    Jacobi masters, where delta_c reaches the plant one step late: the 180 deg turn converges,
+    |delta| <= delta_max throughout, and delta_c is smooth — its total variation over the run is
+    below DEFAULT_TV_MAX (the scheduled set, the previous default, banged +-delta_max at every step
+    one step late: 28 749 deg in libcosim, 28 755 deg in Ecos, 79 deg past theta_c; the braking
+    set measured 30.6 deg in both, 0.08 deg past theta_c, max|delta| 7.90 deg)."""
+    rec = MASTERS[master](fmu_paths, case, record=(("plant", "theta"), ("plant", "delta"), ("ap", "delta_c")))
+    theta, delta, dc = rec["plant::theta"], rec["plant::delta"], rec["ap::delta_c"]
+    assert all(np.all(np.isfinite(x)) for x in (theta, delta, dc)), master
+    theta_c = ALL_CASES[case][4].get("theta_c", 0.0)
+    err_end = abs(theta[-1] - theta_c)
+    max_delta = float(np.max(np.abs(delta)))
+    max_dc = float(np.max(np.abs(dc)))
+    tv = math.degrees(float(np.sum(np.abs(np.diff(dc)))))
+    overshoot = math.degrees(max(0.0, float(np.max(theta - theta_c))))
+    line = (f"{master} {case}: |theta(T) - theta_c| = {math.degrees(err_end):.3e} deg, max|delta| = "
+            f"{math.degrees(max_delta):.4f} deg, max|delta_c| = {math.degrees(max_dc):.4f} deg, TV(delta_c) = "
+            f"{tv:.2f} deg, overshoot past theta_c {overshoot:.2f} deg")
+    print(line)
+    REPORT.append(line)
+    assert err_end < DEFAULT_TOL_END, line
+    assert max_delta <= DELTA_MAX * (1 + 1e-12) and max_dc <= DELTA_MAX * (1 + 1e-12), line
+    assert tv < DEFAULT_TV_MAX, line
