@@ -123,8 +123,9 @@ pub fn docs(out: Option<PathBuf>, check: bool) -> Result<ExitCode> {
 
 /// `lvfmu certify`: exit 0 when every requirement holds, 3 (each violation on stderr) otherwise.
 pub fn certify(a: CertifyArgs) -> Result<ExitCode> {
+    let limits = a.limits();
     let cfg = a.config()?;
-    let cert = certify::command(&cfg)?;
+    let cert = certify::command_with(&cfg, &limits)?;
     let v = cert.violations();
     for line in &v {
         eprintln!("certify: {line}");

@@ -8,6 +8,7 @@ use lv_cosim::fmi_version::FmiVersion;
 use lv_reference::case_study::GainSet;
 use lv_reference::params::VehicleData;
 use lv_reference::scenario::AutopilotKind;
+use lv_studies::certify::Limits;
 use lv_studies::monte_carlo::Shard;
 use lv_studies::{certify, gain_study, monte_carlo, Engine};
 
@@ -191,6 +192,8 @@ pub enum CertifyGainSetArg {
     Sampled,
     /// The scheduled set Δc = −κ1·(Δ − v*(z)) (gain_set = 2).
     Scheduled,
+    /// The lag-aware braking set (gain_set = 3, lv_backstepping's default).
+    Braking,
 }
 
 /// `lvfmu certify`.
@@ -212,8 +215,8 @@ pub struct CertifyArgs {
     pub theta_err_max: Option<f64>,
     #[arg(long, value_enum, default_value = "backstepping")]
     pub autopilot: CertifyAutopilotArg,
-    /// Backstepping gain set (default: scheduled, the one whose held inner loop is stable from
-    /// every attitude error).
+    /// Backstepping gain set (default: braking, lv_backstepping's default: |Δc| <= Δ̄ by
+    /// construction, smooth with Δc one step late, brakes in time).
     #[arg(long, value_enum)]
     pub gain_set: Option<CertifyGainSetArg>,
     /// Manual gains (experts): lv_backstepping `gains` = 1 with `kappa_sampled_manual_1` = K > 0,
@@ -237,12 +240,57 @@ pub struct CertifyArgs {
     /// Directory of the .fmu files (default: <workspace>/target/fmu).
     #[arg(long, value_name = "DIR")]
     pub fmu_dir: Option<PathBuf>,
-    /// Output directory: runs.csv, certificate.json, certificate.md, figures/*.png.
+    /// R5: overshoot past Θc beyond s0 (the excursion full braking at G_min, tau_a_max cannot
+    /// avoid from the run's initial state), deg, 0 <= x <= 360.
+    #[arg(long, value_name = "DEG", default_value_t = Limits::default().overshoot_max_deg, allow_hyphen_values = true)]
+    pub overshoot_max: f64,
+    /// R6: the last exit from the 0.5 deg band, s, 0 <= x <= 575 (both commands).
+    #[arg(long, value_name = "S", default_value_t = Limits::default().settling_max_s, allow_hyphen_values = true)]
+    pub settling_max: f64,
+    /// R7: total variation of clip(Δc) over a run, in units of Δ̄ (8 = two braking turns of 4Δ̄:
+    /// one re-brake allowed), plus the program's tracking allowance.
+    #[arg(long, value_name = "K", default_value_t = Limits::default().activity_max, allow_hyphen_values = true)]
+    pub activity_max: f64,
+    /// R7: total variation of clip(Δc) after settling (inside the 0.5 deg band), in units of Δ̄.
+    #[arg(long, value_name = "K", default_value_t = Limits::default().activity_settled_max, allow_hyphen_values = true)]
+    pub activity_settled_max: f64,
+    /// R7: reversals of clip(Δc) over a run (dead band 1e-6 rad) beyond the held loop's linear
+    /// tail (4 = two braking turns of 2).
+    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_max)]
+    pub reversals_max: usize,
+    /// R7: reversals after settling beyond the linear tail.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_settled_max)]
+    pub reversals_settled_max: usize,
+    /// R8: gain margin min(up, down) of the held loop broken at Δc, dB, 0 <= x <= 60.
+    #[arg(long, value_name = "DB", default_value_t = Limits::default().gain_margin_min_db, allow_hyphen_values = true)]
+    pub gain_margin_min: f64,
+    /// R8: phase margin, deg, 0 <= x <= 180.
+    #[arg(long, value_name = "DEG", default_value_t = Limits::default().phase_margin_min_deg, allow_hyphen_values = true)]
+    pub phase_margin_min: f64,
+    /// R8: delay margin, communication steps (1: Δc one step late, libcosim and Ecos).
+    #[arg(long, value_name = "STEPS", default_value_t = Limits::default().delay_margin_min_steps, allow_hyphen_values = true)]
+    pub delay_margin_min: f64,
+    /// Output directory: runs.csv, activity.csv, certificate.json, certificate.md, figures/*.png.
     #[arg(long, default_value = "out/certify")]
     pub out: PathBuf,
 }
 
 impl CertifyArgs {
+    /// The bounds of R5-R9 (checked by `Limits::validate`).
+    pub fn limits(&self) -> Limits {
+        Limits {
+            overshoot_max_deg: self.overshoot_max,
+            settling_max_s: self.settling_max,
+            activity_max: self.activity_max,
+            activity_settled_max: self.activity_settled_max,
+            reversals_max: self.reversals_max,
+            reversals_settled_max: self.reversals_settled_max,
+            gain_margin_min_db: self.gain_margin_min,
+            phase_margin_min_deg: self.phase_margin_min,
+            delay_margin_min_steps: self.delay_margin_min,
+        }
+    }
+
     /// The plain configuration (the clap types stop here).
     pub fn config(self) -> anyhow::Result<certify::CertifyConfig> {
         Ok(certify::CertifyConfig {
@@ -258,6 +306,7 @@ impl CertifyArgs {
             gain_set: self.gain_set.map(|g| match g {
                 CertifyGainSetArg::Sampled => GainSet::Sampled,
                 CertifyGainSetArg::Scheduled => GainSet::Scheduled,
+                CertifyGainSetArg::Braking => GainSet::Braking,
             }),
             kappa_1: self.kappa_1,
             samples: self.samples,

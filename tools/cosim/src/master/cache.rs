@@ -19,6 +19,8 @@ pub struct MasterCache {
     master: Option<Master>,
     /// How many masters this cache has loaded (1 unless a run failed or the FMUs changed).
     pub loads: usize,
+    /// Δc one step late ([`Master::late`]) in every run of this cache.
+    pub late: bool,
 }
 
 impl MasterCache {
@@ -52,6 +54,7 @@ impl MasterCache {
             }
         };
         m.initialize(run, gains, opts, overrides)?;
+        m.late = self.late;
         let mut r = m.run(run.t_end, &run.convergence, opts);
         r.wall = t0.elapsed();
         if r.error.is_none() {

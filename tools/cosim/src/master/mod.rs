@@ -56,12 +56,23 @@
 //! points the plant integrates τa·Δ̇ = Δc − Δ with Δc held, so Δ(t) = Δc + (Δ_k − Δc)·e^(−(t−t_k)/τa)
 //! is monotone on the step (τa = 0: Δ = Δc): max |Δ| over the communication points is max |Δ|
 //! over the run (`lv_reference::sim::RunExtremes`; tested in reference/tests/extremes.rs).
+//! The command applied at each point also feeds [`Activity`] (total variation and reversals of
+//! clip(Δc), [`CoSimResult::activity`]).
+//!
+//! # Δc one step late ([`Master::late`])
+//!
+//! With `late` set, step 4 hands the plant the Δc of the *previous* communication point (the
+//! first step gets the first Δc): Δc_k is applied over [t_k+1, t_k+2), the scheme of the Jacobi
+//! masters libcosim and Ecos (docs/masters.md) and of `lv_reference::design::held_check`'s late
+//! corners. The recorded `delta_c` is then the one applied.
 
+mod activity;
 mod cache;
 mod recorder;
 mod slave;
 mod steps;
 
+pub use activity::{Activity, REVERSAL_DEAD_BAND};
 pub use cache::MasterCache;
 pub(crate) use slave::{causality3, elements3, fmi3_library, replace, Element};
 pub use slave::{fmi_version_of, Recorder, Slave, Unpacked};
@@ -185,6 +196,8 @@ pub struct CoSimResult {
     pub fmu_time: Duration,
     /// Wall time of the whole run, loading included.
     pub wall: Duration,
+    /// What the actuator was commanded, at every communication point.
+    pub activity: Activity,
 }
 
 /// Plant + autopilot + guidance, connected by name.
@@ -209,6 +222,12 @@ pub struct Master {
     u_buf: Vec<f64>,
     /// Whether the instances have been initialized since they were instantiated or reset.
     initialized: bool,
+    /// Δc reaches the plant one communication step late (see the module doc); false: Gauss-Seidel.
+    pub late: bool,
+    /// The Δc held back for the next step (late), None before the first.
+    held: Option<f64>,
+    /// Δ̄ of the run's plant (the clip of [`Activity`]).
+    delta_max: f64,
 }
 
 /// The autopilot's parameters (the case study's gains; the adaptive PD keeps its defaults,
@@ -282,6 +301,9 @@ impl Master {
             fb,
             row_vr,
             initialized: false,
+            late: false,
+            held: None,
+            delta_max: f64::INFINITY,
         })
     }
 
@@ -308,6 +330,7 @@ impl Master {
         self.initialized = true;
         let t_end = run.t_end;
         self.command = run.command;
+        self.delta_max = run.plant.vehicle.delta_max;
         self.plant.enter_init(t_end)?;
         self.autopilot.enter_init(t_end)?;
         for (n, x) in (lv_fmus::plant().parameters)(run, gains, opts.gain_set) {
@@ -346,13 +369,23 @@ impl Master {
         self.autopilot.set_reals(&self.ap_in, &self.u_buf)
     }
 
-    /// Steps 1-4 at t: returns the Δc now applied to the plant.
+    /// Steps 1-4 at t: returns the Δc now applied to the plant (late: the previous point's).
     fn couple(&mut self, t: f64) -> Result<f64> {
         self.feed_autopilot(t)?;
         let mut dc = [f64::NAN];
         self.autopilot.get_reals(&[self.fb.0], &mut dc)?;
+        if self.late {
+            dc[0] = self.held.replace(dc[0]).unwrap_or(dc[0]);
+        }
         self.plant.set_reals(&[self.fb.1], &dc)?;
         Ok(dc[0])
+    }
+
+    /// The point of the run at t ([`Master::point`]) into the extremes, and Δc into `activity`.
+    fn observe(&self, t: f64, dc: f64, traj: &mut Trajectory, activity: &mut Activity) {
+        let p = self.point(t);
+        traj.extremes.observe(&p);
+        activity.observe(p.theta - p.theta_c, dc);
     }
 
     /// The point of the run at t as step 1 read it (plant outputs of t, θc(t), Θ̇c(t)).
@@ -382,20 +415,28 @@ impl Master {
         let t0 = Instant::now();
         let mut traj = Trajectory::watching(t_end, crit);
         let mut steps = 0usize;
+        let mut activity = Activity::new(self.delta_max);
         self.plant.timing = false;
         self.autopilot.timing = false;
         let c0 = Instant::now();
-        let error = self.run_inner(t_end, opts, &mut traj, &mut steps).err().map(|e| format!("{e:#}"));
+        let error = self.run_inner(t_end, opts, &mut traj, &mut activity, &mut steps).err().map(|e| format!("{e:#}"));
         let loop_calls = c0.elapsed();
         self.plant.timing = true;
         self.autopilot.timing = true;
         traj.stats.accepted = steps;
         let fmu_time = self.plant.calls + self.autopilot.calls + loop_calls;
-        CoSimResult { traj, error, steps, fmu_time, wall: t0.elapsed() }
+        CoSimResult { traj, error, steps, fmu_time, wall: t0.elapsed(), activity }
     }
 
     /// The loop of communication steps (timed as one block by [`Master::run`]).
-    fn run_inner(&mut self, t_end: f64, opts: &MasterOptions, traj: &mut Trajectory, steps: &mut usize) -> Result<()> {
+    fn run_inner(
+        &mut self,
+        t_end: f64,
+        opts: &MasterOptions,
+        traj: &mut Trajectory,
+        activity: &mut Activity,
+        steps: &mut usize,
+    ) -> Result<()> {
         let dt_out = opts.output_step;
         let eps = 1e-6 * opts.steps.min_step().min(dt_out);
         let n_out = ((t_end / dt_out) - 1e-9).ceil().max(1.0) as usize; // output points 1..n_out (the last = t_end)
@@ -404,8 +445,9 @@ impl Master {
         let mut t = 0.0;
         let mut j = 1usize; // next output point
         let mut k_fixed = 0usize;
+        self.held = None;
         let dc = self.couple(t)?;
-        traj.extremes.observe(&self.point(t));
+        self.observe(t, dc, traj, activity);
         traj.rows.push(self.row(t, dc)?);
         while t < t_end - eps {
             let target = out_time(j);
@@ -427,7 +469,7 @@ impl Master {
             *steps += 1;
             t = t_next;
             let dc = self.couple(t)?;
-            traj.extremes.observe(&self.point(t));
+            self.observe(t, dc, traj, activity);
             k_fixed = match opts.steps {
                 // The last grid point k·h at or before t (an output point between grid points
                 // must not round up: the next step would be longer than h).

@@ -6,21 +6,34 @@
 //!    computed is read back from the FMU after its first fmi2DoStep, beside lv-reference's
 //!    `design_box` for the same box ([`run::Plan`]); lv_pd flies Eq 59 on the box.
 //! 2. A Monte Carlo through the FMUs (co-simulation, [`lv_cosim::master`]) over the box
-//!    [Θ̃0, Q0, G, τa] ∈ [−X, X] × [−0.1, 0.1] rad/s × G box × τa box on the constant-G plant,
-//!    with two commands: Θc = 0 for 60 s (the regulation criterion of I3) and the case study's
-//!    pitch program for 575 s (the tracking criterion of I4); the same seeded points for both.
-//! 3. The 2^4 corners of that box, both commands.
+//!    [Θ̃0, Q0, G, τa] ∈ [−X, X] × [−0.1, 0.1] rad/s × G box × τa box, with two commands: Θc = 0
+//!    for 60 s on the constant-G plant (the regulation criterion of I3) and the case study's
+//!    pitch program for 575 s (the tracking criterion of I4) on a **time-varying G(t)** inside
+//!    the box ([`fly::program_plant`]: Eq 56's shape lc(t)·Tc/I(t), G(0) the sampled G, rising
+//!    to at most Ḡ); the same seeded points for both.
+//! 3. The 2^4 corners of that box, both commands, Gauss-Seidel and again with Δc one step late
+//!    (the Jacobi scheme of libcosim and Ecos, [`lv_cosim::master::Master::late`]).
 //! 4. The worst-case search (bounded Nelder-Mead, [`crate::monte_carlo::search`]) for each
 //!    metric and command from the worst runs; the worst point of each metric re-run on the
-//!    reference engine (lv-reference's sampled loop at the same step and gains).
-//! 5. certificate.json, certificate.md, figures/*.png ([`report`], [`figures`]); every row
-//!    streamed to runs.csv as it finishes.
+//!    reference engine (lv-reference's sampled loop at the same step and gains). (The search
+//!    evaluates its points through `monte_carlo::Space`, on the constant-G plant for both
+//!    commands.)
+//! 5. The classical margins of the held loop linearised at the equilibrium and broken at Δc, on
+//!    a 9 × 9 grid over (G, τa) with the corners ([`margins`]), from the gains the FMU designed.
+//! 6. certificate.json, certificate.md, activity.csv, figures/*.png ([`report`], [`rows`],
+//!    [`figures`]); every row streamed to runs.csv as it finishes.
 //!
 //! The verdicts ([`report::Requirement`]) are functions of the rows; `lvfmu certify` exits 0
-//! only when all hold.
+//! only when all hold. R1-R4 as before; the rows a GNC engineer reads ([`rows`], bounds in
+//! [`Limits`]): R5 overshoot beyond s0, R6 settling, R7 actuator activity, R8 margins, R9 the
+//! corners one step late.
 
 pub mod figures;
+pub mod fly;
+pub mod margins;
+mod nichols;
 pub mod report;
+pub mod rows;
 pub mod run;
 
 use anyhow::{ensure, Context, Result};
@@ -82,9 +95,81 @@ pub struct CertifyConfig {
 }
 
 /// The backstepping gain set certify flies without `--gain-set`, and why: lv_backstepping's
-/// default ([`lv_reference::design::DEFAULT_SET_REASON`]).
+/// default, the lag-aware braking set ([`lv_reference::design::DEFAULT_SET_REASON`]).
 pub fn default_gain_set() -> (GainSet, &'static str) {
-    (GainSet::Scheduled, lv_reference::design::DEFAULT_SET_REASON)
+    (GainSet::Braking, lv_reference::design::DEFAULT_SET_REASON)
+}
+
+/// The bounds of the rows R5-R9 ([`rows`]); each a flag of `lvfmu certify`. The activity
+/// bounds are argued from the manoeuvre (docs/monte-carlo-and-certify.md, [`rows`]' module doc):
+/// a turn that brakes in time swings clip(Δc) 0 → ±Δ̄ → ∓Δ̄ → 0, a total variation of 4Δ̄ and two
+/// reversals; the defaults allow a second such turn (one re-brake): 8Δ̄ and 4 reversals, plus the
+/// program's tracking (its feed-forward [`rows::tracking_allowance`]) and the linear tail's
+/// reversals ([`rows::tail_reversals`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Limits {
+    /// R5: overshoot past Θc beyond s0, deg (`--overshoot-max`).
+    pub overshoot_max_deg: f64,
+    /// R6: the last exit from the 0.5 deg band, s (`--settling-max`).
+    pub settling_max_s: f64,
+    /// R7: total variation of clip(Δc) over a run, in units of Δ̄ (`--activity-max`), plus the
+    /// command's tracking allowance.
+    pub activity_max: f64,
+    /// R7: total variation after settling, in units of Δ̄ (`--activity-settled-max`).
+    pub activity_settled_max: f64,
+    /// R7: reversals over a run beyond the linear tail's (`--reversals-max`).
+    pub reversals_max: usize,
+    /// R7: reversals after settling beyond the linear tail's (`--reversals-settled-max`).
+    pub reversals_settled_max: usize,
+    /// R8: gain margin min(up, down), dB (`--gain-margin-min`).
+    pub gain_margin_min_db: f64,
+    /// R8: phase margin, deg (`--phase-margin-min`).
+    pub phase_margin_min_deg: f64,
+    /// R8: delay margin, communication steps (`--delay-margin-min`).
+    pub delay_margin_min_steps: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            overshoot_max_deg: 5.0,
+            settling_max_s: 20.0,
+            activity_max: 8.0,
+            activity_settled_max: 1.0,
+            reversals_max: 4,
+            reversals_settled_max: 2,
+            gain_margin_min_db: 6.0,
+            phase_margin_min_deg: 30.0,
+            delay_margin_min_steps: 1.0,
+        }
+    }
+}
+
+impl Limits {
+    /// Refuses a NaN, negative or out-of-range bound, naming its flag and the range.
+    pub fn validate(&self) -> Result<()> {
+        let reals = [
+            ("--overshoot-max", self.overshoot_max_deg, 0.0, 360.0, "deg"),
+            ("--settling-max", self.settling_max_s, 0.0, 575.0, "s"),
+            ("--activity-max", self.activity_max, 0.0, 1e6, "x delta_max"),
+            ("--activity-settled-max", self.activity_settled_max, 0.0, 1e6, "x delta_max"),
+            ("--gain-margin-min", self.gain_margin_min_db, 0.0, 60.0, "dB"),
+            ("--phase-margin-min", self.phase_margin_min_deg, 0.0, 180.0, "deg"),
+            ("--delay-margin-min", self.delay_margin_min_steps, 0.0, 1e4, "steps"),
+        ];
+        for (flag, x, lo, hi, unit) in reals {
+            ensure!(
+                x.is_finite() && (lo..=hi).contains(&x),
+                "{flag} {x}: expected a finite bound {lo} <= x <= {hi} {unit}"
+            );
+        }
+        for (flag, n) in
+            [("--reversals-max", self.reversals_max), ("--reversals-settled-max", self.reversals_settled_max)]
+        {
+            ensure!(n <= 1_000_000, "{flag} {n}: expected 0 <= n <= 1000000 reversals");
+        }
+        Ok(())
+    }
 }
 
 impl CertifyConfig {
@@ -141,7 +226,10 @@ impl CertifyConfig {
         lv_reference::design::design_box(&bx, self.step, lv_reference::design::Variant::Paper).with_context(what)?;
         match self.autopilot {
             AutopilotKind::Backstepping => {
-                ensure!(self.gain_set != Some(GainSet::Paper), "--gain-set paper: expected sampled or scheduled");
+                ensure!(
+                    self.gain_set != Some(GainSet::Paper),
+                    "--gain-set paper: expected sampled, scheduled or braking"
+                );
                 if let Some(k) = self.kappa_1 {
                     ensure!(k.is_finite() && k > 0.0, "--kappa-1 {k}: expected a finite gain K > 0");
                 }
@@ -163,17 +251,24 @@ impl CertifyConfig {
     }
 }
 
+/// `lvfmu certify` with the default [`Limits`].
+pub fn command(cfg: &CertifyConfig) -> Result<Certificate> {
+    command_with(cfg, &Limits::default())
+}
+
 /// `lvfmu certify`: validates, runs everything, writes the certificate; the certificate is
 /// returned whatever its verdicts (the caller sets the exit status from
 /// [`Certificate::passed`]).
-pub fn command(cfg: &CertifyConfig) -> Result<Certificate> {
+pub fn command_with(cfg: &CertifyConfig, limits: &Limits) -> Result<Certificate> {
     cfg.validate()?;
+    limits.validate()?;
     let plan = run::Plan::new(cfg)?;
     std::fs::create_dir_all(&cfg.out)
         .with_context(|| format!("--out {}: cannot create the output directory", cfg.out.display()))?;
     let results = run::execute(cfg, &plan)?;
-    let cert = report::Certificate::new(cfg, &plan, &results);
+    let cert = report::Certificate::new(cfg, limits, &plan, &results);
     report::write(&cfg.out, &cert)?;
-    figures::draw(&cfg.out.join("figures"), &cert, &results)?;
+    rows::write_activity(&cfg.out, &results)?;
+    figures::draw(&cfg.out.join("figures"), &cert, cfg, &plan, &results)?;
     Ok(cert)
 }

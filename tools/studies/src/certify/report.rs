@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::run::{CommandResult, FmuDesign, Plan, Results, WorstPoint};
-use super::CertifyConfig;
+use super::{CertifyConfig, Limits};
 use crate::monte_carlo::{wilson95, Row, METRICS, SPACE_PARAMS};
 
 /// R4's relative tolerance between the FMU and the reference engine at a worst point.
@@ -19,7 +19,7 @@ pub const AGREE_ABS_RAD: f64 = 1e-9;
 /// One requirement and its verdict.
 #[derive(Debug, Clone, Serialize)]
 pub struct Requirement {
-    /// `R1` … `R4`.
+    /// `R1` … `R9`.
     pub id: &'static str,
     pub text: String,
     pub holds: bool,
@@ -48,6 +48,8 @@ pub struct CommandCounts {
     pub max_abs_delta_deg: f64,
     pub worst: Vec<WorstPoint>,
     pub searches: Value,
+    /// R5-R7 over the command's samples and corners, R9 over its late corners (deg, s).
+    pub rows: Value,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -74,6 +76,14 @@ pub struct Certificate {
     pub converged: usize,
     pub max_abs_delta_rad: f64,
     pub max_abs_delta_deg: f64,
+    /// The bounds of R5-R9.
+    pub limits: Limits,
+    /// Where |Δ| ≤ Δ̄ holds by the deflection lemma (R1's detail).
+    pub lemma: String,
+    /// The G(t) of the pitch-program runs.
+    pub g_profile: String,
+    /// R8: K, the corners' margins (in step and one step late), the worst points.
+    pub margins: Value,
     pub timing: Value,
 }
 
@@ -217,6 +227,63 @@ pub fn requirements(delta_max: f64, h: f64, commands: &[CommandResult]) -> Vec<R
     ]
 }
 
+/// The G(t) of the pitch-program runs (certificate.json's `g_profile`; [`super::fly`]).
+pub const G_PROFILE: &str = "pitch program: G(t) = lc(t)·Tc/I(t) with lc(t) = 1 + s·8.70e-4·t m, I(t) = I0·(1 − \
+     s·8.51e-4·t), I0 = Tc/G0 (Eq 56's relative rates scaled by s ≤ 1): G(0) = G0, the sampled G, rising monotonically \
+     to min(2.94·G0, G_max) at 575 s (s = 1 where the box allows the case study's ratio 2.94); the regulation runs fly \
+     the constant G0; the worst-case search flies the constant G0 for both commands";
+
+/// Max over finite-or-worse values.
+fn max_of(v: impl Iterator<Item = f64>) -> f64 {
+    v.map(worse).fold(0.0, f64::max)
+}
+
+/// R5-R7 and R9 summaries of one command.
+fn command_rows(c: &CommandResult) -> Value {
+    let e = &c.extras;
+    let late = || c.late_corners.iter().map(|f| &f.extra);
+    let deg = f64::to_degrees;
+    json!({
+        "g_profile": c.g_profile,
+        "tracking_allowance_deg": deg(c.tracking_allowance),
+        "max_s0_deg": deg(max_of(e.iter().map(|x| x.s0))),
+        "max_overshoot_beyond_s0_deg": deg(max_of(e.iter().map(|x| x.overshoot_beyond_s0))),
+        "max_settling_s": max_of(e.iter().map(|x| x.settling)),
+        "max_total_variation_deg": deg(max_of(e.iter().map(|x| x.total_variation))),
+        "max_reversals": e.iter().map(|x| x.reversals).max(),
+        "max_total_variation_settled_deg": deg(max_of(e.iter().map(|x| x.total_variation_settled))),
+        "max_reversals_settled": e.iter().map(|x| x.reversals_settled).max(),
+        "late_corners": {
+            "converged": c.late_corners.iter().filter(|f| f.row.converged).count(),
+            "of": c.late_corners.len(),
+            "max_abs_delta_deg": deg(max_of(c.late_corners.iter().map(|f| f.row.max_abs_delta))),
+            "max_settling_s": max_of(late().map(|x| x.settling)),
+            "max_overshoot_beyond_s0_deg": deg(max_of(late().map(|x| x.overshoot_beyond_s0))),
+            "max_total_variation_deg": deg(max_of(late().map(|x| x.total_variation))),
+            "max_reversals": late().map(|x| x.reversals).max(),
+        },
+    })
+}
+
+fn margins_json(m: &super::margins::MarginGrid, delta_max: f64) -> Value {
+    use super::margins::worst_by;
+    let g = |p: &lv_reference::design::margins::LoopMargins| p.gain_margin_db();
+    let n = super::margins::GRID;
+    let corner = [0, n - 1, n * (n - 1), n * n - 1];
+    json!({
+        "k": m.k,
+        "grid": format!("{n} x {n}: G linear, tau_a geometric, ends included"),
+        "corners": m.corners(),
+        "corners_late": corner.iter().map(|&i| m.late[i]).collect::<Vec<_>>(),
+        "worst_gain_margin": worst_by(&m.in_step, g),
+        "worst_phase_margin": worst_by(&m.in_step, |p| p.phase_margin_deg),
+        "worst_delay_margin": worst_by(&m.in_step, |p| p.delay_margin_steps),
+        "worst_gain_margin_late": worst_by(&m.late, g),
+        "worst_phase_margin_late": worst_by(&m.late, |p| p.phase_margin_deg),
+        "tail_reversals": super::rows::tail_reversals(m, delta_max),
+    })
+}
+
 fn gains(cfg: &CertifyConfig, plan: &Plan) -> Value {
     let d = &plan.reference_design;
     let s = &plan.reference_sampled;
@@ -240,8 +307,21 @@ fn gains(cfg: &CertifyConfig, plan: &Plan) -> Value {
 }
 
 impl Certificate {
-    pub fn new(cfg: &CertifyConfig, plan: &Plan, res: &Results) -> Self {
-        let requirements = requirements(cfg.delta_max, cfg.step, &res.commands);
+    pub fn new(cfg: &CertifyConfig, limits: &Limits, plan: &Plan, res: &Results) -> Self {
+        let mut requirements = requirements(cfg.delta_max, cfg.step, &res.commands);
+        let max_dc = res
+            .commands
+            .iter()
+            .flat_map(|c| c.extras.iter().chain(c.late_corners.iter().map(|f| &f.extra)))
+            .map(|e| worse(e.max_abs_delta_c))
+            .fold(0.0, f64::max);
+        let braking = cfg.autopilot == lv_reference::scenario::AutopilotKind::Backstepping
+            && plan.gain_set == lv_reference::case_study::GainSet::Braking;
+        let lemma = super::rows::lemma(braking, max_dc, cfg.delta_max);
+        if let Some(r1) = requirements.first_mut() {
+            r1.detail = format!("{}; {lemma}", r1.detail);
+        }
+        requirements.extend(super::rows::requirements(limits, cfg.delta_max, cfg.step, res));
         let commands: Vec<CommandCounts> = res
             .commands
             .iter()
@@ -267,6 +347,7 @@ impl Certificate {
                     max_abs_delta_deg: m.to_degrees(),
                     worst: c.worst.clone(),
                     searches: Value::Object(searches),
+                    rows: command_rows(c),
                 }
             })
             .collect();
@@ -297,6 +378,10 @@ impl Certificate {
             converged: all().filter(|r| r.converged).count(),
             max_abs_delta_rad: m,
             max_abs_delta_deg: m.to_degrees(),
+            limits: *limits,
+            lemma,
+            g_profile: G_PROFILE.to_string(),
+            margins: margins_json(&res.margins, cfg.delta_max),
             timing: json!({
                 "threads": res.threads, "wall_s": res.wall_s, "wall_runs_s": res.wall_runs_s,
                 "wall_search_s": res.wall_search_s, "per_run_s": cpu / n.max(1) as f64,
@@ -437,10 +522,12 @@ fn markdown(c: &Certificate) -> String {
             })
         }),
     );
+    gnc_sections(&mut s, c);
     let t = |k: &str| c.timing[k].as_f64().unwrap_or(f64::NAN);
     let _ = writeln!(
         s,
-        "\nFigures: `figures/max_abs_delta.png`, `figures/settling_time.png`. Rows: `runs.csv`. Time: {:.1} s wall \
+        "\nFigures: `figures/max_abs_delta.png`, `figures/settling_time.png`, `figures/nichols.png`, \
+         `figures/worst_<command>_<row>.png`. Rows: `runs.csv`, `activity.csv`. Time: {:.1} s wall \
          ({:.1} s the runs, {:.1} s the searches and re-runs) on {} threads, {:.1} ms per run.",
         t("wall_s"),
         t("wall_runs_s"),
@@ -449,4 +536,83 @@ fn markdown(c: &Certificate) -> String {
         1e3 * t("per_run_s")
     );
     s
+}
+
+/// The sections of R5-R9: per command, the margins at the corners, the lemma and the profile.
+fn gnc_sections(s: &mut String, c: &Certificate) {
+    let f = |v: &Value| v.as_f64().map_or_else(|| "∞".to_string(), |x| format!("{x:.4}"));
+    let _ = writeln!(s, "\n## Overshoot, settling, actuator activity (R5-R7, R9)\n");
+    table(
+        s,
+        &[
+            "command",
+            "max s0, deg",
+            "max overshoot − s0, deg",
+            "max settling, s",
+            "max TV, deg",
+            "max reversals",
+            "max TV settled, deg",
+            "max reversals settled",
+            "late corners: converged, max TV deg, max settling s",
+        ],
+        c.commands.iter().map(|k| {
+            let r = &k.rows;
+            let l = &r["late_corners"];
+            vec![
+                format!("{} ({})", k.name, if r["g_profile"] == true { "G(t)" } else { "constant G" }),
+                f(&r["max_s0_deg"]),
+                f(&r["max_overshoot_beyond_s0_deg"]),
+                f(&r["max_settling_s"]),
+                f(&r["max_total_variation_deg"]),
+                r["max_reversals"].to_string(),
+                f(&r["max_total_variation_settled_deg"]),
+                r["max_reversals_settled"].to_string(),
+                format!(
+                    "{}/{}, {}, {}",
+                    l["converged"],
+                    l["of"],
+                    f(&l["max_total_variation_deg"]),
+                    f(&l["max_settling_s"])
+                ),
+            ]
+        }),
+    );
+    let m = &c.margins;
+    let _ = writeln!(
+        s,
+        "\n## Margins of the held loop broken at Δc (R8)\n\nK = {} (Δc = −K·[Θ̃, Q, Δ] at the equilibrium); linear \
+         tail: {} reversals. At the corners (Gauss-Seidel | one step late):\n",
+        m["k"], m["tail_reversals"]
+    );
+    let late = m["corners_late"].as_array().cloned().unwrap_or_default();
+    let corners = m["corners"].as_array().cloned().unwrap_or_default();
+    table(
+        s,
+        &[
+            "G, s⁻²",
+            "τa, s",
+            "gain margin up / down, dB",
+            "phase margin, deg",
+            "delay margin, steps",
+            "spectral radius",
+        ],
+        corners.iter().zip(&late).map(|(p, q)| {
+            let two = |k: &str| format!("{} | {}", f(&p[k]), f(&q[k]));
+            vec![
+                f(&p["g"]),
+                f(&p["tau_a"]),
+                format!(
+                    "{} / {} | {} / {}",
+                    f(&p["gain_margin_up_db"]),
+                    f(&p["gain_margin_down_db"]),
+                    f(&q["gain_margin_up_db"]),
+                    f(&q["gain_margin_down_db"])
+                ),
+                two("phase_margin_deg"),
+                two("delay_margin_steps"),
+                two("spectral_radius"),
+            ]
+        }),
+    );
+    let _ = writeln!(s, "\n- R1, where it holds: {}\n- G(t): {}", c.lemma, c.g_profile);
 }

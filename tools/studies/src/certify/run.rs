@@ -1,12 +1,15 @@
 //! What `lvfmu certify` runs: the gains (designed by the FMU and read back, beside lv-reference's
 //! design), one [`Setup`] per command on the FMU engine and on the reference engine, the Monte
-//! Carlo and the corners streamed to runs.csv, the worst-case search and the reference re-runs.
+//! Carlo and the corners streamed to runs.csv ([`super::fly`]: rows and actuator activity), the
+//! corners again with Δc one step late, the worst-case search, the reference re-runs and the
+//! margins over the box ([`super::margins`]).
 
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
 
 use lv_reference::autopilot::Pd;
 use lv_reference::case_study::{EngineOptions, GainSet, Gains, Solver};
+use lv_reference::design::braking::design_braking;
 use lv_reference::design::sampled::{design_sampled_for, design_scheduled, SampledDesign};
 use lv_reference::design::{design_box, BoxDesign, Variant, BOX_SAMPLED_MARGIN};
 use lv_reference::guidance::{Command, PitchProgram};
@@ -15,12 +18,12 @@ use lv_reference::plant::{Plant, PlantState};
 use lv_reference::scenario::{AutopilotKind, Run, T_REGULATION};
 use lv_reference::sim::Convergence;
 
+use super::fly::{fly_all, with_profile, Extra, Flown};
+use super::margins::{feedback, MarginGrid};
 use super::{CertifyConfig, Q0_MAX};
 use crate::monte_carlo::search::{self, Found};
 use crate::monte_carlo::Row;
-use crate::monte_carlo::{
-    progress_bar, run_streamed, worst_rows, RowSink, SampleSet, Setup, Space, METRICS, SPACE_PARAMS,
-};
+use crate::monte_carlo::{progress_bar, worst_rows, RowSink, SampleSet, Setup, Space, METRICS, SPACE_PARAMS};
 use crate::Engine;
 use lv_cosim::master::{self, Master, MasterOptions, StepPolicy};
 
@@ -44,6 +47,8 @@ pub struct FmuDesign {
 pub struct CommandSetup {
     /// `constant` or `program` (the prefix of its run ids).
     pub name: &'static str,
+    /// The runs fly [`super::fly::program_plant`]'s G(t) (the program), not a constant G.
+    pub g_profile: bool,
     pub fmu: Setup,
     pub reference: Setup,
 }
@@ -68,7 +73,8 @@ pub fn sample_box(cfg: &CertifyConfig) -> [Interval; 4] {
 }
 
 /// The two commands' template runs: Θc = 0 for 60 s (regulation) and the pitch program for
-/// 575 s (tracking), on the constant-G plant with the box's Δ̄.
+/// 575 s (tracking), with the box's Δ̄ (the constant-G plant; the program's runs are then given
+/// their G(t), [`super::fly::with_profile`]).
 fn templates(cfg: &CertifyConfig) -> [Run; 2] {
     let v = VehicleData::case_study();
     let mut plant = Plant::constant_g(cfg.g.lerp(0.5), cfg.tau_a.lerp(0.5));
@@ -106,18 +112,24 @@ impl Plan {
         };
         let memoryless = design_sampled_for(d.pd.kp, d.pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN, cfg.theta_err_max);
         let scheduled = design_scheduled(d.pd.kp, d.pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN);
-        let reference_sampled = if gain_set == GainSet::Scheduled { scheduled } else { memoryless };
+        let braking = design_braking(d.pd.kp, d.pd.kd, bx.g, bx.tau_a, h, bx.delta_max, cfg.theta_err_max);
+        let reference_sampled = match gain_set {
+            GainSet::Scheduled => scheduled,
+            GainSet::Braking => braking,
+            _ => memoryless,
+        };
         let mut gains = Gains {
             pd_exact: d.pd,
             pd: Pd { kp: d.pd.kp, kd: d.pd.kd },
             kappa: d.kappa.clone(),
             sampled: memoryless,
             scheduled,
+            braking,
             ..Gains::case_study(Variant::Paper)
         };
         let manual = cfg.kappa_1.is_some();
         if let Some(k) = cfg.kappa_1 {
-            for s in [&mut gains.sampled, &mut gains.scheduled] {
+            for s in [&mut gains.sampled, &mut gains.scheduled, &mut gains.braking] {
                 s.kappa_1 = k;
                 s.kappa[0] = k;
             }
@@ -152,7 +164,11 @@ impl Plan {
         let mut gains = base.gains.clone();
         gains.pd = Pd { kp: fmu_design.kp, kd: fmu_design.kd };
         if let Some(k) = fmu_design.kappa_sampled_1 {
-            let s = if gain_set == GainSet::Scheduled { &mut gains.scheduled } else { &mut gains.sampled };
+            let s = match gain_set {
+                GainSet::Scheduled => &mut gains.scheduled,
+                GainSet::Braking => &mut gains.braking,
+                _ => &mut gains.sampled,
+            };
             s.kappa_1 = k;
             s.kappa[0] = k;
         }
@@ -162,7 +178,7 @@ impl Plan {
             .map(|(name, template)| {
                 let fmu = Setup { gains: gains.clone(), space: Some(Space { template, bounds }), ..base.clone() };
                 let reference = Setup { engine: Engine::Reference, fmu_dir: None, ..fmu.clone() };
-                CommandSetup { name, fmu, reference }
+                CommandSetup { name, g_profile: name == "program", fmu, reference }
             })
             .collect();
         Ok(Self {
@@ -234,6 +250,15 @@ pub struct CommandResult {
     /// Monte Carlo samples, then the corners (runs.csv's rows of this command).
     pub samples: Vec<Row>,
     pub corners: Vec<Row>,
+    /// The extras of the samples, then of the corners (the order of `samples`, `corners`).
+    pub extras: Vec<Extra>,
+    /// The runs flown (samples, then corners), for the figures.
+    pub runs: Vec<Run>,
+    /// The 16 corners with Δc one step late.
+    pub late_corners: Vec<Flown>,
+    /// The command's tracking allowance of R7, rad ([`super::rows::tracking_allowance`]).
+    pub tracking_allowance: f64,
+    pub g_profile: bool,
     /// Per metric ([`METRICS`] order), every search's outcome.
     pub searches: Vec<Vec<Found>>,
     /// Per metric, the worst of samples, corners and searches, with the reference re-run.
@@ -245,6 +270,8 @@ pub struct CommandResult {
 /// Everything measured.
 pub struct Results {
     pub commands: Vec<CommandResult>,
+    /// R8: the margins over the box.
+    pub margins: MarginGrid,
     pub threads: usize,
     /// Wall time of the Monte Carlo and corners, of the searches and re-runs, and in all, s.
     pub wall_runs_s: f64,
@@ -260,34 +287,53 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
     let sink = RowSink::create(&cfg.out.join("runs.csv"), &SPACE_PARAMS)
         .with_context(|| format!("--out {}: cannot write there", cfg.out.display()))?;
     let per_command = cfg.samples + 16;
-    let bar = progress_bar((plan.commands.len() * (per_command + METRICS.len())) as u64);
+    let bar = progress_bar((plan.commands.len() * (per_command + 16 + METRICS.len())) as u64);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let (g_lo, tau_hi) = (cfg.g.lo, cfg.tau_a.hi);
     let mut runs_done = Vec::new();
     for (c, cs) in plan.commands.iter().enumerate() {
         let Some(space) = &cs.fmu.space else { bail!("command {} without a sample space", cs.name) };
-        let all: Vec<Run> = cs.fmu.runs(cfg.samples, cfg.seed).into_iter().chain(space.corners()).collect();
-        let indexed: Vec<(usize, &Run)> = all.iter().enumerate().map(|(i, r)| (c * per_command + i, r)).collect();
-        let mut rows = run_streamed(&cs.fmu, &indexed, threads, &sink, &bar)?;
+        let all: Vec<Run> = cs
+            .fmu
+            .runs(cfg.samples, cfg.seed)
+            .into_iter()
+            .chain(space.corners())
+            .map(|r| if cs.g_profile { with_profile(&r, cfg.g) } else { r })
+            .collect();
+        let indexed: Vec<(usize, Run)> =
+            all.iter().enumerate().map(|(i, r)| (c * per_command + i, r.clone())).collect();
+        let (mut rows, extras): (Vec<Row>, Vec<Extra>) =
+            fly_all(&cs.fmu, &indexed, false, &pool, Some(&sink), &bar, g_lo, tau_hi)?
+                .into_iter()
+                .map(|f| (f.row, f.extra))
+                .unzip();
         let corners = rows.split_off(cfg.samples);
-        runs_done.push((rows, corners));
+        let late_runs: Vec<(usize, Run)> = indexed[cfg.samples..]
+            .iter()
+            .map(|(i, r)| (*i, Run { id: format!("{}-late", r.id), ..r.clone() }))
+            .collect();
+        let late = fly_all(&cs.fmu, &late_runs, true, &pool, None, &bar, g_lo, tau_hi)?;
+        runs_done.push((rows, corners, extras, all, late));
     }
+    let k = feedback(cfg.autopilot, plan.gain_set, &plan.fmu_design)?;
+    let margins = MarginGrid::new(cfg.g, cfg.tau_a, cfg.step, k);
     let wall_runs_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     // Every (command, metric) search at once (each with its starts in parallel), so that the
     // threads stay busy when one search converges early.
     let mut commands = Vec::new();
-    for (cs, (samples, corners)) in plan.commands.iter().zip(runs_done) {
+    for (cs, (samples, corners, extras, all, late)) in plan.commands.iter().zip(runs_done) {
         let Some(space) = &cs.fmu.space else { bail!("command {} without a sample space", cs.name) };
         let pool_rows: Vec<Row> = samples.iter().chain(&corners).cloned().collect();
         let template = space.run_at(&pool_rows[0].params, format!("{}-search", cs.name));
-        commands.push((cs, samples, corners, pool_rows, template));
+        commands.push((cs, samples, corners, pool_rows, template, (extras, all, late)));
     }
     let jobs: Vec<(usize, usize)> = (0..commands.len()).flat_map(|c| (0..METRICS.len()).map(move |k| (c, k))).collect();
     let done: Vec<(Vec<Found>, WorstPoint)> = pool.install(|| {
         use rayon::prelude::*;
         jobs.par_iter()
             .map(|&(c, k)| -> Result<(Vec<Found>, WorstPoint)> {
-                let (cs, _, corners, pool_rows, template) = &commands[c];
+                let (cs, _, corners, pool_rows, template, _) = &commands[c];
                 // The corners were run with the samples (row k at corner k of search::box_corners).
                 let at_corners = search::corners_found(corners, k);
                 let found = search::search_from_corners(
@@ -310,6 +356,9 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
                     Source::Sample
                 };
                 let run = cs.fmu.run_at(&Run { id: w.id.clone(), ..template.clone() }, &w.params);
+                // The searches fly the constant-G plant (monte_carlo::Space); samples and
+                // corners of the program the G(t) they were flown on.
+                let run = if cs.g_profile && source != Source::Search { with_profile(&run, cfg.g) } else { run };
                 let reference =
                     cs.reference.sample(w.index, &run).with_context(|| format!("reference re-run of {}", w.id))?;
                 bar.inc(1);
@@ -320,15 +369,30 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
     let mut done = done.into_iter();
     let commands = commands
         .into_iter()
-        .map(|(cs, samples, corners, _, template)| {
+        .map(|(cs, samples, corners, _, template, (extras, runs, late_corners))| {
             let (searches, worst) = done.by_ref().take(METRICS.len()).unzip();
             let (convergence, t_end) = (template.convergence, template.t_end);
-            CommandResult { name: cs.name, samples, corners, searches, worst, convergence, t_end }
+            let tracking_allowance = super::rows::tracking_allowance(&template.command, cfg.g.lo);
+            CommandResult {
+                name: cs.name,
+                samples,
+                corners,
+                extras,
+                runs,
+                late_corners,
+                tracking_allowance,
+                g_profile: cs.g_profile,
+                searches,
+                worst,
+                convergence,
+                t_end,
+            }
         })
         .collect();
     bar.finish_and_clear();
     Ok(Results {
         commands,
+        margins,
         threads,
         wall_runs_s,
         wall_search_s: t1.elapsed().as_secs_f64(),
