@@ -287,25 +287,27 @@ fn gains_box_the_backstepping_fmu_designs_what_lv_reference_designs() {
         let mut run = run_of("fig7", 2);
         run.t_end = 0.1;
         // Output points on the step grid: every step is h (a longer one would re-design the set).
-        // The FMU's default set (scheduled, command limit), as `monte-carlo --gains box` flies it.
-        let opts = master::MasterOptions { gain_set: GainSet::Scheduled, ..fixed(h, h) };
-        m.initialize(&run, &gains, &opts, &master::backstepping_box_parameters(&bx)).unwrap();
-        let r = m.run(run.t_end, &run.convergence, &opts);
-        assert!(r.error.is_none(), "{:?}", r.error);
-        let ap = &mut m.autopilot;
-        let got = |ap: &mut master::Slave, n: &str| ap.get(n).unwrap();
-        assert_eq!(ap.get_integer("gains").unwrap(), 0, "designed gains");
-        assert_eq!(got(ap, "kp"), d.pd.kp, "{bx:?}: kp");
-        assert_eq!(got(ap, "kd"), d.pd.kd, "{bx:?}: kd");
-        for (i, k) in d.kappa.kappa.iter().enumerate() {
-            assert_eq!(got(ap, &format!("kappa_{}", i + 1)), *k, "{bx:?}: kappa_{}", i + 1);
-        }
-        assert_eq!(got(ap, "kappa_sampled_1"), d.scheduled.kappa[0], "{bx:?}, h = {h}: kappa_sampled_1");
-        assert_eq!(ap.get_integer("sampled_rule").unwrap(), 2);
-        assert_eq!(got(ap, "h_design"), h);
-        // Not the case study's flown gains (kp rounded to 0.43, the manual values the registry set).
-        assert_ne!(got(ap, "kp"), gains.pd.kp);
-        eprintln!(
+        // The FMU's default set (braking, gain_set 3), as `monte-carlo --gains box` flies it, and
+        // the scheduled set (gain_set 2).
+        for (set, designed) in [(GainSet::Braking, &d.braking), (GainSet::Scheduled, &d.scheduled)] {
+            let opts = master::MasterOptions { gain_set: set, ..fixed(h, h) };
+            m.initialize(&run, &gains, &opts, &master::backstepping_box_parameters(&bx)).unwrap();
+            let r = m.run(run.t_end, &run.convergence, &opts);
+            assert!(r.error.is_none(), "{:?}", r.error);
+            let ap = &mut m.autopilot;
+            let got = |ap: &mut master::Slave, n: &str| ap.get(n).unwrap();
+            assert_eq!(ap.get_integer("gains").unwrap(), 0, "designed gains");
+            assert_eq!(got(ap, "kp"), d.pd.kp, "{bx:?}: kp");
+            assert_eq!(got(ap, "kd"), d.pd.kd, "{bx:?}: kd");
+            for (i, k) in d.kappa.kappa.iter().enumerate() {
+                assert_eq!(got(ap, &format!("kappa_{}", i + 1)), *k, "{bx:?}: kappa_{}", i + 1);
+            }
+            assert_eq!(got(ap, "kappa_sampled_1"), designed.kappa[0], "{bx:?}, h = {h}: kappa_sampled_1");
+            assert_eq!(ap.get_integer("sampled_rule").unwrap(), set.fmu_gain_set());
+            assert_eq!(got(ap, "h_design"), h);
+            // Not the case study's flown gains (kp rounded to 0.43, the manual values the registry set).
+            assert_ne!(got(ap, "kp"), gains.pd.kp);
+            eprintln!(
             "box G [{}, {}], tau_a [{}, {}], h = {h}: FMU kp {:.6} kd {:.6} kappa_1 {:.4e} kappa_sampled_1 {:.6} = lv-reference's",
             bx.g.lo,
             bx.g.hi,
@@ -314,8 +316,9 @@ fn gains_box_the_backstepping_fmu_designs_what_lv_reference_designs() {
             d.pd.kp,
             d.pd.kd,
             d.kappa.kappa[0],
-            d.scheduled.kappa[0]
+            designed.kappa[0]
         );
+        }
     }
 }
 

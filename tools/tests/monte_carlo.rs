@@ -300,14 +300,20 @@ fn gains_box_on_the_fmus_is_the_reference_sampled_loop_with_the_box_design() {
     let bx = ["--gains", "box", "--box", "1.13,4.05,2.25,2.75"];
     run(&f, &[&["--engine", "fmu", "--fmu-dir", &fmus][..], &bx[..]].concat());
     run(&r, &[&["--engine", "reference", "--step", "0.01"][..], &bx[..]].concat());
-    run(&s, &["--engine", "fmu", "--fmu-dir", &fmus]);
+    run(&s, &["--engine", "fmu", "--fmu-dir", &fmus, "--gains", "sampled"]);
+    // --engine fmu without --gains: the FMU as dropped in, i.e. its own design on its default box
+    // (the paper's) with its default gain set: the same numbers as --gains box on that box.
+    let dflt = tmp("box-default");
+    run(&dflt, &["--engine", "fmu", "--fmu-dir", &fmus]);
     let (rf, rr, rs) = (numbers(&f, 4), numbers(&r, 4), numbers(&s, 4));
     assert_eq!(rf.len(), 4);
     assert_eq!(rf, rr, "FMU with the box design vs the reference sampled loop");
+    assert_eq!(numbers(&dflt, 4), rf, "--engine fmu's default is not the FMU's own default design");
+    assert_eq!(summary(&dflt)["gains"], "default");
     assert!(rf.iter().all(|x| x.converged), "{rf:?}");
     // The box's design (kp, kd of Eq 59 not rounded) is not the case study's flown set.
-    assert_ne!(rf, rs, "--gains box gave the numbers of the default sampled set");
-    for d in [f, r, s] {
+    assert_ne!(rf, rs, "--gains box gave the numbers of the memory-less sampled set");
+    for d in [f, r, s, dflt] {
         let _ = std::fs::remove_dir_all(d);
     }
 }
@@ -321,7 +327,7 @@ fn the_scheduled_set_on_the_fmus_is_the_reference_sampled_loop_and_sets_follow_t
     let run = |dir: &Path, extra: &[&str]| run_i4("3", dir, extra);
     run(&f, &["--engine", "fmu", "--fmu-dir", &fmus, "--gains", "scheduled"]);
     run(&r, &["--engine", "reference", "--step", "0.01", "--gains", "scheduled"]);
-    run(&s, &["--engine", "fmu", "--fmu-dir", &fmus]);
+    run(&s, &["--engine", "fmu", "--fmu-dir", &fmus, "--gains", "sampled"]);
     let (rf, rr, rs) = (numbers(&f, 4), numbers(&r, 4), numbers(&s, 4));
     assert_eq!(rf.len(), 4);
     assert_eq!(rf, rr, "FMU gain_set 2 vs the reference sampled loop with the scheduled law");
@@ -334,14 +340,28 @@ fn the_scheduled_set_on_the_fmus_is_the_reference_sampled_loop_and_sets_follow_t
     let scheduled_10 = lv_reference::design::sampled::design_scheduled(0.43, 0.99, g, tau, 0.01, 0.8).kappa_1;
     assert_eq!((k1(&f), k1(&r)), (Some(scheduled_10), Some(scheduled_10)));
     let t = tmp("sampled-5ms");
-    run(&t, &["--engine", "fmu", "--fmu-dir", &fmus, "--step", "0.005"]);
+    run(&t, &["--engine", "fmu", "--fmu-dir", &fmus, "--gains", "sampled", "--step", "0.005"]);
     let sampled_5 = lv_reference::design::sampled::design_sampled(0.43, 0.99, g, tau, 0.005, 0.8).kappa_1;
     let sampled_10 = lv_reference::design::sampled::design_sampled(0.43, 0.99, g, tau, 0.01, 0.8).kappa_1;
     assert_ne!(sampled_5, sampled_10);
     assert_eq!((k1(&t), k1(&s)), (Some(sampled_5), Some(sampled_10)));
     // The memory-less set is certified on the case study's box up to about 12.7 ms: 20 ms is
     // refused, naming the longest certified step; the scheduled set is certified there.
-    let o = lvfmu(&["monte-carlo", "--set", "I4", "--samples", "1", "--engine", "fmu", "--step", "0.02", "--out", "x"]);
+    let o = lvfmu(&[
+        "monte-carlo",
+        "--set",
+        "I4",
+        "--samples",
+        "1",
+        "--engine",
+        "fmu",
+        "--gains",
+        "sampled",
+        "--step",
+        "0.02",
+        "--out",
+        "x",
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("not certified") && err.contains("the longest step certified"),
@@ -369,8 +389,8 @@ fn fmu_metrics_do_not_depend_on_the_output_step() {
     use lv_reference::sim::Column as C;
     let fd = fmu_dir().to_string_lossy().to_string();
     let (a, b) = (tmp("grid-005"), tmp("grid-001"));
-    run_i4("8", &a, &["--engine", "fmu", "--fmu-dir", &fd, "--output-step", "0.05"]);
-    run_i4("8", &b, &["--engine", "fmu", "--fmu-dir", &fd, "--output-step", "0.01"]);
+    run_i4("8", &a, &["--engine", "fmu", "--fmu-dir", &fd, "--gains", "sampled", "--output-step", "0.05"]);
+    run_i4("8", &b, &["--engine", "fmu", "--fmu-dir", &fd, "--gains", "sampled", "--output-step", "0.01"]);
     let (ra, rb) = (numbers(&a, 4), numbers(&b, 4));
     assert_eq!(ra, rb);
     let gains = Gains::case_study(Variant::Paper).with_sampled_step(0.01);
@@ -409,10 +429,10 @@ fn the_worst_case_search_evaluates_every_corner() {
     use lv_reference::scenario::Figure;
     let fd = fmu_dir().to_string_lossy().to_string();
     let dir = tmp("corners");
-    run_i4("8", &dir, &["--engine", "fmu", "--fmu-dir", &fd]);
+    run_i4("8", &dir, &["--engine", "fmu", "--fmu-dir", &fd, "--gains", "sampled"]);
     let d = dir.to_string_lossy().to_string();
     let args = ["--worst-search", "max-abs-delta", "--search-starts", "1", "--search-evals", "4"];
-    run_i4("8", &dir, &[&["--engine", "fmu", "--fmu-dir", &fd][..], &args].concat());
+    run_i4("8", &dir, &[&["--engine", "fmu", "--fmu-dir", &fd, "--gains", "sampled"][..], &args].concat());
     let text = std::fs::read_to_string(dir.join("worst_search.json")).unwrap_or_default();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
     let searches = v["searches"].as_array().cloned().unwrap_or_default();

@@ -12,7 +12,8 @@
 //!
 //! Prints the worst of each, where, and the ratio default / former default.
 //! `cargo bench -p lv-studies --bench braking_targets` with the packaged FMUs in `target/fmu`
-//! (`lvfmu build`). `LVFMU_BENCH_SAMPLES=1000` for a shorter run; `LVFMU_BENCH_SETS=I4`.
+//! (`lvfmu build`). `LVFMU_BENCH_SAMPLES=1000` for a shorter run; `LVFMU_BENCH_SETS=I4`;
+//! `LVFMU_BENCH_GAINS=default` runs the default only (no ratios).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_reference::design::braking::unavoidable_excursion;
@@ -97,8 +98,15 @@ fn measure(setup: &Setup, runs: &[Run], delta_max: f64) -> Figures {
     all
 }
 
+/// The packaged FMUs: `LVFMU_TEST_FMU_DIR`, or the workspace's target/fmu.
+fn fmu_dir() -> std::path::PathBuf {
+    std::env::var_os("LVFMU_TEST_FMU_DIR")
+        .map(Into::into)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"))
+}
+
 fn setup(set: SampleSet, gains: GainChoice) -> Setup {
-    let mut c = Config::new(set, "target/fmu".into(), std::env::temp_dir().join("lvfmu-bench-braking"));
+    let mut c = Config::new(set, fmu_dir(), std::env::temp_dir().join("lvfmu-bench-braking"));
     c.engine = Engine::Fmu;
     c.gains = Some(gains);
     c.step = Some(0.01);
@@ -118,8 +126,8 @@ fn corners(s: &Setup) -> Vec<Run> {
 }
 
 fn main() {
-    if !std::path::Path::new("target/fmu/lv_backstepping.fmu").exists() {
-        println!("braking_targets: no target/fmu/lv_backstepping.fmu (run `lvfmu build` first); skipped");
+    if !fmu_dir().join("lv_backstepping.fmu").exists() {
+        println!("braking_targets: no {}/lv_backstepping.fmu (run `lvfmu build` first); skipped", fmu_dir().display());
         return;
     }
     rayon::ThreadPoolBuilder::new().num_threads(2).build_global().ok();
@@ -131,7 +139,11 @@ fn main() {
             continue;
         }
         let mut rows = Vec::new();
+        let only_default = std::env::var("LVFMU_BENCH_GAINS").is_ok_and(|g| g == "default");
         for gains in [GainChoice::Default, GainChoice::Scheduled] {
+            if only_default && gains != GainChoice::Default {
+                continue;
+            }
             let s = setup(set, gains);
             for (what, runs) in [("16 corners", corners(&s)), ("samples", s.runs(n, 1))] {
                 let t0 = Instant::now();
