@@ -9,8 +9,8 @@ use common::fmus;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use lv_reference::design::braking::design_braking;
 use lv_reference::design::pd::{design_pd, PdSpecs};
-use lv_reference::design::sampled::design_scheduled;
 use lv_reference::params::Interval;
 use lv_studies::certify::EXIT_VIOLATED;
 use lv_studies::monte_carlo::{read_rows, wilson95, Row, SPACE_PARAMS};
@@ -139,7 +139,9 @@ fn check_certificate(dir: &Path, o: &Output, samples: usize) -> Value {
                 }))
     };
     let r4 = c["commands"].as_array().unwrap().iter().flat_map(|k| k["worst"].as_array().unwrap()).all(agree);
-    let expected = [("R1", r1), ("R2", r2), ("R3", r3), ("R4", r4)];
+    let (r5, r6, r7, r8, r9) = gnc_rows(dir, &c);
+    let expected =
+        [("R1", r1), ("R2", r2), ("R3", r3), ("R4", r4), ("R5", r5), ("R6", r6), ("R7", r7), ("R8", r8), ("R9", r9)];
     for (id, holds) in expected {
         assert_eq!(verdict(&c, id), holds, "{id}: {stderr}");
         assert_eq!(stderr.contains(&format!("{id} violated")), !holds, "{id}: {stderr}");
@@ -148,7 +150,14 @@ fn check_certificate(dir: &Path, o: &Output, samples: usize) -> Value {
     assert_eq!(c["passed"].as_bool(), Some(passed));
     assert_eq!(o.status.code(), Some(if passed { 0 } else { i32::from(EXIT_VIOLATED) }), "{stderr}");
     assert!(same(num(&c["max_abs_delta_rad"]), all.iter().map(|r| r.max_abs_delta).fold(0.0, f64::max)));
-    for f in ["certificate.md", "figures/max_abs_delta.png", "figures/settling_time.png"] {
+    for f in [
+        "certificate.md",
+        "figures/max_abs_delta.png",
+        "figures/settling_time.png",
+        "figures/nichols.png",
+        "figures/worst_constant_activity.png",
+        "figures/worst_program_overshoot.png",
+    ] {
         assert!(std::fs::metadata(dir.join(f)).is_ok_and(|m| m.len() > 1000), "{f}");
     }
     let md = std::fs::read_to_string(dir.join("certificate.md")).unwrap();
@@ -156,24 +165,106 @@ fn check_certificate(dir: &Path, o: &Output, samples: usize) -> Value {
     c
 }
 
+/// R5-R9 recomputed from activity.csv, the limits, allowances and margins of the certificate.
+fn gnc_rows(dir: &Path, c: &Value) -> (bool, bool, bool, bool, bool) {
+    let text = std::fs::read_to_string(dir.join("activity.csv")).unwrap();
+    let l = &c["limits"];
+    let dm = num(&c["delta_max_deg"]);
+    let tail = num(&c["margins"]["tail_reversals"]);
+    let (mut r5, mut r6, mut r7, mut r9) = (true, true, true, true);
+    let mut n = [0usize; 2];
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), 11, "{line}");
+        let x = |i: usize| f[i].parse::<f64>().unwrap_or_else(|e| panic!("{line}: {e}"));
+        let k = usize::from(f[1].starts_with("program"));
+        let allow = num(&c["commands"][k]["rows"]["tracking_allowance_deg"]);
+        let active = x(6) <= num(&l["activity_max"]) * dm + allow
+            && x(7) <= num(&l["reversals_max"]) + tail
+            && x(8) <= num(&l["activity_settled_max"]) * dm + allow
+            && x(9) <= num(&l["reversals_settled_max"]) + tail;
+        assert!(x(3) >= 0.0 && x(10) <= dm * (1.0 + 1e-12), "{line}");
+        if f[2] == "1" {
+            n[1] += 1;
+            r9 &= active;
+        } else {
+            n[0] += 1;
+            r5 &= x(4) <= num(&l["overshoot_max_deg"]);
+            r6 &= x(5) <= num(&l["settling_max_s"]);
+            r7 &= active;
+        }
+    }
+    assert_eq!(n[1], 32);
+    let m = &c["margins"];
+    let gm = |p: &Value| num(&p["gain_margin_up_db"]).min(num(&p["gain_margin_down_db"]));
+    let r8 = gm(&m["worst_gain_margin"]) >= num(&l["gain_margin_min_db"])
+        && num(&m["worst_phase_margin"]["phase_margin_deg"]) >= num(&l["phase_margin_min_deg"])
+        && num(&m["worst_delay_margin"]["delay_margin_steps"]) >= num(&l["delay_margin_min_steps"]);
+    // The late corners' convergence and |Δ| (R9's other half) from the certificate's counts.
+    let late_ok = c["commands"].as_array().unwrap().iter().all(|k| {
+        let lc = &k["rows"]["late_corners"];
+        lc["converged"] == lc["of"] && num(&lc["max_abs_delta_deg"]) <= dm
+    });
+    (r5, r6, r7, r8, r9 && late_ok)
+}
+
 #[test]
 fn paper_box_certificate_is_computed_from_its_rows() {
     let dir = tmp("paper");
     let o = certify(&dir, &[]);
     let c = check_certificate(&dir, &o, 3);
-    // The gains: the FMU designed the scheduled set (the default), read back; lv-reference's
+    // The default passes every row, R5-R9 included.
+    assert_eq!(c["passed"].as_bool(), Some(true), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(c["requirements"].as_array().unwrap().len(), 9);
+    // The gains: the FMU designed the braking set (the default), read back; lv-reference's
     // design for the same box and step, computed here, is the same.
     let g = &c["gains"];
-    assert_eq!((g["mode"].as_str(), g["gain_set"].as_str()), (Some("designed"), Some("scheduled")));
+    assert_eq!((g["mode"].as_str(), g["gain_set"].as_str()), (Some("designed"), Some("braking")));
     assert_eq!(g["fmu"]["gains"].as_i64(), Some(0));
-    assert_eq!(g["fmu"]["gain_set"].as_i64(), Some(2));
+    assert_eq!(g["fmu"]["gain_set"].as_i64(), Some(3));
     assert_eq!(num(&g["fmu"]["h_design"]), 0.01);
     let pd = design_pd(&PdSpecs::case_study(), Interval::new(1.13, 4.05));
-    let s = design_scheduled(pd.kp, pd.kd, Interval::new(1.13, 4.05), Interval::new(2.25, 2.75), 0.01, 0.8);
+    let (bg, bt) = (Interval::new(1.13, 4.05), Interval::new(2.25, 2.75));
+    let s = design_braking(pd.kp, pd.kd, bg, bt, 0.01, 10f64.to_radians(), THETA_ERR_MAX);
     let rel = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
     assert!(rel(num(&g["fmu"]["kp"]), pd.kp) && rel(num(&g["fmu"]["kd"]), pd.kd), "{g}");
     assert!(rel(num(&g["fmu"]["kappa_sampled_1"]), s.kappa_1), "{g} vs {}", s.kappa_1);
     assert!(rel(num(&g["fmu"]["rho_sampled"]), s.spectral_radius_z0), "{g}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// κ1 = 50 with the memory-less set (issue 26): |Δ| ≤ Δ̄ holds (the command limit), every run
+/// converges, but Δc bangs between the limits (total variation of hundreds of degrees): R7 (and
+/// R9, one step late) fail and are named, exit 3.
+#[test]
+fn kappa_50_memoryless_fails_the_activity_row() {
+    let dir = tmp("k50");
+    let o = certify(&dir, &["--gain-set", "sampled", "--kappa-1", "50"]);
+    let c = check_certificate(&dir, &o, 3);
+    assert!(verdict(&c, "R1") && !verdict(&c, "R7") && !verdict(&c, "R9"), "{c}");
+    assert!(num(&c["commands"][0]["rows"]["max_total_variation_deg"]) > 200.0, "{c}");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("R7 violated") && stderr.contains("R9 violated"), "{stderr}");
+    assert_eq!(o.status.code(), Some(i32::from(EXIT_VIOLATED)));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The default with bounds tighter than it meets: --overshoot-max 0 (the corners overshoot a
+/// little beyond s0), --settling-max 1, --phase-margin-min 60 (measured ≈ 47 deg), --activity-max
+/// 1 (a turn needs 4Δ̄) fail R5, R6, R8, R7 and R9, each named; R1-R4 still hold.
+#[test]
+fn tighter_bounds_fail_their_rows() {
+    let dir = tmp("tight");
+    let args = ["--overshoot-max", "0", "--settling-max", "1", "--phase-margin-min", "60", "--activity-max", "1"];
+    let o = certify(&dir, &args);
+    let c = check_certificate(&dir, &o, 3);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    for id in ["R5", "R6", "R7", "R8", "R9"] {
+        assert!(!verdict(&c, id) && stderr.contains(&format!("{id} violated")), "{id}: {stderr}");
+    }
+    for id in ["R1", "R2", "R3", "R4"] {
+        assert!(verdict(&c, id), "{id}: {stderr}");
+    }
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -186,7 +277,7 @@ fn paper_box_certificate_is_computed_from_its_rows() {
 #[test]
 fn a_bad_manual_gain_fails_and_names_the_violated_requirements() {
     let dir = tmp("bad");
-    let o = certify(&dir, &["--kappa-1", "0.05"]);
+    let o = certify(&dir, &["--gain-set", "scheduled", "--kappa-1", "0.05"]);
     let c = check_certificate(&dir, &o, 3);
     assert_eq!(c["passed"].as_bool(), Some(false));
     assert_eq!(o.status.code(), Some(i32::from(EXIT_VIOLATED)));
@@ -226,6 +317,14 @@ fn bad_inputs_are_refused_with_the_value_and_the_range() {
         (&[("--kappa-1", "-1")], &["--kappa-1 -1", "K > 0"]),
         (&[("--autopilot", "pd"), ("--kappa-1", "1")], &["--kappa-1", "backstepping"]),
         (&[("--search-evals", "2")], &["--search-evals 2", "at least 5"]),
+        (&[("--overshoot-max", "nan")], &["--overshoot-max NaN", "0 <= x <= 360 deg"]),
+        (&[("--settling-max", "-1")], &["--settling-max -1", "0 <= x <= 575 s"]),
+        (&[("--activity-max", "inf")], &["--activity-max inf", "finite"]),
+        (&[("--activity-settled-max", "-0.5")], &["--activity-settled-max -0.5", "x delta_max"]),
+        (&[("--gain-margin-min", "100")], &["--gain-margin-min 100", "0 <= x <= 60 dB"]),
+        (&[("--phase-margin-min", "200")], &["--phase-margin-min 200", "0 <= x <= 180 deg"]),
+        (&[("--delay-margin-min", "NaN")], &["--delay-margin-min NaN", "steps"]),
+        (&[("--reversals-max", "-1")], &["--reversals-max", "-1"]),
         (&[("--out", &under_file)], &["--out", &under_file, "cannot create"]),
     ];
     let fmus = fmus();

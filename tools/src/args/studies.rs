@@ -256,10 +256,10 @@ pub struct CertifyArgs {
     pub activity_settled_max: f64,
     /// R7: reversals of clip(Δc) over a run (dead band 1e-6 rad) beyond the held loop's linear
     /// tail (4 = two braking turns of 2).
-    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_max)]
+    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_max, allow_hyphen_values = true)]
     pub reversals_max: usize,
     /// R7: reversals after settling beyond the linear tail.
-    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_settled_max)]
+    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_settled_max, allow_hyphen_values = true)]
     pub reversals_settled_max: usize,
     /// R8: gain margin min(up, down) of the held loop broken at Δc, dB, 0 <= x <= 60.
     #[arg(long, value_name = "DB", default_value_t = Limits::default().gain_margin_min_db, allow_hyphen_values = true)]
