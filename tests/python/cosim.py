@@ -251,7 +251,7 @@ CASE_STUDY_GAINS = {"pd": {"gains": 1}, "backstepping": {"gains": 1, "gain_set":
 """Autopilot parameters of the case study's runs: the paper's gains (`gains` = 1: the manual
 gains, whose defaults are the case study's kp = 0.43, kd = 0.99, κ and sampled κ1) with the
 memory-less sampled set (`gain_set` = 0, command limit on), as the reference engine's sampled loop
-and `lvfmu case-study` fly them; by default the FMUs design their own (gain_set = 2)."""
+and `lvfmu case-study` fly them; by default the FMUs design their own (gain_set = 3, the braking set)."""
 
 
 def case(fig: str, autopilot: str | None = None, sample: int = 0, t_end: float | None = None) -> Case:

@@ -87,10 +87,11 @@ def test_memoryless_set_on_the_vehicle_box_is_refused_at_10_ms_naming_the_step()
 
 
 def test_vehicle_box_defaults_converge_within_60_s_with_the_bound(vehicle_fmu):
-    """The defaults (gain_set = 2, delta_c_limit = 1) on the vehicle box alone."""
+    """The defaults (gain_set = 3, the lag-aware braking set) on the vehicle box alone: its inner
+    gain κ1 = min(10, 0.25/(1 − e^(−h/τa)))."""
     c, r, k1, h_design, rho = fly(vehicle_fmu, VEHICLE_BOX)
     assert r.failed_at is None, r.reason
-    assert k1 == pytest.approx(0.8 / math.tanh(cosim.H / (2 * TAU)), rel=1e-12)
+    assert k1 == pytest.approx(min(10.0, 0.25 / -math.expm1(-cosim.H / TAU)), rel=1e-12)
     ok, _ = _summary(c, r, k1, rho, "defaults, box only")
     assert ok
     assert float(np.max(np.abs(r.delta))) <= DMAX
@@ -173,8 +174,9 @@ def test_design_is_logged_and_readable():
     assert f.get("h_design") == 0.001
     info = f.info()
     assert len(info) == 5, info
-    assert "gain set in effect: scheduled sampled set (gain_set = 2)" in info[2] and "the default is" in info[2]
-    assert "certified at h = 0.001 s" in info[3] and "12 of 12 corners pass" in info[3], info
+    assert "gain set in effect: lag-aware braking set (gain_set = 3)" in info[2] and "the default is" in info[2]
+    # the braking set's corners run in step and one step late: 24
+    assert "certified at h = 0.001 s" in info[3] and "24 of 24 corners pass" in info[3], info
     assert "Eq 59" in info[0] and "variant paper" in info[0]
     last = info[-1]
     assert "first fmi2DoStep" in last and f"kappa_sampled_1 = {f.get('kappa_sampled_1'):.6f}" in last, last
@@ -218,8 +220,8 @@ def test_bad_boxes_are_refused_naming_the_parameter(ap, values, where, needle):
 
 def test_i4_corner_with_the_fmu_defaults_keeps_the_deflection_bound_and_converges():
     """Issue 18: the I4 corner Θ0 = −180 deg, Q0 = −0.1 rad/s, Tc = 10 400 N, τa = 2.25 s with the
-    pitch program, lv_backstepping with every parameter at its default (gain_set = 2, the paper's
-    box, delta_c_limit = 1), h = 10 ms, through fmpy: measured 17.75 deg with the old defaults."""
+    pitch program, lv_backstepping with every parameter at its default (gain_set = 3, the paper's
+    box), h = 10 ms, through fmpy: measured 17.75 deg with the old defaults."""
     plant = {"thrust": 10400.0, "tau_a": 2.25, "theta0": -math.pi, "q0": -0.1}
     c = cosim.Case("i4-corner", "backstepping", plant, True, cosim.T_FINAL)
     p, a = cosim.make_pair(c)
