@@ -223,8 +223,13 @@ fn case_study_end_to_end() {
     assert_eq!(v["fig3"]["samples"], 2);
     assert_eq!(v["meta"]["engine"], "fmu");
     assert!(v["meta"]["fmu_calls_s"].is_number() && v["meta"]["wall_s"].is_number());
-    // PD on fig3/fig4: FMU and reference sampled loop agree to round-off.
-    for fig in ["fig3", "fig4"] {
+    // The FMUs fly their default law on Figs 6, 7 (the braking set, gain_set 3), as the reference
+    // sampled loop does.
+    assert_eq!(v["meta"]["gain_set"], "braking (3)");
+    assert_eq!(v["reference"]["gain_set"], "braking");
+    // PD on fig3/fig4 and the braking set on fig6/fig7: FMU and reference sampled loop agree to
+    // round-off.
+    for fig in ["fig3", "fig4", "fig6", "fig7"] {
         let d = v[fig]["max_abs_dtheta_deg"].as_f64().unwrap();
         assert!(d < 1e-12, "{fig}: max |dTheta| = {d}");
     }

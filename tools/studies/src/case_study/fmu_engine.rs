@@ -110,12 +110,12 @@ pub fn run_fmu(o: &FmuOptions) -> anyhow::Result<()> {
         master: MasterOptions {
             steps: StepPolicy::Fixed(o.step),
             output_step: o.output_step,
-            gain_set: GainSet::Sampled,
+            gain_set: GainSet::Braking,
         },
         sampled: EngineOptions {
             dt_out: o.output_step,
             sampled: Some(o.step),
-            gain_set: GainSet::Sampled,
+            gain_set: GainSet::Braking,
             ..EngineOptions::default()
         },
         continuous: EngineOptions { dt_out: o.output_step, ..EngineOptions::default() },
@@ -153,7 +153,7 @@ pub fn run_fmu(o: &FmuOptions) -> anyhow::Result<()> {
     let meta = meta(&setup, &c, wall);
     let Collected { figures, reference, continuous, me, .. } = c;
     let reference =
-        ReferenceSection { figures: reference, engine: "reference-sampled", step: o.step, gain_set: "sampled" };
+        ReferenceSection { figures: reference, engine: "reference-sampled", step: o.step, gain_set: "braking" };
     let doc =
         FmuReport { fig2: fig2.report, figures, reference, reference_continuous: continuous, model_exchange: me, meta };
     report::write(&o.out, &doc, &md)?;
@@ -369,9 +369,9 @@ fn disagreements(fig: Figure, trios: &[Trio], ef: &FigEval, er: &FigEval, agree:
     }
     if !ef.ok {
         why.push(match fig {
-            Figure::Fig6 | Figure::Fig7 => "the FMUs fly the sampled gain set (gain_set 0, κ(y) = κ1·y), not the \
-                 paper's κ: the paper's κ (up to 1e98) blow up under a sample-and-hold master; see the continuous \
-                 reference below for the paper's κ."
+            Figure::Fig6 | Figure::Fig7 => "the FMUs fly their default, the lag-aware braking set (gain_set 3), \
+                 not the paper's κ: the paper's κ (up to 1e98) blow up under a sample-and-hold master; see the \
+                 continuous reference below for the paper's κ."
                 .to_string(),
             _ => format!(
                 "the reference engine's continuous loop says: {}",
@@ -395,7 +395,7 @@ fn meta(s: &Setup<'_>, c: &Collected, wall: f64) -> FmuMeta {
                    plant delta_c -> doStep(autopilot), doStep(plant)",
         step: o.step,
         output_step: o.output_step,
-        gain_set: "sampled (0)",
+        gain_set: "braking (3)",
         fmu_dir: o.fmu_dir.display().to_string(),
         variant: o.variant.name(),
         samples: o.samples,
@@ -412,7 +412,7 @@ fn meta(s: &Setup<'_>, c: &Collected, wall: f64) -> FmuMeta {
         kp: s.gains.pd.kp,
         kd: s.gains.pd.kd,
         kappa: s.gains.kappa.kappa,
-        kappa_sampled: s.gains.sampled.kappa,
+        kappa_sampled: s.gains.braking.kappa,
     }
 }
 
@@ -439,13 +439,15 @@ fn markdown_report(s: &Setup<'_>, fig2: &eval::Fig2, c: &Collected, wall: f64) -
         "Every closed-loop run is a co-simulation of the packaged FMUs (`lv_plant` + one autopilot, loaded with \
          fmi-rs from `{}`) by the Gauss-Seidel master of `lvfmu` (`tools/cosim/src/master/`): at each communication \
          point t_k the plant's outputs (theta, q, delta) and θc(t_k) are set on the autopilot, its `delta_c` is set \
-         on the plant and held, then both do a step of h = {h} s. Backstepping uses the FMU's sampled gain set \
-         (`gain_set` = 0, κ1 = {:.3}). Beside each run, the reference engine runs the same sampled loop \
-         (`EngineOptions {{ sampled: Some({h}), gain_set: Sampled }}`), and for Figs 6, 7 and 10 also the \
-         continuous loop with the paper's κ. Run lengths are the paper's (60 s constant command, 575 s pitch \
+         on the plant and held, then both do a step of h = {h} s. Backstepping flies the FMU's default law, the \
+         lag-aware braking set (`gain_set` = 3, docs/sampled-design.md; the case study's kp = 0.43, kd = 0.99, \
+         κ1 = {:.3}, braking deceleration A = {:.4} rad/s²). Beside each run, the reference engine runs the same \
+         sampled loop (`EngineOptions {{ sampled: Some({h}), gain_set: Braking }}`), and for Figs 6, 7 and 10 also \
+         the continuous loop with the paper's κ. Run lengths are the paper's (60 s constant command, 575 s pitch \
          program); nothing was lengthened.\n",
         o.fmu_dir.display(),
-        s.gains.sampled.kappa[0]
+        s.gains.braking.kappa[0],
+        s.gains.braking.brake.map_or(f64::NAN, |b| b.accel)
     )?;
     md.push_str(&markdown::intro(&s.gains, o.variant, o.samples, o.seed));
     md.push_str(&design.section);

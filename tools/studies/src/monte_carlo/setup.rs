@@ -97,6 +97,15 @@ impl Setup {
             a.design_box.is_none() || gains_arg == GainChoice::Box,
             "--box needs --gains box (the box the gains are designed on)"
         );
+        if let (GainChoice::Box | GainChoice::Default, Some(h)) = (gains_arg, step) {
+            ensure!(
+                H_DOMAIN.contains(h),
+                "--step {h}: the {} gains are designed for {} s <= h <= {} s (lv-reference design::sampled)",
+                gains_arg.name(),
+                H_DOMAIN.lo,
+                H_DOMAIN.hi
+            );
+        }
         if let (GainChoice::Sampled | GainChoice::Scheduled | GainChoice::Braking, Some(h)) = (gains_arg, step) {
             // The sampled sets are designed for the step the loop is sampled at (at 10 ms, and on
             // a continuous loop: Gains::case_study's own sets, bit for bit).
