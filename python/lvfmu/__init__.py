@@ -189,22 +189,39 @@ def certify(
     search_evals: Optional[int] = None,
     threads: Optional[int] = None,
     out: Optional[str] = None,
+    overshoot_max: Optional[float] = None,
+    settling_max: Optional[float] = None,
+    activity_max: Optional[float] = None,
+    activity_settled_max: Optional[float] = None,
+    reversals_max: Optional[int] = None,
+    reversals_settled_max: Optional[int] = None,
+    gain_margin_min: Optional[float] = None,
+    phase_margin_min: Optional[float] = None,
+    delay_margin_min: Optional[float] = None,
 ) -> Dict[str, Any]:
     """`lvfmu certify` on the wheel's FMUs: certificate.json as a dict.
 
     box: (G_min, G_max, tau_a_min, tau_a_max), s⁻², s⁻², s, s; step: the communication step, s;
     samples: Monte Carlo samples per command (constant command 60 s, pitch program 575 s);
-    autopilot: "backstepping" or "pd"; gain_set: "sampled" or "scheduled" (None: scheduled);
+    autopilot: "backstepping" or "pd"; gain_set: "sampled", "scheduled" or "braking" (None: braking,
+    lv_backstepping's default);
     delta_max, theta_err_max: rad; kappa_1: manual κ1 (experts); search_starts, search_evals: the
     worst-case search per metric (None: the command's 2 starts of 40 evaluations); threads: None
     for every core. The certificate's ``passed`` says whether every requirement holds (R1 max |Δ|
     ≤ Δ̄, R2 every run converged, R3 the worst-case search found no violation, R4 FMU and
-    reference agree); a violated requirement is a result, not an error. out: the directory of
+    reference agree, R5 overshoot beyond s0 ≤ overshoot_max deg (5), R6 the last exit from the
+    0.5 deg band ≤ settling_max s (20), R7 the total variation of clip(Δc) ≤ activity_max·Δ̄ (8)
+    and after settling ≤ activity_settled_max·Δ̄ (1), reversals ≤ reversals_max (4) and after
+    settling ≤ reversals_settled_max (2) beyond the linear tail's, R8 gain margin ≥
+    gain_margin_min dB (6), phase margin ≥ phase_margin_min deg (30), delay margin ≥
+    delay_margin_min steps (1), R9 the corners with Δc one step late); None leaves a bound at the
+    command's default. A violated requirement is a result, not an error. out: the directory of
     runs.csv, certificate.json, certificate.md and the figures (default: a temporary directory,
     removed).
     """
     counts = {"samples": (samples, 1), "seed": (seed, 0), "search_starts": (search_starts, 1),
-              "search_evals": (search_evals, 1), "threads": (threads, 1)}
+              "search_evals": (search_evals, 1), "threads": (threads, 1),
+              "reversals_max": (reversals_max, 0), "reversals_settled_max": (reversals_settled_max, 0)}
     for name, (value, least) in counts.items():
         if value is None and name not in ("samples", "seed"):
             continue
@@ -218,10 +235,13 @@ def certify(
                 "--fmu-dir", str(share_dir() / "fmu")]
         if gain_set is not None:
             args += ["--gain-set", str(gain_set)]
-        for name in ("search_starts", "search_evals", "threads"):
+        for name in ("search_starts", "search_evals", "threads", "reversals_max", "reversals_settled_max"):
             if counts[name][0] is not None:
                 args += ["--" + name.replace("_", "-"), str(counts[name][0])]
-        args += _options(delta_max=delta_max, theta_err_max=theta_err_max, kappa_1=kappa_1)
+        args += _options(delta_max=delta_max, theta_err_max=theta_err_max, kappa_1=kappa_1,
+                         overshoot_max=overshoot_max, settling_max=settling_max, activity_max=activity_max,
+                         activity_settled_max=activity_settled_max, gain_margin_min=gain_margin_min,
+                         phase_margin_min=phase_margin_min, delay_margin_min=delay_margin_min)
         _run(args, ok=(0, 3))
         return json.loads(Path(directory, "certificate.json").read_text())
     finally:

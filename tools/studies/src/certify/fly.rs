@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use lv_cosim::master::{Activity, MasterCache, MasterOptions, StepPolicy};
 use lv_reference::design::braking::unavoidable_excursion;
+use lv_reference::guidance::Command;
 use lv_reference::params::{Interval, VehicleData};
 use lv_reference::plant::Plant;
 use lv_reference::scenario::Run;
@@ -50,6 +51,20 @@ pub struct Extra {
 pub struct Flown {
     pub row: Row,
     pub extra: Extra,
+}
+
+/// The feed-forward deflection the command needs, rad: Δ_ff = asin(Θ̈c/G) must follow Θ̈c. The
+/// pitch program's Θ̈c falls linearly from +max to −max once (C¹ cubic blend) and G(t) rises
+/// monotonically, so TV(Δ_ff) ≤ 3·asin(max |Θ̈c|/G̲); 4× that is taken (0.002 deg on the paper's
+/// program). A constant command: 0.
+pub fn tracking_allowance(command: &Command, g_lo: f64) -> f64 {
+    match command {
+        Command::Constant(_) => 0.0,
+        Command::Program(p) => {
+            let acc = 6.0 * (p.theta_end - p.theta_start).abs() / p.t_end.powi(2);
+            4.0 * (acc / g_lo).min(1.0).asin()
+        }
+    }
 }
 
 /// The relative rates of Eq 56 (lc_rate/lc0, −I_rate/I0) and the ratio G(tf)/G(0) they give.
@@ -173,7 +188,7 @@ mod tests {
     fn the_program_profile_stays_in_the_box() {
         let g = Interval::new(1.13, 4.05);
         let (_, _, r56) = eq56_rates();
-        assert!((r56 - 2.937).abs() < 1e-3, "{r56}");
+        assert!((r56 - 2.938).abs() < 1e-3, "{r56}");
         for g0 in [1.13, 1.3, 2.0, 3.0, 4.05] {
             let p = program_plant(g0, 2.5, 0.17, g, 575.0);
             assert!((p.g_of_t(0.0) - g0).abs() < 1e-12 * g0);

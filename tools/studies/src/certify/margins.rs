@@ -18,20 +18,18 @@ use lv_reference::design::margins::{margins, LoopMargins};
 use lv_reference::params::Interval;
 use lv_reference::scenario::AutopilotKind;
 
-use super::run::FmuDesign;
-
 /// Grid points per axis.
 pub const GRID: usize = 9;
 
-/// The linear feedback K of the flown law (see the module doc).
-pub fn feedback(autopilot: AutopilotKind, set: GainSet, d: &FmuDesign) -> Result<[f64; 3]> {
+/// The linear feedback K of the flown law (see the module doc) from the gains the FMU designed.
+pub fn feedback(autopilot: AutopilotKind, set: GainSet, kp: f64, kd: f64, kappa_1: Option<f64>) -> Result<[f64; 3]> {
     if autopilot == AutopilotKind::Pd {
-        return Ok([d.kp, d.kd, 0.0]);
+        return Ok([kp, kd, 0.0]);
     }
-    let Some(k1) = d.kappa_sampled_1 else { bail!("the autopilot FMU reported no kappa_sampled_1") };
+    let Some(k1) = kappa_1 else { bail!("the autopilot FMU reported no kappa_sampled_1") };
     Ok(match set {
-        GainSet::Braking => linear_gains(d.kp, d.kd, k1),
-        _ => [k1 * d.kp, k1 * d.kd, k1],
+        GainSet::Braking => linear_gains(kp, kd, k1),
+        _ => [k1 * kp, k1 * kd, k1],
     })
 }
 

@@ -33,8 +33,10 @@ pub mod fly;
 pub mod margins;
 mod nichols;
 pub mod report;
+mod report_gnc;
 pub mod rows;
 pub mod run;
+pub mod verdict;
 
 use anyhow::{ensure, Context, Result};
 use std::f64::consts::PI;

@@ -110,7 +110,7 @@ pub fn draw(path: &Path, m: &MarginGrid, h: f64, gm_db: f64, pm_deg: f64) -> Res
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font((FONT, 13))
-        .position(SeriesLabelPosition::LowerRight)
+        .position(SeriesLabelPosition::UpperLeft)
         .draw()
         .map_err(err)
         .with_context(ctx)?;

@@ -8,6 +8,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::run::{CommandResult, FmuDesign, Plan, Results, WorstPoint};
+pub use super::verdict::{num, Requirement};
+use super::verdict::{table, worse};
 use super::{CertifyConfig, Limits};
 use crate::monte_carlo::{wilson95, Row, METRICS, SPACE_PARAMS};
 
@@ -15,21 +17,6 @@ use crate::monte_carlo::{wilson95, Row, METRICS, SPACE_PARAMS};
 pub const AGREE_REL: f64 = 1e-6;
 /// R4's absolute tolerance on angles, rad.
 pub const AGREE_ABS_RAD: f64 = 1e-9;
-
-/// One requirement and its verdict.
-#[derive(Debug, Clone, Serialize)]
-pub struct Requirement {
-    /// `R1` … `R9`.
-    pub id: &'static str,
-    pub text: String,
-    pub holds: bool,
-    /// The worst value found (in `unit`) and where (run id and parameters).
-    pub worst: f64,
-    pub unit: &'static str,
-    #[serde(rename = "where")]
-    pub at: String,
-    pub detail: String,
-}
 
 /// One command's counts.
 #[derive(Debug, Clone, Serialize)]
@@ -111,15 +98,6 @@ fn within(r: &Row, delta_max: f64) -> bool {
     r.max_abs_delta <= delta_max
 }
 
-/// NaN counts as the worst value.
-fn worse(x: f64) -> f64 {
-    if x.is_nan() {
-        f64::INFINITY
-    } else {
-        x
-    }
-}
-
 fn argmax<'a>(rows: impl Iterator<Item = &'a Row>, f: impl Fn(&Row) -> f64) -> Option<&'a Row> {
     rows.max_by(|a, b| worse(f(a)).total_cmp(&worse(f(b))))
 }
@@ -146,15 +124,6 @@ fn gap(w: &WorstPoint) -> f64 {
         return if f.completed == r.completed { 0.0 } else { f64::INFINITY };
     }
     (0..METRICS.len()).map(|k| (f.metric(k) - r.metric(k)).abs()).fold(0.0, f64::max)
-}
-
-/// A number for a message: fixed notation in [1e-3, 1e6), exponent notation outside.
-pub fn num(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() || (1e-3..1e6).contains(&x.abs()) {
-        format!("{x:.6}")
-    } else {
-        format!("{x:.6e}")
-    }
 }
 
 /// The verdicts, from the rows.
@@ -227,63 +196,6 @@ pub fn requirements(delta_max: f64, h: f64, commands: &[CommandResult]) -> Vec<R
     ]
 }
 
-/// The G(t) of the pitch-program runs (certificate.json's `g_profile`; [`super::fly`]).
-pub const G_PROFILE: &str = "pitch program: G(t) = lc(t)·Tc/I(t) with lc(t) = 1 + s·8.70e-4·t m, I(t) = I0·(1 − \
-     s·8.51e-4·t), I0 = Tc/G0 (Eq 56's relative rates scaled by s ≤ 1): G(0) = G0, the sampled G, rising monotonically \
-     to min(2.94·G0, G_max) at 575 s (s = 1 where the box allows the case study's ratio 2.94); the regulation runs fly \
-     the constant G0; the worst-case search flies the constant G0 for both commands";
-
-/// Max over finite-or-worse values.
-fn max_of(v: impl Iterator<Item = f64>) -> f64 {
-    v.map(worse).fold(0.0, f64::max)
-}
-
-/// R5-R7 and R9 summaries of one command.
-fn command_rows(c: &CommandResult) -> Value {
-    let e = &c.extras;
-    let late = || c.late_corners.iter().map(|f| &f.extra);
-    let deg = f64::to_degrees;
-    json!({
-        "g_profile": c.g_profile,
-        "tracking_allowance_deg": deg(c.tracking_allowance),
-        "max_s0_deg": deg(max_of(e.iter().map(|x| x.s0))),
-        "max_overshoot_beyond_s0_deg": deg(max_of(e.iter().map(|x| x.overshoot_beyond_s0))),
-        "max_settling_s": max_of(e.iter().map(|x| x.settling)),
-        "max_total_variation_deg": deg(max_of(e.iter().map(|x| x.total_variation))),
-        "max_reversals": e.iter().map(|x| x.reversals).max(),
-        "max_total_variation_settled_deg": deg(max_of(e.iter().map(|x| x.total_variation_settled))),
-        "max_reversals_settled": e.iter().map(|x| x.reversals_settled).max(),
-        "late_corners": {
-            "converged": c.late_corners.iter().filter(|f| f.row.converged).count(),
-            "of": c.late_corners.len(),
-            "max_abs_delta_deg": deg(max_of(c.late_corners.iter().map(|f| f.row.max_abs_delta))),
-            "max_settling_s": max_of(late().map(|x| x.settling)),
-            "max_overshoot_beyond_s0_deg": deg(max_of(late().map(|x| x.overshoot_beyond_s0))),
-            "max_total_variation_deg": deg(max_of(late().map(|x| x.total_variation))),
-            "max_reversals": late().map(|x| x.reversals).max(),
-        },
-    })
-}
-
-fn margins_json(m: &super::margins::MarginGrid, delta_max: f64) -> Value {
-    use super::margins::worst_by;
-    let g = |p: &lv_reference::design::margins::LoopMargins| p.gain_margin_db();
-    let n = super::margins::GRID;
-    let corner = [0, n - 1, n * (n - 1), n * n - 1];
-    json!({
-        "k": m.k,
-        "grid": format!("{n} x {n}: G linear, tau_a geometric, ends included"),
-        "corners": m.corners(),
-        "corners_late": corner.iter().map(|&i| m.late[i]).collect::<Vec<_>>(),
-        "worst_gain_margin": worst_by(&m.in_step, g),
-        "worst_phase_margin": worst_by(&m.in_step, |p| p.phase_margin_deg),
-        "worst_delay_margin": worst_by(&m.in_step, |p| p.delay_margin_steps),
-        "worst_gain_margin_late": worst_by(&m.late, g),
-        "worst_phase_margin_late": worst_by(&m.late, |p| p.phase_margin_deg),
-        "tail_reversals": super::rows::tail_reversals(m, delta_max),
-    })
-}
-
 fn gains(cfg: &CertifyConfig, plan: &Plan) -> Value {
     let d = &plan.reference_design;
     let s = &plan.reference_sampled;
@@ -347,7 +259,7 @@ impl Certificate {
                     max_abs_delta_deg: m.to_degrees(),
                     worst: c.worst.clone(),
                     searches: Value::Object(searches),
-                    rows: command_rows(c),
+                    rows: super::report_gnc::command_rows(c),
                 }
             })
             .collect();
@@ -380,8 +292,8 @@ impl Certificate {
             max_abs_delta_deg: m.to_degrees(),
             limits: *limits,
             lemma,
-            g_profile: G_PROFILE.to_string(),
-            margins: margins_json(&res.margins, cfg.delta_max),
+            g_profile: super::report_gnc::G_PROFILE.to_string(),
+            margins: super::report_gnc::margins_json(&res.margins, cfg.delta_max),
             timing: json!({
                 "threads": res.threads, "wall_s": res.wall_s, "wall_runs_s": res.wall_runs_s,
                 "wall_search_s": res.wall_search_s, "per_run_s": cpu / n.max(1) as f64,
@@ -413,19 +325,6 @@ pub fn write(dir: &Path, c: &Certificate) -> Result<()> {
 /// A JSON string without its quotes, anything else as JSON.
 fn text(v: &Value) -> String {
     v.as_str().map_or_else(|| v.to_string(), str::to_string)
-}
-
-/// A markdown table.
-fn table(s: &mut String, header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) {
-    let line = |cells: &[String]| {
-        let cells: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
-        format!("| {} |\n", cells.join(" | "))
-    };
-    s.push_str(&line(&header.iter().map(|h| h.to_string()).collect::<Vec<_>>()));
-    s.push_str(&line(&vec!["---".to_string(); header.len()]));
-    for r in rows {
-        s.push_str(&line(&r));
-    }
 }
 
 fn markdown(c: &Certificate) -> String {
@@ -522,7 +421,8 @@ fn markdown(c: &Certificate) -> String {
             })
         }),
     );
-    gnc_sections(&mut s, c);
+    let rows: Vec<(&str, &Value)> = c.commands.iter().map(|k| (k.name, &k.rows)).collect();
+    super::report_gnc::gnc_sections(&mut s, &rows, &c.margins, &c.lemma, &c.g_profile);
     let t = |k: &str| c.timing[k].as_f64().unwrap_or(f64::NAN);
     let _ = writeln!(
         s,
@@ -536,83 +436,4 @@ fn markdown(c: &Certificate) -> String {
         1e3 * t("per_run_s")
     );
     s
-}
-
-/// The sections of R5-R9: per command, the margins at the corners, the lemma and the profile.
-fn gnc_sections(s: &mut String, c: &Certificate) {
-    let f = |v: &Value| v.as_f64().map_or_else(|| "∞".to_string(), |x| format!("{x:.4}"));
-    let _ = writeln!(s, "\n## Overshoot, settling, actuator activity (R5-R7, R9)\n");
-    table(
-        s,
-        &[
-            "command",
-            "max s0, deg",
-            "max overshoot − s0, deg",
-            "max settling, s",
-            "max TV, deg",
-            "max reversals",
-            "max TV settled, deg",
-            "max reversals settled",
-            "late corners: converged, max TV deg, max settling s",
-        ],
-        c.commands.iter().map(|k| {
-            let r = &k.rows;
-            let l = &r["late_corners"];
-            vec![
-                format!("{} ({})", k.name, if r["g_profile"] == true { "G(t)" } else { "constant G" }),
-                f(&r["max_s0_deg"]),
-                f(&r["max_overshoot_beyond_s0_deg"]),
-                f(&r["max_settling_s"]),
-                f(&r["max_total_variation_deg"]),
-                r["max_reversals"].to_string(),
-                f(&r["max_total_variation_settled_deg"]),
-                r["max_reversals_settled"].to_string(),
-                format!(
-                    "{}/{}, {}, {}",
-                    l["converged"],
-                    l["of"],
-                    f(&l["max_total_variation_deg"]),
-                    f(&l["max_settling_s"])
-                ),
-            ]
-        }),
-    );
-    let m = &c.margins;
-    let _ = writeln!(
-        s,
-        "\n## Margins of the held loop broken at Δc (R8)\n\nK = {} (Δc = −K·[Θ̃, Q, Δ] at the equilibrium); linear \
-         tail: {} reversals. At the corners (Gauss-Seidel | one step late):\n",
-        m["k"], m["tail_reversals"]
-    );
-    let late = m["corners_late"].as_array().cloned().unwrap_or_default();
-    let corners = m["corners"].as_array().cloned().unwrap_or_default();
-    table(
-        s,
-        &[
-            "G, s⁻²",
-            "τa, s",
-            "gain margin up / down, dB",
-            "phase margin, deg",
-            "delay margin, steps",
-            "spectral radius",
-        ],
-        corners.iter().zip(&late).map(|(p, q)| {
-            let two = |k: &str| format!("{} | {}", f(&p[k]), f(&q[k]));
-            vec![
-                f(&p["g"]),
-                f(&p["tau_a"]),
-                format!(
-                    "{} / {} | {} / {}",
-                    f(&p["gain_margin_up_db"]),
-                    f(&p["gain_margin_down_db"]),
-                    f(&q["gain_margin_up_db"]),
-                    f(&q["gain_margin_down_db"])
-                ),
-                two("phase_margin_deg"),
-                two("delay_margin_steps"),
-                two("spectral_radius"),
-            ]
-        }),
-    );
-    let _ = writeln!(s, "\n- R1, where it holds: {}\n- G(t): {}", c.lemma, c.g_profile);
 }

@@ -13,7 +13,7 @@
 //!   manoeuvre's, not the measurement's: a turn that brakes in time swings 0 → ±Δ̄ → ∓Δ̄ → 0, TV =
 //!   4Δ̄ with two reversals; `--activity-max` k = 8 (Δ̄ units) and `--reversals-max` 4 allow a
 //!   second such turn (one re-brake). Added to them: the command's tracking allowance
-//!   ([`tracking_allowance`]: the feed-forward deflection the pitch program needs) and the
+//!   ([`super::fly::tracking_allowance`]: the feed-forward deflection the pitch program needs) and the
 //!   linear tail's reversals ([`tail_reversals`]: the held loop's own oscillation, from Δ̄ down to
 //!   the dead band, at its least damped grid point). After settling (inside the band):
 //!   `--activity-settled-max` 1·Δ̄ and `--reversals-settled-max` 2 (plus the same allowances).
@@ -29,28 +29,13 @@ use std::path::Path;
 
 use lv_cosim::master::REVERSAL_DEAD_BAND;
 use lv_reference::design::margins::closed_loop;
-use lv_reference::guidance::Command;
 
 use super::fly::Extra;
 use super::margins::{worst_by, MarginGrid};
-use super::report::{num, Requirement};
 use super::run::{CommandResult, Results};
+use super::verdict::{num, worse, Requirement};
 use super::Limits;
 use crate::monte_carlo::Row;
-
-/// The feed-forward deflection the command needs, rad: Δ_ff = asin(Θ̈c/G) must follow Θ̈c. The
-/// pitch program's Θ̈c falls linearly from +max to −max once (C¹ cubic blend) and G(t) rises
-/// monotonically, so TV(Δ_ff) ≤ 3·asin(max |Θ̈c|/G̲); 4× that is taken (0.002 deg on the paper's
-/// program). A constant command: 0.
-pub fn tracking_allowance(command: &Command, g_lo: f64) -> f64 {
-    match command {
-        Command::Constant(_) => 0.0,
-        Command::Program(p) => {
-            let acc = 6.0 * (p.theta_end - p.theta_start).abs() / p.t_end.powi(2);
-            4.0 * (acc / g_lo).min(1.0).asin()
-        }
-    }
-}
 
 /// The reversals of the held loop's linear tail: for every oscillating closed-loop mode
 /// r·e^(±jθ) at every grid point (Δc in its step), the half periods π/θ (in steps) for its
@@ -100,15 +85,6 @@ fn at(r: &Row, e: &Extra) -> String {
         p[3],
         e.s0.to_degrees()
     )
-}
-
-/// NaN counts as the worst value.
-fn worse(x: f64) -> f64 {
-    if x.is_nan() {
-        f64::INFINITY
-    } else {
-        x
-    }
 }
 
 /// R5-R9.

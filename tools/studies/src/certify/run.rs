@@ -256,7 +256,7 @@ pub struct CommandResult {
     pub runs: Vec<Run>,
     /// The 16 corners with Δc one step late.
     pub late_corners: Vec<Flown>,
-    /// The command's tracking allowance of R7, rad ([`super::rows::tracking_allowance`]).
+    /// The command's tracking allowance of R7, rad ([`super::fly::tracking_allowance`]).
     pub tracking_allowance: f64,
     pub g_profile: bool,
     /// Per metric ([`METRICS`] order), every search's outcome.
@@ -315,7 +315,8 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
         let late = fly_all(&cs.fmu, &late_runs, true, &pool, None, &bar, g_lo, tau_hi)?;
         runs_done.push((rows, corners, extras, all, late));
     }
-    let k = feedback(cfg.autopilot, plan.gain_set, &plan.fmu_design)?;
+    let fd = &plan.fmu_design;
+    let k = feedback(cfg.autopilot, plan.gain_set, fd.kp, fd.kd, fd.kappa_sampled_1)?;
     let margins = MarginGrid::new(cfg.g, cfg.tau_a, cfg.step, k);
     let wall_runs_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
@@ -372,7 +373,7 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
         .map(|(cs, samples, corners, _, template, (extras, runs, late_corners))| {
             let (searches, worst) = done.by_ref().take(METRICS.len()).unzip();
             let (convergence, t_end) = (template.convergence, template.t_end);
-            let tracking_allowance = super::rows::tracking_allowance(&template.command, cfg.g.lo);
+            let tracking_allowance = super::fly::tracking_allowance(&template.command, cfg.g.lo);
             CommandResult {
                 name: cs.name,
                 samples,
