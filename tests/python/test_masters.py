@@ -40,6 +40,7 @@ orders of magnitude larger: the Gauss-Seidel loop (no delay) differs from both m
 """
 import math
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -362,3 +363,67 @@ def test_backstepping_defaults_turn_smoothly_one_step_late(fmu_paths, master, ca
     assert err_end < DEFAULT_TOL_END, line
     assert max_delta <= DELTA_MAX * (1 + 1e-12) and max_dc <= DELTA_MAX * (1 + 1e-12), line
     assert tv < DEFAULT_TV_MAX, line
+
+
+# ---------------------------------------------------------------- the 16 corners of I3 and I4
+
+import corners  # noqa: E402  (after the masters' imports: ecospy's load error is reported above)
+
+CORNER_OVERSHOOT_MAX = math.radians(5.0)  # beyond s0
+CORNER_SETTLING_MAX = 20.0  # s, the last time |theta - theta_c| > 0.5 deg
+CORNER_TV_MAX = 200.0  # deg, total variation of clip(delta_c, +-delta_max)
+
+
+def test_s0_is_the_full_braking_excursion():
+    """corners.s0 on known cases: 0 when Q0 points away or the turn is far (the +-180 deg
+    corners), the same excursion wherever it starts (translation in theta~), odd in (theta~, Q)."""
+    for th in (-math.pi, math.pi):
+        for q in (-0.1, 0.1):
+            assert corners.s0(th, q) == 0.0
+    e0 = corners.s0(0.0, 0.1)
+    assert math.radians(5.0) < e0 < math.radians(9.0), math.degrees(e0)
+    assert corners.s0(0.0, -0.1) == e0
+    assert corners.s0(0.02, 0.1) == 0.0  # Q0 points away
+    assert math.isclose(corners.s0(0.02, -0.1), e0 - 0.02, abs_tol=1e-6)
+    assert math.isclose(corners.s0(-0.02, 0.1), e0 - 0.02, abs_tol=1e-6)
+    assert corners.s0(-1.0, 0.1) == 0.0  # stops short of theta_c
+
+
+@pytest.mark.parametrize("box", ["I3", "I4"])
+@pytest.mark.parametrize("master", list(corners.MASTERS))
+def test_backstepping_defaults_at_the_16_corners(fmu_paths, master, box):
+    """lv_backstepping with every default (the braking set, gain_set 3; nothing set on it but
+    what the connection needs) at the 16 corners of I3 (theta~0 = +-180 deg, Q0 = +-0.1 rad/s,
+    G in {1.1304, 4.0532}, tau_a in {2.25, 2.75} s, constant G, theta_c = 0, 60 s) and of I4
+    (theta0 = +-180 deg, Q0 = +-0.1 rad/s, Tc in {10 400, 12 700} N, tau_a in {2.25, 2.75} s, the
+    time-varying plant and the pitch program, 575 s), h = 10 ms, through fmpy (Gauss-Seidel),
+    libcosim and Ecos (Jacobi: delta_c one step late); corners.py has the set-up and the figures.
+    Every corner, every master: converged (|theta - theta_c| < 0.5 deg at the end),
+    |delta| <= delta_max, overshoot past theta_c at most CORNER_OVERSHOOT_MAX beyond s0 (the full
+    braking excursion from the initial state at G 1.1304, tau_a 2.75 s, computed in Python; 0 at
+    these corners), settled (|theta - theta_c| <= 0.5 deg from then on) by CORNER_SETTLING_MAX,
+    and TV(clip(delta_c)) < CORNER_TV_MAX. All 16 I4 corners in fmpy too: its loop costs about
+    0.6 s per 575 s run (57 500 steps), the whole set well under a minute."""
+    rows, bad = [], []
+    t0 = time.perf_counter()
+    for c in corners.corners(box):
+        m = corners.fly(fmu_paths, master, c)
+        line = (f"{master} {c.id}: err_end {math.degrees(m['err_end']):.4f} deg, max|delta| "
+                f"{math.degrees(m['max_delta']):.3f} deg, overshoot {math.degrees(m['overshoot']):.3f} deg "
+                f"(s0 {math.degrees(m['s0']):.3f}), settling {m['settling']:.2f} s, TV {m['tv']:.2f} deg, "
+                f"{m['wall']:.2f} s wall")
+        print(line)
+        rows.append(m)
+        if not (m["finite"] and m["converged"] and m["max_delta"] <= corners.DELTA_MAX * (1 + 1e-12)
+                and m["overshoot"] - m["s0"] <= CORNER_OVERSHOOT_MAX and m["settling"] <= CORNER_SETTLING_MAX
+                and m["tv"] < CORNER_TV_MAX):
+            bad.append(line)
+    wall = time.perf_counter() - t0
+    summary = (f"{master} {box} 16 corners: converged {sum(m['converged'] for m in rows)}/16, worst overshoot "
+               f"beyond s0 {math.degrees(max(m['overshoot'] - m['s0'] for m in rows)):.3f} deg, worst settling "
+               f"{max(m['settling'] for m in rows):.2f} s, worst TV {max(m['tv'] for m in rows):.2f} deg, max|delta| "
+               f"{math.degrees(max(m['max_delta'] for m in rows)):.3f} deg, worst err_end "
+               f"{math.degrees(max(m['err_end'] for m in rows)):.2e} deg ({wall:.1f} s)")
+    print(summary)
+    REPORT.append(summary)
+    assert not bad, "\n".join(bad)
