@@ -19,8 +19,6 @@ use std::time::Instant;
 use lv_cosim::master::{Activity, MasterCache, MasterOptions, StepPolicy};
 use lv_reference::design::braking::unavoidable_excursion;
 use lv_reference::guidance::Command;
-use lv_reference::params::{Interval, VehicleData};
-use lv_reference::plant::Plant;
 use lv_reference::scenario::Run;
 use lv_reference::sim::summarize;
 
@@ -67,35 +65,7 @@ pub fn tracking_allowance(command: &Command, g_lo: f64) -> f64 {
     }
 }
 
-/// The relative rates of Eq 56 (lc_rate/lc0, −I_rate/I0) and the ratio G(tf)/G(0) they give.
-fn eq56_rates() -> (f64, f64, f64) {
-    let v = VehicleData::case_study();
-    let (el, ei) = (v.lc_rate / v.lc0, -v.i_rate / v.i0);
-    (el, ei, (1.0 + el * v.tf) / (1.0 - ei * v.tf))
-}
-
-/// The plant of a pitch-program run at (G0, τa): G(t) of the module doc over [0, `t_end`], inside
-/// `g` (the box's G), Δ̄ = `delta_max`.
-pub fn program_plant(g0: f64, tau_a: f64, delta_max: f64, g: Interval, t_end: f64) -> Plant {
-    let (el, ei, ratio56) = eq56_rates();
-    let ratio = ratio56.min(g.hi / g0).max(1.0);
-    // (1 + s·el·T)/(1 − s·ei·T) = ratio.
-    let s = ((ratio - 1.0) / (t_end * (el + ratio * ei))).clamp(0.0, 1.0);
-    let mut p = Plant::time_varying(VehicleData::case_study().thrust_nominal, tau_a);
-    let v = &mut p.vehicle;
-    v.delta_max = delta_max;
-    v.lc0 = 1.0;
-    v.lc_rate = s * el;
-    v.i0 = v.lc0 * p.thrust / g0;
-    v.i_rate = -s * ei * v.i0;
-    p
-}
-
-/// `run` (at its sampled [Θ̃0, Q0, G, τa]) on the G(t) of [`program_plant`].
-pub fn with_profile(run: &Run, g: Interval) -> Run {
-    let (g0, tau) = (run.sample[2].1, run.sample[3].1);
-    Run { plant: program_plant(g0, tau, run.plant.vehicle.delta_max, g, run.t_end), ..run.clone() }
-}
+pub use crate::monte_carlo::program_plant;
 
 /// One run through the FMUs of `setup` (engine fmu) on `cache`: its row and extras; s0 at the
 /// box's weakest G `g_lo` and slowest actuator `tau_hi`.
@@ -181,6 +151,8 @@ pub fn fly_all(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::monte_carlo::eq56_rates;
+    use lv_reference::params::Interval;
 
     /// G(0) is the sampled G, G(t) rises and stays in the box; the case study's ratio where the
     /// box allows it.

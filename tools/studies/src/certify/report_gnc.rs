@@ -11,7 +11,7 @@ use super::verdict::{table, worse};
 pub const G_PROFILE: &str = "pitch program: G(t) = lc(t)·Tc/I(t) with lc(t) = 1 + s·8.70e-4·t m, I(t) = I0·(1 − \
      s·8.51e-4·t), I0 = Tc/G0 (Eq 56's relative rates scaled by s ≤ 1): G(0) = G0, the sampled G, rising monotonically \
      to min(2.94·G0, G_max) at 575 s (s = 1 where the box allows the case study's ratio 2.94); the regulation runs fly \
-     the constant G0; the worst-case search flies the constant G0 for both commands";
+     the constant G0; the worst-case search flies each command's plant (the program's G(t) too)";
 
 /// Max over finite-or-worse values.
 fn max_of(v: impl Iterator<Item = f64>) -> f64 {

@@ -18,7 +18,7 @@ use lv_reference::plant::{Plant, PlantState};
 use lv_reference::scenario::{AutopilotKind, Run, T_REGULATION};
 use lv_reference::sim::Convergence;
 
-use super::fly::{fly_all, with_profile, Extra, Flown};
+use super::fly::{fly_all, Extra, Flown};
 use super::margins::{feedback, MarginGrid};
 use super::{CertifyConfig, Q0_MAX};
 use crate::monte_carlo::search::{self, Found};
@@ -73,8 +73,8 @@ pub fn sample_box(cfg: &CertifyConfig) -> [Interval; 4] {
 }
 
 /// The two commands' template runs: Θc = 0 for 60 s (regulation) and the pitch program for
-/// 575 s (tracking), with the box's Δ̄ (the constant-G plant; the program's runs are then given
-/// their G(t), [`super::fly::with_profile`]).
+/// 575 s (tracking), with the box's Δ̄ (the constant-G plant; the program's space gives its runs
+/// their G(t), `monte_carlo::Space::g_profile`).
 fn templates(cfg: &CertifyConfig) -> [Run; 2] {
     let v = VehicleData::case_study();
     let mut plant = Plant::constant_g(cfg.g.lerp(0.5), cfg.tau_a.lerp(0.5));
@@ -176,7 +176,9 @@ impl Plan {
         let commands = [("constant", constant), ("program", program)]
             .into_iter()
             .map(|(name, template)| {
-                let fmu = Setup { gains: gains.clone(), space: Some(Space { template, bounds }), ..base.clone() };
+                let g_profile = (name == "program").then_some(cfg.g);
+                let space = Space { template, bounds, g_profile };
+                let fmu = Setup { gains: gains.clone(), space: Some(space), ..base.clone() };
                 let reference = Setup { engine: Engine::Reference, fmu_dir: None, ..fmu.clone() };
                 CommandSetup { name, g_profile: name == "program", fmu, reference }
             })
@@ -298,7 +300,6 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
             .runs(cfg.samples, cfg.seed)
             .into_iter()
             .chain(space.corners())
-            .map(|r| if cs.g_profile { with_profile(&r, cfg.g) } else { r })
             .collect();
         let indexed: Vec<(usize, Run)> =
             all.iter().enumerate().map(|(i, r)| (c * per_command + i, r.clone())).collect();
@@ -357,9 +358,8 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
                     Source::Sample
                 };
                 let run = cs.fmu.run_at(&Run { id: w.id.clone(), ..template.clone() }, &w.params);
-                // The searches fly the constant-G plant (monte_carlo::Space); samples and
-                // corners of the program the G(t) they were flown on.
-                let run = if cs.g_profile && source != Source::Search { with_profile(&run, cfg.g) } else { run };
+                // Every run of the program (samples, corners, searches) flies its G(t): the
+                // space's runs carry it (monte_carlo::Space::g_profile).
                 let reference =
                     cs.reference.sample(w.index, &run).with_context(|| format!("reference re-run of {}", w.id))?;
                 bar.inc(1);

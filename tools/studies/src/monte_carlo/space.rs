@@ -1,8 +1,10 @@
 //! A sample space of its own instead of a case-study set (`lvfmu certify`): a box over
-//! [Θ̃0, Q0, G, τa] on the constant-G plant (`Plant::constant_g(G, τa)`), flown with any command
-//! (a constant Θc, the pitch program). Θ̃0 is the initial attitude error: Θ0 = Θc(0) + Θ̃0.
+//! [Θ̃0, Q0, G, τa] on the constant-G plant (`Plant::constant_g(G, τa)`) or, with
+//! [`Space::g_profile`], on a G(t) of Eq 56's shape starting at the sampled G ([`program_plant`]),
+//! flown with any command (a constant Θc, the pitch program). Θ̃0 is the initial attitude error:
+//! Θ0 = Θc(0) + Θ̃0.
 
-use lv_reference::params::Interval;
+use lv_reference::params::{Interval, VehicleData};
 use lv_reference::plant::{Plant, PlantState};
 use lv_reference::scenario::{Run, Sampler};
 
@@ -17,14 +19,49 @@ pub struct Space {
     pub template: Run,
     /// The box, in the order of [`SPACE_PARAMS`].
     pub bounds: [Interval; 4],
+    /// `Some(G box)`: every run flies [`program_plant`]'s G(t) from its sampled G (kept in the
+    /// box); `None`: the constant-G plant.
+    pub g_profile: Option<Interval>,
 }
+
+/// The relative rates of Eq 56 (lc_rate/lc0, −I_rate/I0) and the ratio G(tf)/G(0) they give.
+pub(crate) fn eq56_rates() -> (f64, f64, f64) {
+    let v = VehicleData::case_study();
+    let (el, ei) = (v.lc_rate / v.lc0, -v.i_rate / v.i0);
+    (el, ei, (1.0 + el * v.tf) / (1.0 - ei * v.tf))
+}
+
+/// The plant of a pitch-program run at (G0, τa): G(t) of the module doc over [0, `t_end`], inside
+/// `g` (the box's G), Δ̄ = `delta_max`.
+pub fn program_plant(g0: f64, tau_a: f64, delta_max: f64, g: Interval, t_end: f64) -> Plant {
+    let (el, ei, ratio56) = eq56_rates();
+    let ratio = ratio56.min(g.hi / g0).max(1.0);
+    // (1 + s·el·T)/(1 − s·ei·T) = ratio.
+    let s = ((ratio - 1.0) / (t_end * (el + ratio * ei))).clamp(0.0, 1.0);
+    let mut p = Plant::time_varying(VehicleData::case_study().thrust_nominal, tau_a);
+    let v = &mut p.vehicle;
+    v.delta_max = delta_max;
+    v.lc0 = 1.0;
+    v.lc_rate = s * el;
+    v.i0 = v.lc0 * p.thrust / g0;
+    v.i_rate = -s * ei * v.i0;
+    p
+}
+
 
 impl Space {
     /// The run at `params` ([`SPACE_PARAMS`] order), named `id`.
     pub fn run_at(&self, params: &[f64], id: String) -> Run {
         let t = &self.template;
-        let mut plant = Plant::constant_g(params[2], params[3]);
-        plant.vehicle.delta_max = t.plant.vehicle.delta_max;
+        let dm = t.plant.vehicle.delta_max;
+        let plant = match self.g_profile {
+            Some(g) => program_plant(params[2], params[3], dm, g, t.t_end),
+            None => {
+                let mut p = Plant::constant_g(params[2], params[3]);
+                p.vehicle.delta_max = dm;
+                p
+            }
+        };
         Run {
             id,
             plant,
@@ -71,6 +108,24 @@ mod tests {
     use lv_reference::scenario::{AutopilotKind, T_REGULATION};
     use lv_reference::sim::Convergence;
 
+    /// With a G profile every run (samples, corners, and `run_at` as the worst-case search calls
+    /// it) flies G(t) from its sampled G, rising and inside the box; without, a constant G.
+    #[test]
+    fn the_g_profile_reaches_every_run() {
+        let mut s = space(Command::Constant(0.0));
+        let g = s.bounds[2];
+        assert!(s.corners().iter().all(|r| r.plant.g_of_t(0.0) == r.plant.g_of_t(r.t_end)));
+        s.g_profile = Some(g);
+        s.template.t_end = 575.0;
+        let runs: Vec<Run> =
+            s.runs(5, 3).into_iter().chain(s.corners()).chain([s.run_at(&[0.1, 0.0, 1.5, 2.5], "x".into())]).collect();
+        for r in &runs {
+            let (g0, g1) = (r.plant.g_of_t(0.0), r.plant.g_of_t(r.t_end));
+            assert!((g0 - r.sample[2].1).abs() < 1e-12 * g0, "{}: G(0) = {g0}", r.id);
+            assert!(g1 <= g.hi * (1.0 + 1e-12) && (g1 > g0 || g0 >= g.hi * (1.0 - 1e-12)), "{}: {g0} -> {g1}", r.id);
+        }
+    }
+
     fn space(command: Command) -> Space {
         let mut plant = Plant::constant_g(2.0, 2.5);
         plant.vehicle.delta_max = 0.1;
@@ -91,6 +146,7 @@ mod tests {
                 Interval::new(1.0, 4.0),
                 Interval::new(2.0, 3.0),
             ],
+            g_profile: None,
         }
     }
 
