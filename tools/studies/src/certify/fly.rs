@@ -95,19 +95,7 @@ pub fn fly(setup: &Setup, index: usize, run: &Run, cache: &mut MasterCache, g_lo
         reversals_settled: if s.completed { a.reversals_settled() } else { usize::MAX },
         max_abs_delta_c: a.max_abs_delta_c,
     };
-    let row = Row {
-        index,
-        id: run.id.clone(),
-        params: run.sample.iter().map(|p| p.1).collect(),
-        converged: s.converged,
-        completed: s.completed,
-        settling_time: s.settling_time,
-        overshoot: s.overshoot,
-        max_abs_delta: s.max_abs_delta,
-        final_error: s.final_error,
-        tracking_error: s.tracking_error,
-        wall_s: t0.elapsed().as_secs_f64(),
-    };
+    let row = Row::from_summary(index, run, &s, t0.elapsed().as_secs_f64());
     Ok(Flown { row, extra })
 }
 

@@ -295,12 +295,7 @@ pub fn execute(cfg: &CertifyConfig, plan: &Plan) -> Result<Results> {
     let mut runs_done = Vec::new();
     for (c, cs) in plan.commands.iter().enumerate() {
         let Some(space) = &cs.fmu.space else { bail!("command {} without a sample space", cs.name) };
-        let all: Vec<Run> = cs
-            .fmu
-            .runs(cfg.samples, cfg.seed)
-            .into_iter()
-            .chain(space.corners())
-            .collect();
+        let all: Vec<Run> = cs.fmu.runs(cfg.samples, cfg.seed).into_iter().chain(space.corners()).collect();
         let indexed: Vec<(usize, Run)> =
             all.iter().enumerate().map(|(i, r)| (c * per_command + i, r.clone())).collect();
         let (mut rows, extras): (Vec<Row>, Vec<Extra>) =

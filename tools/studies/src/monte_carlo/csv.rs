@@ -42,6 +42,28 @@ pub struct Row {
 }
 
 impl Row {
+    /// The row of sample `index`, `run`, from its summary and the wall time it took.
+    pub fn from_summary(
+        index: usize,
+        run: &lv_reference::scenario::Run,
+        s: &lv_reference::sim::RunSummary,
+        wall_s: f64,
+    ) -> Self {
+        Row {
+            index,
+            id: run.id.clone(),
+            params: run.sample.iter().map(|p| p.1).collect(),
+            converged: s.converged,
+            completed: s.completed,
+            settling_time: s.settling_time,
+            overshoot: s.overshoot,
+            max_abs_delta: s.max_abs_delta,
+            final_error: s.final_error,
+            tracking_error: s.tracking_error,
+            wall_s,
+        }
+    }
+
     /// The CSV line, newline included. Numbers in Rust's shortest round-trip form, so a row
     /// read back is bit-identical.
     pub fn to_csv(&self) -> String {

@@ -28,9 +28,9 @@ pub use config::{Config, GainChoice, Metric, SampleSet, Shard};
 pub use csv::{read_rows, Row, RowSink, CSV_HEADER};
 pub use metrics::{overshoot, settling_time};
 pub use setup::{Setup, WorkerCache};
-pub use space::{program_plant, Space, SPACE_PARAMS};
 #[cfg(test)]
 pub(crate) use space::eq56_rates;
+pub use space::{program_plant, Space, SPACE_PARAMS};
 pub use summary::{wilson95, worst_rows, Summary, METRICS};
 
 use anyhow::{ensure, Context, Result};

@@ -317,19 +317,7 @@ impl Setup {
     pub fn sample_with(&self, index: usize, run: &Run, cache: &mut WorkerCache) -> Result<Row> {
         let t0 = Instant::now();
         let (_, s) = self.simulate_with(run, cache)?;
-        Ok(Row {
-            index,
-            id: run.id.clone(),
-            params: run.sample.iter().map(|p| p.1).collect(),
-            converged: s.converged,
-            completed: s.completed,
-            settling_time: s.settling_time,
-            overshoot: s.overshoot,
-            max_abs_delta: s.max_abs_delta,
-            final_error: s.final_error,
-            tracking_error: s.tracking_error,
-            wall_s: t0.elapsed().as_secs_f64(),
-        })
+        Ok(Row::from_summary(index, run, &s, t0.elapsed().as_secs_f64()))
     }
 
     /// The names of the set's parameters (runs.csv's columns after `id`).

@@ -48,7 +48,6 @@ pub fn program_plant(g0: f64, tau_a: f64, delta_max: f64, g: Interval, t_end: f6
     p
 }
 
-
 impl Space {
     /// The run at `params` ([`SPACE_PARAMS`] order), named `id`.
     pub fn run_at(&self, params: &[f64], id: String) -> Run {
