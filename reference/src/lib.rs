@@ -27,6 +27,7 @@ pub mod integrate;
 pub mod nonlin;
 pub mod params;
 pub mod plant;
+pub mod proof;
 pub mod rng;
 pub mod scenario;
 pub mod sim;

@@ -1,0 +1,30 @@
+//! Validated numerics: statements about the held loop proved over the **continuum** of a
+//! parameter box, with outward-rounded interval arithmetic and branch-and-bound — not samples.
+//!
+//! * [`interval`] — the interval type [`interval::Iv`] and why each elementary enclosure holds.
+//! * [`matrix`] — interval matrices and the interval zero-order-hold discretisation (Ad, Bd) of
+//!   Θ̈ = G·Δ, τa·Δ̇ = Δc − Δ over a sub-box of (G, τa) at a fixed step h.
+//! * [`schur`] — Schur stability of the closed held loop (Δc in its step: 3 × 3; one step late:
+//!   4 × 4) over a box by branch-and-bound, and a proven bound on its spectral radius.
+//!
+//! # What is proved
+//! For a linear state feedback Δc = −K·[Θ̃, Q, Δ] (K given as intervals, e.g. the braking set's
+//! [`crate::design::braking::linear_gains`]) and a fixed communication step h: for **every frozen**
+//! (G, τa) in the box, the matrix x_{k+1} = A(G, τa, h)·x_k of the held loop **linearised at the
+//! equilibrium z = 0** (the model of `design::margins::closed_loop`) has all eigenvalues in the open
+//! unit disc, and — with [`schur::prove_radius_bound`] — inside the disc of a stated radius ρ < 1.
+//! The arithmetic is sound (every rounding directed outwards, e^x without libm); the stability
+//! criterion is exact (bilinear map + Liénard–Chipart, an iff).
+//!
+//! # What is not (left for later)
+//! - **Time-varying G(t)** (Eq 56): frozen-parameter stability does not imply stability of the
+//!   time-varying loop; that needs one common quadratic Lyapunov matrix P with AᵀPA − P ≺ 0
+//!   verified on every sub-box.
+//! - **The nonlinear loop**: the saturations, arcsin, the braking curve away from z = 0, the
+//!   command limit — only the linearisation at z = 0 is covered (local stability).
+//! - **Other steps h**: each proof is for the one h it was run with.
+//! - Margins (gain, phase, delay) and the deflection lemma are not proved here.
+
+pub mod interval;
+
+
