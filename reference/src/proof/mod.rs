@@ -26,5 +26,4 @@
 //! - Margins (gain, phase, delay) and the deflection lemma are not proved here.
 
 pub mod interval;
-
-
+pub mod matrix;
