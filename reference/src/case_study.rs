@@ -5,8 +5,8 @@ use crate::autopilot::{
     AdaptivePd, AdaptivePdDesign, Autopilot, Backstepping, BacksteppingLaw, BrakingBackstepping, LimitedBackstepping,
     Pd,
 };
-use crate::design::braking::design_braking;
 use crate::design::backstepping::{synthesize, KappaDesign, KappaInputs, Variant};
+use crate::design::braking::design_braking;
 use crate::design::held_check::{
     check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw, THETA_ERR_DEFAULT,
 };

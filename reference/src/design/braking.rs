@@ -318,10 +318,9 @@ mod tests {
         use crate::design::held_check::{check_held, SampledLaw};
         let x = 190f64.to_radians();
         let dm = 10f64.to_radians();
-        for (g, tau, kp, kd) in [
-            (PAPER_G, PAPER_TAU, 0.43, 0.99),
-            (Interval::new(0.5, 0.7), Interval::new(0.5, 0.7), 0.98, 2.24),
-        ] {
+        for (g, tau, kp, kd) in
+            [(PAPER_G, PAPER_TAU, 0.43, 0.99), (Interval::new(0.5, 0.7), Interval::new(0.5, 0.7), 0.98, 2.24)]
+        {
             for h in [0.01, 0.05] {
                 let d = design_braking(kp, kd, g, tau, h, dm, x);
                 let law = SampledLaw {

@@ -116,7 +116,8 @@ pub fn response(g: f64, tau: f64, h: f64, k: [f64; 3], late: bool, n: usize) -> 
     let (lo, hi) = (1e-4f64.ln(), (std::f64::consts::PI / h).ln());
     (0..n)
         .map(|i| {
-            let w = if i + 1 == n { std::f64::consts::PI / h } else { (lo + (hi - lo) * i as f64 / (n - 1) as f64).exp() };
+            let w =
+                if i + 1 == n { std::f64::consts::PI / h } else { (lo + (hi - lo) * i as f64 / (n - 1) as f64).exp() };
             (w, loop_gain(&ad, &bd, k, w, h, late))
         })
         .collect()

@@ -18,8 +18,8 @@ pub use pd::{design_pd, step_metrics, PdDesign, PdSpecs};
 use crate::autopilot::BacksteppingLaw;
 use crate::params::{check, Interval, ParamError};
 use backstepping::KappaInputs;
-use held_check::{check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw, THETA_ERR_DEFAULT};
 use braking::design_braking;
+use held_check::{check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw, THETA_ERR_DEFAULT};
 use sampled::{design_sampled_for, design_scheduled, SampledDesign, H_DOMAIN};
 
 /// The communication steps a box design accepts, s.
