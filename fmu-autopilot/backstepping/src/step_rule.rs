@@ -93,6 +93,28 @@ pub(crate) fn sampled_law(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Sa
 /// the box from |Θ̃0| = theta_err_max (design::held_check; memoized per process). Otherwise the
 /// step is refused, naming it, the box and the longest step that is certified there.
 pub(crate) fn certify(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Result<HeldCheck, ModelError> {
+    // The braking set's held loop linearised at z = 0 must be stable on its grid of the box, with
+    // Δc in its step and one step late (design::braking), before its corners are run.
+    if let Some(b) = s.brake {
+        if !(b.radius_in_step < 1.0 && b.radius_late < 1.0) {
+            return Err(ModelError::Message(format!(
+                "communication step h = {} s is not certified for gain_set = {} on the box G in [{}, {}] s^-2, tau_a \
+                 in [{}, {}] s: the held loop linearised at theta = theta_c is unstable (spectral radius {:.6} with \
+                 delta_c in its step, {:.6} one step late; worst at G = {} s^-2, tau_a = {} s); use a shorter step or \
+                 a narrower box",
+                s.h,
+                p.gain_set,
+                s.g.lo,
+                s.g.hi,
+                s.tau_a.lo,
+                s.tau_a.hi,
+                b.radius_in_step,
+                b.radius_late,
+                s.worst_g,
+                s.worst_tau_a
+            )));
+        }
+    }
     let law = sampled_law(p, kp, kd, s);
     let check = check_memo(&law, s.g, s.tau_a, s.h, p.theta_err_max);
     if check.certified {
@@ -244,4 +266,38 @@ pub(crate) fn design_message(what: &str, s: &SampledDesign) -> String {
         s.b_max,
         s.inner_multiplier_at_b_max
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The step rule refuses a braking design whose linearised held loop is unstable on the
+    /// box's grid (in step or one step late), naming the gain set and the radii; the designed
+    /// default passes.
+    #[test]
+    fn an_unstable_linearised_braking_loop_is_refused() {
+        let v = lv_fmi2::Values::start(crate::model_info());
+        let p = match Params::read(&v) {
+            Ok(p) => p,
+            Err(e) => panic!("{e}"),
+        };
+        let (g, tau) = (Interval::new(p.G_min, p.G_max), Interval::new(p.tau_a_min, p.tau_a_max));
+        let (kp, kd) = (0.43, 0.99);
+        let s = design_braking(kp, kd, g, tau, 0.01, p.delta_max, p.theta_err_max);
+        assert!(certify(&p, kp, kd, &s).is_ok());
+        for (r_in, r_late) in [(1.0, 0.99), (0.99, 1.3), (f64::NAN, 0.5)] {
+            let mut bad = s;
+            if let Some(b) = bad.brake.as_mut() {
+                b.radius_in_step = r_in;
+                b.radius_late = r_late;
+            }
+            let e = certify(&p, kp, kd, &bad).map(|_| ()).map_err(|e| e.to_string());
+            let msg = e.err().unwrap_or_default();
+            assert!(
+                msg.contains("gain_set = 3") && msg.contains("linearised") && msg.contains("one step late"),
+                "{msg}"
+            );
+        }
+    }
 }

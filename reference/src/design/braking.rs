@@ -274,7 +274,7 @@ mod tests {
         // Inner gain per step ≤ 0.25 everywhere in the domain.
         for (h, t) in [(0.05, 0.02), (0.01, 0.05), (1e-4, 5.0)] {
             let k = inner_gain(h, t);
-            assert!(k * -(-h / t as f64).exp_m1() <= INNER_STEP_GAIN * (1.0 + 1e-12) && k > 0.0);
+            assert!(k * -(-h / t).exp_m1() <= INNER_STEP_GAIN * (1.0 + 1e-12) && k > 0.0);
         }
     }
 

@@ -16,7 +16,8 @@
 //!   the loop gain may grow), **down**: |L| at those with |L| > 1 (how much it may shrink — the
 //!   double integrator with a lagging actuator is conditionally stable);
 //! - **phase margin**: 180 deg + arg L at the gain crossovers |L| = 1 (the smallest);
-//! - **delay margin**: phase margin / crossover frequency, in seconds and in steps of h.
+//! - **delay margin**: the smallest phase margin_i / crossover frequency_i over every gain
+//!   crossover, in seconds and in steps of h (0 for a crossover with a negative phase margin).
 //!
 //! All of them mean something only for a stable closed loop; [`LoopMargins::stable`] is the
 //! spectral radius test of the closed loop itself (4 states with the one-step delay).
@@ -129,6 +130,9 @@ pub fn margins(g: f64, tau: f64, h: f64, k: [f64; 3], late: bool) -> LoopMargins
     let resp = response(g, tau, h, k, late, SWEEP);
     let (mut up, mut down) = (f64::INFINITY, f64::INFINITY);
     let (mut pm, mut wc) = (f64::INFINITY, f64::NAN);
+    // The delay margin is the smallest PM_i/ω_i over every crossover (not only the one with the
+    // smallest phase margin).
+    let mut dm = f64::INFINITY;
     for pair in resp.windows(2) {
         let ((w0, l0), (w1, l1)) = (pair[0], pair[1]);
         // Negative real axis: Im changes sign with Re < 0 (interpolated).
@@ -156,6 +160,9 @@ pub fn margins(g: f64, tau: f64, h: f64, k: [f64; 3], late: bool) -> LoopMargins
                 pm = p.to_degrees();
                 wc = w;
             }
+            if w > 0.0 {
+                dm = dm.min(p.max(0.0) / w);
+            }
         }
     }
     // The Nyquist point: L real there.
@@ -164,7 +171,7 @@ pub fn margins(g: f64, tau: f64, h: f64, k: [f64; 3], late: bool) -> LoopMargins
             up = up.min(1.0 / -l.re);
         }
     }
-    let dm = if pm.is_finite() && wc > 0.0 { pm.to_radians() / wc } else { f64::INFINITY };
+
     let db = |x: f64| 20.0 * x.log10();
     LoopMargins {
         g,
@@ -200,9 +207,44 @@ mod tests {
         let f = 10f64.powf(m.gain_margin_up_db / 20.0);
         let scaled = |s: f64| spectral_radius(g, tau, h, [k[0] * s, k[1] * s, k[2] * s], false);
         assert!(scaled(f * 0.99) < 1.0 && scaled(f * 1.01) > 1.0, "{} {}", scaled(f * 0.99), scaled(f * 1.01));
-        // Delay margin: with d whole steps of delay below it stable (checked for the floor).
+        // Delay margin: stable with ⌊dm⌋ whole steps of delay, unstable with ⌈dm⌉ + 1.
         assert!(m.delay_margin_steps > 1.0, "{m:?}");
         assert!(margins(g, tau, h, k, true).stable);
+        let d_lo = m.delay_margin_steps.floor() as usize;
+        assert!(delayed_radius(g, tau, h, k, d_lo) < 1.0, "{m:?}");
+        assert!(delayed_radius(g, tau, h, k, d_lo + 2) > 1.0, "{m:?}");
+    }
+
+    /// Spectral radius of the held loop with `d` whole steps of delay on Δc (states [x, u_{k−1}, …,
+    /// u_{k−d}]).
+    fn delayed_radius(g: f64, tau: f64, h: f64, k: [f64; 3], d: usize) -> f64 {
+        let (ad, bd) = zoh(g, tau, h);
+        let n = 3 + d;
+        let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for i in 0..3 {
+            for j in 0..3 {
+                m[(i, j)] = ad[(i, j)];
+            }
+        }
+        if d == 0 {
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[(i, j)] -= bd[i] * k[j];
+                }
+            }
+        } else {
+            // x_{k+1} = Ad x + Bd u_{k−d}; u_k = −K x_k shifts in.
+            for i in 0..3 {
+                m[(i, n - 1)] = bd[i];
+            }
+            for j in 0..3 {
+                m[(3, j)] = -k[j];
+            }
+            for r in 4..n {
+                m[(r, r - 1)] = 1.0;
+            }
+        }
+        m.complex_eigenvalues().iter().map(|c| c.norm()).fold(0.0, f64::max)
     }
 
     /// The downward gain margin of a conditionally stable loop: τa·kp/kd > 1 + κ1 makes a small

@@ -179,7 +179,11 @@ pub fn design_box(bx: &DesignBox, h: f64, variant: Variant) -> Result<BoxDesign,
     let scheduled = design_scheduled(pd.kp, pd.kd, bx.g, bx.tau_a, h, BOX_SAMPLED_MARGIN);
     let braking_for = |h: f64| design_braking(pd.kp, pd.kd, bx.g, bx.tau_a, h, bx.delta_max, bx.theta_err_max);
     let braking = braking_for(h);
-    let check = check_held(&limited_law(&braking, bx.delta_max), bx.g, bx.tau_a, h, bx.theta_err_max);
+    let mut check = check_held(&limited_law(&braking, bx.delta_max), bx.g, bx.tau_a, h, bx.theta_err_max);
+    // The linearised held loop must be stable on the box's grid too, in step and one step late.
+    if let Some(b) = braking.brake {
+        check.certified &= b.radius_in_step < 1.0 && b.radius_late < 1.0;
+    }
     if !check.certified {
         let law_for = |h: f64| limited_law(&braking_for(h), bx.delta_max);
         let longest = longest_step_text(
