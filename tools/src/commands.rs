@@ -123,7 +123,7 @@ pub fn docs(out: Option<PathBuf>, check: bool) -> Result<ExitCode> {
 
 /// `lvfmu certify`: exit 0 when every requirement holds, 3 (each violation on stderr) otherwise.
 pub fn certify(a: CertifyArgs) -> Result<ExitCode> {
-    let limits = a.limits();
+    let limits = a.limits()?;
     let cfg = a.config()?;
     let cert = certify::command_with(&cfg, &limits)?;
     let v = cert.violations();

@@ -324,7 +324,8 @@ fn bad_inputs_are_refused_with_the_value_and_the_range() {
         (&[("--gain-margin-min", "100")], &["--gain-margin-min 100", "0 <= x <= 60 dB"]),
         (&[("--phase-margin-min", "200")], &["--phase-margin-min 200", "0 <= x <= 180 deg"]),
         (&[("--delay-margin-min", "NaN")], &["--delay-margin-min NaN", "steps"]),
-        (&[("--reversals-max", "-1")], &["--reversals-max", "-1"]),
+        (&[("--reversals-max", "-1")], &["--reversals-max -1", "0 <= n <= 1000000"]),
+        (&[("--reversals-settled-max", "-3")], &["--reversals-settled-max -3", "0 <= n <= 1000000"]),
         (&[("--out", &under_file)], &["--out", &under_file, "cannot create"]),
     ];
     let fmus = fmus();
@@ -341,7 +342,13 @@ fn bad_inputs_are_refused_with_the_value_and_the_range() {
         v.extend(opts.iter().flat_map(|(k, x)| [*k, *x]));
         let o = lvfmu(&v);
         let e = String::from_utf8_lossy(&o.stderr);
-        assert!(matches!(o.status.code(), Some(1 | 2)), "{replace:?}: {:?} {e}", o.status);
+        // clap's own parse errors exit 2; the values it parses but certify refuses exit 1 (the
+        // reversal counts are parsed as signed integers so that a negative one is certify's).
+        if replace.iter().any(|(k, _)| k.starts_with("--reversals")) {
+            assert_eq!(o.status.code(), Some(1), "{replace:?}: {e}");
+        } else {
+            assert!(matches!(o.status.code(), Some(1 | 2)), "{replace:?}: {:?} {e}", o.status);
+        }
         for w in *want {
             assert!(e.contains(w), "{replace:?}: `{w}` missing from: {e}");
         }

@@ -454,3 +454,44 @@ fn the_worst_case_search_evaluates_every_corner() {
     assert!(worst_corner >= corner * (1.0 - 1e-9), "corners {worst_corner} < issue-18 corner {corner}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `--engine fmu` without `--gains` for lv_pd and lv_adaptive_pd: the case study's gains, as
+/// before the backstepping default became the FMU's own design (`--gains default` refused for
+/// them, naming the autopilot).
+#[test]
+fn the_fmu_default_of_pd_and_adaptive_pd_is_the_case_study_design() {
+    let fmus = fmu_dir().to_string_lossy().to_string();
+    for ap in ["pd", "adaptive-pd"] {
+        let (a, b) = (tmp(&format!("{ap}-nogains")), tmp(&format!("{ap}-sampled")));
+        for (dir, extra) in [(&a, &[][..]), (&b, &["--gains", "sampled"][..])] {
+            let d = dir.to_string_lossy().to_string();
+            let mut v = vec!["monte-carlo", "--set", "I1", "--samples", "2", "--no-plots", "--engine", "fmu"];
+            v.extend_from_slice(&["--autopilot", ap, "--fmu-dir", &fmus, "--out", &d]);
+            v.extend_from_slice(extra);
+            ok(&v);
+        }
+        assert_eq!(numbers(&a, 3), numbers(&b, 3), "{ap}");
+        let o = lvfmu(&[
+            "monte-carlo",
+            "--set",
+            "I1",
+            "--samples",
+            "1",
+            "--engine",
+            "fmu",
+            "--autopilot",
+            ap,
+            "--gains",
+            "default",
+            "--fmu-dir",
+            &fmus,
+            "--out",
+            "x",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains("--gains default") && err.contains("lv_backstepping"), "{err}");
+        for d in [a, b] {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
+}

@@ -37,9 +37,11 @@ pub struct MonteCarloArgs {
     /// one loaded FMU pair per worker thread, reset (fmi2Reset) between samples.
     #[arg(long, default_value = "reference")]
     pub engine: EngineArg,
-    /// Gains: paper (default on the reference engine and on fmu-me), sampled (default on fmu:
-    /// gain_set 0), scheduled (gain_set 2), or box (designed on --box; on fmu-me flown as manual gains, as on the reference
-    /// engine).
+    /// Gains: paper (default on the reference engine and on fmu-me), default (on fmu with backstepping,
+    /// the default there: the FMU as dropped in, its own design on its default box with its default
+    /// gain set, the braking set), sampled (gain_set 0; the default on fmu for pd and adaptive-pd),
+    /// scheduled (gain_set 2), braking (gain_set 3 on the case study's gains), or box (designed on
+    /// --box; on fmu-me flown as manual gains, as on the reference engine).
     #[arg(long)]
     pub gains: Option<GainsArg>,
     /// The box of --gains box.
@@ -256,11 +258,16 @@ pub struct CertifyArgs {
     pub activity_settled_max: f64,
     /// R7: reversals of clip(Δc) over a run (dead band 1e-6 rad) beyond the held loop's linear
     /// tail (4 = two braking turns of 2).
-    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_max, allow_hyphen_values = true)]
-    pub reversals_max: usize,
+    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_max as i64, allow_hyphen_values = true)]
+    pub reversals_max: i64,
     /// R7: reversals after settling beyond the linear tail.
-    #[arg(long, value_name = "N", default_value_t = Limits::default().reversals_settled_max, allow_hyphen_values = true)]
-    pub reversals_settled_max: usize,
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = Limits::default().reversals_settled_max as i64,
+        allow_hyphen_values = true
+    )]
+    pub reversals_settled_max: i64,
     /// R8: gain margin min(up, down) of the held loop broken at Δc, dB, 0 <= x <= 60.
     #[arg(long, value_name = "DB", default_value_t = Limits::default().gain_margin_min_db, allow_hyphen_values = true)]
     pub gain_margin_min: f64,
@@ -276,19 +283,26 @@ pub struct CertifyArgs {
 }
 
 impl CertifyArgs {
-    /// The bounds of R5-R9 (checked by `Limits::validate`).
-    pub fn limits(&self) -> Limits {
-        Limits {
+    /// The bounds of R5-R9 (checked by `Limits::validate`; a negative count refused here, naming
+    /// the flag).
+    pub fn limits(&self) -> anyhow::Result<Limits> {
+        let count = |flag: &str, n: i64| -> anyhow::Result<usize> {
+            usize::try_from(n)
+                .ok()
+                .filter(|n| *n <= 1_000_000)
+                .ok_or_else(|| anyhow::anyhow!("{flag} {n}: expected 0 <= n <= 1000000 reversals"))
+        };
+        Ok(Limits {
             overshoot_max_deg: self.overshoot_max,
             settling_max_s: self.settling_max,
             activity_max: self.activity_max,
             activity_settled_max: self.activity_settled_max,
-            reversals_max: self.reversals_max,
-            reversals_settled_max: self.reversals_settled_max,
+            reversals_max: count("--reversals-max", self.reversals_max)?,
+            reversals_settled_max: count("--reversals-settled-max", self.reversals_settled_max)?,
             gain_margin_min_db: self.gain_margin_min,
             phase_margin_min_deg: self.phase_margin_min,
             delay_margin_min_steps: self.delay_margin_min,
-        }
+        })
     }
 
     /// The plain configuration (the clap types stop here).

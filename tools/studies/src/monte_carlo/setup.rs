@@ -82,9 +82,17 @@ impl Setup {
             Engine::FmuMe => None,
         };
         let gains_arg = a.gains.unwrap_or(match a.engine {
-            Engine::Fmu => GainChoice::Default,
+            // The FMU as dropped in designs its own gains: lv_backstepping on its default box;
+            // lv_pd and lv_adaptive_pd fly the case study's design, as before.
+            Engine::Fmu if autopilot == AutopilotKind::Backstepping => GainChoice::Default,
+            Engine::Fmu => GainChoice::Sampled,
             Engine::Reference | Engine::FmuMe => GainChoice::Paper,
         });
+        ensure!(
+            !(gains_arg == GainChoice::Default && autopilot != AutopilotKind::Backstepping),
+            "--gains default: only lv_backstepping designs its own gains on its box (--autopilot backstepping); \
+             lv_pd and lv_adaptive_pd fly the case study's gains without --gains"
+        );
         let mut gains = Gains::case_study(Variant::Paper);
         ensure!(
             !(gains_arg == GainChoice::Default && a.engine != Engine::Fmu && a.step.is_none()),
