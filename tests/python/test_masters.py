@@ -113,7 +113,9 @@ DEFAULT_CASES = {
 }
 ALL_CASES = {**CASES, **DEFAULT_CASES}
 DEFAULT_TOL_END = math.radians(0.5)  # |theta(T) - theta_c| of the default cases, rad
-DEFAULT_TV_MAX = 200.0  # total variation of delta_c over the run, deg
+# Total variation of delta_c over the run, deg: certify's argued bound (R7), two full turns' worth
+# of swings 8*delta_max (one turn that brakes in time needs about 4*delta_max).
+DEFAULT_TV_MAX = 8 * 10.0
 DELTA_MAX = math.radians(10.0)  # the plant's (and the autopilot's) default delta_max
 
 
@@ -363,6 +365,8 @@ def test_backstepping_defaults_turn_smoothly_one_step_late(fmu_paths, master, ca
     assert err_end < DEFAULT_TOL_END, line
     assert max_delta <= DELTA_MAX * (1 + 1e-12) and max_dc <= DELTA_MAX * (1 + 1e-12), line
     assert tv < DEFAULT_TV_MAX, line
+    # From -180 deg with Q0 pointing away from theta_c nothing is unavoidable (s0 = 0).
+    assert overshoot <= 5.0, line
 
 
 # ---------------------------------------------------------------- the 16 corners of I3 and I4
@@ -371,7 +375,7 @@ import corners  # noqa: E402  (after the masters' imports: ecospy's load error i
 
 CORNER_OVERSHOOT_MAX = math.radians(5.0)  # beyond s0
 CORNER_SETTLING_MAX = 20.0  # s, the last time |theta - theta_c| > 0.5 deg
-CORNER_TV_MAX = 200.0  # deg, total variation of clip(delta_c, +-delta_max)
+CORNER_TV_MAX = DEFAULT_TV_MAX  # deg, total variation of clip(delta_c, +-delta_max)
 
 
 def test_s0_is_the_full_braking_excursion():
