@@ -21,7 +21,7 @@
 //! 2. **The lag budget.** A = α·G̲·sin Δ̄ with α = 1/(1 + [`LAG_WEIGHT`]·τ̄a/T), T =
 //!    √(theta_err_max/(G̲·sin Δ̄)) the half-turn time at full authority: the slower the actuator
 //!    against the turn, the more of the authority is kept for reversing it (paper's box: T =
-//!    4.2 s, τ̄a/T = 0.66, α = 0.50, A = 0.098 rad/s²; G 0.5-0.7, τa 0.5-0.7 s: α = 0.85).
+//!    4.11 s, τ̄a/T = 0.67, α = 0.499, A = 0.0979 rad/s²; G 0.5-0.7, τa 0.5-0.7 s: α = 0.85).
 //! 3. **The actuator step** (backstepping through τa·Δ̇ = Δc − Δ, v̇*_b omitted): drive
 //!    Δ − v*_b down at the rate (1 + κ1)/τa, Δc = v*_b − κ1·(Δ − v*_b), then the command limit
 //!    Δc = sat_Δ̄(…). κ1 = min([`INNER_GAIN_MAX`], [`INNER_STEP_GAIN`]/(1 − e^(−h/τ̲a))): the
