@@ -121,7 +121,10 @@ fn dd_is_more_precise_than_f64() {
     let r = Dd::new(2.0).sqrt();
     assert!(r.mul(r).sub(Dd::new(2.0)).hi.abs() < 1e-30);
     let e = Dd::new(1.0).exp();
-    assert!(e.minus(std::f64::consts::E).abs() <= 0.5 * (lv_reference::proof::interval::next_up(std::f64::consts::E) - std::f64::consts::E));
+    assert!(
+        e.minus(std::f64::consts::E).abs()
+            <= 0.5 * (lv_reference::proof::interval::next_up(std::f64::consts::E) - std::f64::consts::E)
+    );
     // e^(ln 2 as f64)·… : e^x·e^−x = 1.
     let x = Dd::new(3.7);
     assert!(x.exp().mul(x.neg().exp()).sub(Dd::new(1.0)).hi.abs() < 1e-29);

@@ -26,7 +26,10 @@ fn check_binary(
 ) -> usize {
     let mut failures = 0;
     for _ in 0..N {
-        let (x, y) = (iv(random_float(s, -40, 40), random_float(s, -40, 40)), iv(random_float(s, -40, 40), random_float(s, -40, 40)));
+        let (x, y) = (
+            iv(random_float(s, -40, 40), random_float(s, -40, 40)),
+            iv(random_float(s, -40, 40), random_float(s, -40, 40)),
+        );
         // Also degenerate (point) operands, where rounding is the whole story.
         let x = if s.uniform() < 1.0 / 3.0 { Iv::point(x.lo) } else { x };
         let y = if s.uniform() < 1.0 / 3.0 { Iv::point(y.hi) } else { y };
@@ -34,7 +37,15 @@ fn check_binary(
             continue;
         }
         let e = op(x, y);
-        let pts = |i: Iv, u: f64| if u < 0.25 { i.lo } else if u > 0.75 { i.hi } else { i.lo + (i.hi - i.lo) * u };
+        let pts = |i: Iv, u: f64| {
+            if u < 0.25 {
+                i.lo
+            } else if u > 0.75 {
+                i.hi
+            } else {
+                i.lo + (i.hi - i.lo) * u
+            }
+        };
         for _ in 0..4 {
             let (a, b) = (pts(x, s.uniform()), pts(y, s.uniform()));
             let v = exact(Dd::new(a), Dd::new(b));
@@ -79,11 +90,17 @@ fn the_check_catches_unwidened_enclosures() {
     let add0 = |a: Iv, b: Iv| Iv { lo: a.lo + b.lo, hi: a.hi + b.hi };
     let mul0 = |a: Iv, b: Iv| {
         let p = [a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi];
-        Iv { lo: p.iter().copied().fold(f64::INFINITY, f64::min), hi: p.iter().copied().fold(f64::NEG_INFINITY, f64::max) }
+        Iv {
+            lo: p.iter().copied().fold(f64::INFINITY, f64::min),
+            hi: p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
     };
     let div0 = |a: Iv, b: Iv| {
         let p = [a.lo / b.lo, a.lo / b.hi, a.hi / b.lo, a.hi / b.hi];
-        Iv { lo: p.iter().copied().fold(f64::INFINITY, f64::min), hi: p.iter().copied().fold(f64::NEG_INFINITY, f64::max) }
+        Iv {
+            lo: p.iter().copied().fold(f64::INFINITY, f64::min),
+            hi: p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
     };
     let caught_add = check_binary("+ unwidened", add0, |a, b| a.add(b), &mut s, never);
     let caught_mul = check_binary("* unwidened", mul0, |a, b| a.mul(b), &mut s, never);

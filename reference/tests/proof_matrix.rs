@@ -75,13 +75,20 @@ fn close(iv: Iv, v: f64, tol: f64) -> bool {
 
 #[test]
 fn zoh_matches_the_matrix_exponential_at_points() {
-    for &(g, tau, h) in &[(1.13, 2.25, 0.01), (4.05, 2.75, 0.01), (2.0, 2.5, 0.002), (0.5, 0.1, 0.5), (3.0, 1.0, 3.0), (1.0, 0.7, 0.05)] {
+    for &(g, tau, h) in
+        &[(1.13, 2.25, 0.01), (4.05, 2.75, 0.01), (2.0, 2.5, 0.002), (0.5, 0.1, 0.5), (3.0, 1.0, 3.0), (1.0, 0.7, 0.05)]
+    {
         let z = zoh(Iv::point(g), Iv::point(tau), h).unwrap_or_else(|e| panic!("{e}"));
         let (ad, bd) = margins::zoh(g, tau, h);
         let a = z.ad();
         for i in 0..3 {
             for j in 0..3 {
-                assert!(close(a.0[i][j], ad[(i, j)], 1e-13), "Ad[{i}][{j}] at {g} {tau} {h}: {} vs {}", a.0[i][j], ad[(i, j)]);
+                assert!(
+                    close(a.0[i][j], ad[(i, j)], 1e-13),
+                    "Ad[{i}][{j}] at {g} {tau} {h}: {} vs {}",
+                    a.0[i][j],
+                    ad[(i, j)]
+                );
                 assert!(a.0[i][j].width() <= 1e-14 * (1.0 + ad[(i, j)].abs()));
             }
             assert!(close(z.bd[i], bd[i], 1e-13), "Bd[{i}] at {g} {tau} {h}: {} vs {}", z.bd[i], bd[i]);

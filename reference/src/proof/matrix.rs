@@ -118,7 +118,10 @@ impl<const N: usize> IMat<N> {
         match rows.len() {
             0 => Iv::ONE,
             1 => self.0[rows[0]][cols[0]],
-            2 => self.0[rows[0]][cols[0]] * self.0[rows[1]][cols[1]] - self.0[rows[0]][cols[1]] * self.0[rows[1]][cols[0]],
+            2 => {
+                self.0[rows[0]][cols[0]] * self.0[rows[1]][cols[1]]
+                    - self.0[rows[0]][cols[1]] * self.0[rows[1]][cols[0]]
+            }
             n => {
                 let mut acc = Iv::ZERO;
                 let mut rest = [0usize; N];
@@ -228,10 +231,10 @@ impl Zoh {
 /// The ZOH of Θ̈ = G·Δ, τa·Δ̇ = Δc − Δ with step `h` over G ∈ `g`, τa ∈ `tau` (refused unless
 /// τa > 0 and h > 0 is finite).
 pub fn zoh(g: Iv, tau: Iv, h: f64) -> Result<Zoh, IvError> {
-    if !(tau.lo > 0.0) {
+    if tau.lo.is_nan() || tau.lo <= 0.0 {
         return Err(IvError::DivisorContainsZero(tau));
     }
-    if !(h > 0.0 && h.is_finite()) {
+    if !h.is_finite() || h <= 0.0 {
         return Err(IvError::Invalid(h, h));
     }
     let hi = Iv::point(h);
@@ -260,8 +263,8 @@ impl Shifted {
         let n = &z.ad_minus_i.0;
         if late {
             let mut m = IMat::<4>::zeros();
-            for i in 0..3 {
-                m.0[i][..3].copy_from_slice(&n[i]);
+            for (i, row) in n.iter().enumerate() {
+                m.0[i][..3].copy_from_slice(row);
                 m.0[i][3] = z.bd[i];
                 m.0[3][i] = -k[i];
             }
@@ -269,9 +272,9 @@ impl Shifted {
             Shifted::Late(m)
         } else {
             let mut m = z.ad_minus_i;
-            for i in 0..3 {
-                for j in 0..3 {
-                    m.0[i][j] = n[i][j] - z.bd[i] * k[j];
+            for ((row, nrow), b) in m.0.iter_mut().zip(n).zip(&z.bd) {
+                for ((e, nij), kj) in row.iter_mut().zip(nrow).zip(&k) {
+                    *e = *nij - *b * *kj;
                 }
             }
             Shifted::InStep(m)

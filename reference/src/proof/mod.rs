@@ -27,3 +27,4 @@
 
 pub mod interval;
 pub mod matrix;
+pub mod schur;
