@@ -418,3 +418,40 @@ fn case_study_through_fmi3_equals_fmi2() {
     assert!(text3.contains("fmi3SetFloat64") && !text3.contains("fmi2SetReal"), "the FMI 3.0 run's messages");
     assert_eq!(strip(&a.join("report.json")), strip(&b.join("report.json")));
 }
+
+/// `Master::late` hands the plant the previous communication point's Δc (the first point its
+/// own); Gauss-Seidel this point's. Checked against the law itself on the recorded plant outputs:
+/// lv_backstepping is memory-less, so its output at t_k is lv-reference's braking law of the
+/// plant outputs of t_k (the registry's manual gains: the case study's braking set).
+#[test]
+fn late_hands_the_plant_the_previous_points_delta_c() {
+    use lv_reference::sim::Column as C;
+    let gains = Gains::case_study(Variant::Paper);
+    let law = gains.backstepping_law_with(GainSet::Braking);
+    let accel = gains.braking.brake.map_or(f64::NAN, |b| b.accel);
+    let f = |r: &[f64; 11]| law.delta_c_braking(r[C::Theta] - r[C::ThetaC], r[C::Q], r[C::Delta], accel);
+    let (p, a) = master::fmu_paths(fmu_dir(), scenario::AutopilotKind::Backstepping).unwrap();
+    let mut run = run_of("fig7", 0);
+    run.t_end = 3.0;
+    // A small error: the law is off its limit, so Δc moves at every step.
+    run.x0.theta = run.command.theta_c(0.0) + 0.02;
+    run.x0.q = 0.01;
+    let opts = MasterOptions { gain_set: GainSet::Braking, ..fixed(0.01, 0.01) };
+    for late in [false, true] {
+        let mut m = master::Master::load(&p, &a).unwrap();
+        m.late = late;
+        m.initialize(&run, &gains, &opts, &[]).unwrap();
+        let r = m.run(run.t_end, &run.convergence, &opts);
+        assert!(r.error.is_none(), "{:?}", r.error);
+        let rows = &r.traj.rows;
+        assert_eq!(rows.len(), 301);
+        assert_eq!(rows[0][C::DeltaC].to_bits(), f(&rows[0]).to_bits(), "late = {late}: the first point");
+        let mut moved = 0;
+        for k in 1..rows.len() {
+            let want = if late { f(&rows[k - 1]) } else { f(&rows[k]) };
+            assert_eq!(rows[k][C::DeltaC].to_bits(), want.to_bits(), "late = {late}, row {k}");
+            moved += usize::from(f(&rows[k]) != f(&rows[k - 1]));
+        }
+        assert!(moved > 250, "{moved}");
+    }
+}
