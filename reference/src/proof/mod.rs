@@ -6,6 +6,9 @@
 //!   Θ̈ = G·Δ, τa·Δ̇ = Δc − Δ over a sub-box of (G, τa) at a fixed step h.
 //! * [`schur`] — Schur stability of the closed held loop (Δc in its step: 3 × 3; one step late:
 //!   4 × 4) over a box by branch-and-bound, and a proven bound on its spectral radius.
+//! * [`margin`] — the gain margin (K scaled by k ∈ [1/2, 2], a third branch-and-bound dimension)
+//!   and the delay margin ≥ one step (the one-step-late Schur proof).
+//! * [`lemma`] — the deflection lemma: 0 ≤ e^(−h/τa) ≤ 1 over the τa box, so |Δ| ≤ Δ̄.
 //!
 //! # What is proved
 //! For a linear state feedback Δc = −K·[Θ̃, Q, Δ] (K given as intervals, e.g. the braking set's
@@ -23,8 +26,10 @@
 //! - **The nonlinear loop**: the saturations, arcsin, the braking curve away from z = 0, the
 //!   command limit — only the linearisation at z = 0 is covered (local stability).
 //! - **Other steps h**: each proof is for the one h it was run with.
-//! - Margins (gain, phase, delay) and the deflection lemma are not proved here.
+//! - The phase margin ([`margin`]'s doc: needs a complex phase parameter, not implemented).
 
 pub mod interval;
+pub mod lemma;
+pub mod margin;
 pub mod matrix;
 pub mod schur;
