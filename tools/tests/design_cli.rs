@@ -130,8 +130,9 @@ fn simulate_with_a_box_designs_the_gains_on_it() {
     let out = dir.join("fig6.csv");
     let out_s = out.to_string_lossy().to_string();
     // The plant is fig6's first sample (G in [1.13, 4.05], τa in [2.25, 2.75]); the box contains it.
-    // From 190 deg (the default theta_err_max) the box is not certified at any step: its corner
-    // G = 4.5, τa = 3 s settles in 55 s (design::held_check). From 2.5 rad it is, at 10 ms.
+    // design_box certifies the default set (the braking set since issue 26): from 190 deg (the
+    // default theta_err_max) this box is certified at 10 ms — the scheduled set, the former
+    // default, was not at any step (its corner G = 4.5, τa = 3 s settled in 55 s) — and from 2.5 rad.
     let args = |x: &'static str| {
         ["simulate", "--scenario", "fig6", "--box", "1.0,4.5,2.0,3.0", "--sampled", "--step", "0.01", "--out", &out_s]
             .into_iter()
@@ -139,10 +140,24 @@ fn simulate_with_a_box_designs_the_gains_on_it() {
             .chain(if x.is_empty() { vec![] } else { vec!["--theta-err-max".to_string(), x.to_string()] })
             .collect::<Vec<_>>()
     };
-    let refused = lvfmu(&args("").iter().map(String::as_str).collect::<Vec<_>>());
-    let e = String::from_utf8_lossy(&refused.stderr).to_string();
-    assert!(!refused.status.success(), "{e}");
-    assert!(e.contains("step 0.01 s is not certified on the box G in [1, 4.5]") && e.contains("no step in"), "{e}");
+    let from_190 = lvfmu(&args("").iter().map(String::as_str).collect::<Vec<_>>());
+    let e = String::from_utf8_lossy(&from_190.stderr).to_string();
+    assert!(from_190.status.success() && e.contains("kp = 0.490000"), "{e}");
+    // A step outside the design's domain is refused, naming it.
+    let o = lvfmu(&[
+        "simulate",
+        "--scenario",
+        "fig6",
+        "--box",
+        "1.0,4.5,2.0,3.0",
+        "--sampled",
+        "--step",
+        "0.06",
+        "--out",
+        &out_s,
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(!o.status.success() && e.contains("`step` = 0.06") && e.contains("0.05 s"), "{e}");
     let o = lvfmu(&args("2.5").iter().map(String::as_str).collect::<Vec<_>>());
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert!(o.status.success(), "{err}");
