@@ -121,12 +121,22 @@ pub fn docs(out: Option<PathBuf>, check: bool) -> Result<ExitCode> {
     Ok(ExitCode::FAILURE)
 }
 
-/// `lvfmu certify`: exit 0 when every requirement holds, 3 (each violation on stderr) otherwise.
+/// `lvfmu certify`: exit 0 when every requirement holds (and with `--prove` every property is
+/// proved), 3 (each violation, each property not proved, on stderr) otherwise.
 pub fn certify(a: CertifyArgs) -> Result<ExitCode> {
     let limits = a.limits()?;
+    let prove = a.prove;
     let cfg = a.config()?;
-    let cert = certify::command_with(&cfg, &limits)?;
-    let v = cert.violations();
+    let cert = certify::command_proving(&cfg, &limits, prove)?;
+    let mut v = cert.violations();
+    if let Some(p) = &cert.proof {
+        v.extend(p.not_proved());
+        eprintln!(
+            "certify: --prove {} ({:.2} s)",
+            if p.proved { "PROVED P1-P3 over the box at this step" } else { "NOT PROVED" },
+            p.wall_s
+        );
+    }
     for line in &v {
         eprintln!("certify: {line}");
     }

@@ -277,6 +277,12 @@ pub struct CertifyArgs {
     /// R8: delay margin, communication steps (1: Δc one step late, libcosim and Ecos).
     #[arg(long, value_name = "STEPS", default_value_t = Limits::default().delay_margin_min_steps, allow_hyphen_values = true)]
     pub delay_margin_min: f64,
+    /// Add the `proof` section: P1 Schur stability (in step and one step late, a proven spectral
+    /// radius bound), P2 gain margin ±6 dB and delay margin >= one step, P3 the deflection lemma,
+    /// proved over the continuum of the box at this step in interval arithmetic (not the phase
+    /// margin, time-varying G(t) or the nonlinear loop); exit 3 names what is not proved.
+    #[arg(long)]
+    pub prove: bool,
     /// Output directory: runs.csv, activity.csv, certificate.json, certificate.md, figures/*.png.
     #[arg(long, default_value = "out/certify")]
     pub out: PathBuf,

@@ -20,7 +20,10 @@
 //!    commands.)
 //! 5. The classical margins of the held loop linearised at the equilibrium and broken at Δc, on
 //!    a 9 × 9 grid over (G, τa) with the corners ([`margins`]), from the gains the FMU designed.
-//! 6. certificate.json, certificate.md, activity.csv, figures/*.png ([`report`], [`rows`],
+//! 6. With `--prove`, the `proof` section ([`prove`]): P1 Schur stability (in step and one step
+//!    late, a proven spectral-radius bound), P2 gain ±6 dB and delay ≥ one step, P3 the
+//!    deflection lemma, proved over the continuum of the box at h in intervals.
+//! 7. certificate.json, certificate.md, activity.csv, figures/*.png ([`report`], [`rows`],
 //!    [`figures`]); every row streamed to runs.csv as it finishes.
 //!
 //! The verdicts ([`report::Requirement`]) are functions of the rows; `lvfmu certify` exits 0
@@ -32,6 +35,7 @@ pub mod figures;
 pub mod fly;
 pub mod margins;
 mod nichols;
+pub mod prove;
 pub mod report;
 mod report_gnc;
 pub mod rows;
@@ -262,13 +266,23 @@ pub fn command(cfg: &CertifyConfig) -> Result<Certificate> {
 /// returned whatever its verdicts (the caller sets the exit status from
 /// [`Certificate::passed`]).
 pub fn command_with(cfg: &CertifyConfig, limits: &Limits) -> Result<Certificate> {
+    command_proving(cfg, limits, false)
+}
+
+/// [`command_with`], and with `prove` the certificate's `proof` section ([`prove`]: P1-P3 over
+/// the continuum of the box at the step; the caller adds [`prove::ProofSection::not_proved`] to
+/// the exit status).
+pub fn command_proving(cfg: &CertifyConfig, limits: &Limits, prove: bool) -> Result<Certificate> {
     cfg.validate()?;
     limits.validate()?;
     let plan = run::Plan::new(cfg)?;
     std::fs::create_dir_all(&cfg.out)
         .with_context(|| format!("--out {}: cannot create the output directory", cfg.out.display()))?;
     let results = run::execute(cfg, &plan)?;
-    let cert = report::Certificate::new(cfg, limits, &plan, &results);
+    let mut cert = report::Certificate::new(cfg, limits, &plan, &results);
+    if prove {
+        cert.proof = Some(prove::prove(cfg, &plan)?);
+    }
     report::write(&cfg.out, &cert)?;
     rows::write_activity(&cfg.out, &results)?;
     figures::draw(&cfg.out.join("figures"), &cert, cfg, &plan, &results)?;

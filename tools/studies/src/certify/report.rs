@@ -72,6 +72,9 @@ pub struct Certificate {
     /// R8: K, the corners' margins (in step and one step late), the worst points.
     pub margins: Value,
     pub timing: Value,
+    /// `--prove`: what is proved over the continuum of the box ([`super::prove`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub proof: Option<super::prove::ProofSection>,
 }
 
 fn params(r: &Row) -> String {
@@ -298,6 +301,7 @@ impl Certificate {
                 "threads": res.threads, "wall_s": res.wall_s, "wall_runs_s": res.wall_runs_s,
                 "wall_search_s": res.wall_search_s, "per_run_s": cpu / n.max(1) as f64,
             }),
+            proof: None,
         }
     }
 
@@ -435,5 +439,8 @@ fn markdown(c: &Certificate) -> String {
         c.timing["threads"],
         1e3 * t("per_run_s")
     );
+    if let Some(p) = &c.proof {
+        super::prove::markdown(&mut s, p);
+    }
     s
 }
