@@ -142,7 +142,11 @@ pub fn certify(a: CertifyArgs) -> Result<ExitCode> {
     }
     eprintln!(
         "certify: {} ({} runs, {} converged, max |Δ| {:.4} deg against Δ̄ {:.4} deg; {})",
-        if cert.passed { "PASSED" } else { "FAILED" },
+        match (cert.passed, v.is_empty()) {
+            (true, true) => "PASSED",
+            (true, false) => "requirements PASSED, --prove NOT PROVED",
+            (false, _) => "FAILED",
+        },
         cert.runs,
         cert.converged,
         cert.max_abs_delta_deg,
