@@ -70,11 +70,13 @@ fn start(fmu: &Fmu, name: &str) -> Result<f64> {
 
 /// The autopilot an FMU flies with its defaults: `gains` = 0 (designed), so Eq 59 on its default
 /// box (exact, not rounded as the case study's 0.43, 0.99) and, for backstepping, the sampled set
-/// of its default `gain_set` (2: scheduled; 0: memory-less for `theta_err_max`) designed for the
+/// of its default `gain_set` (3: the braking set; 2: scheduled; 0: memory-less for
+/// `theta_err_max`) designed for the
 /// communication step [`STEP`], with the command limit when `delta_c_limit` = 1 — computed here
 /// with lv-reference's design functions from the table's start values of the design parameters.
 fn designed_autopilot(fmu: &Fmu, kind: AutopilotKind, gains: &Gains) -> Result<Box<dyn Autopilot>> {
-    use lv_reference::autopilot::{Backstepping, LimitedBackstepping, Pd, ScheduledBackstepping};
+    use lv_reference::autopilot::{Backstepping, BrakingBackstepping, LimitedBackstepping, Pd, ScheduledBackstepping};
+    use lv_reference::design::braking::design_braking;
     use lv_reference::design::pd::{design_pd, PdSpecs};
     use lv_reference::design::sampled::{design_sampled_for, design_scheduled};
     use lv_reference::params::Interval;
@@ -89,10 +91,21 @@ fn designed_autopilot(fmu: &Fmu, kind: AutopilotKind, gains: &Gains) -> Result<B
         return Ok(Box::new(Pd { kp: pd.kp, kd: pd.kd }));
     }
     let gain_set = start(fmu, "gain_set")?;
-    ensure!(gain_set == 0.0 || gain_set == 2.0, "{}: the cross-check expects gain_set = 0 or 2 by default", fmu.id);
+    ensure!(
+        gain_set == 0.0 || gain_set == 2.0 || gain_set == 3.0,
+        "{}: the cross-check expects gain_set = 0, 2 or 3 by default",
+        fmu.id
+    );
     let scheduled = gain_set == 2.0;
     let tau = Interval::new(start(fmu, "tau_a_min")?, start(fmu, "tau_a_max")?);
     let delta_max = start(fmu, "delta_max")?;
+    if gain_set == 3.0 {
+        // The lag-aware braking set (always limited to ±Δ̄).
+        let b = design_braking(pd.kp, pd.kd, g, tau, STEP, delta_max, start(fmu, "theta_err_max")?);
+        let law = BacksteppingLaw { kp: pd.kp, kd: pd.kd, kappa: b.kappa, delta_max };
+        let accel = b.brake.map_or(f64::NAN, |x| x.accel);
+        return Ok(Box::new(BrakingBackstepping { law, accel }));
+    }
     let margin = lv_fmus::lv_backstepping::SAMPLED_MARGIN;
     let sampled = if scheduled {
         design_scheduled(pd.kp, pd.kd, g, tau, STEP, margin)
