@@ -97,22 +97,16 @@ pub(crate) fn certify(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Result
     // Δc in its step and one step late (design::braking), before its corners are run.
     if let Some(b) = s.brake {
         if !(b.radius_in_step < 1.0 && b.radius_late < 1.0) {
-            return Err(ModelError::Message(format!(
-                "communication step h = {} s is not certified for gain_set = {} on the box G in [{}, {}] s^-2, tau_a \
-                 in [{}, {}] s: the held loop linearised at theta = theta_c is unstable (spectral radius {:.6} with \
-                 delta_c in its step, {:.6} one step late; worst at G = {} s^-2, tau_a = {} s); use a shorter step or \
-                 a narrower box",
-                s.h,
-                p.gain_set,
-                s.g.lo,
-                s.g.hi,
-                s.tau_a.lo,
-                s.tau_a.hi,
-                b.radius_in_step,
-                b.radius_late,
-                s.worst_g,
-                s.worst_tau_a
-            )));
+            return Err(not_certified(
+                p,
+                s,
+                format!(
+                    "the held loop linearised at theta = theta_c is unstable (spectral radius {:.6} with delta_c in \
+                     its step, {:.6} one step late; worst at G = {} s^-2, tau_a = {} s); use a shorter step or a \
+                     narrower box",
+                    b.radius_in_step, b.radius_late, s.worst_g, s.worst_tau_a
+                ),
+            ));
         }
     }
     let law = sampled_law(p, kp, kd, s);
@@ -127,19 +121,16 @@ pub(crate) fn certify(p: &Params, kp: f64, kd: f64, s: &SampledDesign) -> Result
         if p.delta_c_limit == 1 || s.brake.is_some() { "" } else { ", delta_c_limit = 1" }
     );
     let longest = longest_step_text(longest, H_DOMAIN.lo, s.h, &hint);
-    Err(ModelError::Message(format!(
+    Err(not_certified(p, s, format!("{}; {longest}", check.describe())))
+}
+
+/// The step rule's refusal of the set `s`: the step, the gain set, the box, Δ̄, theta_err_max, and why.
+fn not_certified(p: &Params, s: &SampledDesign, why: String) -> ModelError {
+    ModelError::Message(format!(
         "communication step h = {} s is not certified for gain_set = {} on the box G in [{}, {}] s^-2, tau_a in \
-         [{}, {}] s (delta_max = {} rad, |theta - theta_c| <= theta_err_max = {} rad): {}; {longest}",
-        s.h,
-        p.gain_set,
-        s.g.lo,
-        s.g.hi,
-        s.tau_a.lo,
-        s.tau_a.hi,
-        p.delta_max,
-        p.theta_err_max,
-        check.describe()
-    )))
+         [{}, {}] s (delta_max = {} rad, |theta - theta_c| <= theta_err_max = {} rad): {why}",
+        s.h, p.gain_set, s.g.lo, s.g.hi, s.tau_a.lo, s.tau_a.hi, p.delta_max, p.theta_err_max
+    ))
 }
 
 /// Why the default gain set is the default (logged at initialization).
@@ -278,10 +269,9 @@ mod tests {
     #[test]
     fn an_unstable_linearised_braking_loop_is_refused() {
         let v = lv_fmi2::Values::start(crate::model_info());
-        let p = match Params::read(&v) {
-            Ok(p) => p,
-            Err(e) => panic!("{e}"),
-        };
+        let p = Params::read(&v).map_err(|e| e.to_string());
+        assert!(p.is_ok(), "{p:?}");
+        let Ok(p) = p else { return };
         let (g, tau) = (Interval::new(p.G_min, p.G_max), Interval::new(p.tau_a_min, p.tau_a_max));
         let (kp, kd) = (0.43, 0.99);
         let s = design_braking(kp, kd, g, tau, 0.01, p.delta_max, p.theta_err_max);

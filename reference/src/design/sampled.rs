@@ -64,9 +64,10 @@
 //! Supported domain ([`check_domain`]): τa in [0.02, 5] s, G in [0.1, 20] s⁻², h in
 //! [1e-4, 0.05] s.
 
-use nalgebra::{Matrix3, Matrix4, RowVector3, Vector3};
+use nalgebra::{Matrix3, RowVector3, Vector3};
 use serde::Serialize;
 
+use super::margins::zoh;
 use crate::params::{Interval, ParamError};
 
 /// The supported range of G, s⁻².
@@ -165,17 +166,6 @@ pub fn check_domain(g: Interval, tau: Interval, h: f64) -> Result<(), ParamError
 fn continuous_matrix(g: f64, tau: f64, kp: f64, kd: f64, k1: f64) -> Matrix3<f64> {
     // y ≈ Δ + kp Θ̃ + kd Q near 0 (σ'(0) = 1, arcsin' (0) = 1, β* = 1).
     Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, g, -k1 * kp / tau, -k1 * kd / tau, -(1.0 + k1) / tau)
-}
-
-/// Zero-order-hold discretisation of the open loop with step h (Δc held): (Ad, Bd).
-fn zoh(g: f64, tau: f64, h: f64) -> (Matrix3<f64>, Vector3<f64>) {
-    let mut m = Matrix4::zeros();
-    m[(0, 1)] = h;
-    m[(1, 2)] = g * h;
-    m[(2, 2)] = -h / tau;
-    m[(2, 3)] = h / tau;
-    let e = m.exp();
-    (e.fixed_view::<3, 3>(0, 0).into_owned(), Vector3::new(e[(0, 3)], e[(1, 3)], e[(2, 3)]))
 }
 
 fn closed(ad: &Matrix3<f64>, bd: &Vector3<f64>, kp: f64, kd: f64, k1: f64) -> Matrix3<f64> {
