@@ -26,7 +26,9 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::interval::{Iv, IvError};
-use super::schur::{box_conditions, prove_schur, Condition, Limits, LoopSpec, ParamBox, SchurProof, Verdict};
+use super::schur::{
+    box_conditions, keep_worst, prove_schur, Condition, Limits, LoopSpec, ParamBox, SchurProof, Verdict,
+};
 use crate::design::margins;
 
 /// ±6 dB: k ∈ [1/2, 2] (both ends exact floats).
@@ -107,15 +109,7 @@ pub fn prove_gain_margin(bx: &ParamBox, spec: &LoopSpec, gain: Iv, limits: &Limi
         let conds = box_conditions(&pb, &scaled(spec, b[2]), 1.0)?;
         if conds.iter().all(|c| c.enclosure.is_pos()) {
             out.proved_boxes += 1;
-            if out.worst.is_empty() {
-                out.worst = conds;
-            } else {
-                for (w, c) in out.worst.iter_mut().zip(&conds) {
-                    if c.enclosure.lo < w.enclosure.lo {
-                        *w = *c;
-                    }
-                }
-            }
+            keep_worst(&mut out.worst, conds);
             continue;
         }
         if let Some(c) = counterexample(&b, spec)? {

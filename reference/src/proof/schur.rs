@@ -175,6 +175,20 @@ pub fn conditions(q: &[Iv]) -> Vec<Condition> {
     out
 }
 
+/// Keeps, condition by condition, the enclosure with the smallest lower bound over the proved
+/// sub-boxes (the first proved sub-box's conditions start the list).
+pub(crate) fn keep_worst(worst: &mut Vec<Condition>, conds: Vec<Condition>) {
+    if worst.is_empty() {
+        *worst = conds;
+        return;
+    }
+    for (w, c) in worst.iter_mut().zip(&conds) {
+        if c.enclosure.lo < w.enclosure.lo {
+            *w = *c;
+        }
+    }
+}
+
 /// The conditions on one sub-box for the disc of radius `rho`.
 pub fn box_conditions(b: &ParamBox, spec: &LoopSpec, rho: f64) -> Result<Vec<Condition>, IvError> {
     let z = zoh(b.g, b.tau, spec.h)?;
@@ -215,15 +229,7 @@ pub fn prove_schur(bx: &ParamBox, spec: &LoopSpec, rho: f64, limits: &Limits) ->
         let conds = box_conditions(&b, spec, rho)?;
         if conds.iter().all(|c| c.enclosure.is_pos()) {
             out.proved_boxes += 1;
-            if out.worst.is_empty() {
-                out.worst = conds;
-            } else {
-                for (w, c) in out.worst.iter_mut().zip(&conds) {
-                    if c.enclosure.lo < w.enclosure.lo {
-                        *w = *c;
-                    }
-                }
-            }
+            keep_worst(&mut out.worst, conds);
             continue;
         }
         if let Some(c) = counterexample(&b, spec, rho)? {
