@@ -16,11 +16,18 @@
 //! # Behaviour
 //! - **States** (standard section 2.3): instantiated → initializationMode → stepMode (CS;
 //!   eventMode first when instantiated with `eventModeUsed`) or eventMode ⇄ continuousTimeMode
-//!   (ME, when the table says `model_exchange`) → terminated, plus error and fatal. The states
-//!   of configuration, reconfiguration, clock activation and intermediate update exist in the
+//!   (ME, when the table says `model_exchange`) → terminated, plus fatal. The states of
+//!   configuration, reconfiguration, clock activation and intermediate update exist in the
 //!   masks but are never entered (no structural parameters, clocks or intermediate updates).
-//!   Every function checks its mask ([`instance::masks`]); a wrong-state call returns fmi3Error
-//!   and logs the function, the current state and the allowed ones.
+//!   Every function checks its mask ([`instance::masks`], FMI 3.0.2's allowed calls row by
+//!   row); a wrong-state call returns fmi3Error and logs the function, the current state and
+//!   the allowed ones.
+//! - **fmi3Error enters terminated** (FMI 3.0.2 section 2.3.1): whatever the cause — a refused
+//!   argument, a wrong-state call, a failed model callback — an instance that returns fmi3Error
+//!   is in state terminated afterwards. The values from before the call stay readable there
+//!   (getters, continuous states, derivatives, FMU state); fmi3Reset (back to instantiated,
+//!   start values) or fmi3SetFMUState (any saved state) recover, fmi3FreeInstance ends it.
+//!   Unlike FMI 2.0 there is no error state (lv-fmi2 keeps it for the 44 fmi2 functions).
 //! - **Values**: Float64, Int32 and Boolean are the table's Real, Integer and Boolean; all
 //!   variables are scalars, so `nValues` must equal `nValueReferences`. The other types
 //!   (Float32, Int8 … UInt64, String, Binary, Clock) have no variables: a call naming a value
@@ -28,10 +35,10 @@
 //!   0-length call is fmi3OK. Setters check as lv-fmi2's: type, settability in the state (FMI
 //!   2.0's rules, stepMode/eventMode as stepComplete), finiteness, [min, max],
 //!   [`Model::check_set`]; on a refusal nothing is stored.
-//! - **Errors of a model callback**: fmi3Error, logged, state error (getters, FMU-state
-//!   functions, Reset and FreeInstance remain). **Refused arguments** (NULL pointer — every
-//!   pointer argument is checked —, wrong count, unknown vr, wrong type, not settable,
-//!   DoStep time mismatch or h ≤ 0): fmi3Error and a log line, nothing changed.
+//! - **Refused arguments** (NULL pointer — every pointer argument is checked —, wrong count,
+//!   unknown vr, wrong type, not settable, DoStep time mismatch or h ≤ 0): fmi3Error and a log
+//!   line; nothing was changed by the call, the state is terminated (above). **Errors of a
+//!   model callback**: the same, the log line saying how to recover.
 //! - **fmi3DoStep** sets all four out-values: no event handling, no termination, no early
 //!   return, `lastSuccessfulTime` = the FMU's time after the call (t + h on success).
 //! - **Panics** never cross the C boundary: state fatal, logged, fmi3Fatal (NULL from the
@@ -43,7 +50,11 @@
 //!   written by FMI 3.0: an FMI 2.0 blob is refused with a message saying so, and vice versa).
 //! - **Partial derivatives** from [`Model::jacobian`] when the table says
 //!   `provides_directional_derivative` (the unknowns/knowns of FMI 2.0); adjoint = the
-//!   transpose of the same Jacobian; not in initialization mode.
+//!   transpose of the same Jacobian; not in initialization mode (allowed there by the standard,
+//!   refused by the function: no partials with respect to parameters and start values).
+//! - **Model Exchange in initialization mode**: the derivatives, event indicators and states
+//!   of the initial unknowns (on an initialized copy: the instance initializes on
+//!   fmi3ExitInitializationMode).
 //! - **Variable dependencies** of outputs and state derivatives from the table
 //!   (`outputs_depend_on`, `derivatives_depend_on`; kind fmi3Dependent, element index 0).
 //! - **Unsupported** (fmi3Error, logged, naming the function): Scheduled Execution

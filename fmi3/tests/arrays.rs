@@ -9,6 +9,8 @@ use common::*;
 use lv_fmi2::{Model, ModelError, Values};
 use lv_fmi3::glue as g;
 use lv_fmi3::lv_model_description::{check3, to_xml3, Array, ModelInfo, VarDef};
+use lv_fmi3::types::fmi3FMUState;
+use lv_fmi3::State;
 
 const K: Array = Array { name: "k", len: 3, description: "gains k1..k3" };
 const C: Array = Array { name: "c", len: 2, description: "sums" };
@@ -81,25 +83,43 @@ fn the_table_is_a_valid_fmi3_table_with_two_arrays() {
     assert!(!x.contains("k_2") && !x.contains(r#"valueReference="21""#), "{x}");
 }
 
+/// `r` is fmi3Error, the last message has every needle, the instance is terminated (FMI 3.0.2
+/// section 2.3.1); restores `saved`.
+fn refused(f: &Fmu<Arr>, r: fmi3Status, saved: fmi3FMUState, needles: &[&str]) {
+    assert_eq!((r, f.state()), (ERR, State::Terminated), "{}", f.log.all());
+    for n in needles {
+        assert!(f.log.last().contains(n), "{n}: {}", f.log.last());
+    }
+    assert_eq!(unsafe { g::set_fmu_state::<Arr>(f.c, saved) }, OK, "{}", f.log.all());
+}
+
 #[test]
 fn an_array_vr_stands_for_its_elements() {
     let f = Fmu::<Arr>::cs(false);
     assert_eq!(set(&f, &[10], &[4.0, 6.0, 7.0]), OK, "{}", f.log.all());
     f.init(0.0);
+    let saved = f.get_state();
     // Mixed with scalars; the sizes add up (1 + 3 + 2); c computed at initialization.
     let (s, v) = get(&f, &[1, 10, 20], 6);
     assert_eq!(s, OK, "{}", f.log.all());
     assert_eq!(v, [0.0, 4.0, 6.0, 7.0, 10.0, 13.0]);
     // nValues must be the sum of the sizes: both numbers named.
-    assert_eq!(get(&f, &[10], 1).0, ERR);
-    assert!(f.log.last().contains("nValues = 1 but nValueReferences = 1 stand for 3 value(s)"), "{}", f.log.last());
-    assert_eq!(set(&f, &[1, 10], &[0.0, 1.0, 2.0]), ERR);
-    assert!(f.log.last().contains("nValues = 3 but nValueReferences = 2 stand for 4 value(s)"), "{}", f.log.last());
+    refused(&f, get(&f, &[10], 1).0, saved, &["nValues = 1 but nValueReferences = 1 stand for 3 value(s)"]);
+    refused(
+        &f,
+        set(&f, &[1, 10], &[0.0, 1.0, 2.0]),
+        saved,
+        &["nValues = 3 but nValueReferences = 2 stand for 4 value(s)"],
+    );
     // The later elements are no FMI 3.0 variables.
-    assert_eq!(get(&f, &[11], 1).0, ERR);
-    assert!(f.log.last().contains("unknown value reference 11"), "{}", f.log.last());
-    assert!(f.log.last().contains("element 1 of the array `k`, whose value reference is 10"), "{}", f.log.last());
-    assert_eq!(set(&f, &[12], &[1.0]), ERR);
+    refused(
+        &f,
+        get(&f, &[11], 1).0,
+        saved,
+        &["unknown value reference 11", "element 1 of the array `k`, whose value reference is 10"],
+    );
+    refused(&f, set(&f, &[12], &[1.0]), saved, &[]);
+    f.free_state(saved);
     // A set of the whole (tunable) array in step mode.
     assert_eq!(set(&f, &[10], &[1.5, 2.5, 3.5]), OK, "{}", f.log.all());
     let (s, v) = get(&f, &[10], 3);
@@ -110,13 +130,19 @@ fn an_array_vr_stands_for_its_elements() {
 fn a_refused_element_refuses_the_whole_call() {
     let f = Fmu::<Arr>::cs(false);
     f.init(0.0);
-    // Element 2 below its min, then element 1 against its rule: nothing changes.
-    assert_eq!(set(&f, &[1, 10], &[0.5, 4.0, 4.0, -1.0]), ERR);
+    let saved = f.get_state();
+    // Element 2 below its min, then element 1 against its rule: nothing changes (the values
+    // are read in terminated, before the restore).
+    let r = set(&f, &[1, 10], &[0.5, 4.0, 4.0, -1.0]);
     assert!(f.log.last().contains("\"k_3\" (vr 12) = -1 is outside its range"), "{}", f.log.last());
-    assert_eq!(set(&f, &[10], &[4.0, 5.0, 4.0]), ERR);
+    assert_eq!(get(&f, &[1, 10], 4).1, [0.0, 1.0, 2.0, 3.0]);
+    refused(&f, r, saved, &[]);
+    let r = set(&f, &[10], &[4.0, 5.0, 4.0]);
     assert!(f.log.last().contains("k_2 != 5"), "{}", f.log.last());
     assert_eq!(get(&f, &[1, 10], 4).1, [0.0, 1.0, 2.0, 3.0]);
+    refused(&f, r, saved, &[]);
     // A calculated parameter array is not settable.
-    assert_eq!(set(&f, &[20], &[1.0, 2.0]), ERR);
+    refused(&f, set(&f, &[20], &[1.0, 2.0]), saved, &[]);
     assert_eq!(get(&f, &[1, 10], 4).1, [0.0, 1.0, 2.0, 3.0]);
+    f.free_state(saved);
 }

@@ -130,26 +130,47 @@ fn co_simulation_life_cycle_and_do_step_out_values() {
     // Direct feedthrough: y follows u at once.
     assert_eq!(f.set(VR_U, 0.0), OK);
     assert_eq!(f.get(VR_Y).1, f.get(VR_X).1);
-    // Time mismatch and h <= 0: refused, nothing changed, lastSuccessfulTime = the FMU's time.
+    // Time mismatch and h <= 0: refused, nothing changed, lastSuccessfulTime = the FMU's time;
+    // every fmi3Error enters terminated (FMI 3.0.2 section 2.3.1): fmi3SetFMUState recovers.
+    let saved = f.get_state();
+    let x = f.get(VR_X);
     let (r, .., last) = f.step(0.4, 0.1);
-    assert_eq!((r, last), (ERR, 0.5));
+    assert_eq!((r, last, f.state()), (ERR, 0.5, State::Terminated));
     assert!(f.log.last().contains("does not match the FMU's time 0.5"), "{}", f.log.last());
+    assert_eq!(f.get(VR_X), x, "the values before the call stay readable in terminated");
+    assert_eq!(f.step(0.5, 0.1).0, ERR, "no step in terminated");
+    assert!(f.log.last().contains("fmi3DoStep: not allowed in state terminated"), "{}", f.log.last());
+    let restore = |f: &Fmu<Lag>| {
+        assert_eq!(unsafe { g::set_fmu_state::<Lag>(f.c, saved) }, OK);
+        assert_eq!(f.state(), State::StepMode);
+    };
+    restore(&f);
     assert_eq!(f.step(0.5, 0.0).0, ERR);
+    assert_eq!(f.state(), State::Terminated);
+    restore(&f);
     assert_eq!(f.step(0.5, 1.0).0, ERR, "beyond stopTime");
-    assert_eq!(f.state(), State::StepMode);
+    restore(&f);
     // NULL out-pointers are refused.
     let r = unsafe { g::do_step::<Lag>(f.c, 0.5, 0.1, false, null_mut(), null_mut(), null_mut(), null_mut()) };
-    assert_eq!(r, ERR);
+    assert_eq!((r, f.state()), (ERR, State::Terminated));
     assert!(f.log.last().contains("eventHandlingNeeded is NULL"));
-    // A model error: state error, lastSuccessfulTime stays at the time reached.
+    restore(&f);
+    // A model error: terminated, lastSuccessfulTime stays at the time reached, the values of
+    // before the step readable.
     assert_eq!(f.set(VR_FAIL, 1.0), OK);
     let (r, .., last) = f.step(0.5, 0.1);
-    assert_eq!((r, last, f.state()), (ERR, 0.5, State::Error));
-    assert!(f.log.last().contains("fail > 0") && f.log.last().contains("state error"));
-    assert_eq!(f.get(VR_X).0, OK, "getters remain in state error");
+    assert_eq!((r, last, f.state()), (ERR, 0.5, State::Terminated));
+    assert!(f.log.last().contains("fail > 0") && f.log.last().contains("now in state terminated"));
+    assert_eq!(f.get(VR_X), x, "getters in terminated: the values before the call");
+    assert_eq!(f.get(VR_FAIL), (OK, 1.0));
+    f.free_state(saved);
     assert_eq!(unsafe { g::reset::<Lag>(f.c) }, OK);
-    assert_eq!((f.state(), f.get(VR_FAIL).0), (State::Instantiated, ERR), "reset: instantiated (no getters)");
+    assert_eq!(f.state(), State::Instantiated);
+    assert_eq!(f.get(VR_FAIL).0, ERR, "instantiated: no getters");
+    assert_eq!(f.state(), State::Terminated, "a refused getter terminates too");
+    assert_eq!(unsafe { g::reset::<Lag>(f.c) }, OK);
     f.init(0.0);
+    assert_eq!(f.get(VR_FAIL), (OK, 0.0), "reset: start values");
     assert_eq!(unsafe { g::terminate::<Lag>(f.c) }, OK);
     assert_eq!(f.state(), State::Terminated);
 }
@@ -165,10 +186,16 @@ fn co_simulation_with_event_mode() {
     let r = unsafe { g::update_discrete_states::<Lag>(f.c, b0, b1, b2, b3, b4, &mut next) };
     assert_eq!((r, b, next), (OK, [false; 5], 0.0));
     assert_eq!(unsafe { g::evaluate_discrete_states::<Lag>(f.c) }, OK, "event mode (FMI 3.0 section 2.3.5)");
+    let in_event_mode = f.get_state();
     assert_eq!(f.step(0.0, 0.1).0, ERR, "no doStep in event mode");
+    assert_eq!(unsafe { g::set_fmu_state::<Lag>(f.c, in_event_mode) }, OK);
+    f.free_state(in_event_mode);
     assert_eq!(unsafe { g::enter_step_mode::<Lag>(f.c) }, OK);
     assert_eq!(f.step(0.0, 0.1).0, OK);
+    let in_step_mode = f.get_state();
     assert_eq!(unsafe { g::evaluate_discrete_states::<Lag>(f.c) }, ERR, "not in step mode");
+    assert_eq!(unsafe { g::set_fmu_state::<Lag>(f.c, in_step_mode) }, OK);
+    f.free_state(in_step_mode);
     assert_eq!(unsafe { g::enter_event_mode::<Lag>(f.c) }, OK);
     assert_eq!(f.state(), State::EventMode);
     // Without eventModeUsed a CS instance never enters event mode.
@@ -186,20 +213,22 @@ fn model_exchange_life_cycle() {
     assert_eq!(n, 1);
     assert_eq!(unsafe { g::get_number_of_event_indicators::<Lag>(f.c, &mut n) }, OK);
     assert_eq!(n, 1);
+    assert_eq!(f.set(VR_U, 3.0), OK);
+    assert_eq!(unsafe { g::enter_initialization_mode::<Lag>(f.c, false, 0.0, 0.0, false, 0.0) }, OK);
+    // FMI 3.0.2 lists the nominals, states and derivatives from initialization mode on.
     let mut nom = [0.0];
     assert_eq!(unsafe { g::get_nominals_of_continuous_states::<Lag>(f.c, nom.as_mut_ptr(), 1) }, OK);
     assert_eq!(nom, [2.0]);
-    assert_eq!(f.set(VR_U, 3.0), OK);
-    assert_eq!(unsafe { g::enter_initialization_mode::<Lag>(f.c, false, 0.0, 0.0, false, 0.0) }, OK);
-    let mut x = [f64::NAN];
+    let (mut x, mut dx) = ([f64::NAN], [f64::NAN]);
     assert_eq!(unsafe { g::get_continuous_states::<Lag>(f.c, x.as_mut_ptr(), 1) }, OK);
     assert_eq!(x, [1.0], "x0 in initialization mode");
+    assert_eq!(unsafe { g::get_continuous_state_derivatives::<Lag>(f.c, dx.as_mut_ptr(), 1) }, OK);
+    assert_eq!(dx, [-1.0 + 3.0], "the initial derivative in initialization mode");
     assert_eq!(unsafe { g::exit_initialization_mode::<Lag>(f.c) }, OK);
     assert_eq!(f.state(), State::EventMode);
     assert_eq!(unsafe { g::enter_continuous_time_mode::<Lag>(f.c) }, OK);
     assert_eq!(unsafe { g::set_time::<Lag>(f.c, 0.25) }, OK);
     assert_eq!(unsafe { g::set_continuous_states::<Lag>(f.c, [2.0].as_ptr(), 1) }, OK);
-    let mut dx = [f64::NAN];
     assert_eq!(unsafe { g::get_continuous_state_derivatives::<Lag>(f.c, dx.as_mut_ptr(), 1) }, OK);
     assert_eq!(dx, [-2.0 + 3.0]);
     assert_eq!(f.get(VR_DER_X), (OK, 1.0), "the derivative variable follows the states");
@@ -208,19 +237,39 @@ fn model_exchange_life_cycle() {
     let mut z = [f64::NAN];
     assert_eq!(unsafe { g::get_event_indicators::<Lag>(f.c, z.as_mut_ptr(), 1) }, OK);
     assert_eq!(z, [1.5]);
+    let in_ct_mode = f.get_state();
     assert_eq!(unsafe { g::get_continuous_states::<Lag>(f.c, x.as_mut_ptr(), 2) }, ERR, "wrong nx");
     assert!(f.log.last().contains("nContinuousStates = 2, but lag has 1"), "{}", f.log.last());
+    assert_eq!(unsafe { g::set_fmu_state::<Lag>(f.c, in_ct_mode) }, OK);
+    f.free_state(in_ct_mode);
     let (mut e, mut t) = (true, true);
     assert_eq!(unsafe { g::completed_integrator_step::<Lag>(f.c, false, &mut e, &mut t) }, OK);
     assert_eq!((e, t), (false, false));
     assert_eq!(unsafe { g::enter_event_mode::<Lag>(f.c) }, OK);
+    // SetTime belongs to continuous-time mode only (FMI 3.0.2 section 3.2.1): refused in event
+    // mode, which enters terminated; fmi3SetFMUState of a saved event-mode state recovers.
+    let saved = f.get_state();
+    assert_eq!(unsafe { g::set_time::<Lag>(f.c, 0.5) }, ERR);
+    assert!(f.log.last().contains("fmi3SetTime: not allowed in state eventMode"), "{}", f.log.last());
+    assert_eq!(f.state(), State::Terminated);
+    assert_eq!(unsafe { g::get_continuous_states::<Lag>(f.c, x.as_mut_ptr(), 1) }, OK);
+    assert_eq!(x, [2.0], "terminated: the states before the call");
+    assert_eq!(unsafe { g::set_fmu_state::<Lag>(f.c, saved) }, OK);
+    assert_eq!(f.state(), State::EventMode);
+    f.free_state(saved);
     assert_eq!(unsafe { g::terminate::<Lag>(f.c) }, OK);
-    // A model error in the derivatives: state error.
+    // A model error in the derivatives: terminated; the states and values stay readable.
     let h = Fmu::<Lag>::me();
     h.init(0.0);
     assert_eq!(h.set(VR_FAIL, 1.0), OK);
     assert_eq!(unsafe { g::get_continuous_state_derivatives::<Lag>(h.c, dx.as_mut_ptr(), 1) }, ERR);
-    assert_eq!(h.state(), State::Error);
+    assert_eq!(h.state(), State::Terminated);
+    assert_eq!(unsafe { g::get_continuous_states::<Lag>(h.c, x.as_mut_ptr(), 1) }, OK);
+    assert_eq!((x, h.get(VR_X)), ([1.0], (OK, 1.0)));
+    let mut n = 0usize;
+    assert_eq!(unsafe { g::get_number_of_continuous_states::<Lag>(h.c, &mut n) }, ERR, "instantiated, event mode only");
+    assert_eq!(unsafe { g::reset::<Lag>(h.c) }, OK);
+    assert_eq!(h.state(), State::Instantiated);
 }
 
 #[test]
@@ -271,12 +320,17 @@ fn set_debug_logging_filters_all_but_errors() {
     let bad = CString::new("nope").unwrap();
     assert_eq!(unsafe { g::set_debug_logging::<Lag>(f.c, true, 1, [bad.as_ptr()].as_ptr()) }, ERR);
     assert!(f.log.last().contains("unknown log category \"nope\""), "{}", f.log.last());
+    assert_eq!(f.state(), State::Terminated);
     assert_eq!(unsafe { g::set_debug_logging::<Lag>(f.c, false, 0, null()) }, OK);
+    assert_eq!(unsafe { g::reset::<Lag>(f.c) }, OK);
     f.log.clear();
     f.init(0.0);
     assert_eq!(f.log.len(), 0, "trace off");
+    let saved = f.get_state();
     assert_eq!(f.step(0.0, -1.0).0, ERR);
     assert_eq!(f.log.len(), 1, "errors are always logged");
+    assert_eq!(unsafe { g::set_fmu_state::<Lag>(f.c, saved) }, OK);
+    f.free_state(saved);
     assert_eq!(unsafe { g::set_debug_logging::<Lag>(f.c, true, 1, [cat.as_ptr()].as_ptr()) }, OK);
     f.log.clear();
     assert_eq!(f.step(0.0, 0.1).0, OK);

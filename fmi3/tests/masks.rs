@@ -60,14 +60,15 @@ fn in_state(kind: Kind, s: State) -> Option<Fmu<Lag>> {
             f.init(0.0);
             assert_eq!(unsafe { g::enter_continuous_time_mode::<Lag>(f.c) }, OK);
         }
-        State::Terminated => {
-            f.init(0.0);
-            assert_eq!(unsafe { g::terminate::<Lag>(f.c) }, OK);
-        }
-        State::Error => {
+        // Entered after any fmi3Error (section 2.3.1): here a failed model callback.
+        State::Terminated if me => {
             f.init(0.0);
             assert_eq!(f.set(VR_FAIL, 1.0), OK);
             assert_eq!(fail(&f), ERR);
+        }
+        State::Terminated => {
+            f.init(0.0);
+            assert_eq!(unsafe { g::terminate::<Lag>(f.c) }, OK);
         }
         State::Fatal => {
             f.init(0.0);
@@ -249,8 +250,8 @@ fn allowed_calls_succeed_where_the_function_is_supported() {
         assert_eq!(call(name, &f, &[]), ERR);
         assert!(f.log.last().starts_with(&format!("{name}: not supported")), "{}", f.log.last());
     }
-    let f = in_state(Kind::CsEvents, State::InitializationMode).unwrap();
     for name in ["fmi3GetIntervalDecimal", "fmi3GetShiftFraction", "fmi3SetIntervalDecimal", "fmi3SetShiftDecimal"] {
+        let f = in_state(Kind::CsEvents, State::InitializationMode).unwrap();
         assert_eq!(call(name, &f, &[]), ERR);
         assert!(f.log.last().starts_with(&format!("{name}: not supported: lag has no clocks")), "{}", f.log.last());
     }

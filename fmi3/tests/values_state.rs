@@ -20,6 +20,7 @@ fn typed_getters_and_setters() {
     let (mut n, mut b) = ([0i32], [true]);
     assert_eq!(unsafe { g::set_int32::<Lag>(f.c, &VR_N, 1, &4, 1) }, OK);
     f.init(0.0);
+    f.checkpoint();
     assert_eq!(unsafe { g::get_int32::<Lag>(f.c, &VR_N, 1, n.as_mut_ptr(), 1) }, OK);
     assert_eq!(n, [4]);
     assert_eq!(unsafe { g::get_boolean::<Lag>(f.c, &VR_FLAG, 1, b.as_mut_ptr(), 1) }, OK);
@@ -34,56 +35,74 @@ fn typed_getters_and_setters() {
     let vrs = [VR_U, VR_Y];
     let mut out = [0.0; 2];
     assert_eq!(unsafe { g::get_float64::<Lag>(f.c, vrs.as_ptr(), 2, out.as_mut_ptr(), 1) }, ERR);
+    f.recover();
     assert!(f.log.last().contains("nValues = 1 but nValueReferences = 2"), "{}", f.log.last());
     assert_eq!(unsafe { g::set_float64::<Lag>(f.c, vrs.as_ptr(), 1, out.as_ptr(), 2) }, ERR);
+    f.recover();
     assert_eq!(unsafe { g::get_float32::<Lag>(f.c, &VR_U, 1, null_mut(), 3) }, ERR);
+    f.recover();
     assert!(f.log.last().contains("nValues = 3 but nValueReferences = 1"));
     // Type checks with the FMI 3 names; set checks of lv-fmi2 (settable, range, finiteness).
     assert_eq!(unsafe { g::get_int32::<Lag>(f.c, &VR_U, 1, n.as_mut_ptr(), 1) }, ERR);
+    f.recover();
     assert!(
         f.log.last().contains("is a Float64 variable, not Int32 (use fmi3GetFloat64/fmi3SetFloat64)"),
         "{}",
         f.log.last()
     );
     assert_eq!(f.set(VR_Y, 1.0), ERR);
+    f.recover();
     assert!(f.log.last().contains("cannot be set in state stepMode"), "{}", f.log.last());
     assert_eq!(f.set(VR_D, 1.0), ERR, "fixed parameter after initialization");
+    f.recover();
     assert_eq!(f.set(VR_U, 11.0), ERR);
+    f.recover();
     assert!(f.log.last().contains("outside its range [-10, 10]"));
     assert_eq!(f.set(VR_U, f64::NAN), ERR);
+    f.recover();
     assert_eq!(f.set(99, 1.0), ERR);
+    f.recover();
     assert!(f.log.last().contains("unknown value reference 99"));
     assert_eq!(f.set(VR_A, 2.0), OK, "tunable parameter in stepMode");
     // Types without variables: the vr's real type, or unknown; 0-length OK.
     let mut s: [fmi3String; 1] = [null()];
     assert_eq!(unsafe { g::get_string::<Lag>(f.c, &VR_U, 1, s.as_mut_ptr(), 1) }, ERR);
+    f.recover();
     assert!(f.log.last().contains("is a Float64 variable, not String"), "{}", f.log.last());
     let mut i8s = [0i8];
     assert_eq!(unsafe { g::get_int8::<Lag>(f.c, &VR_N, 1, i8s.as_mut_ptr(), 1) }, ERR);
+    f.recover();
     assert!(
         f.log.last().contains("fmi3GetInt8: value reference 7 (\"n\") is a Int32 variable, not Int8"),
         "{}",
         f.log.last()
     );
     assert_eq!(unsafe { g::set_uint64::<Lag>(f.c, &77, 1, [1u64].as_ptr(), 1) }, ERR);
+    f.recover();
     assert!(f.log.last().contains("unknown value reference 77"));
     let (mut sz, mut bin) = ([0usize], [null::<u8>()]);
     assert_eq!(unsafe { g::get_binary::<Lag>(f.c, &VR_U, 1, sz.as_mut_ptr(), bin.as_mut_ptr(), 1) }, ERR);
+    f.recover();
     assert!(f.log.last().contains("not Binary"));
     assert_eq!(unsafe { g::get_float32::<Lag>(f.c, null(), 0, null_mut(), 0) }, OK);
     assert_eq!(unsafe { g::set_string::<Lag>(f.c, null(), 0, null(), 0) }, OK);
     assert_eq!(unsafe { g::set_binary::<Lag>(f.c, null(), 0, null(), null(), 0) }, OK);
     // NULL arrays with a count: refused.
     assert_eq!(unsafe { g::get_float64::<Lag>(f.c, null(), 1, out.as_mut_ptr(), 1) }, ERR);
+    f.recover();
     assert!(f.log.last().contains("valueReferences[] is NULL"));
     assert_eq!(unsafe { g::set_int16::<Lag>(f.c, &VR_U, 1, null(), 1) }, ERR);
+    f.recover();
     // Clocks: no clocks, and not in stepMode (event or clock activation mode only).
     let mut clk = [false];
     assert_eq!(unsafe { g::get_clock::<Lag>(f.c, &VR_U, 1, clk.as_mut_ptr()) }, ERR);
+    f.recover();
     assert!(f.log.last().contains("not allowed in state stepMode"), "{}", f.log.last());
     let e = Fmu::<Lag>::cs(true);
     e.init(0.0);
+    e.checkpoint();
     assert_eq!(unsafe { g::get_clock::<Lag>(e.c, &VR_U, 1, clk.as_mut_ptr()) }, ERR);
+    e.recover();
     assert!(e.log.last().contains("is a Float64 variable, not Clock"), "{}", e.log.last());
     assert_eq!(unsafe { g::set_clock::<Lag>(e.c, null(), 0, null()) }, OK);
 }

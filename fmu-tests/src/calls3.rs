@@ -232,13 +232,14 @@ impl Kind {
         }
     }
     /// The states an instance of this kind reaches with these FMUs (no configuration, clocks
-    /// or intermediate updates; fatal needs a panic).
+    /// or intermediate updates; fatal needs a panic; FMI 3.0 has no error state: an fmi3Error
+    /// enters terminated).
     pub fn states(self) -> &'static [State] {
         use State::*;
         match self {
-            Kind::Cs => &[Instantiated, InitializationMode, StepMode, Terminated, Error],
-            Kind::CsEvents => &[Instantiated, InitializationMode, EventMode, StepMode, Terminated, Error],
-            Kind::Me => &[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error],
+            Kind::Cs => &[Instantiated, InitializationMode, StepMode, Terminated],
+            Kind::CsEvents => &[Instantiated, InitializationMode, EventMode, StepMode, Terminated],
+            Kind::Me => &[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated],
         }
     }
 }
@@ -368,8 +369,25 @@ impl<'a> Inst3<'a> {
         let r = unsafe { self.api.deserialize_fmu_state(self.c, bytes.as_ptr(), bytes.len(), &mut st) };
         (r, st)
     }
+    /// fmi3SetFMUState(`st`), asserted fmi3OK.
+    pub fn restore(&self, st: fmi3FMUState) {
+        assert_eq!(unsafe { self.api.set_fmu_state(self.c, st) }, St3::fmi3OK, "{}", self.last_error());
+    }
+    /// Whether the instance is in state terminated, told from outside: fmi3Terminate, allowed
+    /// only in the states of the super state Initialized, is refused naming terminated (a
+    /// refusal in terminated leaves it there). `Err` describes what happened instead.
+    pub fn probe_terminated(&self) -> Result<(), String> {
+        let n = self.n_log();
+        let r = unsafe { self.api.terminate(self.c) };
+        let m = self.entries_since(n).last().map(|e| e.message.clone()).unwrap_or_default();
+        if r == St3::fmi3Error && m.contains("fmi3Terminate: not allowed in state terminated") {
+            Ok(())
+        } else {
+            Err(format!("not terminated: fmi3Terminate returned {r:?}, logged {m:?}"))
+        }
+    }
     /// The current state serialized, relabelled `s` (resealed), restored: how the tests reach
-    /// states the FMUs enter only on a failure (error).
+    /// a state through a blob (e.g. one labelled with a state lv-fmi3 no longer enters).
     pub fn relabel(&self, s: State) {
         let st = self.get_state();
         let mut b = self.serialize(st);
@@ -434,9 +452,8 @@ impl Drop for Inst3<'_> {
 
 /// Puts `inst` into state `s` (one of `inst.kind.states()`); returns the FMU's time then.
 /// stepMode: one step of 10 ms; eventMode (ME, CS with eventModeUsed): after initialization;
-/// continuousTimeMode: entered from there; terminated: from stepMode (CS) or eventMode (ME);
-/// error: a restored stepMode/eventMode state relabelled error (lv-fmi3 enters it when a model
-/// callback fails).
+/// continuousTimeMode: entered from there; terminated: fmi3Terminate from stepMode (CS) or
+/// eventMode (ME) ([`terminate_by_error`] reaches it by an fmi3Error).
 pub fn enter_state3(inst: &Inst3, s: State) -> f64 {
     let ok = St3::fmi3OK;
     let running = |inst: &Inst3| -> f64 {
@@ -456,12 +473,10 @@ pub fn enter_state3(inst: &Inst3, s: State) -> f64 {
             assert_eq!(inst.enter(None), ok);
             0.0
         }
-        State::StepMode | State::Terminated | State::Error => {
+        State::StepMode | State::Terminated => {
             let t = running(inst);
-            match s {
-                State::Terminated => assert_eq!(unsafe { inst.api.terminate(inst.c) }, ok),
-                State::Error => inst.relabel(State::Error),
-                _ => {}
+            if s == State::Terminated {
+                assert_eq!(unsafe { inst.api.terminate(inst.c) }, ok);
             }
             t
         }

@@ -6,12 +6,13 @@
 //! through lv-fmi3's glue and through the exported symbols of each packaged FMI 3.0 binary
 //! (dlopen), whose statuses and logs must be identical.
 //!
-//! lv-fmi3 keeps FMI 2.0's error state (entered when a model callback fails; refused arguments
-//! leave the state unchanged); FMI 3.0 has none: "If any function called in super state FMU
-//! State Settable returns fmi3Error, the FMU enters state Terminated" (section 2.3.1). The grid
-//! therefore checks lv-fmi3's error state against the standard's Terminated row. The remaining
-//! differences are listed in [`DEVIATIONS`]; the grid asserts that they are exactly those, and
-//! the ignored test `no_deviation_from_the_standard` fails while any remains.
+//! FMI 3.0 has no error state: "If any function called in super state FMU State Settable
+//! returns fmi3Error, the FMU enters state Terminated" (section 2.3.1). lv-fmi3 does so for
+//! every fmi3Error (a refused argument and an illegal call sequence too); the grid reads an
+//! error state as Terminated, [`errors_enter_terminated`] checks the transition itself, the
+//! values left readable and the recoveries. Where lv-fmi3 would differ from the standard's
+//! table, the difference would be listed in [`DEVIATIONS`]; the grid asserts that they are
+//! exactly those, and `no_deviation_from_the_standard` that there are none.
 
 use lv_fmi2::lv_model_description::{token, Causality, VarType, Variability};
 use lv_fmi2::Model;
@@ -100,27 +101,12 @@ fn standard(f: &str, kind: Kind, s: State) -> Option<bool> {
 }
 
 /// Where lv-fmi3 differs from [`standard`] (function, kind, lv-fmi3's state, lv-fmi3 allows):
-/// - fmi3GetNominalsOfContinuousStates in instantiated: allowed (FMI 2.0's table allowed it;
-///   FMI 3.0 lists it from initialization mode on, fmi-standard issue #1284);
-/// - fmi3GetNumberOfContinuousStates / ...EventIndicators: allowed in every state (FMI 3.0
-///   lists them in instantiated and event mode only);
-/// - fmi3SetTime in event mode: allowed (FMI 2.0's rule; FMI 3.0 lists it in continuous-time
-///   mode only);
-/// - fmi3GetContinuousStateDerivatives in initialization mode: refused (FMI 3.0 allows it; the
-///   shared Core computes derivatives only after initialization).
-const DEVIATIONS: &[(&str, Kind, State, bool)] = &[
-    ("fmi3GetNominalsOfContinuousStates", Kind::Me, State::Instantiated, true),
-    ("fmi3GetNumberOfEventIndicators", Kind::Me, State::InitializationMode, true),
-    ("fmi3GetNumberOfEventIndicators", Kind::Me, State::ContinuousTimeMode, true),
-    ("fmi3GetNumberOfEventIndicators", Kind::Me, State::Terminated, true),
-    ("fmi3GetNumberOfEventIndicators", Kind::Me, State::Error, true),
-    ("fmi3GetNumberOfContinuousStates", Kind::Me, State::InitializationMode, true),
-    ("fmi3GetNumberOfContinuousStates", Kind::Me, State::ContinuousTimeMode, true),
-    ("fmi3GetNumberOfContinuousStates", Kind::Me, State::Terminated, true),
-    ("fmi3GetNumberOfContinuousStates", Kind::Me, State::Error, true),
-    ("fmi3SetTime", Kind::Me, State::EventMode, true),
-    ("fmi3GetContinuousStateDerivatives", Kind::Me, State::InitializationMode, false),
-];
+/// none. (Until issue 28 there were 11: fmi3GetNominalsOfContinuousStates in instantiated,
+/// fmi3GetNumberOfContinuousStates / ...EventIndicators in every state, fmi3SetTime in event
+/// mode, and fmi3GetContinuousStateDerivatives refused in initialization mode. fmpy 0.3.32's
+/// Model Exchange driver takes both numbers from the modelDescription.xml and calls SetTime and
+/// the nominals in continuous-time mode; lv-cosim's fmi-rs master calls neither number.)
+const DEVIATIONS: &[(&str, Kind, State, bool)] = &[];
 
 /// Functions these FMUs do not support (documented in lv-fmi3): fmi3Error naming the function
 /// wherever the state allows the call.
@@ -390,8 +376,11 @@ fn call_valid(inst: &mut Inst3, f: &str, t: f64, s: State) -> St3 {
             }
             "fmi3SetTime" => api.set_time(c, t),
             "fmi3SetContinuousStates" => {
-                // The current states (read first where that is allowed).
-                let _ = api.get_continuous_states(c, buf.as_mut_ptr(), nx);
+                // The current states, read first where that is allowed (a refused read would
+                // enter terminated before the call under test).
+                if standard("fmi3GetContinuousStates", inst.kind, s) == Some(true) {
+                    let _ = api.get_continuous_states(c, buf.as_mut_ptr(), nx);
+                }
                 api.set_continuous_states(c, buf.as_ptr(), nx)
             }
             "fmi3GetContinuousStateDerivatives"
@@ -511,11 +500,95 @@ fn every_function_in_every_state_follows_the_standard() {
 }
 
 #[test]
-#[ignore = "lv-fmi3 departs from the FMI 3.0 table in the DEVIATIONS listed above (reported)"]
 fn no_deviation_from_the_standard() {
     for api in glues() {
         let (_, found) = grid(&*api);
         assert!(found.is_empty(), "{}: {found:?}", api.label());
+    }
+}
+
+/// The blob of the instance's current FMU state (GetFMUState, serialized, freed).
+fn current_blob(inst: &Inst3) -> Vec<u8> {
+    let st = inst.get_state();
+    let b = inst.serialize(st);
+    inst.free_state(st);
+    b
+}
+
+/// FMI 3.0.2 section 2.3.1 in every state each interface reaches: an fmi3Error of a wrong-state
+/// call, of a refused argument and of a refused value enters terminated; the values of before
+/// the call are readable there; fmi3SetFMUState gives back the very state of before (the same
+/// blob), fmi3Reset gives instantiated. Returns the number of errors checked.
+fn errors_terminate(api: &dyn Api3) -> usize {
+    let mut n = 0;
+    let kinds: Vec<Kind> = Kind::ALL.into_iter().filter(|k| *k != Kind::Me || api.info().model_exchange).collect();
+    for kind in kinds {
+        for &s in kind.states() {
+            for cause in ["wrong state", "NULL argument", "unknown value reference"] {
+                let inst = Inst3::new(api, kind);
+                enter_state3(&inst, s);
+                let ctx = format!("{} ({}) in {}: {cause}", api.label(), kind.name(), s.name());
+                let getters = s != State::Instantiated;
+                let setters = !matches!(s, State::Terminated);
+                if cause == "unknown value reference" && !setters {
+                    continue;
+                }
+                let before =
+                    if getters { Some(inst.all_reals().unwrap_or_else(|e| panic!("{ctx}: {e:?}"))) } else { None };
+                let blob = current_blob(&inst);
+                let saved = inst.get_state();
+                let (c, x) = (inst.c, 0.5);
+                let r = unsafe {
+                    match cause {
+                        "wrong state" if s == State::InitializationMode => {
+                            api.enter_initialization_mode(c, false, 0.0, 0.0, false, 0.0)
+                        }
+                        "wrong state" => api.exit_initialization_mode(c),
+                        "NULL argument" => api.get_fmu_state(c, null_mut()),
+                        _ => api.set_float64(c, &9999, 1, &x, 1),
+                    }
+                };
+                assert_eq!(r, fmi3Error, "{ctx}");
+                inst.probe_terminated().unwrap_or_else(|e| panic!("{ctx}: {e}"));
+                let after = inst.all_reals().unwrap_or_else(|e| panic!("{ctx}: no getter in terminated: {e:?}"));
+                if let Some(b) = before {
+                    assert_eq!(after, b, "{ctx}: the values of before the call");
+                }
+                // Recovery: fmi3SetFMUState (every state), then fmi3Reset after a second error.
+                inst.restore(saved);
+                assert_eq!(current_blob(&inst), blob, "{ctx}: fmi3SetFMUState restores the state of before");
+                inst.free_state(saved);
+                assert_eq!(unsafe { api.get_fmu_state(c, null_mut()) }, fmi3Error);
+                inst.probe_terminated().unwrap_or_else(|e| panic!("{ctx}: {e}"));
+                assert_eq!(unsafe { api.reset(c) }, fmi3OK, "{ctx}");
+                assert_eq!(inst.enter(None), fmi3OK, "{ctx}: fmi3Reset gives instantiated");
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn errors_enter_terminated() {
+    let n: usize = glues().iter().map(|g| errors_terminate(&**g)).sum();
+    // Per FMU: CS 4 states × 3 causes, CS with eventModeUsed and ME 5 × 3 each, but no set in
+    // terminated.
+    assert_eq!(n, FMUS.len() * (11 + 14 + 14));
+    println!("{n} fmi3Errors entered terminated, values kept, recovered by SetFMUState and Reset");
+}
+
+/// A blob labelled with the error state lv-fmi3 entered before it followed section 2.3.1 is
+/// restored as terminated.
+#[test]
+fn a_blob_of_the_former_error_state_restores_as_terminated() {
+    for api in glues() {
+        let inst = Inst3::new(&*api, Kind::Cs);
+        enter_state3(&inst, State::StepMode);
+        let before = inst.all_reals().unwrap();
+        inst.relabel(State::Error);
+        inst.probe_terminated().unwrap_or_else(|e| panic!("{}: {e}", api.label()));
+        assert_eq!(inst.all_reals().unwrap(), before);
     }
 }
 
@@ -562,13 +635,15 @@ fn refused(inst: &Inst3, n0: usize, r: St3, needles: &[&str]) -> String {
     m
 }
 
-/// Refused arguments (each fmi3Error with a message naming the problem, nothing changed);
-/// returns the messages (the binaries must give the same).
+/// Refused arguments (each fmi3Error with a message naming the problem, nothing changed; the
+/// instance terminated, recovered by fmi3SetFMUState); returns the messages (the binaries must
+/// give the same).
 fn argument_refusals(api: &dyn Api3) -> Vec<String> {
     let mut out = vec![];
     let info = api.info();
     // Out of range parameters, in instantiated: named with their range.
     let a = Inst3::new(api, Kind::Cs);
+    let instantiated = a.get_state();
     // Scalars (an array's out-of-range element is refused the same way: lv-fmi3's tests/arrays.rs).
     for v in info
         .variables
@@ -579,8 +654,11 @@ fn argument_refusals(api: &dyn Api3) -> Vec<String> {
             let n = a.n_log();
             let r = a.set(v.name, max + 1.0 + max.abs());
             out.push(refused(&a, n, r, &["fmi3SetFloat64", v.name, "outside its range"]));
+            a.probe_terminated().unwrap_or_else(|e| panic!("{}: {e}", api.label()));
+            a.restore(instantiated);
         }
     }
+    a.free_state(instantiated);
     drop(a);
     let inst = Inst3::new(api, Kind::Cs);
     let t = enter_state3(&inst, State::StepMode);
@@ -589,7 +667,15 @@ fn argument_refusals(api: &dyn Api3) -> Vec<String> {
     let reals = inst.vrs_of(VarType::Real);
     let input = settable_real(info);
     let (vr, mut x) = (reals[0], 0.0);
-    let mut chk = |n: usize, r: St3, needles: &[&str]| out.push(refused(&inst, n, r, needles));
+    let saved = inst.get_state();
+    // Each refusal: the message; terminated (FMI 3.0.2 section 2.3.1) with the values of before
+    // readable; fmi3SetFMUState back to step mode.
+    let mut chk = |n: usize, r: St3, needles: &[&str]| {
+        out.push(refused(&inst, n, r, needles));
+        inst.probe_terminated().unwrap_or_else(|e| panic!("{}: {needles:?}: {e}", api.label()));
+        assert_eq!(inst.all_reals().unwrap(), before, "{}: {needles:?}: a refused call changed a value", api.label());
+        inst.restore(saved);
+    };
     unsafe {
         let n = inst.n_log();
         chk(n, api.get_float64(c, null(), 1, &mut x, 1), &["fmi3GetFloat64", "valueReferences[]", "NULL"]);
@@ -701,6 +787,7 @@ fn argument_refusals(api: &dyn Api3) -> Vec<String> {
         chk(n, api.deserialize_fmu_state(c, v2.as_ptr(), v2.len(), &mut s2), &["fmi3DeserializeFMUState", "FMI 2.0"]);
         assert!(s2.is_null());
         // Everything above was refused without changing anything: stepping continues.
+        inst.free_state(saved);
         assert_eq!(inst.all_reals().unwrap(), before, "a refused call changed a value");
         assert_eq!(inst.step(t, 0.01).0, fmi3OK, "{}", inst.last_error());
     }

@@ -9,7 +9,11 @@
 //!
 //! Checked after every call: no crash, a status of OK or Error only (no fmi3Fatal: a caught
 //! panic), every fmi3Error explained by a log line (unless the instance pointer was NULL), no
-//! non-finite value from a getter that returned OK, no call slower than 15 s.
+//! non-finite value from a getter that returned OK, no call slower than 15 s. After every
+//! fmi3Error of a live instance: the instance is in state terminated (FMI 3.0.2 section 2.3.1,
+//! told by fmi3Terminate's refusal); six times in ten it is recovered there, by fmi3SetFMUState of
+//! a state got earlier in the sequence or by fmi3Reset and a walk to a random state, and the
+//! sequence goes on (the other calls in terminated are fuzzed as they come).
 //!
 //! Short run: 2,000 sequences per FMU, at most 40 calls each (`LV_FUZZ_SEQUENCES`,
 //! `LV_FUZZ_SEED`); long run: `cargo test --release -p lv-fmu-tests --test fuzz_calls3 -- --ignored`.
@@ -50,6 +54,11 @@ struct Stats {
     errors: u64,
     steps_ok: u64,
     restored: u64,
+    /// fmi3Errors after which the instance was checked to be terminated.
+    terminated: u64,
+    /// Recoveries from terminated: fmi3SetFMUState accepted, fmi3Reset + a walk to a state.
+    recovered_by_state: u64,
+    recovered_by_reset: u64,
 }
 
 fn value(rng: &mut Rng, start: f64) -> f64 {
@@ -72,9 +81,34 @@ struct Fuzz<'a> {
     blobs: Vec<Vec<u8>>,
     t: f64,
     stats: Stats,
+    /// The last call was given a NULL instance pointer.
+    null_instance: bool,
 }
 
 impl<'a> Fuzz<'a> {
+    /// After an fmi3Error: terminated (checked); now and then recovered from there.
+    fn after_error(&mut self, f: &str) {
+        let (api, inst) = (self.api, self.inst.as_ref().unwrap());
+        inst.probe_terminated().unwrap_or_else(|e| panic!("{}: after {f}: {e}", api.label()));
+        self.stats.terminated += 1;
+        if !self.rng.chance(0.6) {
+            return;
+        }
+        if !self.states.is_empty() && self.rng.chance(0.5) {
+            // A state of this sequence (perhaps one taken in terminated, perhaps deserialized
+            // from resealed garbage): accepted or refused, never a crash.
+            let st = self.rng.pick(&self.states);
+            let r = unsafe { api.set_fmu_state(inst.c, st) };
+            self.stats.recovered_by_state += u64::from(r == fmi3OK);
+        } else {
+            assert_eq!(unsafe { api.reset(inst.c) }, fmi3OK, "{}: fmi3Reset in terminated", api.label());
+            let states = self.kind.states();
+            let s = states[self.rng.below(states.len())];
+            self.t = enter_state3(inst, s);
+            self.stats.recovered_by_reset += 1;
+        }
+    }
+
     fn vrs(&mut self) -> Vec<u32> {
         let vars = self.api.info().variables;
         let n = self.rng.pick(&[0, 1, 1, 2, 3]);
@@ -142,6 +176,7 @@ impl<'a> Fuzz<'a> {
             Some(i) if !self.rng.chance(0.01) => i.c,
             _ => null_mut(),
         };
+        self.null_instance = c.is_null();
         let info = api.info();
         let (nx, nz) = (info.n_states(), info.event_indicators as usize);
         let mut rb = [0.0f64; 8];
@@ -472,6 +507,9 @@ impl<'a> Fuzz<'a> {
                             "{f}: fmi3Error without an error line"
                         );
                     }
+                    if inst.c == c0 && !self.null_instance {
+                        self.after_error(f);
+                    }
                 }
                 other => panic!("{}: {f} returned {other:?}", self.api.label()),
             }
@@ -516,6 +554,7 @@ fn fuzz_all(sequences: u64, seed: u64, with_binaries: bool) {
             blobs: vec![],
             t: 0.0,
             stats: Stats::default(),
+            null_instance: false,
         };
         for _ in 0..sequences {
             fz.sequence();
@@ -525,6 +564,12 @@ fn fuzz_all(sequences: u64, seed: u64, with_binaries: bool) {
         seqs += fz.stats.sequences;
         errors += fz.stats.errors;
         assert!(fz.stats.steps_ok > 0 && fz.stats.ok > 0, "{}: the fuzzer never got deep", api.label());
+        let s = &fz.stats;
+        assert!(
+            s.terminated > 0 && s.recovered_by_state > 0 && s.recovered_by_reset > 0,
+            "{}: the Terminated paths were not reached: {s:?}",
+            api.label()
+        );
     }
     println!(
         "FMI 3.0 total: {} targets, {seqs} sequences, {calls} calls ({errors} fmi3Error, each logged), {:.2} s, no finding",

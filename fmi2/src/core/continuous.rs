@@ -62,13 +62,28 @@ impl<M: Model> Core<M> {
         Ok(())
     }
 
-    /// The state derivatives at the current time into `out` (n_states long); a model error or a
-    /// non-finite derivative is [`CallError::Failed`].
-    pub fn derivatives(&self, out: &mut [MaybeUninit<f64>]) -> Result<(), CallError> {
+    /// A copy of the model and values initialized at the start time: what the initial
+    /// unknowns are in initialization mode, where the instance itself is not initialized yet.
+    fn initialized_copy(&self) -> Result<(M, crate::Values), crate::ModelError> {
+        let mut model = self.model.clone();
+        let mut values = self.values.clone();
+        model.initialize(&mut values, self.start_time, self.stop_time)?;
+        Ok((model, values))
+    }
+
+    /// The state derivatives at the current time into `out` (n_states long); `initializing`:
+    /// on an initialized copy ([`Core::initialized_copy`]). A model error or a non-finite
+    /// derivative is [`CallError::Failed`].
+    pub fn derivatives(&self, initializing: bool, out: &mut [MaybeUninit<f64>]) -> Result<(), CallError> {
         let mut buf = StateBuf::new(self.n_states());
         let dx = buf.get();
         let t = self.time;
-        if let Err(e) = self.model.derivatives(&self.values, t, dx) {
+        let r = if initializing {
+            self.initialized_copy().and_then(|(model, values)| model.derivatives(&values, t, dx))
+        } else {
+            self.model.derivatives(&self.values, t, dx)
+        };
+        if let Err(e) = r {
             return Err(CallError::Failed(format!("at t = {t}: {e}")));
         }
         if let Some((i, v)) = dx.iter().enumerate().find(|(_, v)| !v.is_finite()) {
@@ -89,11 +104,7 @@ impl<M: Model> Core<M> {
         let mut z = vec![0.0; n];
         let t = self.time;
         let r = if initializing {
-            let mut model = self.model.clone();
-            let mut values = self.values.clone();
-            model
-                .initialize(&mut values, self.start_time, self.stop_time)
-                .and_then(|()| model.event_indicators(&values, t, &mut z))
+            self.initialized_copy().and_then(|(model, values)| model.event_indicators(&values, t, &mut z))
         } else {
             self.model.event_indicators(&self.values, t, &mut z)
         };

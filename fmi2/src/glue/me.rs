@@ -136,7 +136,7 @@ pub unsafe fn get_derivatives<M: Model>(c: fmi2Component, derivatives: *mut fmi2
         let Some(out) = (unsafe { out_slice(derivatives, nx) }) else {
             return null_arg(inst, f, "derivatives[]", nx);
         };
-        match inst.core.derivatives(out) {
+        match inst.core.derivatives(false, out) {
             Ok(()) => OK,
             Err(CallError::Refused(e)) => inst.error(&format!("{f}: {e}")),
             Err(CallError::Failed(e)) => inst.fail(&format!("{f}: {e}")),

@@ -9,9 +9,10 @@ use lv_fmi2::glue::ptr::out_ref;
 use lv_fmi2::Model;
 
 /// `fmi3DoStep`: the step logic and checks of fmi2DoStep (time mismatch, h ≤ 0, beyond the
-/// stop time: fmi3Error, nothing changed; a model error: state error). The out-pointers (all
-/// required) are written whenever they are valid: no event handling, no termination, no early
-/// return, `lastSuccessfulTime` = the FMU's time after the call (t + h on success).
+/// stop time: fmi3Error, nothing changed; a model error: fmi3Error; both enter terminated).
+/// The out-pointers (all required) are written whenever they are valid: no event handling, no
+/// termination, no early return, `lastSuccessfulTime` = the FMU's time after the call (t + h
+/// on success).
 ///
 /// # Safety
 /// Module contract for `c` and the four out-pointers.

@@ -278,7 +278,7 @@ pub unsafe fn enter_initialization_mode<M: Model>(
 }
 
 /// `fmi3ExitInitializationMode`: the model's `initialize`; then Co-Simulation → stepMode (or
-/// eventMode with eventModeUsed), Model Exchange → eventMode. A model error → state error.
+/// eventMode with eventModeUsed), Model Exchange → eventMode. A model error → fmi3Error (terminated).
 ///
 /// # Safety
 /// Module contract for `c`.

@@ -97,7 +97,7 @@ pub unsafe fn get_continuous_state_derivatives<M: Model>(
         let Some(out) = (unsafe { out_slice(derivatives, nx) }) else {
             return null_arg(inst, f, "derivatives[]", nx);
         };
-        match inst.core.derivatives(out) {
+        match inst.core.derivatives(inst.state == State::InitializationMode, out) {
             Ok(()) => OK,
             Err(CallError::Refused(e)) => inst.error(&format!("{f}: {e}")),
             Err(CallError::Failed(e)) => inst.fail(&format!("{f}: {e}")),

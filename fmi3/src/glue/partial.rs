@@ -3,7 +3,7 @@
 //! `outputs_depend_on` / `derivatives_depend_on`).
 
 use super::{null_arg, OK};
-use crate::instance::masks;
+use crate::instance::{masks, State};
 use crate::types::*;
 use lv_fmi2::glue::ptr::{in_slice, out_ref, out_slice};
 use lv_fmi2::Model;
@@ -35,6 +35,11 @@ unsafe fn derivative<M: Model>(
         Kind::Adjoint => "fmi3GetAdjointDerivative",
     };
     on_instance!(c, f, masks::DERIVATIVE, |inst| {
+        if inst.state == State::InitializationMode {
+            return inst.error(&format!(
+                "{f}: not provided in initialization mode (no partials with respect to parameters and start values)"
+            ));
+        }
         // All variables are scalars: the seed has one entry per known (directional) or unknown
         // (adjoint), the sensitivity one per unknown (directional) or known (adjoint).
         let (seed_n, sens_n, seed_of, sens_of) = match kind {

@@ -1,5 +1,8 @@
 //! The FMI 3.0 state machine (standard section 2.3; Co-Simulation 4.2, Model Exchange 3.2): the
 //! states, the allowed-state mask of each function, and which setter rule applies in which state.
+//! Each mask is the list of "Allowed Function Calls" of FMI 3.0.2 for the function, state by
+//! state; an fmi3Error in the super state FMU State Settable enters terminated (section 2.3.1,
+//! done once for every function by [`with_instance`](super::with_instance)).
 //! An instance is Co-Simulation or Model Exchange (lv-fmi2's [`Interface`]); each mask holds the
 //! state bits plus the bits of the interfaces the function belongs to ([`masks::CS`],
 //! [`masks::ME`]). Scheduled Execution is not supported, so its states (and
@@ -26,6 +29,9 @@ pub enum State {
     ClockActivationMode,
     IntermediateUpdateMode,
     Terminated,
+    /// Not a state of FMI 3.0.2 (an fmi3Error enters terminated) and never entered; the variant
+    /// keeps the FMU-state numbering, and a blob labelled error (written by lv-fmi3 before it
+    /// followed section 2.3.1) is restored as terminated.
     Error,
     Fatal,
 }
@@ -47,7 +53,7 @@ impl State {
     ];
 
     /// The states an instance of `interface` can actually enter (with this FMU: no
-    /// configuration, clocks or intermediate updates).
+    /// configuration, clocks or intermediate updates; never error).
     pub fn reachable(interface: Interface) -> impl Iterator<Item = State> {
         Self::ALL.into_iter().filter(move |s| match s {
             State::StepMode => interface == Interface::CoSimulation,
@@ -55,7 +61,8 @@ impl State {
             State::ConfigurationMode
             | State::ReconfigurationMode
             | State::ClockActivationMode
-            | State::IntermediateUpdateMode => false,
+            | State::IntermediateUpdateMode
+            | State::Error => false,
             _ => true,
         })
     }
@@ -106,7 +113,11 @@ impl SnapshotState for State {
         self as u8
     }
     fn from_u8(x: u8) -> Option<Self> {
-        Self::ALL.into_iter().find(|s| *s as u8 == x)
+        match Self::ALL.into_iter().find(|s| *s as u8 == x)? {
+            // Blobs of the earlier error state: FMI 3.0.2 calls that state terminated.
+            State::Error => Some(State::Terminated),
+            s => Some(s),
+        }
     }
     fn name(self) -> &'static str {
         State::name(self)
@@ -116,9 +127,11 @@ impl SnapshotState for State {
     }
 }
 
-/// Allowed-state masks, one per FMI 3.0 function with an instance (after the standard's state
-/// machine, section 2.3, and the Reference-FMUs), as bit sets of [`State::bit`] plus the
-/// interface bits.
+/// Allowed-state masks, one per FMI 3.0 function with an instance, as bit sets of
+/// [`State::bit`] plus the interface bits: the states whose "Allowed Function Calls" list the
+/// function in FMI 3.0.2 (section 2.3 for the common states, 3.2 for continuous-time mode, 4.2
+/// for step mode; the super state FMU State Settable for the functions it lists). Where a
+/// function is allowed but not provided by these FMUs, the function refuses it, naming why.
 pub mod masks {
     use super::State as S;
 
@@ -133,16 +146,22 @@ pub mod masks {
     /// The state bits of a mask.
     pub const STATES: u32 = !BOTH;
     const ALL_STATES: u32 = (1 << 12) - 1;
-    const NOT_FATAL: u32 = ALL_STATES & !b(S::Fatal);
+    /// The super state FMU State Settable: every state but fatal (section 2.3.1).
+    const SETTABLE: u32 = ALL_STATES & !b(S::Fatal);
     /// Every state, fatal included (FreeInstance: memory is never leaked).
     pub const FREE_INSTANCE: u32 = BOTH | ALL_STATES;
-    pub const SET_DEBUG_LOGGING: u32 = BOTH | NOT_FATAL;
-    pub const RESET: u32 = BOTH | NOT_FATAL;
+    // Section 2.3.1: the functions of the super state FMU State Settable.
+    pub const SET_DEBUG_LOGGING: u32 = BOTH | SETTABLE;
+    pub const RESET: u32 = BOTH | SETTABLE;
+    pub const FMU_STATE: u32 = BOTH | SETTABLE;
+    /// Section 2.2.10 describes them without a state restriction.
+    pub const VARIABLE_DEPENDENCIES: u32 = BOTH | SETTABLE;
     pub const ENTER_INITIALIZATION_MODE: u32 = BOTH | b(S::Instantiated);
     pub const EXIT_INITIALIZATION_MODE: u32 = BOTH | b(S::InitializationMode);
     /// ME from continuousTimeMode; CS from stepMode (only with eventModeUsed, checked by the
     /// function).
     pub const ENTER_EVENT_MODE: u32 = BOTH | b(S::ContinuousTimeMode) | b(S::StepMode);
+    /// The super state Initialized (section 2.3.4) and, in Scheduled Execution, its states.
     pub const TERMINATE: u32 = BOTH
         | b(S::EventMode)
         | b(S::StepMode)
@@ -150,7 +169,7 @@ pub mod masks {
         | b(S::ClockActivationMode)
         | b(S::ReconfigurationMode);
     const RUNNING: u32 = b(S::EventMode) | b(S::StepMode) | b(S::ContinuousTimeMode);
-    /// Getters: also in error (for the importer's diagnosis), like lv-fmi2.
+    /// fmi3Get{VariableType}: initialization mode, the running states, terminated.
     pub const GET: u32 = BOTH
         | b(S::InitializationMode)
         | b(S::ConfigurationMode)
@@ -158,8 +177,8 @@ pub mod masks {
         | RUNNING
         | b(S::ClockActivationMode)
         | b(S::IntermediateUpdateMode)
-        | b(S::Terminated)
-        | b(S::Error);
+        | b(S::Terminated);
+    /// fmi3Set{VariableType}: from instantiated to the running states, not in terminated.
     pub const SET: u32 = BOTH
         | b(S::Instantiated)
         | b(S::ConfigurationMode)
@@ -176,11 +195,10 @@ pub mod masks {
     pub const GET_SHIFT: u32 = BOTH | b(S::InitializationMode) | b(S::ClockActivationMode);
     pub const SET_INTERVAL: u32 = BOTH | b(S::InitializationMode) | b(S::ClockActivationMode);
     pub const SET_SHIFT: u32 = BOTH | b(S::InitializationMode);
-    pub const VARIABLE_DEPENDENCIES: u32 = BOTH | NOT_FATAL;
-    pub const FMU_STATE: u32 = BOTH | NOT_FATAL;
-    /// Not in initialization mode (the partials with respect to parameters and start values are
-    /// not provided).
-    pub const DERIVATIVE: u32 = BOTH | RUNNING | b(S::Terminated) | b(S::Error);
+    /// Initialization mode, event mode, step mode, continuous-time mode, terminated (the
+    /// function refuses initialization mode: the partials with respect to parameters and start
+    /// values are not provided).
+    pub const DERIVATIVE: u32 = BOTH | b(S::InitializationMode) | RUNNING | b(S::Terminated);
     pub const ENTER_CONFIGURATION_MODE: u32 =
         BOTH | b(S::Instantiated) | b(S::StepMode) | b(S::EventMode) | b(S::ClockActivationMode);
     pub const EXIT_CONFIGURATION_MODE: u32 = BOTH | b(S::ConfigurationMode) | b(S::ReconfigurationMode);
@@ -189,18 +207,23 @@ pub mod masks {
     pub const UPDATE_DISCRETE_STATES: u32 = BOTH | b(S::EventMode);
     // Model Exchange.
     pub const ENTER_CONTINUOUS_TIME_MODE: u32 = ME | b(S::EventMode);
+    // Section 3.2.1 (continuous-time mode) lists these three; event mode does not.
     pub const COMPLETED_INTEGRATOR_STEP: u32 = ME | b(S::ContinuousTimeMode);
-    pub const SET_TIME: u32 = ME | b(S::EventMode) | b(S::ContinuousTimeMode);
+    pub const SET_TIME: u32 = ME | b(S::ContinuousTimeMode);
     pub const SET_CONTINUOUS_STATES: u32 = ME | b(S::ContinuousTimeMode);
-    pub const GET_DERIVATIVES: u32 = ME | b(S::EventMode) | b(S::ContinuousTimeMode) | b(S::Terminated) | b(S::Error);
-    pub const GET_EVENT_INDICATORS: u32 =
-        ME | b(S::InitializationMode) | b(S::EventMode) | b(S::ContinuousTimeMode) | b(S::Terminated) | b(S::Error);
-    pub const GET_CONTINUOUS_STATES: u32 = GET_EVENT_INDICATORS;
-    pub const GET_NOMINALS: u32 = GET_EVENT_INDICATORS | b(S::Instantiated);
-    pub const GET_NUMBER_OF: u32 = ME | NOT_FATAL;
+    /// Initialization mode, event mode, continuous-time mode and terminated list the
+    /// derivatives, the event indicators, the states (and, through the super state Initialized,
+    /// the nominals).
+    pub const GET_DERIVATIVES: u32 =
+        ME | b(S::InitializationMode) | b(S::EventMode) | b(S::ContinuousTimeMode) | b(S::Terminated);
+    pub const GET_EVENT_INDICATORS: u32 = GET_DERIVATIVES;
+    pub const GET_CONTINUOUS_STATES: u32 = GET_DERIVATIVES;
+    pub const GET_NOMINALS: u32 = GET_DERIVATIVES;
+    /// Instantiated (section 2.3.2) and event mode (2.3.5) list them.
+    pub const GET_NUMBER_OF: u32 = ME | b(S::Instantiated) | b(S::EventMode);
     // Co-Simulation.
     pub const ENTER_STEP_MODE: u32 = CS | b(S::EventMode);
-    pub const GET_OUTPUT_DERIVATIVES: u32 = CS | b(S::StepMode) | b(S::Terminated) | b(S::Error);
+    pub const GET_OUTPUT_DERIVATIVES: u32 = CS | b(S::StepMode) | b(S::Terminated);
     pub const DO_STEP: u32 = CS | b(S::StepMode);
     /// Scheduled Execution only: never an instance of this FMU, refused by the function in every
     /// state.

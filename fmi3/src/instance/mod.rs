@@ -201,13 +201,21 @@ impl<M: Model> Instance<M> {
         false
     }
 
-    /// A model callback failed: state error (getters, FMU-state functions, Reset and
-    /// FreeInstance remain allowed).
+    /// A model callback failed: logs `message` with what the importer can do now, fmi3Error
+    /// (the state then becomes terminated, as after every fmi3Error: [`with_instance`]).
     pub(crate) fn fail(&mut self, message: &str) -> fmi3Status {
-        self.state = State::Error;
         self.error(&format!(
-            "{message} (the FMU is now in state error: call fmi3Reset, fmi3SetFMUState or fmi3FreeInstance)"
+            "{message} (the FMU is now in state terminated: the values before the call stay readable; call fmi3Reset, fmi3SetFMUState or fmi3FreeInstance)"
         ))
+    }
+
+    /// After a call returned fmi3Error: FMI 3.0.2 section 2.3.1, "If any function called in
+    /// super state FMU State Settable returns fmi3Error, the FMU enters state Terminated" (a
+    /// refused argument and an illegal call sequence too; fatal is outside that super state).
+    fn after_error(&mut self) {
+        if self.state != State::Fatal {
+            self.state = State::Terminated;
+        }
     }
 
     /// Before a getter: outputs after inputs were set, or the initial unknowns (lv-fmi2's
@@ -224,7 +232,8 @@ impl<M: Model> Instance<M> {
 }
 
 /// Runs an FMI 3.0 function body for the instance behind `c`: NULL/invalid instance →
-/// fmi3Error; state not in `mask` → fmi3Error + log; a panic → state fatal, logged, fmi3Fatal.
+/// fmi3Error; state not in `mask` → fmi3Error + log; every fmi3Error of an instance → state
+/// terminated; a panic → state fatal, logged, fmi3Fatal.
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M` created by this library, not used by another call
@@ -240,10 +249,11 @@ pub(crate) unsafe fn with_instance<M: Model>(
         let Some(inst) = (unsafe { Instance::<M>::from_ptr(c) }) else {
             return fmi3Status::fmi3Error;
         };
-        if !inst.allowed(function, mask) {
-            return fmi3Status::fmi3Error;
+        let status = if inst.allowed(function, mask) { body(inst) } else { fmi3Status::fmi3Error };
+        if status == fmi3Status::fmi3Error {
+            inst.after_error();
         }
-        body(inst)
+        status
     });
     match r {
         Ok(s) => s,

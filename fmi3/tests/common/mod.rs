@@ -213,6 +213,8 @@ pub unsafe extern "C" fn logger(env: fmi3InstanceEnvironment, status: fmi3Status
 pub struct Fmu<M: Model> {
     pub c: fmi3Instance,
     pub log: Box<Log>,
+    /// The FMU state [`Fmu::recover`] restores (taken by [`Fmu::checkpoint`]).
+    saved: std::cell::Cell<fmi3FMUState>,
     _m: std::marker::PhantomData<M>,
 }
 
@@ -245,7 +247,7 @@ impl<M: Model> Fmu<M> {
             )
         };
         assert!(!c.is_null(), "instantiate: {}", log.all());
-        Fmu { c, log, _m: std::marker::PhantomData }
+        Fmu { c, log, saved: std::cell::Cell::new(null_mut()), _m: std::marker::PhantomData }
     }
 
     /// A Model Exchange instance, logging on.
@@ -264,7 +266,7 @@ impl<M: Model> Fmu<M> {
             )
         };
         assert!(!c.is_null(), "instantiate: {}", log.all());
-        Fmu { c, log, _m: std::marker::PhantomData }
+        Fmu { c, log, saved: std::cell::Cell::new(null_mut()), _m: std::marker::PhantomData }
     }
 
     pub fn state(&self) -> State {
@@ -314,6 +316,23 @@ impl<M: Model> Fmu<M> {
     pub fn free_state(&self, mut s: fmi3FMUState) {
         assert_eq!(unsafe { g::free_fmu_state::<M>(self.c, &mut s) }, OK);
     }
+    /// Saves the current FMU state for [`Fmu::recover`].
+    pub fn checkpoint(&self) {
+        let s = self.get_state();
+        let old = self.saved.replace(s);
+        if !old.is_null() {
+            self.free_state(old);
+        }
+    }
+    /// After an fmi3Error (the instance is terminated, FMI 3.0.2 section 2.3.1): back to the
+    /// checkpoint by fmi3SetFMUState; the restore's own log lines are dropped, so that
+    /// `log.last()` is still the error's message.
+    pub fn recover(&self) {
+        assert_eq!(self.state(), State::Terminated, "{}", self.log.last());
+        let n = self.log.len();
+        assert_eq!(unsafe { g::set_fmu_state::<M>(self.c, self.saved.get()) }, OK, "{}", self.log.last());
+        self.log.0.borrow_mut().truncate(n);
+    }
     /// The last logged message contains `what`.
     pub fn logged(&self, what: &str) -> bool {
         self.log.0.borrow().iter().any(|e| e.2.contains(what))
@@ -322,6 +341,10 @@ impl<M: Model> Fmu<M> {
 
 impl<M: Model> Drop for Fmu<M> {
     fn drop(&mut self) {
+        let saved = self.saved.get();
+        if !saved.is_null() {
+            self.free_state(saved);
+        }
         unsafe { g::free_instance::<M>(self.c) };
     }
 }
