@@ -5,11 +5,27 @@
 //! return the message, and the caller (an FMI 2 or FMI 3 instance) logs it with its own status
 //! type and decides on the state change ([`CallError`]).
 
-use crate::instance::{write_continuous, Interface};
 use crate::values::{Values, VarIndex};
 use crate::Model;
 use lv_model_description::{Causality, VarDef, VarType};
 use std::sync::Arc;
+
+/// The interface an instance was created for (fmi2Instantiate's `fmuType`, or which of the
+/// FMI 3.0 Instantiate functions).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    pub const fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
+}
 
 /// Which FMI interface an instance (or a serialized FMU state) belongs to: the names used in
 /// messages and the marker in the FMU-state format.
@@ -390,4 +406,5 @@ impl<M: Model> Core<M> {
 }
 
 mod continuous;
+use continuous::write_continuous;
 pub use continuous::StateBuf;

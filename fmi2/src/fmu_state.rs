@@ -24,8 +24,9 @@
 //! was recomputed and that passes every check is a valid state of the FMU (another time, input
 //! or plant state) and is usable (`fmu-plant/tests/state_blob_fuzz.rs`).
 
+use crate::core::Interface;
 use crate::core::{Core, FmiVersion};
-use crate::instance::{Interface, MachineState};
+use crate::instance::MachineState;
 use crate::Model;
 use lv_model_description::Fnv1a;
 

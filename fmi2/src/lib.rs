@@ -105,9 +105,9 @@ pub mod values;
 pub mod variables;
 
 pub use cache::ParamCache;
-pub use core::{CallError, Core, FmiVersion};
+pub use core::{CallError, Core, FmiVersion, Interface};
 pub use error::{ModelError, ValueError};
-pub use instance::{Instance, Interface, MachineState};
+pub use instance::{Instance, MachineState};
 pub use jacobian::Jacobian;
 pub use lv_model_description;
 pub use lv_model_description::ModelInfo;

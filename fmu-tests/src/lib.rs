@@ -8,7 +8,8 @@
 //! - [`calls3`]: the 75 FMI 3.0 functions behind one trait, in-process ([`calls3::Glue3`])
 //!   and over a dlopen'ed FMI 3.0 binary ([`calls3::Lib3`]), an instance wrapper, the states;
 //! - [`so`]: the packaged FMU binaries loaded with libloading (threads test, valgrind driver);
-//! - [`demo`]: lv-fmi2's physics-free demo model ("integrator") and its harness.
+//! - [`demo`]: lv-fmi2's physics-free demo model ("integrator") and its harness;
+//! - [`demo3`]: lv-fmi3's demo models ("lag" and two stateless ones) and their harness.
 //!
 //! This lib depends on no FMU crate: every FMU crate uses it as a dev-dependency. The
 //! cross-FMU suites in `tests/` reach the FMUs through the registry (`lv-fmus`).
@@ -21,6 +22,7 @@
 pub mod calls;
 pub mod calls3;
 pub mod demo;
+pub mod demo3;
 pub mod glue;
 pub mod log;
 pub mod so;

@@ -644,7 +644,7 @@ fn argument_refusals(api: &dyn Api3) -> Vec<String> {
     // Out of range parameters, in instantiated: named with their range.
     let a = Inst3::new(api, Kind::Cs);
     let instantiated = a.get_state();
-    // Scalars (an array's out-of-range element is refused the same way: lv-fmi3's tests/arrays.rs).
+    // Scalars (an array's out-of-range element is refused the same way: tests/fmi3_arrays.rs).
     for v in info
         .variables
         .iter()

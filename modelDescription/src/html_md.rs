@@ -14,7 +14,7 @@
 //! | `<sub>` `<sup>` | kept (GitHub renders them) |
 //! | `&lt;` `&gt;` `&amp;` `&quot;` `&#39;` | the character, escaped for Markdown |
 
-use crate::markdown::{code, escape};
+use crate::md_inline::{code, escape};
 use std::fmt;
 
 /// A construct [`html_to_markdown`] does not convert, with the byte offset where it starts.

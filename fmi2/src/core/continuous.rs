@@ -1,8 +1,7 @@
 //! The continuous-state API (Model Exchange) and the directional / adjoint derivatives of
 //! [`Core`], shared by the FMI 2.0 and FMI 3.0 glue.
 
-use super::{CallError, Core};
-use crate::instance::Interface;
+use super::{CallError, Core, Interface};
 use crate::{Jacobian, Model};
 use lv_model_description::Causality;
 use std::mem::MaybeUninit;
@@ -27,6 +26,46 @@ impl StateBuf {
             None => &mut self.heap,
         }
     }
+}
+
+/// Writes the model's continuous states and their derivatives at `t` into the table's state and
+/// derivative variables (so that fmi2GetReal sees them). Nothing for a model without states.
+pub(super) fn write_continuous<M: Model>(
+    model: &M,
+    values: &mut crate::Values,
+    t: f64,
+) -> Result<(), crate::ModelError> {
+    let n = values.var_index().states().len();
+    if n == 0 {
+        return Ok(());
+    }
+    let index = values.var_index_arc();
+    let states = index.states();
+    // On the stack for the usual sizes (this runs after every doStep).
+    let (mut xa, mut da) = ([0.0; 16], [0.0; 16]);
+    let (mut xv, mut dv) = (Vec::new(), Vec::new());
+    let (x, dx): (&mut [f64], &mut [f64]) = match (xa.get_mut(..n), da.get_mut(..n)) {
+        (Some(x), Some(dx)) => (x, dx),
+        _ => {
+            xv.resize(n, 0.0);
+            dv.resize(n, 0.0);
+            (&mut xv, &mut dv)
+        }
+    };
+    model.continuous_states(x);
+    model.derivatives(values, t, dx)?;
+    for ((s, d), (xi, dxi)) in states.iter().zip(x.iter().zip(dx.iter())) {
+        if !(xi.is_finite() && dxi.is_finite()) {
+            return Err(format!(
+                "state `{}` = {xi} or its derivative `{}` = {dxi} is not finite at t = {t}",
+                s.var.name, d.var.name
+            )
+            .into());
+        }
+        values.set_real(s.vr, *xi)?;
+        values.set_real(d.vr, *dxi)?;
+    }
+    Ok(())
 }
 
 fn write_all(out: &mut [MaybeUninit<f64>], v: &[f64]) {

@@ -3,7 +3,8 @@
 
 use super::ptr::{in_slice, null_arg, opt_str};
 use super::OK;
-use crate::instance::{call_logger, guard, Interface, MachineState};
+use crate::core::Interface;
+use crate::instance::{call_logger, guard, MachineState};
 use crate::instance::{masks, Instance};
 use crate::types::*;
 use crate::Model;

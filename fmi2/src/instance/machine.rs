@@ -4,30 +4,8 @@
 //! instantiated, initializationMode, terminated, error and fatal, so each function has one mask
 //! over all states plus the interfaces it belongs to ([`masks::CS`], [`masks::ME`]).
 
+use crate::core::Interface;
 use lv_model_description::{Causality, Initial, VarDef, Variability};
-
-/// The interface an instance was created for (`fmuType` of fmi2Instantiate).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Interface {
-    CoSimulation,
-    ModelExchange,
-}
-
-impl Interface {
-    pub const fn name(self) -> &'static str {
-        match self {
-            Interface::CoSimulation => "Co-Simulation",
-            Interface::ModelExchange => "Model Exchange",
-        }
-    }
-    /// The interface bit of [`masks`].
-    pub const fn bit(self) -> u32 {
-        match self {
-            Interface::CoSimulation => masks::CS,
-            Interface::ModelExchange => masks::ME,
-        }
-    }
-}
 
 /// The FMI 2.0 states: Co-Simulation (section 4.2.4) and Model Exchange (section 3.2.3, the
 /// last two); the numbering of the first nine is the serialized FMU-state format's.
@@ -119,6 +97,13 @@ pub mod masks {
     pub const ME: u32 = 1 << 31;
     /// Both interface bits.
     pub const BOTH: u32 = CS | ME;
+    /// The interface bit of an instance of `interface`.
+    pub const fn of_interface(interface: super::Interface) -> u32 {
+        match interface {
+            super::Interface::CoSimulation => CS,
+            super::Interface::ModelExchange => ME,
+        }
+    }
     /// The state bits of a mask.
     pub const STATES: u32 = !BOTH;
     pub const NONE: u32 = 0;

@@ -10,10 +10,10 @@ mod panic;
 
 pub(crate) use log::call_logger;
 pub use log::{LogSwitches, Severity, CAT_ALL, CAT_ERROR, CAT_WARNING};
-pub use machine::{mask_states, masks, settable, settable_in, Interface, MachineState, NotSettable, SetPhase};
+pub use machine::{mask_states, masks, settable, settable_in, MachineState, NotSettable, SetPhase};
 pub use panic::guard;
 
-use crate::core::{Core, FmiVersion};
+use crate::core::{Core, FmiVersion, Interface};
 use crate::types::*;
 use crate::values::Values;
 use crate::Model;
@@ -170,7 +170,7 @@ impl<M: Model> Instance<M> {
 
     /// Checks the state mask of `function`; logs and returns false when refused.
     pub(crate) fn allowed(&self, function: &str, mask: u32) -> bool {
-        if mask & self.core.interface.bit() == 0 {
+        if mask & masks::of_interface(self.core.interface) == 0 {
             let other = match self.core.interface {
                 Interface::CoSimulation => Interface::ModelExchange,
                 Interface::ModelExchange => Interface::CoSimulation,
@@ -224,42 +224,6 @@ impl<M: Model> Instance<M> {
         self.state = MachineState::Instantiated;
         self.last_step_status = fmi2Status::fmi2OK;
     }
-}
-
-/// Writes the model's continuous states and their derivatives at `t` into the table's state and
-/// derivative variables (so that fmi2GetReal sees them). Nothing for a model without states.
-pub fn write_continuous<M: Model>(model: &M, values: &mut Values, t: f64) -> Result<(), crate::ModelError> {
-    let n = values.var_index().states().len();
-    if n == 0 {
-        return Ok(());
-    }
-    let index = values.var_index_arc();
-    let states = index.states();
-    // On the stack for the usual sizes (this runs after every doStep).
-    let (mut xa, mut da) = ([0.0; 16], [0.0; 16]);
-    let (mut xv, mut dv) = (Vec::new(), Vec::new());
-    let (x, dx): (&mut [f64], &mut [f64]) = match (xa.get_mut(..n), da.get_mut(..n)) {
-        (Some(x), Some(dx)) => (x, dx),
-        _ => {
-            xv.resize(n, 0.0);
-            dv.resize(n, 0.0);
-            (&mut xv, &mut dv)
-        }
-    };
-    model.continuous_states(x);
-    model.derivatives(values, t, dx)?;
-    for ((s, d), (xi, dxi)) in states.iter().zip(x.iter().zip(dx.iter())) {
-        if !(xi.is_finite() && dxi.is_finite()) {
-            return Err(format!(
-                "state `{}` = {xi} or its derivative `{}` = {dxi} is not finite at t = {t}",
-                s.var.name, d.var.name
-            )
-            .into());
-        }
-        values.set_real(s.vr, *xi)?;
-        values.set_real(d.vr, *dxi)?;
-    }
-    Ok(())
 }
 
 /// Runs an FMI function body for the instance behind `c`: NULL/invalid instance → fmi2Error;

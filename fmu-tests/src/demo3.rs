@@ -1,6 +1,8 @@
-//! The demo models of lv-fmi3's tests and a harness that drives the generic glue functions with
-//! a recording logger.
-#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+//! lv-fmi3's physics-free demo models ("lag": one state, direct feedthrough, an event
+//! indicator, switches that make the next call fail or panic; two stateless ones, CS only and
+//! ME without states) and a harness that drives the generic FMI 3.0 glue functions for them with
+//! a recording logger. Used by `tests/fmi3_*.rs` and the example `lag_fmu` (its exported
+//! symbols: `tests/fmi3_exports.rs`).
 
 use lv_fmi2::Jacobian;
 use lv_fmi3::glue as g;
@@ -195,12 +197,19 @@ impl Log {
     pub fn len(&self) -> usize {
         self.0.borrow().len()
     }
+    pub fn is_empty(&self) -> bool {
+        self.0.borrow().is_empty()
+    }
     pub fn clear(&self) {
         self.0.borrow_mut().clear();
     }
 }
 
 /// The recording logger: `env` is a `*const Log`.
+///
+/// # Safety
+/// `env` is the [`Log`] of a live [`Fmu`] (the instance environment its instantiation passed);
+/// `cat` and `msg` are NUL-terminated strings (as the glue passes them).
 pub unsafe extern "C" fn logger(env: fmi3InstanceEnvironment, status: fmi3Status, cat: fmi3String, msg: fmi3String) {
     // SAFETY (test): `env` is the `Log` of the instance's `Fmu`, alive while the instance is.
     let log = unsafe { &*(env as *const Log) };

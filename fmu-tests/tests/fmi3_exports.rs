@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 /// The names `export_fmi3!` defines: each `fmi3Name(` opening a forwarded line, `fn
 /// fmi3GetVersion`, and `fmi3Get<T>` / `fmi3Set<T>` of each `(T, cType, get, set)` row.
 fn defined_by_the_macro() -> Vec<String> {
-    let src = include_str!("../src/macros.rs");
+    let src = include_str!("../../fmi3/src/macros.rs");
     let body = &src[..src.find("macro_rules! __lv_fmi3_forward").unwrap()];
     let mut names = Vec::new();
     for line in body.lines().map(str::trim) {
@@ -60,11 +60,11 @@ fn exported(lib: &std::path::Path) -> Option<BTreeSet<String>> {
 
 #[test]
 fn a_built_fmu_exports_exactly_the_fmi3_functions() {
-    // target/<profile>/deps/exports-… → target/<profile>/examples/liblag_fmu.so
+    // target/<profile>/deps/fmi3_exports-… → target/<profile>/examples/liblag_fmu.so
     let exe = std::env::current_exe().unwrap();
     let lib = exe.parent().unwrap().parent().unwrap().join("examples").join("liblag_fmu.so");
     if !cfg!(target_os = "linux") || !lib.exists() {
-        eprintln!("skipped: {} not built (run `cargo test -p lv-fmi3`)", lib.display());
+        eprintln!("skipped: {} not built (run `cargo test -p lv-fmu-tests`)", lib.display());
         return;
     }
     let Some(symbols) = exported(&lib) else {

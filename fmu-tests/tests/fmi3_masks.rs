@@ -3,12 +3,11 @@
 //! and a call in an allowed state does not fail because of the state.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
-mod common;
-use common::*;
 use lv_fmi3::glue as g;
 use lv_fmi3::instance::masks;
 use lv_fmi3::types::*;
 use lv_fmi3::{Interface, State, FMI3_FUNCTIONS};
+use lv_fmu_tests::demo3::*;
 use std::ptr::{null, null_mut};
 
 #[derive(Clone, Copy, Debug)]

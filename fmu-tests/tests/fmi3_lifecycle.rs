@@ -2,12 +2,11 @@
 //! mode in Co-Simulation, failures and panics, through lv-fmi3's generic glue.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
-mod common;
-use common::*;
 use lv_fmi3::glue as g;
 use lv_fmi3::lv_model_description::token;
 use lv_fmi3::types::*;
 use lv_fmi3::State;
+use lv_fmu_tests::demo3::*;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
