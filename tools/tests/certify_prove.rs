@@ -10,6 +10,12 @@ use common::fmus;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use lv_cosim::master::{self, CoSimResult, MasterOptions, StepPolicy};
+use lv_reference::case_study::{GainSet, Gains};
+use lv_reference::design::backstepping::Variant;
+use lv_reference::guidance::Command as Theta;
+use lv_reference::plant::{Plant, PlantState};
+use lv_reference::scenario::{self, AutopilotKind};
 use lv_studies::certify::EXIT_VIOLATED;
 use serde_json::Value;
 
@@ -48,7 +54,18 @@ fn default_on_the_paper_box_proves_p1_to_p3() {
     let p = &c["proof"];
     assert_eq!(p["proved"], true, "{p}");
     assert_eq!(p["step"], 0.01);
-    for id in ["P1-in-step", "P1-late", "P2-gain-in-step", "P2-gain-late", "P2-delay", "P3"] {
+    for id in [
+        "P1-in-step",
+        "P1-late",
+        "P1-tv-in-step",
+        "P1-tv-late",
+        "P2-gain-in-step",
+        "P2-gain-late",
+        "P2-delay",
+        "P2-phase-in-step",
+        "P2-phase-late",
+        "P3",
+    ] {
         let q = property(p, id);
         assert_eq!(q["status"], "proved", "{q}");
         assert!(q["counterexample"].is_null(), "{q}");
@@ -60,13 +77,13 @@ fn default_on_the_paper_box_proves_p1_to_p3() {
         let (b, s) = (q["radius_bound"].as_f64().unwrap(), q["radius_sampled"].as_f64().unwrap());
         assert!(b < 1.0 && b >= s && b < s + 1e-4, "{q}");
     }
-    // The phase margin: stated as not proved, outside the verdict.
-    let ph = property(p, "P2-phase");
-    assert_eq!(ph["proved"], false);
-    assert_eq!(ph["in_verdict"], false);
-    assert!(ph["detail"].as_str().unwrap().contains("complex phase parameter"), "{ph}");
+    // The common Lyapunov matrix covers G(t) at the box's range per second, with a rate < 1.
+    for id in ["P1-tv-in-step", "P1-tv-late"] {
+        let d = property(p, id)["detail"].as_str().unwrap().to_string();
+        assert!(d.contains("|dG/dt| <= ") && d.contains("gamma <"), "{d}");
+    }
     let nc = p["not_covered"].to_string();
-    assert!(nc.contains("time-varying G(t)") && nc.contains("P4") && nc.contains("steps other than"), "{nc}");
+    assert!(nc.contains("P4") && nc.contains("steps other than") && !nc.contains("phase"), "{nc}");
     // The gains proved are the FMU's: the braking set's linear_gains of the certificate's design.
     assert!(p["law"].as_str().unwrap().starts_with("braking set"), "{p}");
     let md = std::fs::read_to_string(out.join("certificate.md")).unwrap();
@@ -88,6 +105,8 @@ fn scheduled_set_one_step_late_is_not_proved_with_a_counterexample() {
     assert_eq!(property(p, "P1-in-step")["status"], "proved");
     let late = property(p, "P1-late");
     assert_eq!(late["status"], "counterexample", "{late}");
+    // No common Lyapunov matrix for a loop that is not even frozen-stable.
+    assert_ne!(property(p, "P1-tv-late")["status"], "proved");
     let ce = &late["counterexample"];
     let (g, t) = (ce["g"].as_f64().unwrap(), ce["tau_a"].as_f64().unwrap());
     assert!((1.129..=4.051).contains(&g) && (2.249..=2.751).contains(&t), "{ce}");
@@ -104,4 +123,100 @@ fn scheduled_set_one_step_late_is_not_proved_with_a_counterexample() {
             && gm["counterexample"]["radius_fp"].as_f64().unwrap() >= 1.0
     );
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The default's phase margin is about 47 deg on the paper's box (R8): asked for 50 deg, the
+/// proof is refused with a point whose floating-point phase margin is below 50 deg (checked
+/// again here with `design::margins`), and the gain and stability proofs still pass.
+#[test]
+fn phase_margin_above_the_default_s_is_refused_with_a_counterexample() {
+    let out = tmp("phase50");
+    let o = certify(&out, &["--prove", "--phase-margin-min", "50"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(i32::from(EXIT_VIOLATED)), "{err}");
+    assert!(err.contains("P2-phase-in-step not proved (counterexample)"), "{err}");
+    let c = json(&out);
+    let p = &c["proof"];
+    let ph = property(p, "P2-phase-in-step");
+    let ce = &ph["counterexample"];
+    let (g, t) = (ce["g"].as_f64().unwrap(), ce["tau_a"].as_f64().unwrap());
+    let k: Vec<f64> = p["k"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let m = lv_reference::design::margins::margins(g, t, 0.01, [k[0], k[1], k[2]], false);
+    assert!(m.phase_margin_deg < 50.0 && m.phase_margin_deg > 30.0, "{m:?}");
+    assert_eq!(property(p, "P1-in-step")["status"], "proved");
+    assert_eq!(property(p, "P2-gain-in-step")["status"], "proved");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Flies lv_plant + the autopilot FMU at the constant (G, τa), Θc = 0, from Θ̃0 = `theta0`, for
+/// `t_end` at h = 10 ms (Δc one step late if `late`); every communication point recorded.
+fn fly(kind: AutopilotKind, set: GainSet, g: f64, tau: f64, theta0: f64, t_end: f64, late: bool) -> CoSimResult {
+    let fig = if kind == AutopilotKind::Pd { "fig5" } else { "fig6" };
+    let mut run = scenario::runs(fig, 1, 1).unwrap().remove(0);
+    run.plant = Plant::constant_g(g, tau);
+    run.command = Theta::Constant(0.0);
+    run.x0 = PlantState { theta: theta0, ..Default::default() };
+    run.t_end = t_end;
+    let opts = MasterOptions { steps: StepPolicy::Fixed(0.01), output_step: 0.01, gain_set: set };
+    let gains = Gains::case_study(Variant::Paper);
+    let (p, a) = master::fmu_paths(common::fmu_dir(), kind).unwrap();
+    let mut m = master::Master::new(&p, &a, &run, &gains, &opts).unwrap();
+    m.late = late;
+    let r = m.run(t_end, &run.convergence, &opts);
+    assert!(r.error.is_none(), "{:?}", r.error);
+    r
+}
+
+/// max |Θ| over the rows with t in [t0, t1].
+fn envelope(r: &CoSimResult, t0: f64, t1: f64) -> f64 {
+    r.traj.rows.iter().filter(|x| x[0] >= t0 && x[0] <= t1).map(|x| x[1].abs()).fold(0.0, f64::max)
+}
+
+/// Non-vacuity through the FMUs: lv_pd on the paper's box straddles its τa boundary kd/kp
+/// (≈ 2.29 s): --prove refuses P1 with a counterexample (G, τa), and lv_plant + lv_pd flown
+/// there from a small error grows (the linear instability the proof found), while at a τa below
+/// the boundary it decays.
+#[test]
+fn pd_across_its_tau_boundary_is_refused_and_the_counterexample_grows_in_the_fmus() {
+    let out = tmp("pd");
+    let o = certify(&out, &["--prove", "--autopilot", "pd"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(i32::from(EXIT_VIOLATED)), "{err}");
+    assert!(err.contains("P1-in-step not proved (counterexample)"), "{err}");
+    let c = json(&out);
+    let p = &c["proof"];
+    let k: Vec<f64> = p["k"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let ce = &property(p, "P1-in-step")["counterexample"];
+    let (g, t) = (ce["g"].as_f64().unwrap(), ce["tau_a"].as_f64().unwrap());
+    // Above the continuous-time boundary kd/kp (sampling moves it by O(h)).
+    assert!(t > k[1] / k[0] - 0.05 && t <= 2.751, "{ce} vs kd/kp = {}", k[1] / k[0]);
+    let r = fly(AutopilotKind::Pd, GainSet::Sampled, g, t, 0.01, 240.0, false);
+    let (early, late) = (envelope(&r, 0.0, 20.0), envelope(&r, 220.0, 240.0));
+    eprintln!(
+        "lv_pd at the counterexample ({g}, {t}): max |Theta| {early:.3e} rad over 0-20 s, {late:.3e} over 220-240 s"
+    );
+    assert!(late > 3.0 * early, "no growth: {early} -> {late}");
+    let r = fly(AutopilotKind::Pd, GainSet::Sampled, g, 2.0, 0.01, 240.0, false);
+    assert!(envelope(&r, 220.0, 240.0) < 0.1 * envelope(&r, 0.0, 20.0), "tau_a = 2 s must decay");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The scheduled set's one-step-late counterexample (P1-late, the test above) through the FMUs:
+/// with Δc one step late (libcosim's and Ecos's scheme) the limited law chatters at that point —
+/// clip(Δc) reverses over and over (one reversal in three steps or more) — and Gauss-Seidel it does not.
+#[test]
+fn scheduled_late_counterexample_chatters_in_a_late_master() {
+    let (g, t) = (2.59, 2.5);
+    let late = fly(AutopilotKind::Backstepping, GainSet::Scheduled, g, t, 0.01, 60.0, true);
+    let gs = fly(AutopilotKind::Backstepping, GainSet::Scheduled, g, t, 0.01, 60.0, false);
+    let (rl, rg) = (late.activity.reversals(), gs.activity.reversals());
+    eprintln!(
+        "scheduled at ({g}, {t}): reversals late {rl}, Gauss-Seidel {rg}; TV late {:.1} deg, GS {:.1} deg",
+        late.activity.total_variation().to_degrees(),
+        gs.activity.total_variation().to_degrees()
+    );
+    assert!(rl > 1000, "late: {rl} reversals in 6000 steps");
+    assert!(rg < 50, "Gauss-Seidel: {rg}");
+    let (tl, tg) = (late.activity.total_variation(), gs.activity.total_variation());
+    assert!(tl > 100.0 * tg, "TV late {tl} rad vs Gauss-Seidel {tg} rad");
 }

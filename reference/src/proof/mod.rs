@@ -30,6 +30,8 @@
 
 pub mod interval;
 pub mod lemma;
+pub mod lyapunov;
 pub mod margin;
 pub mod matrix;
+pub mod phase;
 pub mod schur;

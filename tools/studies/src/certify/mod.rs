@@ -281,7 +281,7 @@ pub fn command_proving(cfg: &CertifyConfig, limits: &Limits, prove: bool) -> Res
     let results = run::execute(cfg, &plan)?;
     let mut cert = report::Certificate::new(cfg, limits, &plan, &results);
     if prove {
-        cert.proof = Some(prove::prove(cfg, &plan)?);
+        cert.proof = Some(prove::prove(cfg, limits, &plan)?);
     }
     report::write(&cfg.out, &cert)?;
     rows::write_activity(&cfg.out, &results)?;

@@ -6,9 +6,11 @@
 //!   law's linear feedback from the gains the FMU designed, [`super::margins::feedback`]) is
 //!   Schur stable for every frozen (G, τa) of the box, Δc in its step and one step late, with a
 //!   proven spectral-radius bound;
-//! - **P2** margins: gain ±6 dB (K scaled by every k ∈ [1/2, 2], in step and one step late) and
-//!   delay ≥ one step (the one-step-late loop of P1); the phase margin is **not** proved (it
-//!   needs a complex phase parameter e^(−jφ) in the loop, not implemented);
+//! - **P1-tv** the same loop with G varying in time inside the box (|Ġ| ≤ one of [`g_rates`], τa
+//!   constant): one common quadratic Lyapunov matrix P ([`lv_reference::proof::lyapunov`]);
+//! - **P2** margins: gain ±6 dB (K scaled by every k ∈ [1/2, 2], in step and one step late),
+//!   delay ≥ one step (the one-step-late loop of P1) and phase ≥ `--phase-margin-min`
+//!   (zero exclusion on the unit circle, [`lv_reference::proof::phase`]);
 //! - **P3** the deflection lemma: 0 ≤ e^(−h/τa) ≤ 1 over the τa box (so Δ_{k+1} is a convex
 //!   combination of Δ_k and Δc and |Δ| ≤ Δ̄), with the hypothesis |Δc| ≤ Δ̄ by construction for
 //!   the braking set only.
@@ -26,7 +28,9 @@ use std::time::Instant;
 use lv_reference::case_study::GainSet;
 use lv_reference::proof::interval::{next_down, next_up, Iv};
 use lv_reference::proof::lemma::prove_deflection_lemma;
+use lv_reference::proof::lyapunov::{prove_common_lyapunov, LyapunovProof};
 use lv_reference::proof::margin::{prove_gain_margin, GainProof, GAIN_6DB};
+use lv_reference::proof::phase::{prove_phase_margin, PhaseProof};
 use lv_reference::proof::schur::{
     prove_radius_bound, prove_schur, Condition, Limits, LoopSpec, ParamBox, SchurProof, Verdict,
 };
@@ -77,16 +81,27 @@ pub struct ProofSection {
 }
 
 /// What no `--prove` property covers.
-pub const NOT_COVERED: [&str; 4] = [
-    "time-varying G(t) (Eq 56, the pitch program's runs): frozen-(G, tau_a) stability does not imply stability of \
-     the time-varying loop; a common quadratic Lyapunov matrix is not implemented",
+pub const NOT_COVERED: [&str; 2] = [
     "the nonlinear loop and its basin (P4): saturations, arcsin, the braking curve away from z = 0 — only the \
      linearisation at the equilibrium z = 0 is proved; reaching it from |Theta~0| <= theta_err_max rests on the \
      Monte Carlo, the corners and the search",
     "steps other than the chosen h: every statement is for this communication step only",
-    "the phase margin (P2-phase): needs a complex phase parameter e^(-j phi), |phi| <= 30 deg, in the loop; not \
-     implemented (and a master cannot show it: it has no complex gain to feed)",
 ];
+
+/// The |Ġ| P1-tv tries, largest first: the box's whole G range in 1 s, 10 s, 100 s (the largest
+/// proved is reported; it must cover the pitch program's G(t), [`program_rate`]).
+pub fn g_rates(g: &lv_reference::params::Interval) -> [f64; 3] {
+    let r = (g.hi - g.lo).max(0.0);
+    [r, r / 10.0, r / 100.0]
+}
+
+/// The largest |Ġ| of the pitch-program runs' G(t) ([`super::fly::program_plant`]) on this box.
+pub fn program_rate(cfg: &CertifyConfig, plan: &Plan) -> Option<f64> {
+    plan.commands
+        .iter()
+        .filter(|c| c.g_profile)
+        .find_map(|c| c.fmu.space.as_ref().map(|s| crate::monte_carlo::program_rate_max(cfg.g, s.template.t_end)))
+}
 
 impl ProofSection {
     /// One line per property in the verdict that is not proved.
@@ -114,6 +129,26 @@ fn enclosure(c: Option<Condition>) -> Option<String> {
     c.map(|c| format!("{} in [{:e}, {:e}]", c.name, c.enclosure.lo, c.enclosure.hi))
 }
 
+impl Property {
+    /// A property of the verdict from a branch-and-bound's outcome; the rest empty.
+    fn of(id: &'static str, text: String, verdict: Verdict, sub_boxes: usize, wall_s: f64, detail: String) -> Self {
+        Property {
+            id,
+            text,
+            status: status(verdict),
+            proved: verdict == Verdict::Proved,
+            in_verdict: true,
+            sub_boxes: Some(sub_boxes),
+            worst_enclosure: None,
+            radius_bound: None,
+            radius_sampled: None,
+            counterexample: None,
+            wall_s,
+            detail,
+        }
+    }
+}
+
 fn schur_property(id: &'static str, text: String, p: &SchurProof, bound: Option<f64>, sampled: f64) -> Property {
     let counterexample = p.counterexample.map(|c| {
         json!({ "g": c.g, "tau_a": c.tau_a, "condition": c.condition.name,
@@ -128,44 +163,78 @@ fn schur_property(id: &'static str, text: String, p: &SchurProof, bound: Option<
         (Verdict::Undecided, _) => format!("undecided within the limits at {:?}", p.undecided_box),
     };
     Property {
-        id,
-        text,
-        status: status(p.verdict),
-        proved: p.verdict == Verdict::Proved,
-        in_verdict: true,
-        sub_boxes: Some(p.sub_boxes),
         worst_enclosure: enclosure(p.decisive()),
         radius_bound: bound,
         radius_sampled: Some(sampled),
         counterexample,
-        wall_s: p.wall_s,
-        detail,
+        ..Property::of(id, text, p.verdict, p.sub_boxes, p.wall_s, detail)
     }
 }
 
 fn gain_property(id: &'static str, text: String, p: &GainProof) -> Property {
+    let detail = match p.verdict {
+        Verdict::Proved => "Schur stable for every (G, tau_a, k) of the box x [1/2, 2]".to_string(),
+        Verdict::Counterexample => "a point (G, tau_a, k) where the scaled loop is proved not Schur stable".into(),
+        Verdict::Undecided => format!("undecided within the limits at {:?}", p.undecided_box),
+    };
     Property {
-        id,
-        text,
-        status: status(p.verdict),
-        proved: p.verdict == Verdict::Proved,
-        in_verdict: true,
-        sub_boxes: Some(p.sub_boxes),
         worst_enclosure: enclosure(p.decisive()),
-        radius_bound: None,
-        radius_sampled: None,
         counterexample: p.counterexample.map(|c| json!(c)),
-        wall_s: p.wall_s,
-        detail: match p.verdict {
-            Verdict::Proved => "Schur stable for every (G, tau_a, k) of the box x [1/2, 2]".to_string(),
-            Verdict::Counterexample => "a point (G, tau_a, k) where the scaled loop is proved not Schur stable".into(),
-            Verdict::Undecided => format!("undecided within the limits at {:?}", p.undecided_box),
+        ..Property::of(id, text, p.verdict, p.sub_boxes, p.wall_s, detail)
+    }
+}
+
+fn lyapunov_property(id: &'static str, text: String, p: &LyapunovProof) -> Property {
+    let detail = match p.verdict {
+        Verdict::Proved => format!(
+            "one P for the whole box: |x_k|_P <= gamma^k |x_0|_P with gamma < {:.9}, for every G(t) in the box \
+                 with |dG/dt| <= {:.4} s^-3 (each leaf widened by {:.3e} in G) and tau_a constant; P = {:?}",
+            p.gamma_hi, p.g_rate, p.widen, p.p
+        ),
+        _ => match p.failing_point {
+            Some((g, t)) if !p.p.is_empty() => {
+                format!("the candidate P found on the grid does not decrease at (G, tau_a) = ({g}, {t})")
+            }
+            _ => "no candidate P: the grid's semidefinite program has no strictly decreasing common P".into(),
         },
+    };
+    Property {
+        worst_enclosure: (p.verdict == Verdict::Proved)
+            .then(|| format!("smallest Cholesky pivot of γ²P − AᵀPA >= {:e}", p.worst_pivot)),
+        ..Property::of(id, text, p.verdict, p.sub_boxes, p.wall_s, detail)
+    }
+}
+
+fn phase_property(id: &'static str, text: String, p: &PhaseProof) -> Property {
+    let detail = match p.verdict {
+        _ if p.nominal.verdict != Verdict::Proved => format!(
+            "the loop is not proved Schur stable at phi = 0 ({} in P1), so no phase lag is examined",
+            status(p.nominal.verdict)
+        ),
+        Verdict::Proved => format!(
+            "no root on the unit circle for any phase lag |phi| <= {} deg inserted at Δc, every frozen (G, tau_a) \
+                 (stable at phi = 0: P1)",
+            p.phase_deg
+        ),
+        Verdict::Counterexample => "a box point whose floating-point phase margin is below the threshold (not an \
+                                        interval proof: |L| = 1 is an equality; no master can show a phase lag)"
+            .into(),
+        Verdict::Undecided => {
+            format!("undecided within the limits (nominal loop: {:?}) at {:?}", p.nominal.verdict, p.undecided_box)
+        }
+    };
+    Property {
+        worst_enclosure: Some(format!(
+            "{} sub-boxes of (G, tau_a, nu) excluded by |L| != 1, {} by the phase test",
+            p.by_modulus, p.by_phase
+        )),
+        counterexample: p.counterexample.map(|c| json!(c)),
+        ..Property::of(id, text, p.verdict, p.sub_boxes, p.wall_s, detail)
     }
 }
 
 /// The proof section for the flown law (the gains the FMU designed, `plan.fmu_design`).
-pub fn prove(cfg: &CertifyConfig, plan: &Plan) -> Result<ProofSection> {
+pub fn prove(cfg: &CertifyConfig, req: &super::Limits, plan: &Plan) -> Result<ProofSection> {
     let t0 = Instant::now();
     let fd = &plan.fmu_design;
     let k = feedback(cfg.autopilot, plan.gain_set, fd.kp, fd.kd, fd.kappa_sampled_1)?;
@@ -212,6 +281,38 @@ pub fn prove(cfg: &CertifyConfig, plan: &Plan) -> Result<ProofSection> {
         }
         properties.push(p);
     }
+    let program = program_rate(cfg, plan).unwrap_or(0.0);
+    for late in [false, true] {
+        let spec = LoopSpec { k: kiv, h, late };
+        let mut tried = Vec::new();
+        for rate in g_rates(&cfg.g) {
+            let l = prove_common_lyapunov(&bx, &spec, rate, &limits).map_err(err)?;
+            let done = l.verdict == Verdict::Proved || rate < program;
+            tried.push(l);
+            if done {
+                break;
+            }
+        }
+        let (id, when) = if late { ("P1-tv-late", "one step late") } else { ("P1-tv-in-step", "in step") };
+        let text = format!(
+            "exponentially stable for time-varying G(t) in the box (one common Lyapunov P), Δc {when}, \
+             covering the pitch program's |dG/dt| <= {program:.4} s^-3"
+        );
+        if let Some(last) = tried.last() {
+            let mut p = lyapunov_property(id, text, last);
+            if last.verdict == Verdict::Proved && last.g_rate < program {
+                p.status = "undecided";
+                p.proved = false;
+                p.detail = format!("proved only up to |dG/dt| <= {:.4}, below the program's {program:.4}", last.g_rate);
+            }
+            if tried.len() > 1 {
+                let not = tried[..tried.len() - 1].iter().map(|t| format!("{:.4}", t.g_rate)).collect::<Vec<_>>();
+                p.detail = format!("{} (not proved at |dG/dt| <= {})", p.detail, not.join(", "));
+            }
+            p.wall_s = tried.iter().map(|t| t.wall_s).sum();
+            properties.push(p);
+        }
+    }
     for late in [false, true] {
         let spec = LoopSpec { k: kiv, h, late };
         let g = prove_gain_margin(&bx, &spec, GAIN_6DB, &limits).map_err(err)?;
@@ -226,22 +327,18 @@ pub fn prove(cfg: &CertifyConfig, plan: &Plan) -> Result<ProofSection> {
             ..d
         });
     }
-    properties.push(Property {
-        id: "P2-phase",
-        text: "phase margin >= 30 deg".to_string(),
-        status: "not attempted",
-        proved: false,
-        in_verdict: false,
-        sub_boxes: None,
-        worst_enclosure: None,
-        radius_bound: None,
-        radius_sampled: None,
-        counterexample: None,
-        wall_s: 0.0,
-        detail: "NOT proved: needs a complex phase parameter e^(-j phi) in the loop (complex interval matrices), not \
-                 implemented; the sampled phase margin is R8's"
-            .to_string(),
-    });
+    let pm = req.phase_margin_min_deg;
+    if pm > 90.0 {
+        return Err(anyhow!(
+            "--prove: --phase-margin-min = {pm} deg is not supported by the phase proof (0 to 90 deg)"
+        ));
+    }
+    for late in [false, true] {
+        let spec = LoopSpec { k: kiv, h, late };
+        let p = prove_phase_margin(&bx, &spec, pm, &limits).map_err(err)?;
+        let (id, when) = if late { ("P2-phase-late", "one step late") } else { ("P2-phase-in-step", "in step") };
+        properties.push(phase_property(id, format!("phase margin >= {pm} deg, Δc {when}"), &p));
+    }
     let l = prove_deflection_lemma(bx.tau, h, cfg.delta_max).map_err(err)?;
     let hyp = if braking {
         "the hypothesis |Δc| <= Δ̄ holds by construction (the braking set's command is limited to ±Δ̄)"

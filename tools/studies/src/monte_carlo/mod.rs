@@ -30,7 +30,7 @@ pub use metrics::{overshoot, settling_time};
 pub use setup::{Setup, WorkerCache};
 #[cfg(test)]
 pub(crate) use space::eq56_rates;
-pub use space::{program_plant, Space, SPACE_PARAMS};
+pub use space::{program_plant, program_rate_max, Space, SPACE_PARAMS};
 pub use summary::{wilson95, worst_rows, Summary, METRICS};
 
 use anyhow::{ensure, Context, Result};

@@ -48,6 +48,21 @@ pub fn program_plant(g0: f64, tau_a: f64, delta_max: f64, g: Interval, t_end: f6
     p
 }
 
+/// The largest |Ġ| (s⁻³) of [`program_plant`]'s G(t) on [0, `t_end`] over G0 on a 1001-point
+/// grid of `g` (G0 between grid points gives a value between its neighbours' to first order).
+/// G = G0·(1 + s·εl·t)/(1 − s·εI·t) rises with Ġ = G0·s·(εl + εI)/(1 − s·εI·t)², largest at t_end.
+pub fn program_rate_max(g: Interval, t_end: f64) -> f64 {
+    let (el, ei, ratio56) = eq56_rates();
+    (0..=1000)
+        .map(|i| {
+            let g0 = g.lerp(i as f64 / 1000.0);
+            let ratio = ratio56.min(g.hi / g0).max(1.0);
+            let s = ((ratio - 1.0) / (t_end * (el + ratio * ei))).clamp(0.0, 1.0);
+            g0 * s * (el + ei) / (1.0 - s * ei * t_end).powi(2)
+        })
+        .fold(0.0, f64::max)
+}
+
 impl Space {
     /// The run at `params` ([`SPACE_PARAMS`] order), named `id`.
     pub fn run_at(&self, params: &[f64], id: String) -> Run {
