@@ -10,9 +10,8 @@
 //!   [`super::schur::prove_schur`] with `late`. (Proving the in-step and the one-step-late loop
 //!   is a delay margin of at least one step at the step h; fractional delays in between are
 //!   not covered.)
-//! * **phase margin**: not proved. It needs a complex parameter e^(−jφ), |φ| ≤ 30 deg, in the
-//!   loop (complex interval matrices and a complex-coefficient Schur criterion), not implemented;
-//!   and a master cannot show it (it has no complex gain to feed).
+//! * **phase margin**: [`super::phase`] (zero exclusion on the unit circle; a master cannot show
+//!   it: it has no complex gain to feed).
 //!
 //! The branch-and-bound is [`super::schur`]'s: on a sub-box (G, τa, k) the Liénard–Chipart
 //! conditions of the shifted characteristic polynomial are enclosed with K replaced by the

@@ -8,6 +8,10 @@
 //!   4 × 4) over a box by branch-and-bound, and a proven bound on its spectral radius.
 //! * [`margin`] — the gain margin (K scaled by k ∈ [1/2, 2], a third branch-and-bound dimension)
 //!   and the delay margin ≥ one step (the one-step-late Schur proof).
+//! * [`phase`] — the phase margin: zero exclusion of a(z) + e^(−jφ)·b(z) on the unit circle by
+//!   branch-and-bound over (G, τa, ν), through the bilinear map (no trigonometry).
+//! * [`lyapunov`] — one common quadratic Lyapunov matrix for G varying in time inside the box
+//!   (a barrier-method SDP finds it, an interval Cholesky proves it on every sub-box).
 //! * [`lemma`] — the deflection lemma: 0 ≤ e^(−h/τa) ≤ 1 over the τa box, so |Δ| ≤ Δ̄.
 //!
 //! # What is proved
@@ -19,14 +23,12 @@
 //! The arithmetic is sound (every rounding directed outwards, e^x without libm); the stability
 //! criterion is exact (bilinear map + Liénard–Chipart, an iff).
 //!
+//! With [`lyapunov`], also for G varying in time inside the box at a stated |Ġ| (τa constant).
+//!
 //! # What is not (left for later)
-//! - **Time-varying G(t)** (Eq 56): frozen-parameter stability does not imply stability of the
-//!   time-varying loop; that needs one common quadratic Lyapunov matrix P with AᵀPA − P ≺ 0
-//!   verified on every sub-box.
 //! - **The nonlinear loop**: the saturations, arcsin, the braking curve away from z = 0, the
 //!   command limit — only the linearisation at z = 0 is covered (local stability).
 //! - **Other steps h**: each proof is for the one h it was run with.
-//! - The phase margin ([`margin`]'s doc: needs a complex phase parameter, not implemented).
 
 pub mod interval;
 pub mod lemma;
