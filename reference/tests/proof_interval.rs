@@ -2,7 +2,6 @@
 //! evaluation of the exact result lies inside every enclosure; the same check catches a
 //! deliberately unwidened variant (the float result without next_up/next_down), so it can fail.
 
-#[path = "proof_dd.rs"]
 mod dd;
 
 use dd::{inside, random_float, Dd};

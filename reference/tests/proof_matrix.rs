@@ -2,41 +2,14 @@
 //! exponential, floating point) at points and inside sub-boxes, the φ_m enclosures against a
 //! double-double series, the characteristic polynomial against nalgebra determinants.
 
-#[path = "proof_dd.rs"]
 mod dd;
 
-use dd::{inside, Dd};
+use dd::{inside, phi_dd, Dd};
 use lv_reference::design::margins;
 use lv_reference::proof::interval::Iv;
 use lv_reference::proof::matrix::{phi, x_phi, zoh, IMat, Shifted};
 use lv_reference::rng::Sampler;
 use nalgebra::Matrix4;
-
-/// φ_m(x) in double-double: the series for |x| ≤ 1, the recurrence from e^(−x) above.
-fn phi_dd(m: usize, x: f64) -> Dd {
-    let xd = Dd::new(x);
-    if x.abs() <= 1.0 {
-        let mut fact = Dd::new(1.0);
-        for k in 1..=m {
-            fact = fact.mul(Dd::new(k as f64));
-        }
-        let mut t = Dd::new(1.0).div(fact);
-        let mut sum = t;
-        for k in 1..60 {
-            t = t.mul(xd.neg()).div(Dd::new((k + m) as f64));
-            sum = sum.add(t);
-        }
-        sum
-    } else {
-        let mut p = xd.neg().exp();
-        let mut fact = Dd::new(1.0);
-        for j in 0..m {
-            p = Dd::new(1.0).div(fact).sub(p).div(xd);
-            fact = fact.mul(Dd::new((j + 1) as f64));
-        }
-        p
-    }
-}
 
 #[test]
 fn phi_encloses_the_double_double_value() {

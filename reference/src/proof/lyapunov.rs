@@ -285,19 +285,30 @@ pub fn cholesky_min_pivot<const N: usize>(d: &IMat<N>) -> Option<f64> {
     Some(min_pivot)
 }
 
-/// D = −(MᵀP + PM + MᵀPM) − (1 − γ²)·P on one (widened) sub-box; its smallest pivot.
-fn leaf_pivot(b: &ParamBox, spec: &LoopSpec, p: &[Vec<f64>], one_minus_g2: f64) -> Result<Option<f64>, IvError> {
-    fn go<const N: usize>(m: &IMat<N>, p: &[Vec<f64>], e: f64) -> Option<f64> {
+/// D = −(MᵀP + PM + MᵀPM) − e·P (e = 1 − γ², taken as exact) over one sub-box, row-major.
+pub fn decrease_enclosure(b: &ParamBox, spec: &LoopSpec, p: &[Vec<f64>], e: f64) -> Result<Vec<Vec<Iv>>, IvError> {
+    fn go<const N: usize>(m: &IMat<N>, p: &[Vec<f64>], e: f64) -> Vec<Vec<Iv>> {
         let pm = IMat::<N>(std::array::from_fn(|i| std::array::from_fn(|j| Iv::point(p[i][j]))));
         let mt = transpose(m);
         let q = mt.mul(&pm).add(&pm.mul(m)).add(&mt.mul(&pm).mul(m));
         let d = q.scale(-Iv::ONE).sub(&pm.scale(Iv::point(e)));
-        cholesky_min_pivot(&d)
+        d.0.iter().map(|r| r.to_vec()).collect()
     }
     let z = zoh(b.g, b.tau, spec.h)?;
     Ok(match Shifted::new(&z, spec.k, spec.late) {
-        Shifted::InStep(m) => go(&m, p, one_minus_g2),
-        Shifted::Late(m) => go(&m, p, one_minus_g2),
+        Shifted::InStep(m) if p.len() == 3 => go(&m, p, e),
+        Shifted::Late(m) if p.len() == 4 => go(&m, p, e),
+        _ => return Err(IvError::Invalid(p.len() as f64, p.len() as f64)),
+    })
+}
+
+/// The smallest pivot of [`decrease_enclosure`] on one (widened) sub-box.
+fn leaf_pivot(b: &ParamBox, spec: &LoopSpec, p: &[Vec<f64>], one_minus_g2: f64) -> Result<Option<f64>, IvError> {
+    let d = decrease_enclosure(b, spec, p, one_minus_g2)?;
+    Ok(match d.len() {
+        3 => cholesky_min_pivot(&IMat::<3>(std::array::from_fn(|i| std::array::from_fn(|j| d[i][j])))),
+        4 => cholesky_min_pivot(&IMat::<4>(std::array::from_fn(|i| std::array::from_fn(|j| d[i][j])))),
+        _ => None,
     })
 }
 

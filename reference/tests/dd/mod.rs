@@ -2,7 +2,8 @@
 //! `hi + lo` with |lo| ≤ ulp(hi)/2. Error-free transformations (Knuth's two-sum, the FMA
 //! product) make +, −, × and ÷ accurate to about 2⁻¹⁰⁴ relative — far below the one ulp (2⁻⁵²) by
 //! which the interval type widens, so a DD value outside an enclosure means the enclosure is
-//! wrong, not the reference. Included by the `proof_*` tests with `#[path]`.
+//! wrong, not the reference. A module of the `proof_*` tests (`mod dd;`), with the double-double
+//! φ_m and ZOH they compare the interval ones with.
 #![allow(dead_code, clippy::should_implement_trait)]
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,6 +107,56 @@ pub fn random_float(s: &mut lv_reference::rng::Sampler, e_lo: i32, e_hi: i32) ->
         x
     } else {
         -x
+    }
+}
+
+/// The ZOH of [`lv_reference::proof::matrix::zoh`] at a point in double-double: Ad − I's
+/// nonzero entries (h, G·h²·φ2, G·h·φ1, −x·φ1) and Bd, x = h/τa.
+pub struct ZohDd {
+    pub ad_minus_i: [[Dd; 3]; 3],
+    pub bd: [Dd; 3],
+}
+
+pub fn zoh_dd(g: f64, tau: f64, h: f64) -> ZohDd {
+    let (gd, hd) = (Dd::new(g), Dd::new(h));
+    // x = h/τa rounded to a float xf: the interval code's enclosure of h/τa holds xf, and every
+    // entry below is the exact function of xf (to double-double accuracy), so a member of the
+    // set the interval entries enclose.
+    let xf = hd.div(Dd::new(tau)).f();
+    let xp = |m: usize| Dd::new(xf).mul(phi_dd(m, xf));
+    let gh = gd.mul(hd);
+    let gh2 = gh.mul(hd);
+    let z = Dd::new(0.0);
+    let e1 = xp(1);
+    ZohDd {
+        ad_minus_i: [[z, hd, gh2.mul(phi_dd(2, xf))], [z, z, gh.mul(phi_dd(1, xf))], [z, z, e1.neg()]],
+        bd: [gh2.mul(xp(3)), gh.mul(xp(2)), e1],
+    }
+}
+
+/// φ_m(x) in double-double: the series for |x| ≤ 1, the recurrence from e^(−x) above.
+pub fn phi_dd(m: usize, x: f64) -> Dd {
+    let xd = Dd::new(x);
+    if x.abs() <= 1.0 {
+        let mut fact = Dd::new(1.0);
+        for k in 1..=m {
+            fact = fact.mul(Dd::new(k as f64));
+        }
+        let mut t = Dd::new(1.0).div(fact);
+        let mut sum = t;
+        for k in 1..60 {
+            t = t.mul(xd.neg()).div(Dd::new((k + m) as f64));
+            sum = sum.add(t);
+        }
+        sum
+    } else {
+        let mut p = xd.neg().exp();
+        let mut fact = Dd::new(1.0);
+        for j in 0..m {
+            p = Dd::new(1.0).div(fact).sub(p).div(xd);
+            fact = fact.mul(Dd::new((j + 1) as f64));
+        }
+        p
     }
 }
 
