@@ -9,6 +9,8 @@ use lv_reference::design::sampled::{design_sampled, design_scheduled};
 use lv_reference::design::verify::{verify, Obligation};
 use lv_reference::design::{design_box, BoxDesign, DesignBox, DEFAULT_SET_REASON};
 use lv_reference::params::{UncertaintyBox, G_PRINTED};
+use lv_reference::proof::kappa::{prove_eq43, Eq43Proof};
+use lv_reference::proof::schur::{Limits as ProofLimits, Verdict as ProofVerdict};
 
 /// Samples of the proof check `lvfmu design` always runs on the chosen variant.
 pub const DEFAULT_CHECK_SAMPLES: usize = 20_000;
@@ -205,6 +207,30 @@ fn proof_line(variant: Variant, obs: &[Obligation]) -> String {
     }
 }
 
+/// Eq 43 over the whole half-line ‖z‖ ≥ 0 in intervals ([`lv_reference::proof::kappa`]).
+fn eq43_proof(k: &KappaDesign) -> Eq43Proof {
+    prove_eq43(k, &ProofLimits::default())
+}
+
+/// The line of [`eq43_proof`] under a reading's sampled obligations.
+fn eq43_line(k: &KappaDesign) -> String {
+    let p = eq43_proof(k);
+    match (p.verdict, p.counterexample_r) {
+        (ProofVerdict::Proved, _) => format!(
+            "  Eq 43  PROVED for every ‖z‖ >= 0 in intervals ({} sub-intervals, {:.3} ms; the reduced polynomial >= {:.3e})",
+            p.sub_intervals,
+            p.wall_s * 1e3,
+            p.worst_lower
+        ),
+        (ProofVerdict::Counterexample, Some(r)) => format!(
+            "  Eq 43  FALSE, proved in intervals at ‖z‖ = {r:.6e} (reduced polynomial <= {:.3e}; margin there {:+.3e})",
+            p.counterexample_p_hi.unwrap_or(f64::NAN),
+            p.counterexample_margin.unwrap_or(f64::NAN)
+        ),
+        _ => "  Eq 43  undecided in intervals (a constant of the reduction has the wrong sign, or the limits)".into(),
+    }
+}
+
 fn print_obligations(v: Variant, obs: &[Obligation]) {
     println!("Proof obligations, variant `{}`:", v.name());
     for o in obs {
@@ -219,6 +245,7 @@ fn print_obligations(v: Variant, obs: &[Obligation]) {
             pt.join(" ")
         );
     }
+    println!("{}", eq43_line(&Gains::case_study(v).kappa));
 }
 
 fn print_departures(variant: Variant) {
@@ -254,6 +281,11 @@ fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
         let m: serde_json::Map<String, Value> =
             verified.iter().map(|(v, o)| (v.name().to_string(), obligations_json(o))).collect();
         doc["verify"] = Value::Object(m);
+        let proved: serde_json::Map<String, Value> = Variant::ALL
+            .iter()
+            .map(|v| (v.name().to_string(), json!(eq43_proof(&Gains::case_study(*v).kappa))))
+            .collect();
+        doc["eq43_proof"] = Value::Object(proved);
     }
     if r.json {
         println!("{}", serde_json::to_string_pretty(&doc)?);

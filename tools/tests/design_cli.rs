@@ -49,6 +49,24 @@ fn paper_kappa_within_one_percent_of_the_printed_values() {
     assert_eq!(violated, ["Eq 43"]);
 }
 
+/// `--verify` adds Eq 43 proved over the whole half-line ‖z‖ ≥ 0 in intervals, per reading: the
+/// `paper` reading refused with a proved counterexample r whose sampled-style margin is negative,
+/// `corrected` proved; the text output says both.
+#[test]
+fn verify_proves_eq43_for_corrected_and_refutes_it_for_paper() {
+    let doc = json_of(&["design", "--json", "--verify", "500"]);
+    let p = &doc["eq43_proof"];
+    assert_eq!(p["paper"]["verdict"], "Counterexample", "{p}");
+    assert!(p["paper"]["counterexample_margin"].as_f64().unwrap() < 0.0, "{p}");
+    assert!(p["paper"]["counterexample_r"].as_f64().unwrap() > 0.0);
+    assert_eq!(p["corrected"]["verdict"], "Proved", "{p}");
+    assert!(p["corrected"]["worst_lower"].as_f64().unwrap() > 0.0);
+    let o = lvfmu(&["design", "--verify", "500"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("Eq 43  FALSE, proved in intervals at ‖z‖ = "), "{text}");
+    assert!(text.contains("Eq 43  PROVED for every ‖z‖ >= 0"), "{text}");
+}
+
 #[test]
 fn text_output_names_the_violated_inequality() {
     let o = lvfmu(&["design"]);

@@ -31,6 +31,7 @@
 //! - **Other steps h**: each proof is for the one h it was run with.
 
 pub mod interval;
+pub mod kappa;
 pub mod lemma;
 pub mod lyapunov;
 pub mod margin;
