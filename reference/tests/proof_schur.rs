@@ -205,4 +205,9 @@ fn memoryless_set_above_the_held_limit_is_not_proved() {
     unstable_point(&schur("memory-less 500 in step", scaled(500.0), false));
     // κ1 = 50 is stable at the equilibrium: proved.
     assert_eq!(schur("memory-less 50 in step", scaled(50.0), false).verdict, Verdict::Proved);
+    // The held inner loop's limit coth(h/(2τ̲a)) ≈ 450 at 10 ms, τ̲a = 2.25 s, on either side.
+    let limit = 1.0 / (H / (2.0 * 2.25)).tanh();
+    assert!((limit - 450.0).abs() < 1.0, "{limit}");
+    assert_eq!(schur("memory-less 440 in step", scaled(440.0), false).verdict, Verdict::Proved);
+    unstable_point(&schur("memory-less 460 in step", scaled(460.0), false));
 }

@@ -17,6 +17,11 @@
 //! through the FMUs), the fixed part (corners, worst-case search, reference re-runs) from one
 //! whole small certify run, the projected wall time and its ratio to the target.
 //! `LVFMU_BENCH_ONLY=certify` runs only that part.
+//!
+//! And `lvfmu certify --prove` (issue 27): the proof section's wall time on the paper's box and on
+//! a second vehicle's box (G 0.5-0.7 s⁻², τa 0.5-0.7 s) at 10 ms, per property and in all, and the
+//! ratio to the 60 s target on 2 cores (the proof is single-threaded). `LVFMU_BENCH_ONLY=prove`
+//! runs only that part.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_studies::monte_carlo::{run_parallel, Config, SampleSet, Setup, WorkerCache};
@@ -79,7 +84,15 @@ fn main() {
     let scale: f64 = std::env::var("LVFMU_BENCH_SCALE").ok().and_then(|s| s.parse().ok()).unwrap_or(1.0);
     let n = |k: usize| ((k as f64 * scale).round() as usize).max(4);
     let threads = 2;
-    let only_certify = std::env::var("LVFMU_BENCH_ONLY").is_ok_and(|s| s == "certify");
+    let only = std::env::var("LVFMU_BENCH_ONLY").unwrap_or_default();
+    if only == "prove" {
+        match fmu_dir() {
+            Some(dir) => prove(&dir),
+            None => println!("prove: skipped, target/fmu has no lv_plant.fmu / lv_backstepping.fmu"),
+        }
+        return;
+    }
+    let only_certify = only == "certify";
     if only_certify {
         match fmu_dir() {
             Some(dir) => certify(&dir, n(100), threads),
@@ -102,6 +115,7 @@ fn main() {
         return;
     };
     certify(&dir, n(100), threads);
+    prove(&dir);
     let dir = dir.to_string_lossy().to_string();
     // No target: I3, the paper's κ through the Model Exchange FMUs (fmu-me), against the
     // reference engine's w form (its default) and Δ form above.
@@ -191,4 +205,44 @@ fn certify(dir: &Path, n: usize, threads: usize) {
         proj / 600.0,
         load()
     );
+}
+
+/// `lvfmu certify --prove` on two boxes at 10 ms: the proof section's wall time per property and
+/// in all (2 samples and a minimal search: the runs are not what is timed).
+fn prove(dir: &Path) {
+    use lv_reference::params::Interval;
+    use lv_studies::certify::{self, CertifyConfig, Limits};
+    for (name, g, tau) in [("paper's box", (1.13, 4.05), (2.25, 2.75)), ("second box", (0.5, 0.7), (0.5, 0.7))] {
+        let cfg = CertifyConfig {
+            g: Interval::new(g.0, g.1),
+            tau_a: Interval::new(tau.0, tau.1),
+            step: 0.01,
+            delta_max: lv_reference::params::VehicleData::case_study().delta_max,
+            theta_err_max: certify::THETA_ERR_MAX_DEFAULT,
+            autopilot: lv_reference::scenario::AutopilotKind::Backstepping,
+            gain_set: None,
+            kappa_1: None,
+            samples: 2,
+            seed: 1,
+            search_starts: 1,
+            search_evals: 5,
+            threads: Some(2),
+            fmu_dir: dir.to_path_buf(),
+            out: std::env::temp_dir().join("lvfmu-bench-prove"),
+        };
+        let cert = certify::command_proving(&cfg, &Limits::default(), true).unwrap_or_else(|e| panic!("{e:#}"));
+        let Some(p) = cert.proof else {
+            println!("prove, {name}: no proof section");
+            continue;
+        };
+        let parts: Vec<String> = p.properties.iter().map(|q| format!("{} {:.2} s", q.id, q.wall_s)).collect();
+        println!(
+            "prove, {name}, 10 ms: {} in {:.2} s (ratio to the 60 s target {:.3}); {}; load average {}",
+            if p.proved { "PROVED" } else { "NOT PROVED" },
+            p.wall_s,
+            p.wall_s / 60.0,
+            parts.join(", "),
+            load()
+        );
+    }
 }
