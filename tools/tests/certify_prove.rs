@@ -151,6 +151,21 @@ fn phase_margin_above_the_default_s_is_refused_with_a_counterexample() {
 /// Flies lv_plant + the autopilot FMU at the constant (G, τa), Θc = 0, from Θ̃0 = `theta0`, for
 /// `t_end` at h = 10 ms (Δc one step late if `late`); every communication point recorded.
 fn fly(kind: AutopilotKind, set: GainSet, g: f64, tau: f64, theta0: f64, t_end: f64, late: bool) -> CoSimResult {
+    fly_with(kind, set, &Gains::case_study(Variant::Paper), g, tau, theta0, t_end, late)
+}
+
+/// [`fly`] with the given (manual) gains.
+#[allow(clippy::too_many_arguments)]
+fn fly_with(
+    kind: AutopilotKind,
+    set: GainSet,
+    gains: &Gains,
+    g: f64,
+    tau: f64,
+    theta0: f64,
+    t_end: f64,
+    late: bool,
+) -> CoSimResult {
     let fig = if kind == AutopilotKind::Pd { "fig5" } else { "fig6" };
     let mut run = scenario::runs(fig, 1, 1).unwrap().remove(0);
     run.plant = Plant::constant_g(g, tau);
@@ -158,9 +173,8 @@ fn fly(kind: AutopilotKind, set: GainSet, g: f64, tau: f64, theta0: f64, t_end: 
     run.x0 = PlantState { theta: theta0, ..Default::default() };
     run.t_end = t_end;
     let opts = MasterOptions { steps: StepPolicy::Fixed(0.01), output_step: 0.01, gain_set: set };
-    let gains = Gains::case_study(Variant::Paper);
     let (p, a) = master::fmu_paths(common::fmu_dir(), kind).unwrap();
-    let mut m = master::Master::new(&p, &a, &run, &gains, &opts).unwrap();
+    let mut m = master::Master::new(&p, &a, &run, gains, &opts).unwrap();
     m.late = late;
     let r = m.run(t_end, &run.convergence, &opts);
     assert!(r.error.is_none(), "{:?}", r.error);
@@ -219,4 +233,32 @@ fn scheduled_late_counterexample_chatters_in_a_late_master() {
     assert!(rg < 50, "Gauss-Seidel: {rg}");
     let (tl, tg) = (late.activity.total_variation(), gs.activity.total_variation());
     assert!(tl > 100.0 * tg, "TV late {tl} rad vs Gauss-Seidel {tg} rad");
+}
+
+/// Non-vacuity at the held inner loop's limit: the memory-less set with κ1 = 500 (above
+/// coth(h/(2τ̲a)) ≈ 450) is refused in step with a counterexample (G, τa); flown through
+/// lv_plant + lv_backstepping there (Gauss-Seidel), its clip(Δc) reverses over and over, while
+/// κ1 = 400 at the same point does not.
+#[test]
+fn memoryless_above_the_held_limit_is_refused_and_chatters_in_the_fmus() {
+    let out = tmp("memoryless500");
+    let o = certify(&out, &["--prove", "--gain-set", "sampled", "--kappa-1", "500"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(i32::from(EXIT_VIOLATED)), "{err}");
+    assert!(err.contains("P1-in-step not proved (counterexample)"), "{err}");
+    let c = json(&out);
+    let ce = &property(&c["proof"], "P1-in-step")["counterexample"];
+    let (g, t) = (ce["g"].as_f64().unwrap(), ce["tau_a"].as_f64().unwrap());
+    let mut gains = Gains::case_study(Variant::Paper);
+    let fly_k = |gains: &mut Gains, k: f64| {
+        gains.sampled.kappa_1 = k;
+        gains.sampled.kappa[0] = k;
+        fly_with(AutopilotKind::Backstepping, GainSet::Sampled, gains, g, t, 0.01, 60.0, false)
+    };
+    let hi = fly_k(&mut gains, 500.0);
+    let lo = fly_k(&mut gains, 400.0);
+    let (rh, rl) = (hi.activity.reversals(), lo.activity.reversals());
+    eprintln!("memory-less at ({g}, {t}): reversals kappa_1 = 500: {rh}, 400: {rl}");
+    assert!(rh > 1000 && rl < 200, "{rh} vs {rl}");
+    let _ = std::fs::remove_dir_all(&out);
 }
