@@ -386,9 +386,11 @@ def converged(c: Case, r: Result) -> tuple[bool, float, float]:
 def reference(fig: str, autopilot: str, sample: int = 0) -> dict:
     """`lvfmu simulate --engine reference --sampled --step 0.01` of the same run, as columns."""
     out = pathlib_tmp("ref") + "/ref.csv"
+    # CASE_STUDY_GAINS's memory-less set (without --gain-set the sampled loop flies the FMU's
+    # default, the braking set).
     subprocess.run([str(LVFMU), "simulate", "--engine", "reference", "--sampled", "--step", str(H),
                     "--scenario", fig, "--sample", str(sample), "--samples", str(SAMPLES),
-                    "--seed", str(SEED), "--autopilot", autopilot, "--out", out],
+                    "--seed", str(SEED), "--autopilot", autopilot, "--gain-set", "sampled", "--out", out],
                    check=True, capture_output=True)
     with open(out) as f:
         header = f.readline().strip().split(",")

@@ -35,9 +35,17 @@ pub fn simulate(a: SimulateArgs) -> anyhow::Result<()> {
         run.autopilot != AutopilotKind::Backstepping || run.plant.tau_a > 0.0,
         "backstepping needs an actuator with tau_a > 0 (scenario `{scenario}` has tau_a = 0)"
     );
+    // Without --gain-set a sampled loop flies what lv_backstepping flies as dropped in: its default
+    // gain set, the braking set (gain_set 3); the continuous loop flies the paper's κ.
     let gain_set = match a.gain_set {
         Some(g) => g.0,
-        None if a.sampled || a.engine.0 == Engine::Fmu => GainSet::Sampled,
+        None if a.sampled || a.engine.0 == Engine::Fmu => {
+            if run.autopilot == AutopilotKind::Backstepping {
+                lv_studies::certify::default_gain_set().0
+            } else {
+                GainSet::Sampled
+            }
+        }
         None => GainSet::Paper,
     };
     let mut gains = Gains::case_study(a.variant.0);

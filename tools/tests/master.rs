@@ -187,6 +187,43 @@ fn lvfmu_simulate_engine_fmu_writes_an_fmpy_csv() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("converged = true"));
 }
 
+/// `lvfmu simulate` of fig6 with `extra` (10 ms, rows every step), the CSV's text.
+fn simulate_fig6(name: &str, extra: &[&str]) -> String {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("master-sim-{name}.csv"));
+    let o = Process::new(env!("CARGO_BIN_EXE_lvfmu"))
+        .args(["simulate", "--scenario", "fig6", "--step", "0.01", "--output-step", "0.01", "--fmu-dir"])
+        .arg(fmu_dir())
+        .arg("--out")
+        .arg(&out)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&o.stderr));
+    std::fs::read_to_string(&out).unwrap()
+}
+
+/// Without --gain-set, a sampled loop of lv_backstepping flies what the FMU flies as dropped in:
+/// the braking set (gain_set 3) — through the FMUs and in the reference's sampled loop alike.
+#[test]
+fn simulate_flies_the_backstepping_fmu_default_gain_set() {
+    let fmu = simulate_fig6("fmu-default", &["--engine", "fmu"]);
+    assert_eq!(fmu, simulate_fig6("fmu-braking", &["--engine", "fmu", "--gain-set", "braking"]));
+    assert_ne!(fmu, simulate_fig6("fmu-sampled", &["--engine", "fmu", "--gain-set", "sampled"]));
+    let reference = simulate_fig6("ref-default", &["--engine", "reference", "--sampled"]);
+    assert_eq!(
+        reference,
+        simulate_fig6("ref-braking", &["--engine", "reference", "--sampled", "--gain-set", "braking"])
+    );
+    // The FMU and the reference's sampled loop fly the same law: Θ equal to 1e-9 rad.
+    let theta = |t: &str| -> Vec<f64> {
+        t.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap()).collect()
+    };
+    let (a, b) = (theta(&fmu), theta(&reference));
+    assert_eq!(a.len(), b.len());
+    let d = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(d < 1e-9, "max |dTheta| FMU vs reference, default gain set: {d} rad");
+}
+
 #[test]
 fn case_study_end_to_end() {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("master-case-study");

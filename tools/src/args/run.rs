@@ -52,10 +52,11 @@ pub struct SimulateArgs {
     /// step --step (Δc held over each step), as the FMUs are run.
     #[arg(long)]
     pub sampled: bool,
-    /// Backstepping gain set: paper (default for the continuous loop), sampled (default with
-    /// --sampled and with --engine fmu, where it is the FMU's gain_set 0) or scheduled
-    /// (Δc = −κ1·(Δ − v*(z)), the FMU's gain_set 2); both sampled sets are the case study's,
-    /// designed for 10 ms whatever --step (`lvfmu monte-carlo` designs them for its --step).
+    /// Backstepping gain set: paper (default for the continuous loop), braking (default with
+    /// --sampled and with --engine fmu: the FMU's own default, gain_set 3), sampled (the FMU's
+    /// gain_set 0) or scheduled (Δc = −κ1·(Δ − v*(z)), the FMU's gain_set 2); the sampled sets
+    /// are the case study's, designed for 10 ms whatever --step (`lvfmu monte-carlo` designs them
+    /// for its --step).
     #[arg(long)]
     pub gain_set: Option<GainSetArg>,
     /// Interval of the recorded rows, s (default: --step).
