@@ -204,7 +204,7 @@ macro_rules! __lv_fmi2_forward {
 #[cfg(test)]
 mod tests {
     use crate::types::{fmi2Status, fmi2Type};
-    use crate::{Model, ModelInfo, Values};
+    use lv_fmu_core::{Model, ModelInfo, Values};
     use std::ptr::{null, null_mut};
 
     static INFO: ModelInfo = ModelInfo { model_name: "null", model_identifier: "null", ..ModelInfo::DEFAULT };
@@ -219,10 +219,10 @@ mod tests {
         fn new(_: &Values) -> Self {
             NullModel
         }
-        fn initialize(&mut self, _: &mut Values, _: f64, _: Option<f64>) -> Result<(), crate::ModelError> {
+        fn initialize(&mut self, _: &mut Values, _: f64, _: Option<f64>) -> Result<(), lv_fmu_core::ModelError> {
             Ok(())
         }
-        fn do_step(&mut self, _: &mut Values, _: f64, _: f64) -> Result<(), crate::ModelError> {
+        fn do_step(&mut self, _: &mut Values, _: f64, _: f64) -> Result<(), lv_fmu_core::ModelError> {
             Ok(())
         }
     }

@@ -10,8 +10,8 @@
 //! Nothing of the model side is repeated here: the values (dense slots, parameter
 //! generations, the set checks), the step, initialization, the continuous-state API, the
 //! Jacobian products, the FMU-state snapshot and its byte format, the logging policy and the
-//! panic guard are lv-fmi2's version-independent [`lv_fmi2::Core`],
-//! [`lv_fmi2::fmu_state`], [`lv_fmi2::instance::LogSwitches`] and [`lv_fmi2::instance::guard`].
+//! panic guard are lv-fmi2's version-independent [`lv_fmu_core::Core`],
+//! [`lv_fmu_core::fmu_state`], [`lv_fmu_core::log::LogSwitches`] and [`lv_fmu_core::panic::guard`].
 //!
 //! # Behaviour
 //! - **States** (standard section 2.3): instantiated → initializationMode → stepMode (CS;
@@ -70,7 +70,7 @@ mod macros;
 pub mod types;
 
 pub use instance::{Instance, State};
-pub use lv_fmi2::{Interface, Model, ModelError, ModelInfo, Values};
+pub use lv_fmu_core::{Interface, Model, ModelError, ModelInfo, Values};
 pub use lv_model_description;
 
 #[doc(hidden)]

@@ -6,9 +6,9 @@
 //! manual gains are tunable (`lv_backstepping`: no design runs with gains = 1) or fixed
 //! (`lv_pitch_loop`: the gains in effect are set at initialization).
 
-use lv_fmi2::variables::inputs::{input, Input};
-use lv_fmi2::variables::parameters::{fixed, Parameter};
-use lv_fmi2::variables::Shared;
+use lv_fmu_core::variables::inputs::{input, Input};
+use lv_fmu_core::variables::parameters::{fixed, Parameter};
+use lv_fmu_core::variables::Shared;
 use lv_model_description::{Array, Variability};
 use lv_reference::case_study::Gains;
 use lv_reference::design::pd::PdSpecs;

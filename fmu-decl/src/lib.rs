@@ -1,8 +1,8 @@
 //! # lv_fmu_decl — variable declarations shared by several FMUs
 //!
 //! One function per variable that more than one FMU declares, returning the whole table entry
-//! ([`lv_fmi2::variables::Shared`]: start, unit, range, rule, description); each FMU's
-//! `lv_fmi2::variables!` block uses it with a `shared(…)` entry that gives only the name (the
+//! ([`lv_fmu_core::variables::Shared`]: start, unit, range, rule, description); each FMU's
+//! `lv_fmu_core::variables!` block uses it with a `shared(…)` entry that gives only the name (the
 //! function's), the type and the value reference:
 //!
 //! ```text

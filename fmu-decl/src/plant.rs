@@ -4,11 +4,11 @@
 //! differs (its actuator needs a lag, Δ̄ also bounds σ, its fifth state is w), the difference
 //! is an argument: [`Actuator`], and the `role` / `note` / `description` texts.
 
-use lv_fmi2::variables::independent::{independent, Independent};
-use lv_fmi2::variables::locals::{derivative, Local};
-use lv_fmi2::variables::outputs::{output, Output};
-use lv_fmi2::variables::parameters::{fixed, Parameter};
-use lv_fmi2::variables::Shared;
+use lv_fmu_core::variables::independent::{independent, Independent};
+use lv_fmu_core::variables::locals::{derivative, Local};
+use lv_fmu_core::variables::outputs::{output, Output};
+use lv_fmu_core::variables::parameters::{fixed, Parameter};
+use lv_fmu_core::variables::Shared;
 use lv_reference::params::VehicleData;
 use lv_reference::plant::{Plant, PlantState};
 use std::f64::consts::FRAC_PI_2;

@@ -23,7 +23,7 @@
 
 pub mod table;
 
-use lv_fmi2::{Model, ModelError, Values};
+use lv_fmu_core::{Model, ModelError, Values};
 use lv_model_description::{units, ModelInfo};
 use lv_reference::guidance::{Command, PitchProgram};
 use std::sync::OnceLock;
@@ -44,7 +44,7 @@ const THETA_DEFAULT: [f64; TABLE_POINTS] = [0.17453292519943295, 0.6981317007977
 
 static UNITS: [lv_model_description::UnitDef; 3] = [units::RAD, units::RAD_PER_S, units::S];
 
-lv_fmi2::variables! {
+lv_fmu_core::variables! {
     /// The guidance FMU's variables (blend defaults from [`PitchProgram::default`]).
     fn variables() {
         let p = PitchProgram::default();

@@ -76,7 +76,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
+use lv_fmu_core::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_fmu_decl::backstepping::{BoxDomain, KAPPA};
 use lv_fmu_decl::plant::Actuator;
 use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef, Variability};
@@ -123,7 +123,7 @@ fn kappa_doc(i: usize) -> String {
     )
 }
 
-lv_fmi2::variables! {
+lv_fmu_core::variables! {
     /// The closed loop's variables: the plant's declared once in [`lv_fmu_decl::plant`] (shared
     /// with `lv_plant`), the command, box and manual gains in [`lv_fmu_decl::backstepping`]
     /// (shared with `lv_backstepping`); start values from `VehicleData::case_study` and

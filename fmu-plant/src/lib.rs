@@ -21,7 +21,7 @@
 //! [`lv_fmi2::export_fmi2!`]); without it the crate is a plain library (for `model_info()`).
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
+use lv_fmu_core::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_fmu_decl::plant::Actuator;
 use lv_model_description::{units, DefaultExperiment, ModelInfo, UnitDef};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
@@ -63,7 +63,7 @@ static UNITS: [UnitDef; 12] = [
     units::PER_S2,
 ];
 
-lv_fmi2::variables! {
+lv_fmu_core::variables! {
     /// The plant's variables (declared once in [`lv_fmu_decl::plant`], shared with
     /// `lv_pitch_loop`; start values from [`VehicleData::case_study`]).
     fn variables() {}

@@ -1,7 +1,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 //! The plant FMU through lv-fmi2's generic glue functions.
 
-use lv_fmi2::Model;
+use lv_fmu_core::Model;
 use lv_fmu_tests::glue::*;
 use lv_plant::{documentation_html, model_info, PlantFmu};
 use lv_reference::integrate::{Integrator, Rk4};
@@ -297,7 +297,7 @@ fn state_save_restore_serialize_is_bit_for_bit() {
 
 #[test]
 fn model_refuses_bad_states() {
-    let mut m = PlantFmu::new(&lv_fmi2::Values::start(model_info()));
+    let mut m = PlantFmu::new(&lv_fmu_core::Values::start(model_info()));
     assert!(m.set_state(&[0.0; 5]).is_err());
     assert!(m.set_state(&[0.0, 0.0, 0.0, f64::NAN, 0.0, 0.0]).is_err());
     assert!(m.set_state(&[0.0, 0.0, 0.0, 0.0, 0.0, -1.0]).is_err());

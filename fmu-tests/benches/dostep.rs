@@ -8,7 +8,7 @@
 
 use std::time::{Duration, Instant};
 
-use lv_fmi2::Model;
+use lv_fmu_core::Model;
 use lv_fmu_tests::glue::Fmu;
 use lv_fmus::lv_plant::PlantFmu;
 use lv_fmus::{for_each_fmu, Role};

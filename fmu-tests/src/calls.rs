@@ -7,9 +7,10 @@
 
 use crate::log::{Entry, Log};
 use lv_fmi2::glue as g;
-use lv_fmi2::lv_model_description::{token, ModelInfo, VarType};
 use lv_fmi2::types::*;
-use lv_fmi2::{Interface, MachineState as S, Model};
+use lv_fmi2::MachineState as S;
+use lv_fmu_core::lv_model_description::{token, ModelInfo, VarType};
+use lv_fmu_core::{Interface, Model};
 use std::ffi::{c_char, CString};
 use std::marker::PhantomData;
 
@@ -744,7 +745,7 @@ pub fn reseal(b: &mut [u8]) {
         return;
     }
     let n = b.len() - 8;
-    let mut h = lv_fmi2::lv_model_description::Fnv1a::new();
+    let mut h = lv_fmu_core::lv_model_description::Fnv1a::new();
     h.write(&b[..n]);
     b[n..].copy_from_slice(&h.finish().to_le_bytes());
 }

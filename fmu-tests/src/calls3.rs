@@ -9,11 +9,11 @@
 
 use crate::calls::{reseal, state_byte_offset};
 use crate::log::{environment3, logger3, Entry, Log};
-use lv_fmi2::lv_model_description::{token, ModelInfo, VarType};
-use lv_fmi2::Model;
 use lv_fmi3::glue as g;
 use lv_fmi3::types::*;
 use lv_fmi3::State;
+use lv_fmu_core::lv_model_description::{token, ModelInfo, VarType};
+use lv_fmu_core::Model;
 use std::ffi::{c_char, CString};
 use std::marker::PhantomData;
 
@@ -497,12 +497,12 @@ pub fn enter_state3(inst: &Inst3, s: State) -> f64 {
 /// The variables of the table that are FMI 3.0 variables: all but the elements of an array after
 /// its first (whose value reference is the array's).
 pub fn fmi3_variables(
-    info: &lv_fmi2::ModelInfo,
-) -> impl Iterator<Item = &'static lv_fmi2::lv_model_description::VarDef> + '_ {
+    info: &lv_fmu_core::ModelInfo,
+) -> impl Iterator<Item = &'static lv_fmu_core::lv_model_description::VarDef> + '_ {
     info.variables.iter().filter(|v| v.array.is_none_or(|a| a.index == 0))
 }
 
 /// How many values an FMI 3.0 variable of [`fmi3_variables`] has (an array: its length).
-pub fn fmi3_len(v: &lv_fmi2::lv_model_description::VarDef) -> usize {
+pub fn fmi3_len(v: &lv_fmu_core::lv_model_description::VarDef) -> usize {
     v.array.map_or(1, |a| a.array.len as usize)
 }

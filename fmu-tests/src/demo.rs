@@ -4,9 +4,9 @@
 //! `integrator_fmu` / `integrator_xml` (fmi2/tests/fmpy_e2e.py).
 
 use lv_fmi2::glue as g;
-use lv_fmi2::lv_model_description::{token, Causality, ModelInfo, VarDef, VarType, Variability};
 use lv_fmi2::types::*;
-use lv_fmi2::{Model, ModelError, Values};
+use lv_fmu_core::lv_model_description::{token, Causality, ModelInfo, VarDef, VarType, Variability};
+use lv_fmu_core::{Model, ModelError, Values};
 use std::ffi::CString;
 
 pub use crate::log::{callbacks, logger, Entry, Log};

@@ -4,11 +4,11 @@
 //! a recording logger. Used by `tests/fmi3_*.rs` and the example `lag_fmu` (its exported
 //! symbols: `tests/fmi3_exports.rs`).
 
-use lv_fmi2::Jacobian;
 use lv_fmi3::glue as g;
 use lv_fmi3::lv_model_description::{token, ModelInfo, VarDef, VarType};
 use lv_fmi3::types::*;
 use lv_fmi3::{Model, ModelError, State, Values};
+use lv_fmu_core::Jacobian;
 use std::cell::RefCell;
 use std::ffi::{CStr, CString};
 use std::ptr::{null, null_mut};

@@ -3,9 +3,9 @@
 //! FMUs use inside a step.
 
 use lv_fmi2::glue as g;
-use lv_fmi2::lv_model_description::{check, check3, to_xml, to_xml3, token, ModelInfo};
 use lv_fmi2::types::*;
-use lv_fmi2::Model;
+use lv_fmu_core::lv_model_description::{check, check3, to_xml, to_xml3, token, ModelInfo};
+use lv_fmu_core::Model;
 use lv_reference::integrate::{Dopri5, Tolerances};
 use std::ffi::CString;
 use std::marker::PhantomData;
@@ -115,7 +115,7 @@ impl<M: Model> Fmu<M> {
         M::info()
             .variables
             .iter()
-            .filter(|v| v.ty == lv_fmi2::lv_model_description::VarType::Real)
+            .filter(|v| v.ty == lv_fmu_core::lv_model_description::VarType::Real)
             .map(|v| self.real(v.name).to_bits())
             .collect()
     }

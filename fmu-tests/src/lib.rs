@@ -1,7 +1,7 @@
 //! # lv-fmu-tests — the shared test harness of the FMU crates
 //!
 //! - [`log`]: the one recording logger (the FMI 2.0 logger callback, with its entries);
-//! - [`glue`]: one instance of any `lv_fmi2::Model` driven through lv-fmi2's public glue
+//! - [`glue`]: one instance of any `lv_fmu_core::Model` driven through lv-fmi2's public glue
 //!   functions ([`glue::Fmu`]), the XML check through fmpy, the FMUs' integrator scheme;
 //! - [`calls`]: the 44 FMI 2.0 functions behind one trait, implemented in-process
 //!   ([`calls::Glue`]) and over a dlopen'ed binary ([`calls::Lib`]), the standard's state table;
@@ -32,8 +32,8 @@ pub mod so;
 pub const PLAUSIBLE_INPUTS: [(&str, f64); 4] = [("delta_c", 0.01), ("theta", 0.1), ("q", 0.02), ("theta_c", 0.3)];
 
 /// The entries of [`PLAUSIBLE_INPUTS`] that are inputs of `info`.
-pub fn plausible_inputs(info: &lv_fmi2::lv_model_description::ModelInfo) -> Vec<(&'static str, f64)> {
-    use lv_fmi2::lv_model_description::Causality;
+pub fn plausible_inputs(info: &lv_fmu_core::lv_model_description::ModelInfo) -> Vec<(&'static str, f64)> {
+    use lv_fmu_core::lv_model_description::Causality;
     PLAUSIBLE_INPUTS
         .into_iter()
         .filter(|(n, _)| info.var_by_name(n).is_some_and(|v| v.causality == Causality::Input))

@@ -2,8 +2,8 @@
 //! them) loaded with libloading and driven through their exported `fmi2*` C symbols, as a host
 //! does. Shared by `tests/threads_so.rs` and `examples/lifecycle_so.rs` (the valgrind driver).
 
-use lv_fmi2::lv_model_description::{token, ModelInfo};
 use lv_fmi2::types::*;
+use lv_fmu_core::lv_model_description::{token, ModelInfo};
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::path::{Path, PathBuf};
 

@@ -6,10 +6,11 @@
 //! and once through the exported symbols of the packaged binaries (dlopen).
 
 use lv_fmi2::instance::masks;
-use lv_fmi2::lv_model_description::{token, Causality, VarType, Variability};
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::types::*;
-use lv_fmi2::{Interface, MachineState, MachineState as S, Model};
+use lv_fmi2::{MachineState, MachineState as S};
+use lv_fmu_core::lv_model_description::{token, Causality, VarType, Variability};
+use lv_fmu_core::{Interface, Model};
 use lv_fmu_tests::calls::*;
 use lv_fmus::lv_plant::PlantFmu;
 use lv_fmus::{for_each_fmu, Fmu, FMUS};
@@ -53,8 +54,8 @@ fn lv_fmi2_masks_equal_the_standard_table() {
 
 /// A Real settable in every state where fmi2SetReal is allowed: the first input, or (an FMU
 /// without inputs: lv_guidance) the first tunable Real parameter.
-fn settable_real(info: &lv_fmi2::ModelInfo) -> &'static lv_fmi2::lv_model_description::VarDef {
-    use lv_fmi2::lv_model_description::{Causality, Variability};
+fn settable_real(info: &lv_fmu_core::ModelInfo) -> &'static lv_fmu_core::lv_model_description::VarDef {
+    use lv_fmu_core::lv_model_description::{Causality, Variability};
     let vars = info.variables;
     vars.iter()
         .find(|v| v.causality == Causality::Input)
@@ -475,8 +476,8 @@ fn argument_refusals(api: &dyn Api) {
         refused(&inst, n, api.get_integer(c, &input.vr, 1, &mut i), &["fmi2GetInteger", input.name, "Real"]);
         // A fixed parameter after initialization.
         if let Some(p) = api.info().variables.iter().find(|v| {
-            v.causality == lv_fmi2::lv_model_description::Causality::Parameter
-                && v.variability == lv_fmi2::lv_model_description::Variability::Fixed
+            v.causality == lv_fmu_core::lv_model_description::Causality::Parameter
+                && v.variability == lv_fmu_core::lv_model_description::Variability::Fixed
                 && v.ty == VarType::Real
         }) {
             let x = p.start.unwrap();

@@ -14,11 +14,11 @@
 //! table, the difference would be listed in [`DEVIATIONS`]; the grid asserts that they are
 //! exactly those, and `no_deviation_from_the_standard` that there are none.
 
-use lv_fmi2::lv_model_description::{token, Causality, VarType, Variability};
-use lv_fmi2::Model;
 use lv_fmi3::types::fmi3Status::*;
 use lv_fmi3::types::*;
 use lv_fmi3::State;
+use lv_fmu_core::lv_model_description::{token, Causality, VarType, Variability};
+use lv_fmu_core::Model;
 use lv_fmu_tests::calls::{reseal, state_byte_offset};
 use lv_fmu_tests::calls3::*;
 use lv_fmu_tests::log::{environment3, logger3, Log};
@@ -137,7 +137,7 @@ fn refused_by_design(api: &dyn Api3, f: &str, s: State) -> bool {
 
 /// The Real set in every state where the standard allows a setter: the first input, or the
 /// first tunable Real parameter (lv_guidance has no input).
-fn settable_real(info: &lv_fmi2::ModelInfo) -> &'static lv_fmi2::lv_model_description::VarDef {
+fn settable_real(info: &lv_fmu_core::ModelInfo) -> &'static lv_fmu_core::lv_model_description::VarDef {
     let vars = info.variables;
     vars.iter()
         .find(|v| v.causality == Causality::Input)
@@ -149,7 +149,7 @@ fn settable_real(info: &lv_fmi2::ModelInfo) -> &'static lv_fmi2::lv_model_descri
         .unwrap()
 }
 
-fn first_output(info: &lv_fmi2::ModelInfo) -> u32 {
+fn first_output(info: &lv_fmu_core::ModelInfo) -> u32 {
     info.variables.iter().find(|v| v.causality == Causality::Output).unwrap().vr
 }
 

@@ -517,7 +517,7 @@ fn serialize_round_trip_across_instances() {
 }
 
 fn fnv(b: &[u8]) -> u64 {
-    let mut h = lv_fmi2::lv_model_description::Fnv1a::new();
+    let mut h = lv_fmu_core::lv_model_description::Fnv1a::new();
     h.write(b);
     h.finish()
 }
@@ -671,7 +671,7 @@ fn unsupported_functions_log_and_fail() {
 
 #[test]
 fn values_api() {
-    let v = lv_fmi2::Values::start(&INFO);
+    let v = lv_fmu_core::Values::start(&INFO);
     assert_eq!(v.reals.len(), 7);
     assert_eq!(v.integers, vec![1]);
     assert_eq!(v.booleans, vec![false, false]);
@@ -680,7 +680,7 @@ fn values_api() {
     assert!(v.real(VR_N).unwrap_err().to_string().contains("Integer, not Real"));
     assert!(v.real(42).unwrap_err().to_string().contains("unknown value reference 42"));
     assert_eq!(v.get_f64(VR_N), Ok(1.0));
-    assert_eq!(v.index_of(VR_SAT), Some((lv_fmi2::lv_model_description::VarType::Boolean, 0)));
+    assert_eq!(v.index_of(VR_SAT), Some((lv_fmu_core::lv_model_description::VarType::Boolean, 0)));
 }
 
 #[test]

@@ -4,11 +4,11 @@
 //! a refused element refuses the whole call.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
-use lv_fmi2::{Model, ModelError, Values};
 use lv_fmi3::glue as g;
 use lv_fmi3::lv_model_description::{check3, to_xml3, Array, ModelInfo, VarDef};
 use lv_fmi3::types::fmi3FMUState;
 use lv_fmi3::State;
+use lv_fmu_core::{Model, ModelError, Values};
 use lv_fmu_tests::demo3::*;
 
 const K: Array = Array { name: "k", len: 3, description: "gains k1..k3" };

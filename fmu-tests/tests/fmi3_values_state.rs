@@ -3,12 +3,14 @@
 //! variable dependencies.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
-use lv_fmi2::fmu_state::{DeserializeError, Snapshot as Snapshot2};
-use lv_fmi2::{Core, FmiVersion, Interface, MachineState};
+use lv_fmi2::snapshot::Snapshot as Snapshot2;
+use lv_fmi2::MachineState;
 use lv_fmi3::glue as g;
 use lv_fmi3::lv_model_description::token;
 use lv_fmi3::types::*;
 use lv_fmi3::State;
+use lv_fmu_core::fmu_state::DeserializeError;
+use lv_fmu_core::{Core, FmiVersion, Interface};
 use lv_fmu_tests::demo3::*;
 use std::ptr::{null, null_mut};
 

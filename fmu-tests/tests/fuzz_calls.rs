@@ -22,10 +22,10 @@
 //! LV_FUZZ_SEQUENCES=20000 LV_FUZZ_SEED=7 cargo test --release -p lv-fmu-tests --test fuzz_calls -- --nocapture
 //! ```
 
-use lv_fmi2::lv_model_description::{token, VarType};
 use lv_fmi2::types::fmi2Status::*;
 use lv_fmi2::types::*;
-use lv_fmi2::{Interface, Model};
+use lv_fmu_core::lv_model_description::{token, VarType};
+use lv_fmu_core::{Interface, Model};
 use lv_fmu_tests::calls::*;
 use lv_fmus::{for_each_fmu, Fmu, FMUS};
 use std::ffi::CString;

@@ -18,9 +18,9 @@
 //! Short run: 2,000 sequences per FMU, at most 40 calls each (`LV_FUZZ_SEQUENCES`,
 //! `LV_FUZZ_SEED`); long run: `cargo test --release -p lv-fmu-tests --test fuzz_calls3 -- --ignored`.
 
-use lv_fmi2::Model;
 use lv_fmi3::types::fmi3Status::*;
 use lv_fmi3::types::*;
+use lv_fmu_core::Model;
 use lv_fmu_tests::calls::reseal;
 use lv_fmu_tests::calls3::*;
 use lv_fmus::{for_each_fmu, Fmu, FMUS};

@@ -9,9 +9,9 @@
 //! relative for the y¹⁰ term), at points where y is resolved to full precision: z = 0 (then
 //! v* = 0 and y = Δ exactly, any |y| down to 1e-12), and off-manifold points with |Δ − v*| ≫ ulp.
 
-use lv_fmi2::lv_model_description::{Causality, VarType};
 use lv_fmi2::types::fmi2Status::*;
-use lv_fmi2::Interface;
+use lv_fmu_core::lv_model_description::{Causality, VarType};
+use lv_fmu_core::Interface;
 use lv_fmu_tests::calls::*;
 use lv_fmus::lv_adaptive_pd::AdaptivePdFmu;
 use lv_fmus::lv_backstepping::BacksteppingFmu;

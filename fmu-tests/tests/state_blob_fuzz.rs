@@ -23,7 +23,7 @@
 //! removed (fixed up); and structural mutations of valid blobs — bytes overwritten with random
 //! bytes or special f64 (NaN, ±inf, ±1e308, subnormal, -0) — with the checksum fixed up.
 //!
-//! Contract checked (decided here, documented in `lv_fmi2::fmu_state`):
+//! Contract checked (decided here, documented in `lv_fmu_core::fmu_state`):
 //! - no call ever returns fmi2Fatal (a caught panic) or anything but OK/Error, no crash, and no
 //!   single allocation exceeds 4 MiB (a counting global allocator in this test binary);
 //! - every blob that is not a structurally valid state of this FMU gives fmi2Error and leaves
@@ -37,9 +37,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lv_fmi2::glue as g;
-use lv_fmi2::lv_model_description::{Fnv1a, VarType};
 use lv_fmi2::types::*;
-use lv_fmi2::Model;
+use lv_fmu_core::lv_model_description::{Fnv1a, VarType};
+use lv_fmu_core::Model;
 use lv_fmu_tests::glue::*;
 use lv_fmu_tests::plausible_inputs;
 use lv_fmus::{for_each_fmu, FMUS};
@@ -239,7 +239,7 @@ fn usable<M: Model>(blob: &[u8], seed: Option<&[u8]>, tally: &mut Tally, what: &
 /// same holds for such values set through fmi2SetReal, so it says nothing about the blob
 /// handling. Those get SetFMUstate and getters checked, not doStep.
 fn cheap_to_step<M: Model>(blob: &[u8], seed: Option<&[u8]>) -> bool {
-    use lv_fmi2::lv_model_description::Causality;
+    use lv_fmu_core::lv_model_description::Causality;
     let Some(seed) = seed else { return false };
     let n = tlen(blob);
     let c = hdr_counts(n);
@@ -359,8 +359,9 @@ fn fuzz<M: Model>(own: &[Vec<u8>], foreign: &[Vec<u8>], n: usize, rng: &mut Rng)
             0 => {
                 // A version this FMU does not read (it reads 1 and 2).
                 let mut v = rng.next() as u16;
-                if (lv_fmi2::fmu_state::OLDEST_FORMAT_VERSION..=lv_fmi2::fmu_state::FORMAT_VERSION).contains(&v) {
-                    v = lv_fmi2::fmu_state::FORMAT_VERSION + 1;
+                if (lv_fmu_core::fmu_state::OLDEST_FORMAT_VERSION..=lv_fmu_core::fmu_state::FORMAT_VERSION).contains(&v)
+                {
+                    v = lv_fmu_core::fmu_state::FORMAT_VERSION + 1;
                 }
                 b[5..7].copy_from_slice(&v.to_le_bytes());
                 fix_checksum(&mut b);

@@ -18,10 +18,10 @@
 //! fmi3GetFloat64 returns with OK finite. Never a crash, never a status other than OK/Error.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::lv_model_description::VarType;
-use lv_fmi2::Model;
 use lv_fmi3::types::fmi3Status::*;
 use lv_fmi3::types::*;
+use lv_fmu_core::lv_model_description::VarType;
+use lv_fmu_core::Model;
 use lv_fmu_tests::calls::{reseal, state_byte_offset};
 use lv_fmu_tests::calls3::*;
 use lv_fmus::{for_each_fmu, Fmu, FMUS};

@@ -27,7 +27,7 @@
 //! [`VarDef::tunable`], [`VarDef::fixed`], [`VarDef::calculated`], [`VarDef::independent`] and
 //! builder methods such as [`VarDef::unit`]) or struct-update syntax with [`VarDef::DEFAULT`]
 //! and [`ModelInfo::DEFAULT`] keep tables short (FMU crates declare theirs through
-//! `lv_fmi2::variables!`, which also generates the value-reference constants and typed reads):
+//! `lv_fmu_core::variables!`, which also generates the value-reference constants and typed reads):
 //!
 //! ```
 //! use lv_model_description::*;

@@ -10,7 +10,7 @@
 //! - [`for_each_fmu!`]: a generic function instantiated for each entry's `Model` type — the
 //!   in-process conformance grid, the fuzzers and the benchmark.
 //!
-//! Adding an FMU: its crate (a `lv_fmi2::Model`, `model_info()`, `documentation()`, `documentation_html()`),
+//! Adding an FMU: its crate (a `lv_fmu_core::Model`, `model_info()`, `documentation()`, `documentation_html()`),
 //! a dependency line in this crate's Cargo.toml, and one entry in [`fmu_list!`] (which also
 //! re-exports the crate, for [`for_each_fmu!`]).
 
@@ -270,7 +270,7 @@ pub fn by_id(id: &str) -> Option<&'static Fmu> {
 /// returns the results as an array (in the order of [`FMUS`]):
 ///
 /// ```ignore
-/// fn glue<M: lv_fmi2::Model>(fmu: &lv_fmus::Fmu) -> Box<dyn Api> { Box::new(Glue::<M>::default()) }
+/// fn glue<M: lv_fmu_core::Model>(fmu: &lv_fmus::Fmu) -> Box<dyn Api> { Box::new(Glue::<M>::default()) }
 /// let all: [Box<dyn Api>; lv_fmus::FMUS.len()] = lv_fmus::for_each_fmu!(glue);
 /// let tallies = lv_fmus::for_each_fmu!(fuzz, &seeds, &mut rng); // fuzz::<M>(fmu, &seeds, &mut rng)
 /// ```
@@ -308,7 +308,7 @@ macro_rules! __call_with_fmu {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lv_fmi2::Model;
+    use lv_fmu_core::Model;
 
     fn identity<M: Model>(fmu: &'static Fmu) -> (&'static str, &'static str, bool) {
         (fmu.id, M::info().model_identifier, std::ptr::eq(M::info(), (fmu.model_info)()))

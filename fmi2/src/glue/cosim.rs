@@ -1,12 +1,12 @@
 //! Co-Simulation: input/output derivatives (not provided), doStep, cancelStep and the status
 //! queries.
 
-use super::ptr::out_ref;
 use super::DISCARD;
 use super::{ERR, OK};
 use crate::instance::masks;
 use crate::types::*;
-use crate::Model;
+use lv_fmu_core::ptr::out_ref;
+use lv_fmu_core::Model;
 
 /// # Safety
 /// Module contract for `c` (the other arguments are not read).
@@ -39,7 +39,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
 }
 
 /// Relative tolerance on `currentCommunicationPoint` against the FMU's own time.
-pub use crate::core::TIME_TOLERANCE;
+pub use lv_fmu_core::core::TIME_TOLERANCE;
 
 /// # Safety
 /// Module contract for `c`.

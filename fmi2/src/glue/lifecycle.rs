@@ -1,13 +1,15 @@
 //! Platform and version, instantiation, logging and the life cycle (setup, initialization,
 //! terminate, reset).
 
-use super::ptr::{in_slice, null_arg, opt_str};
+use super::null_arg;
 use super::OK;
-use crate::core::Interface;
-use crate::instance::{call_logger, guard, MachineState};
+use crate::instance::{call_logger, MachineState};
 use crate::instance::{masks, Instance};
 use crate::types::*;
-use crate::Model;
+use lv_fmu_core::panic::guard;
+use lv_fmu_core::ptr::{in_slice, opt_str};
+use lv_fmu_core::Interface;
+use lv_fmu_core::Model;
 use lv_model_description::{check, token};
 use std::ffi::{c_char, CStr, CString};
 
@@ -55,7 +57,7 @@ pub unsafe fn instantiate<M: Model>(
         let cname = CString::new(name.clone().unwrap_or_default().replace('\0', " ")).unwrap_or_default();
         let refuse = |msg: String| {
             let shown: &CStr = if cname.as_bytes().is_empty() { c"?" } else { &cname };
-            call_logger(&callbacks, shown, fmi2Status::fmi2Error, crate::instance::CAT_ERROR, &msg);
+            call_logger(&callbacks, shown, fmi2Status::fmi2Error, lv_fmu_core::log::CAT_ERROR, &msg);
             std::ptr::null_mut()
         };
         match name.as_deref() {

@@ -6,12 +6,13 @@
 //! discrete states and no time events: fmi2NewDiscreteStates reports nothing to do, and an
 //! event (a sign change of an event indicator) only restarts the importer's integrator.
 
-use super::ptr::{in_slice, null_arg, out_ref, out_slice};
+use super::null_arg;
 use super::OK;
-use crate::core::CallError;
 use crate::instance::{masks, Instance, MachineState};
 use crate::types::*;
-use crate::Model;
+use lv_fmu_core::ptr::{in_slice, out_ref, out_slice};
+use lv_fmu_core::CallError;
+use lv_fmu_core::Model;
 
 /// # Safety
 /// Module contract for `c`.

@@ -38,9 +38,10 @@
 //!   `inout_ref`, `opt_str`), each with its safety contract;
 //! - this file: `on_instance!`, [`log_all`] and [`instance`].
 
-use crate::instance::{Instance, CAT_ALL};
+use crate::instance::Instance;
 use crate::types::*;
-use crate::Model;
+use lv_fmu_core::log::CAT_ALL;
+use lv_fmu_core::Model;
 
 const OK: fmi2Status = fmi2Status::fmi2OK;
 const ERR: fmi2Status = fmi2Status::fmi2Error;
@@ -69,7 +70,6 @@ macro_rules! on_instance {
 mod cosim;
 mod lifecycle;
 mod me;
-pub mod ptr;
 mod state;
 mod values;
 
@@ -101,4 +101,9 @@ pub unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a Instance<M>
     // SAFETY: as `log_all`; the shared borrow lives as long as the caller's `'a`, during which
     // (contract) the instance is neither freed nor used by an FMI call.
     unsafe { Instance::<M>::from_ptr(c) }.map(|i| &*i)
+}
+
+/// Logs and returns the refusal of a NULL (or misaligned) array announced with `n` elements.
+pub(crate) fn null_arg<M: Model>(inst: &Instance<M>, function: &str, what: &str, n: usize) -> fmi2Status {
+    inst.error(&format!("{function}: {what} is NULL (or misaligned) although {n} element(s) were announced"))
 }

@@ -1,11 +1,12 @@
 //! FMU state: get / set / free, serialization and deserialization.
 
-use super::ptr::{in_slice, inout_ref, null_arg, out_ref, out_slice};
+use super::null_arg;
 use super::OK;
-use crate::fmu_state::Snapshot;
 use crate::instance::{masks, Instance};
+use crate::snapshot::Snapshot;
 use crate::types::*;
-use crate::Model;
+use lv_fmu_core::ptr::{in_slice, inout_ref, out_ref, out_slice};
+use lv_fmu_core::Model;
 
 fn state_supported<M: Model>(inst: &Instance<M>, f: &str, serialize: bool) -> Result<(), fmi2Status> {
     let info = M::info();
@@ -25,14 +26,14 @@ fn state_supported<M: Model>(inst: &Instance<M>, f: &str, serialize: bool) -> Re
 /// states"), and no other reference to it is in use while `'a` lasts.
 unsafe fn snapshot<'a>(s: fmi2FMUstate) -> Option<&'a mut Snapshot> {
     // SAFETY: this function's contract is `snapshot_ref`'s.
-    unsafe { crate::fmu_state::snapshot_ref(s) }
+    unsafe { lv_fmu_core::fmu_state::snapshot_ref(s) }
 }
 
-/// Stores `snap` into `*out` ([`crate::fmu_state::store_snapshot`]).
+/// Stores `snap` into `*out` ([`lv_fmu_core::fmu_state::store_snapshot`]).
 fn store_snapshot<M: Model>(inst: &Instance<M>, f: &str, out: &mut fmi2FMUstate, snap: Snapshot) -> fmi2Status {
     // SAFETY: a non-NULL `*FMUstate` passed to fmi2GetFMUstate / fmi2DeSerializeFMUstate is a
     // state of this FMU not yet freed (module contract, "out-pointers"); nothing else borrows it.
-    match unsafe { crate::fmu_state::store_snapshot(out, snap) } {
+    match unsafe { lv_fmu_core::fmu_state::store_snapshot(out, snap) } {
         Ok(()) => OK,
         Err(_) => inst.error(&format!("{f}: *FMUstate is neither NULL nor an FMU state of this FMU")),
     }
@@ -97,7 +98,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, fmu_state: *mut fmi2FMU
         };
         // SAFETY: `*FMUstate` is NULL or a state of this FMU not yet freed, not used by the
         // importer after this call (contract, "FMU states").
-        match unsafe { crate::fmu_state::free_snapshot::<crate::MachineState>(slot) } {
+        match unsafe { lv_fmu_core::fmu_state::free_snapshot::<crate::MachineState>(slot) } {
             Ok(()) => OK,
             Err(_) => inst.error(&format!("{f}: *FMUstate is not an FMU state of this FMU")),
         }

@@ -1,21 +1,22 @@
 //! fmi2GetXXX / fmi2SetXXX: value references checked against the table, types, causality,
 //! variability and ranges.
 
-use super::ptr::{in_slice, null_arg, out_slice};
+use super::null_arg;
 use super::OK;
-use crate::core::Raw;
 use crate::instance::{masks, Instance};
 use crate::types::*;
-use crate::Model;
+use lv_fmu_core::core::Raw;
+use lv_fmu_core::ptr::{in_slice, out_slice};
+use lv_fmu_core::Model;
 use lv_model_description::VarType;
 
-/// Shared getter: refresh, then [`Core::get`](crate::core::Core::get).
+/// Shared getter: refresh, then [`Core::get`](lv_fmu_core::Core::get).
 fn get_common<M: Model>(
     inst: &mut Instance<M>,
     f: &str,
     vrs: &[fmi2ValueReference],
     ty: VarType,
-    write: impl FnMut(usize, &crate::values::Values, usize) -> bool,
+    write: impl FnMut(usize, &lv_fmu_core::Values, usize) -> bool,
 ) -> fmi2Status {
     if let Err(s) = inst.refresh_initial_values(f) {
         return s;
@@ -132,7 +133,7 @@ fn string_vrs<M: Model>(inst: &Instance<M>, f: &str, vrs: &[fmi2ValueReference])
     }
 }
 
-/// Shared setter ([`Core::set`](crate::core::Core::set)): on any error nothing is stored and
+/// Shared setter ([`Core::set`](lv_fmu_core::Core::set)): on any error nothing is stored and
 /// the state is unchanged.
 fn set_common<M: Model>(
     inst: &mut Instance<M>,

@@ -4,8 +4,9 @@
 //! instantiated, initializationMode, terminated, error and fatal, so each function has one mask
 //! over all states plus the interfaces it belongs to ([`masks::CS`], [`masks::ME`]).
 
-use crate::core::Interface;
-use lv_model_description::{Causality, Initial, VarDef, Variability};
+use lv_fmu_core::settable::{NotSettable, SetPhase};
+use lv_fmu_core::Interface;
+use lv_model_description::VarDef;
 
 /// The FMI 2.0 states: Co-Simulation (section 4.2.4) and Model Exchange (section 3.2.3, the
 /// last two); the numbering of the first nine is the serialized FMU-state format's.
@@ -220,71 +221,6 @@ pub fn mask_states(mask: u32) -> String {
     }
 }
 
-/// Why fmi2SetXXX may not set a variable ([`settable`]). The message names the variable, its
-/// causality/variability/initial and the rule of the standard.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-pub enum NotSettable {
-    /// variability = constant: never settable.
-    #[error("{} is a constant and can never be set", describe(.0))]
-    Constant(&'static VarDef),
-    /// causality = independent (time): never settable.
-    #[error("{} is the independent variable and can never be set", describe(.0))]
-    Independent(&'static VarDef),
-    /// Not settable in this state (FMI 2.0 section 4.2.4).
-    #[error("{}", in_state(.var, .state.name(), .state.set_phase()))]
-    InState { var: &'static VarDef, state: MachineState },
-}
-
-fn describe(var: &VarDef) -> String {
-    format!(
-        "\"{}\" (vr {}, causality={}, variability={}{})",
-        var.name,
-        var.vr,
-        var.causality.as_str(),
-        var.variability.as_str(),
-        var.effective_initial().map(|i| format!(", initial={}", i.as_str())).unwrap_or_default()
-    )
-}
-
-fn state_rule(phase: SetPhase) -> &'static str {
-    match phase {
-        SetPhase::Instantiated => "only variables with initial=exact or approx can be set before initialization",
-        SetPhase::Initialization => "only inputs and variables with initial=exact can be set in initialization mode",
-        SetPhase::Running => "only inputs and tunable parameters can be set after initialization",
-        SetPhase::ContinuousTime => "only continuous inputs can be set in continuous-time mode",
-        SetPhase::Nothing => "no variable can be set in this state",
-    }
-}
-
-fn computed_hint(var: &VarDef) -> &'static str {
-    match var.causality {
-        Causality::Output | Causality::CalculatedParameter | Causality::Local
-            if !matches!(var.effective_initial(), Some(Initial::Exact | Initial::Approx)) =>
-        {
-            " (its value is computed by the FMU)"
-        }
-        _ => "",
-    }
-}
-
-/// Which variables a setter may set in a state: the FMI 2.0 rule of section 4.2.4, which FMI
-/// 3.0 keeps for its corresponding states ([`MachineState::set_phase`]; FMI 3.0's states map
-/// onto these in `lv-fmi3`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SetPhase {
-    /// Before initialization: variability ≠ constant and initial exact/approx (inputs count as
-    /// exact).
-    Instantiated,
-    /// Initialization mode: variability ≠ constant and initial exact, or input.
-    Initialization,
-    /// After initialization (stepComplete / stepMode, eventMode): inputs and tunable parameters.
-    Running,
-    /// Continuous-time mode: continuous inputs.
-    ContinuousTime,
-    /// No variable (terminated, error, …).
-    Nothing,
-}
-
 impl MachineState {
     /// The setter rule of this state.
     pub const fn set_phase(self) -> SetPhase {
@@ -298,91 +234,8 @@ impl MachineState {
     }
 }
 
-fn phase_allows(var: &VarDef, phase: SetPhase) -> bool {
-    let ini = var.effective_initial();
-    match phase {
-        SetPhase::Instantiated => matches!(ini, Some(Initial::Exact | Initial::Approx)),
-        SetPhase::Initialization => var.causality == Causality::Input || matches!(ini, Some(Initial::Exact)),
-        SetPhase::Running => {
-            var.causality == Causality::Input
-                || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
-        }
-        SetPhase::ContinuousTime => var.causality == Causality::Input && var.variability == Variability::Continuous,
-        SetPhase::Nothing => false,
-    }
-}
-
-/// The message of a variable not settable in a state (named `state_name`) with rule `phase`.
-fn in_state(var: &VarDef, state_name: &str, phase: SetPhase) -> String {
-    format!("{} cannot be set in state {state_name}: {}{}", describe(var), state_rule(phase), computed_hint(var))
-}
-
 /// Whether `var` may be set in `state` (FMI 2.0 section 4.2.4, conditions on fmi2SetXXX; the
 /// rule of [`SetPhase`]). `Err` explains why not.
 pub fn settable(var: &'static VarDef, state: MachineState) -> Result<(), NotSettable> {
-    if var.variability == Variability::Constant {
-        return Err(NotSettable::Constant(var));
-    }
-    if var.causality == Causality::Independent {
-        return Err(NotSettable::Independent(var));
-    }
-    if phase_allows(var, state.set_phase()) {
-        Ok(())
-    } else {
-        Err(NotSettable::InState { var, state })
-    }
-}
-
-/// [`settable`] for a state of another API (FMI 3.0): its name (for the message) and its rule.
-pub fn settable_in(var: &'static VarDef, state_name: &str, phase: SetPhase) -> Result<(), String> {
-    if var.variability == Variability::Constant {
-        return Err(NotSettable::Constant(var).to_string());
-    }
-    if var.causality == Causality::Independent {
-        return Err(NotSettable::Independent(var).to_string());
-    }
-    if phase_allows(var, phase) {
-        Ok(())
-    } else {
-        Err(in_state(var, state_name, phase))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    static Y: VarDef = VarDef { name: "y", vr: 1, causality: Causality::Output, ..VarDef::DEFAULT };
-    static K: VarDef = VarDef {
-        name: "k",
-        vr: 2,
-        causality: Causality::Parameter,
-        variability: Variability::Constant,
-        start: Some(1.0),
-        ..VarDef::DEFAULT
-    };
-    static T: VarDef = VarDef { name: "time", vr: 0, causality: Causality::Independent, ..VarDef::DEFAULT };
-
-    #[test]
-    fn not_settable_says_which_variable_and_which_rule() {
-        let e = settable(&Y, MachineState::StepComplete).unwrap_err();
-        assert_eq!(e, NotSettable::InState { var: &Y, state: MachineState::StepComplete });
-        assert_eq!(
-            e.to_string(),
-            format!(
-                "{} cannot be set in state stepComplete: only inputs and tunable parameters can be set after \
-                 initialization (its value is computed by the FMU)",
-                describe(&Y)
-            )
-        );
-        assert!(describe(&Y).starts_with("\"y\" (vr 1, causality=output, variability="), "{}", describe(&Y));
-        let e = settable(&K, MachineState::Instantiated).unwrap_err();
-        assert_eq!(e.to_string(), format!("{} is a constant and can never be set", describe(&K)));
-        let e = settable(&T, MachineState::Instantiated).unwrap_err();
-        assert_eq!(e.to_string(), format!("{} is the independent variable and can never be set", describe(&T)));
-        assert_eq!(
-            settable(&Y, MachineState::Terminated).unwrap_err().to_string().split(": ").nth(1),
-            Some("no variable can be set in this state (its value is computed by the FMU)")
-        );
-    }
+    lv_fmu_core::settable::settable(var, state.name(), state.set_phase())
 }

@@ -1,22 +1,22 @@
-//! One FMU instance: machine state, allowed-state masks, logging, panic containment.
+//! One FMI 2.0 instance: machine state, allowed-state masks, the logger call, panic
+//! containment (lv-fmu-core's guard).
 //!
 //! The [`Instance`] and the instance-level entry `with_instance` live here; the state machine
-//! and masks in `machine`, the logger call in `log`, panic containment in `panic` (all
-//! re-exported here, `lv_fmi2::instance::<item>`).
+//! and masks in `machine` (re-exported here, `lv_fmi2::instance::<item>`), the logger call in
+//! `log`.
 
 mod log;
 mod machine;
-mod panic;
 
 pub(crate) use log::call_logger;
-pub use log::{LogSwitches, Severity, CAT_ALL, CAT_ERROR, CAT_WARNING};
-pub use machine::{mask_states, masks, settable, settable_in, MachineState, NotSettable, SetPhase};
-pub use panic::guard;
+pub use machine::{mask_states, masks, settable, MachineState};
 
-use crate::core::{Core, FmiVersion, Interface};
 use crate::types::*;
-use crate::values::Values;
-use crate::Model;
+use lv_fmu_core::log::{LogSwitches, Severity, CAT_ALL, CAT_ERROR, CAT_WARNING};
+use lv_fmu_core::panic::guard;
+use lv_fmu_core::Model;
+use lv_fmu_core::Values;
+use lv_fmu_core::{Core, FmiVersion, Interface};
 use std::ffi::{c_void, CString};
 
 /// First field of every [`Instance`]: lets the glue refuse a pointer that is not a live instance

@@ -5,14 +5,14 @@
 
 use crate::instance::Instance;
 use crate::types::{fmi3Status, fmi3ValueReference};
-use lv_fmi2::Model;
+use lv_fmu_core::Model;
 use std::borrow::Cow;
 
 /// The scalar value references a request `vrs` stands for (an array's value reference → its
 /// elements', in order), checked against `n_values`; `vrs` itself when it names no array
 /// (no allocation on the masters' per-step calls). `Err`: the refusal (fmi3Error, logged)
 /// of a later array element or of `n_values` ≠ the sum of the sizes. Unknown value references
-/// are passed on for lv-fmi2's check to name.
+/// are passed on for lv-fmu-core's check to name.
 pub(crate) fn expand<'a, M: Model>(
     inst: &Instance<M>,
     f: &str,

@@ -1,12 +1,12 @@
-//! Co-Simulation: doStep (lv-fmi2's step through [`Core`](lv_fmi2::Core)), output derivatives
+//! Co-Simulation: doStep (lv-fmu-core's step through [`Core`](lv_fmu_core::Core)), output derivatives
 //! (not provided), and the functions of clocks and Scheduled Execution (no clocks, no model
 //! partitions: refused, naming the function).
 
 use super::OK;
 use crate::instance::{masks, Instance};
 use crate::types::*;
-use lv_fmi2::glue::ptr::out_ref;
-use lv_fmi2::Model;
+use lv_fmu_core::ptr::out_ref;
+use lv_fmu_core::Model;
 
 /// `fmi3DoStep`: the step logic and checks of fmi2DoStep (time mismatch, h ≤ 0, beyond the
 /// stop time: fmi3Error, nothing changed; a model error: fmi3Error; both enter terminated).

@@ -4,9 +4,10 @@
 use super::{null_arg, OK};
 use crate::instance::{call_logger, masks, Instance, State};
 use crate::types::*;
-use lv_fmi2::glue::ptr::{in_slice, opt_str};
-use lv_fmi2::instance::{guard, CAT_ERROR};
-use lv_fmi2::{Interface, Model};
+use lv_fmu_core::log::CAT_ERROR;
+use lv_fmu_core::panic::guard;
+use lv_fmu_core::ptr::{in_slice, opt_str};
+use lv_fmu_core::{Interface, Model};
 use lv_model_description::{check, token};
 use std::ffi::{c_char, CString};
 
@@ -217,7 +218,7 @@ pub unsafe fn free_instance<M: Model>(c: fmi3Instance) {
     });
 }
 
-/// `fmi3SetDebugLogging`: 0 categories → all on/off, else the listed ones (lv-fmi2's policy).
+/// `fmi3SetDebugLogging`: 0 categories → all on/off, else the listed ones (lv-fmu-core's policy).
 ///
 /// # Safety
 /// Module contract for `c` and `categories` (an input array of `n_categories` strings).

@@ -1,5 +1,5 @@
 //! Model Exchange (standard section 3.2) and the discrete-state functions. The continuous states,
-//! derivatives, event indicators and nominals are lv-fmi2's [`Core`](lv_fmi2::Core) (the same
+//! derivatives, event indicators and nominals are lv-fmu-core's [`Core`](lv_fmu_core::Core) (the same
 //! order, [`ModelInfo::states`](lv_model_description::ModelInfo::states), as FMI 2.0). These
 //! FMUs have no discrete states and no time events: fmi3UpdateDiscreteStates reports nothing
 //! to do.
@@ -7,8 +7,8 @@
 use super::{null_arg, OK};
 use crate::instance::{masks, Instance, State};
 use crate::types::*;
-use lv_fmi2::glue::ptr::{in_slice, out_ref, out_slice};
-use lv_fmi2::{CallError, Model};
+use lv_fmu_core::ptr::{in_slice, out_ref, out_slice};
+use lv_fmu_core::{CallError, Model};
 
 /// # Safety
 /// Module contract for `c`.

@@ -17,7 +17,7 @@
 //!
 //! NULL and misaligned pointers, wrong counts, foreign instances / states (best effort, by a
 //! magic number), wrong states and unknown value references are reported as fmi3Error. The
-//! pointer helpers are lv-fmi2's ([`lv_fmi2::glue::ptr`]).
+//! pointer helpers are lv-fmu-core's ([`lv_fmu_core::ptr`]).
 //!
 //! # Layout
 //! - `lifecycle`: version, logging, instantiate, free, initialization, event/step modes,
@@ -59,7 +59,7 @@ pub use values::*;
 
 use crate::instance::Instance;
 use crate::types::*;
-use lv_fmi2::Model;
+use lv_fmu_core::Model;
 
 const OK: fmi3Status = fmi3Status::fmi3OK;
 

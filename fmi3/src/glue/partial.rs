@@ -1,12 +1,12 @@
 //! Partial derivatives (directional and adjoint, from the model's analytic Jacobian through
-//! lv-fmi2's [`Core`](lv_fmi2::Core)) and the variable dependencies (from the table's
+//! lv-fmu-core's [`Core`](lv_fmu_core::Core)) and the variable dependencies (from the table's
 //! `outputs_depend_on` / `derivatives_depend_on`).
 
 use super::{null_arg, OK};
 use crate::instance::{masks, State};
 use crate::types::*;
-use lv_fmi2::glue::ptr::{in_slice, out_ref, out_slice};
-use lv_fmi2::Model;
+use lv_fmu_core::ptr::{in_slice, out_ref, out_slice};
+use lv_fmu_core::Model;
 
 /// Which product: J·seed or seedᵀ·J.
 #[derive(Clone, Copy, PartialEq)]
@@ -80,7 +80,7 @@ unsafe fn derivative<M: Model>(
     })
 }
 
-/// `fmi3GetDirectionalDerivative`: sensitivity = J · seed (lv-fmi2's unknown/known sets:
+/// `fmi3GetDirectionalDerivative`: sensitivity = J · seed (lv-fmu-core's unknown/known sets:
 /// outputs and, ME, derivatives × inputs and, ME, states). Not in initialization mode.
 ///
 /// # Safety

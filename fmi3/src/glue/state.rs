@@ -1,13 +1,13 @@
-//! FMU state: get / set / free, serialization and deserialization, through lv-fmi2's snapshot
+//! FMU state: get / set / free, serialization and deserialization, through lv-fmu-core's snapshot
 //! and its versioned, checksummed byte format (flag "written by FMI 3.0": a blob of the FMI 2.0
 //! interface is refused, and the other way round).
 
 use super::{null_arg, OK};
 use crate::instance::{masks, Instance, State};
 use crate::types::*;
-use lv_fmi2::fmu_state::{free_snapshot, snapshot_ref, store_snapshot, GenericSnapshot};
-use lv_fmi2::glue::ptr::{in_slice, inout_ref, out_ref, out_slice};
-use lv_fmi2::Model;
+use lv_fmu_core::fmu_state::{free_snapshot, snapshot_ref, store_snapshot, GenericSnapshot};
+use lv_fmu_core::ptr::{in_slice, inout_ref, out_ref, out_slice};
+use lv_fmu_core::Model;
 
 /// An FMU state of the FMI 3.0 interface.
 pub type Snapshot = GenericSnapshot<State>;

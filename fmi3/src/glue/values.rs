@@ -1,18 +1,18 @@
 //! Get/set of the 13 value types and of clocks. All variables are scalars, so `nValues` must
 //! equal `nValueReferences` (checked first). Float64, Int32 and Boolean are the table's Real,
-//! Integer and Boolean (lv-fmi2's checked [`Core::get`](lv_fmi2::Core::get) /
-//! [`Core::set`](lv_fmi2::Core::set)); no variable has another type, so those calls are refused
+//! Integer and Boolean (lv-fmu-core's checked [`Core::get`](lv_fmu_core::Core::get) /
+//! [`Core::set`](lv_fmu_core::Core::set)); no variable has another type, so those calls are refused
 //! naming the first value reference and its real type (a 0-length call is fmi3OK).
 
 use super::arrays::expand;
 use super::{null_arg, OK};
 use crate::instance::{masks, Instance};
 use crate::types::*;
-use lv_fmi2::core::Raw;
-use lv_fmi2::glue::ptr::{in_slice, out_slice};
-use lv_fmi2::instance::settable_in;
-use lv_fmi2::values::Values;
-use lv_fmi2::Model;
+use lv_fmu_core::core::Raw;
+use lv_fmu_core::ptr::{in_slice, out_slice};
+use lv_fmu_core::settable::settable;
+use lv_fmu_core::values::Values;
+use lv_fmu_core::Model;
 use lv_model_description::VarType;
 
 fn get_common<M: Model>(
@@ -40,7 +40,7 @@ fn set_common<M: Model>(
     raw: impl Fn(usize) -> Option<Raw>,
 ) -> fmi3Status {
     let state = inst.state;
-    let settable = |v| settable_in(v, state.name(), state.set_phase());
+    let settable = |v| settable(v, state.name(), state.set_phase()).map_err(|e| e.to_string());
     match inst.core.set(vrs, ty, settable, raw) {
         Ok(()) => OK,
         Err(e) => inst.error(&format!("{f}: {e}")),

@@ -3,16 +3,16 @@
 //! Each mask is the list of "Allowed Function Calls" of FMI 3.0.2 for the function, state by
 //! state; an fmi3Error in the super state FMU State Settable enters terminated (section 2.3.1,
 //! done once for every function by [`with_instance`](super::with_instance)).
-//! An instance is Co-Simulation or Model Exchange (lv-fmi2's [`Interface`]); each mask holds the
+//! An instance is Co-Simulation or Model Exchange (lv-fmu-core's [`Interface`]); each mask holds the
 //! state bits plus the bits of the interfaces the function belongs to ([`masks::CS`],
 //! [`masks::ME`]). Scheduled Execution is not supported, so its states (and
 //! configuration/reconfiguration, intermediate update, clock activation: no structural
 //! parameters, no intermediate updates, no clocks) are never entered, but they exist so that the
 //! masks say what the standard says.
 
-use lv_fmi2::fmu_state::SnapshotState;
-use lv_fmi2::instance::SetPhase;
-use lv_fmi2::{FmiVersion, Interface};
+use lv_fmu_core::fmu_state::SnapshotState;
+use lv_fmu_core::settable::SetPhase;
+use lv_fmu_core::{FmiVersion, Interface};
 
 /// The FMI 3.0 states. The numbering is the serialized FMU-state format's (FMI 3.0 blobs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -7,8 +7,9 @@ mod machine;
 pub use machine::{mask_states, masks, State};
 
 use crate::types::*;
-use lv_fmi2::instance::{guard, LogSwitches, Severity, CAT_ALL, CAT_ERROR, CAT_WARNING};
-use lv_fmi2::{Core, FmiVersion, Interface, Model};
+use lv_fmu_core::log::{LogSwitches, Severity, CAT_ALL, CAT_ERROR, CAT_WARNING};
+use lv_fmu_core::panic::guard;
+use lv_fmu_core::{Core, FmiVersion, Interface, Model};
 use std::ffi::{c_void, CString};
 
 /// First field of every [`Instance`] (best-effort refusal of foreign pointers).
@@ -218,7 +219,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Before a getter: outputs after inputs were set, or the initial unknowns (lv-fmi2's
+    /// Before a getter: outputs after inputs were set, or the initial unknowns (lv-fmu-core's
     /// [`Core::refresh`]).
     pub(crate) fn refresh(&mut self, function: &str) -> Result<(), fmi3Status> {
         let (running, initializing) = (self.state.running(), self.state == State::InitializationMode);

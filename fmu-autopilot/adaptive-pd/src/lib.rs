@@ -21,7 +21,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
+use lv_fmu_core::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_model_description::{units, ModelInfo, UnitDef};
 use lv_reference::autopilot::{AdaptivePd, AdaptivePdDesign, Autopilot, Measurement};
 use lv_reference::integrate::{Dopri5, Integrator, Tolerances};
@@ -46,7 +46,7 @@ pub fn design() -> &'static AdaptivePdDesign {
     D.get_or_init(AdaptivePdDesign::case_study)
 }
 
-lv_fmi2::variables! {
+lv_fmu_core::variables! {
     /// The adaptive PD autopilot's variables (defaults from [`AdaptivePdDesign::case_study`]).
     fn variables() {
         let d = design();

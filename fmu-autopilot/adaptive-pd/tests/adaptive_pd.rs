@@ -3,7 +3,7 @@
 //! plant FMU is in lv-fmu-tests, `tests/closed_loop.rs`).
 
 use lv_adaptive_pd::{documentation_html, model_info, AdaptivePdFmu};
-use lv_fmi2::Model;
+use lv_fmu_core::Model;
 use lv_fmu_tests::glue::*;
 use lv_reference::autopilot::AdaptivePdDesign;
 
@@ -125,7 +125,7 @@ fn state_save_restore_serialize_is_bit_for_bit() {
     let s = unsafe { lv_fmi2::glue::instance::<AdaptivePdFmu>(g.c) }.unwrap().model().state();
     assert_eq!(s.len(), 7);
     assert!(s[5] > 0.0 && s[6] == 1.0);
-    let mut m = AdaptivePdFmu::new(&lv_fmi2::Values::start(model_info()));
+    let mut m = AdaptivePdFmu::new(&lv_fmu_core::Values::start(model_info()));
     assert!(m.set_state(&s[..6]).is_err());
     assert!(m.set_state(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]).is_err());
     assert!(m.set_state(&s).is_ok());

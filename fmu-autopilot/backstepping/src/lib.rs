@@ -53,7 +53,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Jacobian, Model, ModelError, ParamCache, Values};
+use lv_fmu_core::{Jacobian, Model, ModelError, ParamCache, Values};
 use lv_fmu_decl::backstepping::{BoxDomain, KAPPA};
 use lv_model_description::{units, LogCategory, ModelInfo, UnitDef, Variability, STANDARD_LOG_CATEGORIES};
 use lv_reference::autopilot::{limit_command, BacksteppingLaw};
@@ -184,7 +184,7 @@ fn kappa_doc(i: usize) -> String {
     )
 }
 
-lv_fmi2::variables! {
+lv_fmu_core::variables! {
     /// The backstepping autopilot's variables (every start value computed; the command, the box
     /// and the manual gains declared once in [`lv_fmu_decl::backstepping`], shared with
     /// `lv_pitch_loop`).

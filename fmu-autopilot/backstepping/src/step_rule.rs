@@ -3,7 +3,7 @@
 //! `design::held_check`), the refusal naming the longest certified step, the log lines, and the
 //! process-wide memos that keep a Monte Carlo from re-designing for every sample.
 
-use lv_fmi2::ModelError;
+use lv_fmu_core::ModelError;
 use lv_reference::autopilot::BacksteppingLaw;
 use lv_reference::design::braking::design_braking;
 use lv_reference::design::held_check::{check_held, longest_certified_step, longest_step_text, HeldCheck, SampledLaw};
@@ -268,7 +268,7 @@ mod tests {
     /// default passes.
     #[test]
     fn an_unstable_linearised_braking_loop_is_refused() {
-        let v = lv_fmi2::Values::start(crate::model_info());
+        let v = lv_fmu_core::Values::start(crate::model_info());
         let p = Params::read(&v).map_err(|e| e.to_string());
         assert!(p.is_ok(), "{p:?}");
         let Ok(p) = p else { return };

@@ -73,7 +73,7 @@ fn defaults_are_the_paper_box_and_the_case_study_gains() {
     // The gains in effect are calculated parameters: no start value, not settable.
     for n in KAPPA.iter().copied().chain(["kp", "kd", "kappa_sampled_1", "h_design", "rho_sampled", "brake_accel"]) {
         let v = model_info().var_by_name(n).unwrap();
-        assert_eq!(v.causality, lv_fmi2::lv_model_description::Causality::CalculatedParameter, "{n}");
+        assert_eq!(v.causality, lv_fmu_core::lv_model_description::Causality::CalculatedParameter, "{n}");
         assert!(v.start.is_none(), "{n}");
     }
     let f = F::new();

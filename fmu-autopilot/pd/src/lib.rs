@@ -13,7 +13,7 @@
 //! Build the FMU binary with `--features export`.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lv_fmi2::{Model, ModelError, ParamCache, Values};
+use lv_fmu_core::{Model, ModelError, ParamCache, Values};
 use lv_model_description::{units, LogCategory, ModelInfo, Variability, STANDARD_LOG_CATEGORIES};
 use lv_reference::autopilot::{Autopilot, Measurement, Pd};
 use lv_reference::case_study::Gains;
@@ -46,7 +46,7 @@ pub fn default_design() -> PdDesign {
 
 static UNITS: [lv_model_description::UnitDef; 4] = [units::RAD, units::RAD_PER_S, units::S, units::PER_S2];
 
-lv_fmi2::variables! {
+lv_fmu_core::variables! {
     /// The PD autopilot's variables (start values computed).
     fn variables() {
         let g = gains();

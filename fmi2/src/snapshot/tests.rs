@@ -1,4 +1,5 @@
 use super::*;
+use lv_fmu_core::fmu_state::*;
 
 fn snap() -> Snapshot {
     Snapshot {

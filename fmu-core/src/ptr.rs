@@ -1,11 +1,9 @@
-//! The importer's pointers as Rust references: arrays, out-pointers and strings. With
-//! `on_instance!`, `snapshot` and `free_fmu_state`, the only places where the glue dereferences
-//! a pointer it was given; each relies on the contract in the docs of [`super`].
+//! The importer's pointers as Rust references: arrays, out-pointers and strings, for the glue
+//! of both FMI versions. With each ABI's instance lookup and FMU-state handles, the only places
+//! where the glue dereferences a pointer it was given; each relies on the FMI contract stated
+//! in the docs of the ABI crate's `glue` module.
 
-use crate::instance::Instance;
-use crate::types::*;
-use crate::Model;
-use std::ffi::CStr;
+use std::ffi::{c_char, CStr};
 use std::mem::MaybeUninit;
 
 /// The importer's `n` elements at `p` as a slice; `None` when `n > 0` and `p` is NULL,
@@ -74,7 +72,7 @@ pub unsafe fn inout_ref<'a, T>(p: *mut T) -> Option<&'a mut T> {
 ///
 /// # Safety
 /// `p` is NULL or points to a NUL-terminated string readable during this call (FMI "strings").
-pub unsafe fn opt_str(p: fmi2String) -> Option<String> {
+pub unsafe fn opt_str(p: *const c_char) -> Option<String> {
     if p.is_null() {
         None
     } else {
@@ -82,8 +80,4 @@ pub unsafe fn opt_str(p: fmi2String) -> Option<String> {
         // are copied before returning, so no borrow outlives the call.
         Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
     }
-}
-
-pub(crate) fn null_arg<M: Model>(inst: &Instance<M>, function: &str, what: &str, n: usize) -> fmi2Status {
-    inst.error(&format!("{function}: {what} is NULL (or misaligned) although {n} element(s) were announced"))
 }

@@ -24,16 +24,14 @@
 //! was recomputed and that passes every check is a valid state of the FMU (another time, input
 //! or plant state) and is usable (`fmu-plant/tests/state_blob_fuzz.rs`).
 
-use crate::core::Interface;
-use crate::core::{Core, FmiVersion};
-use crate::instance::MachineState;
+use crate::core::{Core, FmiVersion, Interface};
 use crate::Model;
 use lv_model_description::Fnv1a;
 
 mod memory;
 pub use memory::{free_snapshot, snapshot_ref, store_snapshot, NotOurState};
 
-pub(crate) const STATE_MAGIC: u64 = 0x4c56_464d_5553_5441; // "LVFMUSTA"
+pub const STATE_MAGIC: u64 = 0x4c56_464d_5553_5441; // "LVFMUSTA"
 pub const FORMAT_MAGIC: &[u8; 5] = b"LVFMU";
 pub const FORMAT_VERSION: u16 = 2;
 /// The oldest format version still read.
@@ -42,7 +40,7 @@ const MAX_TOKEN_LEN: usize = 64;
 /// Upper bound for any count field (far above any real table).
 const MAX_COUNT: usize = 1 << 24;
 
-/// Why `Snapshot::restore` (fmi2SetFMUstate) refused a state. The variants say what happened to the instance:
+/// Why `GenericSnapshot::restore` (fmi2SetFMUstate) refused a state. The variants say what happened to the instance:
 /// see [`RestoreError::left_instance_unchanged`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum RestoreError {
@@ -73,7 +71,7 @@ impl RestoreError {
     }
 }
 
-/// Why [`Snapshot::serialize`] failed (only for tables far larger than any real one).
+/// Why [`GenericSnapshot::serialize`] failed (only for tables far larger than any real one).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SerializeError {
     #[error("token too long")]
@@ -82,7 +80,7 @@ pub enum SerializeError {
     TooMany { what: &'static str, count: usize },
 }
 
-/// Why [`Snapshot::deserialize`] refused bytes. Every variant means "not a usable state of this
+/// Why [`GenericSnapshot::deserialize`] refused bytes. Every variant means "not a usable state of this
 /// FMU"; the message names the field that is wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DeserializeError {
@@ -153,34 +151,13 @@ pub trait SnapshotState: Copy + PartialEq + std::fmt::Debug + 'static {
     fn restorable(self, interface: Interface) -> bool;
 }
 
-impl SnapshotState for MachineState {
-    const VERSION: FmiVersion = FmiVersion::Fmi2;
-    const MAGIC: u64 = STATE_MAGIC;
-    fn to_u8(self) -> u8 {
-        MachineState::to_u8(self)
-    }
-    fn from_u8(x: u8) -> Option<Self> {
-        MachineState::from_u8(x)
-    }
-    fn name(self) -> &'static str {
-        MachineState::name(self)
-    }
-    fn restorable(self, interface: Interface) -> bool {
-        // The states of the other interface are never entered by an instance of this one.
-        !matches!(self, MachineState::Fatal | MachineState::StepInProgress)
-            && MachineState::of(interface).any(|s| s == self)
-    }
-}
-
-/// An FMU state of the FMI 2.0 interface.
-pub type Snapshot = GenericSnapshot<MachineState>;
-
 /// The data of one FMU state (of the FMI version whose machine states are `S`). Boxed behind
 /// an `fmi2FMUstate` / `fmi3FMUState`.
 #[repr(C)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct GenericSnapshot<S: SnapshotState> {
-    pub(crate) magic: u64,
+    /// [`SnapshotState::MAGIC`]: tells a state of this FMU version from other memory.
+    pub magic: u64,
     pub token: String,
     pub state: S,
     pub interface: Interface,
@@ -253,7 +230,7 @@ impl<S: SnapshotState> GenericSnapshot<S> {
         5 + 2 + 2 + self.token.len() + 1 + 1 + 5 * 8 + 4 * 4
     }
 
-    /// Exact length of [`Snapshot::serialize`]'s output.
+    /// Exact length of [`GenericSnapshot::serialize`]'s output.
     pub fn serialized_len(&self) -> usize {
         self.header_len()
             + 8 * self.reals.len()
@@ -318,7 +295,7 @@ impl<S: SnapshotState> GenericSnapshot<S> {
         Ok(b)
     }
 
-    /// Decodes and validates bytes from [`Snapshot::serialize`] for an FMU with `token` and
+    /// Decodes and validates bytes from [`GenericSnapshot::serialize`] for an FMU with `token` and
     /// `(reals, integers, booleans)` variables.
     pub fn deserialize(bytes: &[u8], token: &str, shape: (usize, usize, usize)) -> Result<Self, DeserializeError> {
         type E = DeserializeError;
@@ -486,6 +463,3 @@ impl<'a> Reader<'a> {
         Ok(n)
     }
 }
-
-#[cfg(test)]
-mod tests;

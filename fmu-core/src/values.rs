@@ -135,7 +135,7 @@ impl VarIndex {
 /// usually go through the vr-based accessors ([`Values::real`], [`Values::set_real`], ...),
 /// which return a [`ValueError`] on an unknown vr or a type mismatch so `?` propagates it, or
 /// through the typed reads/writes ([`Values::read`], [`Values::read_checked`], [`Values::write`])
-/// that `lv_fmi2::variables!` generates calls to.
+/// that `lv_fmu_core::variables!` generates calls to.
 ///
 /// **Parameter generation.** [`Values::parameter_generation`] changes whenever the value of a
 /// parameter or calculated parameter may have changed: a write through [`Values::set_real`] &

@@ -9,7 +9,7 @@ use std::sync::Once;
 // nothing. `export_fmi2!` repeats this check in each FMU crate (whose profile decides).
 #[cfg(panic = "abort")]
 compile_error!(
-    "lv-fmi2 must be built with panic = \"unwind\": the FMI functions catch panics with \
+    "lv-fmu-core must be built with panic = \"unwind\": the FMI functions catch panics with \
      catch_unwind and turn them into fmi2Fatal, which does nothing under panic = \"abort\" (a \
      panic would kill the simulation tool). Remove `panic = \"abort\"` from the profile / \
      `-C panic=abort` from RUSTFLAGS."
