@@ -66,12 +66,9 @@ pub struct GainProof {
 }
 
 impl GainProof {
-    /// The proved condition closest to failing relatively (smallest lo/hi of its worst enclosure).
+    /// The proved condition closest to failing relatively ([`super::schur::decisive`]).
     pub fn decisive(&self) -> Option<Condition> {
-        self.worst.iter().copied().min_by(|a, b| {
-            let r = |c: &Condition| c.enclosure.lo / c.enclosure.hi;
-            r(a).total_cmp(&r(b))
-        })
+        super::schur::decisive(&self.worst)
     }
 }
 

@@ -129,13 +129,19 @@ pub struct SchurProof {
     pub wall_s: f64,
 }
 
+/// Of the worst enclosures per condition, the one closest to failing relatively (smallest
+/// lo/hi).
+pub fn decisive(worst: &[Condition]) -> Option<Condition> {
+    worst.iter().copied().min_by(|a, b| {
+        let r = |c: &Condition| c.enclosure.lo / c.enclosure.hi;
+        r(a).total_cmp(&r(b))
+    })
+}
+
 impl SchurProof {
-    /// The proved condition closest to failing relatively (smallest lo/hi of its worst enclosure).
+    /// The proved condition closest to failing relatively ([`decisive`]).
     pub fn decisive(&self) -> Option<Condition> {
-        self.worst.iter().copied().min_by(|a, b| {
-            let r = |c: &Condition| c.enclosure.lo / c.enclosure.hi;
-            r(a).total_cmp(&r(b))
-        })
+        decisive(&self.worst)
     }
 }
 
