@@ -35,8 +35,10 @@ pub struct Eq43Proof {
     pub sub_intervals: usize,
     /// The smallest lower end of p (or s⁴·p(1/s)) over the proved sub-intervals.
     pub worst_lower: f64,
-    /// A proved counterexample: r and the upper end of p(r)'s enclosure (< 0) there, and Eq 43's
-    /// relative margin (rhs − lhs)/(|rhs| + |lhs|) there in floating point.
+    /// A proved counterexample: the point (r, or for r > 1 the float s with r = 1/s, reported as
+    /// 1/s rounded), the upper end (< 0) of the reduced polynomial's enclosure there (p(r), or
+    /// s⁴·p(1/s): the same sign), and Eq 43's relative margin (rhs − lhs)/(|rhs| + |lhs|) at the
+    /// reported r in floating point.
     pub counterexample_r: Option<f64>,
     pub counterexample_p_hi: Option<f64>,
     pub counterexample_margin: Option<f64>,

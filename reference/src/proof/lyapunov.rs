@@ -338,7 +338,8 @@ pub fn prove_common_lyapunov(
         return Err(IvError::Invalid(g_rate, g_rate));
     }
     let t0 = Instant::now();
-    let widen = g_rate * spec.h;
+    // Rounded outwards: the widened leaf must hold every G within g_rate·h of the leaf.
+    let widen = super::interval::next_up(g_rate * spec.h);
     let mut out = LyapunovProof {
         verdict: Verdict::Undecided,
         p: Vec::new(),
@@ -377,8 +378,13 @@ pub fn prove_common_lyapunov(
     while let Some((b, depth)) = stack.pop() {
         out.sub_boxes += 1;
         out.max_depth = out.max_depth.max(depth);
-        let wide =
-            ParamBox { g: Iv { lo: (b.g.lo - widen).max(bx.g.lo), hi: (b.g.hi + widen).min(bx.g.hi) }, tau: b.tau };
+        let wide = ParamBox {
+            g: Iv {
+                lo: super::interval::next_down(b.g.lo - widen).max(bx.g.lo),
+                hi: super::interval::next_up(b.g.hi + widen).min(bx.g.hi),
+            },
+            tau: b.tau,
+        };
         if let Some(piv) = leaf_pivot(&wide, spec, &out.p, one_minus_g2)? {
             out.proved_boxes += 1;
             out.worst_pivot = out.worst_pivot.min(piv);

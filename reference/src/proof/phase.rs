@@ -35,14 +35,18 @@
 //! On a sub-box (G, τa, ν or μ) with A = Ar + j·Ai, B = Br + j·Bi enclosed as interval
 //! rectangles, the sub-box is **proved** if either
 //! - `modulus`: |A|² − |B|² excludes 0 (|L| ≠ 1 there), or
-//! - `phase`: u = −(Ar·Br + Ai·Bi) = Re(−a·b̄) has u² − cos²φm·|A|²·|B|² < 0 on the whole
-//!   sub-box, hence u < cos φm·|A|·|B| (the crossing's phase is farther than φm from −180 deg).
+//! - `phase`: u = −(Ar·Br + Ai·Bi) = Re(−A·B̄) has u − cos φm·|A|² < 0 on the whole sub-box. At
+//!   a crossing A = −λ·B, so |A| = |B| and u = Re(λ)·|B|² = cos φ·|A|²; with |φ| ≤ φm that gives
+//!   u − cos φm·|A|² ≥ 0, which the test excludes (at A = 0 the expression is 0: not excluded).
+//!   (The quartic u² − cos²φm·|A|²·|B|² is also sufficient but loses too much to the dependency
+//!   between A and B.)
 //!
 //! Otherwise the longest relative side is halved (G and τa relative to the box, ν relative to its
 //! own size, split geometrically: it enters as powers). Before the branch-and-bound, the
-//! floating-point phase margin of `design::margins` on a 9 × 9 grid of the box is looked at, and
-//! at the centre and corners of a sub-box that stops an undecided run: below φm it is reported as
-//! a **counterexample** (floating point: an equality |L| = 1 cannot be proved in intervals; a
+//! floating-point crossing phase min |arg(−L)| over |L| = 1 ([`crossing_phase_deg`], on
+//! `design::margins`'s sweep) on a 9 × 9 grid of the box is looked at, and at the centre and
+//! corners of a sub-box that stops an undecided run: below φm it is reported as a
+//! **counterexample** (floating point: an equality |L| = 1 cannot be proved in intervals; a
 //! master cannot show a phase lag either — it has no complex gain to feed).
 //! cos φm is enclosed from its Taylor series with a remainder bound ([`cos_deg`]).
 
@@ -155,7 +159,8 @@ fn excluded(m: Iv, p: Iv) -> bool {
 pub struct PhaseCounterexample {
     pub g: f64,
     pub tau_a: f64,
-    /// Floating-point phase margin there (deg) and its crossover (rad/s), `design::margins`.
+    /// The floating-point crossing phase there, min |arg(−L)| over |L| = 1 (deg), and its
+    /// crossover (rad/s), from `design::margins`'s sweep.
     pub phase_margin_fp_deg: f64,
     pub crossover: f64,
 }
@@ -164,7 +169,7 @@ pub struct PhaseCounterexample {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhaseProof {
     pub verdict: Verdict,
-    /// The phase margin proved at least (deg), and in step or one step late.
+    /// The phase margin attempted (deg; proved if `verdict` is Proved), in step or one step late.
     pub phase_deg: f64,
     pub late: bool,
     /// The nominal (λ = 1) Schur proof it rests on.
@@ -276,10 +281,31 @@ pub fn prove_phase_margin(
     Ok(out)
 }
 
-/// The sub-box's (G, τa) centre and corners: the first with a floating-point phase margin below
-/// `phase_deg`.
-fn counterexample(b: &ParamBox, spec: &LoopSpec, phase_deg: f64) -> Option<PhaseCounterexample> {
+/// The smallest |φ| with L = −e^(jφ) on the floating-point sweep of `design::margins::response`
+/// (deg; ∞ if |L| never crosses 1): at each sign change of |L| − 1 between two sweep points, L
+/// interpolated linearly, |φ| = |arg(−L)| ∈ [0, 180] — the quantity the proof bounds.
+fn crossing_phase_deg(g: f64, tau: f64, spec: &LoopSpec) -> (f64, f64) {
     let k = spec.k.map(|x| x.mid());
+    let resp = margins::response(g, tau, spec.h, k, spec.late, margins::SWEEP);
+    let mut best = (f64::INFINITY, f64::NAN);
+    for w in resp.windows(2) {
+        let ((w0, l0), (w1, l1)) = (w[0], w[1]);
+        let (m0, m1) = (l0.norm() - 1.0, l1.norm() - 1.0);
+        if m0 == 0.0 || m0.signum() != m1.signum() {
+            let t = if m0 == m1 { 0.0 } else { m0 / (m0 - m1) };
+            let l = l0 + (l1 - l0) * t;
+            let phi = (-l).arg().abs().to_degrees();
+            if phi < best.0 {
+                best = (phi, w0 + (w1 - w0) * t);
+            }
+        }
+    }
+    best
+}
+
+/// The sub-box's (G, τa) centre and corners: the first whose floating-point crossing phase
+/// ([`crossing_phase_deg`]) is below `phase_deg`.
+fn counterexample(b: &ParamBox, spec: &LoopSpec, phase_deg: f64) -> Option<PhaseCounterexample> {
     let mut points = vec![(b.g.mid(), b.tau.mid())];
     for g in [b.g.lo, b.g.hi] {
         for t in [b.tau.lo, b.tau.hi] {
@@ -287,13 +313,8 @@ fn counterexample(b: &ParamBox, spec: &LoopSpec, phase_deg: f64) -> Option<Phase
         }
     }
     points.into_iter().find_map(|(g, t)| {
-        let m = margins::margins(g, t, spec.h, k, spec.late);
-        (m.phase_margin_deg < phase_deg).then_some(PhaseCounterexample {
-            g,
-            tau_a: t,
-            phase_margin_fp_deg: m.phase_margin_deg,
-            crossover: m.crossover,
-        })
+        let (phi, w) = crossing_phase_deg(g, t, spec);
+        (phi < phase_deg).then_some(PhaseCounterexample { g, tau_a: t, phase_margin_fp_deg: phi, crossover: w })
     })
 }
 

@@ -296,7 +296,7 @@ pub fn prove(cfg: &CertifyConfig, req: &super::Limits, plan: &Plan) -> Result<Pr
         let (id, when) = if late { ("P1-tv-late", "one step late") } else { ("P1-tv-in-step", "in step") };
         let text = format!(
             "exponentially stable for time-varying G(t) in the box (one common Lyapunov P), Δc {when}, \
-             covering the pitch program's |dG/dt| <= {program:.4} s^-3"
+             covering the pitch program's |dG/dt| <= {program:.4} s^-3 (its largest on a 1001-point grid of G0)"
         );
         if let Some(last) = tried.last() {
             let mut p = lyapunov_property(id, text, last);
@@ -322,7 +322,9 @@ pub fn prove(cfg: &CertifyConfig, req: &super::Limits, plan: &Plan) -> Result<Pr
     if let Some(d) = delay {
         properties.push(Property {
             id: "P2-delay",
-            text: "delay margin >= one step: the loop with Δc one step late is Schur stable (P1-late)".to_string(),
+            text: "delay margin >= one step: the loop with Δc one step late is Schur stable (P1-late; delays of 0 \
+                   and exactly one step, not the fractional delays in between)"
+                .to_string(),
             detail: format!("= P1-late: {}", d.detail),
             ..d
         });
