@@ -246,18 +246,17 @@ impl<M: Model> Core<M> {
         names: (&str, &str, &str),
     ) -> Result<(), String> {
         let jac = self.jacobian_for(unknowns, knowns, seed, names)?;
-        for (&u, o) in unknowns.iter().zip(out.iter_mut()) {
-            let mut sum = 0.0;
-            for (&k, &d) in knowns.iter().zip(seed) {
-                sum += Self::partial(&jac, u, k)? * d;
-            }
-            if !sum.is_finite() {
+        Self::contract(
+            unknowns,
+            knowns,
+            seed,
+            out,
+            |u, k| Self::partial(&jac, u, k),
+            |u, sum| {
                 let name = M::info().var(u).map_or("?", |v| v.name);
-                return Err(format!("∂{name}/∂(known) · {} = {sum} is not finite", names.2));
-            }
-            o.write(sum);
-        }
-        Ok(())
+                format!("∂{name}/∂(known) · {} = {sum} is not finite", names.2)
+            },
+        )
     }
 
     /// Adjoint derivative `out = seedᵀ · J(unknowns, knowns)` (`seed` over the unknowns, `out`
@@ -271,14 +270,37 @@ impl<M: Model> Core<M> {
         names: (&str, &str, &str),
     ) -> Result<(), String> {
         let jac = self.jacobian_for(unknowns, knowns, seed, names)?;
-        for (&k, o) in knowns.iter().zip(out.iter_mut()) {
+        Self::contract(
+            knowns,
+            unknowns,
+            seed,
+            out,
+            |k, u| Self::partial(&jac, u, k),
+            |k, sum| {
+                let name = M::info().var(k).map_or("?", |v| v.name);
+                format!("{}ᵀ · ∂(unknown)/∂{name} = {sum} is not finite", names.2)
+            },
+        )
+    }
+
+    /// `out[i] = Σ_j entry(rows[i], cols[j])·seed[j]`, each sum refused with `not_finite(row, sum)`
+    /// unless finite: the product of [`Core::directional`] (rows the unknowns) and of
+    /// [`Core::adjoint`] (rows the knowns, the Jacobian transposed).
+    fn contract(
+        rows: &[u32],
+        cols: &[u32],
+        seed: &[f64],
+        out: &mut [MaybeUninit<f64>],
+        entry: impl Fn(u32, u32) -> Result<f64, String>,
+        not_finite: impl Fn(u32, f64) -> String,
+    ) -> Result<(), String> {
+        for (&r, o) in rows.iter().zip(out.iter_mut()) {
             let mut sum = 0.0;
-            for (&u, &d) in unknowns.iter().zip(seed) {
-                sum += Self::partial(&jac, u, k)? * d;
+            for (&c, &d) in cols.iter().zip(seed) {
+                sum += entry(r, c)? * d;
             }
             if !sum.is_finite() {
-                let name = M::info().var(k).map_or("?", |v| v.name);
-                return Err(format!("{}ᵀ · ∂(unknown)/∂{name} = {sum} is not finite", names.2));
+                return Err(not_finite(r, sum));
             }
             o.write(sum);
         }
