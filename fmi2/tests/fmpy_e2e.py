@@ -35,7 +35,10 @@ def main():
         return 2
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     target = os.environ.get("CARGO_TARGET_DIR", os.path.join(root, "target"))
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "lv-fmu-tests", "--example", "integrator_fmu",
+    # --workspace: the workspace's feature set, as `cargo test --workspace --release` builds it
+    # (with -p lv-fmu-tests alone cargo rebuilds the FMU crates with other features, and the
+    # next workspace build rebuilds them again).
+    subprocess.run(["cargo", "build", "-q", "--release", "--workspace", "--example", "integrator_fmu",
                     "--example", "integrator_xml"], cwd=root, check=True)
     xml = subprocess.run([os.path.join(target, "release", "examples", "integrator_xml")],
                          check=True, capture_output=True, text=True).stdout

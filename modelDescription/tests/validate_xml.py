@@ -50,7 +50,9 @@ def main(argv):
         env = dict(os.environ, LV_MD_XML_OUT=cs, LV_MD_XML_OUT_ME=me,
                    LV_MD_XML3_OUT=cs3, LV_MD_XML3_OUT_ME=me3)
         for test in ("xml", "xml3"):
-            subprocess.run(["cargo", "test", "-q", "-p", "lv-model-description", "--test", test,
+            # --workspace --release: the test binaries `cargo test --workspace --release` built
+            # (nothing compiled again; fmu-tests' own xml3 has no write_sample_file test).
+            subprocess.run(["cargo", "test", "-q", "--workspace", "--release", "--test", test,
                             "--", "write_sample_file"], cwd=root, env=env, check=True,
                            stdout=subprocess.DEVNULL)
         files = [cs, me, cs3, me3]

@@ -10,6 +10,7 @@ use lv_reference::design::verify::{verify, Obligation};
 use lv_reference::design::{design_box, BoxDesign, DesignBox, DEFAULT_SET_REASON};
 use lv_reference::params::{UncertaintyBox, G_PRINTED};
 use lv_reference::proof::kappa::{prove_eq43, Eq43Proof};
+use lv_reference::proof::obligations::{prove_obligations, ObligationDomain, ObligationProof};
 use lv_reference::proof::schur::{Limits as ProofLimits, Verdict as ProofVerdict};
 
 /// Samples of the proof check `lvfmu design` always runs on the chosen variant.
@@ -231,6 +232,44 @@ fn eq43_line(k: &KappaDesign) -> String {
     }
 }
 
+/// Every other obligation proved in intervals on its stated domain
+/// ([`lv_reference::proof::obligations`]).
+fn obligation_proofs(k: &KappaDesign) -> Vec<ObligationProof> {
+    prove_obligations(k, &ObligationDomain::default(), &ProofLimits::default())
+}
+
+/// The lines of [`obligation_proofs`], one per obligation.
+fn obligation_proof_lines(proofs: &[ObligationProof]) -> Vec<String> {
+    proofs
+        .iter()
+        .map(|p| match (p.verdict, &p.counterexample) {
+            (ProofVerdict::Proved, _) => format!(
+                "  {:<6} PROVED in intervals on {} ({} sub-boxes, {:.2} s; relative margin >= {:.3e})",
+                p.equation, p.domain, p.sub_boxes, p.wall_s, p.worst_relative_margin
+            ),
+            (ProofVerdict::Counterexample, Some(pt)) => {
+                let pt: Vec<String> = pt.iter().map(|(k, x)| format!("{k}={x:.6e}")).collect();
+                format!(
+                    "  {:<6} FALSE, proved in intervals at {} (rhs - lhs <= {:.3e})",
+                    p.equation,
+                    pt.join(" "),
+                    p.counterexample_hi.unwrap_or(f64::NAN)
+                )
+            }
+            _ => format!("  {:<6} undecided in intervals on {} ({} sub-boxes)", p.equation, p.domain, p.sub_boxes),
+        })
+        .collect()
+}
+
+/// The obligation proofs of several designs, one thread each (each proof is single-threaded).
+fn obligation_proofs_of(designs: &[(Variant, KappaDesign)]) -> Vec<(Variant, Vec<ObligationProof>)> {
+    std::thread::scope(|s| {
+        let handles: Vec<_> = designs.iter().map(|(v, k)| (*v, s.spawn(move || obligation_proofs(k)))).collect();
+        // A proof thread that panicked leaves its reading out (none panics: no unwrap in proof).
+        handles.into_iter().filter_map(|(v, h)| h.join().ok().map(|p| (v, p))).collect()
+    })
+}
+
 fn print_obligations(v: Variant, obs: &[Obligation]) {
     println!("Proof obligations, variant `{}`:", v.name());
     for o in obs {
@@ -245,7 +284,6 @@ fn print_obligations(v: Variant, obs: &[Obligation]) {
             pt.join(" ")
         );
     }
-    println!("{}", eq43_line(&Gains::case_study(v).kappa));
 }
 
 fn print_departures(variant: Variant) {
@@ -273,6 +311,7 @@ fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
     let variant = r.variant;
     let mut doc = design_json(variant, r.seed);
     let mut verified = Vec::new();
+    let mut proofs = Vec::new();
     if let Some(n) = r.verify {
         for v in Variant::ALL {
             let g = Gains::case_study(v);
@@ -286,6 +325,11 @@ fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
             .map(|v| (v.name().to_string(), json!(eq43_proof(&Gains::case_study(*v).kappa))))
             .collect();
         doc["eq43_proof"] = Value::Object(proved);
+        let designs: Vec<(Variant, KappaDesign)> =
+            Variant::ALL.iter().map(|v| (*v, Gains::case_study(*v).kappa)).collect();
+        proofs = obligation_proofs_of(&designs);
+        let m: serde_json::Map<String, Value> = proofs.iter().map(|(v, p)| (v.name().to_string(), json!(p))).collect();
+        doc["obligation_proofs"] = Value::Object(m);
     }
     if r.json {
         println!("{}", serde_json::to_string_pretty(&doc)?);
@@ -329,6 +373,10 @@ fn design_case_study(r: &DesignRequest) -> anyhow::Result<()> {
     println!("Default gain set: {DEFAULT_SET_REASON}.");
     for (v, obs) in &verified {
         print_obligations(*v, obs);
+        println!("{}", eq43_line(&Gains::case_study(*v).kappa));
+        if let Some((_, p)) = proofs.iter().find(|(pv, _)| pv == v) {
+            obligation_proof_lines(p).iter().for_each(|l| println!("{l}"));
+        }
     }
     Ok(())
 }
@@ -339,16 +387,25 @@ fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
     let check = verify(&d.kappa, DEFAULT_CHECK_SAMPLES, r.seed);
     let mut doc = box_json(&d, &check);
     let mut verified = Vec::new();
+    let mut designs = Vec::new();
+    let mut proofs = Vec::new();
     if let Some(n) = r.verify {
         for v in Variant::ALL {
             // A reading whose κ overflow on this box has nothing to verify (listed above).
             if let Ok(dv) = design_box(bx, h, v) {
                 verified.push((v, verify(&dv.kappa, n, r.seed)));
+                designs.push((v, dv.kappa));
             }
         }
         let m: serde_json::Map<String, Value> =
             verified.iter().map(|(v, o)| (v.name().to_string(), obligations_json(o))).collect();
         doc["verify"] = Value::Object(m);
+        let m: serde_json::Map<String, Value> =
+            designs.iter().map(|(v, k)| (v.name().to_string(), json!(eq43_proof(k)))).collect();
+        doc["eq43_proof"] = Value::Object(m);
+        proofs = obligation_proofs_of(&designs);
+        let m: serde_json::Map<String, Value> = proofs.iter().map(|(v, p)| (v.name().to_string(), json!(p))).collect();
+        doc["obligation_proofs"] = Value::Object(m);
     }
     if r.json {
         println!("{}", serde_json::to_string_pretty(&doc)?);
@@ -400,8 +457,12 @@ fn design_on_box(r: &DesignRequest, bx: &DesignBox) -> anyhow::Result<()> {
     println!("  margins = {}", margins_json(&d.braking));
     println!("Default gain set: {DEFAULT_SET_REASON}.");
     println!("Step rule (lv-reference design::held_check) at h = {h} s: {}", d.check.describe());
-    for (v, obs) in &verified {
+    for ((v, obs), (_, k)) in verified.iter().zip(&designs) {
         print_obligations(*v, obs);
+        println!("{}", eq43_line(k));
+        if let Some((_, p)) = proofs.iter().find(|(pv, _)| pv == v) {
+            obligation_proof_lines(p).iter().for_each(|l| println!("{l}"));
+        }
     }
     Ok(())
 }

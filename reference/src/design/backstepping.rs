@@ -432,7 +432,16 @@ pub fn appendix_d(inp: &KappaInputs) -> AppendixD {
     }
 }
 
-/// κ(r) = (2/b̃0)(η0(r) + η1(γz1 r + γz2 r²)) expanded into Σ κi rⁱ (section 4.3, Eq 54).
+/// The relative amount by which [`kappa_coefficients`] rounds every κi up: 2⁻⁴⁰ ≈ 9.1·10⁻¹³.
+/// The expansion's own rounding errors are about 10⁻¹⁴ relative, either way; rounded to nearest,
+/// κ1 lies inside the enclosure of the exact leading coefficient of the bound Eq 25 asks κ to
+/// exceed (the two are equal to first order as |y| → 0), and Eq 25 cannot be proved for the
+/// floats. Rounded up by this factor every κi exceeds its coefficient's enclosure, and
+/// `proof::obligations` proves Eq 25 for every y.
+pub const KAPPA_ROUND_UP: f64 = 1.0 + 1.0 / (1u64 << 40) as f64;
+
+/// κ(r) = (2/b̃0)(η0(r) + η1(γz1 r + γz2 r²)) expanded into Σ κi rⁱ (section 4.3, Eq 54), each
+/// coefficient rounded up by [`KAPPA_ROUND_UP`].
 pub fn kappa_coefficients(s: &Section43, d: &AppendixD) -> [f64; 10] {
     // Polynomial arithmetic on coefficient arrays (index = power).
     let mut poly = [0.0f64; 11];
@@ -460,7 +469,7 @@ pub fn kappa_coefficients(s: &Section43, d: &AppendixD) -> [f64; 10] {
     poly[4] += d.eta04;
     let mut kappa = [0.0; 10];
     for i in 0..10 {
-        kappa[i] = 2.0 / d.b0 * poly[i + 1];
+        kappa[i] = 2.0 / d.b0 * poly[i + 1] * KAPPA_ROUND_UP;
     }
     kappa
 }

@@ -71,6 +71,9 @@ pub enum IvError {
     /// sqrt of an interval with negative points.
     #[error("sqrt of {0}: negative points")]
     SqrtDomain(Iv),
+    /// ln(1 + x) of an interval with points ≤ −1 (or a NaN end).
+    #[error("ln(1 + x) of {0}: points at or below -1")]
+    Ln1pDomain(Iv),
 }
 
 /// A closed interval `[lo, hi]` of reals, `lo ≤ hi`, no NaN; infinite ends mean unbounded.

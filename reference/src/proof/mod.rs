@@ -2,6 +2,7 @@
 //! parameter box, with outward-rounded interval arithmetic and branch-and-bound — not samples.
 //!
 //! * [`interval`] — the interval type [`interval::Iv`] and why each elementary enclosure holds.
+//! * [`elementary`] — π, ln 2, arctan and ln(1 + x) enclosures for [`interval::Iv`], without libm.
 //! * [`matrix`] — interval matrices and the interval zero-order-hold discretisation (Ad, Bd) of
 //!   Θ̈ = G·Δ, τa·Δ̇ = Δc − Δ over a sub-box of (G, τa) at a fixed step h.
 //! * [`schur`] — Schur stability of the closed held loop (Δc in its step: 3 × 3; one step late:
@@ -12,6 +13,9 @@
 //!   branch-and-bound over (G, τa, ν), through the bilinear map (no trigonometry).
 //! * [`lyapunov`] — one common quadratic Lyapunov matrix for G varying in time inside the box
 //!   (a barrier-method SDP finds it, an interval Cholesky proves it on every sub-box).
+//! * [`kappa`] and [`obligations`] — the κ synthesis's proof obligations (Eq 43 on the whole
+//!   half-line; Eq A.1, A.9, B.1, 40, 42, 52 on a stated ring of z and box of (G, τa, y); Eq 25
+//!   for every y), each proved or refused with a counterexample.
 //! * [`lemma`] — the deflection lemma: 0 ≤ e^(−h/τa) ≤ 1 over the τa box, so |Δ| ≤ Δ̄.
 //!
 //! # What is proved
@@ -30,11 +34,13 @@
 //!   command limit — only the linearisation at z = 0 is covered (local stability).
 //! - **Other steps h**: each proof is for the one h it was run with.
 
+pub mod elementary;
 pub mod interval;
 pub mod kappa;
 pub mod lemma;
 pub mod lyapunov;
 pub mod margin;
 pub mod matrix;
+pub mod obligations;
 pub mod phase;
 pub mod schur;
