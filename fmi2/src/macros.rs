@@ -10,14 +10,8 @@
 macro_rules! export_fmi2 {
     ($model:ty) => {
         // The profile of the FMU crate decides the panic strategy of the whole binary, so the
-        // check of lv-fmi2 itself (instance.rs) is repeated where the cdylib is compiled.
-        #[cfg(panic = "abort")]
-        compile_error!(
-            "an FMU built with lv_fmi2::export_fmi2! must use panic = \"unwind\": its FMI functions \
-             catch panics with catch_unwind and turn them into fmi2Fatal, which does nothing under \
-             panic = \"abort\" (a panic would kill the simulation tool). Remove `panic = \"abort\"` \
-             from the profile / `-C panic=abort` from RUSTFLAGS."
-        );
+        // check of lv-fmu-core itself (panic.rs) is repeated where the cdylib is compiled.
+        $crate::__core::require_unwind!("lv_fmi2::export_fmi2!", "fmi2Fatal");
 
         #[allow(non_snake_case)]
         mod __lv_fmi2_exports {
@@ -204,28 +198,8 @@ macro_rules! __lv_fmi2_forward {
 #[cfg(test)]
 mod tests {
     use crate::types::{fmi2Status, fmi2Type};
-    use lv_fmu_core::{Model, ModelInfo, Values};
+    use lv_fmu_core::abi::null_model::NullModel;
     use std::ptr::{null, null_mut};
-
-    static INFO: ModelInfo = ModelInfo { model_name: "null", model_identifier: "null", ..ModelInfo::DEFAULT };
-
-    #[derive(Clone)]
-    struct NullModel;
-
-    impl Model for NullModel {
-        fn info() -> &'static ModelInfo {
-            &INFO
-        }
-        fn new(_: &Values) -> Self {
-            NullModel
-        }
-        fn initialize(&mut self, _: &mut Values, _: f64, _: Option<f64>) -> Result<(), lv_fmu_core::ModelError> {
-            Ok(())
-        }
-        fn do_step(&mut self, _: &mut Values, _: f64, _: f64) -> Result<(), lv_fmu_core::ModelError> {
-            Ok(())
-        }
-    }
 
     crate::export_fmi2!(NullModel);
 

@@ -70,6 +70,8 @@ mod macros;
 pub mod types;
 
 pub use instance::{Instance, State};
+#[doc(hidden)]
+pub use lv_fmu_core as __core;
 pub use lv_fmu_core::{Interface, Model, ModelError, ModelInfo, Values};
 pub use lv_model_description;
 
@@ -172,28 +174,8 @@ compile_error!(
 #[cfg(test)]
 mod export_tests {
     use crate::types::fmi3Status;
-    use crate::{Model, ModelError, ModelInfo, Values};
+    use lv_fmu_core::abi::null_model::NullModel;
     use std::ptr::{null, null_mut};
-
-    static INFO: ModelInfo = ModelInfo { model_name: "null", model_identifier: "null", ..ModelInfo::DEFAULT };
-
-    #[derive(Clone)]
-    struct NullModel;
-
-    impl Model for NullModel {
-        fn info() -> &'static ModelInfo {
-            &INFO
-        }
-        fn new(_: &Values) -> Self {
-            NullModel
-        }
-        fn initialize(&mut self, _: &mut Values, _: f64, _: Option<f64>) -> Result<(), ModelError> {
-            Ok(())
-        }
-        fn do_step(&mut self, _: &mut Values, _: f64, _: f64) -> Result<(), ModelError> {
-            Ok(())
-        }
-    }
 
     crate::export_fmi3!(NullModel);
 

@@ -10,13 +10,7 @@
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
-        #[cfg(panic = "abort")]
-        compile_error!(
-            "an FMU built with lv_fmi3::export_fmi3! must use panic = \"unwind\": its FMI functions \
-             catch panics with catch_unwind and turn them into fmi3Fatal, which does nothing under \
-             panic = \"abort\" (a panic would kill the simulation tool). Remove `panic = \"abort\"` \
-             from the profile / `-C panic=abort` from RUSTFLAGS."
-        );
+        $crate::__core::require_unwind!("lv_fmi3::export_fmi3!", "fmi3Fatal");
 
         #[allow(non_snake_case)]
         mod __lv_fmi3_exports {

@@ -33,7 +33,7 @@ fn lv_fmi2_masks_equal_the_standard_table() {
             let mask = masks::of(f).unwrap();
             for s in MachineState::of(interface) {
                 let standard = states.contains(&s);
-                let lv = mask & masks::of_interface(interface) != 0 && mask & s.bit() != 0;
+                let lv = mask & lv_fmu_core::abi::masks::of_interface(interface) != 0 && mask & s.bit() != 0;
                 // Deviation (documented in lv-fmi2): FreeInstance is also accepted in fatal (no
                 // leak) and in stepInProgress (unreachable: steps are synchronous).
                 if f == "fmi2FreeInstance" && matches!(s, S::Fatal | S::StepInProgress) {

@@ -67,7 +67,7 @@ fn instantiate_refusals_are_logged() {
     let f = Fmu::new();
     assert_eq!(f.state(), S::Instantiated);
     let inst = unsafe { g::instance::<M>(f.c) }.unwrap();
-    assert_eq!(inst.resource_location(), Some("file:///tmp/resources"));
+    assert_eq!(inst.resources(), Some("file:///tmp/resources"));
 }
 
 #[test]
@@ -693,7 +693,7 @@ fn masks_match_the_standard_for_key_functions() {
     assert!(has(masks::TERMINATE, S::StepComplete) && !has(masks::TERMINATE, S::Error));
     assert!(!has(masks::SET_REAL, S::Terminated) && !has(masks::SET_REAL, S::Error));
     assert!(has(masks::FMU_STATE, S::Error));
-    assert_eq!((masks::DO_STEP & masks::ME, masks::SET_TIME & masks::CS), (0, 0));
+    assert_eq!((masks::DO_STEP & lv_fmu_core::abi::masks::ME, masks::SET_TIME & lv_fmu_core::abi::masks::CS), (0, 0));
     assert!(
         has(masks::SET_CONTINUOUS_STATES, S::ContinuousTimeMode) && !has(masks::SET_CONTINUOUS_STATES, S::EventMode)
     );

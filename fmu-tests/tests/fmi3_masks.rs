@@ -202,7 +202,7 @@ fn every_function_checks_its_mask() {
     for kind in [Kind::Cs, Kind::CsEvents, Kind::Me] {
         let bytes = blob(kind);
         let interface = if matches!(kind, Kind::Me) { Interface::ModelExchange } else { Interface::CoSimulation };
-        let bit = if matches!(kind, Kind::Me) { masks::ME } else { masks::CS };
+        let bit = if matches!(kind, Kind::Me) { lv_fmu_core::abi::masks::ME } else { lv_fmu_core::abi::masks::CS };
         for name in FMI3_FUNCTIONS.iter().filter(|n| !no_instance.contains(n) && **n != "fmi3FreeInstance") {
             let mask = masks::of(name).unwrap_or_else(|| panic!("no mask for {name}"));
             for s in State::ALL {

@@ -58,12 +58,12 @@ pub unsafe fn do_step<M: Model>(
         inst.trace(|| format!("{f}: t = {t}, h = {h}"));
         match inst.core.advance(t, h) {
             Ok(()) => {
-                inst.last_step_status = OK;
+                inst.extra.last_step_status = OK;
                 inst.flush_model_log();
                 OK
             }
             Err(e) => {
-                inst.last_step_status = ERR;
+                inst.extra.last_step_status = ERR;
                 inst.fail(&format!("{f}: {e}"))
             }
         }
@@ -88,7 +88,7 @@ pub unsafe fn get_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *
             return inst.error(&format!("{f}: value is NULL"));
         };
         if s == fmi2StatusKind::fmi2DoStepStatus {
-            out.write(inst.last_step_status);
+            out.write(inst.extra.last_step_status);
             OK
         } else {
             inst.trace(|| format!("{f}: status kind {} not provided (fmi2Discard)", s.0));

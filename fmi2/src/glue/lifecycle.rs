@@ -1,16 +1,15 @@
 //! Platform and version, instantiation, logging and the life cycle (setup, initialization,
 //! terminate, reset).
 
-use super::null_arg;
-use super::OK;
-use crate::instance::{call_logger, MachineState};
+use super::{Abi, OK};
+use crate::instance::{call_logger, Fmi2Fields, MachineState};
 use crate::instance::{masks, Instance};
 use crate::types::*;
+use lv_fmu_core::abi::lifecycle_glue::{self, check_name, check_token};
 use lv_fmu_core::panic::guard;
 use lv_fmu_core::ptr::{in_slice, opt_str};
 use lv_fmu_core::Interface;
 use lv_fmu_core::Model;
-use lv_model_description::{check, token};
 use std::ffi::{c_char, CStr, CString};
 
 pub fn get_types_platform() -> *const c_char {
@@ -60,10 +59,8 @@ pub unsafe fn instantiate<M: Model>(
             call_logger(&callbacks, shown, fmi2Status::fmi2Error, lv_fmu_core::log::CAT_ERROR, &msg);
             std::ptr::null_mut()
         };
-        match name.as_deref() {
-            None => return refuse(format!("{f}: instanceName is NULL")),
-            Some("") => return refuse(format!("{f}: instanceName is empty")),
-            Some(_) => {}
+        if let Err(msg) = check_name(f, name) {
+            return refuse(msg);
         }
         let info = M::info();
         let interface = if fmu_type == fmi2Type::fmi2ModelExchange {
@@ -82,22 +79,13 @@ pub unsafe fn instantiate<M: Model>(
                 fmu_type.0
             ));
         };
-        let tok = token(info);
-        match guid {
-            None => return refuse(format!("{f}: fmuGUID is NULL (expected {tok})")),
-            Some(g) if g != tok => {
-                return refuse(format!(
-                    "{f}: fmuGUID {g} does not match this binary's token {tok}: the modelDescription.xml belongs to another version of {}",
-                    info.model_identifier
-                ))
-            }
-            Some(_) => {}
-        }
-        let problems = check(info);
-        if !problems.is_empty() {
-            return refuse(format!("{f}: the FMU's variable table is invalid: {}", problems.join("; ")));
-        }
-        let inst = Instance::<M>::new(cname.clone(), callbacks, logging_on != fmi2False, tok, resources, interface);
+        let tok = match check_token(f, "fmuGUID", guid.as_deref(), info) {
+            Ok(tok) => tok,
+            Err(msg) => return refuse(msg),
+        };
+        let fields = Fmi2Fields { last_step_status: fmi2Status::fmi2OK };
+        let inst =
+            Instance::<M>::new(cname.clone(), callbacks, logging_on != fmi2False, tok, interface, resources, fields);
         inst.trace(|| format!("{f}: {} instance of {} created", interface.name(), info.model_identifier));
         inst.into_ptr()
     });
@@ -109,19 +97,8 @@ pub unsafe fn instantiate<M: Model>(
 /// # Safety
 /// Module contract for `c`; the importer does not use `c` afterwards.
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
-    let _ = guard(|| {
-        // SAFETY: `c` is NULL or a live instance of `M` (contract, "component"); `from_ptr`
-        // refuses NULL, misaligned and magic-less pointers.
-        if let Some(inst) = unsafe { Instance::<M>::from_ptr(c) } {
-            if inst.allowed("fmi2FreeInstance", masks::FREE_INSTANCE) {
-                inst.trace(|| "fmi2FreeInstance".to_string());
-                // SAFETY: `c` is a live instance of `M` (validated by `from_ptr` above, live by the
-                // contract) and `inst`, the only borrow of it, is not used afterwards; the importer
-                // does not use `c` after fmi2FreeInstance (contract: "not yet freed").
-                unsafe { Instance::<M>::free(c) };
-            }
-        }
-    });
+    // SAFETY: this function's contract is the shared function's (the same C arguments).
+    unsafe { lifecycle_glue::free_instance::<Abi, M>(c, "fmi2FreeInstance", masks::FREE_INSTANCE) }
 }
 
 /// # Safety
@@ -132,28 +109,9 @@ pub unsafe fn set_debug_logging<M: Model>(
     n_categories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    let f = "fmi2SetDebugLogging";
-    on_instance!(c, f, masks::SET_DEBUG_LOGGING, |inst| {
-        let on = logging_on != fmi2False;
-        // SAFETY: `categories` is NULL or an array of `n_categories` strings readable during
-        // the call (contract, "arrays"); `in_slice` refuses NULL/misaligned.
-        let Some(cats) = (unsafe { in_slice(categories, n_categories) }) else {
-            return null_arg(inst, f, "categories[]", n_categories);
-        };
-        let mut names = Vec::with_capacity(cats.len());
-        for (i, &p) in cats.iter().enumerate() {
-            // SAFETY: each element is NULL or a NUL-terminated string (contract, "strings").
-            let Some(name) = (unsafe { opt_str(p) }) else {
-                return inst.error(&format!("{f}: categories[{i}] is NULL"));
-            };
-            names.push(name);
-        }
-        if let Err(e) = inst.log_on.set(on, &names) {
-            return inst.error(&format!("{f}: {e}"));
-        }
-        inst.trace(|| format!("{f}: loggingOn={on}, {n_categories} categories"));
-        OK
-    })
+    let (f, mask, on) = ("fmi2SetDebugLogging", masks::SET_DEBUG_LOGGING, logging_on != fmi2False);
+    // SAFETY: as `free_instance`.
+    unsafe { lifecycle_glue::set_debug_logging::<Abi, M>(c, f, mask, on, n_categories, categories) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -218,21 +176,13 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
-    let f = "fmi2Terminate";
-    on_instance!(c, f, masks::TERMINATE, |inst| {
-        inst.state = MachineState::Terminated;
-        inst.trace(|| format!("{f} at t = {}", inst.core.time));
-        OK
-    })
+    // SAFETY: as `free_instance`.
+    unsafe { lifecycle_glue::terminate::<Abi, M>(c, "fmi2Terminate", masks::TERMINATE) }
 }
 
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
-    let f = "fmi2Reset";
-    on_instance!(c, f, masks::RESET, |inst| {
-        inst.reset();
-        inst.trace(|| f.to_string());
-        OK
-    })
+    // SAFETY: as `free_instance`.
+    unsafe { lifecycle_glue::reset::<Abi, M>(c, "fmi2Reset", masks::RESET) }
 }

@@ -46,24 +46,15 @@ use lv_fmu_core::Model;
 const OK: fmi2Status = fmi2Status::fmi2OK;
 const ERR: fmi2Status = fmi2Status::fmi2Error;
 const DISCARD: fmi2Status = fmi2Status::fmi2Discard;
+/// The shared glue's instance type for FMI 2.0.
+type Abi = crate::instance::Fmi2;
 
-/// `on_instance!(c, function, mask, |inst| body)`: runs `body` (which returns an
-/// [`fmi2Status`]) on the instance behind `c` through
-/// [`with_instance`](crate::instance::with_instance) (NULL/foreign pointer → fmi2Error, state
-/// not in `mask` → fmi2Error, panic → fmi2Fatal). For use in the glue functions only, whose
-/// contract covers `c`.
+/// `on_instance!(c, function, mask, |inst| body)`: lv-fmu-core's
+/// [`on_instance!`](lv_fmu_core::on_instance) for [`Fmi2`](crate::instance::Fmi2): runs `body`
+/// on the instance behind `c` (NULL/foreign pointer → fmi2Error, state not in `mask` →
+/// fmi2Error, panic → fmi2Fatal). For the glue functions, whose contract covers `c`.
 macro_rules! on_instance {
-    ($c:expr, $function:expr, $mask:expr, |$inst:tt| $body:expr) => {{
-        let (c, function, mask) = ($c, $function, $mask);
-        // Built outside the unsafe block below, so that unsafe operations in `body` need (and
-        // document) their own unsafe blocks.
-        let body = |$inst: &mut crate::instance::Instance<M>| -> crate::types::fmi2Status { $body };
-        // SAFETY: `with_instance` requires `c` to be NULL or a live instance of `M`. Every glue
-        // function that uses this macro has that clause in its contract (module docs, "component"),
-        // and passes its own `c` unchanged. `with_instance` itself refuses NULL, misaligned and
-        // magic-less pointers, and runs `body` inside `catch_unwind`.
-        unsafe { crate::instance::with_instance::<M>(c, function, mask, body) }
-    }};
+    ($($t:tt)*) => { lv_fmu_core::on_instance!(crate::instance::Fmi2, $($t)*) };
 }
 
 // Declared after `on_instance!`, which they use (textual macro scope).
@@ -101,9 +92,4 @@ pub unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a Instance<M>
     // SAFETY: as `log_all`; the shared borrow lives as long as the caller's `'a`, during which
     // (contract) the instance is neither freed nor used by an FMI call.
     unsafe { Instance::<M>::from_ptr(c) }.map(|i| &*i)
-}
-
-/// Logs and returns the refusal of a NULL (or misaligned) array announced with `n` elements.
-pub(crate) fn null_arg<M: Model>(inst: &Instance<M>, function: &str, what: &str, n: usize) -> fmi2Status {
-    inst.error(&format!("{function}: {what} is NULL (or misaligned) although {n} element(s) were announced"))
 }

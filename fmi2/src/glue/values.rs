@@ -1,7 +1,6 @@
 //! fmi2GetXXX / fmi2SetXXX: value references checked against the table, types, causality,
 //! variability and ranges.
 
-use super::null_arg;
 use super::OK;
 use crate::instance::{masks, Instance};
 use crate::types::*;
@@ -18,10 +17,10 @@ fn get_common<M: Model>(
     ty: VarType,
     write: impl FnMut(usize, &lv_fmu_core::Values, usize) -> bool,
 ) -> fmi2Status {
-    if let Err(s) = inst.refresh_initial_values(f) {
+    if let Err(s) = inst.refresh(f) {
         return s;
     }
-    inst.sync_time();
+    inst.core.sync_time();
     match inst.core.get(vrs, ty, write) {
         Ok(()) => OK,
         Err(e) => inst.error(&format!("{f}: {e}")),
@@ -41,8 +40,8 @@ pub unsafe fn get_real<M: Model>(
         // SAFETY: `vr` (read) and `value` (written) are NULL or arrays of `nvr` elements
         // during the call (contract, "arrays"); the helpers refuse NULL and misalignment.
         let (vrs, out) = unsafe { (in_slice(vr, nvr), out_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return null_arg(inst, f, "vr[]", nvr) };
-        let Some(out) = out else { return null_arg(inst, f, "value[]", nvr) };
+        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
+        let Some(out) = out else { return inst.null_arg(f, "value[]", nvr) };
         get_common(inst, f, vrs, VarType::Real, |i, v, k| match (out.get_mut(i), v.reals.get(k)) {
             (Some(o), Some(x)) => {
                 o.write(*x);
@@ -66,8 +65,8 @@ pub unsafe fn get_integer<M: Model>(
         // SAFETY: `vr` (read) and `value` (written) are NULL or arrays of `nvr` elements
         // during the call (contract, "arrays"); the helpers refuse NULL and misalignment.
         let (vrs, out) = unsafe { (in_slice(vr, nvr), out_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return null_arg(inst, f, "vr[]", nvr) };
-        let Some(out) = out else { return null_arg(inst, f, "value[]", nvr) };
+        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
+        let Some(out) = out else { return inst.null_arg(f, "value[]", nvr) };
         get_common(inst, f, vrs, VarType::Integer, |i, v, k| match (out.get_mut(i), v.integers.get(k)) {
             (Some(o), Some(x)) => {
                 o.write(*x);
@@ -91,8 +90,8 @@ pub unsafe fn get_boolean<M: Model>(
         // SAFETY: `vr` (read) and `value` (written) are NULL or arrays of `nvr` elements
         // during the call (contract, "arrays"); the helpers refuse NULL and misalignment.
         let (vrs, out) = unsafe { (in_slice(vr, nvr), out_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return null_arg(inst, f, "vr[]", nvr) };
-        let Some(out) = out else { return null_arg(inst, f, "value[]", nvr) };
+        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
+        let Some(out) = out else { return inst.null_arg(f, "value[]", nvr) };
         get_common(inst, f, vrs, VarType::Boolean, |i, v, k| match (out.get_mut(i), v.booleans.get(k)) {
             (Some(o), Some(x)) => {
                 o.write(if *x { fmi2True } else { fmi2False });
@@ -118,9 +117,9 @@ pub unsafe fn get_string<M: Model>(
         // SAFETY: `vr` (read) and `value` (written) are NULL or arrays of `nvr` elements
         // during the call (contract, "arrays"); the helpers refuse NULL and misalignment.
         let (vrs, out) = unsafe { (in_slice(vr, nvr), out_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return null_arg(inst, f, "vr[]", nvr) };
+        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
         if out.is_none() {
-            return null_arg(inst, f, "value[]", nvr);
+            return inst.null_arg(f, "value[]", nvr);
         }
         string_vrs(inst, f, vrs)
     })
@@ -163,8 +162,8 @@ pub unsafe fn set_real<M: Model>(
         // SAFETY: `vr` and `value` are NULL or arrays of `nvr` elements readable during the
         // call (contract, "arrays"); `in_slice` refuses NULL and misalignment.
         let (vrs, vals) = unsafe { (in_slice(vr, nvr), in_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return null_arg(inst, f, "vr[]", nvr) };
-        let Some(vals) = vals else { return null_arg(inst, f, "value[]", nvr) };
+        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
+        let Some(vals) = vals else { return inst.null_arg(f, "value[]", nvr) };
         set_common(inst, f, vrs, VarType::Real, |i| vals.get(i).map(|x| Raw::R(*x)))
     })
 }
@@ -182,8 +181,8 @@ pub unsafe fn set_integer<M: Model>(
         // SAFETY: `vr` and `value` are NULL or arrays of `nvr` elements readable during the
         // call (contract, "arrays"); `in_slice` refuses NULL and misalignment.
         let (vrs, vals) = unsafe { (in_slice(vr, nvr), in_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return null_arg(inst, f, "vr[]", nvr) };
-        let Some(vals) = vals else { return null_arg(inst, f, "value[]", nvr) };
+        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
+        let Some(vals) = vals else { return inst.null_arg(f, "value[]", nvr) };
         set_common(inst, f, vrs, VarType::Integer, |i| vals.get(i).map(|x| Raw::I(*x)))
     })
 }
@@ -201,8 +200,8 @@ pub unsafe fn set_boolean<M: Model>(
         // SAFETY: `vr` and `value` are NULL or arrays of `nvr` elements readable during the
         // call (contract, "arrays"); `in_slice` refuses NULL and misalignment.
         let (vrs, vals) = unsafe { (in_slice(vr, nvr), in_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return null_arg(inst, f, "vr[]", nvr) };
-        let Some(vals) = vals else { return null_arg(inst, f, "value[]", nvr) };
+        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
+        let Some(vals) = vals else { return inst.null_arg(f, "value[]", nvr) };
         set_common(inst, f, vrs, VarType::Boolean, |i| vals.get(i).map(|x| Raw::B(*x != fmi2False)))
     })
 }
@@ -220,9 +219,9 @@ pub unsafe fn set_string<M: Model>(
         // SAFETY: `vr` and `value` are NULL or arrays of `nvr` elements readable during the
         // call (contract, "arrays"); `in_slice` refuses NULL and misalignment.
         let (vrs, vals) = unsafe { (in_slice(vr, nvr), in_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return null_arg(inst, f, "vr[]", nvr) };
+        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
         if vals.is_none() {
-            return null_arg(inst, f, "value[]", nvr);
+            return inst.null_arg(f, "value[]", nvr);
         }
         string_vrs(inst, f, vrs)
     })

@@ -2,8 +2,9 @@
 //! 3.2.3): the states, the allowed-state mask of each function, and which variables fmi2SetXXX
 //! may set in which state. An instance is one or the other (its [`Interface`]); both share
 //! instantiated, initializationMode, terminated, error and fatal, so each function has one mask
-//! over all states plus the interfaces it belongs to ([`masks::CS`], [`masks::ME`]).
+//! over all states plus the interfaces it belongs to ([`CS`](lv_fmu_core::abi::masks::CS), [`ME`](lv_fmu_core::abi::masks::ME)).
 
+use lv_fmu_core::abi::AbiState;
 use lv_fmu_core::settable::{NotSettable, SetPhase};
 use lv_fmu_core::Interface;
 use lv_model_description::VarDef;
@@ -85,28 +86,14 @@ impl MachineState {
 
 /// Allowed-state masks, one per FMI function (after the standard's tables, sections 3.2.3 and
 /// 4.2.4, and the Reference-FMUs), as bit sets of [`MachineState::bit`], plus the interface
-/// bits [`CS`](masks::CS) / [`ME`](masks::ME) of the interfaces the function belongs to.
+/// bits [`CS`](lv_fmu_core::abi::masks::CS) / [`ME`](lv_fmu_core::abi::masks::ME) of the interfaces the function belongs to.
 pub mod masks {
     use super::MachineState as S;
+    use lv_fmu_core::abi::masks::{BOTH, CS, ME};
 
     const fn b(s: S) -> u32 {
         s.bit()
     }
-    /// The function belongs to Co-Simulation.
-    pub const CS: u32 = 1 << 30;
-    /// The function belongs to Model Exchange.
-    pub const ME: u32 = 1 << 31;
-    /// Both interface bits.
-    pub const BOTH: u32 = CS | ME;
-    /// The interface bit of an instance of `interface`.
-    pub const fn of_interface(interface: super::Interface) -> u32 {
-        match interface {
-            super::Interface::CoSimulation => CS,
-            super::Interface::ModelExchange => ME,
-        }
-    }
-    /// The state bits of a mask.
-    pub const STATES: u32 = !BOTH;
     pub const NONE: u32 = 0;
     const ME_RUNNING: u32 = b(S::EventMode) | b(S::ContinuousTimeMode);
     pub const SET_DEBUG_LOGGING: u32 = BOTH
@@ -210,17 +197,6 @@ pub mod masks {
     }
 }
 
-/// Names of the states in `mask`, for messages.
-pub fn mask_states(mask: u32) -> String {
-    let v: Vec<&str> =
-        MachineState::ALL.iter().filter(|s| mask & masks::STATES & s.bit() != 0).map(|s| s.name()).collect();
-    if v.is_empty() {
-        "none".to_string()
-    } else {
-        v.join(", ")
-    }
-}
-
 impl MachineState {
     /// The setter rule of this state.
     pub const fn set_phase(self) -> SetPhase {
@@ -231,6 +207,21 @@ impl MachineState {
             MachineState::ContinuousTimeMode => SetPhase::ContinuousTime,
             _ => SetPhase::Nothing,
         }
+    }
+}
+
+impl AbiState for MachineState {
+    const INSTANTIATED: Self = MachineState::Instantiated;
+    const INITIALIZATION_MODE: Self = MachineState::InitializationMode;
+    const CONTINUOUS_TIME_MODE: Self = MachineState::ContinuousTimeMode;
+    const TERMINATED: Self = MachineState::Terminated;
+    const FATAL: Self = MachineState::Fatal;
+    const ALL: &'static [Self] = &MachineState::ALL;
+    fn bit(self) -> u32 {
+        MachineState::bit(self)
+    }
+    fn running(self) -> bool {
+        matches!(self, MachineState::StepComplete | MachineState::EventMode | MachineState::ContinuousTimeMode)
     }
 }
 

@@ -1,14 +1,14 @@
 //! Version, logging, instantiation, free, and the life cycle (initialization, event and step
 //! modes, terminate, reset, configuration mode).
 
-use super::{null_arg, OK};
-use crate::instance::{call_logger, masks, Instance, State};
+use super::{Abi, OK};
+use crate::instance::{call_logger, masks, Fmi3Fields, Instance, Logger3, State};
 use crate::types::*;
+use lv_fmu_core::abi::lifecycle_glue::{self, check_name, check_token};
 use lv_fmu_core::log::CAT_ERROR;
 use lv_fmu_core::panic::guard;
 use lv_fmu_core::ptr::{in_slice, opt_str};
 use lv_fmu_core::{Interface, Model};
-use lv_model_description::{check, token};
 use std::ffi::{c_char, CString};
 
 /// `fmi3GetVersion`: "3.0".
@@ -37,14 +37,14 @@ unsafe fn instantiate_common<M: Model>(
     // SAFETY: the three are NULL or NUL-terminated and readable during the call (contract,
     // "strings"); `opt_str` maps NULL to `None` and copies the rest.
     let (name, tok_given, resources) = unsafe { (opt_str(name), opt_str(token_arg), opt_str(resource_path)) };
+    let logger = Logger3 { callback: logger, env };
     let refuse = |msg: String| {
-        call_logger(logger, env, fmi3Status::fmi3Error, CAT_ERROR, &msg);
+        call_logger(logger, fmi3Status::fmi3Error, CAT_ERROR, &msg);
         std::ptr::null_mut()
     };
-    let name = match name.as_deref() {
-        None => return refuse(format!("{f}: instanceName is NULL")),
-        Some("") => return refuse(format!("{f}: instanceName is empty")),
-        Some(n) => n.to_string(),
+    let name = match check_name(f, name) {
+        Ok(name) => name,
+        Err(msg) => return refuse(msg),
     };
     let info = M::info();
     let Some(interface) = interface else {
@@ -60,23 +60,12 @@ unsafe fn instantiate_common<M: Model>(
             info.model_identifier
         ));
     }
-    let tok = token(info);
-    match tok_given {
-        None => return refuse(format!("{f}: instantiationToken is NULL (expected {tok})")),
-        Some(g) if g != tok => {
-            return refuse(format!(
-                "{f}: instantiationToken {g} does not match this binary's token {tok}: the modelDescription.xml belongs to another version of {}",
-                info.model_identifier
-            ))
-        }
-        Some(_) => {}
-    }
-    let problems = check(info);
-    if !problems.is_empty() {
-        return refuse(format!("{f}: the FMU's variable table is invalid: {}", problems.join("; ")));
-    }
+    let tok = match check_token(f, "instantiationToken", tok_given.as_deref(), info) {
+        Ok(tok) => tok,
+        Err(msg) => return refuse(msg),
+    };
     let cname = CString::new(name.replace('\0', " ")).unwrap_or_default();
-    let inst = Instance::<M>::new(cname, env, logger, logging_on, tok, resources, interface, event_mode_used);
+    let inst = Instance::<M>::new(cname, logger, logging_on, tok, interface, resources, Fmi3Fields { event_mode_used });
     inst.trace(|| format!("{f}: {} instance of {} created", interface.name(), info.model_identifier));
     inst.into_ptr()
 }
@@ -142,7 +131,12 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             let msg = format!(
                 "{f}: requiredIntermediateVariables is NULL although {n_required_intermediate_variables} were announced"
             );
-            call_logger(log_message, instance_environment, fmi3Status::fmi3Error, CAT_ERROR, &msg);
+            call_logger(
+                Logger3 { callback: log_message, env: instance_environment },
+                fmi3Status::fmi3Error,
+                CAT_ERROR,
+                &msg,
+            );
             return std::ptr::null_mut();
         }
         // SAFETY: this function's contract is `instantiate_common`'s.
@@ -204,18 +198,8 @@ pub unsafe fn instantiate_scheduled_execution<M: Model>(
 /// # Safety
 /// Module contract for `c`; the importer does not use `c` afterwards.
 pub unsafe fn free_instance<M: Model>(c: fmi3Instance) {
-    let _ = guard(|| {
-        // SAFETY: `c` is NULL or a live instance of `M` (contract); `from_ptr` refuses NULL,
-        // misaligned and magic-less pointers.
-        if let Some(inst) = unsafe { Instance::<M>::from_ptr(c) } {
-            if inst.allowed("fmi3FreeInstance", masks::FREE_INSTANCE) {
-                inst.trace(|| "fmi3FreeInstance".to_string());
-                // SAFETY: `c` is a live instance of `M` (validated above, live by the contract);
-                // `inst`, the only borrow of it, is not used afterwards, nor is `c` (contract).
-                unsafe { Instance::<M>::free(c) };
-            }
-        }
-    });
+    // SAFETY: this function's contract is the shared function's (the same C arguments).
+    unsafe { lifecycle_glue::free_instance::<Abi, M>(c, "fmi3FreeInstance", masks::FREE_INSTANCE) }
 }
 
 /// `fmi3SetDebugLogging`: 0 categories → all on/off, else the listed ones (lv-fmu-core's policy).
@@ -228,27 +212,9 @@ pub unsafe fn set_debug_logging<M: Model>(
     n_categories: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
-    let f = "fmi3SetDebugLogging";
-    on_instance!(c, f, masks::SET_DEBUG_LOGGING, |inst| {
-        // SAFETY: NULL or an array of `n_categories` strings readable during the call
-        // (contract, "arrays"); `in_slice` refuses NULL/misaligned.
-        let Some(cats) = (unsafe { in_slice(categories, n_categories) }) else {
-            return null_arg(inst, f, "categories[]", n_categories);
-        };
-        let mut names = Vec::with_capacity(cats.len());
-        for (i, &p) in cats.iter().enumerate() {
-            // SAFETY: each element is NULL or a NUL-terminated string (contract, "strings").
-            let Some(name) = (unsafe { opt_str(p) }) else {
-                return inst.error(&format!("{f}: categories[{i}] is NULL"));
-            };
-            names.push(name);
-        }
-        if let Err(e) = inst.log_on.set(logging_on, &names) {
-            return inst.error(&format!("{f}: {e}"));
-        }
-        inst.trace(|| format!("{f}: loggingOn={logging_on}, {n_categories} categories"));
-        OK
-    })
+    let (f, mask) = ("fmi3SetDebugLogging", masks::SET_DEBUG_LOGGING);
+    // SAFETY: as `free_instance`.
+    unsafe { lifecycle_glue::set_debug_logging::<Abi, M>(c, f, mask, logging_on, n_categories, categories) }
 }
 
 /// `fmi3EnterInitializationMode`: the experiment (checked as fmi2SetupExperiment's), then
@@ -290,7 +256,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi3Instance) -> fmi3Status 
         match inst.core.initialize() {
             Ok(()) => {
                 inst.state = match inst.core.interface {
-                    Interface::CoSimulation if !inst.event_mode_used => State::StepMode,
+                    Interface::CoSimulation if !inst.extra.event_mode_used => State::StepMode,
                     _ => State::EventMode,
                 };
                 inst.trace(|| format!("{f}: initialized at t = {start}, now in {}", inst.state.name()));
@@ -310,7 +276,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi3Instance) -> fmi3Status 
 pub unsafe fn enter_event_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
     let f = "fmi3EnterEventMode";
     on_instance!(c, f, masks::ENTER_EVENT_MODE, |inst| {
-        if inst.core.interface == Interface::CoSimulation && !inst.event_mode_used {
+        if inst.core.interface == Interface::CoSimulation && !inst.extra.event_mode_used {
             return inst.error(&format!(
                 "{f}: this Co-Simulation instance was created with eventModeUsed = false (it never enters event mode)"
             ));
@@ -337,23 +303,15 @@ pub unsafe fn enter_step_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn terminate<M: Model>(c: fmi3Instance) -> fmi3Status {
-    let f = "fmi3Terminate";
-    on_instance!(c, f, masks::TERMINATE, |inst| {
-        inst.state = State::Terminated;
-        inst.trace(|| format!("{f} at t = {}", inst.core.time));
-        OK
-    })
+    // SAFETY: as `free_instance`.
+    unsafe { lifecycle_glue::terminate::<Abi, M>(c, "fmi3Terminate", masks::TERMINATE) }
 }
 
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn reset<M: Model>(c: fmi3Instance) -> fmi3Status {
-    let f = "fmi3Reset";
-    on_instance!(c, f, masks::RESET, |inst| {
-        inst.reset();
-        inst.trace(|| f.to_string());
-        OK
-    })
+    // SAFETY: as `free_instance`.
+    unsafe { lifecycle_glue::reset::<Abi, M>(c, "fmi3Reset", masks::RESET) }
 }
 
 /// `fmi3EnterConfigurationMode`: not supported (no structural parameters).

@@ -4,21 +4,24 @@
 //! FMUs have no discrete states and no time events: fmi3UpdateDiscreteStates reports nothing
 //! to do.
 
-use super::{null_arg, OK};
-use crate::instance::{masks, Instance, State};
+use super::{Abi, OK};
+use crate::instance::masks;
 use crate::types::*;
-use lv_fmu_core::ptr::{in_slice, out_ref, out_slice};
-use lv_fmu_core::{CallError, Model};
+use lv_fmu_core::abi::me_glue::{self, Vector};
+use lv_fmu_core::ptr::out_ref;
+use lv_fmu_core::Model;
 
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn enter_continuous_time_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
-    let f = "fmi3EnterContinuousTimeMode";
-    on_instance!(c, f, masks::ENTER_CONTINUOUS_TIME_MODE, |inst| {
-        inst.state = State::ContinuousTimeMode;
-        inst.trace(|| format!("{f} at t = {}", inst.core.time));
-        OK
-    })
+    // SAFETY: this function's contract is the shared function's (the same C arguments).
+    unsafe {
+        me_glue::enter_continuous_time_mode::<Abi, M>(
+            c,
+            "fmi3EnterContinuousTimeMode",
+            masks::ENTER_CONTINUOUS_TIME_MODE,
+        )
+    }
 }
 
 /// # Safety
@@ -29,56 +32,29 @@ pub unsafe fn completed_integrator_step<M: Model>(
     enter_event_mode: *mut fmi3Boolean,
     terminate_simulation: *mut fmi3Boolean,
 ) -> fmi3Status {
-    let f = "fmi3CompletedIntegratorStep";
-    on_instance!(c, f, masks::COMPLETED_INTEGRATOR_STEP, |inst| {
-        // SAFETY: both are NULL or writable during the call (contract, "out-pointers").
-        let (a, b) = unsafe { (out_ref(enter_event_mode), out_ref(terminate_simulation)) };
-        let Some(a) = a else { return inst.error(&format!("{f}: enterEventMode is NULL")) };
-        let Some(b) = b else { return inst.error(&format!("{f}: terminateSimulation is NULL")) };
-        a.write(false);
-        b.write(false);
-        inst.core.last_successful_time = inst.core.time;
-        OK
-    })
+    let (f, mask) = ("fmi3CompletedIntegratorStep", masks::COMPLETED_INTEGRATOR_STEP);
+    // SAFETY: as `enter_continuous_time_mode`.
+    unsafe {
+        me_glue::completed_integrator_step::<Abi, M, _>(c, f, mask, enter_event_mode, terminate_simulation, false)
+    }
 }
 
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn set_time<M: Model>(c: fmi3Instance, time: fmi3Float64) -> fmi3Status {
-    let f = "fmi3SetTime";
-    on_instance!(c, f, masks::SET_TIME, |inst| {
-        if !time.is_finite() {
-            return inst.error(&format!("{f}: time = {time} is not finite"));
-        }
-        if time < inst.core.start_time {
-            return inst.error(&format!("{f}: time = {time} is before startTime = {}", inst.core.start_time));
-        }
-        inst.core.time = time;
-        inst.core.dirty = true;
-        inst.core.sync_time();
-        OK
-    })
+    // SAFETY: as `enter_continuous_time_mode`.
+    unsafe { me_glue::set_time::<Abi, M>(c, "fmi3SetTime", masks::SET_TIME, time) }
 }
 
-fn check_count<M: Model>(inst: &Instance<M>, f: &str, what: &str, n: usize, expected: usize) -> Result<(), fmi3Status> {
-    inst.core.check_count(what, n, expected).map_err(|e| inst.error(&format!("{f}: {e}")))
-}
+/// The C names of the state vector's count and array in messages.
+const STATES: me_glue::Names = ("nContinuousStates", "continuousStates[]");
 
 /// # Safety
 /// Module contract for `c` and `x` (an input array of `nx` elements).
 pub unsafe fn set_continuous_states<M: Model>(c: fmi3Instance, x: *const fmi3Float64, nx: usize) -> fmi3Status {
-    let f = "fmi3SetContinuousStates";
-    on_instance!(c, f, masks::SET_CONTINUOUS_STATES, |inst| {
-        if let Err(s) = check_count(inst, f, "nContinuousStates", nx, inst.core.n_states()) {
-            return s;
-        }
-        // SAFETY: NULL or an array of `nx` elements readable during the call (contract, "arrays").
-        let Some(xs) = (unsafe { in_slice(x, nx) }) else { return null_arg(inst, f, "continuousStates[]", nx) };
-        match inst.core.set_continuous_states(xs) {
-            Ok(()) => OK,
-            Err(e) => inst.error(&format!("{f}: {e}")),
-        }
-    })
+    let (f, mask) = ("fmi3SetContinuousStates", masks::SET_CONTINUOUS_STATES);
+    // SAFETY: as `enter_continuous_time_mode`.
+    unsafe { me_glue::set_continuous_states::<Abi, M>(c, f, mask, STATES, x, nx) }
 }
 
 /// # Safety
@@ -88,59 +64,26 @@ pub unsafe fn get_continuous_state_derivatives<M: Model>(
     derivatives: *mut fmi3Float64,
     nx: usize,
 ) -> fmi3Status {
-    let f = "fmi3GetContinuousStateDerivatives";
-    on_instance!(c, f, masks::GET_DERIVATIVES, |inst| {
-        if let Err(s) = check_count(inst, f, "nContinuousStates", nx, inst.core.n_states()) {
-            return s;
-        }
-        // SAFETY: NULL or writable for `nx` elements during the call (contract, "arrays").
-        let Some(out) = (unsafe { out_slice(derivatives, nx) }) else {
-            return null_arg(inst, f, "derivatives[]", nx);
-        };
-        match inst.core.derivatives(inst.state == State::InitializationMode, out) {
-            Ok(()) => OK,
-            Err(CallError::Refused(e)) => inst.error(&format!("{f}: {e}")),
-            Err(CallError::Failed(e)) => inst.fail(&format!("{f}: {e}")),
-        }
-    })
+    let (f, names) = ("fmi3GetContinuousStateDerivatives", ("nContinuousStates", "derivatives[]"));
+    // SAFETY: as `enter_continuous_time_mode`.
+    unsafe { me_glue::get_vector::<Abi, M>(c, f, masks::GET_DERIVATIVES, Vector::Derivatives, names, derivatives, nx) }
 }
 
 /// # Safety
 /// Module contract for `c` and `indicators` (an output array of `ni` elements).
 pub unsafe fn get_event_indicators<M: Model>(c: fmi3Instance, indicators: *mut fmi3Float64, ni: usize) -> fmi3Status {
-    let f = "fmi3GetEventIndicators";
-    on_instance!(c, f, masks::GET_EVENT_INDICATORS, |inst| {
-        let n = M::info().event_indicators as usize;
-        if let Err(s) = check_count(inst, f, "nEventIndicators", ni, n) {
-            return s;
-        }
-        // SAFETY: NULL or writable for `ni` elements during the call (contract, "arrays").
-        let Some(out) = (unsafe { out_slice(indicators, ni) }) else {
-            return null_arg(inst, f, "eventIndicators[]", ni);
-        };
-        match inst.core.event_indicators(inst.state == State::InitializationMode, out) {
-            Ok(()) => OK,
-            Err(e) => inst.error(&format!("{f}: {e}")),
-        }
-    })
+    let (f, mask, names) =
+        ("fmi3GetEventIndicators", masks::GET_EVENT_INDICATORS, ("nEventIndicators", "eventIndicators[]"));
+    // SAFETY: as `enter_continuous_time_mode`.
+    unsafe { me_glue::get_vector::<Abi, M>(c, f, mask, Vector::EventIndicators, names, indicators, ni) }
 }
 
 /// # Safety
 /// Module contract for `c` and `x` (an output array of `nx` elements).
 pub unsafe fn get_continuous_states<M: Model>(c: fmi3Instance, x: *mut fmi3Float64, nx: usize) -> fmi3Status {
-    let f = "fmi3GetContinuousStates";
-    on_instance!(c, f, masks::GET_CONTINUOUS_STATES, |inst| {
-        if let Err(s) = check_count(inst, f, "nContinuousStates", nx, inst.core.n_states()) {
-            return s;
-        }
-        // SAFETY: NULL or writable for `nx` elements during the call (contract, "arrays").
-        let Some(out) = (unsafe { out_slice(x, nx) }) else { return null_arg(inst, f, "continuousStates[]", nx) };
-        if let Err(s) = inst.refresh(f) {
-            return s;
-        }
-        inst.core.continuous_states(inst.state == State::InitializationMode, out);
-        OK
-    })
+    let (f, mask) = ("fmi3GetContinuousStates", masks::GET_CONTINUOUS_STATES);
+    // SAFETY: as `enter_continuous_time_mode`.
+    unsafe { me_glue::get_vector::<Abi, M>(c, f, mask, Vector::States, STATES, x, nx) }
 }
 
 /// # Safety
@@ -150,16 +93,9 @@ pub unsafe fn get_nominals_of_continuous_states<M: Model>(
     nominals: *mut fmi3Float64,
     nx: usize,
 ) -> fmi3Status {
-    let f = "fmi3GetNominalsOfContinuousStates";
-    on_instance!(c, f, masks::GET_NOMINALS, |inst| {
-        if let Err(s) = check_count(inst, f, "nContinuousStates", nx, inst.core.n_states()) {
-            return s;
-        }
-        // SAFETY: NULL or writable for `nx` elements during the call (contract, "arrays").
-        let Some(out) = (unsafe { out_slice(nominals, nx) }) else { return null_arg(inst, f, "nominals[]", nx) };
-        inst.core.nominals(out);
-        OK
-    })
+    let (f, names) = ("fmi3GetNominalsOfContinuousStates", ("nContinuousStates", "nominals[]"));
+    // SAFETY: as `enter_continuous_time_mode`.
+    unsafe { me_glue::get_vector::<Abi, M>(c, f, masks::GET_NOMINALS, Vector::Nominals, names, nominals, nx) }
 }
 
 /// # Safety

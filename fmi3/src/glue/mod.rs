@@ -27,19 +27,13 @@
 //! - `me`: Model Exchange, discrete states, partial derivatives, variable dependencies;
 //! - `cosim`: doStep, output derivatives, clocks' intervals and shifts, model partitions.
 
-/// `on_instance!(c, function, mask, |inst| body)`: runs `body` on the instance behind `c`
-/// through `with_instance` (NULL/foreign pointer → fmi3Error, state not in `mask` →
-/// fmi3Error, panic → fmi3Fatal). For the glue functions, whose contract covers `c`.
+/// `on_instance!(c, function, mask, |inst| body)`: lv-fmu-core's
+/// [`on_instance!`](lv_fmu_core::on_instance) for [`Fmi3`](crate::instance::Fmi3): runs `body`
+/// on the instance behind `c` (NULL/foreign pointer → fmi3Error, state not in `mask` →
+/// fmi3Error, every fmi3Error → terminated, panic → fmi3Fatal). For the glue functions, whose
+/// contract covers `c`.
 macro_rules! on_instance {
-    ($c:expr, $function:expr, $mask:expr, |$inst:tt| $body:expr) => {{
-        let (c, function, mask) = ($c, $function, $mask);
-        let body = |$inst: &mut crate::instance::Instance<M>| -> crate::types::fmi3Status { $body };
-        // SAFETY: `with_instance` requires `c` to be NULL or a live instance of `M`: every glue
-        // function using this macro has that clause in its contract (module docs, "instance")
-        // and passes its own `c` unchanged; `with_instance` refuses NULL, misaligned and
-        // magic-less pointers and runs `body` inside `catch_unwind`.
-        unsafe { crate::instance::with_instance::<M>(c, function, mask, body) }
-    }};
+    ($($t:tt)*) => { lv_fmu_core::on_instance!(crate::instance::Fmi3, $($t)*) };
 }
 
 mod arrays;
@@ -62,10 +56,8 @@ use crate::types::*;
 use lv_fmu_core::Model;
 
 const OK: fmi3Status = fmi3Status::fmi3OK;
-
-pub(crate) fn null_arg<M: Model>(inst: &Instance<M>, function: &str, what: &str, n: usize) -> fmi3Status {
-    inst.error(&format!("{function}: {what} is NULL (or misaligned) although {n} element(s) were announced"))
-}
+/// The shared glue's instance type for FMI 3.0.
+type Abi = crate::instance::Fmi3;
 
 /// The instance behind `c` (for tests and tools in Rust).
 ///

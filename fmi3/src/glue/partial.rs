@@ -2,7 +2,7 @@
 //! lv-fmu-core's [`Core`](lv_fmu_core::Core)) and the variable dependencies (from the table's
 //! `outputs_depend_on` / `derivatives_depend_on`).
 
-use super::{null_arg, OK};
+use super::OK;
 use crate::instance::{masks, State};
 use crate::types::*;
 use lv_fmu_core::ptr::{in_slice, out_ref, out_slice};
@@ -64,10 +64,10 @@ unsafe fn derivative<M: Model>(
                 out_slice(sensitivity, n_sensitivity),
             )
         };
-        let Some(us) = us else { return null_arg(inst, f, "unknowns[]", n_unknowns) };
-        let Some(ks) = ks else { return null_arg(inst, f, "knowns[]", n_knowns) };
-        let Some(sd) = sd else { return null_arg(inst, f, "seed[]", n_seed) };
-        let Some(out) = out else { return null_arg(inst, f, "sensitivity[]", n_sensitivity) };
+        let Some(us) = us else { return inst.null_arg(f, "unknowns[]", n_unknowns) };
+        let Some(ks) = ks else { return inst.null_arg(f, "knowns[]", n_knowns) };
+        let Some(sd) = sd else { return inst.null_arg(f, "seed[]", n_seed) };
+        let Some(out) = out else { return inst.null_arg(f, "sensitivity[]", n_sensitivity) };
         let names = ("unknowns", "knowns", "seed");
         let r = match kind {
             Kind::Directional => inst.core.directional(us, ks, sd, out, names),
@@ -225,10 +225,10 @@ pub unsafe fn get_variable_dependencies<M: Model>(
                 out_slice(dependency_kinds, n),
             )
         };
-        let Some(a) = a else { return null_arg(inst, f, "elementIndicesOfDependent[]", n) };
-        let Some(b) = b else { return null_arg(inst, f, "independents[]", n) };
-        let Some(d) = d else { return null_arg(inst, f, "elementIndicesOfIndependents[]", n) };
-        let Some(k) = k else { return null_arg(inst, f, "dependencyKinds[]", n) };
+        let Some(a) = a else { return inst.null_arg(f, "elementIndicesOfDependent[]", n) };
+        let Some(b) = b else { return inst.null_arg(f, "independents[]", n) };
+        let Some(d) = d else { return inst.null_arg(f, "elementIndicesOfIndependents[]", n) };
+        let Some(k) = k else { return inst.null_arg(f, "dependencyKinds[]", n) };
         for (i, &vr) in deps.iter().enumerate() {
             if let (Some(a), Some(b), Some(d), Some(k)) = (a.get_mut(i), b.get_mut(i), d.get_mut(i), k.get_mut(i)) {
                 a.write(0);

@@ -5,7 +5,7 @@
 //! naming the first value reference and its real type (a 0-length call is fmi3OK).
 
 use super::arrays::expand;
-use super::{null_arg, OK};
+use super::OK;
 use crate::instance::{masks, Instance};
 use crate::types::*;
 use lv_fmu_core::core::Raw;
@@ -60,14 +60,14 @@ pub unsafe fn get_float64<M: Model>(
     on_instance!(c, f, masks::GET, |inst| {
         // SAFETY: `vr` (read, `nvr`) and `values` (written, `n_values`) are NULL or arrays of that
         // many elements during the call (contract, "arrays"); the helpers refuse NULL/misalignment.
-        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return null_arg(inst, f, "valueReferences[]", nvr) };
+        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return inst.null_arg(f, "valueReferences[]", nvr) };
         let vrs = match expand(inst, f, vrs, n_values) {
             Ok(v) => v,
             Err(s) => return s,
         };
         // SAFETY: as above.
         let Some(out) = (unsafe { out_slice(values, n_values) }) else {
-            return null_arg(inst, f, "values[]", n_values);
+            return inst.null_arg(f, "values[]", n_values);
         };
         get_common(inst, f, &vrs, VarType::Real, |i, v, k| match (out.get_mut(i), v.reals.get(k)) {
             (Some(o), Some(x)) => {
@@ -92,14 +92,14 @@ pub unsafe fn get_int32<M: Model>(
     on_instance!(c, f, masks::GET, |inst| {
         // SAFETY: `vr` (read, `nvr`) and `values` (written, `n_values`) are NULL or arrays of that
         // many elements during the call (contract, "arrays"); the helpers refuse NULL/misalignment.
-        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return null_arg(inst, f, "valueReferences[]", nvr) };
+        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return inst.null_arg(f, "valueReferences[]", nvr) };
         let vrs = match expand(inst, f, vrs, n_values) {
             Ok(v) => v,
             Err(s) => return s,
         };
         // SAFETY: as above.
         let Some(out) = (unsafe { out_slice(values, n_values) }) else {
-            return null_arg(inst, f, "values[]", n_values);
+            return inst.null_arg(f, "values[]", n_values);
         };
         get_common(inst, f, &vrs, VarType::Integer, |i, v, k| match (out.get_mut(i), v.integers.get(k)) {
             (Some(o), Some(x)) => {
@@ -124,14 +124,14 @@ pub unsafe fn get_boolean<M: Model>(
     on_instance!(c, f, masks::GET, |inst| {
         // SAFETY: `vr` (read, `nvr`) and `values` (written, `n_values`) are NULL or arrays of that
         // many elements during the call (contract, "arrays"); the helpers refuse NULL/misalignment.
-        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return null_arg(inst, f, "valueReferences[]", nvr) };
+        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return inst.null_arg(f, "valueReferences[]", nvr) };
         let vrs = match expand(inst, f, vrs, n_values) {
             Ok(v) => v,
             Err(s) => return s,
         };
         // SAFETY: as above.
         let Some(out) = (unsafe { out_slice(values, n_values) }) else {
-            return null_arg(inst, f, "values[]", n_values);
+            return inst.null_arg(f, "values[]", n_values);
         };
         get_common(inst, f, &vrs, VarType::Boolean, |i, v, k| match (out.get_mut(i), v.booleans.get(k)) {
             (Some(o), Some(x)) => {
@@ -158,14 +158,14 @@ unsafe fn set_typed<M: Model, T: Copy>(
     raw: impl Fn(T) -> Raw,
 ) -> fmi3Status {
     // SAFETY: the function's contract; `in_slice` refuses NULL and misalignment.
-    let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return null_arg(inst, f, "valueReferences[]", nvr) };
+    let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return inst.null_arg(f, "valueReferences[]", nvr) };
     let vrs = match expand(inst, f, vrs, n_values) {
         Ok(v) => v,
         Err(s) => return s,
     };
     // SAFETY: as above.
     let Some(vals) = (unsafe { in_slice(values, n_values) }) else {
-        return null_arg(inst, f, "values[]", n_values);
+        return inst.null_arg(f, "values[]", n_values);
     };
     set_common(inst, f, &vrs, ty, |i| vals.get(i).map(|x| raw(*x)))
 }
@@ -250,9 +250,9 @@ fn no_such_type<M: Model>(
     values_ok: bool,
     n: usize,
 ) -> fmi3Status {
-    let Some(vrs) = vrs else { return null_arg(inst, f, "valueReferences[]", n) };
+    let Some(vrs) = vrs else { return inst.null_arg(f, "valueReferences[]", n) };
     if !values_ok {
-        return null_arg(inst, f, "values[]", n);
+        return inst.null_arg(f, "values[]", n);
     }
     match inst.core.no_variable_of_type(vrs, type_name) {
         Ok(()) => OK,

@@ -4,12 +4,13 @@
 //! state; an fmi3Error in the super state FMU State Settable enters terminated (section 2.3.1,
 //! done once for every function by [`with_instance`](super::with_instance)).
 //! An instance is Co-Simulation or Model Exchange (lv-fmu-core's [`Interface`]); each mask holds the
-//! state bits plus the bits of the interfaces the function belongs to ([`masks::CS`],
-//! [`masks::ME`]). Scheduled Execution is not supported, so its states (and
+//! state bits plus the bits of the interfaces the function belongs to ([`CS`](lv_fmu_core::abi::masks::CS),
+//! [`ME`](lv_fmu_core::abi::masks::ME)). Scheduled Execution is not supported, so its states (and
 //! configuration/reconfiguration, intermediate update, clock activation: no structural
 //! parameters, no intermediate updates, no clocks) are never entered, but they exist so that the
 //! masks say what the standard says.
 
+use lv_fmu_core::abi::AbiState;
 use lv_fmu_core::fmu_state::SnapshotState;
 use lv_fmu_core::settable::SetPhase;
 use lv_fmu_core::{FmiVersion, Interface};
@@ -106,6 +107,21 @@ impl State {
     }
 }
 
+impl AbiState for State {
+    const INSTANTIATED: Self = State::Instantiated;
+    const INITIALIZATION_MODE: Self = State::InitializationMode;
+    const CONTINUOUS_TIME_MODE: Self = State::ContinuousTimeMode;
+    const TERMINATED: Self = State::Terminated;
+    const FATAL: Self = State::Fatal;
+    const ALL: &'static [Self] = &State::ALL;
+    fn bit(self) -> u32 {
+        State::bit(self)
+    }
+    fn running(self) -> bool {
+        State::running(self)
+    }
+}
+
 impl SnapshotState for State {
     const VERSION: FmiVersion = FmiVersion::Fmi3;
     const MAGIC: u64 = 0x4c56_464d_5533_5354; // "LVFMU3ST"
@@ -134,17 +150,11 @@ impl SnapshotState for State {
 /// function is allowed but not provided by these FMUs, the function refuses it, naming why.
 pub mod masks {
     use super::State as S;
+    use lv_fmu_core::abi::masks::{BOTH, CS, ME};
 
     const fn b(s: S) -> u32 {
         s.bit()
     }
-    /// The function belongs to Co-Simulation.
-    pub const CS: u32 = 1 << 30;
-    /// The function belongs to Model Exchange.
-    pub const ME: u32 = 1 << 31;
-    pub const BOTH: u32 = CS | ME;
-    /// The state bits of a mask.
-    pub const STATES: u32 = !BOTH;
     const ALL_STATES: u32 = (1 << 12) - 1;
     /// The super state FMU State Settable: every state but fatal (section 2.3.1).
     const SETTABLE: u32 = ALL_STATES & !b(S::Fatal);
@@ -277,15 +287,5 @@ pub mod masks {
             s if s.starts_with("Set") => SET,
             _ => return None,
         })
-    }
-}
-
-/// Names of the states in `mask`, for messages.
-pub fn mask_states(mask: u32) -> String {
-    let v: Vec<&str> = State::ALL.iter().filter(|s| mask & masks::STATES & s.bit() != 0).map(|s| s.name()).collect();
-    if v.is_empty() {
-        "none".to_string()
-    } else {
-        v.join(", ")
     }
 }
