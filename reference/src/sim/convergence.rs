@@ -1,6 +1,5 @@
-//! The convergence criterion used everywhere in the case study, and what a run measured against it.
-
-use super::trajectory::Trajectory;
+//! The convergence criterion used everywhere in the case study, and what a run measured against it
+//! ([`RunSummary`], made by [`super::summarize`]).
 
 /// The convergence criterion used everywhere: a run *converges* when, over the final
 /// `window` seconds, |Θ − Θc| ≤ `theta_tol` and |Q − Θ̇c| ≤ `q_tol` at every point of the run (every
@@ -50,29 +49,4 @@ pub struct RunSummary {
     /// The largest excursion of Θ − Θc past zero on the side opposite to the initial error, rad
     /// ([`super::RunExtremes::overshoot`]).
     pub overshoot: f64,
-}
-
-/// Applies the trajectory's own [`Convergence`] criterion to its extremes
-/// ([`super::RunExtremes`]: every accepted step or communication point, not only the recorded
-/// rows): converged when the run completed (no solver error, reached t_end, finite values at every
-/// observed point and row) and max |Θ − Θc|, max |Q − Θ̇c| over the final window are within
-/// the criterion's bounds.
-pub fn summarize(traj: &Trajectory) -> RunSummary {
-    let x = &traj.extremes;
-    let crit = &x.crit;
-    let completed =
-        traj.error.is_none() && x.reached_end() && traj.rows.iter().all(|r| r.iter().all(|v| v.is_finite()));
-    let (tracking, rate) =
-        if completed { (x.window_error, x.window_rate_error) } else { (f64::INFINITY, f64::INFINITY) };
-    RunSummary {
-        converged: completed && tracking <= crit.theta_tol && rate <= crit.q_tol,
-        completed,
-        tracking_error: tracking,
-        rate_error: rate,
-        final_error: x.final_error,
-        max_abs_delta: x.max_abs_delta,
-        max_error: x.max_error,
-        settling_time: if completed { x.last_exceedance } else { f64::INFINITY },
-        overshoot: x.overshoot(),
-    }
 }

@@ -11,8 +11,8 @@
 //! communication points are not bounded that way; they are measured at the communication points
 //! (the points the master, like any co-simulation master, sees).
 
+use super::columns::{Column, Row};
 use super::convergence::Convergence;
-use super::trajectory::{Column, Row};
 
 /// The band of the case-study report's settle time (|Θ − Θc| ≤ 0.5 deg, every figure), rad.
 pub const SETTLE_BAND: f64 = 0.5 * std::f64::consts::PI / 180.0;

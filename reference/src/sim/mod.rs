@@ -9,6 +9,7 @@ use crate::integrate::{Integrator, OdeSystem, SolveError};
 use crate::nonlin::sat;
 use crate::plant::{Plant, PlantState, IDELTA, IQ, ITHETA, IU, IW, N_PLANT};
 
+mod columns;
 mod convergence;
 mod extremes;
 mod pitch_loop_w;
@@ -16,12 +17,13 @@ mod trajectory;
 pub(crate) mod wcore;
 mod wform;
 
-pub use convergence::{summarize, Convergence, RunSummary};
+pub use columns::{Column, Record, Row, COLUMNS, N_COLUMNS};
+pub use convergence::{Convergence, RunSummary};
 pub use extremes::{RunExtremes, RunPoint, SETTLE_BAND};
 pub use pitch_loop_w::{
     simulate_w, ThetaCommand, WClosedLoop, WPartials, WPoint, IWD, K_THETA_C, K_THETA_C_DOT, N_KNOWN,
 };
-pub use trajectory::{Column, Record, Row, Trajectory, COLUMNS, N_COLUMNS};
+pub use trajectory::{summarize, Trajectory};
 pub use wcore::{v_star_r, WPitch};
 pub use wform::{simulate_pitch_w, WPitchLoop};
 
