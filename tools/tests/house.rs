@@ -1,6 +1,7 @@
-//! The house rules of the four crates in tools/ (lvfmu, lv-cosim, lv-studies, lv-package):
-//! no `.rs` file over 500 lines, no circle among the modules of a crate (at each level of the
-//! module tree: `a::x` using `b::y` is an edge a → b between the siblings a and b), and the
+//! The house rules: no circle among the modules of any crate of the workspace (at each level of
+//! the module tree: `a::x` using `b::y` is an edge a → b between the siblings a and b); for the
+//! four crates in tools/ (lvfmu, lv-cosim, lv-studies, lv-package) also no `.rs` file over 500
+//! lines, and the
 //! libraries free of the command line's types (no clap in lv-cosim, lv-studies, lv-package).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -134,7 +135,10 @@ fn edges(src: &Path) -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
     for f in &files {
         let m = module_of(src, f);
         let code = std::fs::read_to_string(f).unwrap_or_default();
-        for r in references(&code, &m) {
+        // A file's unit tests (its `#[cfg(test)]` module, at the end) are not part of the
+        // module graph: they may use what stands above their module.
+        let code = code.split("\n#[cfg(test)]").next().unwrap_or_default();
+        for r in references(code, &m) {
             let Some(t) = (1..=r.len()).rev().map(|k| r[..k].to_vec()).find(|p| modules.contains(p)) else { continue };
             let common = m.iter().zip(&t).take_while(|(a, b)| a == b).count();
             if common == m.len() || common == t.len() {
@@ -177,13 +181,46 @@ fn cycles(g: &BTreeMap<Vec<String>, BTreeSet<Vec<String>>>) -> Vec<String> {
     found
 }
 
+/// The `src/` of every crate of the workspace (the members of the root Cargo.toml, globs
+/// expanded), as paths relative to the workspace root.
+fn workspace_crates() -> Vec<String> {
+    let root = tools().join("..");
+    let manifest = std::fs::read_to_string(root.join("Cargo.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let line = manifest.lines().find(|l| l.trim_start().starts_with("members")).expect("workspace members");
+    let mut out = Vec::new();
+    for m in line.split('"').skip(1).step_by(2) {
+        let dirs: Vec<String> = match m.strip_suffix("/*") {
+            Some(parent) => {
+                let mut d: Vec<String> = std::fs::read_dir(root.join(parent))
+                    .unwrap_or_else(|e| panic!("{parent}: {e}"))
+                    .filter_map(|e| e.ok())
+                    .filter(|e| e.path().join("Cargo.toml").is_file())
+                    .map(|e| format!("{parent}/{}", e.file_name().to_string_lossy()))
+                    .collect();
+                d.sort();
+                d
+            }
+            None => vec![m.to_string()],
+        };
+        out.extend(dirs.into_iter().map(|d| format!("{d}/src")).filter(|d| root.join(d).is_dir()));
+    }
+    out
+}
+
 #[test]
 fn no_module_circles() {
-    let mut all = Vec::new();
+    let root = tools().join("..");
+    let crates = workspace_crates();
     for c in CRATES {
-        let g = edges(&tools().join(c));
-        assert!(!g.is_empty() || c == "src", "{c}: no module edge found (the scanner is broken)");
-        all.extend(cycles(&g).into_iter().map(|x| format!("tools/{c}: {x}")));
+        assert!(crates.contains(&format!("tools/{c}")), "tools/{c} is not scanned: {crates:?}");
+    }
+    assert!(crates.contains(&"reference/src".to_string()), "reference/src is not scanned: {crates:?}");
+    let mut all = Vec::new();
+    for c in &crates {
+        let g = edges(&root.join(c));
+        let tool_lib = CRATES.iter().any(|t| format!("tools/{t}") == *c && *t != "src");
+        assert!(!g.is_empty() || !tool_lib, "{c}: no module edge found (the scanner is broken)");
+        all.extend(cycles(&g).into_iter().map(|x| format!("{c}: {x}")));
     }
     assert!(all.is_empty(), "module circles:\n{}", all.join("\n"));
 }

@@ -48,10 +48,8 @@
 //! [`BrakeDesign`]'s radii; margins in `design::margins`), the corner check with Δc one step
 //! late (`design::held_check`), and `lvfmu certify` through the FMUs.
 
-use serde::Serialize;
-
 use super::margins::spectral_radius;
-use super::sampled::{SampledDesign, Q_MAX};
+use super::sampled::{BrakeDesign, SampledDesign, Q_MAX};
 use crate::params::Interval;
 
 /// Weight of τ̄a/T in the lag budget α = 1/(1 + LAG_WEIGHT·τ̄a/T).
@@ -60,25 +58,6 @@ pub const LAG_WEIGHT: f64 = 1.5;
 pub const INNER_GAIN_MAX: f64 = 10.0;
 /// Largest inner gain per step (1 − e^(−h/τ̲a))·κ1.
 pub const INNER_STEP_GAIN: f64 = 0.25;
-
-/// What the braking design adds to a [`SampledDesign`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct BrakeDesign {
-    /// A, rad/s²: the deceleration of the braking curve.
-    pub accel: f64,
-    /// α = A/(G̲·sin Δ̄).
-    pub alpha: f64,
-    /// T = √(theta_err_max/(G̲·sin Δ̄)), s.
-    pub turn_time: f64,
-    /// c = A·kd/kp, rad/s.
-    pub curve_offset: f64,
-    /// Worst spectral radius of the linearised held loop over the grid, Δc in its step and one
-    /// step late.
-    pub radius_in_step: f64,
-    pub radius_late: f64,
-    /// Δ̄ the design is for, rad.
-    pub delta_max: f64,
-}
 
 /// κ1 of the braking set for step h and τ̲a (see the module doc).
 pub fn inner_gain(h: f64, tau_lo: f64) -> f64 {

@@ -128,7 +128,26 @@ pub struct SampledDesign {
     pub gain_margin_z0: f64,
     /// The lag-aware braking set's own numbers (`design::braking`, gain_set = 3); None for the
     /// memory-less and scheduled sets.
-    pub brake: Option<super::braking::BrakeDesign>,
+    pub brake: Option<BrakeDesign>,
+}
+
+/// What the braking design (`design::braking`, gain_set = 3) adds to a [`SampledDesign`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BrakeDesign {
+    /// A, rad/s²: the deceleration of the braking curve.
+    pub accel: f64,
+    /// α = A/(G̲·sin Δ̄).
+    pub alpha: f64,
+    /// T = √(theta_err_max/(G̲·sin Δ̄)), s.
+    pub turn_time: f64,
+    /// c = A·kd/kp, rad/s.
+    pub curve_offset: f64,
+    /// Worst spectral radius of the linearised held loop over the grid, Δc in its step and one
+    /// step late.
+    pub radius_in_step: f64,
+    pub radius_late: f64,
+    /// Δ̄ the design is for, rad.
+    pub delta_max: f64,
 }
 
 /// Refuses a box or a step outside the supported domain (or an empty box), naming the
