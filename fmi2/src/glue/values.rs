@@ -1,30 +1,30 @@
 //! fmi2GetXXX / fmi2SetXXX: value references checked against the table, types, causality,
 //! variability and ranges.
 
-use super::OK;
 use crate::instance::{masks, Instance};
 use crate::types::*;
-use lv_fmu_core::core::Raw;
+use lv_fmu_core::abi::values_glue::{self, Scalar};
 use lv_fmu_core::ptr::{in_slice, out_slice};
 use lv_fmu_core::Model;
-use lv_model_description::VarType;
 
-/// Shared getter: refresh, then [`Core::get`](lv_fmu_core::Core::get).
-fn get_common<M: Model>(
+/// The body of the three typed getters: the arrays (NULL refused, naming them), then the shared
+/// getter ([`values_glue::get`]), `conv` making the C value.
+///
+/// # Safety
+/// `vr` (read) and `value` (written) are NULL or arrays of `nvr` elements during the call
+/// (module contract, "arrays").
+unsafe fn get_typed<M: Model, T: Scalar, C>(
     inst: &mut Instance<M>,
     f: &str,
-    vrs: &[fmi2ValueReference],
-    ty: VarType,
-    write: impl FnMut(usize, &lv_fmu_core::Values, usize) -> bool,
+    (vr, nvr): (*const fmi2ValueReference, usize),
+    value: *mut C,
+    conv: impl Fn(T) -> C,
 ) -> fmi2Status {
-    if let Err(s) = inst.refresh(f) {
-        return s;
-    }
-    inst.core.sync_time();
-    match inst.core.get(vrs, ty, write) {
-        Ok(()) => OK,
-        Err(e) => inst.error(&format!("{f}: {e}")),
-    }
+    // SAFETY: this function's contract; the helpers refuse NULL and misalignment.
+    let (vrs, out) = unsafe { (in_slice(vr, nvr), out_slice(value, nvr)) };
+    let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
+    let Some(out) = out else { return inst.null_arg(f, "value[]", nvr) };
+    values_glue::get(inst, f, vrs, out, conv)
 }
 
 /// # Safety
@@ -37,18 +37,8 @@ pub unsafe fn get_real<M: Model>(
 ) -> fmi2Status {
     let f = "fmi2GetReal";
     on_instance!(c, f, masks::GET, |inst| {
-        // SAFETY: `vr` (read) and `value` (written) are NULL or arrays of `nvr` elements
-        // during the call (contract, "arrays"); the helpers refuse NULL and misalignment.
-        let (vrs, out) = unsafe { (in_slice(vr, nvr), out_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
-        let Some(out) = out else { return inst.null_arg(f, "value[]", nvr) };
-        get_common(inst, f, vrs, VarType::Real, |i, v, k| match (out.get_mut(i), v.reals.get(k)) {
-            (Some(o), Some(x)) => {
-                o.write(*x);
-                true
-            }
-            _ => false,
-        })
+        // SAFETY: the module contract for the arrays is `get_typed`'s.
+        unsafe { get_typed(inst, f, (vr, nvr), value, |x: f64| x) }
     })
 }
 
@@ -62,18 +52,8 @@ pub unsafe fn get_integer<M: Model>(
 ) -> fmi2Status {
     let f = "fmi2GetInteger";
     on_instance!(c, f, masks::GET, |inst| {
-        // SAFETY: `vr` (read) and `value` (written) are NULL or arrays of `nvr` elements
-        // during the call (contract, "arrays"); the helpers refuse NULL and misalignment.
-        let (vrs, out) = unsafe { (in_slice(vr, nvr), out_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
-        let Some(out) = out else { return inst.null_arg(f, "value[]", nvr) };
-        get_common(inst, f, vrs, VarType::Integer, |i, v, k| match (out.get_mut(i), v.integers.get(k)) {
-            (Some(o), Some(x)) => {
-                o.write(*x);
-                true
-            }
-            _ => false,
-        })
+        // SAFETY: the module contract for the arrays is `get_typed`'s.
+        unsafe { get_typed(inst, f, (vr, nvr), value, |x: i32| x) }
     })
 }
 
@@ -87,18 +67,8 @@ pub unsafe fn get_boolean<M: Model>(
 ) -> fmi2Status {
     let f = "fmi2GetBoolean";
     on_instance!(c, f, masks::GET, |inst| {
-        // SAFETY: `vr` (read) and `value` (written) are NULL or arrays of `nvr` elements
-        // during the call (contract, "arrays"); the helpers refuse NULL and misalignment.
-        let (vrs, out) = unsafe { (in_slice(vr, nvr), out_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
-        let Some(out) = out else { return inst.null_arg(f, "value[]", nvr) };
-        get_common(inst, f, vrs, VarType::Boolean, |i, v, k| match (out.get_mut(i), v.booleans.get(k)) {
-            (Some(o), Some(x)) => {
-                o.write(if *x { fmi2True } else { fmi2False });
-                true
-            }
-            _ => false,
-        })
+        // SAFETY: the module contract for the arrays is `get_typed`'s.
+        unsafe { get_typed(inst, f, (vr, nvr), value, |x: bool| if x { fmi2True } else { fmi2False }) }
     })
 }
 
@@ -121,32 +91,29 @@ pub unsafe fn get_string<M: Model>(
         if out.is_none() {
             return inst.null_arg(f, "value[]", nvr);
         }
-        string_vrs(inst, f, vrs)
+        values_glue::no_such_type(inst, f, vrs, "String")
     })
 }
 
-fn string_vrs<M: Model>(inst: &Instance<M>, f: &str, vrs: &[fmi2ValueReference]) -> fmi2Status {
-    match inst.core.no_variable_of_type(vrs, "String") {
-        Ok(()) => OK,
-        Err(e) => inst.error(&format!("{f}: {e}")),
-    }
-}
-
-/// Shared setter ([`Core::set`](lv_fmu_core::Core::set)): on any error nothing is stored and
-/// the state is unchanged.
-fn set_common<M: Model>(
+/// The body of the three typed setters: the arrays (NULL refused, naming them), then the shared
+/// setter ([`values_glue::set`]: on any error nothing is stored and the state is unchanged),
+/// `conv` reading the C value.
+///
+/// # Safety
+/// `vr` and `value` are NULL or arrays of `nvr` elements readable during the call (module
+/// contract, "arrays").
+unsafe fn set_typed<M: Model, T: Scalar, C: Copy>(
     inst: &mut Instance<M>,
     f: &str,
-    vrs: &[fmi2ValueReference],
-    ty: VarType,
-    raw: impl Fn(usize) -> Option<Raw>,
+    (vr, nvr): (*const fmi2ValueReference, usize),
+    value: *const C,
+    conv: impl Fn(C) -> T,
 ) -> fmi2Status {
-    let state = inst.state;
-    let settable = |v| crate::instance::settable(v, state).map_err(|e| e.to_string());
-    match inst.core.set(vrs, ty, settable, raw) {
-        Ok(()) => OK,
-        Err(e) => inst.error(&format!("{f}: {e}")),
-    }
+    // SAFETY: this function's contract; `in_slice` refuses NULL and misalignment.
+    let (vrs, vals) = unsafe { (in_slice(vr, nvr), in_slice(value, nvr)) };
+    let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
+    let Some(vals) = vals else { return inst.null_arg(f, "value[]", nvr) };
+    values_glue::set(inst, f, vrs, vals, conv)
 }
 
 /// # Safety
@@ -159,12 +126,8 @@ pub unsafe fn set_real<M: Model>(
 ) -> fmi2Status {
     let f = "fmi2SetReal";
     on_instance!(c, f, masks::SET_REAL, |inst| {
-        // SAFETY: `vr` and `value` are NULL or arrays of `nvr` elements readable during the
-        // call (contract, "arrays"); `in_slice` refuses NULL and misalignment.
-        let (vrs, vals) = unsafe { (in_slice(vr, nvr), in_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
-        let Some(vals) = vals else { return inst.null_arg(f, "value[]", nvr) };
-        set_common(inst, f, vrs, VarType::Real, |i| vals.get(i).map(|x| Raw::R(*x)))
+        // SAFETY: the module contract for the arrays is `set_typed`'s.
+        unsafe { set_typed(inst, f, (vr, nvr), value, |x: f64| x) }
     })
 }
 
@@ -178,12 +141,8 @@ pub unsafe fn set_integer<M: Model>(
 ) -> fmi2Status {
     let f = "fmi2SetInteger";
     on_instance!(c, f, masks::SET_OTHER, |inst| {
-        // SAFETY: `vr` and `value` are NULL or arrays of `nvr` elements readable during the
-        // call (contract, "arrays"); `in_slice` refuses NULL and misalignment.
-        let (vrs, vals) = unsafe { (in_slice(vr, nvr), in_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
-        let Some(vals) = vals else { return inst.null_arg(f, "value[]", nvr) };
-        set_common(inst, f, vrs, VarType::Integer, |i| vals.get(i).map(|x| Raw::I(*x)))
+        // SAFETY: the module contract for the arrays is `set_typed`'s.
+        unsafe { set_typed(inst, f, (vr, nvr), value, |x: i32| x) }
     })
 }
 
@@ -197,12 +156,8 @@ pub unsafe fn set_boolean<M: Model>(
 ) -> fmi2Status {
     let f = "fmi2SetBoolean";
     on_instance!(c, f, masks::SET_OTHER, |inst| {
-        // SAFETY: `vr` and `value` are NULL or arrays of `nvr` elements readable during the
-        // call (contract, "arrays"); `in_slice` refuses NULL and misalignment.
-        let (vrs, vals) = unsafe { (in_slice(vr, nvr), in_slice(value, nvr)) };
-        let Some(vrs) = vrs else { return inst.null_arg(f, "vr[]", nvr) };
-        let Some(vals) = vals else { return inst.null_arg(f, "value[]", nvr) };
-        set_common(inst, f, vrs, VarType::Boolean, |i| vals.get(i).map(|x| Raw::B(*x != fmi2False)))
+        // SAFETY: the module contract for the arrays is `set_typed`'s.
+        unsafe { set_typed(inst, f, (vr, nvr), value, |x: fmi2Boolean| x != fmi2False) }
     })
 }
 
@@ -223,6 +178,6 @@ pub unsafe fn set_string<M: Model>(
         if vals.is_none() {
             return inst.null_arg(f, "value[]", nvr);
         }
-        string_vrs(inst, f, vrs)
+        values_glue::no_such_type(inst, f, vrs, "String")
     })
 }

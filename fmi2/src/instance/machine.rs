@@ -5,9 +5,8 @@
 //! over all states plus the interfaces it belongs to ([`CS`](lv_fmu_core::abi::masks::CS), [`ME`](lv_fmu_core::abi::masks::ME)).
 
 use lv_fmu_core::abi::AbiState;
-use lv_fmu_core::settable::{NotSettable, SetPhase};
+use lv_fmu_core::settable::SetPhase;
 use lv_fmu_core::Interface;
-use lv_model_description::VarDef;
 
 /// The FMI 2.0 states: Co-Simulation (section 4.2.4) and Model Exchange (section 3.2.3, the
 /// last two); the numbering of the first nine is the serialized FMU-state format's.
@@ -223,10 +222,7 @@ impl AbiState for MachineState {
     fn running(self) -> bool {
         matches!(self, MachineState::StepComplete | MachineState::EventMode | MachineState::ContinuousTimeMode)
     }
-}
-
-/// Whether `var` may be set in `state` (FMI 2.0 section 4.2.4, conditions on fmi2SetXXX; the
-/// rule of [`SetPhase`]). `Err` explains why not.
-pub fn settable(var: &'static VarDef, state: MachineState) -> Result<(), NotSettable> {
-    lv_fmu_core::settable::settable(var, state.name(), state.set_phase())
+    fn set_phase(self) -> SetPhase {
+        MachineState::set_phase(self)
+    }
 }

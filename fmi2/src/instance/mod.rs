@@ -8,7 +8,7 @@ mod log;
 mod machine;
 
 pub(crate) use log::call_logger;
-pub use machine::{masks, settable, MachineState};
+pub use machine::{masks, MachineState};
 
 use crate::types::*;
 use lv_fmu_core::abi::FmiAbi;

@@ -5,46 +5,51 @@
 //! naming the first value reference and its real type (a 0-length call is fmi3OK).
 
 use super::arrays::expand;
-use super::OK;
 use crate::instance::{masks, Instance};
 use crate::types::*;
-use lv_fmu_core::core::Raw;
+use lv_fmu_core::abi::values_glue::{self, Scalar};
 use lv_fmu_core::ptr::{in_slice, out_slice};
-use lv_fmu_core::settable::settable;
-use lv_fmu_core::values::Values;
 use lv_fmu_core::Model;
-use lv_model_description::VarType;
+use std::borrow::Cow;
 
-fn get_common<M: Model>(
-    inst: &mut Instance<M>,
+/// The value references of a typed get / set: NULL refused, then the arrays expanded and
+/// nValues checked ([`expand`]).
+///
+/// # Safety
+/// `vr` is NULL or an array of `nvr` value references readable during the call.
+unsafe fn value_refs<'a, M: Model>(
+    inst: &Instance<M>,
     f: &str,
-    vrs: &[fmi3ValueReference],
-    ty: VarType,
-    write: impl FnMut(usize, &Values, usize) -> bool,
-) -> fmi3Status {
-    if let Err(s) = inst.refresh(f) {
-        return s;
-    }
-    inst.core.sync_time();
-    match inst.core.get(vrs, ty, write) {
-        Ok(()) => OK,
-        Err(e) => inst.error(&format!("{f}: {e}")),
-    }
+    (vr, nvr): (*const fmi3ValueReference, usize),
+    n_values: usize,
+) -> Result<Cow<'a, [fmi3ValueReference]>, fmi3Status> {
+    // SAFETY: this function's contract; `in_slice` refuses NULL and misalignment.
+    let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return Err(inst.null_arg(f, "valueReferences[]", nvr)) };
+    expand(inst, f, vrs, n_values)
 }
 
-fn set_common<M: Model>(
+/// The body of the three typed getters: the value references (arrays expanded, nValues
+/// checked), the values' array, then the shared getter ([`values_glue::get`]).
+///
+/// # Safety
+/// `vr` (read, `nvr`) and `values` (written, `n_values`) are NULL or arrays of that many
+/// elements during the call (module contract, "arrays").
+unsafe fn get_typed<M: Model, T: Scalar>(
     inst: &mut Instance<M>,
     f: &str,
-    vrs: &[fmi3ValueReference],
-    ty: VarType,
-    raw: impl Fn(usize) -> Option<Raw>,
+    (vr, nvr): (*const fmi3ValueReference, usize),
+    (values, n_values): (*mut T, usize),
 ) -> fmi3Status {
-    let state = inst.state;
-    let settable = |v| settable(v, state.name(), state.set_phase()).map_err(|e| e.to_string());
-    match inst.core.set(vrs, ty, settable, raw) {
-        Ok(()) => OK,
-        Err(e) => inst.error(&format!("{f}: {e}")),
-    }
+    // SAFETY: the function's contract for `vr`.
+    let vrs = match unsafe { value_refs(inst, f, (vr, nvr), n_values) } {
+        Ok(v) => v,
+        Err(s) => return s,
+    };
+    // SAFETY: the function's contract for `values`; `out_slice` refuses NULL and misalignment.
+    let Some(out) = (unsafe { out_slice(values, n_values) }) else {
+        return inst.null_arg(f, "values[]", n_values);
+    };
+    values_glue::get(inst, f, &vrs, out, |x: T| x)
 }
 
 /// # Safety
@@ -58,24 +63,8 @@ pub unsafe fn get_float64<M: Model>(
 ) -> fmi3Status {
     let f = "fmi3GetFloat64";
     on_instance!(c, f, masks::GET, |inst| {
-        // SAFETY: `vr` (read, `nvr`) and `values` (written, `n_values`) are NULL or arrays of that
-        // many elements during the call (contract, "arrays"); the helpers refuse NULL/misalignment.
-        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return inst.null_arg(f, "valueReferences[]", nvr) };
-        let vrs = match expand(inst, f, vrs, n_values) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        // SAFETY: as above.
-        let Some(out) = (unsafe { out_slice(values, n_values) }) else {
-            return inst.null_arg(f, "values[]", n_values);
-        };
-        get_common(inst, f, &vrs, VarType::Real, |i, v, k| match (out.get_mut(i), v.reals.get(k)) {
-            (Some(o), Some(x)) => {
-                o.write(*x);
-                true
-            }
-            _ => false,
-        })
+        // SAFETY: the module contract for the arrays is `get_typed`'s.
+        unsafe { get_typed(inst, f, (vr, nvr), (values, n_values)) }
     })
 }
 
@@ -90,24 +79,8 @@ pub unsafe fn get_int32<M: Model>(
 ) -> fmi3Status {
     let f = "fmi3GetInt32";
     on_instance!(c, f, masks::GET, |inst| {
-        // SAFETY: `vr` (read, `nvr`) and `values` (written, `n_values`) are NULL or arrays of that
-        // many elements during the call (contract, "arrays"); the helpers refuse NULL/misalignment.
-        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return inst.null_arg(f, "valueReferences[]", nvr) };
-        let vrs = match expand(inst, f, vrs, n_values) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        // SAFETY: as above.
-        let Some(out) = (unsafe { out_slice(values, n_values) }) else {
-            return inst.null_arg(f, "values[]", n_values);
-        };
-        get_common(inst, f, &vrs, VarType::Integer, |i, v, k| match (out.get_mut(i), v.integers.get(k)) {
-            (Some(o), Some(x)) => {
-                o.write(*x);
-                true
-            }
-            _ => false,
-        })
+        // SAFETY: the module contract for the arrays is `get_typed`'s.
+        unsafe { get_typed(inst, f, (vr, nvr), (values, n_values)) }
     })
 }
 
@@ -122,52 +95,35 @@ pub unsafe fn get_boolean<M: Model>(
 ) -> fmi3Status {
     let f = "fmi3GetBoolean";
     on_instance!(c, f, masks::GET, |inst| {
-        // SAFETY: `vr` (read, `nvr`) and `values` (written, `n_values`) are NULL or arrays of that
-        // many elements during the call (contract, "arrays"); the helpers refuse NULL/misalignment.
-        let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return inst.null_arg(f, "valueReferences[]", nvr) };
-        let vrs = match expand(inst, f, vrs, n_values) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        // SAFETY: as above.
-        let Some(out) = (unsafe { out_slice(values, n_values) }) else {
-            return inst.null_arg(f, "values[]", n_values);
-        };
-        get_common(inst, f, &vrs, VarType::Boolean, |i, v, k| match (out.get_mut(i), v.booleans.get(k)) {
-            (Some(o), Some(x)) => {
-                o.write(*x);
-                true
-            }
-            _ => false,
-        })
+        // SAFETY: the module contract for the arrays is `get_typed`'s.
+        unsafe { get_typed(inst, f, (vr, nvr), (values, n_values)) }
     })
 }
 
 /// The body of the three typed setters: the value references (arrays expanded, nValues checked),
-/// the values, then [`set_common`].
+/// the values, then the shared setter ([`values_glue::set`]: on any error nothing is stored and
+/// the state is unchanged), `conv` reading the C value.
 ///
 /// # Safety
 /// `vr` (`nvr`) and `values` (`n_values`) are NULL or arrays of that many elements readable
 /// during the call (module contract, "arrays").
-unsafe fn set_typed<M: Model, T: Copy>(
+unsafe fn set_typed<M: Model, T: Scalar, C: Copy>(
     inst: &mut Instance<M>,
     f: &str,
     (vr, nvr): (*const fmi3ValueReference, usize),
-    (values, n_values): (*const T, usize),
-    ty: VarType,
-    raw: impl Fn(T) -> Raw,
+    (values, n_values): (*const C, usize),
+    conv: impl Fn(C) -> T,
 ) -> fmi3Status {
-    // SAFETY: the function's contract; `in_slice` refuses NULL and misalignment.
-    let Some(vrs) = (unsafe { in_slice(vr, nvr) }) else { return inst.null_arg(f, "valueReferences[]", nvr) };
-    let vrs = match expand(inst, f, vrs, n_values) {
+    // SAFETY: the function's contract for `vr`.
+    let vrs = match unsafe { value_refs(inst, f, (vr, nvr), n_values) } {
         Ok(v) => v,
         Err(s) => return s,
     };
-    // SAFETY: as above.
+    // SAFETY: the function's contract for `values`; `in_slice` refuses NULL and misalignment.
     let Some(vals) = (unsafe { in_slice(values, n_values) }) else {
         return inst.null_arg(f, "values[]", n_values);
     };
-    set_common(inst, f, &vrs, ty, |i| vals.get(i).map(|x| raw(*x)))
+    values_glue::set(inst, f, &vrs, vals, conv)
 }
 
 /// # Safety
@@ -182,7 +138,7 @@ pub unsafe fn set_float64<M: Model>(
     let f = "fmi3SetFloat64";
     on_instance!(c, f, masks::SET, |inst| {
         // SAFETY: the module contract for the arrays is `set_typed`'s.
-        unsafe { set_typed(inst, f, (vr, nvr), (values, n_values), VarType::Real, Raw::R) }
+        unsafe { set_typed(inst, f, (vr, nvr), (values, n_values), |x: f64| x) }
     })
 }
 
@@ -198,7 +154,7 @@ pub unsafe fn set_int32<M: Model>(
     let f = "fmi3SetInt32";
     on_instance!(c, f, masks::SET, |inst| {
         // SAFETY: the module contract for the arrays is `set_typed`'s.
-        unsafe { set_typed(inst, f, (vr, nvr), (values, n_values), VarType::Integer, Raw::I) }
+        unsafe { set_typed(inst, f, (vr, nvr), (values, n_values), |x: i32| x) }
     })
 }
 
@@ -217,7 +173,7 @@ pub unsafe fn set_boolean<M: Model>(
     let f = "fmi3SetBoolean";
     on_instance!(c, f, masks::SET, |inst| {
         // SAFETY: the module contract for the arrays is `set_typed`'s (C `bool` read as `u8`, size 1).
-        unsafe { set_typed(inst, f, (vr, nvr), (values.cast::<u8>(), n_values), VarType::Boolean, |x| Raw::B(x != 0)) }
+        unsafe { set_typed(inst, f, (vr, nvr), (values.cast::<u8>(), n_values), |x: u8| x != 0) }
     })
 }
 
@@ -254,10 +210,7 @@ fn no_such_type<M: Model>(
     if !values_ok {
         return inst.null_arg(f, "values[]", n);
     }
-    match inst.core.no_variable_of_type(vrs, type_name) {
-        Ok(()) => OK,
-        Err(e) => inst.error(&format!("{f}: {e}")),
-    }
+    values_glue::no_such_type(inst, f, vrs, type_name)
 }
 
 /// get/set of a type without variables (`values` is only checked for NULL).

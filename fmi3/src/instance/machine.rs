@@ -120,6 +120,9 @@ impl AbiState for State {
     fn running(self) -> bool {
         State::running(self)
     }
+    fn set_phase(self) -> SetPhase {
+        State::set_phase(self)
+    }
 }
 
 impl SnapshotState for State {

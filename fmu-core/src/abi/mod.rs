@@ -4,7 +4,7 @@
 //! the boundary wrapper [`with_instance`] (NULL / foreign pointer, allowed-state mask, the
 //! version's reaction to an error, panic containment) and the function bodies both versions
 //! have: FMU state ([`fmu_state_glue`]), Model Exchange ([`me_glue`]), logging, free, terminate
-//! and reset ([`lifecycle_glue`]). An ABI crate keeps its `#[repr(C)]` types, its exported
+//! and reset ([`lifecycle_glue`]), the getters' and setters' bodies ([`values_glue`]). An ABI crate keeps its `#[repr(C)]` types, its exported
 //! functions (each naming its C function and its mask, then calling one of these), its masks
 //! and what only its version does.
 //!
@@ -24,6 +24,7 @@ pub mod fmu_state_glue;
 mod instance;
 pub mod lifecycle_glue;
 pub mod me_glue;
+pub mod values_glue;
 mod version;
 
 pub use instance::{with_instance, Instance};

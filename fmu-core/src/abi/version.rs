@@ -4,6 +4,7 @@
 
 use crate::fmu_state::SnapshotState;
 use crate::log::Severity;
+use crate::settable::SetPhase;
 use std::ffi::CStr;
 use std::fmt::Debug;
 
@@ -20,6 +21,8 @@ pub trait AbiState: SnapshotState + Eq {
     fn bit(self) -> u32;
     /// A state after initialization in which outputs follow the inputs (getters recompute them).
     fn running(self) -> bool;
+    /// The setter rule of the state (which variables a setter may set in it).
+    fn set_phase(self) -> SetPhase;
 }
 
 /// One FMI version's C interface, as the shared [`Instance`](super::Instance) and glue see it.
