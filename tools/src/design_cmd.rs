@@ -265,8 +265,30 @@ fn obligation_proof_lines(proofs: &[ObligationProof]) -> Vec<String> {
 fn obligation_proofs_of(designs: &[(Variant, KappaDesign)]) -> Vec<(Variant, Vec<ObligationProof>)> {
     std::thread::scope(|s| {
         let handles: Vec<_> = designs.iter().map(|(v, k)| (*v, s.spawn(move || obligation_proofs(k)))).collect();
-        // A proof thread that panicked leaves its reading out (none panics: no unwrap in proof).
-        handles.into_iter().filter_map(|(v, h)| h.join().ok().map(|p| (v, p))).collect()
+        // A proof thread that panicked (none should: the proofs have no unwrap) gives an
+        // Undecided row per obligation that says so, never a silently missing reading.
+        handles
+            .into_iter()
+            .map(|(v, h)| {
+                let proofs = h.join().unwrap_or_else(|_| {
+                    lv_reference::proof::obligations::OBLIGATIONS
+                        .iter()
+                        .map(|e| ObligationProof {
+                            equation: "internal error",
+                            statement: e,
+                            domain: "the proof thread panicked".into(),
+                            verdict: ProofVerdict::Undecided,
+                            sub_boxes: 0,
+                            worst_relative_margin: f64::NAN,
+                            counterexample: None,
+                            counterexample_hi: None,
+                            wall_s: 0.0,
+                        })
+                        .collect()
+                });
+                (v, proofs)
+            })
+            .collect()
     })
 }
 

@@ -54,7 +54,7 @@ type Abi = crate::instance::Fmi2;
 /// on the instance behind `c` (NULL/foreign pointer → fmi2Error, state not in `mask` →
 /// fmi2Error, panic → fmi2Fatal). For the glue functions, whose contract covers `c`.
 macro_rules! on_instance {
-    ($($t:tt)*) => { lv_fmu_core::on_instance!(crate::instance::Fmi2, $($t)*) };
+    ($($t:tt)*) => { lv_fmu_core::on_instance!(unsafe crate::instance::Fmi2, $($t)*) };
 }
 
 // Declared after `on_instance!`, which they use (textual macro scope).

@@ -33,7 +33,7 @@
 /// fmi3Error, every fmi3Error → terminated, panic → fmi3Fatal). For the glue functions, whose
 /// contract covers `c`.
 macro_rules! on_instance {
-    ($($t:tt)*) => { lv_fmu_core::on_instance!(crate::instance::Fmi3, $($t)*) };
+    ($($t:tt)*) => { lv_fmu_core::on_instance!(unsafe crate::instance::Fmi3, $($t)*) };
 }
 
 mod arrays;

@@ -89,7 +89,7 @@ pub unsafe fn get<A: FmiAbi, M: Model>(
     mask: u32,
     fmu_state: *mut *mut c_void,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| either((|| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| either((|| {
         supported(inst, f, false)?;
         // SAFETY: `fmu_state` is NULL or readable and writable during the call (contract,
         // "out-pointers").
@@ -111,7 +111,7 @@ pub unsafe fn set<A: FmiAbi, M: Model>(
     mask: u32,
     fmu_state: *mut c_void,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| either((|| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| either((|| {
         // SAFETY: `fmu_state` is NULL or a state of this FMU not yet freed (contract, "FMU
         // states"); it is a separate allocation from the instance borrowed as `inst`.
         let snap = unsafe { supported_snapshot(inst, f, false, fmu_state) }?;
@@ -138,7 +138,7 @@ pub unsafe fn free<A: FmiAbi, M: Model>(
     mask: u32,
     fmu_state: *mut *mut c_void,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         // SAFETY: `fmu_state` is NULL or readable and writable during the call (contract,
         // "out-pointers").
         let slot = match unsafe { slot(inst, f, fmu_state) } {
@@ -163,7 +163,7 @@ pub unsafe fn serialized_size<A: FmiAbi, M: Model>(
     fmu_state: *mut c_void,
     size: *mut usize,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| either((|| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| either((|| {
         // SAFETY: `fmu_state` is NULL or a state of this FMU not yet freed (contract, "FMU
         // states"); `size` is NULL or writable (contract, "out-pointers"). The helpers refuse
         // NULL and misalignment.
@@ -187,7 +187,7 @@ pub unsafe fn serialize<A: FmiAbi, M: Model>(
     serialized_state: *mut u8,
     size: usize,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| either((|| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| either((|| {
         // SAFETY: `fmu_state` is NULL or a state of this FMU not yet freed (contract, "FMU
         // states"); `supported_snapshot` refuses NULL, misaligned and magic-less pointers.
         let snap = unsafe { supported_snapshot(inst, f, true, fmu_state) }?;
@@ -225,7 +225,7 @@ pub unsafe fn deserialize<A: FmiAbi, M: Model>(
     size: usize,
     fmu_state: *mut *mut c_void,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| either((|| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| either((|| {
         supported(inst, f, true)?;
         // SAFETY: `serialized_state` is NULL or readable for `size` bytes (contract, "arrays");
         // `in_slice` refuses NULL and misalignment.

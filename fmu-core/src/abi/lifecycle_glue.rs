@@ -74,7 +74,7 @@ pub unsafe fn set_debug_logging<A: FmiAbi, M: Model>(
     n_categories: usize,
     categories: *const *const c_char,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         // SAFETY: `categories` is NULL or an array of `n_categories` strings readable during
         // the call (contract, "arrays"); `in_slice` refuses NULL/misaligned.
         let Some(cats) = (unsafe { in_slice(categories, n_categories) }) else {
@@ -101,7 +101,7 @@ pub unsafe fn set_debug_logging<A: FmiAbi, M: Model>(
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn terminate<A: FmiAbi, M: Model>(c: *mut c_void, f: &'static str, mask: u32) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         inst.state = A::State::TERMINATED;
         inst.trace(|| format!("{f} at t = {}", inst.core.time));
         A::OK
@@ -113,7 +113,7 @@ pub unsafe fn terminate<A: FmiAbi, M: Model>(c: *mut c_void, f: &'static str, ma
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn reset<A: FmiAbi, M: Model>(c: *mut c_void, f: &'static str, mask: u32) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         inst.reset();
         inst.trace(|| f.to_string());
         A::OK

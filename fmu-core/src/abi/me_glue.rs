@@ -29,7 +29,7 @@ fn check_count<A: FmiAbi, M: Model>(
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn enter_continuous_time_mode<A: FmiAbi, M: Model>(c: *mut c_void, f: &'static str, mask: u32) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         inst.state = A::State::CONTINUOUS_TIME_MODE;
         inst.trace(|| format!("{f} at t = {}", inst.core.time));
         A::OK
@@ -48,7 +48,7 @@ pub unsafe fn completed_integrator_step<A: FmiAbi, M: Model, B: Copy>(
     terminate_simulation: *mut B,
     no: B,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         // SAFETY: both are NULL or writable during the call (contract, "out-pointers"); `out_ref`
         // refuses NULL and misalignment.
         let (a, b) = unsafe { (out_ref(enter_event_mode), out_ref(terminate_simulation)) };
@@ -66,7 +66,7 @@ pub unsafe fn completed_integrator_step<A: FmiAbi, M: Model, B: Copy>(
 /// # Safety
 /// Module contract for `c`.
 pub unsafe fn set_time<A: FmiAbi, M: Model>(c: *mut c_void, f: &'static str, mask: u32, time: f64) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         if !time.is_finite() {
             return inst.error(&format!("{f}: time = {time} is not finite"));
         }
@@ -92,7 +92,7 @@ pub unsafe fn set_continuous_states<A: FmiAbi, M: Model>(
     x: *const f64,
     nx: usize,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         if let Err(s) = check_count(inst, f, what_n, nx, inst.core.n_states()) {
             return s;
         }
@@ -131,7 +131,7 @@ pub unsafe fn get_vector<A: FmiAbi, M: Model>(
     out: *mut f64,
     n: usize,
 ) -> A::Status {
-    crate::on_instance!(A, c, f, mask, |inst| {
+    crate::on_instance!(unsafe A, c, f, mask, |inst| {
         let expected = match which {
             Vector::EventIndicators => M::info().event_indicators as usize,
             _ => inst.core.n_states(),

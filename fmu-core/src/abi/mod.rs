@@ -30,13 +30,17 @@ mod version;
 pub use instance::{with_instance, Instance};
 pub use version::{masks, AbiState, FmiAbi};
 
-/// `on_instance!(Abi, c, function, mask, |inst| body)`: runs `body` (returning the version's
-/// status) on the instance behind `c` through [`with_instance`]. For glue functions whose
-/// contract covers `c` and that are generic over a model type named `M`; an ABI crate wraps it
-/// in its own `on_instance!` that names its [`FmiAbi`].
+/// `on_instance!(unsafe Abi, c, function, mask, |inst| body)`: runs `body` (returning the
+/// version's status) on the instance behind `c` through [`with_instance`]. For glue functions
+/// whose contract covers `c` and that are generic over a model type named `M`; an ABI crate wraps
+/// it in its own `on_instance!` that names its [`FmiAbi`]. The `unsafe` token is part of the
+/// syntax: the macro dereferences `c`, so a caller states in writing that it holds the contract
+/// (`c` NULL or a live instance of `Abi` and `M`) — no crate can reach the raw pointer from safe
+/// code without writing `unsafe`.
+#[doc(hidden)]
 #[macro_export]
 macro_rules! on_instance {
-    ($abi:ty, $c:expr, $function:expr, $mask:expr, |$inst:tt| $body:expr) => {{
+    (unsafe $abi:ty, $c:expr, $function:expr, $mask:expr, |$inst:tt| $body:expr) => {{
         let (c, function, mask) = ($c, $function, $mask);
         // Built outside the unsafe block below, so that unsafe operations in `body` need (and
         // document) their own unsafe blocks.

@@ -328,6 +328,47 @@ fn mig(x: Iv) -> f64 {
 /// The obligations [`prove_obligation`] knows, in the order [`prove_obligations`] reports them.
 pub const OBLIGATIONS: [&str; 7] = ["Eq A.1", "Eq A.9", "Eq B.1", "Eq 40", "Eq 42", "Eq 52", "Eq 25"];
 
+/// What the reductions assume of the design and the domain; a design or domain that breaks it is
+/// not attempted (Undecided, the reason as its domain): the monotone enclosures of α°(r) and
+/// α°_B need α°0, α°1 ≥ 0 (no pole), Eq 25's bound needs √B = E and γz ≥ 0 (αz0, αz1, χz0 > 0),
+/// σ needs 0 < Δ̄ ≤ 1 < π/2 (also the lemma that the saturation of v* is inactive).
+fn preconditions(d: &KappaDesign, dom: &ObligationDomain) -> Result<(), String> {
+    let (a, b, s) = (&d.appendix_a, &d.appendix_b, &d.section_4_3);
+    let named = [
+        ("α°0 (Eq A.7)", a.alpha0),
+        ("α°1 (Eq A.7)", a.alpha1),
+        ("ᾱ°0 (Eq A.9)", a.alpha0_up),
+        ("α°0_B (Eq B.1)", b.alpha0),
+        ("α°1_B (Eq B.1)", b.alpha1),
+        ("α̂0 (Eq 42)", d.appendix_c.alpha_hat0),
+        ("αz0", s.alpha_z0),
+        ("αz1", s.alpha_z1),
+        ("ᾱz0", s.alpha_z0_up),
+        ("χz0", s.chi_z0),
+        ("kp", d.inputs.kp),
+        ("kd", d.inputs.kd),
+        ("G_min", d.inputs.g.lo),
+        ("tau_a_min", d.inputs.tau_a.lo),
+    ];
+    if let Some((n, v)) = named.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        return Err(format!("not attempted: {n} = {v} (the reductions need it finite and > 0)"));
+    }
+    if !(d.inputs.g.lo <= d.inputs.g.hi && d.inputs.tau_a.lo <= d.inputs.tau_a.hi) {
+        return Err("not attempted: the design's G or tau_a range is empty".into());
+    }
+    let dm = d.inputs.delta_max;
+    if !(dm > 0.0 && dm <= 1.0) {
+        return Err(format!("not attempted: delta_max = {dm} rad (needs 0 < delta_max <= 1)"));
+    }
+    let (z0, z1, y1) = (dom.z_min, dom.z_max, dom.y_max);
+    if !(z0 > 0.0 && z0 < z1 && z1.is_finite() && y1 > 0.0 && y1.is_finite()) {
+        return Err(format!(
+            "not attempted: domain z_min = {z0}, z_max = {z1}, y_max = {y1} (needs 0 < z_min < z_max and 0 < y_max, finite)"
+        ));
+    }
+    Ok(())
+}
+
 /// Proves every obligation of [`OBLIGATIONS`] on `dom` (module doc).
 pub fn prove_obligations(d: &KappaDesign, dom: &ObligationDomain, limits: &Limits) -> Vec<ObligationProof> {
     OBLIGATIONS.iter().filter_map(|e| prove_obligation(d, e, dom, limits)).collect()
@@ -340,6 +381,16 @@ pub fn prove_obligation(
     dom: &ObligationDomain,
     limits: &Limits,
 ) -> Option<ObligationProof> {
+    if let Err(why) = preconditions(d, dom) {
+        let (eq, st) = match equation {
+            "Eq 25" => ("Eq 25", "(2/b̃0)(η0(y) + η1(γz(y))) <= κ(y)"),
+            "Eq 52" => ("Eq 52", "|q̃(z,y,G,τa)| <= η0(|y|) + η1(‖z‖)"),
+            _ => ZObligation::ALL.into_iter().find(|o| o.label().0 == equation)?.label(),
+        };
+        let mut p = undecided(eq, st);
+        p.domain = why;
+        return Some(p);
+    }
     if equation == "Eq 25" {
         return Some(prove_eq25(d, dom, limits));
     }
@@ -620,8 +671,12 @@ fn prove_eq25(d: &KappaDesign, dom: &ObligationDomain, limits: &Limits) -> Oblig
     let (verdict, boxes, worst, cx, cx_hi) =
         branch_and_bound(vec![[Iv { lo: 0.0, hi: dom.y_max }]], ["y"], limits, sides, |_| 0);
     out.verdict = verdict;
+    // rhs − lhs = t·F at the counterexample t > 0 (the search bounded F).
+    out.counterexample_hi = match &cx {
+        Some(pt) => e.f(Iv::point(pt[0].1)).ok().map(|(f, _)| (Iv::point(pt[0].1) * f).hi).or(cx_hi),
+        None => None,
+    };
     out.counterexample = cx;
-    out.counterexample_hi = cx_hi;
     out.sub_boxes = boxes;
     out.worst_relative_margin = worst;
     out.wall_s = t0.elapsed().as_secs_f64();
@@ -688,6 +743,24 @@ mod tests {
             let sampled = verify(&d, 20_000, 5).into_iter().find(|o| o.equation == eq).map_or(0, |o| o.violations);
             assert!(sampled > 0, "{eq}: the sampler does not see the broken design");
         }
+    }
+
+    /// A design or domain the reductions do not cover is not attempted, and says why.
+    #[test]
+    fn outside_the_reductions_nothing_is_claimed() {
+        let base = synthesize(&KappaInputs::case_study_printed(), Variant::Corrected);
+        let mut neg = base.clone();
+        neg.appendix_a.alpha1 = -1.0;
+        let p = prove_obligation(&neg, "Eq A.1", &ObligationDomain::default(), &limits()).expect("known");
+        assert_eq!(p.verdict, Verdict::Undecided);
+        assert!(p.domain.contains("α°1") && p.domain.contains("not attempted"), "{}", p.domain);
+        let bad = ObligationDomain { z_min: 2.0, z_max: 1.0, y_max: 1.0 };
+        for eq in OBLIGATIONS {
+            let p = prove_obligation(&base, eq, &bad, &limits()).expect("known");
+            assert_eq!(p.verdict, Verdict::Undecided, "{eq}");
+            assert!(p.domain.contains("z_min"), "{eq}: {}", p.domain);
+        }
+        assert!(prove_obligation(&base, "Eq 99", &ObligationDomain::default(), &limits()).is_none());
     }
 
     /// sin_point encloses sin at a few points (libm's value, 1 ulp off at most, lies inside or
