@@ -294,6 +294,15 @@ fn branch_and_bound<const D: usize>(
     (verdict, boxes, worst, None, None)
 }
 
+/// The ring r0 ≤ ‖z‖∞ ≤ r1 of (Θ̃, Q) as four rectangles, each completed by `rest`.
+fn ring<const D: usize>(r0: f64, r1: f64, rest: impl Fn(Iv, Iv) -> [Iv; D]) -> Vec<[Iv; D]> {
+    let iv = |lo: f64, hi: f64| Iv { lo, hi };
+    [(iv(-r1, r1), iv(r0, r1)), (iv(-r1, r1), iv(-r1, -r0)), (iv(-r1, -r0), iv(-r0, r0)), (iv(r0, r1), iv(-r0, r0))]
+        .into_iter()
+        .map(|(th, q)| rest(th, q))
+        .collect()
+}
+
 /// A sub-box waiting in [`branch_and_bound`]'s queue, the lowest key first.
 struct Pending<const D: usize> {
     key: f64,
@@ -405,14 +414,7 @@ pub fn prove_obligation(
     let t0 = Instant::now();
     let (r0, r1) = (dom.z_min, dom.z_max);
     let g = Iv { lo: d.inputs.g.lo, hi: d.inputs.g.hi };
-    let iv = |lo: f64, hi: f64| Iv { lo, hi };
-    // The ring r0 ≤ ‖z‖∞ ≤ r1 as four rectangles.
-    let ring = vec![
-        [iv(-r1, r1), iv(r0, r1), g],
-        [iv(-r1, r1), iv(-r1, -r0), g],
-        [iv(-r1, -r0), iv(-r0, r0), g],
-        [iv(r0, r1), iv(-r0, r0), g],
-    ];
+    let ring = ring(r0, r1, |th, q| [th, q, g]);
     let domain = format!("{r0:e} <= ‖z‖∞ <= {r1:e} (so every √2·{r0:e} <= ‖z‖ <= {r1:e}), G in [{}, {}]", g.lo, g.hi);
     let g_mid = g.mid();
     let split = |b: &[Iv; 3]| {
@@ -424,19 +426,29 @@ pub fn prove_obligation(
     let Ok(k) = &consts else {
         return Some(undecided(equation, statement));
     };
-    let (verdict, boxes, worst, cx, cx_hi) =
-        branch_and_bound(ring, ["theta_err", "q", "G"], limits, |b| ob.sides(d, k, b), split);
-    Some(ObligationProof {
+    let outcome = branch_and_bound(ring, ["theta_err", "q", "G"], limits, |b| ob.sides(d, k, b), split);
+    Some(proof_of(equation, statement, domain, outcome, t0))
+}
+
+/// The report of one branch-and-bound run started at `t0`.
+fn proof_of(
+    equation: &'static str,
+    statement: &'static str,
+    domain: String,
+    (verdict, sub_boxes, worst, counterexample, counterexample_hi): Outcome,
+    t0: Instant,
+) -> ObligationProof {
+    ObligationProof {
         equation,
         statement,
         domain,
         verdict,
-        sub_boxes: boxes,
+        sub_boxes,
         worst_relative_margin: worst,
-        counterexample: cx,
-        counterexample_hi: cx_hi,
+        counterexample,
+        counterexample_hi,
         wall_s: t0.elapsed().as_secs_f64(),
-    })
+    }
 }
 
 /// Undecided before any box: a constant could not be enclosed (|Δ̄| > 1 for [`sin_point`]).
@@ -480,14 +492,8 @@ fn prove_eq52(d: &KappaDesign, k: &Consts, dom: &ObligationDomain, limits: &Limi
     let g = Iv { lo: d.inputs.g.lo, hi: d.inputs.g.hi };
     let tau = Iv { lo: d.inputs.tau_a.lo, hi: d.inputs.tau_a.hi };
     let dm = d.inputs.delta_max;
-    let iv = |lo: f64, hi: f64| Iv { lo, hi };
-    let y = iv(-ym, ym);
-    let ring = vec![
-        [iv(-r1, r1), iv(r0, r1), y, g, tau],
-        [iv(-r1, r1), iv(-r1, -r0), y, g, tau],
-        [iv(-r1, -r0), iv(-r0, r0), y, g, tau],
-        [iv(r0, r1), iv(-r0, r0), y, g, tau],
-    ];
+    let y = Iv { lo: -ym, hi: ym };
+    let ring = ring(r0, r1, |th, q| [th, q, y, g, tau]);
     let p = Iv::point;
     let sides = |b: &[Iv; 5]| -> Result<(Iv, Iv), IvError> {
         let [th, q, y, g, tau] = *b;
@@ -523,22 +529,10 @@ fn prove_eq52(d: &KappaDesign, k: &Consts, dom: &ObligationDomain, limits: &Limi
             [b[0].width() / scale, b[1].width() / scale, b[2].width() / ys, b[3].width() / g_mid, b[4].width() / t_mid];
         (0..5).max_by(|&i, &j| w[i].total_cmp(&w[j])).unwrap_or(0)
     };
-    let (verdict, boxes, worst, cx, cx_hi) =
-        branch_and_bound(ring, ["theta_err", "q", "y", "G", "tau_a"], limits, sides, split);
-    ObligationProof {
-        equation: "Eq 52",
-        statement: "|q̃(z,y,G,τa)| <= η0(|y|) + η1(‖z‖)",
-        domain: format!(
-            "{r0:e} <= ‖z‖∞ <= {r1:e}, |y| <= {ym:e}, G in [{}, {}], τa in [{}, {}]",
-            g.lo, g.hi, tau.lo, tau.hi
-        ),
-        verdict,
-        sub_boxes: boxes,
-        worst_relative_margin: worst,
-        counterexample: cx,
-        counterexample_hi: cx_hi,
-        wall_s: t0.elapsed().as_secs_f64(),
-    }
+    let outcome = branch_and_bound(ring, ["theta_err", "q", "y", "G", "tau_a"], limits, sides, split);
+    let domain =
+        format!("{r0:e} <= ‖z‖∞ <= {r1:e}, |y| <= {ym:e}, G in [{}, {}], τa in [{}, {}]", g.lo, g.hi, tau.lo, tau.hi);
+    proof_of("Eq 52", "|q̃(z,y,G,τa)| <= η0(|y|) + η1(‖z‖)", domain, outcome, t0)
 }
 
 /// The pieces of Eq 25's exact rewriting (module doc) as intervals.
