@@ -10,8 +10,9 @@ use lv_reference::design::verify::{verify, Obligation};
 use lv_reference::design::{design_box, BoxDesign, DesignBox, DEFAULT_SET_REASON};
 use lv_reference::params::{UncertaintyBox, G_PRINTED};
 use lv_reference::proof::kappa::{prove_eq43, Eq43Proof};
-use lv_reference::proof::obligations::{prove_obligations, ObligationDomain, ObligationProof};
+use lv_reference::proof::obligations::prove_obligations;
 use lv_reference::proof::schur::{Limits as ProofLimits, Verdict as ProofVerdict};
+use lv_reference::proof::search::{ObligationDomain, ObligationProof};
 
 /// Samples of the proof check `lvfmu design` always runs on the chosen variant.
 pub const DEFAULT_CHECK_SAMPLES: usize = 20_000;

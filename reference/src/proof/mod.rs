@@ -15,7 +15,8 @@
 //!   (a barrier-method SDP finds it, an interval Cholesky proves it on every sub-box).
 //! * [`kappa`] and [`obligations`] — the κ synthesis's proof obligations (Eq 43 on the whole
 //!   half-line; Eq A.1, A.9, B.1, 40, 42, 52 on a stated ring of z and box of (G, τa, y); Eq 25
-//!   for every y), each proved or refused with a counterexample.
+//!   for every y), each proved or refused with a counterexample; [`saturation`] encloses σ, Φ,
+//!   sin and arcsin for them, [`search`] is their branch-and-bound and its report.
 //! * [`lemma`] — the deflection lemma: 0 ≤ e^(−h/τa) ≤ 1 over the τa box, so |Δ| ≤ Δ̄.
 //!
 //! # What is proved
@@ -43,4 +44,6 @@ pub mod margin;
 pub mod matrix;
 pub mod obligations;
 pub mod phase;
+pub mod saturation;
 pub mod schur;
+pub mod search;

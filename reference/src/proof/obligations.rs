@@ -30,141 +30,30 @@
 //! σ and Φ are enclosed at the two ends of their argument's interval (σ is increasing, Φ even
 //! and increasing in |r|), so the only overestimation is the dependency between Θ̃, Q and G,
 //! which splitting removes. σ, Φ need arctan and ln(1 + x) ([`super::elementary`], no libm)
-//! and sin Δ̄ (its Taylor series with the alternating remainder, [`sin_point`]).
+//! and sin Δ̄ (its Taylor series with the alternating remainder, [`super::saturation::sin_point`]).
 //!
 //! **Eq 25** is tight at t → 0 to first order (κ1 is the leading coefficient of the bound it
-//! must exceed), so no interval evaluation of rhs − lhs can decide it near 0. It is rewritten
-//! exactly as rhs − lhs = t·F(t) with F(t) = (κ1 − L1) + t·H(t), where L1 = (2/b̃0)(η01 +
-//! η11·γz′(0)) is the exact leading coefficient of the bound and H has no cancellation
-//! (√(A + Bt²) − √A = Bt²/(√(A + Bt²) + √A)). F is then enclosed over t ∈ [0, t̄] (t̄ = 10³ by
-//! default) by branch-and-bound; at t = 0 it reads κ1 − L1, so whether the floats κ1 carry
-//! Eq 25 for the smallest |y| is decided by that one comparison in intervals.
+//! must exceed), so no interval evaluation of rhs − lhs can decide it near 0. It is proved for
+//! **every** t = |y| ≥ 0 coefficientwise: γz(t) ≤ γz1*·t + γz2*·t² with the exact γz1* = γz′(0)
+//! and γz2* (√(A + Bt²) ≤ √A + √B·t, √B = E), η0 and η1 have coefficients ≥ 0, so the bound is
+//! at most Σ ci tⁱ with ci the coefficients of (2/b̃0)(η0 + η1∘(γz1* t + γz2* t²)), and κi ≥ ci
+//! (ci's enclosure) for every i proves κ(t) ≥ lhs(t). Where that fails, rhs − lhs is rewritten
+//! exactly as t·F(t), F(t) = (κ1 − L1) + t·H(t) with L1 = (2/b̃0)(η01 + η11·γz′(0)) and H free of
+//! cancellation (√(A + Bt²) − √A = Bt²/(√(A + Bt²) + √A)), and F is enclosed over t ∈ [0, t̄]
+//! (t̄ = 10³ by default) by branch-and-bound — a counterexample, or a proof on that bounded range.
+//! Rounded to nearest, κ1 lies inside the enclosure of L1 and neither decides; hence
+//! `design::backstepping::KAPPA_ROUND_UP`.
 //!
 //! The design's constants are the floats `design::backstepping` computed, taken as exact (as in
 //! [`super::kappa`]): the statement is about the design as the code holds it.
 
-use std::collections::BinaryHeap;
 use std::time::Instant;
 
-use serde::Serialize;
-
-use super::interval::{next_up, Iv, IvError};
+use super::interval::{Iv, IvError};
+use super::saturation::{abs, asin_iv, increasing, sin_iv, Consts};
 use super::schur::{Limits, Verdict};
+use super::search::{branch_and_bound, mig, proof_of, ring, undecided, ObligationDomain, ObligationProof};
 use crate::design::backstepping::KappaDesign;
-
-/// The bounded domain of the proofs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ObligationDomain {
-    /// ‖z‖∞ ≥ `z_min` (the ball around the equilibrium left out).
-    pub z_min: f64,
-    /// ‖z‖∞ ≤ `z_max`.
-    pub z_max: f64,
-    /// |y| ≤ `y_max` (Eq 25; from 0).
-    pub y_max: f64,
-}
-
-impl Default for ObligationDomain {
-    fn default() -> Self {
-        ObligationDomain { z_min: 1e-3, z_max: 1e3, y_max: 1e3 }
-    }
-}
-
-/// One obligation's proof outcome.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ObligationProof {
-    pub equation: &'static str,
-    pub statement: &'static str,
-    /// The domain proved on, in words.
-    pub domain: String,
-    pub verdict: Verdict,
-    pub sub_boxes: usize,
-    /// The smallest proved relative margin lower bound (rhs − lhs).lo/(|lhs| + |rhs|) over the
-    /// proved sub-boxes.
-    pub worst_relative_margin: f64,
-    /// A proved counterexample (named coordinates) and the upper end (< 0) of rhs − lhs there.
-    pub counterexample: Option<Vec<(&'static str, f64)>>,
-    pub counterexample_hi: Option<f64>,
-    pub wall_s: f64,
-}
-
-/// sin x for a float |x| ≤ 1, enclosed by the Taylor polynomial Σ_{k<N} (−1)^k x^(2k+1)/(2k+1)!
-/// in intervals plus the remainder: the series alternates with terms decreasing in size for
-/// |x| ≤ 1, so the error is at most the first omitted term |x|^(2N+1)/(2N+1)! (N = 12: < 10⁻²²).
-pub fn sin_point(x: f64) -> Result<Iv, IvError> {
-    if x.is_nan() || x.abs() > 1.0 {
-        return Err(IvError::Invalid(x, x));
-    }
-    let xi = Iv::point(x);
-    let x2 = xi.sqr();
-    let mut term = xi;
-    let mut sum = xi;
-    let mut rem = x.abs();
-    const N: usize = 12;
-    for k in 1..=N {
-        let d = Iv::point(((2 * k) * (2 * k + 1)) as f64);
-        term = -(term * x2 / d);
-        if k < N {
-            sum = sum + term;
-        } else {
-            rem = term.mag();
-        }
-    }
-    let rho = next_up(rem);
-    Ok(sum + Iv { lo: -rho, hi: rho })
-}
-
-/// The constants every obligation needs, as intervals.
-struct Consts {
-    kp: Iv,
-    kd: Iv,
-    /// c = 2 sin Δ̄/π (σ(r) = c·atan(r/c)).
-    c: Iv,
-}
-
-impl Consts {
-    fn new(d: &KappaDesign) -> Result<Consts, IvError> {
-        let s = sin_point(d.inputs.delta_max)?;
-        let c = Iv::point(2.0) * s / Iv::pi();
-        Ok(Consts { kp: Iv::point(d.inputs.kp), kd: Iv::point(d.inputs.kd), c })
-    }
-    fn sigma_at(&self, x: f64) -> Iv {
-        self.c * (Iv::point(x) / self.c).atan()
-    }
-    /// σ over an interval (σ increasing).
-    fn sigma(&self, r: Iv) -> Iv {
-        Iv { lo: self.sigma_at(r.lo).lo, hi: self.sigma_at(r.hi).hi }
-    }
-    /// Φ(x) = c·[x·atan(x/c) − (c/2)·ln(1 + (x/c)²)] at a float x ≥ 0.
-    fn phi_at(&self, x: f64) -> Result<Iv, IvError> {
-        if x == 0.0 {
-            return Ok(Iv::ZERO);
-        }
-        let u = Iv::point(x) / self.c;
-        let v = self.c * (Iv::point(x) * u.atan() - Iv::point(0.5) * self.c * u.sqr().ln_1p()?);
-        // Φ ≥ 0 (σ has the sign of its argument).
-        Ok(Iv { lo: v.lo.max(0.0), hi: v.hi })
-    }
-    /// Φ over an interval (even, increasing in |r|).
-    fn phi(&self, r: Iv) -> Result<Iv, IvError> {
-        let mig = if r.contains(0.0) { 0.0 } else { r.lo.abs().min(r.hi.abs()) };
-        Ok(Iv { lo: self.phi_at(mig)?.lo, hi: self.phi_at(r.mag())?.hi })
-    }
-}
-
-fn abs(x: Iv) -> Iv {
-    if x.lo >= 0.0 {
-        x
-    } else if x.hi <= 0.0 {
-        -x
-    } else {
-        Iv { lo: 0.0, hi: x.mag() }
-    }
-}
-
-/// An increasing function of one nonnegative interval argument, enclosed at its two ends.
-fn increasing(x: Iv, f: impl Fn(Iv) -> Iv) -> Iv {
-    Iv { lo: f(Iv::point(x.lo.max(0.0))).lo, hi: f(Iv::point(x.hi)).hi }
-}
 
 /// The five (Θ̃, Q, G) obligations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -227,110 +116,6 @@ impl ZObligation {
                 (abs(v0()? * dv_dq), Iv::point(d.appendix_c.alpha_hat0) * n.powi(3))
             }
         })
-    }
-}
-
-/// What [`branch_and_bound`] returns: the verdict, the sub-boxes evaluated, the worst proved
-/// relative margin, a counterexample point and the upper end of rhs − lhs there.
-type Outcome = (Verdict, usize, f64, Option<Vec<(&'static str, f64)>>, Option<f64>);
-
-/// Branch-and-bound over boxes of any dimension: `sides` encloses (lhs, rhs) on a box,
-/// `split` names the dimension to halve. Proved where (rhs − lhs).lo > 0 on every leaf; a
-/// counterexample ends the search at once.
-fn branch_and_bound<const D: usize>(
-    initial: Vec<[Iv; D]>,
-    names: [&'static str; D],
-    limits: &Limits,
-    sides: impl Fn(&[Iv; D]) -> Result<(Iv, Iv), IvError>,
-    split: impl Fn(&[Iv; D]) -> usize,
-) -> Outcome {
-    // Best first: the sub-box whose parent's enclosure reached lowest (relatively) is split
-    // next, so a violated region is found before the search refines the boundary of another.
-    let mut heap: BinaryHeap<Pending<D>> = initial.into_iter().map(|b| Pending { key: f64::NEG_INFINITY, b }).collect();
-    let mut boxes = 0usize;
-    let mut worst = f64::INFINITY;
-    let mut undecided_leaves = 0usize;
-    while let Some(Pending { b, .. }) = heap.pop() {
-        boxes += 1;
-        let mut key = f64::NEG_INFINITY;
-        if let Ok((l, r)) = sides(&b) {
-            let m = r - l;
-            let rel = m.lo / (l.mag() + r.mag());
-            if m.lo > 0.0 {
-                worst = worst.min(rel);
-                continue;
-            }
-            if !rel.is_nan() {
-                key = rel;
-            }
-        }
-        let c: [Iv; D] = std::array::from_fn(|i| Iv::point(b[i].mid()));
-        if let Ok((l, r)) = sides(&c) {
-            let m = r - l;
-            if m.hi < 0.0 {
-                let pt = (0..D).map(|i| (names[i], c[i].lo)).collect();
-                return (Verdict::Counterexample, boxes, worst, Some(pt), Some(m.hi));
-            }
-        }
-        let i = split(&b);
-        let m = b[i].mid();
-        if boxes >= limits.max_boxes {
-            return (Verdict::Undecided, boxes, worst, None, None);
-        }
-        if m <= b[i].lo || m >= b[i].hi {
-            // A leaf at the floats' resolution, neither proved nor refuted (on the boundary of
-            // a violated set lhs = rhs to the last bit): the verdict can no longer be Proved,
-            // but the search goes on for a counterexample elsewhere.
-            undecided_leaves += 1;
-            continue;
-        }
-        let (mut lo, mut hi) = (b, b);
-        lo[i].hi = m;
-        hi[i].lo = m;
-        heap.push(Pending { key, b: hi });
-        heap.push(Pending { key, b: lo });
-    }
-    let verdict = if undecided_leaves == 0 { Verdict::Proved } else { Verdict::Undecided };
-    (verdict, boxes, worst, None, None)
-}
-
-/// The ring r0 ≤ ‖z‖∞ ≤ r1 of (Θ̃, Q) as four rectangles, each completed by `rest`.
-fn ring<const D: usize>(r0: f64, r1: f64, rest: impl Fn(Iv, Iv) -> [Iv; D]) -> Vec<[Iv; D]> {
-    let iv = |lo: f64, hi: f64| Iv { lo, hi };
-    [(iv(-r1, r1), iv(r0, r1)), (iv(-r1, r1), iv(-r1, -r0)), (iv(-r1, -r0), iv(-r0, r0)), (iv(r0, r1), iv(-r0, r0))]
-        .into_iter()
-        .map(|(th, q)| rest(th, q))
-        .collect()
-}
-
-/// A sub-box waiting in [`branch_and_bound`]'s queue, the lowest key first.
-struct Pending<const D: usize> {
-    key: f64,
-    b: [Iv; D],
-}
-
-impl<const D: usize> PartialEq for Pending<D> {
-    fn eq(&self, o: &Self) -> bool {
-        self.key.total_cmp(&o.key).is_eq()
-    }
-}
-impl<const D: usize> Eq for Pending<D> {}
-impl<const D: usize> PartialOrd for Pending<D> {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl<const D: usize> Ord for Pending<D> {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        o.key.total_cmp(&self.key)
-    }
-}
-
-fn mig(x: Iv) -> f64 {
-    if x.contains(0.0) {
-        0.0
-    } else {
-        x.lo.abs().min(x.hi.abs())
     }
 }
 
@@ -428,58 +213,6 @@ pub fn prove_obligation(
     };
     let outcome = branch_and_bound(ring, ["theta_err", "q", "G"], limits, |b| ob.sides(d, k, b), split);
     Some(proof_of(equation, statement, domain, outcome, t0))
-}
-
-/// The report of one branch-and-bound run started at `t0`.
-fn proof_of(
-    equation: &'static str,
-    statement: &'static str,
-    domain: String,
-    (verdict, sub_boxes, worst, counterexample, counterexample_hi): Outcome,
-    t0: Instant,
-) -> ObligationProof {
-    ObligationProof {
-        equation,
-        statement,
-        domain,
-        verdict,
-        sub_boxes,
-        worst_relative_margin: worst,
-        counterexample,
-        counterexample_hi,
-        wall_s: t0.elapsed().as_secs_f64(),
-    }
-}
-
-/// Undecided before any box: a constant could not be enclosed (|Δ̄| > 1 for [`sin_point`]).
-fn undecided(equation: &'static str, statement: &'static str) -> ObligationProof {
-    ObligationProof {
-        equation,
-        statement,
-        domain: "none: a constant of the design could not be enclosed".into(),
-        verdict: Verdict::Undecided,
-        sub_boxes: 0,
-        worst_relative_margin: f64::NAN,
-        counterexample: None,
-        counterexample_hi: None,
-        wall_s: 0.0,
-    }
-}
-
-/// sin over an interval inside [−1, 1] (increasing there), from [`sin_point`] at the ends.
-fn sin_iv(x: Iv) -> Result<Iv, IvError> {
-    Ok(Iv { lo: sin_point(x.lo)?.lo, hi: sin_point(x.hi)?.hi })
-}
-
-/// arcsin over an interval inside (−1, 1): arcsin s = arctan(s/√(1 − s²)), increasing, so
-/// enclosed at the two ends.
-fn asin_iv(s: Iv) -> Result<Iv, IvError> {
-    let at = |x: f64| -> Result<Iv, IvError> {
-        let p = Iv::point(x);
-        let den = (Iv::ONE - p.sqr()).sqrt()?;
-        Ok(p.checked_div(den)?.atan())
-    };
-    Ok(Iv { lo: at(s.lo)?.lo, hi: at(s.hi)?.hi })
 }
 
 /// Eq 52: |q̃(z, y, G, τa)| ≤ η0(|y|) + η1(‖z‖) with q̃ of Eq 49, over (Θ̃, Q) in the ring,
@@ -755,18 +488,5 @@ mod tests {
             assert!(p.domain.contains("z_min"), "{eq}: {}", p.domain);
         }
         assert!(prove_obligation(&base, "Eq 99", &ObligationDomain::default(), &limits()).is_none());
-    }
-
-    /// sin_point encloses sin at a few points (libm's value, 1 ulp off at most, lies inside or
-    /// within one ulp) and refuses |x| > 1.
-    #[test]
-    fn sin_point_encloses_and_refuses() {
-        for x in [0.0, 1e-300, 0.1745329251994, -0.5, 1.0] {
-            let s = sin_point(x).unwrap();
-            let f: f64 = x.sin();
-            assert!(s.lo <= next_up(f) && crate::proof::interval::next_down(f) <= s.hi, "{x}: {s}");
-            assert!(s.width() <= 32.0 * f64::EPSILON * f.abs().max(1e-300), "{x}: {s}");
-        }
-        assert!(sin_point(1.5).is_err() && sin_point(f64::NAN).is_err());
     }
 }
