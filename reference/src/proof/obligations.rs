@@ -357,17 +357,8 @@ impl Eq25 {
 
 fn prove_eq25(d: &KappaDesign, dom: &ObligationDomain, limits: &Limits) -> ObligationProof {
     let t0 = Instant::now();
-    let mut out = ObligationProof {
-        equation: "Eq 25",
-        statement: "(2/b̃0)(η0(y) + η1(γz(y))) <= κ(y)",
-        domain: format!("0 < |y| <= {:e} (the whole interval, 0 included in the limit)", dom.y_max),
-        verdict: Verdict::Undecided,
-        sub_boxes: 0,
-        worst_relative_margin: f64::NAN,
-        counterexample: None,
-        counterexample_hi: None,
-        wall_s: 0.0,
-    };
+    let mut out = undecided("Eq 25", "(2/b̃0)(η0(y) + η1(γz(y))) <= κ(y)");
+    out.domain = format!("0 < |y| <= {:e} (the whole interval, 0 included in the limit)", dom.y_max);
     let Ok(e) = Eq25::new(d) else {
         out.wall_s = t0.elapsed().as_secs_f64();
         return out;

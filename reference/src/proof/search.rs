@@ -171,7 +171,8 @@ pub(super) fn proof_of(
     }
 }
 
-/// Undecided before any box: a constant could not be enclosed (|Δ̄| > 1 for [`super::saturation::sin_point`]).
+/// Undecided before any box (a constant that could not be enclosed, a reduction that does not
+/// apply): the caller may replace `domain` by the reason.
 pub(super) fn undecided(equation: &'static str, statement: &'static str) -> ObligationProof {
     ObligationProof {
         equation,
