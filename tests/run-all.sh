@@ -59,7 +59,7 @@ setup_system_and_python() {
   .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
   .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-masters.txt
   # zig for `lvfmu build --portable` (cargo-zigbuild runs `python3 -m ziglang`) and for the stub
-  # binaries of tools/tests/platforms_zig.rs; cargo-zigbuild itself (the portable FMUs:
+  # binaries of tools/tests/lvfmu_suites/platforms_zig.rs; cargo-zigbuild itself (the portable FMUs:
   # x86_64-unknown-linux-gnu.2.17): PyPI's wheel carries the binary (seconds, where
   # `cargo install` compiles it for about 2 min).
   .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements-portable.txt
@@ -133,7 +133,7 @@ stage "FMUs: validate, exported symbols"
 # else of ours (nm -D, as a user checks). Every FMU of the registry (`lvfmu list`).
 ids=$(./target/release/lvfmu list | cut -f1)
 [ -n "$ids" ] || { echo "lvfmu list gave no FMU" >&2; exit 1; }
-# The FMI 3.0 count is the length of lv_fmi3::FMI3_FUNCTIONS (the exact set: tools/tests/fmu.rs).
+# The FMI 3.0 count is the length of lv_fmi3::FMI3_FUNCTIONS (the exact set: tools/tests/lvfmu_suites/fmu.rs).
 n3=$(sed -n "/^pub const FMI3_FUNCTIONS/,/^];/p" fmi3/src/lib.rs | grep -c "\"fmi3")
 for id in $ids; do
   for v in 2 3; do
@@ -171,24 +171,24 @@ stage "dlopen suites on the portable binaries (FMI 2.0 and 3.0)"
 # The dlopen suites on the portable binaries (the plain ones ran in cargo test above).
 portable_so="$root/target/fmu-portable/x86_64-unknown-linux-gnu/release"
 LV_FMU_BINARY_DIR="$portable_so" LVFMU_SO_DIR="$portable_so" \
-  cargo test --workspace --release -q --test conformance --test threads_so -- --nocapture 2>&1 \
+  cargo test --workspace --release -q --test fmu_suites -- --nocapture conformance:: threads_so:: 2>&1 \
   | tee "$out/portable-so.log" | grep -E "identical to the glue|bit-identical|test result"
 [ "$(grep -c "fmu-portable/.*identical to the glue" "$out/portable-so.log")" = "$(wc -l <<<"$ids")" ] \
   || { echo "the conformance suite did not load every portable binary" >&2; exit 1; }
 # The same for the portable FMI 3.0 binaries (conformance grid, threads, fuzzers through dlopen).
 portable_so3="$root/target/fmu-portable/fmi3"
 LV_FMU3_BINARY_DIR="$portable_so3" LV_FUZZ_BINARIES=1 \
-  cargo test --workspace --release -q --test conformance3 --test threads_so --test fuzz_calls3 --test state_blob_fuzz3 \
-    -- --nocapture 2>&1 | tee "$out/portable-so3.log" | grep -E "identical to the glue|bit-identical|FMI 3.0|test result"
+  cargo test --workspace --release -q --test fmu_suites \
+    -- --nocapture conformance3:: threads_so:: fuzz_calls3:: state_blob_fuzz3:: 2>&1 | tee "$out/portable-so3.log" | grep -E "identical to the glue|bit-identical|FMI 3.0|test result"
 [ "$(grep -c "FMI 3.0 calls through .*fmu-portable/fmi3/.* identical to the glue" "$out/portable-so3.log")" = "$(wc -l <<<"$ids")" ] \
   || { echo "the FMI 3.0 conformance suite did not load every portable FMI 3.0 binary" >&2; exit 1; }
 grep -q "fmu-portable/fmi3, bit-identical" "$out/portable-so3.log" \
   || { echo "the FMI 3.0 threads test did not run on the portable binaries" >&2; exit 1; }
 stage "platform merges (zig-built foreign binaries), portable vs plain"
 # Several platforms in one FMU (zig-built PE / Mach-O / aarch64 / i386 stubs), the portable
-# FMUs against the plain ones (tools/tests/platforms_zig.rs).
+# FMUs against the plain ones (tools/tests/lvfmu_suites/platforms_zig.rs).
 # (--workspace, as `cargo test --workspace` above: the same feature set, nothing rebuilt.)
-cargo test --workspace --release --test platforms_zig -- --ignored
+cargo test --workspace --release --test lvfmu_suites -- --ignored platforms_zig::
 
 stage "Python wheel: lvfmu wheel (packaging; compiled beside the tests)"
 # The wheel of python/pyproject.toml: the lvfmu command, the portable FMUs (both versions), the

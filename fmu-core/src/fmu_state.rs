@@ -22,7 +22,7 @@
 //! Real values, and `fmi2DeSerializeFMUstate` has the model check the model state (on a copy),
 //! so that a blob it accepts is one `fmi2SetFMUstate` accepts: a mutated blob whose checksum
 //! was recomputed and that passes every check is a valid state of the FMU (another time, input
-//! or plant state) and is usable (`fmu-plant/tests/state_blob_fuzz.rs`).
+//! or plant state) and is usable (`fmu-tests/tests/fmu_suites/state_blob_fuzz.rs`).
 
 use crate::core::{Core, FmiVersion, Interface};
 use crate::Model;

@@ -1,6 +1,6 @@
 //! lv-fmi2's physics-free demo model ("integrator": dy/dt = k*u, Euler) and a harness that
 //! drives the generic glue functions for it through their public API with the recording
-//! logger. Used by `tests/fmi2_glue.rs`, `tests/fmi2_abi.rs` and the examples
+//! logger. Used by `tests/fmu_suites/fmi2_glue.rs`, `tests/fmu_suites/fmi2_abi.rs` and the examples
 //! `integrator_fmu` / `integrator_xml` (fmi2/tests/fmpy_e2e.py).
 
 use lv_fmi2::glue as g;

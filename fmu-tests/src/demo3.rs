@@ -2,7 +2,7 @@
 //! indicator, switches that make the next call fail or panic; two stateless ones, CS only and
 //! ME without states) and a harness that drives the generic FMI 3.0 glue functions for them with
 //! a recording logger. Used by `tests/fmi3_*.rs` and the example `lag_fmu` (its exported
-//! symbols: `tests/fmi3_exports.rs`).
+//! symbols: `tests/fmu_suites/fmi3_exports.rs`).
 
 use lv_fmi3::glue as g;
 use lv_fmi3::lv_model_description::{token, ModelInfo, VarDef, VarType};

@@ -1,6 +1,6 @@
 //! The packaged FMU binaries (`target/fmu-build/release/lib<id>.so`, as `lvfmu build` makes
 //! them) loaded with libloading and driven through their exported `fmi2*` C symbols, as a host
-//! does. Shared by `tests/threads_so.rs` and `examples/lifecycle_so.rs` (the valgrind driver).
+//! does. Shared by `tests/fmu_suites/threads_so.rs` and `examples/lifecycle_so.rs` (the valgrind driver).
 
 use lv_fmi2::types::*;
 use lv_fmu_core::lv_model_description::{token, ModelInfo};

@@ -1,6 +1,6 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 //! The backstepping FMU through lv-fmi2's generic glue functions (its closed loops with the
-//! plant FMU are in lv-fmu-tests, `tests/closed_loop.rs`).
+//! plant FMU are in lv-fmu-tests, `tests/fmu_suites/closed_loop.rs`).
 
 use lv_backstepping::{documentation_html, model_info, BacksteppingFmu, DEFAULT_GAIN_SET, THETA_ERR_MAX_DEFAULT};
 use lv_fmu_tests::glue::*;

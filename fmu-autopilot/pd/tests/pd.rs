@@ -1,6 +1,6 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 //! The PD FMU through lv-fmi2's generic glue functions (its closed loop with the plant FMU is
-//! in lv-fmu-tests, `tests/closed_loop.rs`).
+//! in lv-fmu-tests, `tests/fmu_suites/closed_loop.rs`).
 
 use lv_fmu_tests::glue::*;
 use lv_pd::{documentation_html, model_info, PdFmu};

@@ -59,7 +59,7 @@
 //! 10 % of the decay rate there, and nothing where κ1 is large (paper box: κ1 = 360). The design
 //! does not compensate it (it is inside the ρ it minimises); through the FMUs every corner and
 //! 50 random points of both boxes converge within 60 s at 10 ms and 1 ms with it
-//! (`fmu-tests/tests/design_box.rs`).
+//! (`fmu-tests/tests/fmu_suites/design_box.rs`).
 //!
 //! Supported domain ([`check_domain`]): τa in [0.02, 5] s, G in [0.1, 20] s⁻², h in
 //! [1e-4, 0.05] s.

@@ -140,7 +140,7 @@ mod tests {
     #[test]
     fn appendix_a_c_d_bounds_hold_and_checks_can_fail() {
         // Every reading, including `paper` with b = 1 in Appendix A, keeps Eq A.1 and the bounds
-        // of Appendices B-D (the readings differ on Eq 43 only; see tests/case_study.rs).
+        // of Appendices B-D (the readings differ on Eq 43 only; see tests/reference_suites/case_study.rs).
         for v in Variant::ALL {
             let d = synthesize(&KappaInputs::case_study_printed(), v);
             let obs = verify(&d, 20_000, 3);

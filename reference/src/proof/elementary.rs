@@ -35,7 +35,7 @@
 //!   The series is evaluated at each float end of the interval u (atan is increasing), so u's
 //!   width enters once, not once per power. A NaN end gives [−π/2, π/2]; ±∞ gives the ±π/2
 //!   enclosure (the supremum of atan over an unbounded interval). Measured width
-//!   (`tests/proof_elementary.rs`, 12 098 point inputs over the whole exponent range): relative
+//!   (`tests/reference_suites/proof_elementary.rs`, 12 098 point inputs over the whole exponent range): relative
 //!   ≤ 2.9·10⁻¹⁵ (the worst just below tan(π/8), where the π/4 shift meets the series), ≤ 2.9·10⁻¹⁶
 //!   for |x| > 10³⁰⁰; subnormal inputs: 2 subnormal spacings (10⁻³²³), absolute.
 //! - **ln(1 + x)** ([`Iv::ln_1p`]), defined for x > −1 and refused with
@@ -294,7 +294,7 @@ mod tests {
         let p = Iv::pi();
         assert_eq!(p.hi, next_up(p.lo));
         // An independent enclosure of π (Machin) meets [PI, succ(PI)]; the double-double π lies
-        // inside it in tests/proof_elementary.rs.
+        // inside it in tests/reference_suites/proof_elementary.rs.
         let m = machin();
         assert!(m.lo <= p.hi && p.lo <= m.hi, "{m} vs {p}");
         assert!(m.width() < 1e-14);

@@ -12,7 +12,7 @@ use super::{fmu_paths, CoSimResult, Master, MasterOptions};
 /// the next ones [`Master::reset`] it (fmi2Reset) and set their own parameters again — so a
 /// Monte Carlo on T threads instantiates the FMUs T times instead of once per sample (and, the
 /// instances sharing one unpacked .fmu, [`Unpacked`], unpacks each FMU once per process). A
-/// reused master gives the same numbers, bit for bit, as a fresh one (tools/tests/master.rs).
+/// reused master gives the same numbers, bit for bit, as a fresh one (tools/tests/lvfmu_suites/master.rs).
 /// Not `Send`: an FMU instance stays on the thread that created it.
 #[derive(Default)]
 pub struct MasterCache {

@@ -55,7 +55,7 @@
 //! or not ([`Trajectory::extremes`]): the metrics do not depend on the output step. Between two
 //! points the plant integrates τa·Δ̇ = Δc − Δ with Δc held, so Δ(t) = Δc + (Δ_k − Δc)·e^(−(t−t_k)/τa)
 //! is monotone on the step (τa = 0: Δ = Δc): max |Δ| over the communication points is max |Δ|
-//! over the run (`lv_reference::sim::RunExtremes`; tested in reference/tests/extremes.rs).
+//! over the run (`lv_reference::sim::RunExtremes`; tested in reference/tests/reference_suites/extremes.rs).
 //! The command applied at each point also feeds [`Activity`] (total variation and reversals of
 //! clip(Δc), [`CoSimResult::activity`]).
 //!
@@ -157,7 +157,7 @@ pub fn connections(autopilot: &Slave) -> Vec<Connection> {
 /// registry's, which fly manual gains): `gains` = 0 (designed), `G_min`, `G_max`, `tau_a_min`,
 /// `tau_a_max`, `delta_max`, `zeta_min`, `omega_min`. The FMU then computes kp, kd (Eq 59, not
 /// rounded), κ1..κ10 and, at the first fmi2DoStep, the sampled κ1 for the step in use — what
-/// [`lv_reference::design::design_box`] computes for the same box and step (tools/tests/master.rs).
+/// [`lv_reference::design::design_box`] computes for the same box and step (tools/tests/lvfmu_suites/master.rs).
 pub fn backstepping_box_parameters(b: &DesignBox) -> Vec<(&'static str, f64)> {
     vec![
         ("gains", 0.0),

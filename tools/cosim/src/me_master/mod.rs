@@ -40,7 +40,7 @@
 //! [`MeCache`] keeps a loaded pair from run to run: fmi2Reset on both, then the initialization
 //! above with the next run's parameters ([`load_fmus`], [`initialize`]; `lvfmu monte-carlo
 //! --engine fmu-me`, one pair per worker thread). A reused pair gives the rows of fresh FMUs
-//! (tools/tests/monte_carlo_me.rs).
+//! (tools/tests/lvfmu_suites/monte_carlo_me.rs).
 //!
 //! # Recording
 //!
@@ -193,7 +193,7 @@ pub fn initialize(l: &Loaded, run: &Run, gains: &Gains, opts: &MeOptions) -> Res
 /// counterpart of [`crate::master::MasterCache`]): the first run loads it, the next ones reset
 /// it (fmi2Reset) and initialize it with their own parameters — so a Monte Carlo on T threads
 /// unpacks and instantiates the FMUs T times instead of once per sample. A reused pair gives the
-/// same numbers, bit for bit, as a fresh one (tools/tests/monte_carlo_me.rs). Its FMI calls are
+/// same numbers, bit for bit, as a fresh one (tools/tests/lvfmu_suites/monte_carlo_me.rs). Its FMI calls are
 /// not timed ([`MeResult::fmu_time`] is zero: the clock reads cost about 15 % of a sample). Not
 /// `Send`: an FMU instance stays on the thread that created it.
 #[derive(Default)]

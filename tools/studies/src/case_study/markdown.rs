@@ -275,7 +275,7 @@ mod tests {
     }
 
     /// Every path the report-writing code can print exists: the prose of both engines, not only
-    /// what one run of the reference engine prints (tools/tests/report_paths.rs checks that).
+    /// what one run of the reference engine prints (tools/tests/lvfmu_suites/report_paths.rs checks that).
     #[test]
     fn the_report_code_names_only_existing_paths() {
         // This file's own tests name made-up paths; its code above them does not.

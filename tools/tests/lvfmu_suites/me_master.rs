@@ -5,7 +5,7 @@
 //! differences of the stacked right-hand side.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::{fmu3_dir, fmu_dir};
 
 use lv_cosim::me_master::{self, Coupled, MeOptions};
@@ -106,7 +106,7 @@ fn i3_samples_paper_kappa_agree_with_the_reference_engine() {
 /// Central differences of the stacked right-hand side (through the FMUs) against the Jacobian
 /// from directional derivatives, and that against the reference's analytic closed-loop Jacobian.
 /// Steps: U, W 1e-6 relative (they do not reach y); Q, Θ, Δ move y (Eq 55) by 1e-5 of |y|, at
-/// points where y is resolved (see fmu-tests/tests/model_exchange.rs).
+/// points where y is resolved (see fmu-tests/tests/fmu_suites/model_exchange.rs).
 #[test]
 fn jacobian_from_directional_derivatives_matches_central_differences() {
     let gains = Gains::case_study(Variant::Paper);

@@ -3,7 +3,7 @@
 //! FMU's log, and `lvfmu case-study` end to end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::{fmu3_dir, fmu_dir};
 
 use lv_cosim::master;

@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 /// The names `export_fmi3!` defines: each `fmi3Name(` opening a forwarded line, `fn
 /// fmi3GetVersion`, and `fmi3Get<T>` / `fmi3Set<T>` of each `(T, cType, get, set)` row.
 fn defined_by_the_macro() -> Vec<String> {
-    let src = include_str!("../../fmi3/src/macros.rs");
+    let src = include_str!("../../../fmi3/src/macros.rs");
     let body = &src[..src.find("macro_rules! __lv_fmi3_forward").unwrap()];
     let mut names = Vec::new();
     for line in body.lines().map(str::trim) {

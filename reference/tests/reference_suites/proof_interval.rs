@@ -2,7 +2,7 @@
 //! evaluation of the exact result lies inside every enclosure; the same check catches a
 //! deliberately unwidened variant (the float result without next_up/next_down), so it can fail.
 
-mod dd;
+use crate::dd;
 
 use dd::{inside, random_float, Dd};
 use lv_reference::proof::interval::{next_down, next_up, Iv, IvError};

@@ -9,8 +9,8 @@
 //! linux32 ELF); nothing binary is checked in.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-mod platforms_common;
+use crate::common;
+use crate::platforms_common;
 use common::fmu_dir;
 use platforms_common::*;
 

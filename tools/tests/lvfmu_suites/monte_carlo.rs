@@ -3,7 +3,7 @@
 //! is a function of the rows.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::fmu_dir;
 
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! exponential, floating point) at points and inside sub-boxes, the φ_m enclosures against a
 //! double-double series, the characteristic polynomial against nalgebra determinants.
 
-mod dd;
+use crate::dd;
 
 use dd::{inside, phi_dd, Dd};
 use lv_reference::design::margins;

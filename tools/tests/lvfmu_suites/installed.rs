@@ -3,7 +3,7 @@
 //! what needs a checkout says so. The wheel itself is tested in a fresh venv by tests/wheel.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::{fmu3_dir, fmu_dir};
 
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 //! `dependencies` as value references, `check3`'s FMI 3.0 rules, and fmpy's validation of the
 //! XML (`tests/validate_xml.py`, as the 2.0 tests run it).
 
-mod common;
+use crate::common;
 
 use common::tree::{parse, Node};
 use common::INFO;

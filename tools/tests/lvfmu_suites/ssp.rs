@@ -2,7 +2,7 @@
 //! with the Gauss-Seidel scheme they equal the case-study master, and the reader's refusals.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::fmu_dir;
 
 use lv_cosim::master::{self, MasterOptions, StepPolicy};

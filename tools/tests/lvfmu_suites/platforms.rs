@@ -4,8 +4,8 @@
 //! foreign binaries and the portable build are tests/platforms_zig.rs.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-mod platforms_common;
+use crate::common;
+use crate::platforms_common;
 use common::fmu_dir;
 use platforms_common::*;
 

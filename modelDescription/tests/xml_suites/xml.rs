@@ -2,7 +2,7 @@
 //! Writes the sample table's modelDescription.xml, parses it back with quick-xml and checks the
 //! structure. `tests/validate_xml.py` validates the same file with fmpy (XSD + semantic checks).
 
-mod common;
+use crate::common;
 
 use common::INFO;
 use lv_model_description::*;

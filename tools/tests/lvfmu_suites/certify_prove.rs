@@ -4,7 +4,7 @@
 //! floating-point spectral radius is > 1 (exit 3, P1-late named on stderr).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::fmus;
 
 use std::path::{Path, PathBuf};

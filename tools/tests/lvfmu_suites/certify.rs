@@ -3,7 +3,7 @@
 //! refusals, and a killed run leaving complete rows.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::fmus;
 
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //!   directory, resolved from the page's own directory (`#anchor` and `?query` dropped; `http(s):`,
 //!   `mailto:` and in-page `#…` links skipped);
 //! - every repository path in an inline code span (`tools/cosim/src/master/`, `reference/src/guidance.rs`,
-//!   `fmu-tests/tests/conformance.rs`, `examples/…`, …) exists, from the workspace root;
+//!   `fmu-tests/tests/fmu_suites/conformance.rs`, `examples/…`, …) exists, from the workspace root;
 //! - in fenced code blocks (the recipes), every word naming a script or source path (`examples/…`,
 //!   `tests/…`, `python/…`, `tools/src/…`, `reference/src/…`) exists.
 //!

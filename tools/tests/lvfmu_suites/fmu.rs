@@ -3,7 +3,7 @@
 //! closed loops through fmi-rs are tests/fmi_rs_loops.rs.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::{autopilot_id, fmu3_dir, fmu_path, plant_id};
 
 use lv_package::fmu_build;

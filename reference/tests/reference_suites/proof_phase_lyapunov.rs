@@ -6,7 +6,7 @@
 
 #![allow(clippy::needless_range_loop, clippy::type_complexity)] // matrix index loops; the case tuple
 
-mod dd;
+use crate::dd;
 
 use dd::{inside, zoh_dd, Dd};
 use lv_reference::design::braking::linear_gains;

@@ -7,7 +7,7 @@
 //! The FMUs: tests/common (one `lvfmu build` per test process, or the test command's).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::fmus;
 
 use clap::Parser;

@@ -5,7 +5,7 @@
 //! tight. The same check catches unwidened variants (the libm float and the enclosure's midpoint
 //! taken as exact points), so it can fail.
 
-mod dd;
+use crate::dd;
 
 use dd::{atan_dd, inside, ln1p_dd, pi_dd, random_float, Dd};
 use lv_reference::proof::interval::IvError;

@@ -9,7 +9,7 @@
 //! modelDescription.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 use common::{autopilot_id, fmu_dir, fmu_path, plant_id};
 
 use lv_cosim::master;
