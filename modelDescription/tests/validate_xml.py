@@ -49,12 +49,15 @@ def main(argv):
         root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         env = dict(os.environ, LV_MD_XML_OUT=cs, LV_MD_XML_OUT_ME=me,
                    LV_MD_XML3_OUT=cs3, LV_MD_XML3_OUT_ME=me3)
-        for test in ("xml", "xml3"):
-            # --workspace --release: the test binaries `cargo test --workspace --release` built
-            # (nothing compiled again; fmu-tests' own xml3 has no write_sample_file test).
-            subprocess.run(["cargo", "test", "-q", "--workspace", "--release", "--test", test,
-                            "--", "write_sample_file"], cwd=root, env=env, check=True,
-                           stdout=subprocess.DEVNULL)
+        # --workspace --release: the test binary `cargo test --workspace --release` built
+        # (nothing compiled again); its modules xml and xml3 write the FMI 2.0 / 3.0 samples.
+        subprocess.run(["cargo", "test", "-q", "--workspace", "--release", "--test", "xml_suites",
+                        "--", "xml::write_sample_file", "xml3::write_sample_file"], cwd=root, env=env,
+                       check=True, stdout=subprocess.DEVNULL)
+        missing = [f for f in (cs, me, cs3, me3) if not os.path.exists(f)]
+        if missing:
+            print(f"FAILED: the write_sample_file tests did not write {missing}")
+            return 1
         files = [cs, me, cs3, me3]
     failed = 0
     for f in files:

@@ -273,35 +273,48 @@ mod backstepping {
         unreachable!()
     }
 
+    // h = 10 ms and 1 ms, every sample of I3 (constant G, Θc = 0, 60 s) and I4 (Eq 56, pitch
+    // program, 575 s), τa ∈ [2.25, 2.75] s, with the gains the FMU designs for its default box
+    // and the step; the deflection stays inside ±10 deg after the first second (the held inner
+    // loop rings at the start: κ1 = 2.9 at 10 ms, inner multiplier −0.6 at B̄, and Δ passes
+    // Δ̄ for a few steps from large Θ̃0). One test per (set, step), so that they run side by side.
     #[test]
-    fn designed_sampled_set_through_the_fmus_converges_on_every_sample_of_i3_and_i4() {
-        // h = 10 ms and 1 ms, every sample of I3 (constant G, Θc = 0, 60 s) and I4 (Eq 56, pitch
-        // program, 575 s), τa ∈ [2.25, 2.75] s, with the gains the FMU designs for its default box
-        // and the step; the deflection stays inside ±10 deg after the first second (the held inner
-        // loop rings at the start: κ1 = 2.9 at 10 ms, inner multiplier −0.6 at B̄, and Δ passes
-        // Δ̄ for a few steps from large Θ̃0).
+    fn designed_sampled_set_through_the_fmus_converges_on_every_sample_of_i3_at_10_ms() {
+        every_sample_converges("fig6", 60.0, 1e-3, 0.01);
+    }
+
+    #[test]
+    fn designed_sampled_set_through_the_fmus_converges_on_every_sample_of_i3_at_1_ms() {
+        every_sample_converges("fig6", 60.0, 1e-3, 0.001);
+    }
+
+    #[test]
+    fn designed_sampled_set_through_the_fmus_converges_on_every_sample_of_i4_at_10_ms() {
+        every_sample_converges("fig7", 575.0, 0.5f64.to_radians(), 0.01);
+    }
+
+    #[test]
+    fn designed_sampled_set_through_the_fmus_converges_on_every_sample_of_i4_at_1_ms() {
+        every_sample_converges("fig7", 575.0, 0.5f64.to_radians(), 0.001);
+    }
+
+    /// Every one of the 20 samples of `fig`'s set flown for `t_end` at step `h`: the tail error
+    /// below `tol`, |Δ| < 10 deg after the first second.
+    fn every_sample_converges(fig: &str, t_end: f64, tol: f64, h: f64) {
         let mut worst = (0.0f64, 0.0f64);
-        for &h in &[0.01, 0.001] {
-            for (fig, t_end, tol) in [("fig6", 60.0, 1e-3), ("fig7", 575.0, 0.5f64.to_radians())] {
-                for run in lv_reference::scenario::runs(fig, 20, 1).unwrap() {
-                    let (end, tail, max_delta) = co_simulate(&run, t_end, h);
-                    assert!(
-                        tail < tol,
-                        "h = {h}, {}: max |θ − θc| over the last 10 % = {tail:e} (end {end:e})",
-                        run.id
-                    );
-                    assert!(
-                        max_delta < 10f64.to_radians(),
-                        "h = {h}, {}: max |Δ| after 1 s = {} deg",
-                        run.id,
-                        max_delta.to_degrees()
-                    );
-                    worst = (worst.0.max(tail / tol), worst.1.max(max_delta));
-                }
-            }
+        for run in lv_reference::scenario::runs(fig, 20, 1).unwrap() {
+            let (end, tail, max_delta) = co_simulate(&run, t_end, h);
+            assert!(tail < tol, "h = {h}, {}: max |θ − θc| over the last 10 % = {tail:e} (end {end:e})", run.id);
+            assert!(
+                max_delta < 10f64.to_radians(),
+                "h = {h}, {}: max |Δ| after 1 s = {} deg",
+                run.id,
+                max_delta.to_degrees()
+            );
+            worst = (worst.0.max(tail / tol), worst.1.max(max_delta));
         }
         println!(
-            "I3 (60 s) and I4 at 10 and 1 ms: worst tail error / bound {:.3}, max |Δ| after 1 s {:.3} deg",
+            "{fig} ({t_end} s) at h = {h}: worst tail error / bound {:.3}, max |Δ| after 1 s {:.3} deg",
             worst.0,
             worst.1.to_degrees()
         );

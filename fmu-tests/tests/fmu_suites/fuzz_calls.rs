@@ -18,8 +18,8 @@
 //! Long run (10^5 sequences per FMU), optionally with the packaged binaries too:
 //!
 //! ```sh
-//! cargo test --release -p lv-fmu-tests --test fuzz_calls -- --ignored --nocapture
-//! LV_FUZZ_SEQUENCES=20000 LV_FUZZ_SEED=7 cargo test --release -p lv-fmu-tests --test fuzz_calls -- --nocapture
+//! cargo test --release -p lv-fmu-tests --test fmu_suites -- --ignored --nocapture fuzz_calls::
+//! LV_FUZZ_SEQUENCES=20000 LV_FUZZ_SEED=7 cargo test --release -p lv-fmu-tests --test fmu_suites -- --nocapture fuzz_calls::
 //! ```
 
 use lv_fmi2::types::fmi2Status::*;

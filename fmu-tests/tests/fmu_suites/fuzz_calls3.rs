@@ -16,7 +16,7 @@
 //! sequence goes on (the other calls in terminated are fuzzed as they come).
 //!
 //! Short run: 2,000 sequences per FMU, at most 40 calls each (`LV_FUZZ_SEQUENCES`,
-//! `LV_FUZZ_SEED`); long run: `cargo test --release -p lv-fmu-tests --test fuzz_calls3 -- --ignored`.
+//! `LV_FUZZ_SEED`); long run: `cargo test --release -p lv-fmu-tests --test fmu_suites -- --ignored fuzz_calls3::`.
 
 use lv_fmi3::types::fmi3Status::*;
 use lv_fmi3::types::*;

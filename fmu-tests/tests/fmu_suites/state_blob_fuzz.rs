@@ -7,7 +7,7 @@
 //! `LVFMU_FUZZ_BLOBS=N` (and optionally `LVFMU_FUZZ_SEED=S`), e.g.
 //!
 //! ```sh
-//! LVFMU_FUZZ_BLOBS=1000000 cargo test --release -p lv-fmu-tests --test state_blob_fuzz -- --nocapture
+//! LVFMU_FUZZ_BLOBS=1000000 cargo test --release -p lv-fmu-tests --test fmu_suites -- --nocapture state_blob_fuzz::
 //! ```
 //!
 //! Why not cargo-fuzz: it needs a nightly toolchain (`-Z sanitizer`, libFuzzer linkage) and only

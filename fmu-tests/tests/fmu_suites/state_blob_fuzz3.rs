@@ -5,7 +5,7 @@
 //! `LVFMU_FUZZ_BLOBS=N`, `LVFMU_FUZZ_SEED=S` for long runs:
 //!
 //! ```sh
-//! LVFMU_FUZZ_BLOBS=1000000 cargo test --release -p lv-fmu-tests --test state_blob_fuzz3 -- --nocapture
+//! LVFMU_FUZZ_BLOBS=1000000 cargo test --release -p lv-fmu-tests --test fmu_suites -- --nocapture state_blob_fuzz3::
 //! ```
 //!
 //! Seeds: valid states of CS, CS+eventModeUsed and ME instances in every state they reach.
@@ -175,11 +175,25 @@ fn env(name: &str, default: u64) -> u64 {
     std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
 }
 
+/// The glue (linked in) and the packaged binaries (dlopen) are two tests, so that the two run
+/// side by side; each fuzzes its targets with the seeds and foreign blobs of all of them.
 #[test]
-fn deserialize_refuses_corrupt_fmi3_blobs_without_crash() {
+fn deserialize_refuses_corrupt_fmi3_blobs_without_crash_in_the_glue() {
+    fuzz_targets(false);
+}
+
+#[test]
+fn deserialize_refuses_corrupt_fmi3_blobs_without_crash_in_the_binaries() {
+    fuzz_targets(true);
+}
+
+/// Fuzzes the glue targets (`binaries` false) or the packaged FMI 3.0 binaries (true; none when
+/// none is built) with blobs mutated from every target's seeds.
+fn fuzz_targets(binaries: bool) {
     let n = env("LVFMU_FUZZ_BLOBS", 20_000) as usize;
     let seed = env("LVFMU_FUZZ_SEED", 1);
     let mut targets: Vec<Box<dyn Api3>> = for_each_fmu!(glue).into_iter().collect();
+    let n_glue = targets.len();
     for f in FMUS {
         if let Some(p) = fmu3_binary(f.id) {
             targets.push(Box::new(Lib3::open(&p, (f.model_info)()).unwrap()));
@@ -187,7 +201,10 @@ fn deserialize_refuses_corrupt_fmi3_blobs_without_crash() {
     }
     let all: Vec<Vec<Vec<u8>>> = targets.iter().map(|a| seeds(&**a).into_iter().map(|(_, b)| b).collect()).collect();
     let mut total = Tally::default();
-    for (k, api) in targets.iter().enumerate() {
+    let mine = if binaries { n_glue..targets.len() } else { 0..n_glue };
+    let n_mine = mine.len();
+    for k in mine {
+        let api = &targets[k];
         let id = api.info().model_identifier;
         let foreign: Vec<Vec<u8>> = targets
             .iter()
@@ -202,10 +219,17 @@ fn deserialize_refuses_corrupt_fmi3_blobs_without_crash() {
         total.accepted += t.accepted;
         total.restored += t.restored;
     }
+    if n_mine == 0 {
+        // Asked for binaries (the portable run of the test command) and none there: a failure.
+        assert!(std::env::var_os("LV_FMU3_BINARY_DIR").is_none(), "no FMI 3.0 binary in {}", fmi3_dir().display());
+        println!("FMI 3.0 state blobs: no packaged FMI 3.0 binary in {} (run `lvfmu build`)", fmi3_dir().display());
+        return;
+    }
     assert!(total.refused > total.blobs / 2);
     println!(
-        "FMI 3.0 state blobs: {} targets, {} blobs, {} refused (fmi3Error, logged), {} accepted and restored, no crash",
-        targets.len(),
+        "FMI 3.0 state blobs ({}): {} targets, {} blobs, {} refused (fmi3Error, logged), {} accepted and restored, no crash",
+        if binaries { "packaged binaries" } else { "glue" },
+        n_mine,
         total.blobs,
         total.refused,
         total.restored

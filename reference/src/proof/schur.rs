@@ -31,7 +31,8 @@
 //! # Spectral radius
 //! A/ρ Schur stable ⇔ every eigenvalue has |λ| < ρ. [`prove_radius_bound`] bisects ρ between a
 //! sampled floor (the worst floating-point radius on a grid, which no proof can go below) and 1;
-//! the smallest ρ proved is a proven bound: ρ(A(G, τa)) < ρ on the whole box.
+//! the smallest ρ proved is a proven bound: ρ(A(G, τa)) < ρ on the whole box (a bisection step
+//! undecided within [`BISECTION_MAX_BOXES`] ends the bisection).
 //!
 //! What the proof covers and what it does not: see the `proof` module doc (frozen (G, τa), the
 //! linearisation at z = 0, the one step h).
@@ -295,8 +296,17 @@ pub struct RadiusBound {
     pub wall_s: f64,
 }
 
-/// A proven spectral-radius bound: proves Schur stability (ρ = 1), then bisects ρ `iters` times
-/// between the sampled floor (a `grid` × `grid` grid, floating point) and the last proved ρ.
+/// Sub-boxes a bisection step of [`prove_radius_bound`] may evaluate (at most `limits.max_boxes`).
+/// The sub-boxes a proof at ρ needs grow as ρ nears the true largest radius, about in inverse
+/// proportion to the gap (the scheduled set on the paper's box at 10 ms: 5 361 sub-boxes at
+/// ρ − sampled = 1.6·10⁻⁴, 47 451 at 1.9·10⁻⁵, 172 239 at 4.9·10⁻⁶, 5.8 s). A step undecided
+/// within this many ends the bisection (a smaller ρ would need more): the bound stays the last ρ
+/// proved — still a proof, a little less tight.
+pub const BISECTION_MAX_BOXES: usize = 50_000;
+
+/// A proven spectral-radius bound: proves Schur stability (ρ = 1) within `limits`, then bisects ρ
+/// `iters` times between the sampled floor (a `grid` × `grid` grid, floating point) and the last
+/// proved ρ, each step within [`BISECTION_MAX_BOXES`] (an undecided step ends the bisection).
 pub fn prove_radius_bound(
     bx: &ParamBox,
     spec: &LoopSpec,
@@ -337,14 +347,17 @@ pub fn prove_radius_bound(
             if mid <= lo || mid >= hi {
                 break;
             }
-            let p = prove_schur(bx, spec, mid, limits)?;
+            let step_limits = Limits { max_boxes: limits.max_boxes.min(BISECTION_MAX_BOXES), ..*limits };
+            let p = prove_schur(bx, spec, mid, &step_limits)?;
             out.attempts.push((mid, p.verdict, p.sub_boxes, p.wall_s));
-            if p.verdict == Verdict::Proved {
-                hi = mid;
-                out.bound = Some(mid);
-                out.proof = Some(p);
-            } else {
-                lo = mid;
+            match p.verdict {
+                Verdict::Proved => {
+                    hi = mid;
+                    out.bound = Some(mid);
+                    out.proof = Some(p);
+                }
+                Verdict::Counterexample => lo = mid,
+                Verdict::Undecided => break,
             }
         }
     }

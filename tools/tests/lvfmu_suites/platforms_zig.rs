@@ -3,7 +3,7 @@
 //!
 //! Every test here is `#[ignore]`d: they need zig (`pip install ziglang==0.17.0`, found as
 //! `python3 -m ziglang` or `zig`) and, for the portable build, cargo-zigbuild; `tests/run-all.sh`
-//! installs both and runs them with `cargo test --release --workspace --test platforms_zig -- --ignored`.
+//! installs both and runs them with `cargo test --release --workspace --test lvfmu_suites -- --ignored platforms_zig::`.
 //! The foreign binaries are real ones, compiled at test time with `zig cc` from a C file that
 //! defines the 44 `fmi2*` functions as stubs (win64 PE, darwin64 Mach-O, aarch64-linux ELF,
 //! linux32 ELF); nothing binary is checked in.

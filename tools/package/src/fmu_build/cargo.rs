@@ -63,11 +63,24 @@ impl Flavor {
         self.target_dir(root).join("fmi3")
     }
 
-    /// The directory holding the built cdylibs.
-    pub fn output_dir(self, root: &Path) -> PathBuf {
+    /// cargo's target directory for a build of `version`: FMI 2.0 in `target/fmu-build`
+    /// (`target/fmu-portable`), FMI 3.0 in its `cargo3/`. Apart because cargo keeps one cdylib
+    /// per package and profile, whatever its features: in one directory each build of the other
+    /// version compiled the six FMU crates again (15-20 s per version and `lvfmu build`, with
+    /// nothing changed). The price: the FMU crates' dependencies are compiled once per version.
+    fn cargo_target_dir(self, root: &Path, version: FmiVersion) -> PathBuf {
+        match version {
+            FmiVersion::V2 => self.target_dir(root),
+            FmiVersion::V3 => self.target_dir(root).join("cargo3"),
+        }
+    }
+
+    /// The directory holding the cdylibs cargo built for `version`.
+    pub fn output_dir(self, root: &Path, version: FmiVersion) -> PathBuf {
+        let dir = self.cargo_target_dir(root, version);
         match self {
-            Flavor::Plain => self.target_dir(root).join("release"),
-            Flavor::Portable => self.target_dir(root).join(PORTABLE_RUST_TARGET).join("release"),
+            Flavor::Plain => dir.join("release"),
+            Flavor::Portable => dir.join(PORTABLE_RUST_TARGET).join("release"),
         }
     }
 }
@@ -79,9 +92,8 @@ fn cargo() -> OsString {
 /// Runs `cargo build` (plain) or `cargo zigbuild --target x86_64-unknown-linux-gnu.2.17`
 /// (portable) `--release --features <pkg>/export -p <pkg>… --target-dir <dir>` (`<pkg>/export3`
 /// for FMI 3.0), cargo's output streamed through. Returns the directory holding the built
-/// cdylibs. Both versions share the target directory: only the FMU crates themselves are
-/// compiled again when the feature changes (cargo keeps each feature set's artifacts apart and
-/// copies the requested one to the output directory).
+/// cdylibs (FMI 3.0: their copies in [`Flavor::fmi3_dir`]). Each version has its own cargo target
+/// directory ([`Flavor::cargo_target_dir`]), so a build with nothing changed compiles nothing.
 pub fn build(root: &Path, fmus: &[&KnownFmu], flavor: Flavor, version: FmiVersion) -> Result<PathBuf> {
     if flavor == Flavor::Portable {
         let probe = probe_portable_tools(root);
@@ -101,7 +113,7 @@ pub fn build(root: &Path, fmus: &[&KnownFmu], flavor: Flavor, version: FmiVersio
         Flavor::Plain => cmd.arg("build"),
         Flavor::Portable => cmd.arg("zigbuild").arg("--target").arg(PORTABLE_TARGET),
     };
-    cmd.arg("--release").arg("--target-dir").arg(flavor.target_dir(root));
+    cmd.arg("--release").arg("--target-dir").arg(flavor.cargo_target_dir(root, version));
     for f in fmus {
         cmd.arg("-p").arg(f.package);
     }
@@ -114,14 +126,12 @@ pub fn build(root: &Path, fmus: &[&KnownFmu], flavor: Flavor, version: FmiVersio
     if !status.success() {
         bail!("{shown} failed ({status})");
     }
-    let release = flavor.output_dir(root);
+    let release = flavor.output_dir(root, version);
     if version == FmiVersion::V2 {
         return Ok(release);
     }
-    // cargo's output directory holds the cdylibs of the last build, whichever feature it had; the
-    // FMI 3.0 ones are kept apart (`<target dir>/fmi3/`) so that `release/` keeps meaning the FMI
-    // 2.0 binaries after a build of both versions (FMI 3.0 is built first), as the dlopen suites
-    // of lv-fmu-tests expect.
+    // The FMI 3.0 cdylibs are copied to `<target dir>/fmi3/`, where the dlopen suites of
+    // lv-fmu-tests and the docs find them (beside `release/`, the FMI 2.0 ones).
     let kept = flavor.fmi3_dir(root);
     std::fs::create_dir_all(&kept).with_context(|| format!("cannot create {}", kept.display()))?;
     let os = flavor.platform()?.os;

@@ -423,7 +423,7 @@ fn markdown_report(s: &Setup<'_>, fig2: &eval::Fig2, c: &Collected, wall: f64) -
     let mut md = String::new();
     writeln!(md, "# Case study (section 5) — FMU co-simulation\n")?;
     // The verdict table opens the report; the sections it links to follow.
-    let design = markdown::design_section(&["—", "—"]);
+    let design = markdown::design_section(&["—", "—"], s.o.samples, s.o.seed);
     md.push_str(&markdown::verdict_header(&[
         &format!("reference engine (sampled loop, h = {h} s)"),
         "FMU co-simulation",

@@ -209,11 +209,12 @@ fn kappa_row(shared: &[SharedDeparture], extra: &[&str]) -> String {
     )
 }
 
-/// The gains' section followed by the paper's footnote 2 (a small study, `lvfmu gain-study`).
-pub fn design_section(extra: &[&str]) -> Design {
+/// The gains' section followed by the paper's footnote 2 (a small study on I3 with the case
+/// study's `samples` and `seed`; the whole study is `lvfmu gain-study`).
+pub fn design_section(extra: &[&str], samples: usize, seed: u64) -> Design {
     let mut d = gains_section(extra);
     d.section.push('\n');
-    d.section.push_str(&crate::gain_study::case_study_section());
+    d.section.push_str(&crate::gain_study::case_study_section(samples, seed));
     d
 }
 

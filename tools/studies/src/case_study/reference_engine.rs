@@ -22,7 +22,7 @@ pub fn run(out: &Path, samples: usize, seed: u64, variant: Variant, step: f64) -
     let opts = EngineOptions { dt_out: step, ..EngineOptions::default() };
     // The verdict table opens the report; the sections it links to follow.
     let mut table = markdown::verdict_header(&["measured"]);
-    let design = markdown::design_section(&[]);
+    let design = markdown::design_section(&[], samples, seed);
     writeln!(table, "{}", design.row)?;
     let fig2 = eval::fig2(&gains, samples, seed);
     figures::draw_fig2(&fig_dir, &gains, &fig2.g)?;

@@ -269,23 +269,25 @@ pub fn command(a: Config) -> Result<()> {
     Ok(())
 }
 
-/// The section of the case-study report: the study on I3 with the paper's 20 samples (seed 1),
-/// continuous and held at the FMUs' 10 ms, both families (a few seconds); the whole grid is
-/// `lvfmu gain-study`.
-pub fn case_study_section() -> String {
+/// The section of the case-study report: the study on I3 with the case study's samples and seed
+/// (the paper's 20 and seed 1 by default), continuous and held at the FMUs' 10 ms, both families
+/// (a few seconds at 20 samples, in proportion to the samples); the whole grid is `lvfmu
+/// gain-study`.
+pub fn case_study_section(samples: usize, seed: u64) -> String {
     let plan = Plan {
         sets: vec![StudySet::I3],
-        samples: 20,
-        seed: 1,
+        samples,
+        seed,
         steps: vec![None, Some(lv_reference::case_study::SAMPLED_DESIGN_STEP)],
         forms: GainForm::ALL.to_vec(),
         ratio: 1.05,
     };
     let study = run_plan(&plan, &mut |_| {});
     let mut s = report::footnote_section(&study);
-    s.push_str(
-        "\n(Computed for this report on I3 only, 20 samples, seed 1; `lvfmu gain-study --out DIR` runs I3 and I4 \
-         at h ∈ {continuous, 1e-4, 1e-3, 1e-2, 5e-2} s and draws the stable region.)\n",
-    );
+    s.push_str(&format!(
+        "\n(Computed for this report on I3 only, {samples} sample{}, seed {seed}: the case study's; `lvfmu gain-study \
+         --out DIR` runs I3 and I4 at h ∈ {{continuous, 1e-4, 1e-3, 1e-2, 5e-2}} s and draws the stable region.)\n",
+        if samples == 1 { "" } else { "s" }
+    ));
     s
 }
