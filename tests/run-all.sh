@@ -5,20 +5,28 @@
 # binaries, the Python (fmpy, libcosimpy, ecospy) tests on the portable FMUs in a venv with
 # pinned packages, and the Python wheel (built, installed into a fresh venv without cargo, tested).
 # One-core stages run in the background of two-core ones (the apt/pip setup beside the build,
-# the wheel's compile beside cargo test, valgrind beside clippy, the Python suites beside the
-# portable stages and the wheel).
+# the Python suites beside cargo test and everything after it, valgrind beside clippy).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
 # Stage timings, printed at the end (also when a stage fails): `stage NAME` starts the next one.
+# Beside each stage's wall time, the CPU time the machine spent in it (every core, every
+# process: /proc/stat), and how many cores that kept busy on average.
 t_start=$(date +%s)
-stage_name="" stage_t0=$t_start
+cpu_ticks() { awk '/^cpu /{print $2 + $3 + $4 + $7 + $8 + $9; exit}' /proc/stat 2>/dev/null || echo 0; }
+hz=$(getconf CLK_TCK 2>/dev/null || echo 100)
+cpu_t0=$(cpu_ticks)
+stage_name="" stage_t0=$t_start stage_c0=$cpu_t0
 timings=()
 stage() {
-  local now; now=$(date +%s)
-  [ -n "$stage_name" ] && timings+=("$(printf '%5d s  %s' $((now - stage_t0)) "$stage_name")")
-  stage_name="$1" stage_t0=$now
+  local now c; now=$(date +%s) c=$(cpu_ticks)
+  if [ -n "$stage_name" ]; then
+    local wall=$((now - stage_t0)) cpu=$(((c - stage_c0) / hz))
+    timings+=("$(printf '%5d s %6d CPU-s %5s cores  %s' "$wall" "$cpu" \
+      "$(awk -v c="$cpu" -v w="$wall" 'BEGIN { printf (w > 0 ? "%.1f" : "-"), (w > 0 ? c / w : 0) }')" "$stage_name")")
+  fi
+  stage_name="$1" stage_t0=$now stage_c0=$c
   [ "$1" = "(end)" ] || echo "== $1"
 }
 report_timings() {
@@ -26,7 +34,7 @@ report_timings() {
   stage "(end)"
   echo "== stage timings (exit status $rc)"
   printf '%s\n' "${timings[@]}"
-  printf '%5d s  total\n' $(($(date +%s) - t_start))
+  printf '%5d s %6d CPU-s  total\n' $(($(date +%s) - t_start)) $((($(cpu_ticks) - cpu_t0) / hz))
 }
 trap report_timings EXIT
 
@@ -102,12 +110,30 @@ stage "FMU packaging (FMI 2.0 and 3.0)"
 ./target/release/lvfmu build --out target/fmu
 stage "waiting for the background setup"
 wait_for_setup
-stage "cargo test (every Rust test); the wheel's lvfmu compiles in the background"
-# The wheel's glibc-2.17 lvfmu (maturin, target/wheel-build) compiles beside the tests, which
-# leave a core idle much of the time; `lvfmu wheel` below then only packages.
-wheel_compile_log=$(mktemp)
-bg_start "$wheel_compile_log" ./target/release/lvfmu wheel --compile-only
-wheel_compile_pid=$bg_pid
+stage "portable FMUs (glibc 2.17, cargo-zigbuild): build, glibc baseline"
+# The FMUs handed to users: binaries/linux64 built for x86_64-unknown-linux-gnu.2.17.
+./target/release/lvfmu build --portable --out target/fmu-portable-fmus
+# Every binary's highest GLIBC symbol version (printed), none above 2.17.
+./target/release/lvfmu validate --max-glibc 2.17 target/fmu-portable-fmus/*.fmu target/fmu-portable-fmus3/*.fmu
+# The Python suites (pytest with fmpy, libcosimpy, ecospy; modelDescription and glue checks) run
+# on the portable FMUs only (the binaries users receive; the plain ones are covered by the Rust
+# suites below: fmi-rs, dlopen conformance, threads, valgrind), in the background of every stage
+# from here on (cargo test leaves a core idle much of the time).
+# pytest first: the two scripts after it run cargo in target/, which waits while cargo test or
+# clippy holds the build directory. pytest runs its own copy of lvfmu: `lvfmu wheel` below links
+# target/release/lvfmu again (for glibc 2.17) while the suites may still run.
+cp target/release/lvfmu target/python-suites-lvfmu
+python_suites() {
+  LVFMU="$root/target/python-suites-lvfmu" \
+    LVFMU_FMU_DIR="$root/target/fmu-portable-fmus" LVFMU_FMU3_DIR="$root/target/fmu-portable-fmus3" \
+    python -m pytest -q tests/python
+  python modelDescription/tests/validate_xml.py
+  python fmi2/tests/fmpy_e2e.py
+}
+python_log=$(mktemp)
+bg_start "$python_log" python_suites
+python_pid=$bg_pid
+stage "cargo test (every Rust test); the Python suites in the background"
 # The tools suites share the FMUs just packaged (tools/tests/common) instead of running their
 # own `lvfmu build` per test file.
 export LVFMU_TEST_FMU_DIR="$root/target/fmu"
@@ -149,24 +175,6 @@ done
 stage "waiting for valgrind"
 bg_wait "$valgrind_pid" "$valgrind_log" "tests/valgrind.sh"
 
-stage "portable FMUs (glibc 2.17, cargo-zigbuild): build, glibc baseline"
-# The FMUs handed to users: binaries/linux64 built for x86_64-unknown-linux-gnu.2.17.
-./target/release/lvfmu build --portable --out target/fmu-portable-fmus
-# Every binary's highest GLIBC symbol version (printed), none above 2.17.
-./target/release/lvfmu validate --max-glibc 2.17 target/fmu-portable-fmus/*.fmu target/fmu-portable-fmus3/*.fmu
-# The Python suites (modelDescription and glue checks, pytest with fmpy, libcosimpy, ecospy) run
-# on the portable FMUs only (the binaries users receive; the plain ones are covered by the Rust
-# suites above: fmi-rs, dlopen conformance, threads, valgrind), in the background of the stages
-# below (the dlopen suites, the platform merges, the wheel).
-python_suites() {
-  python modelDescription/tests/validate_xml.py
-  python fmi2/tests/fmpy_e2e.py
-  LVFMU_FMU_DIR="$root/target/fmu-portable-fmus" LVFMU_FMU3_DIR="$root/target/fmu-portable-fmus3" \
-    python -m pytest -q tests/python
-}
-python_log=$(mktemp)
-bg_start "$python_log" python_suites
-python_pid=$bg_pid
 stage "dlopen suites on the portable binaries (FMI 2.0 and 3.0)"
 # The dlopen suites on the portable binaries (the plain ones ran in cargo test above).
 portable_so="$root/target/fmu-portable/x86_64-unknown-linux-gnu/release"
@@ -190,13 +198,15 @@ stage "platform merges (zig-built foreign binaries), portable vs plain"
 # (--workspace, as `cargo test --workspace` above: the same feature set, nothing rebuilt.)
 cargo test --workspace --release --test lvfmu_suites -- --ignored platforms_zig::
 
-stage "Python wheel: lvfmu wheel (packaging; compiled beside the tests)"
+stage "Python wheel: lvfmu wheel (the workspace build's lvfmu linked for glibc 2.17)"
 # The wheel of python/pyproject.toml: the lvfmu command, the portable FMUs (both versions), the
 # SSP files, the lvfmu module. Installed with its dask extra into a fresh venv and tested there
 # with nothing of the checkout on PATH (tests/wheel/test_wheel.py).
 rm -rf target/wheels
-bg_wait "$wheel_compile_pid" "$wheel_compile_log" "lvfmu wheel --compile-only"
 ./target/release/lvfmu wheel --out target/wheels --from-fmus target/fmu-portable-fmus
+# lvfmu wheel left target/release/lvfmu linked for glibc 2.17; the host link again (seconds), so
+# that tests/wheel compares the wheel's binary with the workspace's own.
+cargo build --workspace --release -q
 stage "the wheel: auditwheel, a fresh venv without cargo, tests/wheel"
 whl=$(ls target/wheels/lvfmu-*.whl)
 echo "wheel: $whl ($(du -k "$whl" | cut -f1) KiB)"

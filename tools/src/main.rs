@@ -189,8 +189,8 @@ enum Cmd {
         /// building them; each must pass `lvfmu validate --max-glibc 2.17`.
         #[arg(long, value_name = "DIR")]
         from_fmus: Option<PathBuf>,
-        /// Only compile the wheel's lvfmu (maturin, into target/wheel-build), write no wheel: a
-        /// later `lvfmu wheel` then only packages (the test command compiles it beside its tests).
+        /// Only link the wheel's lvfmu (maturin: the workspace build's crates, lvfmu linked for
+        /// glibc 2.17), write no wheel.
         #[arg(long)]
         compile_only: bool,
     },

@@ -5,10 +5,17 @@
 //! binaries of `lvfmu build --portable`) and the case study's SSP files made from them (`ssp/`).
 //!
 //! The data directory is laid out first, in `target/wheel/lvfmu.data/data/share/lvfmu` (the
-//! `data` of pyproject.toml), then maturin runs in `python/` with its own cargo target directory,
-//! `target/wheel-build`: maturin's zig linker settings differ from cargo-zigbuild's, so sharing
-//! `target/fmu-portable` would rebuild every dependency of the portable FMUs at each switch
-//! (measured: 32 crates).
+//! `data` of pyproject.toml), then maturin runs in `python/` in the workspace's own target
+//! directory, for the build host's target, with one rustc flag for the `lvfmu` binary alone:
+//! `-C linker=target/wheel/zigcc-x86_64-linux-gnu.2.17.sh`, a two-line script that links with
+//! `cargo-zigbuild zig cc -target x86_64-linux-gnu.2.17` (zig's glibc 2.17 stubs; maturin's
+//! manylinux2014 check then passes). Every other crate is the workspace build's own: only the
+//! binary is linked again (seconds, where `maturin --zig` in a target directory of its own
+//! compiled the whole dependency graph again, about 6 minutes of a core). Rust's standard
+//! library for x86_64-unknown-linux-gnu needs glibc 2.17 at most; C code of a build script
+//! compiled against the host's headers could need more, and the link against the 2.17 stubs
+//! (then maturin's check) would refuse it. The price: `target/release/lvfmu` is this glibc-2.17
+//! link of the same code until the next `cargo build` links it for the host again.
 
 use anyhow::{bail, ensure, Context, Result};
 use std::path::{Path, PathBuf};
@@ -65,16 +72,47 @@ fn checked_fmus(from: &Path, from3: &Path) -> Result<Vec<(PathBuf, bool)>> {
     Ok(all)
 }
 
-/// `python3 -m maturin build --release --zig --compatibility manylinux2014 --target … --out OUT`
-/// in python/, with the wheel's own target directory.
-fn maturin(root: &Path, out: &Path) -> Command {
+/// The linker script of the wheel's `lvfmu` (`target/wheel/zigcc-x86_64-linux-gnu.2.17.sh`),
+/// written afresh: `cargo-zigbuild zig cc` for glibc 2.17 (cargo-zigbuild and zig as the portable
+/// FMU build finds them; what to install when one is missing).
+fn linker_script(root: &Path) -> Result<PathBuf> {
+    let probe = cargo::probe_portable_tools(root);
+    if let Some(msg) = cargo::missing_tools(&probe) {
+        bail!("lvfmu wheel links the lvfmu command for glibc 2.17 with cargo-zigbuild and zig; missing:\n{msg}");
+    }
+    let zigbuild = cargo::zigbuild_program();
+    let shown = Path::new(&zigbuild).display().to_string();
+    ensure!(!shown.contains('\''), "the path of cargo-zigbuild contains a quote: {shown}");
+    let dir = root.join("target").join("wheel");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let script = dir.join("zigcc-x86_64-linux-gnu.2.17.sh");
+    let text = format!(
+        "#!/bin/sh\n# Written by `lvfmu wheel`: the linker of the wheel's lvfmu (glibc 2.17, zig through cargo-zigbuild).\n\
+         exec '{shown}' zig cc -- -g -fno-sanitize=all -target x86_64-linux-gnu.2.17 \"$@\"\n"
+    );
+    std::fs::write(&script, text).with_context(|| format!("cannot write {}", script.display()))?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755))
+            .with_context(|| format!("cannot make {} executable", script.display()))?;
+    }
+    Ok(script)
+}
+
+/// `python3 -m maturin build --release --compatibility manylinux2014 --out OUT -- -C
+/// linker=<linker_script>` in python/, in the workspace's target directory (see the module doc).
+fn maturin(root: &Path, out: &Path) -> Result<Command> {
+    let script = linker_script(root)?;
     let mut cmd = Command::new(python());
     cmd.current_dir(root.join("python"))
-        .args(["-m", "maturin", "build", "--release", "--zig", "--compatibility", "manylinux2014"])
-        .args(["--target", cargo::PORTABLE_RUST_TARGET, "--out"])
+        .args(["-m", "maturin", "build", "--release", "--compatibility", "manylinux2014", "--out"])
         .arg(out)
-        .env("CARGO_TARGET_DIR", root.join("target").join("wheel-build"));
-    cmd
+        .arg("--")
+        .arg("-C")
+        .arg(format!("linker={}", script.display()))
+        .env("CARGO_TARGET_DIR", root.join("target"));
+    Ok(cmd)
 }
 
 fn run(mut cmd: Command, what: &str) -> Result<()> {
@@ -85,8 +123,8 @@ fn run(mut cmd: Command, what: &str) -> Result<()> {
     Ok(())
 }
 
-/// `lvfmu wheel --compile-only`: compiles the wheel's lvfmu (maturin into target/wheel-build)
-/// and writes no wheel, so that a later `lvfmu wheel` only packages; the data directory is created
+/// `lvfmu wheel --compile-only`: links the wheel's lvfmu (maturin, see the module doc) and
+/// writes no wheel, so that a later `lvfmu wheel` only packages; the data directory is created
 /// empty when missing, never emptied. For a test command that compiles it beside other work.
 pub fn compile_only() -> Result<()> {
     let root = workspace_root()?;
@@ -94,7 +132,7 @@ pub fn compile_only() -> Result<()> {
     let share = data_share(&root);
     std::fs::create_dir_all(&share).with_context(|| format!("cannot create {}", share.display()))?;
     let tmp = root.join("target").join("wheel").join(format!("compile-only-{}", std::process::id()));
-    let r = run(maturin(&root, &tmp), &maturin_version);
+    let r = maturin(&root, &tmp).and_then(|cmd| run(cmd, &maturin_version));
     let _ = std::fs::remove_dir_all(&tmp);
     r
 }
@@ -144,7 +182,7 @@ pub fn build_wheel(out: &Path, from_fmus: Option<&Path>) -> Result<PathBuf> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let out = out.canonicalize().with_context(|| format!("cannot resolve {}", out.display()))?;
     let before: Vec<PathBuf> = wheels(&out);
-    run(maturin(&root, &out), &maturin_version)?;
+    run(maturin(&root, &out)?, &maturin_version)?;
     let mut new: Vec<PathBuf> = wheels(&out).into_iter().filter(|w| !before.contains(w)).collect();
     if new.is_empty() {
         // Rebuilt under the same name: the newest wheel.

@@ -164,14 +164,9 @@ fn output_of(program: &OsString, args: &[&str], dir: &Path) -> Result<String, St
     }
 }
 
-/// Looks for the portable build's tools as cargo and cargo-zigbuild do: `cargo-zigbuild` in
-/// `$CARGO_HOME/bin` or on PATH;
-/// zig as `$CARGO_ZIGBUILD_PYTHON_PATH -m ziglang` (default `python3`, the pip package) or
-/// `$CARGO_ZIGBUILD_ZIG_PATH` (default `zig`); the Rust standard library of
-/// x86_64-unknown-linux-gnu under `rustc --print target-libdir`.
-pub fn probe_portable_tools(root: &Path) -> ToolProbe {
-    // `cargo zigbuild` runs `cargo-zigbuild` from $CARGO_HOME/bin or PATH (the subcommand
-    // itself refuses `--version`; the binary answers it).
+/// Where `cargo zigbuild` finds `cargo-zigbuild`: `$CARGO_HOME/bin` (default `~/.cargo/bin`)
+/// when it is there, then PATH.
+fn zigbuild_candidates() -> Vec<OsString> {
     let cargo_home = std::env::var_os("CARGO_HOME")
         .map(PathBuf::from)
         .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")));
@@ -183,6 +178,37 @@ pub fn probe_portable_tools(root: &Path) -> ToolProbe {
         }
     }
     candidates.push("cargo-zigbuild".into());
+    candidates
+}
+
+/// The `cargo-zigbuild` program the portable build runs (the first of [`zigbuild_candidates`]
+/// that answers `--version`), as an absolute path when it is found on PATH; `cargo-zigbuild`
+/// when none answers ([`probe_portable_tools`] says what to install).
+pub fn zigbuild_program() -> OsString {
+    for c in zigbuild_candidates() {
+        let answers = Command::new(&c).arg("--version").output().is_ok_and(|o| o.status.success());
+        if !answers {
+            continue;
+        }
+        if Path::new(&c).is_absolute() {
+            return c;
+        }
+        let on_path =
+            std::env::var_os("PATH").and_then(|p| std::env::split_paths(&p).map(|d| d.join(&c)).find(|f| f.is_file()));
+        return on_path.map_or(c, PathBuf::into_os_string);
+    }
+    "cargo-zigbuild".into()
+}
+
+/// Looks for the portable build's tools as cargo and cargo-zigbuild do: `cargo-zigbuild` in
+/// `$CARGO_HOME/bin` or on PATH;
+/// zig as `$CARGO_ZIGBUILD_PYTHON_PATH -m ziglang` (default `python3`, the pip package) or
+/// `$CARGO_ZIGBUILD_ZIG_PATH` (default `zig`); the Rust standard library of
+/// x86_64-unknown-linux-gnu under `rustc --print target-libdir`.
+pub fn probe_portable_tools(root: &Path) -> ToolProbe {
+    // `cargo zigbuild` runs `cargo-zigbuild` from $CARGO_HOME/bin or PATH (the subcommand
+    // itself refuses `--version`; the binary answers it).
+    let candidates = zigbuild_candidates();
     let mut tried = Vec::new();
     let mut zigbuild = Err(String::new());
     for c in &candidates {
