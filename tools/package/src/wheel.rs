@@ -76,6 +76,12 @@ fn checked_fmus(from: &Path, from3: &Path) -> Result<Vec<(PathBuf, bool)>> {
 /// written afresh: `cargo-zigbuild zig cc` for glibc 2.17 (cargo-zigbuild and zig as the portable
 /// FMU build finds them; what to install when one is missing).
 fn linker_script(root: &Path) -> Result<PathBuf> {
+    // maturin builds for the host (the workspace build's crates): only x86_64 Linux makes a
+    // manylinux x86_64 wheel that way.
+    ensure!(
+        cfg!(all(target_os = "linux", target_arch = "x86_64")),
+        "lvfmu wheel makes the manylinux x86_64 wheel from this machine's own build: run it on x86_64 Linux"
+    );
     let probe = cargo::probe_portable_tools(root);
     if let Some(msg) = cargo::missing_tools(&probe) {
         bail!("lvfmu wheel links the lvfmu command for glibc 2.17 with cargo-zigbuild and zig; missing:\n{msg}");
