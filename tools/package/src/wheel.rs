@@ -86,8 +86,8 @@ fn linker_script(root: &Path) -> Result<PathBuf> {
     if let Some(msg) = cargo::missing_tools(&probe) {
         bail!("lvfmu wheel links the lvfmu command for glibc 2.17 with cargo-zigbuild and zig; missing:\n{msg}");
     }
-    let zigbuild = cargo::zigbuild_program();
-    let shown = Path::new(&zigbuild).display().to_string();
+    let zigbuild = probe.zigbuild_program.context("cargo-zigbuild answered but its path is unknown")?;
+    let shown = zigbuild.display().to_string();
     ensure!(!shown.contains('\''), "the path of cargo-zigbuild contains a quote: {shown}");
     let dir = root.join("target").join("wheel");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;

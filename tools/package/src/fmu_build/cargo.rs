@@ -147,6 +147,8 @@ pub fn build(root: &Path, fmus: &[&KnownFmu], flavor: Flavor, version: FmiVersio
 #[derive(Debug, Clone)]
 pub struct ToolProbe {
     pub zigbuild: Result<String, String>,
+    /// The `cargo-zigbuild` that answered (an absolute path when found on PATH), or None.
+    pub zigbuild_program: Option<PathBuf>,
     pub zig: Result<String, String>,
     pub rust_std: Result<PathBuf, String>,
 }
@@ -181,23 +183,16 @@ fn zigbuild_candidates() -> Vec<OsString> {
     candidates
 }
 
-/// The `cargo-zigbuild` program the portable build runs (the first of [`zigbuild_candidates`]
-/// that answers `--version`), as an absolute path when it is found on PATH; `cargo-zigbuild`
-/// when none answers ([`probe_portable_tools`] says what to install).
-pub fn zigbuild_program() -> OsString {
-    for c in zigbuild_candidates() {
-        let answers = Command::new(&c).arg("--version").output().is_ok_and(|o| o.status.success());
-        if !answers {
-            continue;
-        }
-        if Path::new(&c).is_absolute() {
-            return c;
-        }
-        let on_path =
-            std::env::var_os("PATH").and_then(|p| std::env::split_paths(&p).map(|d| d.join(&c)).find(|f| f.is_file()));
-        return on_path.map_or(c, PathBuf::into_os_string);
+/// `program` as an absolute path: itself when it is one, else its first match on PATH (else as
+/// given).
+fn absolute_program(program: &OsString) -> PathBuf {
+    let p = Path::new(program);
+    if p.is_absolute() {
+        return p.to_path_buf();
     }
-    "cargo-zigbuild".into()
+    std::env::var_os("PATH")
+        .and_then(|path| std::env::split_paths(&path).map(|d| d.join(p)).find(|f| f.is_file()))
+        .unwrap_or_else(|| p.to_path_buf())
 }
 
 /// Looks for the portable build's tools as cargo and cargo-zigbuild do: `cargo-zigbuild` in
@@ -211,10 +206,12 @@ pub fn probe_portable_tools(root: &Path) -> ToolProbe {
     let candidates = zigbuild_candidates();
     let mut tried = Vec::new();
     let mut zigbuild = Err(String::new());
+    let mut zigbuild_program = None;
     for c in &candidates {
         match output_of(c, &["--version"], root) {
             Ok(v) if v.starts_with("cargo-zigbuild") => {
                 zigbuild = Ok(v);
+                zigbuild_program = Some(absolute_program(c));
                 break;
             }
             Ok(v) => tried.push(format!("`{} --version` printed `{v}`", Path::new(c).display())),
@@ -248,7 +245,7 @@ pub fn probe_portable_tools(root: &Path) -> ToolProbe {
                 Err(format!("no libstd-*.rlib in {}", dir.display()))
             }
         });
-    ToolProbe { zigbuild, zig, rust_std }
+    ToolProbe { zigbuild, zigbuild_program, zig, rust_std }
 }
 
 /// The message for whatever of [`ToolProbe`] is missing, with the exact install commands;
@@ -293,11 +290,17 @@ mod tests {
     fn the_message_names_each_missing_tool_and_its_install_command() {
         let all = ToolProbe {
             zigbuild: Ok("cargo-zigbuild 0.24.1".into()),
+            zigbuild_program: Some(PathBuf::from("/bin/cargo-zigbuild")),
             zig: Ok("zig 0.17.0".into()),
             rust_std: Ok(PathBuf::from("/x")),
         };
         assert!(missing_tools(&all).is_none());
-        let none = ToolProbe { zigbuild: Err("a".into()), zig: Err("b".into()), rust_std: Err("c".into()) };
+        let none = ToolProbe {
+            zigbuild: Err("a".into()),
+            zigbuild_program: None,
+            zig: Err("b".into()),
+            rust_std: Err("c".into()),
+        };
         let m = missing_tools(&none).unwrap_or_default();
         assert!(m.contains("cargo install cargo-zigbuild --version 0.24.1 --locked"), "{m}");
         assert!(m.contains("pip install cargo-zigbuild==0.24.0"), "{m}");
